@@ -1,0 +1,34 @@
+//! The `Backend` trait: one method per pass of the time step (SPEC §3.3). The algorithm in
+//! `solver.rs` is written once against it; `cpu` and `gpu` implement the passes over the same
+//! buffers (`state.rs`) in the same order.
+
+use crate::params::Params;
+use crate::state::{CgReport, Fields, Parcels, StepStats};
+
+pub trait Backend {
+    /// Human-readable backend and adapter name.
+    fn name(&self) -> String;
+    /// Upload the uniform parameters (once per step: Δt changes).
+    fn set_params(&mut self, params: &Params);
+    /// Replace the whole state.
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields);
+    /// Read the whole state back (output and tests only; never inside the time loop).
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields);
+
+    /// 1. Parcels → fixed-point sums of εp, εp v, β, β v; decoded into cell fields.
+    fn scatter(&mut self);
+    /// 2. εg, the model's solid stress (Θ, p_p, μp, λp for KTGF) and its divergence at faces.
+    fn stress(&mut self);
+    /// 3. Gas momentum predictor u* with implicit drag; pressure-equation face coefficients.
+    fn gas_predictor(&mut self);
+    /// 4a. Right-hand side and diagonal of the pressure equation.
+    fn pressure_assemble(&mut self);
+    /// 4b. Jacobi-preconditioned CG for the pressure, warm-started from the last pressure.
+    fn pressure_solve(&mut self, tolerance: f32, max_iterations: u32, check_interval: u32) -> CgReport;
+    /// 5. Correct the face velocities with the new pressure gradient.
+    fn correct(&mut self);
+    /// 6. Gather ug, ∇p, a_int to parcels; implicit drag; move; walls; outlet.
+    fn gather_advect(&mut self);
+    /// Reductions of the step just taken (resets them for the next).
+    fn step_stats(&mut self) -> StepStats;
+}

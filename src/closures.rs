@@ -1,0 +1,190 @@
+//! Physics closures: small pure functions in `f32` (the precision of both backends).
+//! The WGSL twins in `shaders/common.wgsl` are tested against these.
+//!
+//! Notation follows SPEC §2: εp solids fraction, εg = 1 − εp, Θ granular temperature (m²/s²).
+
+use std::f32::consts::PI;
+
+/// Gidaspow drag (Ergun below εg = 0.8, Wen–Yu above), returned as β/εp (kg/m³/s) so it stays
+/// finite as εp → 0. `slip` = |ug − vp| (m/s).
+#[inline]
+pub fn drag_over_solids_fraction(eps_p: f32, slip: f32, gas_density: f32, gas_viscosity: f32, diameter: f32) -> f32 {
+    let eps_p = eps_p.clamp(0.0, 0.95);
+    let eps_g = 1.0 - eps_p;
+    if eps_g < 0.8 {
+        150.0 * eps_p * gas_viscosity / (eps_g * diameter * diameter) + 1.75 * gas_density * slip / diameter
+    } else {
+        let re = gas_density * diameter * slip / gas_viscosity;
+        let eg_re = eps_g * re;
+        // Cd·|slip| written without dividing by Re, so zero slip is finite (Stokes limit).
+        let cd_slip = if eg_re < 1000.0 {
+            24.0 * gas_viscosity / (eps_g * gas_density * diameter) * (1.0 + 0.15 * eg_re.powf(0.687))
+        } else {
+            0.44 * slip
+        };
+        0.75 * cd_slip * eps_g * gas_density * eps_g.powf(-2.65) / diameter
+    }
+}
+
+/// Radial distribution function g0 = [1 − (εp/εmax)^(1/3)]^(−1), capped at `g0_max`.
+#[inline]
+pub fn radial_distribution(eps_p: f32, packing_limit: f32, g0_max: f32) -> f32 {
+    let r = (eps_p.max(0.0) / packing_limit).min(1.0);
+    let denom = 1.0 - r.powf(1.0 / 3.0);
+    if denom * g0_max <= 1.0 {
+        g0_max
+    } else {
+        1.0 / denom
+    }
+}
+
+/// KTGF solid pressure p_p = εp ρp Θ + 2 ρp (1+e) εp² g0 Θ (Pa), eq. 8.
+#[inline]
+pub fn solid_pressure(eps_p: f32, rho_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    eps_p * rho_p * theta * (1.0 + 2.0 * (1.0 + e) * eps_p * g0)
+}
+
+/// Bulk viscosity λp = (4/3) εp ρp dp g0 (1+e) (Θ/π)^(1/2) (Pa s), eq. 10.
+#[inline]
+pub fn bulk_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    4.0 / 3.0 * eps_p * rho_p * d_p * g0 * (1.0 + e) * (theta.max(0.0) / PI).sqrt()
+}
+
+/// Shear viscosity μp (Pa s), eq. 11 (Gidaspow's kinetic + collisional form).
+/// The kinetic part carries 1/εp; callers use εp μp, which stays finite.
+#[inline]
+pub fn shear_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    let eps_p = eps_p.max(1e-6);
+    let t = theta.max(0.0);
+    let a = 1.0 + 0.8 * eps_p * g0 * (1.0 + e);
+    10.0 * rho_p * d_p * (t * PI).sqrt() / (96.0 * eps_p * g0 * (1.0 + e)) * a * a
+        + 0.8 * eps_p * rho_p * d_p * g0 * (1.0 + e) * (t / PI).sqrt()
+}
+
+/// Collisional dissipation γΘ = 12 (1 − e²) g0 ρp εp² Θ^(3/2) / (dp √π) (W/m³).
+#[inline]
+pub fn collisional_dissipation(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    12.0 * (1.0 - e * e) * g0 * rho_p * eps_p * eps_p * theta.max(0.0).powf(1.5) / (d_p * PI.sqrt())
+}
+
+/// Cell-centred solids velocity gradient (1/s): ∂u/∂x, ∂u/∂y, ∂v/∂x, ∂v/∂y.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VelocityGradient {
+    pub dudx: f32,
+    pub dudy: f32,
+    pub dvdx: f32,
+    pub dvdy: f32,
+}
+
+impl VelocityGradient {
+    pub fn divergence(&self) -> f32 {
+        self.dudx + self.dvdy
+    }
+    /// D:D with D the symmetric part of ∇v.
+    pub fn strain_rate_squared(&self) -> f32 {
+        let s = 0.5 * (self.dudy + self.dvdx);
+        self.dudx * self.dudx + self.dvdy * self.dvdy + 2.0 * s * s
+    }
+}
+
+/// Algebraic granular temperature: the root Θ ≥ 0 of the local balance (paper eq. 12 without
+/// convection and diffusion)
+///
+/// 0 = (−p_p I + τp) : ∇v̄p − γΘ − 3 β Θ.
+///
+/// Every term is a power of √Θ times a coefficient (p_p = K1 Θ, μp = Kμ √Θ, λp = Kλ √Θ,
+/// γΘ = K4 Θ^(3/2)), so with x = √Θ the balance divided by x is the quadratic
+/// K4 x² + (K1 ∇·v + 3β) x − A = 0, A = εp [Kμ (2 D:D − ⅔ (∇·v)²) + Kλ (∇·v)²] ≥ 0,
+/// whose non-negative root is taken in a cancellation-free form. Result clamped to
+/// [theta_min, theta_max]. `beta` is the cell drag coefficient (kg/m³/s).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn granular_temperature(
+    eps_p: f32,
+    grad: VelocityGradient,
+    beta: f32,
+    rho_p: f32,
+    d_p: f32,
+    e: f32,
+    g0: f32,
+    theta_min: f32,
+    theta_max: f32,
+) -> f32 {
+    if eps_p <= 0.0 {
+        return theta_min;
+    }
+    let k1 = eps_p * rho_p * (1.0 + 2.0 * (1.0 + e) * eps_p * g0);
+    // Coefficients of √Θ in μp and λp: the closures evaluated at Θ = 1.
+    let k_mu = shear_viscosity(eps_p, rho_p, d_p, 1.0, e, g0);
+    let k_lambda = bulk_viscosity(eps_p, rho_p, d_p, 1.0, e, g0);
+    let k4 = collisional_dissipation(eps_p, rho_p, d_p, 1.0, e, g0);
+    let div = grad.divergence();
+    let a = (eps_p * (k_mu * (2.0 * grad.strain_rate_squared() - 2.0 / 3.0 * div * div) + k_lambda * div * div)).max(0.0);
+    let b = k1 * div + 3.0 * beta.max(0.0);
+    let x = if k4 > 0.0 {
+        let disc = (b * b + 4.0 * k4 * a).sqrt();
+        if b >= 0.0 {
+            if disc + b > 0.0 {
+                2.0 * a / (b + disc)
+            } else {
+                0.0
+            }
+        } else {
+            (disc - b) / (2.0 * k4)
+        }
+    } else if b > 0.0 {
+        a / b
+    } else {
+        // e = 1 with nothing to dissipate: the balance has no finite root.
+        theta_max.sqrt()
+    };
+    (x * x).clamp(theta_min, theta_max)
+}
+
+/// MP-PIC isotropic stress τ = Ps εp^b / max(εmax − εp, ε_s (1 − εp)) (Pa), paper eq. 1.
+#[inline]
+pub fn mppic_stress(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+    let e = eps_p.max(0.0);
+    ps * e.powf(exponent) / (packing_limit - e).max(eps_small * (1.0 - e))
+}
+
+/// The packing limiter shared by all models: the MP-PIC stress above the onset fraction, shifted
+/// by its value at the onset so it switches on continuously (no force jump at the onset).
+#[inline]
+pub fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+    if eps_p <= onset {
+        0.0
+    } else {
+        mppic_stress(eps_p, ps, exponent, packing_limit, eps_small) - mppic_stress(onset, ps, exponent, packing_limit, eps_small)
+    }
+}
+
+/// dτ/dεp of the MP-PIC stress (Pa), for the stress-wave time-step limit. Evaluated with εp capped
+/// a little below εmax so the limit stays finite; the parcel-velocity bound covers the rest.
+#[inline]
+pub fn mppic_stiffness(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32) -> f32 {
+    let e = eps_p.clamp(1e-6, 0.99 * packing_limit);
+    let gap = packing_limit - e;
+    let tau = ps * e.powf(exponent) / gap;
+    tau * (exponent / e + 1.0 / gap)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn quadratic_root_satisfies_balance() {
+        let grad = VelocityGradient { dudx: 0.3, dudy: 2.0, dvdx: -0.5, dvdy: -0.1 };
+        let (ep, rho, d, e) = (0.4f32, 2500.0f32, 7e-4f32, 0.9f32);
+        let g0 = radial_distribution(ep, 0.6, 1000.0);
+        let beta = 2000.0;
+        let t = granular_temperature(ep, grad, beta, rho, d, e, g0, 0.0, 100.0);
+        let pp = solid_pressure(ep, rho, t, e, g0);
+        let mu = shear_viscosity(ep, rho, d, t, e, g0);
+        let la = bulk_viscosity(ep, rho, d, t, e, g0);
+        let div = grad.divergence();
+        let prod = -pp * div + ep * mu * 2.0 * grad.strain_rate_squared() + ep * (la - 2.0 / 3.0 * mu) * div * div;
+        let res = prod - collisional_dissipation(ep, rho, d, t, e, g0) - 3.0 * beta * t;
+        assert!(res.abs() < 1e-3 * prod.abs(), "residual {res} vs production {prod}");
+    }
+}

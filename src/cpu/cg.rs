@@ -1,0 +1,65 @@
+//! Pass 4b, Jacobi-preconditioned conjugate gradients for the pressure (CPU twin of
+//! `shaders/cg.wgsl`). Dot products accumulate in f64 here; the GPU reduces pairwise in f32.
+
+use super::gas::pressure_apply;
+use crate::grid::Grid;
+use crate::state::{CgReport, Fields};
+
+/// Scratch vectors kept between steps so the time loop allocates nothing.
+#[derive(Default, Clone)]
+pub struct CgWork {
+    r: Vec<f32>,
+    z: Vec<f32>,
+    d: Vec<f32>,
+    ad: Vec<f32>,
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f64 {
+    a.iter().zip(b).map(|(&x, &y)| x as f64 * y as f64).sum()
+}
+
+/// Solve A p = b in place on `f.pressure` (warm start), stopping at ‖r‖ ≤ tol ‖b‖.
+pub fn pressure_solve(g: &Grid, f: &mut Fields, w: &mut CgWork, tol: f32, max_iter: u32, check_interval: u32) -> CgReport {
+    let n = g.n_cells();
+    for v in [&mut w.r, &mut w.z, &mut w.d, &mut w.ad] {
+        v.resize(n, 0.0);
+    }
+    let b_norm = dot(&f.pressure_rhs, &f.pressure_rhs).sqrt();
+    if b_norm == 0.0 {
+        f.pressure.fill(0.0);
+        return CgReport { iterations: 0, relative_residual: 0.0, converged: true };
+    }
+    pressure_apply(g, f, &f.pressure, &mut w.ad);
+    for c in 0..n {
+        w.r[c] = f.pressure_rhs[c] - w.ad[c];
+        w.z[c] = w.r[c] / f.pressure_diag[c];
+        w.d[c] = w.z[c];
+    }
+    let mut rz = dot(&w.r, &w.z);
+    let mut rel = (dot(&w.r, &w.r).sqrt() / b_norm) as f32;
+    let mut it = 0u32;
+    while it < max_iter && rel > tol {
+        pressure_apply(g, f, &w.d, &mut w.ad);
+        let dad = dot(&w.d, &w.ad);
+        if dad <= 0.0 {
+            break;
+        }
+        let alpha = (rz / dad) as f32;
+        for c in 0..n {
+            f.pressure[c] += alpha * w.d[c];
+            w.r[c] -= alpha * w.ad[c];
+            w.z[c] = w.r[c] / f.pressure_diag[c];
+        }
+        it += 1;
+        if it % check_interval == 0 || it == max_iter {
+            rel = (dot(&w.r, &w.r).sqrt() / b_norm) as f32;
+        }
+        let rz_new = dot(&w.r, &w.z);
+        let beta = (rz_new / rz) as f32;
+        rz = rz_new;
+        for c in 0..n {
+            w.d[c] = w.z[c] + beta * w.d[c];
+        }
+    }
+    CgReport { iterations: it, relative_residual: rel, converged: rel <= tol }
+}

@@ -1,0 +1,170 @@
+//! Pass 2, `stress` (CPU twin of `shaders/stress.wgsl`): the model's solid stress at cell centres,
+//! then its divergence per unit solids mass at faces (a_int, m/s²).
+//!
+//! Cell stage (`stress_cells`): velocity gradient of v̄p, algebraic Θ, p_p, εp μp, εp λp (KTGF) or
+//! the MP-PIC τ, plus the packing limiter; face stage (`stress_faces`): a_int = ∇·τp / (εp ρp).
+
+use crate::closures::*;
+use crate::grid::Grid;
+use crate::params::*;
+use crate::state::Fields;
+
+/// Cell-centred gradient of v̄p: central differences inside, one-sided at the boundary.
+pub fn solids_velocity_gradient(g: &Grid, v: &[[f32; 2]], i: usize, j: usize) -> VelocityGradient {
+    let (il, ir) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
+    let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+    let hx = (ir - il) as f32 * g.dx;
+    let hy = (jt - jb) as f32 * g.dy;
+    let (l, r) = (v[g.cell(il, j)], v[g.cell(ir, j)]);
+    let (b, t) = (v[g.cell(i, jb)], v[g.cell(i, jt)]);
+    VelocityGradient {
+        dudx: (r[0] - l[0]) / hx,
+        dvdx: (r[1] - l[1]) / hx,
+        dudy: (t[0] - b[0]) / hy,
+        dvdy: (t[1] - b[1]) / hy,
+    }
+}
+
+/// Per-cell stress quantities. Returns (max stress wave speed m/s, max solids kinematic viscosity m²/s).
+pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32) {
+    let g = p.grid();
+    let (rho, dp, e, emax) = (p.particle_density, p.particle_diameter, p.restitution, p.packing_limit);
+    let mut max_c2 = 0.0f32;
+    let mut max_nu = 0.0f32;
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            let eps = f.solids_fraction[c];
+            let mut stiffness;
+            let isotropic;
+            if p.stress_model == STRESS_MPPIC {
+                isotropic = mppic_stress(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
+                stiffness = mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax);
+                f.granular_temperature[c] = 0.0;
+                f.shear_viscosity[c] = 0.0;
+                f.bulk_viscosity[c] = 0.0;
+            } else {
+                let g0 = radial_distribution(eps, emax, p.g0_max);
+                let grad = solids_velocity_gradient(&g, &f.solids_velocity, i, j);
+                let theta = granular_temperature(
+                    eps, grad, f.drag_coefficient[c], rho, dp, e, g0, p.theta_min, p.theta_max,
+                );
+                f.granular_temperature[c] = theta;
+                let limiter = packing_limiter_stress(
+                    eps, p.limiter_onset, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon,
+                );
+                isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
+                // ∂p_p/∂εp at fixed Θ (the g0' term is left out: it only matters where the limiter,
+                // whose stiffness is added below, already dominates).
+                stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
+                if eps > p.limiter_onset {
+                    stiffness += mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax);
+                }
+                if p.stress_model == STRESS_KTGF_STRESS && eps > p.stress_min_solids_fraction {
+                    let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
+                    f.shear_viscosity[c] = eps * mu;
+                    f.bulk_viscosity[c] = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
+                    max_nu = max_nu.max(mu / rho);
+                } else {
+                    f.shear_viscosity[c] = 0.0;
+                    f.bulk_viscosity[c] = 0.0;
+                }
+            }
+            if eps <= p.stress_min_solids_fraction {
+                stiffness = 0.0;
+            }
+            f.solid_pressure[c] = isotropic;
+            max_c2 = max_c2.max(stiffness / rho);
+        }
+    }
+    (max_c2.sqrt(), max_nu)
+}
+
+/// Deviatoric-plus-bulk viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa.
+fn viscous_stress(g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32, f32) {
+    let c = g.cell(i, j);
+    let (emu, elam) = (f.shear_viscosity[c], f.bulk_viscosity[c]);
+    if emu == 0.0 && elam == 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let gr = solids_velocity_gradient(g, &f.solids_velocity, i, j);
+    let div = gr.divergence();
+    let bulk = (elam - 2.0 / 3.0 * emu) * div;
+    (2.0 * emu * gr.dudx + bulk, 2.0 * emu * gr.dvdy + bulk, emu * (gr.dudy + gr.dvdx))
+}
+
+/// Johnson–Jackson wall shear coefficient (Pa s/m): τ_w = −C v_slip,
+/// C = (π/6) √3 φ εp ρp g0 √Θ / εmax.
+pub fn johnson_jackson_coefficient(p: &Params, eps: f32, theta: f32) -> f32 {
+    let g0 = radial_distribution(eps, p.packing_limit, p.g0_max);
+    std::f32::consts::PI / 6.0 * 3f32.sqrt() * p.specularity * eps * p.particle_density * g0 * theta.max(0.0).sqrt()
+        / p.packing_limit
+}
+
+/// Divergence of the viscous shear at a cell centre: (∂σxy/∂y, ∂σxy/∂x), with Johnson–Jackson
+/// partial slip at the side walls.
+fn shear_divergence(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32) {
+    let sxy = |i: usize, j: usize| viscous_stress(g, f, i, j).2;
+    let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+    let d_dy = (sxy(i, jt) - sxy(i, jb)) / ((jt - jb) as f32 * g.dy);
+    let here = sxy(i, j);
+    let c = g.cell(i, j);
+    let jj = || johnson_jackson_coefficient(p, f.solids_fraction[c], f.granular_temperature[c]) * f.solids_velocity[c][1];
+    // σxy on the west and east faces of the cell; at a wall the wall shear stands in.
+    let west = if i == 0 { jj() } else { 0.5 * (here + sxy(i - 1, j)) };
+    let east = if i + 1 == g.nx { -jj() } else { 0.5 * (here + sxy(i + 1, j)) };
+    (d_dy, (east - west) / g.dx)
+}
+
+/// a_int at faces (m/s²). Wall, inlet and outlet faces get zero (parcels bounce off walls; the
+/// outlet removes them).
+pub fn stress_faces(p: &Params, f: &mut Fields) {
+    let g = p.grid();
+    let rho = p.particle_density;
+    let viscous = p.stress_model == STRESS_KTGF_STRESS;
+    let cell_shear: Vec<(f32, f32)> = if viscous {
+        (0..g.n_cells()).map(|c| shear_divergence(p, &g, f, c % g.nx, c / g.nx)).collect()
+    } else {
+        Vec::new()
+    };
+    for j in 0..g.ny {
+        for i in 0..=g.nx {
+            let k = g.xface(i, j);
+            f.stress_accel_x[k] = 0.0;
+            if i == 0 || i == g.nx {
+                continue;
+            }
+            let (w, e) = (g.cell(i - 1, j), g.cell(i, j));
+            let eps = 0.5 * (f.solids_fraction[w] + f.solids_fraction[e]);
+            if eps <= p.stress_min_solids_fraction {
+                continue;
+            }
+            let mut div = -(f.solid_pressure[e] - f.solid_pressure[w]) / g.dx;
+            if viscous {
+                div += (viscous_stress(&g, f, i, j).0 - viscous_stress(&g, f, i - 1, j).0) / g.dx;
+                div += 0.5 * (cell_shear[w].0 + cell_shear[e].0);
+            }
+            f.stress_accel_x[k] = div / (eps * rho);
+        }
+    }
+    for j in 0..=g.ny {
+        for i in 0..g.nx {
+            let k = g.yface(i, j);
+            f.stress_accel_y[k] = 0.0;
+            if j == 0 || j == g.ny {
+                continue;
+            }
+            let (s, n) = (g.cell(i, j - 1), g.cell(i, j));
+            let eps = 0.5 * (f.solids_fraction[s] + f.solids_fraction[n]);
+            if eps <= p.stress_min_solids_fraction {
+                continue;
+            }
+            let mut div = -(f.solid_pressure[n] - f.solid_pressure[s]) / g.dy;
+            if viscous {
+                div += (viscous_stress(&g, f, i, j).1 - viscous_stress(&g, f, i, j - 1).1) / g.dy;
+                div += 0.5 * (cell_shear[s].1 + cell_shear[n].1);
+            }
+            f.stress_accel_y[k] = div / (eps * rho);
+        }
+    }
+}

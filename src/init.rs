@@ -1,0 +1,46 @@
+//! Initial parcel placement: the bed region filled uniformly at the case's solids fraction.
+//!
+//! Parcels sit on a stratified lattice (one jittered sample per lattice cell), so the CIC solids
+//! fraction is uniform up to small sampling noise, and the real-particle count per parcel comes
+//! from the bed mass: the total mass is right for any parcel count (paper Fig. 1).
+
+use crate::case::Case;
+use crate::state::Parcels;
+
+/// SplitMix64: tiny, seedable, deterministic across platforms.
+pub struct SplitMix64(pub u64);
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// Fraction of each stratum the jitter may span. Below one so that neighbouring samples never
+/// bunch up: keeps the seeded εp within a few per cent of the target in every cell.
+const JITTER: f64 = 0.5;
+
+/// Place `case.bed.parcels` parcels at rest in the bed region.
+pub fn seed_parcels(case: &Case) -> Parcels {
+    let n = case.bed.parcels;
+    let (w, h0, y0) = (case.domain.width, case.bed.height, case.bed.bottom);
+    let cols = ((n as f64 * w / h0).sqrt().round() as usize).clamp(1, n);
+    let rows = n.div_ceil(cols);
+    let (sx, sy) = (w / cols as f64, h0 / rows as f64);
+    let mut rng = SplitMix64(case.bed.seed);
+    let mut pos = Vec::with_capacity(n);
+    for k in 0..n {
+        let (c, r) = (k % cols, k / cols);
+        let jx = 0.5 + JITTER * (rng.next_f64() - 0.5);
+        let jy = 0.5 + JITTER * (rng.next_f64() - 0.5);
+        pos.push([((c as f64 + jx) * sx) as f32, (y0 + (r as f64 + jy) * sy) as f32]);
+    }
+    Parcels { pos, vel: vec![[0.0; 2]; n], drag: vec![0.0; n], alive: vec![1; n] }
+}

@@ -1,0 +1,16 @@
+//! fluidbed: a Dense Discrete Phase Model (hybrid Lagrangian–Eulerian) solver for bubbling
+//! fluidized beds, with the solid stress from the kinetic theory of granular flow.
+//!
+//! See `docs/architecture.md` for the passes, the modules and the data layout.
+
+pub mod backend;
+pub mod case;
+pub mod closures;
+pub mod cpu;
+pub mod grid;
+pub mod init;
+pub mod params;
+pub mod probes;
+pub mod run;
+pub mod solver;
+pub mod state;
