@@ -19,6 +19,9 @@ pub trait Backend {
     fn scatter(&mut self);
     /// 2. εg, the model's solid stress (Θ, p_p, μp, λp for KTGF) and its divergence at faces.
     fn stress(&mut self);
+    /// The reductions gathered so far in this step (after `stress`: max εp, stress wave speed,
+    /// solids viscosity, packing rate), which set this step's Δt.
+    fn stress_stats(&mut self) -> StepStats;
     /// 3. Gas momentum predictor u* with implicit drag; pressure-equation face coefficients.
     fn gas_predictor(&mut self);
     /// 4a. Right-hand side and diagonal of the pressure equation.

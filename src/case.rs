@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::path::Path;
 
 /// A whole case. All quantities SI.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -59,6 +60,11 @@ pub struct Gas {
     pub jet_width: f64,
     /// Jet centre (m from the left wall); default: the middle of the column.
     pub jet_center: Option<f64>,
+    /// The inflow (background and jet) ramps linearly from zero to its value over this time (s).
+    /// A packed bed hit by its full fluidizing flow at once carries about twice its weight in
+    /// drag for a moment, which the packing limiter can only hold at a vanishing time step; a
+    /// short ramp, as when a valve opens, avoids that start-up shock. 0 switches it off.
+    pub inflow_ramp_time: f64,
 }
 
 impl Default for Gas {
@@ -71,6 +77,7 @@ impl Default for Gas {
             jet_velocity: 0.0,
             jet_width: 0.0,
             jet_center: None,
+            inflow_ramp_time: 0.2,
         }
     }
 }
@@ -219,6 +226,12 @@ pub struct Numerics {
     pub max_parcel_speed: f64,
     /// Below this solids fraction a cell exerts no solid stress on parcels.
     pub stress_min_solids_fraction: f64,
+    /// Bound on the interaction acceleration |a_int| (m/s²). Holding a packed bed against
+    /// gravity and drag needs a few g; larger values only arise for a moment when a cell
+    /// overshoots the packing limit, where the MP-PIC denominator makes the stress explode.
+    /// The bound turns that spike into a steady push that relieves the overshoot over a few
+    /// steps instead of launching parcels.
+    pub max_stress_acceleration: f64,
 }
 
 impl Default for Numerics {
@@ -233,6 +246,7 @@ impl Default for Numerics {
             cg_check_interval: 8,
             max_parcel_speed: 50.0,
             stress_min_solids_fraction: 1e-3,
+            max_stress_acceleration: 500.0,
         }
     }
 }
@@ -251,7 +265,11 @@ pub struct Output {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { end_time: 1.0, interval: 0.05, snapshots: true }
+        Output {
+            end_time: 1.0,
+            interval: 0.05,
+            snapshots: true,
+        }
     }
 }
 
@@ -272,7 +290,9 @@ fn range(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), CaseE
         Ok(())
     } else {
         let lb = if lo_open { "(" } else { "[" };
-        Err(CaseError(format!("{key} = {v} is out of range: must be in {lb}{lo}, {hi}]")))
+        Err(CaseError(format!(
+            "{key} = {v} is out of range: must be in {lb}{lo}, {hi}]"
+        )))
     }
 }
 
@@ -292,22 +312,35 @@ impl Case {
         range("domain.height", d.height, 0.0, 100.0, true)?;
         range("domain.depth", d.depth, 0.0, 100.0, true)?;
         if !(2..=8192).contains(&d.nx) {
-            return Err(CaseError(format!("domain.nx = {} is out of range: must be in [2, 8192]", d.nx)));
+            return Err(CaseError(format!(
+                "domain.nx = {} is out of range: must be in [2, 8192]",
+                d.nx
+            )));
         }
         if !(2..=8192).contains(&d.ny) {
-            return Err(CaseError(format!("domain.ny = {} is out of range: must be in [2, 8192]", d.ny)));
+            return Err(CaseError(format!(
+                "domain.ny = {} is out of range: must be in [2, 8192]",
+                d.ny
+            )));
         }
         let g = &self.gas;
         range("gas.density", g.density, 0.0, 1e4, true)?;
         range("gas.viscosity", g.viscosity, 0.0, 1.0, true)?;
         range("gas.inlet_velocity", g.inlet_velocity, 0.0, 100.0, false)?;
         range("gas.jet_velocity", g.jet_velocity, 0.0, 500.0, false)?;
-        range("gas.jet_width", g.jet_width, 0.0, d.width, false)
-            .map_err(|_| CaseError(format!("gas.jet_width = {} is wider than the domain (domain.width = {})", g.jet_width, d.width)))?;
+        range("gas.jet_width", g.jet_width, 0.0, d.width, false).map_err(|_| {
+            CaseError(format!(
+                "gas.jet_width = {} is wider than the domain (domain.width = {})",
+                g.jet_width, d.width
+            ))
+        })?;
+        range("gas.inflow_ramp_time", g.inflow_ramp_time, 0.0, 1e3, false)?;
         let c = self.jet_center();
         if g.jet_velocity > 0.0 {
             if g.jet_width <= 0.0 {
-                return Err(CaseError("gas.jet_width must be > 0 when gas.jet_velocity > 0".into()));
+                return Err(CaseError(
+                    "gas.jet_width must be > 0 when gas.jet_velocity > 0".into(),
+                ));
             }
             if c - 0.5 * g.jet_width < -1e-12 || c + 0.5 * g.jet_width > d.width + 1e-12 {
                 return Err(CaseError(format!(
@@ -320,8 +353,20 @@ impl Case {
         range("particles.diameter", p.diameter, 0.0, 0.1, true)?;
         range("particles.density", p.density, 0.0, 1e5, true)?;
         range("particles.restitution", p.restitution, 0.0, 1.0, false)?;
-        range("particles.wall_restitution", p.wall_restitution, 0.0, 1.0, false)?;
-        range("particles.wall_tangential", p.wall_tangential, 0.0, 1.0, false)?;
+        range(
+            "particles.wall_restitution",
+            p.wall_restitution,
+            0.0,
+            1.0,
+            false,
+        )?;
+        range(
+            "particles.wall_tangential",
+            p.wall_tangential,
+            0.0,
+            1.0,
+            false,
+        )?;
         range("particles.specularity", p.specularity, 0.0, 1.0, false)?;
         range("particles.packing_limit", p.packing_limit, 0.0, 1.0, true)?;
         let b = &self.bed;
@@ -335,7 +380,10 @@ impl Case {
             )));
         }
         if !(1..=100_000_000).contains(&b.parcels) {
-            return Err(CaseError(format!("bed.parcels = {} is out of range: must be in [1, 100000000]", b.parcels)));
+            return Err(CaseError(format!(
+                "bed.parcels = {} is out of range: must be in [1, 100000000]",
+                b.parcels
+            )));
         }
         if self.real_particles_per_parcel() < 1.0 {
             return Err(CaseError(format!(
@@ -349,7 +397,13 @@ impl Case {
         range("model.mppic_pressure", m.mppic_pressure, 0.0, 1e6, false)?;
         range("model.mppic_exponent", m.mppic_exponent, 1.0, 10.0, false)?;
         range("model.mppic_epsilon", m.mppic_epsilon, 0.0, 0.1, true)?;
-        range("model.limiter_threshold", m.limiter_threshold, 0.5, 1.0, false)?;
+        range(
+            "model.limiter_threshold",
+            m.limiter_threshold,
+            0.5,
+            1.0,
+            false,
+        )?;
         range("model.theta_min", m.theta_min, 0.0, 1.0, false)?;
         range("model.theta_max", m.theta_max, m.theta_min, 1e4, true)?;
         range("model.g0_max", m.g0_max, 1.0, 1e7, true)?;
@@ -360,12 +414,22 @@ impl Case {
         range("numerics.cfl_stress", n.cfl_stress, 0.0, 2.0, true)?;
         range("numerics.cg_tolerance", n.cg_tolerance, 0.0, 0.1, true)?;
         if n.cg_max_iterations == 0 {
-            return Err(CaseError("numerics.cg_max_iterations must be at least 1".into()));
+            return Err(CaseError(
+                "numerics.cg_max_iterations must be at least 1".into(),
+            ));
         }
         if n.cg_check_interval == 0 {
-            return Err(CaseError("numerics.cg_check_interval must be at least 1".into()));
+            return Err(CaseError(
+                "numerics.cg_check_interval must be at least 1".into(),
+            ));
         }
-        range("numerics.max_parcel_speed", n.max_parcel_speed, 0.0, 1e3, true)?;
+        range(
+            "numerics.max_parcel_speed",
+            n.max_parcel_speed,
+            0.0,
+            1e3,
+            true,
+        )?;
         if n.max_parcel_speed < g.jet_velocity.max(g.inlet_velocity) {
             return Err(CaseError(format!(
                 "numerics.max_parcel_speed = {} is below the fastest inflow ({} m/s)",
@@ -373,7 +437,13 @@ impl Case {
                 g.jet_velocity.max(g.inlet_velocity)
             )));
         }
-        range("numerics.stress_min_solids_fraction", n.stress_min_solids_fraction, 0.0, 0.1, true)?;
+        range(
+            "numerics.stress_min_solids_fraction",
+            n.stress_min_solids_fraction,
+            0.0,
+            0.1,
+            true,
+        )?;
         let o = &self.output;
         range("output.end_time", o.end_time, 0.0, 1e6, false)?;
         range("output.interval", o.interval, 0.0, 1e6, true)?;
@@ -402,11 +472,749 @@ impl Case {
     }
     /// Pressure drop that carries the bed's weight, net of buoyancy (Pa).
     pub fn bed_weight_pressure(&self) -> f64 {
-        self.bed_mass() * (1.0 - self.gas.density / self.particles.density) * 9.81 / (self.domain.width * self.domain.depth)
+        self.bed_mass() * (1.0 - self.gas.density / self.particles.density) * 9.81
+            / (self.domain.width * self.domain.depth)
     }
 }
 
 /// Collapse a multi-line parser message into one line.
 pub fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading a case file with command-line overrides (`--set section.key=value`).
+
+/// Keys the schema accepts that a defaulted case does not serialize: `Option` fields default to
+/// `None`, and TOML has no null, so they are missing from [`schema`]'s template. Each comes with a
+/// sample value of its type. Add a new optional field here, or `--set` will reject it.
+fn optional_keys() -> Vec<(&'static str, toml::Value)> {
+    vec![("gas.jet_center", toml::Value::Float(0.0))]
+}
+
+/// The smallest case text that deserializes: only the required fields, all zero. Everything else
+/// comes from the serde defaults, so a newly added defaulted field joins the key list by itself.
+const TEMPLATE_CASE: &str = "
+name = \"\"
+[domain]
+width = 0.0
+height = 0.0
+depth = 0.0
+nx = 0
+ny = 0
+[particles]
+diameter = 0.0
+density = 0.0
+[bed]
+height = 0.0
+solids_fraction = 0.0
+parcels = 0
+";
+
+/// Every valid dotted key with a sample value of its type (the type an override must have).
+fn schema() -> Vec<(String, toml::Value)> {
+    let template = Case::from_toml_str(TEMPLATE_CASE).expect("TEMPLATE_CASE must deserialize");
+    let value = toml::Value::try_from(&template).expect("a Case serializes to TOML");
+    let mut keys = Vec::new();
+    flatten("", &value, &mut keys);
+    for (k, v) in optional_keys() {
+        if !keys.iter().any(|(known, _)| known == k) {
+            keys.push((k.to_string(), v));
+        }
+    }
+    keys
+}
+
+/// Depth-first list of the leaves of a TOML table as (dotted key, value).
+fn flatten(prefix: &str, value: &toml::Value, out: &mut Vec<(String, toml::Value)>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        leaf => out.push((prefix.to_string(), leaf.clone())),
+    }
+}
+
+/// All keys a case file or `--set` accepts, dotted (`particles.restitution`, `name`, ...).
+pub fn valid_keys() -> Vec<String> {
+    schema().into_iter().map(|(k, _)| k).collect()
+}
+
+/// Edit distance (insertions, deletions, substitutions), over chars.
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for (i, ca) in a.chars().enumerate() {
+        cur[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
+
+/// The valid key closest to `query`. Distance is the edit distance of the whole dotted key, or,
+/// if smaller, that of the last segment plus 2: a right key in the wrong (or no) section, like
+/// `bed.restitution` or `restitution`, still finds `particles.restitution`. Ties go to the
+/// first key in `keys`.
+pub fn nearest_key<'a>(query: &str, keys: &'a [String]) -> Option<&'a str> {
+    let leaf = |s: &str| s.rsplit('.').next().unwrap_or(s).to_string();
+    let q_leaf = leaf(query);
+    keys.iter()
+        .min_by_key(|k| levenshtein(query, k).min(levenshtein(&q_leaf, &leaf(k)) + 2))
+        .map(String::as_str)
+}
+
+/// Parse the text after `=` of an override as a TOML value of the type `expected` has. Bare
+/// words (`ktgf-pressure`) are strings; an integer is accepted where a float is expected.
+fn parse_override_value(
+    key: &str,
+    raw: &str,
+    expected: &toml::Value,
+) -> Result<toml::Value, String> {
+    use toml::Value as V;
+    let raw = raw.trim();
+    let parsed = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .filter(|t| t.len() == 1)
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| V::String(raw.to_string()));
+    match (expected, parsed) {
+        (V::String(_), V::String(s)) => Ok(V::String(s)),
+        // A string key takes the text as written: `--set name=2024-01-01` is a name, not a date.
+        (V::String(_), _) => Ok(V::String(raw.to_string())),
+        (V::Float(_), V::Float(f)) => Ok(V::Float(f)),
+        (V::Float(_), V::Integer(i)) => Ok(V::Float(i as f64)),
+        (V::Float(_), _) => Err(format!("{key} expects a number")),
+        (V::Integer(_), V::Integer(i)) => Ok(V::Integer(i)),
+        (V::Integer(_), _) => Err(format!("{key} expects an integer")),
+        (V::Boolean(_), V::Boolean(b)) => Ok(V::Boolean(b)),
+        (V::Boolean(_), _) => Err(format!("{key} expects true or false")),
+        (_, other) => Ok(other),
+    }
+}
+
+/// The key of a `KEY=VALUE` override, trimmed (None without `=`).
+fn override_key(spec: &str) -> Option<&str> {
+    spec.split_once('=').map(|(k, _)| k.trim())
+}
+
+/// Apply one `section.key=value` override to a parsed case file.
+fn apply_override(
+    root: &mut toml::Value,
+    spec: &str,
+    schema: &[(String, toml::Value)],
+) -> Result<(), CaseError> {
+    let err = |why: String| CaseError(format!("--set {spec}: {why}"));
+    let Some((key, raw)) = spec.split_once('=') else {
+        return Err(err(
+            "expected KEY=VALUE, e.g. particles.restitution=0.99".into()
+        ));
+    };
+    let key = key.trim();
+    let Some((_, expected)) = schema.iter().find(|(k, _)| k == key) else {
+        let keys: Vec<String> = schema.iter().map(|(k, _)| k.clone()).collect();
+        let near = nearest_key(key, &keys).unwrap_or("?");
+        return Err(err(format!(
+            "unknown key `{key}` (nearest valid key: `{near}`)"
+        )));
+    };
+    let value = parse_override_value(key, raw, expected).map_err(err)?;
+    let mut table = root.as_table_mut().expect("a case file parses to a table");
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let leaf = parts.pop().expect("split yields at least one part");
+    for part in parts {
+        let entry = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        table = entry.as_table_mut().ok_or_else(|| {
+            err(format!(
+                "`{part}` in the case file is not a table, so `{key}` cannot be set"
+            ))
+        })?;
+    }
+    table.insert(leaf.to_string(), value);
+    Ok(())
+}
+
+/// Turn integers into floats wherever the schema expects a float (`restitution = 1`), so the
+/// deserialized case does not depend on serde's integer-to-float leniency.
+fn normalize_floats(root: &mut toml::Value, schema: &[(String, toml::Value)]) {
+    for (key, sample) in schema {
+        if !matches!(sample, toml::Value::Float(_)) {
+            continue;
+        }
+        let mut node = Some(&mut *root);
+        for part in key.split('.') {
+            node = node
+                .and_then(|n| n.as_table_mut())
+                .and_then(|t| t.get_mut(part));
+        }
+        if let Some(v) = node {
+            if let toml::Value::Integer(i) = *v {
+                *v = toml::Value::Float(i as f64);
+            }
+        }
+    }
+}
+
+/// A TOML error as "line L, column C: message" on one line.
+fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
+    let msg = one_line(e.message());
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: {msg}")
+        }
+        None => msg,
+    }
+}
+
+/// For serde's "unknown field `x`": the nearest valid key (or section, when `x` is a section
+/// name) to the offending dotted key of the file.
+fn unknown_field_hint(
+    msg: &str,
+    file: &toml::Value,
+    schema: &[(String, toml::Value)],
+) -> Option<String> {
+    let field = msg.strip_prefix("unknown field `")?.split('`').next()?;
+    let mut present = Vec::new();
+    flatten("", file, &mut present);
+    // The offending key, cut after the unknown segment: `partcles`, or `particles.diamter`.
+    let culprit = present.into_iter().find_map(|(k, _)| {
+        if schema.iter().any(|(s, _)| *s == k) {
+            return None;
+        }
+        let parts: Vec<&str> = k.split('.').collect();
+        let depth = parts.iter().position(|p| *p == field)? + 1;
+        Some((parts[..depth].join("."), depth))
+    })?;
+    let (culprit, depth) = culprit;
+    // Compare against valid keys cut to the same depth (sections for a misspelt section).
+    let mut candidates: Vec<String> = Vec::new();
+    for (k, _) in schema {
+        let cut: Vec<&str> = k.split('.').take(depth).collect();
+        if cut.len() == depth && !candidates.contains(&cut.join(".")) {
+            candidates.push(cut.join("."));
+        }
+    }
+    Some(format!(
+        " (`{culprit}`: did you mean `{}`?)",
+        nearest_key(&culprit, &candidates)?
+    ))
+}
+
+/// Name the override behind an error about one of the overridden keys.
+fn blame_override(msg: String, overrides: &[String]) -> String {
+    match overrides
+        .iter()
+        .rev()
+        .find(|o| override_key(o).is_some_and(|k| !k.is_empty() && msg.contains(k)))
+    {
+        Some(o) => format!("{msg} (set on the command line: {})", o.trim()),
+        None => msg,
+    }
+}
+
+/// Read a case file, apply `section.key=value` overrides in order, deserialize and validate.
+///
+/// Every error is one line that names the file (or the override) and the key: a read failure
+/// gives the OS error, a TOML error its line and column, an unknown key the nearest valid key.
+pub fn load_case(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CaseError(format!("cannot read case file {shown}: {e}")))?;
+    let file = toml::from_str::<toml::Table>(&text)
+        .map(toml::Value::Table)
+        .map_err(|e| CaseError(format!("{shown}: {}", toml_error_line(&text, &e))))?;
+    let schema = schema();
+    let mut merged = file.clone();
+    for spec in overrides {
+        apply_override(&mut merged, spec, &schema)?;
+    }
+    normalize_floats(&mut merged, &schema);
+    let case: Case = match merged.try_into() {
+        Ok(case) => case,
+        Err(merged_err) => {
+            // If the file alone is wrong, report it with its line number; otherwise an override
+            // broke it (e.g. a negative integer for an unsigned key), so name the override.
+            if let Err(e) = toml::from_str::<Case>(&text) {
+                let hint = unknown_field_hint(e.message(), &file, &schema).unwrap_or_default();
+                return Err(CaseError(format!(
+                    "{shown}: {}{hint}",
+                    toml_error_line(&text, &e)
+                )));
+            }
+            let msg = format!("{shown}: {}", one_line(&merged_err.to_string()));
+            return Err(CaseError(blame_override(msg, overrides)));
+        }
+    };
+    case.validate()
+        .map_err(|e| CaseError(blame_override(format!("{shown}: {e}"), overrides)))?;
+    Ok(case)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Derived quantities for `fluidbed check`.
+
+/// Gravity (m/s²), the value the rest of the crate uses.
+const GRAVITY: f64 = 9.81;
+
+/// Minimum-fluidization velocity (m/s) from the Wen–Yu correlation:
+/// Ar = ρg (ρp − ρg) g d³ / μ², Re_mf = √(33.7² + 0.0408 Ar) − 33.7, Umf = Re_mf μ / (ρg d).
+/// Arguments in SI: particle diameter, particle density, gas density, gas viscosity.
+pub fn wen_yu_minimum_fluidization_velocity(
+    diameter: f64,
+    particle_density: f64,
+    gas_density: f64,
+    gas_viscosity: f64,
+) -> f64 {
+    let ar = gas_density * (particle_density - gas_density) * GRAVITY * diameter.powi(3)
+        / gas_viscosity.powi(2);
+    let re_mf = (33.7f64.powi(2) + 0.0408 * ar).sqrt() - 33.7;
+    re_mf * gas_viscosity / (gas_density * diameter)
+}
+
+/// Cd·Re² of the Schiller–Naumann drag law, Cd = 24/Re (1 + 0.15 Re^0.687), with Cd = 0.44 from
+/// Re = 1000 on (the branch the solver's Wen–Yu drag uses). Written as Cd·Re² so it is finite at
+/// Re = 0 and increasing in Re.
+fn schiller_naumann_cd_re2(re: f64) -> f64 {
+    if re < 1000.0 {
+        24.0 * re * (1.0 + 0.15 * re.powf(0.687))
+    } else {
+        0.44 * re * re
+    }
+}
+
+/// Terminal settling velocity (m/s) of one particle in still gas with Schiller–Naumann drag:
+/// solves ρg Cd π d²/8 · w² = (ρp − ρg) g π d³/6 by bisection. The Stokes velocity is an upper
+/// bound (Schiller–Naumann drag is never below Stokes drag) and drag grows with w, so the
+/// bracket [0, w_Stokes] always holds the one root. 0 for a particle no denser than the gas.
+/// Arguments in SI: particle diameter, particle density, gas density, gas viscosity.
+pub fn schiller_naumann_terminal_velocity(
+    diameter: f64,
+    particle_density: f64,
+    gas_density: f64,
+    gas_viscosity: f64,
+) -> f64 {
+    let net_weight =
+        (particle_density - gas_density) * GRAVITY * std::f64::consts::PI * diameter.powi(3) / 6.0;
+    if net_weight.is_nan() || net_weight <= 0.0 {
+        return 0.0;
+    }
+    // Drag force ρg Cd π d²/8 w² written with Re = ρg w d / μ: (π/8) μ²/ρg · Cd Re².
+    let excess = |w: f64| {
+        let re = gas_density * w * diameter / gas_viscosity;
+        std::f64::consts::PI / 8.0 * gas_viscosity.powi(2) / gas_density
+            * schiller_naumann_cd_re2(re)
+            - net_weight
+    };
+    let (mut lo, mut hi) = (
+        0.0,
+        (particle_density - gas_density) * GRAVITY * diameter.powi(2) / (18.0 * gas_viscosity),
+    );
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if excess(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A number with about 4 significant digits, fixed-point where that reads well.
+fn sig4(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+impl Case {
+    /// Wen–Yu minimum-fluidization velocity of the case's particles and gas (m/s).
+    pub fn minimum_fluidization_velocity(&self) -> f64 {
+        let (p, g) = (&self.particles, &self.gas);
+        wen_yu_minimum_fluidization_velocity(p.diameter, p.density, g.density, g.viscosity)
+    }
+
+    /// Schiller–Naumann terminal velocity of one of the case's particles (m/s).
+    pub fn terminal_velocity(&self) -> f64 {
+        let (p, g) = (&self.particles, &self.gas);
+        schiller_naumann_terminal_velocity(p.diameter, p.density, g.density, g.viscosity)
+    }
+
+    /// The derived quantities `fluidbed check` prints, one `label: value` per line. Computed in
+    /// f64 from the case itself (the solver's grid is f32; the numbers agree to print precision).
+    pub fn derived_report(&self) -> String {
+        let d = &self.domain;
+        let (dx, dy) = (d.width / d.nx as f64, d.height / d.ny as f64);
+        let cell_volume = dx * dy * d.depth;
+        // Cells the initial bed covers (fractional rows count): parcels per cell is the
+        // statistical-weight check of SPEC §9.
+        let bed_cells = d.nx as f64 * self.bed.height / dy;
+        let parcels_per_bed_cell = self.bed.parcels as f64 / bed_cells;
+        let parcel_volume_fraction =
+            self.real_particles_per_parcel() * self.particle_volume() / cell_volume;
+        let umf = self.minimum_fluidization_velocity();
+        let ut = self.terminal_velocity();
+        let re_t = self.gas.density * ut * self.particles.diameter / self.gas.viscosity;
+        let g = &self.gas;
+
+        let mut lines: Vec<(String, String)> = vec![
+            (
+                "cells".into(),
+                format!("{} x {} = {}", d.nx, d.ny, d.nx * d.ny),
+            ),
+            ("dx".into(), format!("{} m", sig4(dx))),
+            ("dy".into(), format!("{} m", sig4(dy))),
+            ("depth".into(), format!("{} m", sig4(d.depth))),
+            ("parcels".into(), format!("{}", self.bed.parcels)),
+            (
+                "real particles per parcel".into(),
+                sig4(self.real_particles_per_parcel()),
+            ),
+            ("bed mass".into(), format!("{} kg", sig4(self.bed_mass()))),
+            (
+                "bed weight pressure".into(),
+                format!("{} Pa", sig4(self.bed_weight_pressure())),
+            ),
+            (
+                "mean parcels per bed cell".into(),
+                sig4(parcels_per_bed_cell),
+            ),
+            (
+                "parcel solid volume / cell volume".into(),
+                sig4(parcel_volume_fraction),
+            ),
+            ("Umf (Wen-Yu)".into(), format!("{} m/s", sig4(umf))),
+            (
+                "terminal velocity (Schiller-Naumann)".into(),
+                format!("{} m/s (Re {})", sig4(ut), sig4(re_t)),
+            ),
+            (
+                "inflow / Umf".into(),
+                format!(
+                    "{} ({} m/s)",
+                    sig4(g.inlet_velocity / umf),
+                    sig4(g.inlet_velocity)
+                ),
+            ),
+        ];
+        if g.jet_velocity > 0.0 {
+            lines.push((
+                "jet".into(),
+                format!(
+                    "{} m/s over {} m at x = {} m (jet / Umf {})",
+                    sig4(g.jet_velocity),
+                    sig4(g.jet_width),
+                    sig4(self.jet_center()),
+                    sig4(g.jet_velocity / umf)
+                ),
+            ));
+        }
+        lines.push((
+            "stress model".into(),
+            self.model.stress.as_str().to_string(),
+        ));
+        lines.push((
+            "packing limit".into(),
+            format!(
+                "{} (limiter above {})",
+                sig4(self.particles.packing_limit),
+                sig4(self.model.limiter_threshold * self.particles.packing_limit)
+            ),
+        ));
+
+        // Advice, not errors: the case is valid, but these usually are not what was meant.
+        if parcels_per_bed_cell < 10.0 {
+            lines.push((
+                "note".into(),
+                "fewer than 10 parcels per bed cell: the solids fraction will be noisy".into(),
+            ));
+        }
+        if g.inlet_velocity > 0.0 && g.inlet_velocity < umf {
+            lines.push((
+                "note".into(),
+                "inflow below Umf: the bed stays fixed away from any jet".into(),
+            ));
+        }
+        if g.inlet_velocity > ut {
+            lines.push((
+                "note".into(),
+                "inflow above the terminal velocity: particles will be carried out".into(),
+            ));
+        }
+
+        let width = lines.iter().map(|(l, _)| l.len()).max().unwrap_or(0) + 1;
+        lines
+            .iter()
+            .map(|(label, value)| format!("{:<width$} {value}\n", format!("{label}:")))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const AIR: (f64, f64) = (1.225, 1.7894e-5);
+
+    fn base_text() -> &'static str {
+        "name = \"t\"\n[domain]\nwidth = 0.1\nheight = 0.2\ndepth = 0.005\nnx = 10\nny = 20\n\
+         [particles]\ndiameter = 500e-6\ndensity = 2660.0\n\
+         [bed]\nheight = 0.05\nsolids_fraction = 0.5\nparcels = 2000\n"
+    }
+
+    /// Write `text` to a fresh file and load it with `overrides`.
+    fn load(text: &str, overrides: &[&str]) -> Result<Case, CaseError> {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let dir = std::env::temp_dir().join(format!("fluidbed-case-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("case{}.toml", N.fetch_add(1, Ordering::Relaxed)));
+        std::fs::write(&path, text).unwrap();
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let result = load_case(&path, &overrides);
+        std::fs::remove_file(&path).ok();
+        result
+    }
+
+    #[test]
+    fn wen_yu_matches_spec_reference_numbers() {
+        let umf_700 = wen_yu_minimum_fluidization_velocity(700e-6, 2500.0, AIR.0, AIR.1);
+        let umf_500 = wen_yu_minimum_fluidization_velocity(500e-6, 2660.0, AIR.0, AIR.1);
+        assert!((umf_700 - 0.33).abs() < 0.01, "Umf 700 um = {umf_700}");
+        assert!((umf_500 - 0.20).abs() < 0.01, "Umf 500 um = {umf_500}");
+    }
+
+    #[test]
+    fn schiller_naumann_matches_spec_reference_numbers() {
+        let ut_500 = schiller_naumann_terminal_velocity(500e-6, 2660.0, AIR.0, AIR.1);
+        let ut_700 = schiller_naumann_terminal_velocity(700e-6, 2500.0, AIR.0, AIR.1);
+        assert!((ut_500 / 3.835 - 1.0).abs() < 0.005, "ut 500 um = {ut_500}");
+        assert!((ut_700 / 4.996 - 1.0).abs() < 0.005, "ut 700 um = {ut_700}");
+        // At the root, drag balances net weight.
+        let (d, rp, (rg, mu)) = (500e-6, 2660.0, AIR);
+        let re = rg * ut_500 * d / mu;
+        let cd = 24.0 / re * (1.0 + 0.15 * re.powf(0.687));
+        let drag = rg * cd * std::f64::consts::PI * d * d / 8.0 * ut_500 * ut_500;
+        let weight = (rp - rg) * GRAVITY * std::f64::consts::PI * d.powi(3) / 6.0;
+        assert!((drag / weight - 1.0).abs() < 1e-9);
+        assert_eq!(
+            schiller_naumann_terminal_velocity(1e-3, 1.0, 1.225, AIR.1),
+            0.0
+        );
+    }
+
+    #[test]
+    fn template_covers_every_section() {
+        let keys = valid_keys();
+        for k in [
+            "name",
+            "domain.nx",
+            "gas.jet_center",
+            "particles.restitution",
+            "bed.seed",
+            "model.stress",
+            "numerics.cg_tolerance",
+            "output.snapshots",
+        ] {
+            assert!(keys.iter().any(|x| x == k), "{k} missing from {keys:?}");
+        }
+        assert_eq!(keys.iter().filter(|k| *k == "gas.jet_center").count(), 1);
+    }
+
+    #[test]
+    fn levenshtein_basics() {
+        assert_eq!(levenshtein("", ""), 0);
+        assert_eq!(levenshtein("abc", ""), 3);
+        assert_eq!(levenshtein("kitten", "sitting"), 3);
+        assert_eq!(levenshtein("diamter", "diameter"), 1);
+    }
+
+    #[test]
+    fn nearest_key_suggestions() {
+        let keys = valid_keys();
+        assert_eq!(
+            nearest_key("particles.diamter", &keys),
+            Some("particles.diameter")
+        );
+        assert_eq!(
+            nearest_key("partcles.restitution", &keys),
+            Some("particles.restitution")
+        );
+        assert_eq!(
+            nearest_key("restitution", &keys),
+            Some("particles.restitution")
+        );
+        assert_eq!(
+            nearest_key("bed.restitution", &keys),
+            Some("particles.restitution")
+        );
+        assert_eq!(nearest_key("model.stres", &keys), Some("model.stress"));
+        assert_eq!(
+            nearest_key("output.endtime", &keys),
+            Some("output.end_time")
+        );
+    }
+
+    #[test]
+    fn override_values_parse_by_expected_type() {
+        use toml::Value as V;
+        let f = V::Float(0.0);
+        assert_eq!(parse_override_value("k", "1", &f), Ok(V::Float(1.0)));
+        assert_eq!(parse_override_value("k", " 0.99 ", &f), Ok(V::Float(0.99)));
+        assert_eq!(parse_override_value("k", "1e-3", &f), Ok(V::Float(1e-3)));
+        assert!(parse_override_value("k", "abc", &f)
+            .unwrap_err()
+            .contains("expects a number"));
+        let s = V::String(String::new());
+        assert_eq!(
+            parse_override_value("k", "ktgf-pressure", &s),
+            Ok(V::String("ktgf-pressure".into()))
+        );
+        assert_eq!(
+            parse_override_value("k", "\"quoted text\"", &s),
+            Ok(V::String("quoted text".into()))
+        );
+        assert_eq!(
+            parse_override_value("k", "42", &s),
+            Ok(V::String("42".into()))
+        );
+        let i = V::Integer(0);
+        assert_eq!(parse_override_value("k", "7", &i), Ok(V::Integer(7)));
+        assert!(parse_override_value("k", "7.5", &i)
+            .unwrap_err()
+            .contains("expects an integer"));
+        let b = V::Boolean(true);
+        assert_eq!(
+            parse_override_value("k", "false", &b),
+            Ok(V::Boolean(false))
+        );
+        assert!(parse_override_value("k", "no", &b).is_err());
+    }
+
+    #[test]
+    fn load_case_applies_overrides() {
+        let c = load(
+            base_text(),
+            &[
+                "particles.restitution=1",
+                "model.stress=ktgf-pressure",
+                "output.end_time=2",
+                "gas.jet_center=0.03",
+                "output.snapshots=false",
+                "bed.parcels=1000",
+                "name=renamed",
+            ],
+        )
+        .unwrap();
+        assert_eq!(c.particles.restitution, 1.0);
+        assert_eq!(c.model.stress, StressModel::KtgfPressure);
+        assert_eq!(c.output.end_time, 2.0);
+        assert_eq!(c.gas.jet_center, Some(0.03));
+        assert!(!c.output.snapshots);
+        assert_eq!(c.bed.parcels, 1000);
+        assert_eq!(c.name, "renamed");
+        // Integers in the file where floats are expected load as floats.
+        let c = load(
+            &base_text().replace("density = 2660.0", "density = 2660"),
+            &[],
+        )
+        .unwrap();
+        assert_eq!(c.particles.density, 2660.0);
+    }
+
+    #[test]
+    fn load_case_errors_are_one_line_and_name_the_problem() {
+        let one = |r: Result<Case, CaseError>| {
+            let e = r.unwrap_err().0;
+            assert!(!e.contains('\n'), "{e}");
+            e
+        };
+        let e = one(load(base_text(), &["particles.diamter=1e-3"]));
+        assert!(
+            e.contains("particles.diamter") && e.contains("`particles.diameter`"),
+            "{e}"
+        );
+        let e = one(load(base_text(), &["particles.restitution=1.5"]));
+        assert!(
+            e.contains("particles.restitution")
+                && e.contains("[0, 1]")
+                && e.contains("command line"),
+            "{e}"
+        );
+        let e = one(load(base_text(), &["model.stress=bogus"]));
+        assert!(e.contains("model.stress") && e.contains("bogus"), "{e}");
+        let e = one(load(base_text(), &["bed.parcels=-5"]));
+        assert!(e.contains("bed.parcels"), "{e}");
+        let e = one(load(base_text(), &["noequals"]));
+        assert!(e.contains("KEY=VALUE"), "{e}");
+        let e = one(load(&base_text().replace("diameter", "diamter"), &[]));
+        assert!(
+            e.contains("diamter")
+                && e.contains("line 9")
+                && e.contains("did you mean `particles.diameter`"),
+            "{e}"
+        );
+        let e = one(load(&base_text().replace("[particles]", "[partcles]"), &[]));
+        assert!(e.contains("`partcles`: did you mean `particles`?"), "{e}");
+        let e = one(load("name = \"x\"\n[domain\n", &[]));
+        assert!(e.contains("line 2"), "{e}");
+        let e = one(load_case(Path::new("/nonexistent/case.toml"), &[]));
+        assert!(e.contains("/nonexistent/case.toml"), "{e}");
+    }
+
+    #[test]
+    fn derived_report_lists_the_quantities() {
+        let c = load(base_text(), &["gas.inlet_velocity=0.3"]).unwrap();
+        let r = c.derived_report();
+        for label in [
+            "cells:",
+            "dx:",
+            "dy:",
+            "parcels:",
+            "real particles per parcel:",
+            "bed mass:",
+            "bed weight pressure:",
+            "mean parcels per bed cell:",
+            "parcel solid volume / cell volume:",
+            "Umf (Wen-Yu):",
+            "terminal velocity (Schiller-Naumann):",
+            "inflow / Umf:",
+            "stress model:",
+        ] {
+            assert!(r.contains(label), "{label} missing from\n{r}");
+        }
+        assert!(r.contains("10 x 20 = 200"), "{r}");
+        // 2000 parcels over the 10 x 5 cells of the bed.
+        assert!(
+            r.contains("mean parcels per bed cell:") && r.contains(" 40.00\n"),
+            "{r}"
+        );
+        assert!(r.contains("ktgf-stress"), "{r}");
+    }
 }

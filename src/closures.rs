@@ -159,14 +159,25 @@ pub fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, pa
     }
 }
 
-/// dτ/dεp of the MP-PIC stress (Pa), for the stress-wave time-step limit. Evaluated with εp capped
-/// a little below εmax so the limit stays finite; the parcel-velocity bound covers the rest.
+/// Smallest distance to the packing limit, relative to εmax, at which the stiffness is evaluated:
+/// keeps the time-step limit finite for a cell that overshoots εmax for a moment.
+pub const STIFFNESS_MIN_GAP: f32 = 1e-4;
+
+/// dτ/dεp of the MP-PIC stress (Pa), for the stress-wave time-step limit. Consistent with
+/// [`mppic_stress`]: on the ε_s floor branch the denominator no longer shrinks, so only the εp^b
+/// factor stiffens.
 #[inline]
-pub fn mppic_stiffness(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32) -> f32 {
-    let e = eps_p.clamp(1e-6, 0.99 * packing_limit);
+pub fn mppic_stiffness(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+    let e = eps_p.max(1e-6);
+    let floor = eps_small * (1.0 - e);
     let gap = packing_limit - e;
-    let tau = ps * e.powf(exponent) / gap;
-    tau * (exponent / e + 1.0 / gap)
+    if gap > floor {
+        let gap = gap.max(STIFFNESS_MIN_GAP * packing_limit);
+        ps * e.powf(exponent) / gap * (exponent / e + 1.0 / gap)
+    } else {
+        let d = floor.max(STIFFNESS_MIN_GAP * packing_limit);
+        ps * e.powf(exponent) / d * (exponent / e + 1.0 / (1.0 - e))
+    }
 }
 
 #[cfg(test)]

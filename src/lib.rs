@@ -4,11 +4,14 @@
 //! See `docs/architecture.md` for the passes, the modules and the data layout.
 
 pub mod backend;
+pub mod bench;
 pub mod case;
 pub mod closures;
 pub mod cpu;
+pub mod gpu;
 pub mod grid;
 pub mod init;
+pub mod output;
 pub mod params;
 pub mod probes;
 pub mod run;

@@ -1,7 +1,16 @@
 //! `fluidbed run`: drive a case to its end time, writing probes, snapshots and the summary.
 
+use crate::backend::Backend;
 use crate::case::Case;
-use std::path::PathBuf;
+use crate::cpu::CpuBackend;
+use crate::init::seed_parcels;
+use crate::output::{self, ProbeRow, ProbeWriter};
+use crate::params::Params;
+use crate::probes;
+use crate::solver::{case_grid, Solver};
+use crate::state::{Fields, Parcels};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Which backend a run asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,8 +31,243 @@ pub struct RunOptions {
     pub progress: bool,
 }
 
+/// Cell solids fraction above εmax by more than this, after the start-up, is reported as a
+/// warning (SPEC §2.4: never above εmax + a small tolerance in steady operation).
+pub const PACKING_TOLERANCE: f64 = 0.02;
+/// Above εmax by more than this the run is declared diverged.
+pub const PACKING_FAILURE: f64 = 0.1;
+/// A time step below this (s) means the run has stalled.
+pub const DT_FLOOR: f32 = 1e-9;
+
+/// What a finished (or failed) run measured.
+#[derive(Clone, Debug, Default)]
+pub struct RunRecord {
+    pub probes: Vec<ProbeRow>,
+    pub steps: u64,
+    pub simulated_time: f64,
+    pub wall_time: f64,
+    pub parcel_steps: f64,
+    pub warnings: Vec<String>,
+    pub failure: Option<String>,
+    pub max_solids_fraction_seen: f64,
+}
+
+/// Sample the probes of the current state.
+pub fn probe_row(case: &Case, f: &Fields, parcels: &Parcels, time: f64, dt: f64, cg: u64) -> ProbeRow {
+    let g = case_grid(case);
+    let parcel_mass = case.bed_mass() / case.bed.parcels as f64;
+    let alive = parcels.alive_count() as u64;
+    ProbeRow {
+        time,
+        dt,
+        pressure_drop: probes::pressure_drop(&g, f),
+        bed_height: probes::bed_height(&g, f, 0.95),
+        max_solids_fraction: probes::max_solids_fraction(f),
+        parcels: alive,
+        mass: alive as f64 * parcel_mass,
+        elutriated_mass: (parcels.len() as u64 - alive) as f64 * parcel_mass,
+        cg_iterations: cg,
+    }
+}
+
+/// Run a case on a backend, calling `on_output` at every output interval (and at the end) with
+/// the downloaded state. Stops early, with `failure` set, on NaN/Inf, a packing bound violated
+/// or a collapsed time step. No files are written here.
+pub fn simulate<B: Backend>(
+    case: &Case,
+    backend: B,
+    progress: bool,
+    mut on_output: impl FnMut(usize, &ProbeRow, &Parcels, &Fields) -> Result<(), String>,
+) -> Result<RunRecord, String> {
+    let grid = case_grid(case);
+    let parcels0 = seed_parcels(case);
+    let mut solver = Solver::new(case, backend, &parcels0);
+    let mut parcels = Parcels::default();
+    let mut fields = Fields::new(&grid);
+    let mut rec = RunRecord::default();
+    let emax = case.particles.packing_limit;
+    let start = Instant::now();
+    let mut last_print = Instant::now();
+    let mut cg_since = 0u64;
+    let mut out_index = 0usize;
+    let mut next_out = 0.0f64;
+    let mut capped = 0u64;
+    let mut unconverged = 0u64;
+    let end = case.output.end_time;
+    // Ignore the packing tolerance while the bed first settles onto the limiter.
+    let settle_time = 0.05f64.min(0.1 * end);
+    let mut last_dt = 0.0f64;
+    loop {
+        if solver.time >= next_out - 1e-12 || solver.time >= end {
+            solver.download(&mut parcels, &mut fields);
+            let row = probe_row(case, &fields, &parcels, solver.time, last_dt, cg_since);
+            cg_since = 0;
+            on_output(out_index, &row, &parcels, &fields)?;
+            rec.probes.push(row);
+            out_index += 1;
+            next_out += case.output.interval;
+            if solver.time >= end {
+                break;
+            }
+        }
+        let r = solver.step();
+        last_dt = r.dt as f64;
+        cg_since += r.cg.iterations as u64;
+        capped += r.stats.parcels_speed_capped as u64;
+        if !r.cg.converged {
+            unconverged += 1;
+        }
+        let eps_max = r.stats.max_solids_fraction as f64;
+        rec.max_solids_fraction_seen = rec.max_solids_fraction_seen.max(eps_max);
+        let failure = if r.stats.non_finite != 0 || !r.cg.relative_residual.is_finite() {
+            Some(format!("diverged at t = {:.6} s (step {}): non-finite value", solver.time, solver.steps))
+        } else if eps_max > emax + PACKING_FAILURE {
+            Some(format!(
+                "diverged at t = {:.6} s (step {}): solids fraction {eps_max:.4} exceeds the packing limit {emax} by more than {PACKING_FAILURE}",
+                solver.time, solver.steps
+            ))
+        } else if r.dt < DT_FLOOR {
+            Some(format!("stalled at t = {:.6} s (step {}): time step {:.3e} s below {DT_FLOOR:e} s", solver.time, solver.steps, r.dt))
+        } else {
+            None
+        };
+        if let Some(f) = failure {
+            rec.failure = Some(f);
+            break;
+        }
+        if solver.time > settle_time && eps_max > emax + PACKING_TOLERANCE && rec.warnings.len() < 20 {
+            rec.warnings.push(format!("t = {:.4} s: solids fraction {eps_max:.4} above packing limit + {PACKING_TOLERANCE}", solver.time));
+        }
+        if progress && last_print.elapsed().as_secs_f64() > 2.0 {
+            last_print = Instant::now();
+            let w = start.elapsed().as_secs_f64();
+            let eta = if solver.time > 0.0 { w * (end - solver.time) / solver.time } else { 0.0 };
+            eprintln!(
+                "t = {:.4} / {end} s ({:.0} %), step {}, dt {:.2e} s, wall {:.0} s, eta {:.0} s",
+                solver.time,
+                100.0 * solver.time / end,
+                solver.steps,
+                r.dt,
+                w,
+                eta
+            );
+        }
+    }
+    rec.steps = solver.steps;
+    rec.simulated_time = solver.time;
+    rec.wall_time = start.elapsed().as_secs_f64();
+    rec.parcel_steps = rec.steps as f64 * case.bed.parcels as f64;
+    if capped > 0 {
+        rec.warnings.push(format!("{capped} parcel-steps had their speed capped at numerics.max_parcel_speed"));
+    }
+    if unconverged > 0 {
+        rec.warnings.push(format!("{unconverged} pressure solves stopped at numerics.cg_max_iterations before converging"));
+    }
+    Ok(rec)
+}
+
 /// Run a validated case. Err is a one-line reason (the CLI prints it and exits non-zero).
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<(), String> {
-    let _ = (case, opts);
-    Err("run is not implemented yet".into())
+    let backend = match opts.backend {
+        BackendChoice::Gpu => {
+            return Err("--backend gpu: the GPU backend runs only the scatter pass so far (issue 3); use --backend cpu".into())
+        }
+        BackendChoice::Auto => {
+            if opts.progress {
+                eprintln!("note: --backend auto uses the CPU backend (the GPU time step is not complete yet)");
+            }
+            CpuBackend::new(Params::from_case(case, &case_grid(case)))
+        }
+        BackendChoice::Cpu => CpuBackend::new(Params::from_case(case, &case_grid(case))),
+    };
+    let backend_name = backend.name();
+    output::prepare_out_dir(&opts.out_dir, opts.force)?;
+    let out = opts.out_dir.clone();
+    let mut writer = ProbeWriter::create(&out.join("probes.csv"))?;
+    let g = case_grid(case);
+    let emax = case.particles.packing_limit as f32;
+    let mut last_good: Option<(Parcels, Fields, f64)> = None;
+    let result = simulate(case, backend, opts.progress, |k, row, parcels, fields| {
+        writer.write_row(row)?;
+        if case.output.snapshots {
+            output::write_solids_fraction_png(&output::snapshot_png_path(&out, k), g.nx, g.ny, &fields.solids_fraction, emax, row.time)?;
+        }
+        last_good = Some((parcels.clone(), fields.clone(), row.time));
+        Ok(())
+    })?;
+    if let Some((_, f, _)) = &last_good {
+        write_fields_vtk(&out.join("fields.vtk"), case, f)?;
+    }
+    let summary = summary_json(case, &backend_name, &result);
+    output::write_summary_json(&out.join("summary.json"), &summary)?;
+    if opts.progress {
+        eprintln!(
+            "done: {} steps, {:.3} s simulated in {:.1} s wall, {:.3e} parcel-steps/s; outputs in {}",
+            result.steps,
+            result.simulated_time,
+            result.wall_time,
+            result.parcel_steps / result.wall_time.max(1e-9),
+            out.display()
+        );
+    }
+    match result.failure {
+        Some(f) => Err(format!("{f}; last good state written to {}", out.display())),
+        None => Ok(()),
+    }
+}
+
+/// The final fields for ParaView.
+pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<(), String> {
+    let g = case_grid(case);
+    output::write_vtk_cells(
+        path,
+        g.nx,
+        g.ny,
+        g.dx,
+        g.dy,
+        &[
+            ("solids_fraction", &f.solids_fraction),
+            ("pressure", &f.pressure),
+            ("granular_temperature", &f.granular_temperature),
+            ("solid_pressure", &f.solid_pressure),
+            ("drag_coefficient", &f.drag_coefficient),
+        ],
+        &[("solids_velocity", &f.solids_velocity)],
+    )
+}
+
+fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value {
+    let last = r.probes.last().copied().unwrap_or_default();
+    let fold = |f: fn(&ProbeRow) -> f64, max: bool| {
+        r.probes.iter().map(f).fold(if max { f64::MIN } else { f64::MAX }, |a, b| if max { a.max(b) } else { a.min(b) })
+    };
+    serde_json::json!({
+        "case": case.name,
+        "backend": backend,
+        "adapter": if backend.starts_with("cpu") { "none (CPU)".to_string() } else { backend.to_string() },
+        "stress_model": case.model.stress.as_str(),
+        "steps": r.steps,
+        "simulated_time": r.simulated_time,
+        "wall_time": r.wall_time,
+        "parcel_steps_per_second": r.parcel_steps / r.wall_time.max(1e-9),
+        "status": if r.failure.is_some() { "failed" } else { "ok" },
+        "failure": r.failure,
+        "warnings": r.warnings,
+        "bed_weight_pressure": case.bed_weight_pressure(),
+        "final": {
+            "time": last.time,
+            "pressure_drop": last.pressure_drop,
+            "bed_height": last.bed_height,
+            "max_solids_fraction": last.max_solids_fraction,
+            "parcels": last.parcels,
+            "mass": last.mass,
+            "elutriated_mass": last.elutriated_mass,
+        },
+        "extremes": {
+            "pressure_drop_min": fold(|p| p.pressure_drop, false),
+            "pressure_drop_max": fold(|p| p.pressure_drop, true),
+            "bed_height_max": fold(|p| p.bed_height, true),
+            "max_solids_fraction": r.max_solids_fraction_seen,
+        },
+    })
 }

@@ -26,6 +26,10 @@ pub struct Solver<B: Backend> {
     /// Stats of the last step (they set the next Δt).
     pub last: StepStats,
     pub cg_iterations_total: u64,
+    /// Inflow velocities of the case before the ramp (m/s).
+    inlet_velocity: f32,
+    jet_velocity: f32,
+    inflow_ramp_time: f64,
 }
 
 impl<B: Backend> Solver<B> {
@@ -53,16 +57,26 @@ impl<B: Backend> Solver<B> {
             parcels_removed: 0,
             last,
             cg_iterations_total: 0,
+            inlet_velocity: params.inlet_velocity,
+            jet_velocity: params.jet_velocity,
+            inflow_ramp_time: case.gas.inflow_ramp_time,
         }
     }
 
-    /// Δt for the next step: the largest allowed by dt_max and the gas, parcel and stress-wave
-    /// Courant numbers, the explicit solids-viscosity limit, and at most 20 % growth per step.
-    pub fn next_dt(&self) -> f32 {
+    /// Δt for this step: the largest allowed by dt_max, the gas and parcel Courant numbers (from
+    /// the last step), and, from this step's stress pass, the stress-wave Courant number, the
+    /// explicit solids-viscosity limit and the packing-approach limit; at most 20 % growth.
+    pub fn step_dt(&self, stress: &StepStats) -> f32 {
         let n = &self.numerics;
         let h = self.params.dx.min(self.params.dy) as f64;
-        let s = &self.last;
+        let mut s = self.last;
+        s.max_stress_wave_speed = stress.max_stress_wave_speed;
+        s.max_solids_viscosity = stress.max_solids_viscosity;
+        s.max_packing_rate = stress.max_packing_rate;
         let mut dt = n.dt_max;
+        if s.max_packing_rate > 0.0 {
+            dt = dt.min(n.cfl_stress / s.max_packing_rate as f64);
+        }
         let bound = |dt: f64, cfl: f64, speed: f32| if speed > 0.0 { dt.min(cfl * h / speed as f64) } else { dt };
         dt = bound(dt, n.cfl_gas, s.max_gas_speed);
         dt = bound(dt, n.cfl_parcel, s.max_parcel_speed);
@@ -78,15 +92,19 @@ impl<B: Backend> Solver<B> {
 
     /// One step n → n+1.
     pub fn step(&mut self) -> StepReport {
-        let dt = self.next_dt();
+        self.backend.scatter();
+        self.backend.stress();
+        let stress = self.backend.stress_stats();
+        let dt = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;
         let h = self.params.dx.min(self.params.dy);
-        self.params.max_stress_accel = self.numerics.cfl_parcel as f32 * h / (dt * dt);
+        self.params.max_stress_accel =
+            (self.numerics.max_stress_acceleration as f32).min(self.numerics.cfl_parcel as f32 * h / (dt * dt));
+        let ramp = if self.inflow_ramp_time > 0.0 { ((self.time + dt as f64) / self.inflow_ramp_time).min(1.0) as f32 } else { 1.0 };
+        self.params.inlet_velocity = self.inlet_velocity * ramp;
+        self.params.jet_velocity = self.jet_velocity * ramp;
         self.backend.set_params(&self.params);
-
-        self.backend.scatter();
-        self.backend.stress();
         self.backend.gas_predictor();
         self.backend.pressure_assemble();
         let n = &self.numerics;

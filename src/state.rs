@@ -126,6 +126,10 @@ pub struct StepStats {
     pub max_stress_wave_speed: f32,
     /// Largest solids kinematic viscosity μp/ρp (m²/s).
     pub max_solids_viscosity: f32,
+    /// Largest rate at which a cell approaches the packing limit, relative to its distance from
+    /// it: max(0, Δεp/Δt) / (εmax − εp) over the last step (1/s). Bounds Δt so no cell can jump
+    /// past εmax in one step.
+    pub max_packing_rate: f32,
     /// Parcels removed through the outlet in this step.
     pub parcels_removed: u32,
     /// Parcels whose speed was capped at `max_parcel_speed` in this step.

@@ -48,10 +48,11 @@ impl Backend for CpuBackend {
         self.stats.max_solids_fraction = self.stats.max_solids_fraction.max(m);
     }
     fn stress(&mut self) {
-        let (c, nu) = stress::stress_cells(&self.params, &mut self.fields);
+        let (c, nu, rate) = stress::stress_cells(&self.params, &mut self.fields);
         stress::stress_faces(&self.params, &mut self.fields);
         self.stats.max_stress_wave_speed = self.stats.max_stress_wave_speed.max(c);
         self.stats.max_solids_viscosity = self.stats.max_solids_viscosity.max(nu);
+        self.stats.max_packing_rate = self.stats.max_packing_rate.max(rate);
     }
     fn gas_predictor(&mut self) {
         gas::gas_predictor(&self.params, &mut self.fields);
@@ -69,6 +70,9 @@ impl Backend for CpuBackend {
     }
     fn gather_advect(&mut self) {
         gather_advect::gather_advect(&self.params, &self.fields, &mut self.parcels, &mut self.stats);
+    }
+    fn stress_stats(&mut self) -> StepStats {
+        self.stats
     }
     fn step_stats(&mut self) -> StepStats {
         std::mem::take(&mut self.stats)

@@ -25,21 +25,37 @@ pub fn solids_velocity_gradient(g: &Grid, v: &[[f32; 2]], i: usize, j: usize) ->
     }
 }
 
-/// Per-cell stress quantities. Returns (max stress wave speed m/s, max solids kinematic viscosity m²/s).
-pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32) {
+/// Rate of approach to packing of a cell (1/s), see [`crate::state::StepStats::max_packing_rate`]:
+/// the εp increase over the last step relative to the distance from the packing limit. Measured
+/// from εp itself (not from ∇·v̄p) so grid-scale compression, which central differences of v̄p
+/// cannot see, is caught too.
+pub fn packing_rate(p: &Params, eps: f32, eps_prev: f32) -> f32 {
+    if eps <= p.stress_min_solids_fraction || p.dt_prev <= 0.0 {
+        return 0.0;
+    }
+    // The MP-PIC denominator: past εmax − ε_s(1 − εp) it stops shrinking and so does the risk.
+    let gap = (p.packing_limit - eps).max(p.mppic_epsilon * (1.0 - eps)).max(STIFFNESS_MIN_GAP * p.packing_limit);
+    (eps - eps_prev).max(0.0) / p.dt_prev / gap
+}
+
+/// Per-cell stress quantities. Returns (max stress wave speed m/s, max solids kinematic
+/// viscosity m²/s, max packing rate 1/s).
+pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
     let g = p.grid();
     let (rho, dp, e, emax) = (p.particle_density, p.particle_diameter, p.restitution, p.packing_limit);
     let mut max_c2 = 0.0f32;
     let mut max_nu = 0.0f32;
+    let mut max_rate = 0.0f32;
     for j in 0..g.ny {
         for i in 0..g.nx {
             let c = g.cell(i, j);
             let eps = f.solids_fraction[c];
+            max_rate = max_rate.max(packing_rate(p, eps, f.solids_fraction_prev[c]));
             let mut stiffness;
             let isotropic;
             if p.stress_model == STRESS_MPPIC {
                 isotropic = mppic_stress(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
-                stiffness = mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax);
+                stiffness = mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
                 f.granular_temperature[c] = 0.0;
                 f.shear_viscosity[c] = 0.0;
                 f.bulk_viscosity[c] = 0.0;
@@ -58,7 +74,7 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32) {
                 // whose stiffness is added below, already dominates).
                 stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
                 if eps > p.limiter_onset {
-                    stiffness += mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax);
+                    stiffness += mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
                 }
                 if p.stress_model == STRESS_KTGF_STRESS && eps > p.stress_min_solids_fraction {
                     let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
@@ -77,7 +93,7 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32) {
             max_c2 = max_c2.max(stiffness / rho);
         }
     }
-    (max_c2.sqrt(), max_nu)
+    (max_c2.sqrt(), max_nu, max_rate)
 }
 
 /// Deviatoric-plus-bulk viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa.

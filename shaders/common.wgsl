@@ -1,0 +1,204 @@
+// common.wgsl — prepended (by plain string concatenation in src/gpu/mod.rs) to every pass file.
+//
+// Holds the WGSL mirror of the Rust `Params` (src/params.rs), the constants shared with the CPU
+// backend (src/grid.rs, src/state.rs, src/gpu/buffers.rs) and the helpers every kernel uses:
+// the fixed-point CIC kernel and the grid index helpers. Kernels index through cell/xface/yface,
+// never through a raw `i + j * nx` (SPEC §1: 3D must be addable here).
+//
+// Tests keep this file honest: tests/params_layout.rs checks the Params struct field by field
+// against the Rust struct, and src/gpu/mod.rs's unit tests check the constants below.
+
+// The uniform parameter block: same fields, same order, same (4-byte scalar) types as the Rust
+// `Params`. A uniform struct of 4-byte scalars has no implicit padding, so its size is
+// 4 × (field count); the Rust struct pads explicitly (_pad0.._pad2) to a multiple of 16 bytes.
+struct Params {
+    nx: u32,
+    ny: u32,
+    n_parcels: u32,
+    stress_model: u32,
+    dx: f32,
+    dy: f32,
+    lz: f32,
+    dt: f32,
+    dt_prev: f32,
+    gas_density: f32,
+    gas_viscosity: f32,
+    gravity_y: f32,
+    inlet_velocity: f32,
+    jet_velocity: f32,
+    jet_left: f32,
+    jet_right: f32,
+    particle_density: f32,
+    particle_diameter: f32,
+    parcel_volume: f32,
+    restitution: f32,
+    wall_restitution: f32,
+    wall_tangential: f32,
+    specularity: f32,
+    packing_limit: f32,
+    mppic_pressure: f32,
+    mppic_exponent: f32,
+    mppic_epsilon: f32,
+    limiter_onset: f32,
+    theta_min: f32,
+    theta_max: f32,
+    g0_max: f32,
+    stress_min_solids_fraction: f32,
+    max_parcel_speed: f32,
+    max_drag_over_eps: f32,
+    inv_dx_fixed: f32,
+    inv_dy_fixed: f32,
+    solids_unit: f32,
+    momentum_unit: f32,
+    drag_unit: f32,
+    drag_momentum_unit: f32,
+    solids_decode: f32,
+    momentum_decode: f32,
+    drag_decode: f32,
+    drag_momentum_decode: f32,
+    max_stress_accel: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// Every pass binds the parameters at group 0, binding 0.
+@group(0) @binding(0) var<uniform> params: Params;
+
+// Stress model codes (src/params.rs STRESS_*).
+const STRESS_MPPIC: u32 = 0u;
+const STRESS_KTGF_PRESSURE: u32 = 1u;
+const STRESS_KTGF_STRESS: u32 = 2u;
+
+// Workgroup size of every 1D kernel (src/gpu/mod.rs WORKGROUP_SIZE).
+const WG: u32 = 256u;
+
+// Fixed-point CIC (src/grid.rs).
+const CIC_BITS: u32 = 15u;
+const CIC_ONE: i32 = 32768;
+const CENTRE_OFFSET: i32 = 16384;
+const FACE_OFFSET: i32 = 0;
+
+// Accumulator planes, each n_cells long (src/state.rs ACC_*).
+const ACC_SOLIDS: u32 = 0u;
+const ACC_MOMENTUM_X: u32 = 1u;
+const ACC_MOMENTUM_Y: u32 = 2u;
+const ACC_DRAG: u32 = 3u;
+const ACC_DRAG_MOMENTUM_X: u32 = 4u;
+const ACC_DRAG_MOMENTUM_Y: u32 = 5u;
+const ACC_PLANES: u32 = 6u;
+
+// Slots of the `step_stats` buffer of u32 atomics (src/gpu/buffers.rs STAT_*). The f32 maxima
+// are stored as bit patterns: for non-negative floats, u32 order equals float order, so
+// atomicMax on the bits is a max of the values (start value 0 = +0.0).
+const STAT_MAX_SOLIDS_FRACTION: u32 = 0u;
+const STAT_MAX_GAS_SPEED: u32 = 1u;
+const STAT_MAX_PARCEL_SPEED: u32 = 2u;
+const STAT_MAX_STRESS_WAVE_SPEED: u32 = 3u;
+const STAT_MAX_SOLIDS_VISCOSITY: u32 = 4u;
+const STAT_MAX_PACKING_RATE: u32 = 5u;
+const STAT_PARCELS_REMOVED: u32 = 6u;
+const STAT_PARCELS_SPEED_CAPPED: u32 = 7u;
+const STAT_NON_FINITE: u32 = 8u;
+const STAT_SLOTS: u32 = 9u;
+
+const I32_MIN: i32 = -2147483647 - 1;
+const I32_MAX: i32 = 2147483647;
+
+// ---- grid index helpers (src/grid.rs) ----
+
+fn n_cells() -> u32 {
+    return params.nx * params.ny;
+}
+fn n_xfaces() -> u32 {
+    return (params.nx + 1u) * params.ny;
+}
+fn n_yfaces() -> u32 {
+    return params.nx * (params.ny + 1u);
+}
+// Cell (i, j).
+fn cell(i: u32, j: u32) -> u32 {
+    return i + j * params.nx;
+}
+// x-face (i, j): the west face of cell (i, j); nx + 1 per row.
+fn xface(i: u32, j: u32) -> u32 {
+    return i + j * (params.nx + 1u);
+}
+// y-face (i, j): the south face of cell (i, j); nx per row, ny + 1 rows.
+fn yface(i: u32, j: u32) -> u32 {
+    return i + j * params.nx;
+}
+
+// Flat invocation index of a 1D problem dispatched as a 2D grid of workgroups (the host splits
+// dispatches above max_compute_workgroups_per_dimension into rows; see gpu::workgroups_1d).
+fn linear_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return gid.x + gid.y * (nwg.x * WG);
+}
+
+// ---- exact conversions (bit-identical to the CPU backend) ----
+
+// Rust's `x as i32`: saturating at both ends, NaN → 0. WGSL's i32(f32) clamps to
+// [-2^31, 2^31 - 128] (the largest f32 below 2^31) and leaves NaN undefined, so handle both here.
+fn f32_to_i32_sat(x: f32) -> i32 {
+    if (x != x) {
+        return 0;
+    }
+    if (x >= 2147483648.0) {
+        return I32_MAX;
+    }
+    if (x <= -2147483648.0) {
+        return I32_MIN;
+    }
+    return i32(x);
+}
+
+// src/cpu/scatter.rs to_count: round half to even (WGSL round), then a saturating cast.
+fn to_count(x: f32) -> i32 {
+    return f32_to_i32_sat(round(x));
+}
+
+// Rust's i32::saturating_sub for b >= 0.
+fn sat_sub_nonneg(a: i32, b: i32) -> i32 {
+    if (a < I32_MIN + b) {
+        return I32_MIN;
+    }
+    return a - b;
+}
+
+// Rust's i32::saturating_add(1).
+fn sat_inc(a: i32) -> i32 {
+    if (a == I32_MAX) {
+        return I32_MAX;
+    }
+    return a + 1;
+}
+
+// ---- the parcel–grid kernel ----
+
+struct Cic {
+    // Node indices (clamped to [0, n-1]) and their integer weights (sum CIC_ONE).
+    a: u32,
+    b: u32,
+    wa: i32,
+    wb: i32,
+}
+
+// WGSL twin of src/grid.rs cic_weights: one multiply (correctly rounded), floor, saturating cast,
+// then integer arithmetic only, so the weights are bit-identical to the CPU's.
+fn cic_weights(pos: f32, inv_h_fixed: f32, offset: i32, n: u32) -> Cic {
+    let q = sat_sub_nonneg(f32_to_i32_sat(floor(pos * inv_h_fixed)), offset);
+    let k0 = q >> CIC_BITS; // arithmetic shift on i32, as Rust's >>
+    let w1 = q & (CIC_ONE - 1);
+    let last = i32(n) - 1;
+    var r: Cic;
+    r.a = u32(clamp(k0, 0, last));
+    r.b = u32(clamp(sat_inc(k0), 0, last));
+    r.wa = CIC_ONE - w1;
+    r.wb = w1;
+    return r;
+}
+
+// A weight as a fraction in [0, 1] (src/grid.rs weight_fraction).
+fn weight_fraction(w: i32) -> f32 {
+    return f32(w) * (1.0 / f32(CIC_ONE));
+}

@@ -1,0 +1,575 @@
+//! Every GPU buffer of the simulation state (SPEC §3.4), named after the `Parcels` / `Fields`
+//! members they mirror (`parcel_pos` ↔ `Parcels::pos`, `solids_fraction` ↔
+//! `Fields::solids_fraction`, ...), plus the `params` uniform buffer and the `step_stats`
+//! atomics. Sizes come from [`Params`] (nx, ny, n_parcels); each buffer is checked against the
+//! device's storage-binding and buffer-size limits before anything is allocated.
+//!
+//! Upload writes the host state with `Queue::write_buffer`; download copies into staging
+//! buffers, maps them and reads (tests and output only — never inside the time loop).
+//!
+//! To add a buffer: a field here, a line in [`buffer_sizes`], a `mk(..)` line in
+//! [`GpuBuffers::new`], and (if it mirrors host state) a line in `upload` and `download`.
+
+use super::device::GpuContext;
+use crate::params::Params;
+use crate::state::{Fields, Parcels, StepStats, ACC_PLANES};
+use bytemuck::Pod;
+
+/// Slots of the `step_stats` buffer (u32 each; maxima are f32 bit patterns folded with
+/// atomicMax, valid because non-negative floats order like their bits). Mirrored as `STAT_*`
+/// in `shaders/common.wgsl`.
+pub const STAT_MAX_SOLIDS_FRACTION: usize = 0;
+pub const STAT_MAX_GAS_SPEED: usize = 1;
+pub const STAT_MAX_PARCEL_SPEED: usize = 2;
+pub const STAT_MAX_STRESS_WAVE_SPEED: usize = 3;
+pub const STAT_MAX_SOLIDS_VISCOSITY: usize = 4;
+pub const STAT_MAX_PACKING_RATE: usize = 5;
+pub const STAT_PARCELS_REMOVED: usize = 6;
+pub const STAT_PARCELS_SPEED_CAPPED: usize = 7;
+pub const STAT_NON_FINITE: usize = 8;
+/// One slot per `StepStats` field (a unit test checks the count against the struct).
+pub const STAT_SLOTS: usize = 9;
+
+/// Decode the raw `step_stats` words. (Field by field on a default, so a new `StepStats` field
+/// does not break the build; the unit test `one_stat_slot_per_step_stats_field` catches it.)
+#[allow(clippy::field_reassign_with_default)]
+pub fn step_stats_from_words(w: &[u32]) -> StepStats {
+    let mut s = StepStats::default();
+    s.max_solids_fraction = f32::from_bits(w[STAT_MAX_SOLIDS_FRACTION]);
+    s.max_gas_speed = f32::from_bits(w[STAT_MAX_GAS_SPEED]);
+    s.max_parcel_speed = f32::from_bits(w[STAT_MAX_PARCEL_SPEED]);
+    s.max_stress_wave_speed = f32::from_bits(w[STAT_MAX_STRESS_WAVE_SPEED]);
+    s.max_solids_viscosity = f32::from_bits(w[STAT_MAX_SOLIDS_VISCOSITY]);
+    s.max_packing_rate = f32::from_bits(w[STAT_MAX_PACKING_RATE]);
+    s.parcels_removed = w[STAT_PARCELS_REMOVED];
+    s.parcels_speed_capped = w[STAT_PARCELS_SPEED_CAPPED];
+    s.non_finite = w[STAT_NON_FINITE];
+    s
+}
+
+/// Smallest buffer we create (a zero-sized storage binding is invalid).
+const MIN_BUFFER_BYTES: u64 = 16;
+
+/// Byte size of every storage buffer for these parameters, in declaration order.
+pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
+    let (nx, ny) = (p.nx as u64, p.ny as u64);
+    let np = p.n_parcels as u64;
+    let cells = nx * ny;
+    let xf = (nx + 1) * ny;
+    let yf = nx * (ny + 1);
+    let (f, v2, u) = (4u64, 8u64, 4u64);
+    vec![
+        ("parcel_pos", np * v2),
+        ("parcel_vel", np * v2),
+        ("parcel_drag", np * f),
+        ("parcel_alive", np * u),
+        ("accumulators", ACC_PLANES as u64 * cells * 4),
+        ("solids_fraction", cells * f),
+        ("solids_fraction_prev", cells * f),
+        ("solids_velocity", cells * v2),
+        ("drag_coefficient", cells * f),
+        ("drag_velocity", cells * v2),
+        ("granular_temperature", cells * f),
+        ("solid_pressure", cells * f),
+        ("shear_viscosity", cells * f),
+        ("bulk_viscosity", cells * f),
+        ("pressure", cells * f),
+        ("pressure_rhs", cells * f),
+        ("pressure_diag", cells * f),
+        ("gas_velocity_x", xf * f),
+        ("gas_predicted_x", xf * f),
+        ("pressure_coef_x", xf * f),
+        ("stress_accel_x", xf * f),
+        ("gas_velocity_y", yf * f),
+        ("gas_predicted_y", yf * f),
+        ("pressure_coef_y", yf * f),
+        ("stress_accel_y", yf * f),
+        ("step_stats", STAT_SLOTS as u64 * 4),
+    ]
+}
+
+/// `Ok` when every buffer fits the device's limits; otherwise the first that does not, by name.
+pub fn check_sizes(p: &Params, limits: &wgpu::Limits, adapter: &str) -> Result<(), String> {
+    let binding = limits.max_storage_buffer_binding_size;
+    let buffer = limits.max_buffer_size;
+    for (name, bytes) in buffer_sizes(p) {
+        if bytes > binding {
+            return Err(format!(
+                "GPU buffer {name} needs {bytes} bytes, above the adapter's max_storage_buffer_binding_size of {binding} bytes \
+                 ({adapter}; nx = {}, ny = {}, parcels = {})",
+                p.nx, p.ny, p.n_parcels
+            ));
+        }
+        if bytes > buffer {
+            return Err(format!(
+                "GPU buffer {name} needs {bytes} bytes, above the adapter's max_buffer_size of {buffer} bytes \
+                 ({adapter}; nx = {}, ny = {}, parcels = {})",
+                p.nx, p.ny, p.n_parcels
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// All GPU buffers of the state.
+pub struct GpuBuffers {
+    /// Host copy of what `params` holds.
+    pub host_params: Params,
+    /// The uniform `Params` block (group 0, binding 0 of every pass).
+    pub params: wgpu::Buffer,
+    // parcels
+    pub parcel_pos: wgpu::Buffer,
+    pub parcel_vel: wgpu::Buffer,
+    pub parcel_drag: wgpu::Buffer,
+    pub parcel_alive: wgpu::Buffer,
+    // scatter sums
+    pub accumulators: wgpu::Buffer,
+    // cell centres
+    pub solids_fraction: wgpu::Buffer,
+    pub solids_fraction_prev: wgpu::Buffer,
+    pub solids_velocity: wgpu::Buffer,
+    pub drag_coefficient: wgpu::Buffer,
+    pub drag_velocity: wgpu::Buffer,
+    pub granular_temperature: wgpu::Buffer,
+    pub solid_pressure: wgpu::Buffer,
+    pub shear_viscosity: wgpu::Buffer,
+    pub bulk_viscosity: wgpu::Buffer,
+    pub pressure: wgpu::Buffer,
+    pub pressure_rhs: wgpu::Buffer,
+    pub pressure_diag: wgpu::Buffer,
+    // x-faces
+    pub gas_velocity_x: wgpu::Buffer,
+    pub gas_predicted_x: wgpu::Buffer,
+    pub pressure_coef_x: wgpu::Buffer,
+    pub stress_accel_x: wgpu::Buffer,
+    // y-faces
+    pub gas_velocity_y: wgpu::Buffer,
+    pub gas_predicted_y: wgpu::Buffer,
+    pub pressure_coef_y: wgpu::Buffer,
+    pub stress_accel_y: wgpu::Buffer,
+    /// STAT_SLOTS u32 atomics, cleared by [`GpuBuffers::read_step_stats`].
+    pub step_stats: wgpu::Buffer,
+}
+
+impl GpuBuffers {
+    /// Allocate every buffer for `p` (zero-filled) and upload `p`.
+    pub fn new(ctx: &GpuContext, p: &Params) -> Result<GpuBuffers, String> {
+        check_sizes(p, &ctx.limits, &ctx.adapter_info.name)?;
+        let sizes = buffer_sizes(p);
+        let mk = |name: &'static str| -> wgpu::Buffer {
+            let bytes = sizes
+                .iter()
+                .find(|(n, _)| *n == name)
+                .unwrap_or_else(|| panic!("buffer {name} missing from buffer_sizes"))
+                .1;
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(name),
+                size: bytes.max(MIN_BUFFER_BYTES),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(p));
+        let validation = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let buffers = GpuBuffers {
+            host_params: *p,
+            params,
+            parcel_pos: mk("parcel_pos"),
+            parcel_vel: mk("parcel_vel"),
+            parcel_drag: mk("parcel_drag"),
+            parcel_alive: mk("parcel_alive"),
+            accumulators: mk("accumulators"),
+            solids_fraction: mk("solids_fraction"),
+            solids_fraction_prev: mk("solids_fraction_prev"),
+            solids_velocity: mk("solids_velocity"),
+            drag_coefficient: mk("drag_coefficient"),
+            drag_velocity: mk("drag_velocity"),
+            granular_temperature: mk("granular_temperature"),
+            solid_pressure: mk("solid_pressure"),
+            shear_viscosity: mk("shear_viscosity"),
+            bulk_viscosity: mk("bulk_viscosity"),
+            pressure: mk("pressure"),
+            pressure_rhs: mk("pressure_rhs"),
+            pressure_diag: mk("pressure_diag"),
+            gas_velocity_x: mk("gas_velocity_x"),
+            gas_predicted_x: mk("gas_predicted_x"),
+            pressure_coef_x: mk("pressure_coef_x"),
+            stress_accel_x: mk("stress_accel_x"),
+            gas_velocity_y: mk("gas_velocity_y"),
+            gas_predicted_y: mk("gas_predicted_y"),
+            pressure_coef_y: mk("pressure_coef_y"),
+            stress_accel_y: mk("stress_accel_y"),
+            step_stats: mk("step_stats"),
+        };
+        let total: u64 = sizes.iter().map(|(_, b)| *b).sum();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(format!(
+                "out of GPU memory allocating {total} bytes of state buffers on {}: {e}",
+                ctx.adapter_info.name
+            ));
+        }
+        if let Some(e) = pollster::block_on(validation.pop()) {
+            return Err(format!(
+                "creating the state buffers on {}: {e}",
+                ctx.adapter_info.name
+            ));
+        }
+        Ok(buffers)
+    }
+
+    pub fn n_parcels(&self) -> u32 {
+        self.host_params.n_parcels
+    }
+    pub fn n_cells(&self) -> u32 {
+        self.host_params.nx * self.host_params.ny
+    }
+
+    /// Replace the uniform parameters (Δt changes every step). The grid and parcel count fix the
+    /// buffer sizes, so they must not change.
+    pub fn write_params(&mut self, ctx: &GpuContext, p: &Params) -> Result<(), String> {
+        let h = &self.host_params;
+        if (p.nx, p.ny, p.n_parcels) != (h.nx, h.ny, h.n_parcels) {
+            return Err(format!(
+                "Params changed the buffer sizes (nx, ny, n_parcels) from ({}, {}, {}) to ({}, {}, {}): create new GpuBuffers",
+                h.nx, h.ny, h.n_parcels, p.nx, p.ny, p.n_parcels
+            ));
+        }
+        self.host_params = *p;
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(p));
+        Ok(())
+    }
+
+    fn check_len(name: &str, got: usize, want: u64) -> Result<(), String> {
+        if got as u64 != want {
+            return Err(format!(
+                "upload: {name} has {got} entries, the GPU buffers were sized for {want}"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Write the whole host state into the GPU buffers (queued; visible to the next submit).
+    pub fn upload(
+        &self,
+        ctx: &GpuContext,
+        parcels: &Parcels,
+        fields: &Fields,
+    ) -> Result<(), String> {
+        let p = &self.host_params;
+        let np = p.n_parcels as u64;
+        let cells = p.nx as u64 * p.ny as u64;
+        let xf = (p.nx as u64 + 1) * p.ny as u64;
+        let yf = p.nx as u64 * (p.ny as u64 + 1);
+        Self::check_len("parcels.pos", parcels.pos.len(), np)?;
+        Self::check_len("parcels.vel", parcels.vel.len(), np)?;
+        Self::check_len("parcels.drag", parcels.drag.len(), np)?;
+        Self::check_len("parcels.alive", parcels.alive.len(), np)?;
+        Self::check_len(
+            "fields.accumulators",
+            fields.accumulators.len(),
+            ACC_PLANES as u64 * cells,
+        )?;
+        let cell_fields: [(&str, usize); 12] = [
+            ("solids_fraction", fields.solids_fraction.len()),
+            ("solids_fraction_prev", fields.solids_fraction_prev.len()),
+            ("solids_velocity", fields.solids_velocity.len()),
+            ("drag_coefficient", fields.drag_coefficient.len()),
+            ("drag_velocity", fields.drag_velocity.len()),
+            ("granular_temperature", fields.granular_temperature.len()),
+            ("solid_pressure", fields.solid_pressure.len()),
+            ("shear_viscosity", fields.shear_viscosity.len()),
+            ("bulk_viscosity", fields.bulk_viscosity.len()),
+            ("pressure", fields.pressure.len()),
+            ("pressure_rhs", fields.pressure_rhs.len()),
+            ("pressure_diag", fields.pressure_diag.len()),
+        ];
+        for (n, l) in cell_fields {
+            Self::check_len(&format!("fields.{n}"), l, cells)?;
+        }
+        for (n, l) in [
+            ("gas_velocity_x", fields.gas_velocity_x.len()),
+            ("gas_predicted_x", fields.gas_predicted_x.len()),
+            ("pressure_coef_x", fields.pressure_coef_x.len()),
+            ("stress_accel_x", fields.stress_accel_x.len()),
+        ] {
+            Self::check_len(&format!("fields.{n}"), l, xf)?;
+        }
+        for (n, l) in [
+            ("gas_velocity_y", fields.gas_velocity_y.len()),
+            ("gas_predicted_y", fields.gas_predicted_y.len()),
+            ("pressure_coef_y", fields.pressure_coef_y.len()),
+            ("stress_accel_y", fields.stress_accel_y.len()),
+        ] {
+            Self::check_len(&format!("fields.{n}"), l, yf)?;
+        }
+        let q = &ctx.queue;
+        let w = |b: &wgpu::Buffer, bytes: &[u8]| {
+            if !bytes.is_empty() {
+                q.write_buffer(b, 0, bytes);
+            }
+        };
+        use bytemuck::cast_slice as cs;
+        w(&self.parcel_pos, cs(&parcels.pos));
+        w(&self.parcel_vel, cs(&parcels.vel));
+        w(&self.parcel_drag, cs(&parcels.drag));
+        w(&self.parcel_alive, cs(&parcels.alive));
+        w(&self.accumulators, cs(&fields.accumulators));
+        w(&self.solids_fraction, cs(&fields.solids_fraction));
+        w(&self.solids_fraction_prev, cs(&fields.solids_fraction_prev));
+        w(&self.solids_velocity, cs(&fields.solids_velocity));
+        w(&self.drag_coefficient, cs(&fields.drag_coefficient));
+        w(&self.drag_velocity, cs(&fields.drag_velocity));
+        w(&self.granular_temperature, cs(&fields.granular_temperature));
+        w(&self.solid_pressure, cs(&fields.solid_pressure));
+        w(&self.shear_viscosity, cs(&fields.shear_viscosity));
+        w(&self.bulk_viscosity, cs(&fields.bulk_viscosity));
+        w(&self.pressure, cs(&fields.pressure));
+        w(&self.pressure_rhs, cs(&fields.pressure_rhs));
+        w(&self.pressure_diag, cs(&fields.pressure_diag));
+        w(&self.gas_velocity_x, cs(&fields.gas_velocity_x));
+        w(&self.gas_predicted_x, cs(&fields.gas_predicted_x));
+        w(&self.pressure_coef_x, cs(&fields.pressure_coef_x));
+        w(&self.stress_accel_x, cs(&fields.stress_accel_x));
+        w(&self.gas_velocity_y, cs(&fields.gas_velocity_y));
+        w(&self.gas_predicted_y, cs(&fields.gas_predicted_y));
+        w(&self.pressure_coef_y, cs(&fields.pressure_coef_y));
+        w(&self.stress_accel_y, cs(&fields.stress_accel_y));
+        Ok(())
+    }
+
+    /// Read the whole state back (one submit, one wait).
+    pub fn download(
+        &self,
+        ctx: &GpuContext,
+        parcels: &mut Parcels,
+        fields: &mut Fields,
+    ) -> Result<(), String> {
+        let p = &self.host_params;
+        let np = p.n_parcels as usize;
+        let cells = p.nx as usize * p.ny as usize;
+        let xf = (p.nx as usize + 1) * p.ny as usize;
+        let yf = p.nx as usize * (p.ny as usize + 1);
+        // (buffer, bytes) in a fixed order; decoded in the same order below.
+        let list: Vec<(&wgpu::Buffer, u64)> = vec![
+            (&self.parcel_pos, np as u64 * 8),
+            (&self.parcel_vel, np as u64 * 8),
+            (&self.parcel_drag, np as u64 * 4),
+            (&self.parcel_alive, np as u64 * 4),
+            (&self.accumulators, (ACC_PLANES * cells) as u64 * 4),
+            (&self.solids_fraction, cells as u64 * 4),
+            (&self.solids_fraction_prev, cells as u64 * 4),
+            (&self.solids_velocity, cells as u64 * 8),
+            (&self.drag_coefficient, cells as u64 * 4),
+            (&self.drag_velocity, cells as u64 * 8),
+            (&self.granular_temperature, cells as u64 * 4),
+            (&self.solid_pressure, cells as u64 * 4),
+            (&self.shear_viscosity, cells as u64 * 4),
+            (&self.bulk_viscosity, cells as u64 * 4),
+            (&self.pressure, cells as u64 * 4),
+            (&self.pressure_rhs, cells as u64 * 4),
+            (&self.pressure_diag, cells as u64 * 4),
+            (&self.gas_velocity_x, xf as u64 * 4),
+            (&self.gas_predicted_x, xf as u64 * 4),
+            (&self.pressure_coef_x, xf as u64 * 4),
+            (&self.stress_accel_x, xf as u64 * 4),
+            (&self.gas_velocity_y, yf as u64 * 4),
+            (&self.gas_predicted_y, yf as u64 * 4),
+            (&self.pressure_coef_y, yf as u64 * 4),
+            (&self.stress_accel_y, yf as u64 * 4),
+        ];
+        let data = read_buffers(ctx, &list)?;
+        let mut it = data.iter();
+        let mut next = || it.next().expect("one result per buffer");
+        parcels.pos = pod_vec(next());
+        parcels.vel = pod_vec(next());
+        parcels.drag = pod_vec(next());
+        parcels.alive = pod_vec(next());
+        fields.accumulators = pod_vec(next());
+        fields.solids_fraction = pod_vec(next());
+        fields.solids_fraction_prev = pod_vec(next());
+        fields.solids_velocity = pod_vec(next());
+        fields.drag_coefficient = pod_vec(next());
+        fields.drag_velocity = pod_vec(next());
+        fields.granular_temperature = pod_vec(next());
+        fields.solid_pressure = pod_vec(next());
+        fields.shear_viscosity = pod_vec(next());
+        fields.bulk_viscosity = pod_vec(next());
+        fields.pressure = pod_vec(next());
+        fields.pressure_rhs = pod_vec(next());
+        fields.pressure_diag = pod_vec(next());
+        fields.gas_velocity_x = pod_vec(next());
+        fields.gas_predicted_x = pod_vec(next());
+        fields.pressure_coef_x = pod_vec(next());
+        fields.stress_accel_x = pod_vec(next());
+        fields.gas_velocity_y = pod_vec(next());
+        fields.gas_predicted_y = pod_vec(next());
+        fields.pressure_coef_y = pod_vec(next());
+        fields.stress_accel_y = pod_vec(next());
+        Ok(())
+    }
+
+    /// The fixed-point sums (ACC_PLANES × n_cells).
+    pub fn read_accumulators(&self, ctx: &GpuContext) -> Result<Vec<i32>, String> {
+        read_vec(
+            ctx,
+            &self.accumulators,
+            ACC_PLANES * self.n_cells() as usize,
+        )
+    }
+
+    /// The step's reductions, then zero them for the next step (both in one submit).
+    pub fn read_step_stats(&self, ctx: &GpuContext) -> Result<StepStats, String> {
+        let words: Vec<u32> = read_vec(ctx, &self.step_stats, STAT_SLOTS)?;
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("clear step_stats"),
+            });
+        self.clear_step_stats(&mut enc);
+        ctx.queue.submit([enc.finish()]);
+        Ok(step_stats_from_words(&words))
+    }
+
+    /// Record a reset of the step statistics.
+    pub fn clear_step_stats(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.clear_buffer(&self.step_stats, 0, None);
+    }
+}
+
+/// Reinterpret bytes as a vector of `T` (copies; no alignment requirement on `bytes`).
+pub fn pod_vec<T: Pod>(bytes: &[u8]) -> Vec<T> {
+    let n = bytes.len() / std::mem::size_of::<T>();
+    let mut v = vec![T::zeroed(); n];
+    bytemuck::cast_slice_mut::<T, u8>(&mut v)
+        .copy_from_slice(&bytes[..n * std::mem::size_of::<T>()]);
+    v
+}
+
+/// Read the first `count` elements of `buffer`.
+pub fn read_vec<T: Pod>(
+    ctx: &GpuContext,
+    buffer: &wgpu::Buffer,
+    count: usize,
+) -> Result<Vec<T>, String> {
+    let bytes = (count * std::mem::size_of::<T>()) as u64;
+    Ok(pod_vec(&read_buffers(ctx, &[(buffer, bytes)])?[0]))
+}
+
+/// Copy the first `bytes` of each buffer into a staging buffer, map them all and return their
+/// contents: one submit and one (time-limited) wait for the whole list.
+pub fn read_buffers(
+    ctx: &GpuContext,
+    list: &[(&wgpu::Buffer, u64)],
+) -> Result<Vec<Vec<u8>>, String> {
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("download"),
+        });
+    let mut staging = Vec::with_capacity(list.len());
+    for (src, bytes) in list {
+        let bytes = *bytes;
+        if bytes == 0 {
+            staging.push(None);
+            continue;
+        }
+        assert!(
+            bytes % wgpu::COPY_BUFFER_ALIGNMENT == 0,
+            "download size {bytes} is not a multiple of 4"
+        );
+        let dst = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        encoder.copy_buffer_to_buffer(src, 0, &dst, 0, bytes);
+        staging.push(Some(dst));
+    }
+    let submission = ctx.queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    let mut pending = 0;
+    for (k, s) in staging.iter().enumerate() {
+        if let Some(b) = s {
+            let tx = tx.clone();
+            b.map_async(wgpu::MapMode::Read, .., move |r| {
+                let _ = tx.send((k, r));
+            });
+            pending += 1;
+        }
+    }
+    drop(tx);
+    ctx.wait(Some(submission))?;
+    let mut polled_again = false;
+    while pending > 0 {
+        match rx.try_recv() {
+            Ok((_, Ok(()))) => pending -= 1,
+            Ok((k, Err(e))) => return Err(format!("mapping download buffer {k}: {e}")),
+            Err(_) if !polled_again => {
+                // Map callbacks run inside poll; one more full wait delivers any stragglers.
+                ctx.wait(None)?;
+                polled_again = true;
+            }
+            Err(_) => return Err("download: the GPU finished but a buffer was not mapped".into()),
+        }
+    }
+    let mut out = Vec::with_capacity(staging.len());
+    for s in &staging {
+        match s {
+            None => out.push(Vec::new()),
+            Some(b) => {
+                let view = b
+                    .get_mapped_range(..)
+                    .map_err(|e| format!("reading a download buffer: {e}"))?;
+                out.push(view.to_vec());
+                drop(view);
+                b.unmap();
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_stat_slot_per_step_stats_field() {
+        // Every StepStats field is 4 bytes (f32 or u32): the struct's size counts its fields.
+        assert_eq!(
+            std::mem::size_of::<StepStats>(),
+            STAT_SLOTS * 4,
+            "StepStats gained or lost a field: add its STAT_* slot here, in common.wgsl and in step_stats_from_words"
+        );
+    }
+
+    #[test]
+    fn buffer_size_check_names_the_buffer() {
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        p.nx = 10;
+        p.ny = 10;
+        p.n_parcels = 1_000_000;
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: 4_000_000,
+            ..wgpu::Limits::defaults()
+        };
+        let e = check_sizes(&p, &limits, "test adapter").unwrap_err();
+        assert!(
+            e.contains("parcel_pos") && e.contains("8000000") && e.contains("4000000"),
+            "{e}"
+        );
+        p.n_parcels = 1000;
+        assert!(check_sizes(&p, &limits, "test adapter").is_ok());
+    }
+}

@@ -1,0 +1,964 @@
+//! Integration tests of the pure physics closures in `src/closures.rs` (SPEC §2.3–2.4).
+//!
+//! Every expected value below was computed independently of the Rust code (by hand / python3 in
+//! f64, from the formulas in SPEC §2.3–2.4); the arithmetic is written out above each assertion.
+//! Inputs are realistic for the paper's beds: 700 µm, 2500 kg/m³ glass in air (ρg = 1.225 kg/m³,
+//! μg = 1.7894e-5 Pa s), εmax = 0.6.
+//!
+//! The closures compute in f32 (about 6e-8 relative per operation), so the default relative
+//! tolerance is 1e-5. Where a value is a difference of near-equal numbers (e.g. 1 − (εp/εmax)^(1/3)
+//! near εmax, or a finite difference) the tolerance is wider and the reason is given next to it.
+//! Where the distance to εmax matters, the expected value is computed from the f32-rounded inputs
+//! (e.g. 0.59f32 = 0.5899999737739563, 0.6f32 = 0.6000000238418579), and that is said in a comment.
+
+use fluidbed::closures::*;
+
+const RHO_P: f32 = 2500.0;
+const D_P: f32 = 7e-4;
+const RHO_G: f32 = 1.225;
+const MU_G: f32 = 1.7894e-5;
+const EPS_MAX: f32 = 0.6;
+
+/// Default relative tolerance: f32 arithmetic, a handful of operations per closure.
+const TOL: f64 = 1e-5;
+
+// g0 = [1 − (εp/0.6)^(1/3)]^(−1) at the test fractions (python3, f64), passed as inputs to the
+// KTGF closures so that those tests do not depend on `radial_distribution`.
+const G0_0001: f32 = 1.13451117; // εp = 0.001
+const G0_01: f32 = 2.22380957; // εp = 0.1
+const G0_03: f32 = 4.8473221; // εp = 0.3
+const G0_045: f32 = 10.9361684; // εp = 0.45
+const G0_055: f32 = 34.9806668; // εp = 0.55
+
+#[track_caller]
+fn assert_rel(actual: f32, expected: f64, tol: f64, what: &str) {
+    let a = actual as f64;
+    assert!(
+        expected != 0.0,
+        "{what}: use an exact check for a zero expectation"
+    );
+    let rel = ((a - expected) / expected).abs();
+    assert!(
+        a.is_finite() && rel <= tol,
+        "{what}: got {a:e}, expected {expected:e} (relative error {rel:e} > {tol:e})"
+    );
+}
+
+fn drag(eps_p: f32, slip: f32) -> f32 {
+    drag_over_solids_fraction(eps_p, slip, RHO_G, MU_G, D_P)
+}
+
+// ---------------------------------------------------------------------------------------------
+// §2.3 Gidaspow drag, returned as β/εp
+// ---------------------------------------------------------------------------------------------
+
+/// Ergun branch (εg < 0.8): β/εp = 150 εp μg/(εg dp²) + 1.75 ρg |slip|/dp.
+#[test]
+fn drag_ergun_branch_dense() {
+    // 1.75*1.225/7e-4 = 3062.5 (per m/s of slip)
+    // εp = 0.3:  150*0.3*1.7894e-5/(0.7*(7e-4)^2)  = 2347.609329446064
+    // εp = 0.45: 150*0.45*1.7894e-5/(0.55*(7e-4)^2) = 4481.799628942486
+    // εp = 0.55: 150*0.55*1.7894e-5/(0.45*(7e-4)^2) = 6695.034013605443
+    let cases: [(f32, f32, f64); 9] = [
+        // 2347.609329446064 + 0
+        (0.3, 0.0, 2347.609329446064),
+        // 2347.609329446064 + 3062.5*0.5 = 3878.859329446064
+        (0.3, 0.5, 3878.859329446064),
+        // 2347.609329446064 + 3062.5*3 = 11535.109329446064
+        (0.3, 3.0, 11535.109329446064),
+        // 4481.799628942486 + 0
+        (0.45, 0.0, 4481.799628942486),
+        // 4481.799628942486 + 1531.25 = 6013.049628942486
+        (0.45, 0.5, 6013.049628942486),
+        // 4481.799628942486 + 9187.5 = 13669.299628942486
+        (0.45, 3.0, 13669.299628942486),
+        // 6695.034013605443 + 0
+        (0.55, 0.0, 6695.034013605443),
+        // 6695.034013605443 + 1531.25 = 8226.284013605443
+        (0.55, 0.5, 8226.284013605443),
+        // 6695.034013605443 + 9187.5 = 15882.534013605443
+        (0.55, 3.0, 15882.534013605443),
+    ];
+    for (ep, slip, expected) in cases {
+        assert_rel(
+            drag(ep, slip),
+            expected,
+            TOL,
+            &format!("Ergun β/εp at εp={ep}, slip={slip}"),
+        );
+    }
+}
+
+/// Wen–Yu branch (εg ≥ 0.8, εg Re < 1000). With Cd = 24/(εg Re)[1 + 0.15 (εg Re)^0.687] the
+/// β/εp = (3/4) Cd εg ρg |slip| εg^(−2.65)/dp simplifies to 18 μg/dp² [1 + 0.15 (εg Re)^0.687] εg^(−2.65).
+#[test]
+fn drag_wen_yu_branch_dilute() {
+    // 18*1.7894e-5/(7e-4)^2 = 657.3306122448979
+    // Re = 1.225*7e-4*slip/1.7894e-5: slip 0.5 -> 23.960545434, slip 3 -> 143.763272605
+    // 0.999^-2.65 = 1.00265484375679, 0.9^-2.65 = 1.3220788266842707
+    let cases: [(f32, f32, f64); 4] = [
+        // εg Re = 0.999*23.960545 = 23.936585, ^0.687 = 8.859632821
+        // 657.3306122*(1 + 0.15*8.859632821)*1.002654844 = 1534.9510574618278
+        (0.001, 0.5, 1534.9510574618278),
+        // εg Re = 0.999*143.763273 = 143.619509, ^0.687 = 30.339305309
+        // 657.3306122*(1 + 0.15*30.339305309)*1.002654844 = 3658.460656496919
+        (0.001, 3.0, 3658.460656496919),
+        // εg Re = 0.9*23.960545 = 21.564491, ^0.687 = 8.246674193
+        // 657.3306122*(1 + 0.15*8.246674193)*1.322078827 = 1944.049913867563
+        (0.1, 0.5, 1944.049913867563),
+        // εg Re = 0.9*143.763273 = 129.386945, ^0.687 = 28.240263583
+        // 657.3306122*(1 + 0.15*28.240263583)*1.322078827 = 4550.3429034332
+        (0.1, 3.0, 4550.3429034332),
+    ];
+    for (ep, slip, expected) in cases {
+        assert_rel(
+            drag(ep, slip),
+            expected,
+            TOL,
+            &format!("Wen–Yu β/εp at εp={ep}, slip={slip}"),
+        );
+    }
+}
+
+/// Zero slip must be finite in both branches (no division by Re = 0); at εp → 0 the Wen–Yu
+/// branch tends to Stokes drag per unit particle volume, 18 μg/dp².
+#[test]
+fn drag_zero_slip_is_finite() {
+    // εp = 0: 18*1.7894e-5/(7e-4)^2 * 1^-2.65 = 657.3306122448979 (Stokes)
+    assert_rel(
+        drag(0.0, 0.0),
+        657.3306122448979,
+        TOL,
+        "Stokes limit β/εp at εp=0",
+    );
+    // εp = 0.001: 657.3306122448979 * 0.999^-2.65 = 657.3306122*1.002654844 = 659.0757223169632
+    assert_rel(
+        drag(0.001, 0.0),
+        659.0757223169632,
+        TOL,
+        "β/εp at εp=0.001, slip=0",
+    );
+    // εp = 0.1: 657.3306122448979 * 0.9^-2.65 = 657.3306122*1.322078827 = 869.0428845803879
+    assert_rel(
+        drag(0.1, 0.0),
+        869.0428845803879,
+        TOL,
+        "β/εp at εp=0.1, slip=0",
+    );
+    // Ergun at zero slip: 150*0.45*1.7894e-5/(0.55*(7e-4)^2) = 4481.799628942486
+    assert_rel(
+        drag(0.45, 0.0),
+        4481.799628942486,
+        TOL,
+        "β/εp at εp=0.45, slip=0",
+    );
+}
+
+/// Branch switch at εg = 0.8: Wen–Yu just above, Ergun just below. The two formulas differ by
+/// ~20 % here, so the wrong branch on either side fails.
+#[test]
+fn drag_branch_switch_at_eps_g_0_8() {
+    // εp = 0.19 (εg = 0.81, Wen–Yu): 0.81^-2.65 = 1.7478924239668578,
+    // εg Re = 0.81*23.960545 = 19.408042, ^0.687 = 7.670849126,
+    // 657.3306122*(1 + 0.15*7.670849126)*1.747892424 = 2470.9486851308693
+    assert_rel(
+        drag(0.19, 0.5),
+        2470.9486851308693,
+        TOL,
+        "Wen–Yu at εp=0.19",
+    );
+    // same with slip 3: εg Re = 116.448251, ^0.687 = 26.268383612,
+    // 657.3306122*(1 + 0.15*26.268383612)*1.747892424 = 5676.075295034991
+    assert_rel(
+        drag(0.19, 3.0),
+        5676.075295034991,
+        TOL,
+        "Wen–Yu at εp=0.19, slip 3",
+    );
+    // εp = 0.21 (εg = 0.79, Ergun): 150*0.21*1.7894e-5/(0.79*(7e-4)^2) + 1531.25
+    //   = 1456.1121157323687 + 1531.25 = 2987.3621157323687
+    assert_rel(drag(0.21, 0.5), 2987.3621157323687, TOL, "Ergun at εp=0.21");
+    // 1456.1121157323687 + 9187.5 = 10643.612115732369
+    assert_rel(
+        drag(0.21, 3.0),
+        10643.612115732369,
+        TOL,
+        "Ergun at εp=0.21, slip 3",
+    );
+}
+
+/// Cd switch at εg Re = 1000 (εp = 0.1, εg = 0.9). Needs a slip of ~23 m/s for 700 µm in air.
+#[test]
+fn drag_cd_switch_at_eg_re_1000() {
+    // slip 22.96: Re = 1.225*7e-4*22.96/1.7894e-5 = 1100.268246, εg Re = 990.241422 < 1000,
+    // (εg Re)^0.687 = 114.307342495,
+    // β/εp = 657.3306122*(1 + 0.15*114.307342495)*1.322078827 = 15769.740282145698
+    // (the 0.44 branch would give 0.75*0.44*22.96*1.225*0.9^-1.65/7e-4 = 15776.97479508368,
+    //  4.6e-4 away, so the wrong branch fails at 1e-5)
+    assert_rel(
+        drag(0.1, 22.96),
+        15769.740282145698,
+        TOL,
+        "Cd formula branch, εg Re = 990",
+    );
+    // slip 23.43: Re = 1122.791159, εg Re = 1010.512043 ≥ 1000: Cd = 0.44,
+    // β/εp = 0.75*0.44*23.43*0.9*1.225*0.9^-2.65/7e-4 = 0.75*0.44*23.43*1.225*0.9^-1.65/7e-4
+    //      = 16099.935516063179
+    // (the Re-dependent formula would give 15978.625698270213, 0.75 % away)
+    assert_rel(
+        drag(0.1, 23.43),
+        16099.935516063179,
+        TOL,
+        "Cd = 0.44 branch, εg Re = 1010",
+    );
+}
+
+/// SPEC §2.3: a single parcel in still gas reaches the Schiller–Naumann terminal velocity, i.e.
+/// (β/εp)|_{εp→0} · vt = (ρp − ρg) g. Bisection on the drag function itself.
+#[test]
+fn drag_single_particle_terminal_velocity() {
+    fn terminal(rho_p: f32, d_p: f32) -> f32 {
+        let weight = (rho_p - RHO_G) * 9.81;
+        let (mut lo, mut hi) = (0.01f32, 20.0f32);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if drag_over_solids_fraction(0.0, mid, RHO_G, MU_G, d_p) * mid < weight {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+    // python3 bisection of 18 μ/d² (1 + 0.15 Re^0.687) vt = (ρp − ρg) 9.81:
+    // 700 µm, 2500 kg/m³: vt = 4.9957233 m/s (Re = 239.4), SPEC: 5.00 m/s
+    // 500 µm, 2660 kg/m³: vt = 3.8352965 m/s (Re = 131.3), SPEC: 3.84 m/s
+    // Bisection on f32 drag: 1e-5 relative is well within what f32 resolves here.
+    let vt = terminal(2500.0, 7e-4);
+    assert_rel(vt, 4.9957233131519, TOL, "terminal velocity 700 µm");
+    assert!((vt - 5.00).abs() < 0.005, "SPEC: 5.00 m/s, got {vt}");
+    let vt = terminal(2660.0, 5e-4);
+    assert_rel(vt, 3.8352964855012814, TOL, "terminal velocity 500 µm");
+    assert!((vt - 3.84).abs() < 0.005, "SPEC: 3.84 m/s, got {vt}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// §2.4 KTGF closures
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn radial_distribution_values() {
+    let g0_max = 1000.0;
+    // εp = 0.001: 1/(1 − (0.001/0.6)^(1/3)) = 1/(1 − 0.118563) = 1.1345111731933535
+    assert_rel(
+        radial_distribution(0.001, EPS_MAX, g0_max),
+        1.1345111731933535,
+        TOL,
+        "g0(0.001)",
+    );
+    // εp = 0.1: 1/(1 − (1/6)^(1/3)) = 1/(1 − 0.550321) = 2.223809568345353
+    assert_rel(
+        radial_distribution(0.1, EPS_MAX, g0_max),
+        2.223809568345353,
+        TOL,
+        "g0(0.1)",
+    );
+    // εp = 0.3: 1/(1 − 0.5^(1/3)) = 1/(1 − 0.793701) = 4.847322101863074
+    assert_rel(
+        radial_distribution(0.3, EPS_MAX, g0_max),
+        4.847322101863074,
+        TOL,
+        "g0(0.3)",
+    );
+    // εp = 0.45: 1/(1 − 0.75^(1/3)) = 1/(1 − 0.908560) = 10.936168434558907
+    assert_rel(
+        radial_distribution(0.45, EPS_MAX, g0_max),
+        10.936168434558907,
+        TOL,
+        "g0(0.45)",
+    );
+    // εp = 0.55: 1/(1 − (11/12)^(1/3)) = 1/(1 − 0.971413) = 34.98066684890492.
+    // 1 − r^(1/3) = 0.0286 amplifies f32 rounding ~35×: tolerance 3e-5.
+    assert_rel(
+        radial_distribution(0.55, EPS_MAX, g0_max),
+        34.98066684890492,
+        3e-5,
+        "g0(0.55)",
+    );
+    // εp = 0.59, below the cap: from the f32 inputs 0.59f32/0.6f32 = 0.98333324,
+    // 1/(1 − 0.98333324^(1/3)) = 178.99537102045198 (decimal inputs: 178.996265).
+    // 1 − r^(1/3) = 0.0056 amplifies f32 rounding ~180×: tolerance 1e-4.
+    assert_rel(
+        radial_distribution(0.59, EPS_MAX, g0_max),
+        178.99537102045198,
+        1e-4,
+        "g0(0.59)",
+    );
+}
+
+/// g0 is capped: εp ≥ εmax (and anything whose formula value exceeds g0_max) gives g0_max.
+#[test]
+fn radial_distribution_cap() {
+    let g0_max = 1000.0f32;
+    // εp = 0.6 = εmax: formula diverges (1/0) -> g0_max
+    assert_eq!(radial_distribution(0.6, EPS_MAX, g0_max), g0_max);
+    // εp = 0.7 > εmax: g0_max
+    assert_eq!(radial_distribution(0.7, EPS_MAX, g0_max), g0_max);
+    // εp = 0.599: formula gives 1/(1 − (0.599/0.6)^(1/3)) = 1798.9996 > 1000 -> g0_max
+    assert_eq!(radial_distribution(0.599, EPS_MAX, g0_max), g0_max);
+    // with a higher cap the same εp = 0.599 is below it: f32 inputs give 1798.915590681282;
+    // 1 − r^(1/3) = 5.6e-4 amplifies f32 rounding ~1800×: tolerance 1e-3.
+    assert_rel(
+        radial_distribution(0.599, EPS_MAX, 1e4),
+        1798.915590681282,
+        1e-3,
+        "g0(0.599), cap 1e4",
+    );
+    // εp = 0: g0 = 1/(1 − 0) = 1
+    assert_eq!(radial_distribution(0.0, EPS_MAX, g0_max), 1.0);
+}
+
+#[test]
+fn solid_pressure_values() {
+    // p_p = εp ρp Θ + 2 ρp (1+e) εp² g0 Θ
+    let cases: [(f32, f32, f32, f32, f64); 5] = [
+        // 0.001*2500*0.05 + 2*2500*1.9*0.001²*1.13451117*0.05 = 0.125 + 5.388928e-4 = 0.12553889280575
+        (0.001, 0.05, 0.9, G0_0001, 0.12553889280575),
+        // 0.1*2500*1e-3 + 2*2500*1.99*0.01*2.22380957*1e-3 = 0.25 + 0.221269052 = 0.471269052215
+        (0.1, 1e-3, 0.99, G0_01, 0.471269052215),
+        // 0.3*2500*0.01 + 2*2500*1.9*0.09*4.8473221*0.01 = 7.5 + 41.444603955 = 48.944603955
+        (0.3, 0.01, 0.9, G0_03, 48.944603955),
+        // 0.45*2500*0.1 + 2*2500*1.9*0.2025*10.9361684*0.1 = 112.5 + 2103.84539595 = 2216.34539595
+        (0.45, 0.1, 0.9, G0_045, 2216.34539595),
+        // 0.55*2500*1e-3 + 2*2500*1.99*0.3025*34.9806668*1e-3 = 1.375 + 105.287434485 = 106.662434485
+        (0.55, 1e-3, 0.99, G0_055, 106.66243448465),
+    ];
+    for (ep, th, e, g0, expected) in cases {
+        assert_rel(
+            solid_pressure(ep, RHO_P, th, e, g0),
+            expected,
+            TOL,
+            &format!("p_p at εp={ep}, Θ={th}, e={e}"),
+        );
+    }
+}
+
+#[test]
+fn bulk_viscosity_values() {
+    // λp = (4/3) εp ρp dp g0 (1+e) (Θ/π)^(1/2); (Θ/π)^(1/2): Θ=0.05 -> 0.126156626101,
+    // Θ=1e-3 -> 0.0178412411615, Θ=0.01 -> 0.0564189583548, Θ=0.1 -> 0.178412411615
+    let cases: [(f32, f32, f32, f32, f64); 5] = [
+        // 4/3*0.001*2500*7e-4*1.13451117*1.9*0.126156626 = 6.345257165662414e-4
+        (0.001, 0.05, 0.9, G0_0001, 6.345257165662414e-4),
+        // 4/3*0.1*2500*7e-4*2.22380957*1.99*0.0178412412 = 0.01842266777003558
+        (0.1, 1e-3, 0.99, G0_01, 0.01842266777003558),
+        // 4/3*0.3*2500*7e-4*4.8473221*1.9*0.0564189584 = 0.36372954871047114
+        (0.3, 0.01, 0.9, G0_03, 0.36372954871047114),
+        // 4/3*0.45*2500*7e-4*10.9361684*1.9*0.178412412 = 3.892540615259198
+        (0.45, 0.1, 0.9, G0_045, 3.892540615259198),
+        // 4/3*0.55*2500*7e-4*34.9806668*1.99*0.0178412412 = 1.593843584173858
+        (0.55, 1e-3, 0.99, G0_055, 1.593843584173858),
+    ];
+    for (ep, th, e, g0, expected) in cases {
+        assert_rel(
+            bulk_viscosity(ep, RHO_P, D_P, th, e, g0),
+            expected,
+            TOL,
+            &format!("λp at εp={ep}, Θ={th}, e={e}"),
+        );
+    }
+}
+
+#[test]
+fn shear_viscosity_values() {
+    // μp = 10 ρp dp √(Θπ)/(96 εp g0 (1+e)) [1 + 0.8 εp g0 (1+e)]² + 0.8 εp ρp dp g0 (1+e) √(Θ/π)
+    let cases: [(f32, f32, f32, f32, f64); 5] = [
+        // a = 1 + 0.8*0.001*1.13451117*1.9 = 1.001724457;
+        // 10*2500*7e-4*√(0.05π)/(96*0.001*1.13451117*1.9)*a² = 33.63263788426538
+        // + 0.8*0.001*2500*7e-4*1.13451117*1.9*0.126156626 = 3.8071543e-4  -> 33.63301859969532
+        (0.001, 0.05, 0.9, G0_0001, 33.63301859969532),
+        // a = 1 + 0.8*0.1*2.22380957*1.99 = 1.354030484;
+        // 10*2500*7e-4*√(1e-3π)/(96*0.1*2.22380957*1.99)*a² = 0.04232997035820129
+        // + 0.8*0.1*2500*7e-4*2.22380957*1.99*0.0178412412 = 0.01105360066 -> 0.05338357102022264
+        (0.1, 1e-3, 0.99, G0_01, 0.05338357102022264),
+        // a = 1 + 0.8*0.3*4.8473221*1.9 = 3.210378878;
+        // 10*2500*7e-4*√(0.01π)/(96*0.3*4.8473221*1.9)*a² = 0.1205251264631324
+        // + 0.8*0.3*2500*7e-4*4.8473221*1.9*0.0564189584 = 0.2182377292 -> 0.3387628556894151
+        (0.3, 0.01, 0.9, G0_03, 0.3387628556894151),
+        // a = 1 + 0.8*0.45*10.9361684*1.9 = 8.480339186;
+        // 10*2500*7e-4*√(0.1π)/(96*0.45*10.9361684*1.9)*a² = 0.7858449996678578
+        // + 0.8*0.45*2500*7e-4*10.9361684*1.9*0.178412412 = 2.335524369 -> 3.1213693688233772
+        (0.45, 0.1, 0.9, G0_045, 3.1213693688233772),
+        // a = 1 + 0.8*0.55*34.9806668*1.99 = 31.62907185;
+        // 10*2500*7e-4*√(1e-3π)/(96*0.55*34.9806668*1.99)*a² = 0.2669751246596075
+        // + 0.8*0.55*2500*7e-4*34.9806668*1.99*0.0178412412 = 0.9563061505 -> 1.2232812751639224
+        (0.55, 1e-3, 0.99, G0_055, 1.2232812751639224),
+    ];
+    for (ep, th, e, g0, expected) in cases {
+        assert_rel(
+            shear_viscosity(ep, RHO_P, D_P, th, e, g0),
+            expected,
+            TOL,
+            &format!("μp at εp={ep}, Θ={th}, e={e}"),
+        );
+    }
+}
+
+#[test]
+fn collisional_dissipation_values() {
+    // γΘ = 12 (1 − e²) g0 ρp εp² Θ^(3/2) / (dp √π); Θ^(3/2): 0.05 -> 0.0111803399,
+    // 1e-3 -> 3.16227766e-5, 0.01 -> 1e-3, 0.1 -> 0.0316227766; √π = 1.7724538509
+    let cases: [(f32, f32, f32, f32, f64); 5] = [
+        // 12*0.19*1.13451117*2500*1e-6*0.0111803399/(7e-4*1.7724538509) = 0.058272769888736455
+        (0.001, 0.05, 0.9, G0_0001, 0.058272769888736455),
+        // 12*0.0199*2.22380957*2500*0.01*3.16227766e-5/(7e-4*1.7724538509) = 0.3383755304700419
+        (0.1, 1e-3, 0.99, G0_01, 0.3383755304700419),
+        // 12*0.19*4.8473221*2500*0.09*1e-3/(7e-4*1.7724538509) = 2004.2240439148404
+        (0.3, 0.01, 0.9, G0_03, 2004.2240439148404),
+        // 12*0.19*10.9361684*2500*0.2025*0.0316227766/(7e-4*1.7724538509) = 321730.3977918317
+        (0.45, 0.1, 0.9, G0_045, 321730.3977918317),
+        // 12*0.0199*34.9806668*2500*0.3025*3.16227766e-5/(7e-4*1.7724538509) = 161.01072942164515
+        (0.55, 1e-3, 0.99, G0_055, 161.01072942164515),
+    ];
+    for (ep, th, e, g0, expected) in cases {
+        // 1 − e² at e = 0.99 is 0.0199, computed in f32 from 0.99f32² (≈ 1.2e-6 relative
+        // cancellation error, 60× amplified): still within 1e-5.
+        assert_rel(
+            collisional_dissipation(ep, RHO_P, D_P, th, e, g0),
+            expected,
+            TOL,
+            &format!("γΘ at εp={ep}, Θ={th}, e={e}"),
+        );
+    }
+    // Elastic collisions (e = 1) dissipate nothing.
+    assert_eq!(
+        collisional_dissipation(0.45, RHO_P, D_P, 0.1, 1.0, G0_045),
+        0.0
+    );
+}
+
+#[test]
+fn velocity_gradient_invariants() {
+    let g = VelocityGradient {
+        dudx: 0.3,
+        dudy: 2.0,
+        dvdx: -0.5,
+        dvdy: -0.1,
+    };
+    // ∇·v = 0.3 + (−0.1) = 0.2
+    assert_rel(g.divergence(), 0.2, TOL, "divergence");
+    // D = [[0.3, 0.75], [0.75, −0.1]], D:D = 0.09 + 0.01 + 2*0.75² = 1.225
+    assert_rel(g.strain_rate_squared(), 1.225, TOL, "D:D");
+    // Pure rotation (dudy = −dvdx): D = 0 off-diagonal -> D:D = 0
+    let rot = VelocityGradient {
+        dudx: 0.0,
+        dudy: 3.0,
+        dvdx: -3.0,
+        dvdy: 0.0,
+    };
+    assert_eq!(rot.strain_rate_squared(), 0.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Granular temperature (algebraic balance)
+// ---------------------------------------------------------------------------------------------
+
+// Independent f64 implementations of SPEC §2.4 eq. 8, 10, 11 and γΘ, used only to check the
+// energy balance residual of the Θ returned by `granular_temperature`.
+fn ref_pp(ep: f64, th: f64, e: f64, g0: f64) -> f64 {
+    let rp = RHO_P as f64;
+    ep * rp * th + 2.0 * rp * (1.0 + e) * ep * ep * g0 * th
+}
+fn ref_lambda(ep: f64, th: f64, e: f64, g0: f64) -> f64 {
+    let (rp, dp) = (RHO_P as f64, D_P as f64);
+    4.0 / 3.0 * ep * rp * dp * g0 * (1.0 + e) * (th / std::f64::consts::PI).sqrt()
+}
+fn ref_mu(ep: f64, th: f64, e: f64, g0: f64) -> f64 {
+    let (rp, dp, pi) = (RHO_P as f64, D_P as f64, std::f64::consts::PI);
+    let a = 1.0 + 0.8 * ep * g0 * (1.0 + e);
+    10.0 * rp * dp * (th * pi).sqrt() / (96.0 * ep * g0 * (1.0 + e)) * a * a
+        + 0.8 * ep * rp * dp * g0 * (1.0 + e) * (th / pi).sqrt()
+}
+fn ref_gamma(ep: f64, th: f64, e: f64, g0: f64) -> f64 {
+    let (rp, dp, pi) = (RHO_P as f64, D_P as f64, std::f64::consts::PI);
+    12.0 * (1.0 - e * e) * g0 * rp * ep * ep * th.powf(1.5) / (dp * pi.sqrt())
+}
+
+/// (a) Pure shear (only ∂u/∂y or ∂v/∂x nonzero): ∇·v = 0, 2 D:D = γ̇², so the balance
+/// εp μp γ̇² = γΘ + 3βΘ with μp = Kμ √Θ, γΘ = K4 Θ^(3/2) gives, for x = √Θ,
+/// K4 x² + 3β x − εp Kμ γ̇² = 0.
+#[test]
+fn granular_temperature_pure_shear_hand_root() {
+    // Case 1: εp 0.45, e 0.9, g0 10.9361684, β = 0, ∂u/∂y = 100 1/s.
+    // Kμ = μp(Θ=1) = 10*2500*7e-4*√π/(96*0.45*10.9361684*1.9)*8.480339186² (= 2.48504)
+    //      + 0.8*0.45*2500*7e-4*10.9361684*1.9/√π (= 7.38559) = 9.87063662416404
+    // K4 = 12*0.19*10.9361684*2500*0.2025/(7e-4*√π) = 10174008.495341953
+    // A = 0.45*9.87063662*100² = 44417.86480873819
+    // β = 0: Θ = x² = A/K4 = 44417.8648/10174008.4953 = 0.004365817546650799
+    let g = VelocityGradient {
+        dudx: 0.0,
+        dudy: 100.0,
+        dvdx: 0.0,
+        dvdy: 0.0,
+    };
+    let th = granular_temperature(0.45, g, 0.0, RHO_P, D_P, 0.9, G0_045, 0.0, 100.0);
+    assert_rel(th, 0.004365817546650799, TOL, "pure shear, β = 0");
+
+    // Case 2: εp 0.45, e 0.99, g0 10.9361684, β = 2706 (≈ 0.45 * Ergun β/εp at slip 0.5),
+    // ∂u/∂y = 100 1/s.
+    // Kμ = 10*2500*7e-4*√π/(96*0.45*10.9361684*1.99)*(1 + 0.8*0.45*10.9361684*1.99)²
+    //      + 0.8*0.45*2500*7e-4*10.9361684*1.99/√π = 10.3105056451536
+    // K4 = 12*0.0199*10.9361684*2500*0.2025/(7e-4*√π) = 1065593.521354238
+    // A = 0.45*10.3105056*1e4 = 46397.275403191205, B = 3*2706 = 8118
+    // x = (−8118 + √(8118² + 4*1065593.5214*46397.2754))/(2*1065593.5214) = 0.2048910252809378
+    // Θ = x² = 0.04198033224067389
+    let th = granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.99, G0_045, 0.0, 100.0);
+    assert_rel(
+        th,
+        0.04198033224067389,
+        TOL,
+        "pure shear, e = 0.99, β = 2706",
+    );
+
+    // Case 3: εp 0.3, e 0.9, g0 4.8473221, β = 1163.66 (≈ 0.3 * Ergun β/εp at slip 0.5),
+    // ∂v/∂x = 50 1/s (the other off-diagonal entry: D:D = 2*(25)² = 1250, 2 D:D = 2500).
+    // Kμ = 10*2500*7e-4*√π/(96*0.3*4.8473221*1.9)*3.210378878² + 0.8*0.3*2500*7e-4*4.8473221*1.9/√π
+    //    = 3.3876285568941507
+    // K4 = 12*0.19*4.8473221*2500*0.09/(7e-4*√π) = 2004224.0439148403
+    // A = 0.3*3.38762856*2500 = 2540.721417670613, B = 3*1163.66 = 3490.98
+    // x = (−3490.98 + √(3490.98² + 4*2004224.0439*2540.7214))/(2*2004224.0439) = 0.034744285097291876
+    // Θ = x² = 0.0012071653469218984
+    let g = VelocityGradient {
+        dudx: 0.0,
+        dudy: 0.0,
+        dvdx: 50.0,
+        dvdy: 0.0,
+    };
+    let th = granular_temperature(0.3, g, 1163.66, RHO_P, D_P, 0.9, G0_03, 0.0, 100.0);
+    assert_rel(
+        th,
+        0.0012071653469218984,
+        TOL,
+        "pure shear ∂v/∂x, β = 1163.66",
+    );
+}
+
+/// (b) No velocity gradient: nothing produces fluctuation energy, Θ = theta_min.
+#[test]
+fn granular_temperature_zero_gradient_gives_theta_min() {
+    let zero = VelocityGradient::default();
+    let theta_min = 1e-6f32;
+    for (ep, e, g0, beta) in [
+        (0.001f32, 0.9f32, G0_0001, 1.535f32),
+        (0.1, 0.99, G0_01, 194.4),
+        (0.3, 0.9, G0_03, 1163.66),
+        (0.45, 0.99, G0_045, 0.0),
+        (0.55, 0.9, G0_055, 4524.5),
+    ] {
+        let th = granular_temperature(ep, zero, beta, RHO_P, D_P, e, g0, theta_min, 1.0);
+        assert_eq!(th, theta_min, "zero gradient at εp={ep}, e={e}, β={beta}");
+    }
+    // No solids at all: theta_min as well.
+    let g = VelocityGradient {
+        dudx: 0.0,
+        dudy: 10.0,
+        dvdx: 0.0,
+        dvdy: 0.0,
+    };
+    assert_eq!(
+        granular_temperature(0.0, g, 0.0, RHO_P, D_P, 0.9, 1.0, theta_min, 1.0),
+        theta_min
+    );
+}
+
+/// (c) The returned Θ satisfies
+/// 0 = −p_p ∇·v + εp μp 2 D:D + εp (λp − ⅔ μp)(∇·v)² − γΘ − 3βΘ
+/// to 1e-3 of the largest term, for shear with expansion, compression, dilute and dense cells.
+/// The residual is evaluated in f64 with the independent reference closures above.
+#[test]
+fn granular_temperature_satisfies_energy_balance() {
+    // (εp, e, g0, β, gradient, Θ from python3's f64 quadratic root)
+    let cases: [(f64, f64, f32, f32, VelocityGradient, f64); 5] = [
+        // shear + slight expansion (∇·v = 0.2): B = 4469.87 > 0
+        (
+            0.3,
+            0.9,
+            G0_03,
+            1163.66,
+            VelocityGradient {
+                dudx: 0.3,
+                dudy: 40.0,
+                dvdx: -5.0,
+                dvdy: -0.1,
+            },
+            0.0005681166330578596,
+        ),
+        // expansion ∇·v = 5, e = 0.99: B = 123918.06 > 0
+        (
+            0.45,
+            0.99,
+            G0_045,
+            2706.0,
+            VelocityGradient {
+                dudx: 2.0,
+                dudy: 30.0,
+                dvdx: 10.0,
+                dvdy: 3.0,
+            },
+            0.0019751304959823826,
+        ),
+        // dense compression ∇·v = −5 with weak drag: B = K1 ∇·v + 3β = −509353.5 < 0
+        (
+            0.55,
+            0.9,
+            G0_055,
+            50.0,
+            VelocityGradient {
+                dudx: -3.0,
+                dudy: 20.0,
+                dvdx: 0.0,
+                dvdy: -2.0,
+            },
+            0.0003922927088066331,
+        ),
+        // dilute, pure shear (μp dominated by its kinetic 1/εp part)
+        (
+            0.001,
+            0.9,
+            G0_0001,
+            1.53495,
+            VelocityGradient {
+                dudx: 0.0,
+                dudy: 5.0,
+                dvdx: 0.0,
+                dvdy: 0.0,
+            },
+            0.26588775268508885,
+        ),
+        // compression ∇·v = −1.5, e = 0.99: B = −123.69 < 0
+        (
+            0.1,
+            0.99,
+            G0_01,
+            194.405,
+            VelocityGradient {
+                dudx: -1.0,
+                dudy: 10.0,
+                dvdx: 2.0,
+                dvdy: -0.5,
+            },
+            0.002924994935621629,
+        ),
+    ];
+    for (ep, e, g0, beta, g, theta_ref) in cases {
+        let th32 = granular_temperature(ep as f32, g, beta, RHO_P, D_P, e as f32, g0, 0.0, 100.0);
+        let th = th32 as f64;
+        assert!(
+            th > 0.0 && th < 100.0,
+            "Θ must be an interior root, got {th} at εp={ep}"
+        );
+        let g0 = g0 as f64;
+        let beta = beta as f64;
+        let div = (g.dudx + g.dvdy) as f64;
+        let s = 0.5 * (g.dudy + g.dvdx) as f64;
+        let dd = (g.dudx as f64).powi(2) + (g.dvdy as f64).powi(2) + 2.0 * s * s;
+        let mu = ref_mu(ep, th, e, g0);
+        let terms = [
+            -ref_pp(ep, th, e, g0) * div,
+            ep * mu * 2.0 * dd,
+            ep * (ref_lambda(ep, th, e, g0) - 2.0 / 3.0 * mu) * div * div,
+            -ref_gamma(ep, th, e, g0),
+            -3.0 * beta * th,
+        ];
+        let residual: f64 = terms.iter().sum();
+        let scale: f64 = terms.iter().map(|t| t.abs()).sum();
+        assert!(
+            residual.abs() <= 1e-3 * scale,
+            "energy balance at εp={ep}, e={e}: residual {residual:e}, scale {scale:e}, terms {terms:?}, Θ={th:e}"
+        );
+        // And the root is the one python3 finds (f32 root of a well-conditioned quadratic).
+        assert_rel(th32, theta_ref, 1e-5, &format!("Θ root at εp={ep}, e={e}"));
+    }
+}
+
+/// (d) Clamping to [theta_min, theta_max].
+#[test]
+fn granular_temperature_clamps() {
+    // εp 0.1, e 0.99, g0 2.22380957, β = 0, ∂u/∂y = 200 1/s:
+    // Kμ = 1.6881367405726213, K4 = 12*0.0199*2.22380957*2500*0.01/(7e-4*√π) = 10700.37380753038
+    // A = 0.1*1.68813674*200² = 6752.546962290486, Θ = A/K4 = 0.6310571091954175 > 0.1
+    let g = VelocityGradient {
+        dudx: 0.0,
+        dudy: 200.0,
+        dvdx: 0.0,
+        dvdy: 0.0,
+    };
+    assert_eq!(
+        granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 0.1),
+        0.1
+    );
+    // with a cap above it the unclamped root comes back
+    let th = granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 1.0);
+    assert_rel(
+        th,
+        0.6310571091954175,
+        TOL,
+        "unclamped root below theta_max = 1",
+    );
+
+    // εp 0.45, e 0.9, β 2706, ∂u/∂y = 0.05: A = 0.45*9.87063662*0.05² = 0.0111044662, B = 8118,
+    // x ≈ A/B = 1.3655e-6, Θ = 1.8647e-12 < theta_min = 1e-6 -> 1e-6
+    let g = VelocityGradient {
+        dudx: 0.0,
+        dudy: 0.05,
+        dvdx: 0.0,
+        dvdy: 0.0,
+    };
+    assert_eq!(
+        granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.9, G0_045, 1e-6, 0.1),
+        1e-6
+    );
+
+    // e = 1 and β = 0 under shear: nothing dissipates, the balance has no finite root; the result
+    // must still be finite and is the cap.
+    let g = VelocityGradient {
+        dudx: 0.0,
+        dudy: 10.0,
+        dvdx: 0.0,
+        dvdy: 0.0,
+    };
+    assert_eq!(
+        granular_temperature(0.3, g, 0.0, RHO_P, D_P, 1.0, G0_03, 1e-6, 0.1),
+        0.1
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// MP-PIC stress, packing limiter, stiffness
+// ---------------------------------------------------------------------------------------------
+
+const PS: f32 = 10.0;
+const B_EXP: f32 = 3.0;
+const EPS_S: f32 = 1e-7;
+
+#[test]
+fn mppic_stress_values() {
+    // τ = Ps εp^b / max(εmax − εp, ε_s (1 − εp)), Ps 10, b 3, εmax 0.6, ε_s 1e-7
+    // εp = 0.1: 10*0.001/0.5 = 0.02
+    assert_rel(
+        mppic_stress(0.1, PS, B_EXP, EPS_MAX, EPS_S),
+        0.02,
+        TOL,
+        "τ(0.1)",
+    );
+    // εp = 0.3: 10*0.027/0.3 = 0.9
+    assert_rel(
+        mppic_stress(0.3, PS, B_EXP, EPS_MAX, EPS_S),
+        0.9,
+        TOL,
+        "τ(0.3)",
+    );
+    // εp = 0.45: 10*0.091125/0.15 = 6.075
+    assert_rel(
+        mppic_stress(0.45, PS, B_EXP, EPS_MAX, EPS_S),
+        6.075,
+        TOL,
+        "τ(0.45)",
+    );
+    // εp = 0.55: 10*0.166375/0.05 = 33.275
+    assert_rel(
+        mppic_stress(0.55, PS, B_EXP, EPS_MAX, EPS_S),
+        33.275,
+        TOL,
+        "τ(0.55)",
+    );
+    // εp = 0.59 from the f32 inputs (gap 0.6f32 − 0.59f32 = 0.01000005):
+    // 10*0.5899999738³/0.0100000501 = 205.3779443278728 (decimal inputs: 205.379)
+    assert_rel(
+        mppic_stress(0.59, PS, B_EXP, EPS_MAX, EPS_S),
+        205.3779443278728,
+        TOL,
+        "τ(0.59)",
+    );
+    // zero solids, zero stress
+    assert_eq!(mppic_stress(0.0, PS, B_EXP, EPS_MAX, EPS_S), 0.0);
+}
+
+/// The ε_s (1 − εp) floor of the denominator takes over at and beyond εmax.
+#[test]
+fn mppic_stress_floor_branch() {
+    // εp = 0.6 = εmax: max(0, 1e-7*0.4) = 4e-8, τ = 10*0.216/4e-8 = 5.4e7
+    assert_rel(
+        mppic_stress(0.6, PS, B_EXP, EPS_MAX, EPS_S),
+        5.4e7,
+        TOL,
+        "τ(0.6) on the floor",
+    );
+    // εp = 0.65 > εmax: max(−0.05, 1e-7*0.35) = 3.5e-8, τ = 10*0.274625/3.5e-8 = 78464285.71428572
+    assert_rel(
+        mppic_stress(0.65, PS, B_EXP, EPS_MAX, EPS_S),
+        78464285.71428572,
+        TOL,
+        "τ(0.65) on the floor",
+    );
+    // A large ε_s = 0.05 moves the switch below εmax, to εp = (0.6 − 0.05)/0.95 = 0.578947.
+    // εp = 0.59: max(0.01, 0.05*0.41 = 0.0205) = 0.0205, τ = 10*0.205379/0.0205 = 100.18487804878046
+    // (f32 inputs: 100.18485678755926; the gap branch would give 205.379)
+    assert_rel(
+        mppic_stress(0.59, PS, B_EXP, EPS_MAX, 0.05),
+        100.18485678755926,
+        TOL,
+        "τ(0.59), ε_s = 0.05",
+    );
+    // εp = 0.55 is still on the gap branch: max(0.05, 0.0225) = 0.05, τ = 33.275
+    assert_rel(
+        mppic_stress(0.55, PS, B_EXP, EPS_MAX, 0.05),
+        33.275,
+        TOL,
+        "τ(0.55), ε_s = 0.05",
+    );
+    // εp = 0.7: 10*0.343/(0.05*0.3) = 228.66666666666657
+    assert_rel(
+        mppic_stress(0.7, PS, B_EXP, EPS_MAX, 0.05),
+        228.66666666666657,
+        TOL,
+        "τ(0.7), ε_s = 0.05",
+    );
+}
+
+#[test]
+fn packing_limiter_zero_below_onset_and_continuous() {
+    let onset = 0.95 * 0.6f32; // default onset 0.95 εmax = 0.57
+    let lim = |ep: f32| packing_limiter_stress(ep, onset, PS, B_EXP, EPS_MAX, EPS_S);
+    // Zero at and below the onset.
+    for ep in [0.0f32, 0.001, 0.1, 0.3, 0.45, 0.55, 0.5699, onset] {
+        assert_eq!(lim(ep), 0.0, "limiter must vanish at εp={ep} ≤ onset");
+    }
+    // Above the onset: τ(0.58) − τ(0.57). From the f32 inputs:
+    // 10*0.58³/0.02 − 10*0.57³/0.03 = 97.55579387611225 − 61.7309338989941 = 35.824859977118145
+    // (decimal inputs: 97.556 − 61.731 = 35.825). A difference, but of numbers 1.6× apart: 2e-5.
+    assert_rel(lim(0.58), 35.824859977118145, 2e-5, "limiter at 0.58");
+    // Continuity at onset: just above it the limiter is τ'(onset) δ, not τ(onset) = 61.73 Pa.
+    // τ'(0.57) = 61.731*(3/0.57 + 1/0.03) = 2382.6 Pa; δ = (0.57f32 + 1e-5) − 0.57f32 = 1.00135803e-5
+    // -> 0.0238583; exact difference 0.0238663 (second order 3e-4); f32 difference of two 61.73 Pa
+    // values (ulp 3.8e-6) adds ~3e-4: tolerance 2e-3.
+    let above = onset + 1e-5;
+    let delta = (above - onset) as f64; // exact in f32 (Sterbenz)
+    let expected =
+        61.7309338989941 * (3.0 / onset as f64 + 1.0 / (0.6f32 as f64 - onset as f64)) * delta;
+    assert_rel(lim(above), expected, 2e-3, "limiter just above onset");
+    let tau_onset = mppic_stress(onset, PS, B_EXP, EPS_MAX, EPS_S);
+    assert!(
+        lim(above) < 1e-3 * tau_onset,
+        "jump at onset: {} vs τ(onset) {}",
+        lim(above),
+        tau_onset
+    );
+
+    // Another parameter set: Ps 100, b 2, onset 0.3:
+    // 100*0.45²/0.15 − 100*0.3²/0.3 = 135 − 30 = 105 (f32 inputs: 104.99995946885102)
+    let lim2 = packing_limiter_stress(0.45, 0.3, 100.0, 2.0, EPS_MAX, EPS_S);
+    assert_rel(
+        lim2,
+        104.99995946885102,
+        TOL,
+        "limiter Ps 100, b 2, onset 0.3",
+    );
+    assert_eq!(
+        packing_limiter_stress(0.29, 0.3, 100.0, 2.0, EPS_MAX, EPS_S),
+        0.0
+    );
+}
+
+#[test]
+fn mppic_stiffness_hand_values() {
+    // Gap branch: dτ/dεp = τ (b/εp + 1/(εmax − εp))
+    // εp = 0.1: 0.02*(30 + 2) = 0.64
+    assert_rel(
+        mppic_stiffness(0.1, PS, B_EXP, EPS_MAX, EPS_S),
+        0.64,
+        TOL,
+        "dτ/dε(0.1)",
+    );
+    // εp = 0.45: 6.075*(3/0.45 + 1/0.15) = 6.075*13.3333 = 81.0
+    assert_rel(
+        mppic_stiffness(0.45, PS, B_EXP, EPS_MAX, EPS_S),
+        81.0,
+        TOL,
+        "dτ/dε(0.45)",
+    );
+    // εp = 0.55: 33.275*(3/0.55 + 20) = 847.0 (f32 inputs: 846.9996905)
+    assert_rel(
+        mppic_stiffness(0.55, PS, B_EXP, EPS_MAX, EPS_S),
+        846.9996905327866,
+        TOL,
+        "dτ/dε(0.55)",
+    );
+    // Floor branch (ε_s = 0.05): dτ/dεp = τ (b/εp + 1/(1 − εp))
+    // εp = 0.7: 228.6667*(3/0.7 + 1/0.3) = 228.6667*7.6190476 = 1742.2222222222215
+    assert_rel(
+        mppic_stiffness(0.7, PS, B_EXP, EPS_MAX, 0.05),
+        1742.2222222222215,
+        TOL,
+        "dτ/dε(0.7), ε_s 0.05",
+    );
+    // εp = 0.59: 100.184857*(3/0.59 + 1/0.41) = 753.7678422900393 (f32 inputs)
+    assert_rel(
+        mppic_stiffness(0.59, PS, B_EXP, EPS_MAX, 0.05),
+        753.7678422900393,
+        TOL,
+        "dτ/dε(0.59), ε_s 0.05",
+    );
+    // Documented denominator floor STIFFNESS_MIN_GAP*εmax = 6e-5 (code's doc comment, not SPEC):
+    // εp = 0.65, ε_s 1e-7: floor 3.5e-8 < 6e-5 -> 10*0.274625/6e-5*(3/0.65 + 1/0.35)
+    //   = 45770.8333*7.4725275 = 342023.80952380947
+    assert_rel(
+        mppic_stiffness(0.65, PS, B_EXP, EPS_MAX, EPS_S),
+        342023.80952380947,
+        TOL,
+        "dτ/dε(0.65) min gap",
+    );
+}
+
+/// The stiffness equals a central finite difference of `mppic_stress`, on both branches.
+#[test]
+fn mppic_stiffness_matches_finite_difference() {
+    // (εp, ε_s, natural length scale of τ on its branch, distance to the branch switch)
+    // Gap branch: τ ∝ εp^b/(εmax − εp), scale min(εp, εmax − εp). Floor branch: τ ∝ εp^b/(1 − εp),
+    // scale min(εp, 1 − εp). The switch is at εp = (εmax − ε_s)/(1 − ε_s): ≈ εmax for ε_s = 1e-7,
+    // 0.55/0.95 = 0.578947 for ε_s = 0.05.
+    let kink_07 = (0.6f64 - 1e-7) / (1.0 - 1e-7);
+    let kink_05 = 0.55f64 / 0.95;
+    let cases: [(f32, f32, f64, f64); 11] = [
+        (0.1, EPS_S, 0.1, kink_07 - 0.1),
+        (0.3, EPS_S, 0.3, kink_07 - 0.3),
+        (0.45, EPS_S, 0.15, kink_07 - 0.45),
+        (0.55, EPS_S, 0.05, kink_07 - 0.55),
+        (0.59, EPS_S, 0.01, kink_07 - 0.59),
+        (0.3, 0.05, 0.3, kink_05 - 0.3),
+        (0.55, 0.05, 0.05, kink_05 - 0.55),
+        // floor branch (ε_s = 0.05)
+        (0.59, 0.05, 0.41, 0.59 - kink_05),
+        (0.62, 0.05, 0.38, 0.62 - kink_05),
+        (0.7, 0.05, 0.3, 0.7 - kink_05),
+        (0.8, 0.05, 0.2, 0.8 - kink_05),
+    ];
+    for (ep, es, scale, to_switch) in cases {
+        // h = 1e-3 of the natural scale (and well inside the branch): truncation error
+        // ~ (h/scale)² ~ 1e-6; the f32 rounding of τ (~2e-7 relative) divided by 2h τ'/τ ≥ 2e-3 is
+        // ≤ 1e-4. The FD is a difference of near-equal numbers: tolerance 1e-3 (a wrong derivative
+        // formula, e.g. the gap-branch form on the floor branch, is off by > 10 %).
+        let h = (1e-3 * scale).min(0.5 * to_switch) as f32;
+        let (lo, hi) = (ep - h, ep + h);
+        let dh = (hi - lo) as f64; // exact f32 spacing actually used
+        let fd = (mppic_stress(hi, PS, B_EXP, EPS_MAX, es) as f64
+            - mppic_stress(lo, PS, B_EXP, EPS_MAX, es) as f64)
+            / dh;
+        assert_rel(
+            mppic_stiffness(ep, PS, B_EXP, EPS_MAX, es),
+            fd,
+            1e-3,
+            &format!("dτ/dε vs FD at εp={ep}, ε_s={es}"),
+        );
+    }
+}
