@@ -27,7 +27,12 @@ pub trait Backend {
     /// 4a. Right-hand side and diagonal of the pressure equation.
     fn pressure_assemble(&mut self);
     /// 4b. Jacobi-preconditioned CG for the pressure, warm-started from the last pressure.
-    fn pressure_solve(&mut self, tolerance: f32, max_iterations: u32, check_interval: u32) -> CgReport;
+    fn pressure_solve(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> CgReport;
     /// 5. Correct the face velocities with the new pressure gradient.
     fn correct(&mut self);
     /// 6. Gather ug, ∇p, a_int to parcels; implicit drag; move; walls; outlet.

@@ -8,17 +8,25 @@ use std::f32::consts::PI;
 /// Gidaspow drag (Ergun below εg = 0.8, Wen–Yu above), returned as β/εp (kg/m³/s) so it stays
 /// finite as εp → 0. `slip` = |ug − vp| (m/s).
 #[inline]
-pub fn drag_over_solids_fraction(eps_p: f32, slip: f32, gas_density: f32, gas_viscosity: f32, diameter: f32) -> f32 {
+pub fn drag_over_solids_fraction(
+    eps_p: f32,
+    slip: f32,
+    gas_density: f32,
+    gas_viscosity: f32,
+    diameter: f32,
+) -> f32 {
     let eps_p = eps_p.clamp(0.0, 0.95);
     let eps_g = 1.0 - eps_p;
     if eps_g < 0.8 {
-        150.0 * eps_p * gas_viscosity / (eps_g * diameter * diameter) + 1.75 * gas_density * slip / diameter
+        150.0 * eps_p * gas_viscosity / (eps_g * diameter * diameter)
+            + 1.75 * gas_density * slip / diameter
     } else {
         let re = gas_density * diameter * slip / gas_viscosity;
         let eg_re = eps_g * re;
         // Cd·|slip| written without dividing by Re, so zero slip is finite (Stokes limit).
         let cd_slip = if eg_re < 1000.0 {
-            24.0 * gas_viscosity / (eps_g * gas_density * diameter) * (1.0 + 0.15 * eg_re.powf(0.687))
+            24.0 * gas_viscosity / (eps_g * gas_density * diameter)
+                * (1.0 + 0.15 * eg_re.powf(0.687))
         } else {
             0.44 * slip
         };
@@ -63,7 +71,14 @@ pub fn shear_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0:
 
 /// Collisional dissipation γΘ = 12 (1 − e²) g0 ρp εp² Θ^(3/2) / (dp √π) (W/m³).
 #[inline]
-pub fn collisional_dissipation(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+pub fn collisional_dissipation(
+    eps_p: f32,
+    rho_p: f32,
+    d_p: f32,
+    theta: f32,
+    e: f32,
+    g0: f32,
+) -> f32 {
     12.0 * (1.0 - e * e) * g0 * rho_p * eps_p * eps_p * theta.max(0.0).powf(1.5) / (d_p * PI.sqrt())
 }
 
@@ -119,7 +134,10 @@ pub fn granular_temperature(
     let k_lambda = bulk_viscosity(eps_p, rho_p, d_p, 1.0, e, g0);
     let k4 = collisional_dissipation(eps_p, rho_p, d_p, 1.0, e, g0);
     let div = grad.divergence();
-    let a = (eps_p * (k_mu * (2.0 * grad.strain_rate_squared() - 2.0 / 3.0 * div * div) + k_lambda * div * div)).max(0.0);
+    let a = (eps_p
+        * (k_mu * (2.0 * grad.strain_rate_squared() - 2.0 / 3.0 * div * div)
+            + k_lambda * div * div))
+        .max(0.0);
     let b = k1 * div + 3.0 * beta.max(0.0);
     let x = if k4 > 0.0 {
         let disc = (b * b + 4.0 * k4 * a).sqrt();
@@ -151,11 +169,19 @@ pub fn mppic_stress(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_
 /// The packing limiter shared by all models: the MP-PIC stress above the onset fraction, shifted
 /// by its value at the onset so it switches on continuously (no force jump at the onset).
 #[inline]
-pub fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+pub fn packing_limiter_stress(
+    eps_p: f32,
+    onset: f32,
+    ps: f32,
+    exponent: f32,
+    packing_limit: f32,
+    eps_small: f32,
+) -> f32 {
     if eps_p <= onset {
         0.0
     } else {
-        mppic_stress(eps_p, ps, exponent, packing_limit, eps_small) - mppic_stress(onset, ps, exponent, packing_limit, eps_small)
+        mppic_stress(eps_p, ps, exponent, packing_limit, eps_small)
+            - mppic_stress(onset, ps, exponent, packing_limit, eps_small)
     }
 }
 
@@ -167,7 +193,13 @@ pub const STIFFNESS_MIN_GAP: f32 = 1e-4;
 /// [`mppic_stress`]: on the ε_s floor branch the denominator no longer shrinks, so only the εp^b
 /// factor stiffens.
 #[inline]
-pub fn mppic_stiffness(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+pub fn mppic_stiffness(
+    eps_p: f32,
+    ps: f32,
+    exponent: f32,
+    packing_limit: f32,
+    eps_small: f32,
+) -> f32 {
     let e = eps_p.max(1e-6);
     let floor = eps_small * (1.0 - e);
     let gap = packing_limit - e;
@@ -185,7 +217,12 @@ mod tests {
     use super::*;
     #[test]
     fn quadratic_root_satisfies_balance() {
-        let grad = VelocityGradient { dudx: 0.3, dudy: 2.0, dvdx: -0.5, dvdy: -0.1 };
+        let grad = VelocityGradient {
+            dudx: 0.3,
+            dudy: 2.0,
+            dvdx: -0.5,
+            dvdy: -0.1,
+        };
         let (ep, rho, d, e) = (0.4f32, 2500.0f32, 7e-4f32, 0.9f32);
         let g0 = radial_distribution(ep, 0.6, 1000.0);
         let beta = 2000.0;
@@ -194,8 +231,13 @@ mod tests {
         let mu = shear_viscosity(ep, rho, d, t, e, g0);
         let la = bulk_viscosity(ep, rho, d, t, e, g0);
         let div = grad.divergence();
-        let prod = -pp * div + ep * mu * 2.0 * grad.strain_rate_squared() + ep * (la - 2.0 / 3.0 * mu) * div * div;
+        let prod = -pp * div
+            + ep * mu * 2.0 * grad.strain_rate_squared()
+            + ep * (la - 2.0 / 3.0 * mu) * div * div;
         let res = prod - collisional_dissipation(ep, rho, d, t, e, g0) - 3.0 * beta * t;
-        assert!(res.abs() < 1e-3 * prod.abs(), "residual {res} vs production {prod}");
+        assert!(
+            res.abs() < 1e-3 * prod.abs(),
+            "residual {res} vs production {prod}"
+        );
     }
 }

@@ -19,7 +19,13 @@ pub struct Grid {
 
 impl Grid {
     pub fn new(nx: usize, ny: usize, width: f32, height: f32, depth: f32) -> Self {
-        Grid { nx, ny, dx: width / nx as f32, dy: height / ny as f32, lz: depth }
+        Grid {
+            nx,
+            ny,
+            dx: width / nx as f32,
+            dy: height / ny as f32,
+            lz: depth,
+        }
     }
     pub fn width(&self) -> f32 {
         self.dx * self.nx as f32
@@ -105,7 +111,9 @@ mod tests {
     #[test]
     fn weights_sum_to_one_and_clamp_at_walls() {
         let inv = CIC_ONE as f32 / 0.01;
-        for &x in &[-0.001f32, 0.0, 0.001, 0.0049, 0.0051, 0.25, 0.4999, 0.5, 0.51] {
+        for &x in &[
+            -0.001f32, 0.0, 0.001, 0.0049, 0.0051, 0.25, 0.4999, 0.5, 0.51,
+        ] {
             let (a, b, wa, wb) = cic_weights(x, inv, CENTRE_OFFSET, 50);
             assert_eq!(wa + wb, CIC_ONE);
             assert!(a < 50 && b < 50);

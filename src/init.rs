@@ -40,7 +40,15 @@ pub fn seed_parcels(case: &Case) -> Parcels {
         let (c, r) = (k % cols, k / cols);
         let jx = 0.5 + JITTER * (rng.next_f64() - 0.5);
         let jy = 0.5 + JITTER * (rng.next_f64() - 0.5);
-        pos.push([((c as f64 + jx) * sx) as f32, (y0 + (r as f64 + jy) * sy) as f32]);
+        pos.push([
+            ((c as f64 + jx) * sx) as f32,
+            (y0 + (r as f64 + jy) * sy) as f32,
+        ]);
     }
-    Parcels { pos, vel: vec![[0.0; 2]; n], drag: vec![0.0; n], alive: vec![1; n] }
+    Parcels {
+        pos,
+        vel: vec![[0.0; 2]; n],
+        drag: vec![0.0; n],
+        alive: vec![1; n],
+    }
 }

@@ -128,8 +128,16 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
         return Err("--steps must be at least 1".into());
     }
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
-    let t = fluidbed::bench::throughput(&case, fluidbed::cpu::CpuBackend::new(params), args.warmup, args.steps);
-    println!("case {} ({} parcels, {} cells), {} warm-up + {} timed steps", case.name, t.parcels, t.cells, args.warmup, t.steps_timed);
+    let t = fluidbed::bench::throughput(
+        &case,
+        fluidbed::cpu::CpuBackend::new(params),
+        args.warmup,
+        args.steps,
+    );
+    println!(
+        "case {} ({} parcels, {} cells), {} warm-up + {} timed steps",
+        case.name, t.parcels, t.cells, args.warmup, t.steps_timed
+    );
     println!("| backend | median step (ms) | min (ms) | max (ms) | parcel-steps/s | median CG iterations |");
     println!("|---|---|---|---|---|---|");
     println!(
@@ -213,7 +221,9 @@ fn info() {
     println!("  gpu   scatter pass only so far (the full GPU time step is issue 3); adapters:");
     let adapters = fluidbed::gpu::list_adapters();
     if adapters.is_empty() {
-        println!("        none found (install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)");
+        println!(
+            "        none found (install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)"
+        );
     }
     for a in &adapters {
         println!("        {a}");

@@ -144,7 +144,8 @@ impl Params {
         let s = FixedPointScales::for_case(case, grid, drag_cap);
         let jet_c = case.jet_center();
         let half = 0.5 * case.gas.jet_width;
-        let frac = case.particle_volume() * case.real_particles_per_parcel() / grid.cell_volume() as f64;
+        let frac =
+            case.particle_volume() * case.real_particles_per_parcel() / grid.cell_volume() as f64;
         let w2 = (CIC_ONE as f64) * (CIC_ONE as f64);
         Params {
             nx: grid.nx as u32,
@@ -203,7 +204,13 @@ impl Params {
     }
 
     pub fn grid(&self) -> Grid {
-        Grid { nx: self.nx as usize, ny: self.ny as usize, dx: self.dx, dy: self.dy, lz: self.lz }
+        Grid {
+            nx: self.nx as usize,
+            ny: self.ny as usize,
+            dx: self.dx,
+            dy: self.dy,
+            lz: self.lz,
+        }
     }
     pub fn cell_volume(&self) -> f32 {
         self.dx * self.dy * self.lz
@@ -213,7 +220,11 @@ impl Params {
     pub fn inflow_at(&self, x_left: f32, x_right: f32) -> f32 {
         // Fraction of the face covered by the jet, so a jet narrower than a cell keeps its flow rate.
         let overlap = (x_right.min(self.jet_right) - x_left.max(self.jet_left)).max(0.0);
-        let f = if self.jet_velocity > 0.0 { overlap / (x_right - x_left) } else { 0.0 };
+        let f = if self.jet_velocity > 0.0 {
+            overlap / (x_right - x_left)
+        } else {
+            0.0
+        };
         self.inlet_velocity * (1.0 - f) + self.jet_velocity * f
     }
     pub fn bottom_is_inlet(&self) -> bool {

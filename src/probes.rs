@@ -9,7 +9,11 @@ pub fn pressure_drop(g: &Grid, f: &Fields) -> f64 {
     let mut s = 0.0f64;
     for i in 0..g.nx {
         let p0 = f.pressure[g.cell(i, 0)] as f64;
-        let p1 = if g.ny > 1 { f.pressure[g.cell(i, 1)] as f64 } else { p0 };
+        let p1 = if g.ny > 1 {
+            f.pressure[g.cell(i, 1)] as f64
+        } else {
+            p0
+        };
         s += p0 + 0.5 * (p0 - p1);
     }
     s / g.nx as f64
@@ -17,12 +21,18 @@ pub fn pressure_drop(g: &Grid, f: &Fields) -> f64 {
 
 /// Mean gas pressure of row j (Pa).
 pub fn row_pressure(g: &Grid, f: &Fields, j: usize) -> f64 {
-    (0..g.nx).map(|i| f.pressure[g.cell(i, j)] as f64).sum::<f64>() / g.nx as f64
+    (0..g.nx)
+        .map(|i| f.pressure[g.cell(i, j)] as f64)
+        .sum::<f64>()
+        / g.nx as f64
 }
 
 /// Mean solids fraction of row j.
 pub fn row_solids_fraction(g: &Grid, f: &Fields, j: usize) -> f64 {
-    (0..g.nx).map(|i| f.solids_fraction[g.cell(i, j)] as f64).sum::<f64>() / g.nx as f64
+    (0..g.nx)
+        .map(|i| f.solids_fraction[g.cell(i, j)] as f64)
+        .sum::<f64>()
+        / g.nx as f64
 }
 
 /// Height below which `fraction` of the solids volume lies (m), interpolated within the row.

@@ -53,7 +53,14 @@ pub struct RunRecord {
 }
 
 /// Sample the probes of the current state.
-pub fn probe_row(case: &Case, f: &Fields, parcels: &Parcels, time: f64, dt: f64, cg: u64) -> ProbeRow {
+pub fn probe_row(
+    case: &Case,
+    f: &Fields,
+    parcels: &Parcels,
+    time: f64,
+    dt: f64,
+    cg: u64,
+) -> ProbeRow {
     let g = case_grid(case);
     let parcel_mass = case.bed_mass() / case.bed.parcels as f64;
     let alive = parcels.alive_count() as u64;
@@ -120,14 +127,20 @@ pub fn simulate<B: Backend>(
         let eps_max = r.stats.max_solids_fraction as f64;
         rec.max_solids_fraction_seen = rec.max_solids_fraction_seen.max(eps_max);
         let failure = if r.stats.non_finite != 0 || !r.cg.relative_residual.is_finite() {
-            Some(format!("diverged at t = {:.6} s (step {}): non-finite value", solver.time, solver.steps))
+            Some(format!(
+                "diverged at t = {:.6} s (step {}): non-finite value",
+                solver.time, solver.steps
+            ))
         } else if eps_max > emax + PACKING_FAILURE {
             Some(format!(
                 "diverged at t = {:.6} s (step {}): solids fraction {eps_max:.4} exceeds the packing limit {emax} by more than {PACKING_FAILURE}",
                 solver.time, solver.steps
             ))
         } else if r.dt < DT_FLOOR {
-            Some(format!("stalled at t = {:.6} s (step {}): time step {:.3e} s below {DT_FLOOR:e} s", solver.time, solver.steps, r.dt))
+            Some(format!(
+                "stalled at t = {:.6} s (step {}): time step {:.3e} s below {DT_FLOOR:e} s",
+                solver.time, solver.steps, r.dt
+            ))
         } else {
             None
         };
@@ -135,13 +148,20 @@ pub fn simulate<B: Backend>(
             rec.failure = Some(f);
             break;
         }
-        if solver.time > settle_time && eps_max > emax + PACKING_TOLERANCE && rec.warnings.len() < 20 {
+        if solver.time > settle_time
+            && eps_max > emax + PACKING_TOLERANCE
+            && rec.warnings.len() < 20
+        {
             rec.warnings.push(format!("t = {:.4} s: solids fraction {eps_max:.4} above packing limit + {PACKING_TOLERANCE}", solver.time));
         }
         if progress && last_print.elapsed().as_secs_f64() > 2.0 {
             last_print = Instant::now();
             let w = start.elapsed().as_secs_f64();
-            let eta = if solver.time > 0.0 { w * (end - solver.time) / solver.time } else { 0.0 };
+            let eta = if solver.time > 0.0 {
+                w * (end - solver.time) / solver.time
+            } else {
+                0.0
+            };
             eprintln!(
                 "t = {:.4} / {end} s ({:.0} %), step {}, dt {:.2e} s, wall {:.0} s, eta {:.0} s",
                 solver.time,
@@ -158,10 +178,14 @@ pub fn simulate<B: Backend>(
     rec.wall_time = start.elapsed().as_secs_f64();
     rec.parcel_steps = rec.steps as f64 * case.bed.parcels as f64;
     if capped > 0 {
-        rec.warnings.push(format!("{capped} parcel-steps had their speed capped at numerics.max_parcel_speed"));
+        rec.warnings.push(format!(
+            "{capped} parcel-steps had their speed capped at numerics.max_parcel_speed"
+        ));
     }
     if unconverged > 0 {
-        rec.warnings.push(format!("{unconverged} pressure solves stopped at numerics.cg_max_iterations before converging"));
+        rec.warnings.push(format!(
+            "{unconverged} pressure solves stopped at numerics.cg_max_iterations before converging"
+        ));
     }
     Ok(rec)
 }
@@ -190,7 +214,14 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<(), String> {
     let result = simulate(case, backend, opts.progress, |k, row, parcels, fields| {
         writer.write_row(row)?;
         if case.output.snapshots {
-            output::write_solids_fraction_png(&output::snapshot_png_path(&out, k), g.nx, g.ny, &fields.solids_fraction, emax, row.time)?;
+            output::write_solids_fraction_png(
+                &output::snapshot_png_path(&out, k),
+                g.nx,
+                g.ny,
+                &fields.solids_fraction,
+                emax,
+                row.time,
+            )?;
         }
         last_good = Some((parcels.clone(), fields.clone(), row.time));
         Ok(())
@@ -239,7 +270,16 @@ pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<(), Stri
 fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value {
     let last = r.probes.last().copied().unwrap_or_default();
     let fold = |f: fn(&ProbeRow) -> f64, max: bool| {
-        r.probes.iter().map(f).fold(if max { f64::MIN } else { f64::MAX }, |a, b| if max { a.max(b) } else { a.min(b) })
+        r.probes
+            .iter()
+            .map(f)
+            .fold(if max { f64::MIN } else { f64::MAX }, |a, b| {
+                if max {
+                    a.max(b)
+                } else {
+                    a.min(b)
+                }
+            })
     };
     serde_json::json!({
         "case": case.name,

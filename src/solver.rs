@@ -77,7 +77,13 @@ impl<B: Backend> Solver<B> {
         if s.max_packing_rate > 0.0 {
             dt = dt.min(n.cfl_stress / s.max_packing_rate as f64);
         }
-        let bound = |dt: f64, cfl: f64, speed: f32| if speed > 0.0 { dt.min(cfl * h / speed as f64) } else { dt };
+        let bound = |dt: f64, cfl: f64, speed: f32| {
+            if speed > 0.0 {
+                dt.min(cfl * h / speed as f64)
+            } else {
+                dt
+            }
+        };
         dt = bound(dt, n.cfl_gas, s.max_gas_speed);
         dt = bound(dt, n.cfl_parcel, s.max_parcel_speed);
         dt = bound(dt, n.cfl_stress, s.max_stress_wave_speed);
@@ -99,16 +105,24 @@ impl<B: Backend> Solver<B> {
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;
         let h = self.params.dx.min(self.params.dy);
-        self.params.max_stress_accel =
-            (self.numerics.max_stress_acceleration as f32).min(self.numerics.cfl_parcel as f32 * h / (dt * dt));
-        let ramp = if self.inflow_ramp_time > 0.0 { ((self.time + dt as f64) / self.inflow_ramp_time).min(1.0) as f32 } else { 1.0 };
+        self.params.max_stress_accel = (self.numerics.max_stress_acceleration as f32)
+            .min(self.numerics.cfl_parcel as f32 * h / (dt * dt));
+        let ramp = if self.inflow_ramp_time > 0.0 {
+            ((self.time + dt as f64) / self.inflow_ramp_time).min(1.0) as f32
+        } else {
+            1.0
+        };
         self.params.inlet_velocity = self.inlet_velocity * ramp;
         self.params.jet_velocity = self.jet_velocity * ramp;
         self.backend.set_params(&self.params);
         self.backend.gas_predictor();
         self.backend.pressure_assemble();
         let n = &self.numerics;
-        let cg = self.backend.pressure_solve(n.cg_tolerance as f32, n.cg_max_iterations as u32, n.cg_check_interval as u32);
+        let cg = self.backend.pressure_solve(
+            n.cg_tolerance as f32,
+            n.cg_max_iterations as u32,
+            n.cg_check_interval as u32,
+        );
         self.backend.correct();
         self.backend.gather_advect();
         let stats = self.backend.step_stats();

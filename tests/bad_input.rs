@@ -221,7 +221,11 @@ fn run_rejects_bad_input_before_running() {
 
 #[test]
 fn bench_with_a_bad_case_fails_with_one_line() {
-    let out = fluidbed(&["bench", "throughput", "tests/fixtures/negative_diameter.toml"]);
+    let out = fluidbed(&[
+        "bench",
+        "throughput",
+        "tests/fixtures/negative_diameter.toml",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "stderr: {err}");

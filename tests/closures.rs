@@ -1,3 +1,5 @@
+// Expected values are written with the digits the hand calculation (f64 Python) gave.
+#![allow(clippy::excessive_precision)]
 //! Integration tests of the pure physics closures in `src/closures.rs` (SPEC §2.3–2.4).
 //!
 //! Every expected value below was computed independently of the Rust code (by hand / python3 in

@@ -13,7 +13,13 @@ use std::path::Path;
 
 fn case(name: &str, overrides: &[&str]) -> Case {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    load_case(&Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(name), &o).unwrap()
+    load_case(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("cases")
+            .join(name),
+        &o,
+    )
+    .unwrap()
 }
 
 /// Run on the CPU backend, keeping every output's probes and the final state.
@@ -38,10 +44,19 @@ fn assert_conserved(case: &Case, rec: &RunRecord) {
     let parcel_mass = case.bed_mass() / case.bed.parcels as f64;
     for p in &rec.probes {
         let lost = (p.elutriated_mass / parcel_mass).round() as u64;
-        assert_eq!(p.parcels + lost, case.bed.parcels as u64, "parcels not conserved at t = {}", p.time);
+        assert_eq!(
+            p.parcels + lost,
+            case.bed.parcels as u64,
+            "parcels not conserved at t = {}",
+            p.time
+        );
         // mass = count × parcel mass on both sides: equal to round-off of one product.
         let total = p.mass + p.elutriated_mass;
-        assert!((total - case.bed_mass()).abs() <= 1e-12 * case.bed_mass(), "mass {total} vs {}", case.bed_mass());
+        assert!(
+            (total - case.bed_mass()).abs() <= 1e-12 * case.bed_mass(),
+            "mass {total} vs {}",
+            case.bed_mass()
+        );
     }
 }
 
@@ -56,11 +71,17 @@ fn single_parcel_reaches_schiller_naumann_terminal_velocity() {
         c.gas.viscosity,
     );
     // SPEC §7: 3.835 m/s; the closure-level solve must agree before the run is compared.
-    assert!((expected - 3.835).abs() < 0.005, "Schiller–Naumann solve gives {expected}");
+    assert!(
+        (expected - 3.835).abs() < 0.005,
+        "Schiller–Naumann solve gives {expected}"
+    );
     let v = -parcels.vel[0][1] as f64;
     // 1 %: after 2.5 s (≈ 6 relaxation times of v_t/g ≈ 0.39 s) the remaining approach
     // is below 0.1 %; the rest covers f32 arithmetic and the gas the parcel drags along.
-    assert!((v - expected).abs() < 0.01 * expected, "settling speed {v} m/s vs terminal {expected} m/s");
+    assert!(
+        (v - expected).abs() < 0.01 * expected,
+        "settling speed {v} m/s vs terminal {expected} m/s"
+    );
     assert!(parcels.vel[0][0].abs() < 1e-3);
 }
 
@@ -68,7 +89,8 @@ fn single_parcel_reaches_schiller_naumann_terminal_velocity() {
 fn ergun(c: &Case, u: f64, eps_g: f64) -> f64 {
     let (mu, rho, d) = (c.gas.viscosity, c.gas.density, c.particles.diameter);
     let ep = 1.0 - eps_g;
-    150.0 * mu * u * ep * ep / (eps_g.powi(3) * d * d) + 1.75 * rho * u * u * ep / (eps_g.powi(3) * d)
+    150.0 * mu * u * ep * ep / (eps_g.powi(3) * d * d)
+        + 1.75 * rho * u * u * ep / (eps_g.powi(3) * d)
 }
 
 #[test]
@@ -88,17 +110,35 @@ fn fixed_bed_pressure_gradient_follows_ergun() {
         })
         .collect();
     assert!(rows.len() >= 8, "too few interior rows: {}", rows.len());
-    let xs: Vec<f64> = rows.iter().map(|&j| (j as f64 + 0.5) * g.dy as f64).collect();
-    let ys: Vec<f64> = rows.iter().map(|&j| probes::row_pressure(&g, &f, j)).collect();
+    let xs: Vec<f64> = rows
+        .iter()
+        .map(|&j| (j as f64 + 0.5) * g.dy as f64)
+        .collect();
+    let ys: Vec<f64> = rows
+        .iter()
+        .map(|&j| probes::row_pressure(&g, &f, j))
+        .collect();
     let n = xs.len() as f64;
     let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
-    let slope = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+    let slope = xs
+        .iter()
+        .zip(&ys)
+        .map(|(x, y)| (x - mx) * (y - my))
+        .sum::<f64>()
         / xs.iter().map(|x| (x - mx).powi(2)).sum::<f64>();
-    let eps_p = rows.iter().map(|&j| probes::row_solids_fraction(&g, &f, j)).sum::<f64>() / n;
+    let eps_p = rows
+        .iter()
+        .map(|&j| probes::row_solids_fraction(&g, &f, j))
+        .sum::<f64>()
+        / n;
     let expected = ergun(&c, c.gas.inlet_velocity, 1.0 - eps_p);
     // 5 % (issue 2): covers the voidage's sampling noise (Ergun moves 11 % per 1 % of εg at
     // εg = 0.4, and the rows' εp is an average of ~100 parcels per cell) and the f32 solve.
-    assert!((-slope - expected).abs() < 0.05 * expected, "dp/dy = {} Pa/m vs Ergun {expected} Pa/m at eps_p = {eps_p}", -slope);
+    assert!(
+        (-slope - expected).abs() < 0.05 * expected,
+        "dp/dy = {} Pa/m vs Ergun {expected} Pa/m at eps_p = {eps_p}",
+        -slope
+    );
 }
 
 #[test]
@@ -107,10 +147,17 @@ fn settling_column_packs_without_overpacking() {
     let emax = c.particles.packing_limit;
     let (_, _, f, outputs) = run(&c);
     for (row, _) in &outputs {
-        assert!(row.max_solids_fraction <= emax + 0.02, "t = {}: max solids fraction {}", row.time, row.max_solids_fraction);
+        assert!(
+            row.max_solids_fraction <= emax + 0.02,
+            "t = {}: max solids fraction {}",
+            row.time,
+            row.max_solids_fraction
+        );
     }
     let g = case_grid(&c);
-    let prof: Vec<f64> = (0..g.ny).map(|j| probes::row_solids_fraction(&g, &f, j)).collect();
+    let prof: Vec<f64> = (0..g.ny)
+        .map(|j| probes::row_solids_fraction(&g, &f, j))
+        .collect();
     let peak = prof.iter().cloned().fold(0.0, f64::max);
     // The settled bed: rows above half the peak fraction; the surface is where the profile
     // crosses half the peak (the CIC kernel smears it over about one cell).
@@ -122,12 +169,18 @@ fn settling_column_packs_without_overpacking() {
     // Mean fraction of the rows fully inside the bed (leave out the surface row).
     let interior = &bed_rows[..bed_rows.len() - 1];
     let mean = interior.iter().sum::<f64>() / interior.len() as f64;
-    assert!(mean >= 0.9 * emax && mean <= emax + 0.02, "settled mean solids fraction {mean}");
+    assert!(
+        mean >= 0.9 * emax && mean <= emax + 0.02,
+        "settled mean solids fraction {mean}"
+    );
     let solid_volume_per_width = c.bed.solids_fraction * c.bed.height;
     let height_from_mass = solid_volume_per_width / mean;
     // 5 % (issue 2): the surface position carries about a quarter cell of CIC smearing
     // (0.0013 m of 0.034 m).
-    assert!((surface - height_from_mass).abs() < 0.05 * height_from_mass, "surface {surface} m vs {height_from_mass} m from mass");
+    assert!(
+        (surface - height_from_mass).abs() < 0.05 * height_from_mass,
+        "surface {surface} m vs {height_from_mass} m from mass"
+    );
 }
 
 #[test]
@@ -135,7 +188,13 @@ fn fluidized_bed_pressure_drop_carries_bed_weight() {
     // The freely bubbling bed at a reduced resolution (30 × 42 cells, 20 000 parcels).
     let c = case(
         "hernandez_bubbling.toml",
-        &["domain.nx=30", "domain.ny=42", "bed.parcels=20000", "output.end_time=1.6", "output.interval=0.02"],
+        &[
+            "domain.nx=30",
+            "domain.ny=42",
+            "bed.parcels=20000",
+            "output.end_time=1.6",
+            "output.interval=0.02",
+        ],
     );
     let (rec, _, _, _) = run(&c);
     // Average after the start-up (inflow ramp 0.2 s, first bubbles by ~0.4 s).
@@ -144,11 +203,22 @@ fn fluidized_bed_pressure_drop_carries_bed_weight() {
     let weight = c.bed_weight_pressure();
     // 5 % (issue 2): bubbling makes the instantaneous drop swing by ±5 %; averaged over 1 s
     // (50 samples) the mean is within about 1 %; the rest covers elutriation-free f32 error.
-    assert!((mean - weight).abs() < 0.05 * weight, "mean pressure drop {mean} Pa vs bed weight {weight} Pa");
+    assert!(
+        (mean - weight).abs() < 0.05 * weight,
+        "mean pressure drop {mean} Pa vs bed weight {weight} Pa"
+    );
     // It is fluidized: the bed expanded above its settled height.
     let h = late.iter().map(|p| p.bed_height).sum::<f64>() / late.len() as f64;
-    assert!(h > 0.95 * c.bed.height * 1.03, "bed did not expand: 95 % height {h} m");
+    assert!(
+        h > 0.95 * c.bed.height * 1.03,
+        "bed did not expand: 95 % height {h} m"
+    );
     for p in &late {
-        assert!(p.max_solids_fraction <= c.particles.packing_limit + 0.02, "t = {}: {}", p.time, p.max_solids_fraction);
+        assert!(
+            p.max_solids_fraction <= c.particles.packing_limit + 0.02,
+            "t = {}: {}",
+            p.time,
+            p.max_solids_fraction
+        );
     }
 }

@@ -30,7 +30,14 @@ pub fn stopping_residual(tol: f32, b_norm: f64, diag_p_norm: f64) -> f64 {
 
 /// Solve A p = b in place on `f.pressure` (warm start), stopping at the residual of
 /// [`stopping_residual`]. The reported relative residual is ‖r‖/‖b‖.
-pub fn pressure_solve(g: &Grid, f: &mut Fields, w: &mut CgWork, tol: f32, max_iter: u32, check_interval: u32) -> CgReport {
+pub fn pressure_solve(
+    g: &Grid,
+    f: &mut Fields,
+    w: &mut CgWork,
+    tol: f32,
+    max_iter: u32,
+    check_interval: u32,
+) -> CgReport {
     let n = g.n_cells();
     for v in [&mut w.r, &mut w.z, &mut w.d, &mut w.ad] {
         v.resize(n, 0.0);
@@ -38,9 +45,16 @@ pub fn pressure_solve(g: &Grid, f: &mut Fields, w: &mut CgWork, tol: f32, max_it
     let b_norm = dot(&f.pressure_rhs, &f.pressure_rhs).sqrt();
     if b_norm == 0.0 {
         f.pressure.fill(0.0);
-        return CgReport { iterations: 0, relative_residual: 0.0, converged: true };
+        return CgReport {
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: true,
+        };
     }
-    let diag_p: f64 = (0..n).map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2)).sum::<f64>().sqrt();
+    let diag_p: f64 = (0..n)
+        .map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let stop = stopping_residual(tol, b_norm, diag_p);
     pressure_apply(g, f, &f.pressure, &mut w.ad);
     for c in 0..n {
@@ -64,7 +78,7 @@ pub fn pressure_solve(g: &Grid, f: &mut Fields, w: &mut CgWork, tol: f32, max_it
             w.z[c] = w.r[c] / f.pressure_diag[c];
         }
         it += 1;
-        if it % check_interval == 0 || it == max_iter {
+        if it.is_multiple_of(check_interval) || it == max_iter {
             r_norm = dot(&w.r, &w.r).sqrt();
         }
         let rz_new = dot(&w.r, &w.z);
@@ -74,5 +88,9 @@ pub fn pressure_solve(g: &Grid, f: &mut Fields, w: &mut CgWork, tol: f32, max_it
             w.d[c] = w.z[c] + beta * w.d[c];
         }
     }
-    CgReport { iterations: it, relative_residual: (r_norm / b_norm) as f32, converged: r_norm <= stop }
+    CgReport {
+        iterations: it,
+        relative_residual: (r_norm / b_norm) as f32,
+        converged: r_norm <= stop,
+    }
 }

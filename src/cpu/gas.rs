@@ -25,7 +25,9 @@ pub fn gas_fraction(eps_p: f32) -> f32 {
 fn face_coupling(f: &Fields, a: usize, b: usize, comp: usize) -> (f32, f32, f32) {
     let eg = 0.5 * (gas_fraction(f.solids_fraction[a]) + gas_fraction(f.solids_fraction[b]));
     let beta = 0.5 * (f.drag_coefficient[a] + f.drag_coefficient[b]);
-    let beta_v = 0.5 * (f.drag_coefficient[a] * f.drag_velocity[a][comp] + f.drag_coefficient[b] * f.drag_velocity[b][comp]);
+    let beta_v = 0.5
+        * (f.drag_coefficient[a] * f.drag_velocity[a][comp]
+            + f.drag_coefficient[b] * f.drag_velocity[b][comp]);
     (eg, beta, beta_v)
 }
 
@@ -80,14 +82,19 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
             let (a, b) = (g.cell(i - 1, j), g.cell(i, j));
             let (eg, beta, beta_v) = face_coupling(f, a, b, 0);
             let uc = u[k];
-            let vc = 0.25 * (v[g.yface(i - 1, j)] + v[g.yface(i, j)] + v[g.yface(i - 1, j + 1)] + v[g.yface(i, j + 1)]);
+            let vc = 0.25
+                * (v[g.yface(i - 1, j)]
+                    + v[g.yface(i, j)]
+                    + v[g.yface(i - 1, j + 1)]
+                    + v[g.yface(i, j + 1)]);
             let (uw, ue) = (u[g.xface(i - 1, j)], u[g.xface(i + 1, j)]);
             let (us, un) = (u_at(&g, u, i, j as i64 - 1), u_at(&g, u, i, j as i64 + 1));
             let conv = upwind(uc, uw, uc, ue, g.dx) + upwind(vc, us, uc, un, g.dy);
             let lap = (ue - 2.0 * uc + uw) / (g.dx * g.dx) + (un - 2.0 * uc + us) / (g.dy * g.dy);
             let inertia = eg * rho / dt;
             let dt_eff = 1.0 / (inertia + beta);
-            f.gas_predicted_x[k] = (inertia * uc - eg * rho * conv + eg * mu * lap + beta_v) * dt_eff;
+            f.gas_predicted_x[k] =
+                (inertia * uc - eg * rho * conv + eg * mu * lap + beta_v) * dt_eff;
             f.pressure_coef_x[k] = eg * eg * dt_eff;
         }
     }
@@ -104,13 +111,20 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
                 continue;
             }
             let top = j == g.ny;
-            let (a, b) = if top { (g.cell(i, j - 1), g.cell(i, j - 1)) } else { (g.cell(i, j - 1), g.cell(i, j)) };
+            let (a, b) = if top {
+                (g.cell(i, j - 1), g.cell(i, j - 1))
+            } else {
+                (g.cell(i, j - 1), g.cell(i, j))
+            };
             let (eg, beta, beta_v) = face_coupling(f, a, b, 1);
             let vc = v[k];
             let uc = if top {
                 0.5 * (u[g.xface(i, j - 1)] + u[g.xface(i + 1, j - 1)])
             } else {
-                0.25 * (u[g.xface(i, j - 1)] + u[g.xface(i + 1, j - 1)] + u[g.xface(i, j)] + u[g.xface(i + 1, j)])
+                0.25 * (u[g.xface(i, j - 1)]
+                    + u[g.xface(i + 1, j - 1)]
+                    + u[g.xface(i, j)]
+                    + u[g.xface(i + 1, j)])
             };
             let vs = v[g.yface(i, j - 1)];
             let vn = if top { vc } else { v[g.yface(i, j + 1)] };
@@ -119,7 +133,9 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
             let lap = (ve - 2.0 * vc + vw) / (g.dx * g.dx) + (vn - 2.0 * vc + vs) / (g.dy * g.dy);
             let inertia = eg * rho / dt;
             let dt_eff = 1.0 / (inertia + beta);
-            f.gas_predicted_y[k] = (inertia * vc - eg * rho * conv + eg * mu * lap + eg * rho * p.gravity_y + beta_v) * dt_eff;
+            f.gas_predicted_y[k] =
+                (inertia * vc - eg * rho * conv + eg * mu * lap + eg * rho * p.gravity_y + beta_v)
+                    * dt_eff;
             f.pressure_coef_y[k] = eg * eg * dt_eff;
         }
     }
@@ -130,7 +146,8 @@ fn xface_gas_fraction(g: &Grid, f: &Fields, i: usize, j: usize) -> f32 {
     if i == 0 || i == g.nx {
         0.0
     } else {
-        0.5 * (gas_fraction(f.solids_fraction[g.cell(i - 1, j)]) + gas_fraction(f.solids_fraction[g.cell(i, j)]))
+        0.5 * (gas_fraction(f.solids_fraction[g.cell(i - 1, j)])
+            + gas_fraction(f.solids_fraction[g.cell(i, j)]))
     }
 }
 
@@ -141,7 +158,8 @@ fn yface_gas_fraction(g: &Grid, f: &Fields, i: usize, j: usize) -> f32 {
     } else if j == g.ny {
         gas_fraction(f.solids_fraction[g.cell(i, g.ny - 1)])
     } else {
-        0.5 * (gas_fraction(f.solids_fraction[g.cell(i, j - 1)]) + gas_fraction(f.solids_fraction[g.cell(i, j)]))
+        0.5 * (gas_fraction(f.solids_fraction[g.cell(i, j - 1)])
+            + gas_fraction(f.solids_fraction[g.cell(i, j)]))
     }
 }
 
@@ -153,8 +171,10 @@ pub fn pressure_assemble(p: &Params, f: &mut Fields) {
     for j in 0..g.ny {
         for i in 0..g.nx {
             let c = g.cell(i, j);
-            let flux_x = |ii: usize| xface_gas_fraction(&g, f, ii, j) * f.gas_predicted_x[g.xface(ii, j)];
-            let flux_y = |jj: usize| yface_gas_fraction(&g, f, i, jj) * f.gas_predicted_y[g.yface(i, jj)];
+            let flux_x =
+                |ii: usize| xface_gas_fraction(&g, f, ii, j) * f.gas_predicted_x[g.xface(ii, j)];
+            let flux_y =
+                |jj: usize| yface_gas_fraction(&g, f, i, jj) * f.gas_predicted_y[g.yface(i, jj)];
             let div = (flux_x(i + 1) - flux_x(i)) / g.dx + (flux_y(j + 1) - flux_y(j)) / g.dy;
             // ∂εg/∂t = −∂εp/∂t, lagged one step (the εp change the last advection produced).
             let d_eg_dt = -(f.solids_fraction[c] - f.solids_fraction_prev[c]) / p.dt_prev;

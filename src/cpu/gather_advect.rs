@@ -8,11 +8,27 @@ use crate::params::Params;
 use crate::state::{Fields, Parcels, StepStats};
 
 /// Bilinear interpolation of a field on a lattice with `nxl × nyl` nodes and the given offsets.
+/// (Position, staggering and extent per axis are the natural arguments; a struct would only rename them.)
+#[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn interpolate(p: &Params, x: f32, y: f32, ox: i32, oy: i32, nxl: usize, nyl: usize, at: impl Fn(usize, usize) -> f32) -> f32 {
+pub fn interpolate(
+    p: &Params,
+    x: f32,
+    y: f32,
+    ox: i32,
+    oy: i32,
+    nxl: usize,
+    nyl: usize,
+    at: impl Fn(usize, usize) -> f32,
+) -> f32 {
     let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, ox, nxl);
     let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, oy, nyl);
-    let (fx0, fx1, fy0, fy1) = (weight_fraction(wx0), weight_fraction(wx1), weight_fraction(wy0), weight_fraction(wy1));
+    let (fx0, fx1, fy0, fy1) = (
+        weight_fraction(wx0),
+        weight_fraction(wx1),
+        weight_fraction(wy0),
+        weight_fraction(wy1),
+    );
     fy0 * (fx0 * at(i0, j0) + fx1 * at(i1, j0)) + fy1 * (fx0 * at(i0, j1) + fx1 * at(i1, j1))
 }
 
@@ -57,21 +73,42 @@ pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut 
         }
         let [x, y] = parcels.pos[k];
         let [vx, vy] = parcels.vel[k];
-        let ug = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| f.gas_velocity_x[g.xface(i, j)]);
-        let vg = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| f.gas_velocity_y[g.yface(i, j)]);
-        let dpdx = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| pressure_gradient_x(&g, &f.pressure, i, j));
-        let dpdy = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| pressure_gradient_y(&g, &f.pressure, i, j));
-        let mut ax = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| f.stress_accel_x[g.xface(i, j)]);
-        let mut ay = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| f.stress_accel_y[g.yface(i, j)]);
+        let ug = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| {
+            f.gas_velocity_x[g.xface(i, j)]
+        });
+        let vg = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| {
+            f.gas_velocity_y[g.yface(i, j)]
+        });
+        let dpdx = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| {
+            pressure_gradient_x(&g, &f.pressure, i, j)
+        });
+        let dpdy = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| {
+            pressure_gradient_y(&g, &f.pressure, i, j)
+        });
+        let mut ax = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| {
+            f.stress_accel_x[g.xface(i, j)]
+        });
+        let mut ay = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| {
+            f.stress_accel_y[g.yface(i, j)]
+        });
         let a_mag = (ax * ax + ay * ay).sqrt();
         if a_mag > p.max_stress_accel {
             let s = p.max_stress_accel / a_mag;
             ax *= s;
             ay *= s;
         }
-        let eps = interpolate(p, x, y, CENTRE_OFFSET, CENTRE_OFFSET, nx, ny, |i, j| f.solids_fraction[g.cell(i, j)]);
+        let eps = interpolate(p, x, y, CENTRE_OFFSET, CENTRE_OFFSET, nx, ny, |i, j| {
+            f.solids_fraction[g.cell(i, j)]
+        });
         let slip = ((ug - vx) * (ug - vx) + (vg - vy) * (vg - vy)).sqrt();
-        let drag = drag_over_solids_fraction(eps, slip, p.gas_density, p.gas_viscosity, p.particle_diameter).min(p.max_drag_over_eps);
+        let drag = drag_over_solids_fraction(
+            eps,
+            slip,
+            p.gas_density,
+            p.gas_viscosity,
+            p.particle_diameter,
+        )
+        .min(p.max_drag_over_eps);
         // Implicit drag: v' = (v + Δt (D ug + f)) / (1 + Δt D), D = (β/εp)/ρp.
         let d = drag / rho;
         let mut nvx = (vx + dt * (d * ug - dpdx / rho + ax)) / (1.0 + dt * d);
@@ -91,16 +128,16 @@ pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut 
         // Side walls and distributor: specular bounce with normal restitution and tangential retention.
         if nx_ < 0.0 {
             nx_ = (-nx_).min(w);
-            nvx = -p.wall_restitution * nvx;
+            nvx *= -p.wall_restitution;
             nvy *= p.wall_tangential;
         } else if nx_ > w {
             nx_ = (2.0 * w - nx_).max(0.0);
-            nvx = -p.wall_restitution * nvx;
+            nvx *= -p.wall_restitution;
             nvy *= p.wall_tangential;
         }
         if ny_ < 0.0 {
             ny_ = (-ny_).min(h);
-            nvy = -p.wall_restitution * nvy;
+            nvy *= -p.wall_restitution;
             nvx *= p.wall_tangential;
         }
         parcels.pos[k] = [nx_, ny_];

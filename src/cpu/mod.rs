@@ -23,7 +23,13 @@ pub struct CpuBackend {
 impl CpuBackend {
     pub fn new(params: Params) -> Self {
         let grid = params.grid();
-        CpuBackend { params, parcels: Parcels::default(), fields: Fields::new(&grid), cg: Default::default(), stats: Default::default() }
+        CpuBackend {
+            params,
+            parcels: Parcels::default(),
+            fields: Fields::new(&grid),
+            cg: Default::default(),
+            stats: Default::default(),
+        }
     }
 }
 
@@ -60,16 +66,33 @@ impl Backend for CpuBackend {
     fn pressure_assemble(&mut self) {
         gas::pressure_assemble(&self.params, &mut self.fields);
     }
-    fn pressure_solve(&mut self, tolerance: f32, max_iterations: u32, check_interval: u32) -> CgReport {
+    fn pressure_solve(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> CgReport {
         let g = self.params.grid();
-        cg::pressure_solve(&g, &mut self.fields, &mut self.cg, tolerance, max_iterations, check_interval)
+        cg::pressure_solve(
+            &g,
+            &mut self.fields,
+            &mut self.cg,
+            tolerance,
+            max_iterations,
+            check_interval,
+        )
     }
     fn correct(&mut self) {
         let v = gas::correct(&self.params, &mut self.fields);
         self.stats.max_gas_speed = self.stats.max_gas_speed.max(v);
     }
     fn gather_advect(&mut self) {
-        gather_advect::gather_advect(&self.params, &self.fields, &mut self.parcels, &mut self.stats);
+        gather_advect::gather_advect(
+            &self.params,
+            &self.fields,
+            &mut self.parcels,
+            &mut self.stats,
+        );
     }
     fn stress_stats(&mut self) -> StepStats {
         self.stats

@@ -34,7 +34,9 @@ pub fn packing_rate(p: &Params, eps: f32, eps_prev: f32) -> f32 {
         return 0.0;
     }
     // The MP-PIC denominator: past εmax − ε_s(1 − εp) it stops shrinking and so does the risk.
-    let gap = (p.packing_limit - eps).max(p.mppic_epsilon * (1.0 - eps)).max(STIFFNESS_MIN_GAP * p.packing_limit);
+    let gap = (p.packing_limit - eps)
+        .max(p.mppic_epsilon * (1.0 - eps))
+        .max(STIFFNESS_MIN_GAP * p.packing_limit);
     (eps - eps_prev).max(0.0) / p.dt_prev / gap
 }
 
@@ -42,7 +44,12 @@ pub fn packing_rate(p: &Params, eps: f32, eps_prev: f32) -> f32 {
 /// viscosity m²/s, max packing rate 1/s).
 pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
     let g = p.grid();
-    let (rho, dp, e, emax) = (p.particle_density, p.particle_diameter, p.restitution, p.packing_limit);
+    let (rho, dp, e, emax) = (
+        p.particle_density,
+        p.particle_diameter,
+        p.restitution,
+        p.packing_limit,
+    );
     let mut max_c2 = 0.0f32;
     let mut max_nu = 0.0f32;
     let mut max_rate = 0.0f32;
@@ -54,8 +61,20 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
             let mut stiffness;
             let isotropic;
             if p.stress_model == STRESS_MPPIC {
-                isotropic = mppic_stress(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
-                stiffness = mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
+                isotropic = mppic_stress(
+                    eps,
+                    p.mppic_pressure,
+                    p.mppic_exponent,
+                    emax,
+                    p.mppic_epsilon,
+                );
+                stiffness = mppic_stiffness(
+                    eps,
+                    p.mppic_pressure,
+                    p.mppic_exponent,
+                    emax,
+                    p.mppic_epsilon,
+                );
                 f.granular_temperature[c] = 0.0;
                 f.shear_viscosity[c] = 0.0;
                 f.bulk_viscosity[c] = 0.0;
@@ -63,18 +82,37 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
                 let g0 = radial_distribution(eps, emax, p.g0_max);
                 let grad = solids_velocity_gradient(&g, &f.solids_velocity, i, j);
                 let theta = granular_temperature(
-                    eps, grad, f.drag_coefficient[c], rho, dp, e, g0, p.theta_min, p.theta_max,
+                    eps,
+                    grad,
+                    f.drag_coefficient[c],
+                    rho,
+                    dp,
+                    e,
+                    g0,
+                    p.theta_min,
+                    p.theta_max,
                 );
                 f.granular_temperature[c] = theta;
                 let limiter = packing_limiter_stress(
-                    eps, p.limiter_onset, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon,
+                    eps,
+                    p.limiter_onset,
+                    p.mppic_pressure,
+                    p.mppic_exponent,
+                    emax,
+                    p.mppic_epsilon,
                 );
                 isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
                 // ∂p_p/∂εp at fixed Θ (the g0' term is left out: it only matters where the limiter,
                 // whose stiffness is added below, already dominates).
                 stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
                 if eps > p.limiter_onset {
-                    stiffness += mppic_stiffness(eps, p.mppic_pressure, p.mppic_exponent, emax, p.mppic_epsilon);
+                    stiffness += mppic_stiffness(
+                        eps,
+                        p.mppic_pressure,
+                        p.mppic_exponent,
+                        emax,
+                        p.mppic_epsilon,
+                    );
                 }
                 if p.stress_model == STRESS_KTGF_STRESS && eps > p.stress_min_solids_fraction {
                     let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
@@ -106,14 +144,24 @@ fn viscous_stress(g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32, f32) {
     let gr = solids_velocity_gradient(g, &f.solids_velocity, i, j);
     let div = gr.divergence();
     let bulk = (elam - 2.0 / 3.0 * emu) * div;
-    (2.0 * emu * gr.dudx + bulk, 2.0 * emu * gr.dvdy + bulk, emu * (gr.dudy + gr.dvdx))
+    (
+        2.0 * emu * gr.dudx + bulk,
+        2.0 * emu * gr.dvdy + bulk,
+        emu * (gr.dudy + gr.dvdx),
+    )
 }
 
 /// Johnson–Jackson wall shear coefficient (Pa s/m): τ_w = −C v_slip,
 /// C = (π/6) √3 φ εp ρp g0 √Θ / εmax.
 pub fn johnson_jackson_coefficient(p: &Params, eps: f32, theta: f32) -> f32 {
     let g0 = radial_distribution(eps, p.packing_limit, p.g0_max);
-    std::f32::consts::PI / 6.0 * 3f32.sqrt() * p.specularity * eps * p.particle_density * g0 * theta.max(0.0).sqrt()
+    std::f32::consts::PI / 6.0
+        * 3f32.sqrt()
+        * p.specularity
+        * eps
+        * p.particle_density
+        * g0
+        * theta.max(0.0).sqrt()
         / p.packing_limit
 }
 
@@ -125,10 +173,21 @@ fn shear_divergence(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f3
     let d_dy = (sxy(i, jt) - sxy(i, jb)) / ((jt - jb) as f32 * g.dy);
     let here = sxy(i, j);
     let c = g.cell(i, j);
-    let jj = || johnson_jackson_coefficient(p, f.solids_fraction[c], f.granular_temperature[c]) * f.solids_velocity[c][1];
+    let jj = || {
+        johnson_jackson_coefficient(p, f.solids_fraction[c], f.granular_temperature[c])
+            * f.solids_velocity[c][1]
+    };
     // σxy on the west and east faces of the cell; at a wall the wall shear stands in.
-    let west = if i == 0 { jj() } else { 0.5 * (here + sxy(i - 1, j)) };
-    let east = if i + 1 == g.nx { -jj() } else { 0.5 * (here + sxy(i + 1, j)) };
+    let west = if i == 0 {
+        jj()
+    } else {
+        0.5 * (here + sxy(i - 1, j))
+    };
+    let east = if i + 1 == g.nx {
+        -jj()
+    } else {
+        0.5 * (here + sxy(i + 1, j))
+    };
     (d_dy, (east - west) / g.dx)
 }
 
@@ -139,7 +198,9 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
     let rho = p.particle_density;
     let viscous = p.stress_model == STRESS_KTGF_STRESS;
     let cell_shear: Vec<(f32, f32)> = if viscous {
-        (0..g.n_cells()).map(|c| shear_divergence(p, &g, f, c % g.nx, c / g.nx)).collect()
+        (0..g.n_cells())
+            .map(|c| shear_divergence(p, &g, f, c % g.nx, c / g.nx))
+            .collect()
     } else {
         Vec::new()
     };
