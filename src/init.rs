@@ -25,7 +25,7 @@ impl SplitMix64 {
 
 /// Fraction of each stratum the jitter may span. Below one so that neighbouring samples never
 /// bunch up: keeps the seeded εp within a few per cent of the target in every cell.
-const JITTER: f64 = 0.5;
+const JITTER: f64 = 0.1;
 
 /// Place `case.bed.parcels` parcels at rest in the bed region.
 pub fn seed_parcels(case: &Case) -> Parcels {

@@ -109,6 +109,12 @@ pub fn simulate<B: Backend>(
             solver.download(&mut parcels, &mut fields);
             let row = probe_row(case, &fields, &parcels, solver.time, last_dt, cg_since);
             cg_since = 0;
+            if out_index == 0 && row.max_solids_fraction > emax {
+                return Err(format!(
+                    "the seeded bed overpacks a cell: solids fraction {:.4} above particles.packing_limit = {emax}; lower bed.solids_fraction or use more parcels",
+                    row.max_solids_fraction
+                ));
+            }
             on_output(out_index, &row, &parcels, &fields)?;
             rec.probes.push(row);
             out_index += 1;

@@ -76,6 +76,7 @@ fn single_parcel_reaches_schiller_naumann_terminal_velocity() {
         "Schiller–Naumann solve gives {expected}"
     );
     let v = -parcels.vel[0][1] as f64;
+    println!("settling speed {v:.4} m/s, Schiller–Naumann {expected:.4} m/s");
     // 1 %: after 2.5 s (≈ 6 relaxation times of v_t/g ≈ 0.39 s) the remaining approach
     // is below 0.1 %; the rest covers f32 arithmetic and the gas the parcel drags along.
     assert!(
@@ -132,6 +133,10 @@ fn fixed_bed_pressure_gradient_follows_ergun() {
         .sum::<f64>()
         / n;
     let expected = ergun(&c, c.gas.inlet_velocity, 1.0 - eps_p);
+    println!(
+        "fixed bed: dp/dy {:.1} Pa/m, Ergun {expected:.1} Pa/m at eps_p {eps_p:.4}",
+        -slope
+    );
     // 5 % (issue 2): covers the voidage's sampling noise (Ergun moves 11 % per 1 % of εg at
     // εg = 0.4, and the rows' εp is an average of ~100 parcels per cell) and the f32 solve.
     assert!(
@@ -175,6 +180,9 @@ fn settling_column_packs_without_overpacking() {
     );
     let solid_volume_per_width = c.bed.solids_fraction * c.bed.height;
     let height_from_mass = solid_volume_per_width / mean;
+    println!(
+        "settled: mean eps_p {mean:.4}, surface {surface:.4} m, from mass {height_from_mass:.4} m"
+    );
     // 5 % (issue 2): the surface position carries about a quarter cell of CIC smearing
     // (0.0013 m of 0.034 m).
     assert!(
@@ -201,6 +209,10 @@ fn fluidized_bed_pressure_drop_carries_bed_weight() {
     let late: Vec<&ProbeRow> = rec.probes.iter().filter(|p| p.time >= 0.6).collect();
     let mean = late.iter().map(|p| p.pressure_drop).sum::<f64>() / late.len() as f64;
     let weight = c.bed_weight_pressure();
+    println!(
+        "bubbling: mean pressure drop {mean:.1} Pa over {} samples, bed weight {weight:.1} Pa",
+        late.len()
+    );
     // 5 % (issue 2): bubbling makes the instantaneous drop swing by ±5 %; averaged over 1 s
     // (50 samples) the mean is within about 1 %; the rest covers elutriation-free f32 error.
     assert!(
