@@ -202,3 +202,26 @@ fn cic_weights(pos: f32, inv_h_fixed: f32, offset: i32, n: u32) -> Cic {
 fn weight_fraction(w: i32) -> f32 {
     return f32(w) * (1.0 / f32(CIC_ONE));
 }
+
+// ---- gas fraction (src/cpu/gas.rs) ----
+
+// εg at a cell, floored so a momentarily overpacked cell keeps a finite pressure coefficient.
+fn gas_fraction(eps_p: f32) -> f32 {
+    return max(1.0 - eps_p, 0.05);
+}
+
+// εg on the face between two cells with solids fractions a and b.
+fn face_gas_fraction(eps_a: f32, eps_b: f32) -> f32 {
+    return 0.5 * (gas_fraction(eps_a) + gas_fraction(eps_b));
+}
+
+// Superficial inflow through the bottom face spanning [x_left, x_right] (m/s); src/params.rs
+// Params::inflow_at: the jet covers a fraction of the face so a narrow jet keeps its flow rate.
+fn inflow_at(x_left: f32, x_right: f32) -> f32 {
+    let overlap = max(min(x_right, params.jet_right) - max(x_left, params.jet_left), 0.0);
+    var f = 0.0;
+    if (params.jet_velocity > 0.0) {
+        f = overlap / (x_right - x_left);
+    }
+    return params.inlet_velocity * (1.0 - f) + params.jet_velocity * f;
+}

@@ -39,4 +39,67 @@ pub trait Backend {
     fn gather_advect(&mut self);
     /// Reductions of the step just taken (resets them for the next).
     fn step_stats(&mut self) -> StepStats;
+
+    /// Start measuring the time of every pass (benchmarks). `Err` says why it cannot.
+    fn enable_profiling(&mut self) -> Result<(), String> {
+        Err(format!("{} cannot time its passes", self.name()))
+    }
+    /// Seconds spent in each pass since the last call, by pass name (empty without profiling).
+    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+}
+
+/// A boxed backend is a backend, so the CLI can choose one at run time (`Box<dyn Backend>`).
+impl<B: Backend + ?Sized> Backend for Box<B> {
+    fn name(&self) -> String {
+        (**self).name()
+    }
+    fn set_params(&mut self, params: &Params) {
+        (**self).set_params(params)
+    }
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) {
+        (**self).upload(parcels, fields)
+    }
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
+        (**self).download(parcels, fields)
+    }
+    fn scatter(&mut self) {
+        (**self).scatter()
+    }
+    fn stress(&mut self) {
+        (**self).stress()
+    }
+    fn stress_stats(&mut self) -> StepStats {
+        (**self).stress_stats()
+    }
+    fn gas_predictor(&mut self) {
+        (**self).gas_predictor()
+    }
+    fn pressure_assemble(&mut self) {
+        (**self).pressure_assemble()
+    }
+    fn pressure_solve(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> CgReport {
+        (**self).pressure_solve(tolerance, max_iterations, check_interval)
+    }
+    fn correct(&mut self) {
+        (**self).correct()
+    }
+    fn gather_advect(&mut self) {
+        (**self).gather_advect()
+    }
+    fn step_stats(&mut self) -> StepStats {
+        (**self).step_stats()
+    }
+    fn enable_profiling(&mut self) -> Result<(), String> {
+        (**self).enable_profiling()
+    }
+    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
+        (**self).take_pass_times()
+    }
 }

@@ -1,11 +1,26 @@
 //! `fluidbed bench throughput`: median wall time per step and parcel-steps per second on a case,
-//! after warm-up steps (the first steps also settle the bed onto the limiter).
+//! after warm-up steps (pipelines compiled and warm, bed settled onto the limiter), and the split
+//! of a step by pass: GPU timestamp queries on the GPU backend, host timers on the CPU backend.
+//!
+//! The wall-time steps run without profiling; the split comes from as many further steps with
+//! profiling on, so the timestamps cannot slow the headline number.
 
 use crate::backend::Backend;
 use crate::case::Case;
 use crate::init::seed_parcels;
 use crate::solver::Solver;
 use std::time::Instant;
+
+/// The passes of SPEC §3.3 in step order (the names backends report).
+pub const PASSES: [&str; 7] = [
+    "scatter",
+    "stress",
+    "gas_predictor",
+    "pressure_assemble",
+    "pressure_solve",
+    "correct",
+    "gather_advect",
+];
 
 /// Timing of one backend on one case.
 #[derive(Clone, Debug)]
@@ -20,6 +35,12 @@ pub struct Throughput {
     pub max_step: f64,
     /// Median CG iterations per step.
     pub median_cg_iterations: f64,
+    /// Median seconds per step in each pass (in [`PASSES`] order; empty if the backend cannot
+    /// time its passes), and the median wall time of the profiled steps.
+    pub passes: Vec<(&'static str, f64)>,
+    pub profiled_step: f64,
+    /// How the split was measured, or why there is none.
+    pub split_source: String,
 }
 
 impl Throughput {
@@ -28,7 +49,10 @@ impl Throughput {
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
+pub fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let n = v.len();
     if n % 2 == 1 {
@@ -38,8 +62,15 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Run `warmup` untimed steps, then time `steps` steps one by one.
-pub fn throughput<B: Backend>(case: &Case, backend: B, warmup: usize, steps: usize) -> Throughput {
+/// Run `warmup` untimed steps, time `steps` steps one by one, then `steps` profiled steps for
+/// the per-pass split.
+pub fn throughput<B: Backend>(
+    case: &Case,
+    backend: B,
+    warmup: usize,
+    steps: usize,
+    split_source: &str,
+) -> Throughput {
     let parcels = seed_parcels(case);
     let name = backend.name();
     let mut s = Solver::new(case, backend, &parcels);
@@ -56,6 +87,37 @@ pub fn throughput<B: Backend>(case: &Case, backend: B, warmup: usize, steps: usi
     }
     let min_step = times.iter().cloned().fold(f64::MAX, f64::min);
     let max_step = times.iter().cloned().fold(0.0, f64::max);
+    let (passes, profiled_step, split_source) = match s.backend.enable_profiling() {
+        Err(why) => (Vec::new(), f64::NAN, why),
+        Ok(()) => {
+            s.backend.take_pass_times();
+            let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); PASSES.len()];
+            let mut walls = Vec::new();
+            for _ in 0..steps {
+                let t = Instant::now();
+                s.step();
+                walls.push(t.elapsed().as_secs_f64());
+                let times = s.backend.take_pass_times();
+                for (k, pass) in PASSES.iter().enumerate() {
+                    let t = times
+                        .iter()
+                        .filter(|(l, _)| l == pass)
+                        .map(|(_, t)| t)
+                        .sum();
+                    per_pass[k].push(t);
+                }
+            }
+            (
+                PASSES
+                    .iter()
+                    .zip(per_pass.iter_mut())
+                    .map(|(p, v)| (*p, median(v)))
+                    .collect(),
+                median(&mut walls),
+                split_source.to_string(),
+            )
+        }
+    };
     Throughput {
         backend: name,
         parcels: case.bed.parcels,
@@ -65,5 +127,81 @@ pub fn throughput<B: Backend>(case: &Case, backend: B, warmup: usize, steps: usi
         min_step,
         max_step,
         median_cg_iterations: median(&mut cg),
+        passes,
+        profiled_step,
+        split_source,
     }
+}
+
+/// The two Markdown tables of a benchmark: per backend, and per pass.
+pub fn report_tables(results: &[Throughput]) -> String {
+    let mut s = String::new();
+    s.push_str("| backend | median step (ms) | min (ms) | max (ms) | parcel-steps/s | median CG iterations |\n");
+    s.push_str("|---|---|---|---|---|---|\n");
+    for t in results {
+        s.push_str(&format!(
+            "| {} | {:.2} | {:.2} | {:.2} | {:.3e} | {} |\n",
+            t.backend,
+            1e3 * t.median_step,
+            1e3 * t.min_step,
+            1e3 * t.max_step,
+            t.parcel_steps_per_second(),
+            t.median_cg_iterations
+        ));
+    }
+    if results.len() == 2 && results[1].median_step > 0.0 {
+        s.push_str(&format!(
+            "\nratio {} / {}: {:.2}× per step\n",
+            results[0].backend,
+            results[1].backend,
+            results[0].median_step / results[1].median_step
+        ));
+    }
+    s.push_str("\nper pass, median ms per step (");
+    let sources: Vec<String> = results
+        .iter()
+        .map(|t| format!("{}: {}", t.backend, t.split_source))
+        .collect();
+    s.push_str(&sources.join("; "));
+    s.push_str(")\n\n| pass |");
+    for t in results {
+        s.push_str(&format!(" {} |", t.backend));
+    }
+    s.push_str("\n|---|");
+    for _ in results {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    let cell = |t: &Throughput, k: usize| -> String {
+        t.passes
+            .get(k)
+            .map(|(_, v)| format!("{:.3}", 1e3 * v))
+            .unwrap_or_else(|| "–".into())
+    };
+    for (k, pass) in PASSES.iter().enumerate() {
+        s.push_str(&format!("| {pass} |"));
+        for t in results {
+            s.push_str(&format!(" {} |", cell(t, k)));
+        }
+        s.push('\n');
+    }
+    s.push_str("| host, submits and readbacks (profiled step − Σ passes) |");
+    for t in results {
+        if t.passes.is_empty() {
+            s.push_str(" – |");
+        } else {
+            let sum: f64 = t.passes.iter().map(|(_, v)| v).sum();
+            s.push_str(&format!(" {:.3} |", 1e3 * (t.profiled_step - sum)));
+        }
+    }
+    s.push_str("\n| profiled step (wall) |");
+    for t in results {
+        if t.passes.is_empty() {
+            s.push_str(" – |");
+        } else {
+            s.push_str(&format!(" {:.3} |", 1e3 * t.profiled_step));
+        }
+    }
+    s.push('\n');
+    s
 }

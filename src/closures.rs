@@ -114,7 +114,7 @@ impl VelocityGradient {
 /// [theta_min, theta_max]. `beta` is the cell drag coefficient (kg/m³/s).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn granular_temperature(
+pub fn algebraic_granular_temperature(
     eps_p: f32,
     grad: VelocityGradient,
     beta: f32,
@@ -226,7 +226,7 @@ mod tests {
         let (ep, rho, d, e) = (0.4f32, 2500.0f32, 7e-4f32, 0.9f32);
         let g0 = radial_distribution(ep, 0.6, 1000.0);
         let beta = 2000.0;
-        let t = granular_temperature(ep, grad, beta, rho, d, e, g0, 0.0, 100.0);
+        let t = algebraic_granular_temperature(ep, grad, beta, rho, d, e, g0, 0.0, 100.0);
         let pp = solid_pressure(ep, rho, t, e, g0);
         let mu = shear_viscosity(ep, rho, d, t, e, g0);
         let la = bulk_viscosity(ep, rho, d, t, e, g0);

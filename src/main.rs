@@ -26,7 +26,7 @@ enum Command {
     Run(RunArgs),
     /// Validate a case and print its derived quantities.
     Check(CaseArgs),
-    /// List the backends (and, later, the GPU adapters) and the one `--backend auto` picks.
+    /// List the backends, the GPU adapters with their limits, and what `--backend auto` picks.
     Info,
     /// Benchmarks.
     Bench {
@@ -84,15 +84,31 @@ struct BenchArgs {
     /// Untimed steps first (pipelines warm, bed settled onto the limiter).
     #[arg(long, default_value_t = 20)]
     warmup: usize,
-    /// Timed steps; the median is reported.
+    /// Timed steps; the median is reported (as many again run with per-pass timing).
     #[arg(long, default_value_t = 10)]
     steps: usize,
+    /// Which backends to time.
+    #[arg(long, value_enum, default_value_t = BenchBackend::Both)]
+    backend: BenchBackend,
+    /// Also write the tables (with machine, adapter and command) to this Markdown file.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    /// Replace an existing --report file.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum BenchBackend {
+    Cpu,
+    Gpu,
+    Both,
 }
 
 #[derive(Subcommand)]
 enum BenchCommand {
-    /// Median wall time per step and parcel-steps per second (CPU backend; the GPU time step is
-    /// not complete yet).
+    /// Median wall time per step, parcel-steps per second and the split by pass, on the CPU
+    /// and GPU backends.
     Throughput(BenchArgs),
 }
 
@@ -123,32 +139,87 @@ fn dispatch(command: Command) -> Result<ExitCode, String> {
 }
 
 fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
+    use fluidbed::bench::{report_tables, throughput};
     let case = load_case(&args.case, &args.set).map_err(|e| e.to_string())?;
     if args.steps == 0 {
         return Err("--steps must be at least 1".into());
     }
+    if let Some(path) = &args.report {
+        if path.exists() && !args.force {
+            return Err(format!(
+                "--report {} exists; pass --force to replace it",
+                path.display()
+            ));
+        }
+    }
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
-    let t = fluidbed::bench::throughput(
-        &case,
-        fluidbed::cpu::CpuBackend::new(params),
+    println!(
+        "case {} ({} parcels, {} x {} cells), {} warm-up + {} timed + {} profiled steps",
+        case.name,
+        case.bed.parcels,
+        case.domain.nx,
+        case.domain.ny,
         args.warmup,
         args.steps,
+        args.steps
     );
-    println!(
-        "case {} ({} parcels, {} cells), {} warm-up + {} timed steps",
-        case.name, t.parcels, t.cells, args.warmup, t.steps_timed
-    );
-    println!("| backend | median step (ms) | min (ms) | max (ms) | parcel-steps/s | median CG iterations |");
-    println!("|---|---|---|---|---|---|");
-    println!(
-        "| {} | {:.1} | {:.1} | {:.1} | {:.3e} | {} |",
-        t.backend,
-        1e3 * t.median_step,
-        1e3 * t.min_step,
-        1e3 * t.max_step,
-        t.parcel_steps_per_second(),
-        t.median_cg_iterations
-    );
+    let mut results = Vec::new();
+    if args.backend != BenchBackend::Cpu {
+        let ctx = fluidbed::gpu::gpu_context().map_err(|e| format!("GPU backend: {e}"))?;
+        let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
+        eprintln!(
+            "gpu: {} MiB of state buffers",
+            gpu.buffers.total_bytes as f64 / (1 << 20) as f64
+        );
+        results.push(throughput(
+            &case,
+            gpu,
+            args.warmup,
+            args.steps,
+            "GPU timestamp queries",
+        ));
+    }
+    if args.backend != BenchBackend::Gpu {
+        let cpu = fluidbed::cpu::CpuBackend::new(params);
+        results.push(throughput(
+            &case,
+            cpu,
+            args.warmup,
+            args.steps,
+            "host timers",
+        ));
+    }
+    let tables = report_tables(&results);
+    print!("{tables}");
+    if let Some(path) = &args.report {
+        let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split(':').nth(1))
+                    .map(|m| m.trim().to_string())
+            })
+            .unwrap_or_else(|| "unknown CPU".into());
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        let command: Vec<String> = std::env::args().collect();
+        let doc = format!(
+            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians), then {} profiled steps for the split\n\n{tables}",
+            args.case.display(),
+            case.bed.parcels,
+            case.domain.nx,
+            case.domain.ny,
+            case.model.stress.as_str(),
+            command.join(" "),
+            args.warmup,
+            args.steps,
+            args.steps,
+        );
+        fluidbed::output::write_atomic(path, doc.as_bytes())?;
+        println!("written to {}", path.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -188,19 +259,14 @@ fn run(args: RunArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Map the requested backend onto what this build has.
-// GPU: when `fluidbed::gpu` exists, pass `Gpu` through and let `Auto` pick an adapter (SPEC §4:
-// GPU, then lavapipe, then the CPU with a notice).
+/// The CLI's backend names onto the run's (the adapter is chosen when the run starts:
+/// `run::create_backend`).
 fn resolve_backend(requested: Backend) -> Result<BackendChoice, String> {
-    match requested {
-        Backend::Cpu => Ok(BackendChoice::Cpu),
-        Backend::Gpu => {
-            Err("GPU backend not available yet: this build has only the CPU backend (use --backend cpu or auto)".into())
-        }
-        // No notice here: a failing run must print exactly one line on stderr. `fluidbed info`
-        // says what `auto` picks.
-        Backend::Auto => Ok(BackendChoice::Cpu),
-    }
+    Ok(match requested {
+        Backend::Cpu => BackendChoice::Cpu,
+        Backend::Gpu => BackendChoice::Gpu,
+        Backend::Auto => BackendChoice::Auto,
+    })
 }
 
 /// `out/<case name>/`. The name becomes one folder name, so it must not be able to point elsewhere.
@@ -218,7 +284,7 @@ fn info() {
     println!("fluidbed {}", env!("CARGO_PKG_VERSION"));
     println!("backends:");
     println!("  cpu   available (reference implementation of every pass)");
-    println!("  gpu   scatter pass only so far (the full GPU time step is issue 3); adapters:");
+    println!("  gpu   every pass in WGSL (wgpu); adapters, the preferred one marked:");
     let adapters = fluidbed::gpu::list_adapters();
     if adapters.is_empty() {
         println!(
@@ -228,5 +294,8 @@ fn info() {
     for a in &adapters {
         println!("        {a}");
     }
-    println!("auto would pick: cpu (until the GPU time step is complete)");
+    match adapters.iter().find(|a| a.preferred) {
+        Some(a) => println!("auto would pick: gpu on {} ({})", a.name, a.backend),
+        None => println!("auto would pick: cpu (no compute-capable adapter)"),
+    }
 }

@@ -196,20 +196,40 @@ pub fn simulate<B: Backend>(
     Ok(rec)
 }
 
+/// The backend a run asks for, built for `params`. `Auto` takes the preferred GPU adapter
+/// (discrete, then any GPU, then lavapipe) and falls back to the CPU backend, printing a one-line
+/// notice on stderr when `notice` is set, where no adapter exists or the case does not fit it.
+pub fn create_backend(
+    choice: BackendChoice,
+    params: &Params,
+    notice: bool,
+) -> Result<Box<dyn Backend>, String> {
+    let gpu = || -> Result<Box<dyn Backend>, String> {
+        let ctx = crate::gpu::gpu_context()?;
+        Ok(Box::new(crate::gpu::GpuBackend::new(ctx, params)?))
+    };
+    match choice {
+        BackendChoice::Cpu => Ok(Box::new(CpuBackend::new(*params))),
+        BackendChoice::Gpu => gpu().map_err(|e| format!("--backend gpu: {e}")),
+        BackendChoice::Auto => match gpu() {
+            Ok(b) => Ok(b),
+            Err(e) => {
+                if notice {
+                    eprintln!("note: no usable GPU adapter ({e}); running on the CPU backend");
+                }
+                Ok(Box::new(CpuBackend::new(*params)))
+            }
+        },
+    }
+}
+
 /// Run a validated case. Err is a one-line reason (the CLI prints it and exits non-zero).
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<(), String> {
-    let backend = match opts.backend {
-        BackendChoice::Gpu => {
-            return Err("--backend gpu: the GPU backend runs only the scatter pass so far (issue 3); use --backend cpu".into())
-        }
-        BackendChoice::Auto => {
-            if opts.progress {
-                eprintln!("note: --backend auto uses the CPU backend (the GPU time step is not complete yet)");
-            }
-            CpuBackend::new(Params::from_case(case, &case_grid(case)))
-        }
-        BackendChoice::Cpu => CpuBackend::new(Params::from_case(case, &case_grid(case))),
-    };
+    let backend = create_backend(
+        opts.backend,
+        &Params::from_case(case, &case_grid(case)),
+        opts.progress,
+    )?;
     let backend_name = backend.name();
     output::prepare_out_dir(&opts.out_dir, opts.force)?;
     let out = opts.out_dir.clone();
@@ -238,6 +258,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<(), String> {
     let summary = summary_json(case, &backend_name, &result);
     output::write_summary_json(&out.join("summary.json"), &summary)?;
     if opts.progress {
+        eprintln!("backend: {backend_name}");
         eprintln!(
             "done: {} steps, {:.3} s simulated in {:.1} s wall, {:.3e} parcel-steps/s; outputs in {}",
             result.steps,
@@ -266,7 +287,7 @@ pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<(), Stri
             ("solids_fraction", &f.solids_fraction),
             ("pressure", &f.pressure),
             ("granular_temperature", &f.granular_temperature),
-            ("solid_pressure", &f.solid_pressure),
+            ("isotropic_solid_stress", &f.isotropic_solid_stress),
             ("drag_coefficient", &f.drag_coefficient),
         ],
         &[("solids_velocity", &f.solids_velocity)],

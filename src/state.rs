@@ -56,11 +56,11 @@ pub struct Fields {
     /// Granular temperature Θ (m²/s²); zero for `mppic`.
     pub granular_temperature: Vec<f32>,
     /// Isotropic solid stress: KTGF p_p plus the packing limiter, or the MP-PIC τ (Pa).
-    pub solid_pressure: Vec<f32>,
+    pub isotropic_solid_stress: Vec<f32>,
     /// εp μp (Pa s), zero unless `ktgf-stress`.
-    pub shear_viscosity: Vec<f32>,
+    pub solids_shear_viscosity: Vec<f32>,
     /// εp λp (Pa s), zero unless `ktgf-stress`.
-    pub bulk_viscosity: Vec<f32>,
+    pub solids_bulk_viscosity: Vec<f32>,
     /// Gas pressure p (Pa), outlet at 0.
     pub pressure: Vec<f32>,
     /// Right-hand side of the pressure equation.
@@ -94,9 +94,9 @@ impl Fields {
             drag_coefficient: vec![0.0; c],
             drag_velocity: vec![[0.0; 2]; c],
             granular_temperature: vec![0.0; c],
-            solid_pressure: vec![0.0; c],
-            shear_viscosity: vec![0.0; c],
-            bulk_viscosity: vec![0.0; c],
+            isotropic_solid_stress: vec![0.0; c],
+            solids_shear_viscosity: vec![0.0; c],
+            solids_bulk_viscosity: vec![0.0; c],
             pressure: vec![0.0; c],
             pressure_rhs: vec![0.0; c],
             pressure_diag: vec![0.0; c],

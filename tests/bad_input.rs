@@ -13,9 +13,10 @@ fn fixture(name: &str) -> String {
         .to_string()
 }
 
-fn fluidbed(args: &[&str]) -> Output {
+fn fluidbed(args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_fluidbed"))
         .args(args)
+        .envs(env.iter().copied())
         .output()
         .expect("the fluidbed binary runs")
 }
@@ -23,7 +24,11 @@ fn fluidbed(args: &[&str]) -> Output {
 /// Assert the command failed with status 1 and one `error:` line containing every needle;
 /// return that line.
 fn assert_fails_with(args: &[&str], needles: &[&str]) -> String {
-    let out = fluidbed(args);
+    assert_fails_with_env(args, &[], needles)
+}
+
+fn assert_fails_with_env(args: &[&str], env: &[(&str, &str)], needles: &[&str]) -> String {
+    let out = fluidbed(args, env);
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
     assert_eq!(
         out.status.code(),
@@ -51,7 +56,7 @@ fn assert_fails_with(args: &[&str], needles: &[&str]) -> String {
 }
 
 fn assert_check_ok(args: &[&str]) -> String {
-    let out = fluidbed(args);
+    let out = fluidbed(args, &[]);
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "fluidbed {args:?} failed:\n{stderr}");
@@ -187,7 +192,9 @@ fn set_good_values() {
 fn run_rejects_bad_input_before_running() {
     let out = std::env::temp_dir().join(format!("fluidbed-bad-input-{}", std::process::id()));
     let out = out.display().to_string();
-    assert_fails_with(
+    // --backend gpu with no usable adapter (here: none matches the name filter) fails at once,
+    // naming the filter; it never falls back silently.
+    assert_fails_with_env(
         &[
             "run",
             &fixture("base.toml"),
@@ -196,7 +203,8 @@ fn run_rejects_bad_input_before_running() {
             "--out",
             &out,
         ],
-        &["GPU"],
+        &[("FLUIDBED_ADAPTER", "no-such-adapter")],
+        &["--backend gpu", "FLUIDBED_ADAPTER"],
     );
     assert_fails_with(
         &[
@@ -221,11 +229,14 @@ fn run_rejects_bad_input_before_running() {
 
 #[test]
 fn bench_with_a_bad_case_fails_with_one_line() {
-    let out = fluidbed(&[
-        "bench",
-        "throughput",
-        "tests/fixtures/negative_diameter.toml",
-    ]);
+    let out = fluidbed(
+        &[
+            "bench",
+            "throughput",
+            "tests/fixtures/negative_diameter.toml",
+        ],
+        &[],
+    );
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "stderr: {err}");

@@ -466,7 +466,7 @@ fn velocity_gradient_invariants() {
 // ---------------------------------------------------------------------------------------------
 
 // Independent f64 implementations of SPEC §2.4 eq. 8, 10, 11 and γΘ, used only to check the
-// energy balance residual of the Θ returned by `granular_temperature`.
+// energy balance residual of the Θ returned by `algebraic_granular_temperature`.
 fn ref_pp(ep: f64, th: f64, e: f64, g0: f64) -> f64 {
     let rp = RHO_P as f64;
     ep * rp * th + 2.0 * rp * (1.0 + e) * ep * ep * g0 * th
@@ -503,7 +503,7 @@ fn granular_temperature_pure_shear_hand_root() {
         dvdx: 0.0,
         dvdy: 0.0,
     };
-    let th = granular_temperature(0.45, g, 0.0, RHO_P, D_P, 0.9, G0_045, 0.0, 100.0);
+    let th = algebraic_granular_temperature(0.45, g, 0.0, RHO_P, D_P, 0.9, G0_045, 0.0, 100.0);
     assert_rel(th, 0.004365817546650799, TOL, "pure shear, β = 0");
 
     // Case 2: εp 0.45, e 0.99, g0 10.9361684, β = 2706 (≈ 0.45 * Ergun β/εp at slip 0.5),
@@ -514,7 +514,7 @@ fn granular_temperature_pure_shear_hand_root() {
     // A = 0.45*10.3105056*1e4 = 46397.275403191205, B = 3*2706 = 8118
     // x = (−8118 + √(8118² + 4*1065593.5214*46397.2754))/(2*1065593.5214) = 0.2048910252809378
     // Θ = x² = 0.04198033224067389
-    let th = granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.99, G0_045, 0.0, 100.0);
+    let th = algebraic_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.99, G0_045, 0.0, 100.0);
     assert_rel(
         th,
         0.04198033224067389,
@@ -536,7 +536,7 @@ fn granular_temperature_pure_shear_hand_root() {
         dvdx: 50.0,
         dvdy: 0.0,
     };
-    let th = granular_temperature(0.3, g, 1163.66, RHO_P, D_P, 0.9, G0_03, 0.0, 100.0);
+    let th = algebraic_granular_temperature(0.3, g, 1163.66, RHO_P, D_P, 0.9, G0_03, 0.0, 100.0);
     assert_rel(
         th,
         0.0012071653469218984,
@@ -557,7 +557,7 @@ fn granular_temperature_zero_gradient_gives_theta_min() {
         (0.45, 0.99, G0_045, 0.0),
         (0.55, 0.9, G0_055, 4524.5),
     ] {
-        let th = granular_temperature(ep, zero, beta, RHO_P, D_P, e, g0, theta_min, 1.0);
+        let th = algebraic_granular_temperature(ep, zero, beta, RHO_P, D_P, e, g0, theta_min, 1.0);
         assert_eq!(th, theta_min, "zero gradient at εp={ep}, e={e}, β={beta}");
     }
     // No solids at all: theta_min as well.
@@ -568,7 +568,7 @@ fn granular_temperature_zero_gradient_gives_theta_min() {
         dvdy: 0.0,
     };
     assert_eq!(
-        granular_temperature(0.0, g, 0.0, RHO_P, D_P, 0.9, 1.0, theta_min, 1.0),
+        algebraic_granular_temperature(0.0, g, 0.0, RHO_P, D_P, 0.9, 1.0, theta_min, 1.0),
         theta_min
     );
 }
@@ -653,7 +653,9 @@ fn granular_temperature_satisfies_energy_balance() {
         ),
     ];
     for (ep, e, g0, beta, g, theta_ref) in cases {
-        let th32 = granular_temperature(ep as f32, g, beta, RHO_P, D_P, e as f32, g0, 0.0, 100.0);
+        let th32 = algebraic_granular_temperature(
+            ep as f32, g, beta, RHO_P, D_P, e as f32, g0, 0.0, 100.0,
+        );
         let th = th32 as f64;
         assert!(
             th > 0.0 && th < 100.0,
@@ -696,11 +698,11 @@ fn granular_temperature_clamps() {
         dvdy: 0.0,
     };
     assert_eq!(
-        granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 0.1),
+        algebraic_granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 0.1),
         0.1
     );
     // with a cap above it the unclamped root comes back
-    let th = granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 1.0);
+    let th = algebraic_granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 1.0);
     assert_rel(
         th,
         0.6310571091954175,
@@ -717,7 +719,7 @@ fn granular_temperature_clamps() {
         dvdy: 0.0,
     };
     assert_eq!(
-        granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.9, G0_045, 1e-6, 0.1),
+        algebraic_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.9, G0_045, 1e-6, 0.1),
         1e-6
     );
 
@@ -730,7 +732,7 @@ fn granular_temperature_clamps() {
         dvdy: 0.0,
     };
     assert_eq!(
-        granular_temperature(0.3, g, 0.0, RHO_P, D_P, 1.0, G0_03, 1e-6, 0.1),
+        algebraic_granular_temperature(0.3, g, 0.0, RHO_P, D_P, 1.0, G0_03, 1e-6, 0.1),
         0.1
     );
 }

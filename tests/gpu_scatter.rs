@@ -15,8 +15,8 @@
 use fluidbed::case::Case;
 use fluidbed::cpu::scatter::{scatter, scatter_decode};
 use fluidbed::gpu::buffers::GpuBuffers;
-use fluidbed::gpu::scatter::encode_scatter;
-use fluidbed::gpu::{require_gpu_or_skip, BindGroups, GpuContext, Pipelines};
+use fluidbed::gpu::scatter::ScatterKernels;
+use fluidbed::gpu::{require_gpu_or_skip, GpuContext};
 use fluidbed::grid::Grid;
 use fluidbed::params::Params;
 use fluidbed::state::{Fields, Parcels, StepStats, ACC_PLANES};
@@ -129,8 +129,7 @@ fn gpu_run(
 ) -> (Fields, StepStats) {
     let bufs = GpuBuffers::new(ctx, p).expect("buffers fit");
     bufs.upload(ctx, parcels, fields).expect("upload");
-    let pipes = Pipelines::new(ctx).expect("pipelines compile");
-    let binds = BindGroups::new(ctx, &pipes, &bufs);
+    let kernels = ScatterKernels::new(ctx, &bufs).expect("scatter kernels compile and bind");
     let mut enc = ctx
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -141,7 +140,7 @@ fn gpu_run(
             label: Some("scatter"),
             timestamp_writes: None,
         });
-        encode_scatter(ctx, &mut pass, &pipes.scatter, &binds.scatter, &bufs);
+        kernels.encode(&mut pass, &bufs);
     }
     let sub = ctx.queue.submit([enc.finish()]);
     ctx.wait(Some(sub)).expect("GPU finishes");

@@ -28,15 +28,17 @@ pub fn stopping_residual(tol: f32, b_norm: f64, diag_p_norm: f64) -> f64 {
     (tol as f64 * b_norm).max(ROUNDOFF_FLOOR as f64 * f32::EPSILON as f64 * diag_p_norm)
 }
 
-/// Solve A p = b in place on `f.pressure` (warm start), stopping at the residual of
-/// [`stopping_residual`]. The reported relative residual is ‖r‖/‖b‖.
+/// Solve A p = b in place on `f.pressure` (warm start), stopping at the first iteration whose
+/// residual is below [`stopping_residual`] (tested every iteration, as the GPU does on the
+/// device; `_check_interval` only sets how often the GPU host reads the result back). The
+/// reported relative residual is ‖r‖/‖b‖.
 pub fn pressure_solve(
     g: &Grid,
     f: &mut Fields,
     w: &mut CgWork,
     tol: f32,
     max_iter: u32,
-    check_interval: u32,
+    _check_interval: u32,
 ) -> CgReport {
     let n = g.n_cells();
     for v in [&mut w.r, &mut w.z, &mut w.d, &mut w.ad] {
@@ -78,9 +80,7 @@ pub fn pressure_solve(
             w.z[c] = w.r[c] / f.pressure_diag[c];
         }
         it += 1;
-        if it.is_multiple_of(check_interval) || it == max_iter {
-            r_norm = dot(&w.r, &w.r).sqrt();
-        }
+        r_norm = dot(&w.r, &w.r).sqrt();
         let rz_new = dot(&w.r, &w.z);
         let beta = (rz_new / rz) as f32;
         rz = rz_new;

@@ -18,6 +18,26 @@ pub struct CpuBackend {
     pub fields: Fields,
     cg: cg::CgWork,
     stats: StepStats,
+    /// Seconds per pass since the last `take_pass_times`, when profiling.
+    timers: Option<Vec<(&'static str, f64)>>,
+}
+
+impl CpuBackend {
+    /// Run `f` and, when profiling, add its wall time to `pass`.
+    fn timed<R>(&mut self, pass: &'static str, f: impl FnOnce(&mut Self) -> R) -> R {
+        if self.timers.is_none() {
+            return f(self);
+        }
+        let t = std::time::Instant::now();
+        let r = f(self);
+        let dt = t.elapsed().as_secs_f64();
+        let timers = self.timers.as_mut().expect("profiling");
+        match timers.iter_mut().find(|(l, _)| *l == pass) {
+            Some((_, s)) => *s += dt,
+            None => timers.push((pass, dt)),
+        }
+        r
+    }
 }
 
 impl CpuBackend {
@@ -29,6 +49,7 @@ impl CpuBackend {
             fields: Fields::new(&grid),
             cg: Default::default(),
             stats: Default::default(),
+            timers: None,
         }
     }
 }
@@ -49,22 +70,30 @@ impl Backend for CpuBackend {
         fields.clone_from(&self.fields);
     }
     fn scatter(&mut self) {
-        scatter::scatter(&self.params, &self.parcels, &mut self.fields.accumulators);
-        let m = scatter::scatter_decode(&self.params, &mut self.fields);
-        self.stats.max_solids_fraction = self.stats.max_solids_fraction.max(m);
+        self.timed("scatter", |s| {
+            scatter::scatter(&s.params, &s.parcels, &mut s.fields.accumulators);
+            let m = scatter::scatter_decode(&s.params, &mut s.fields);
+            s.stats.max_solids_fraction = s.stats.max_solids_fraction.max(m);
+        })
     }
     fn stress(&mut self) {
-        let (c, nu, rate) = stress::stress_cells(&self.params, &mut self.fields);
-        stress::stress_faces(&self.params, &mut self.fields);
-        self.stats.max_stress_wave_speed = self.stats.max_stress_wave_speed.max(c);
-        self.stats.max_solids_viscosity = self.stats.max_solids_viscosity.max(nu);
-        self.stats.max_packing_rate = self.stats.max_packing_rate.max(rate);
+        self.timed("stress", |s| {
+            let (c, nu, rate) = stress::stress_cells(&s.params, &mut s.fields);
+            stress::stress_faces(&s.params, &mut s.fields);
+            s.stats.max_stress_wave_speed = s.stats.max_stress_wave_speed.max(c);
+            s.stats.max_solids_viscosity = s.stats.max_solids_viscosity.max(nu);
+            s.stats.max_packing_rate = s.stats.max_packing_rate.max(rate);
+        })
     }
     fn gas_predictor(&mut self) {
-        gas::gas_predictor(&self.params, &mut self.fields);
+        self.timed("gas_predictor", |s| {
+            gas::gas_predictor(&s.params, &mut s.fields)
+        })
     }
     fn pressure_assemble(&mut self) {
-        gas::pressure_assemble(&self.params, &mut self.fields);
+        self.timed("pressure_assemble", |s| {
+            gas::pressure_assemble(&s.params, &mut s.fields)
+        })
     }
     fn pressure_solve(
         &mut self,
@@ -72,27 +101,35 @@ impl Backend for CpuBackend {
         max_iterations: u32,
         check_interval: u32,
     ) -> CgReport {
-        let g = self.params.grid();
-        cg::pressure_solve(
-            &g,
-            &mut self.fields,
-            &mut self.cg,
-            tolerance,
-            max_iterations,
-            check_interval,
-        )
+        self.timed("pressure_solve", |s| {
+            let g = s.params.grid();
+            cg::pressure_solve(
+                &g,
+                &mut s.fields,
+                &mut s.cg,
+                tolerance,
+                max_iterations,
+                check_interval,
+            )
+        })
     }
     fn correct(&mut self) {
-        let v = gas::correct(&self.params, &mut self.fields);
-        self.stats.max_gas_speed = self.stats.max_gas_speed.max(v);
+        self.timed("correct", |s| {
+            let v = gas::correct(&s.params, &mut s.fields);
+            s.stats.max_gas_speed = s.stats.max_gas_speed.max(v);
+        })
     }
     fn gather_advect(&mut self) {
-        gather_advect::gather_advect(
-            &self.params,
-            &self.fields,
-            &mut self.parcels,
-            &mut self.stats,
-        );
+        self.timed("gather_advect", |s| {
+            gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+        })
+    }
+    fn enable_profiling(&mut self) -> Result<(), String> {
+        self.timers.get_or_insert_with(Vec::new);
+        Ok(())
+    }
+    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
+        self.timers.as_mut().map(std::mem::take).unwrap_or_default()
     }
     fn stress_stats(&mut self) -> StepStats {
         self.stats

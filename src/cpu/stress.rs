@@ -76,12 +76,12 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
                     p.mppic_epsilon,
                 );
                 f.granular_temperature[c] = 0.0;
-                f.shear_viscosity[c] = 0.0;
-                f.bulk_viscosity[c] = 0.0;
+                f.solids_shear_viscosity[c] = 0.0;
+                f.solids_bulk_viscosity[c] = 0.0;
             } else {
                 let g0 = radial_distribution(eps, emax, p.g0_max);
                 let grad = solids_velocity_gradient(&g, &f.solids_velocity, i, j);
-                let theta = granular_temperature(
+                let theta = algebraic_granular_temperature(
                     eps,
                     grad,
                     f.drag_coefficient[c],
@@ -116,18 +116,18 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
                 }
                 if p.stress_model == STRESS_KTGF_STRESS && eps > p.stress_min_solids_fraction {
                     let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
-                    f.shear_viscosity[c] = eps * mu;
-                    f.bulk_viscosity[c] = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
+                    f.solids_shear_viscosity[c] = eps * mu;
+                    f.solids_bulk_viscosity[c] = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
                     max_nu = max_nu.max(mu / rho);
                 } else {
-                    f.shear_viscosity[c] = 0.0;
-                    f.bulk_viscosity[c] = 0.0;
+                    f.solids_shear_viscosity[c] = 0.0;
+                    f.solids_bulk_viscosity[c] = 0.0;
                 }
             }
             if eps <= p.stress_min_solids_fraction {
                 stiffness = 0.0;
             }
-            f.solid_pressure[c] = isotropic;
+            f.isotropic_solid_stress[c] = isotropic;
             max_c2 = max_c2.max(stiffness / rho);
         }
     }
@@ -137,7 +137,7 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
 /// Deviatoric-plus-bulk viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa.
 fn viscous_stress(g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32, f32) {
     let c = g.cell(i, j);
-    let (emu, elam) = (f.shear_viscosity[c], f.bulk_viscosity[c]);
+    let (emu, elam) = (f.solids_shear_viscosity[c], f.solids_bulk_viscosity[c]);
     if emu == 0.0 && elam == 0.0 {
         return (0.0, 0.0, 0.0);
     }
@@ -216,7 +216,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
             if eps <= p.stress_min_solids_fraction {
                 continue;
             }
-            let mut div = -(f.solid_pressure[e] - f.solid_pressure[w]) / g.dx;
+            let mut div = -(f.isotropic_solid_stress[e] - f.isotropic_solid_stress[w]) / g.dx;
             if viscous {
                 div += (viscous_stress(&g, f, i, j).0 - viscous_stress(&g, f, i - 1, j).0) / g.dx;
                 div += 0.5 * (cell_shear[w].0 + cell_shear[e].0);
@@ -236,7 +236,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
             if eps <= p.stress_min_solids_fraction {
                 continue;
             }
-            let mut div = -(f.solid_pressure[n] - f.solid_pressure[s]) / g.dy;
+            let mut div = -(f.isotropic_solid_stress[n] - f.isotropic_solid_stress[s]) / g.dy;
             if viscous {
                 div += (viscous_stress(&g, f, i, j).1 - viscous_stress(&g, f, i, j - 1).1) / g.dy;
                 div += 0.5 * (cell_shear[s].1 + cell_shear[n].1);

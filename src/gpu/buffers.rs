@@ -50,6 +50,14 @@ pub fn step_stats_from_words(w: &[u32]) -> StepStats {
 /// Smallest buffer we create (a zero-sized storage binding is invalid).
 const MIN_BUFFER_BYTES: u64 = 16;
 
+/// Bytes of one `pressure_solve::CgScalars` slot.
+pub const CG_SCALARS_BYTES: u64 = 48;
+/// Slots of the `cg` buffer and partial sums per CG plane: the most CG invocations any adapter
+/// layout uses (`pressure_solve::cg_layout`: at most 64 × 8 on a CPU adapter, 64 × 4 on a GPU).
+pub const CG_MAX_PARTS: u64 = 512;
+/// Planes of CG partial sums (`PLANE_*` in shaders/pressure_solve.wgsl).
+pub const CG_PLANES: u64 = 5;
+
 /// Byte size of every storage buffer for these parameters, in declaration order.
 pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
     let (nx, ny) = (p.nx as u64, p.ny as u64);
@@ -70,9 +78,9 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("drag_coefficient", cells * f),
         ("drag_velocity", cells * v2),
         ("granular_temperature", cells * f),
-        ("solid_pressure", cells * f),
-        ("shear_viscosity", cells * f),
-        ("bulk_viscosity", cells * f),
+        ("isotropic_solid_stress", cells * f),
+        ("solids_shear_viscosity", cells * f),
+        ("solids_bulk_viscosity", cells * f),
         ("pressure", cells * f),
         ("pressure_rhs", cells * f),
         ("pressure_diag", cells * f),
@@ -85,6 +93,13 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("pressure_coef_y", yf * f),
         ("stress_accel_y", yf * f),
         ("step_stats", STAT_SLOTS as u64 * 4),
+        // GPU-only scratch: per-cell shear divergence of the stress pass, CG vectors and sums.
+        ("shear_divergence", cells * v2),
+        ("cg_residual", cells * f),
+        ("cg_direction", cells * f),
+        ("cg_operator", cells * f),
+        ("cg_partials", CG_PLANES * CG_MAX_PARTS * f),
+        ("cg", CG_MAX_PARTS * CG_SCALARS_BYTES),
     ]
 }
 
@@ -131,9 +146,9 @@ pub struct GpuBuffers {
     pub drag_coefficient: wgpu::Buffer,
     pub drag_velocity: wgpu::Buffer,
     pub granular_temperature: wgpu::Buffer,
-    pub solid_pressure: wgpu::Buffer,
-    pub shear_viscosity: wgpu::Buffer,
-    pub bulk_viscosity: wgpu::Buffer,
+    pub isotropic_solid_stress: wgpu::Buffer,
+    pub solids_shear_viscosity: wgpu::Buffer,
+    pub solids_bulk_viscosity: wgpu::Buffer,
     pub pressure: wgpu::Buffer,
     pub pressure_rhs: wgpu::Buffer,
     pub pressure_diag: wgpu::Buffer,
@@ -149,6 +164,21 @@ pub struct GpuBuffers {
     pub stress_accel_y: wgpu::Buffer,
     /// STAT_SLOTS u32 atomics, cleared by [`GpuBuffers::read_step_stats`].
     pub step_stats: wgpu::Buffer,
+    // GPU-only scratch
+    /// Per cell (∂σxy/∂y, ∂σxy/∂x) (Pa/m), between `stress_shear` and `stress_faces`.
+    pub shear_divergence: wgpu::Buffer,
+    /// CG residual r, search direction d and A·d.
+    pub cg_residual: wgpu::Buffer,
+    pub cg_direction: wgpu::Buffer,
+    pub cg_operator: wgpu::Buffer,
+    /// Per-invocation partial dot products, CG_PLANES planes of CG_MAX_PARTS.
+    pub cg_partials: wgpu::Buffer,
+    /// The CG scalars (α/β, norms, iteration count, stop flag), one `pressure_solve::CgScalars`
+    /// slot per CG invocation.
+    pub cg: wgpu::Buffer,
+    pub cg_slots: u32,
+    /// Total bytes of all buffers.
+    pub total_bytes: u64,
 }
 
 impl GpuBuffers {
@@ -194,9 +224,9 @@ impl GpuBuffers {
             drag_coefficient: mk("drag_coefficient"),
             drag_velocity: mk("drag_velocity"),
             granular_temperature: mk("granular_temperature"),
-            solid_pressure: mk("solid_pressure"),
-            shear_viscosity: mk("shear_viscosity"),
-            bulk_viscosity: mk("bulk_viscosity"),
+            isotropic_solid_stress: mk("isotropic_solid_stress"),
+            solids_shear_viscosity: mk("solids_shear_viscosity"),
+            solids_bulk_viscosity: mk("solids_bulk_viscosity"),
             pressure: mk("pressure"),
             pressure_rhs: mk("pressure_rhs"),
             pressure_diag: mk("pressure_diag"),
@@ -209,8 +239,16 @@ impl GpuBuffers {
             pressure_coef_y: mk("pressure_coef_y"),
             stress_accel_y: mk("stress_accel_y"),
             step_stats: mk("step_stats"),
+            shear_divergence: mk("shear_divergence"),
+            cg_residual: mk("cg_residual"),
+            cg_direction: mk("cg_direction"),
+            cg_operator: mk("cg_operator"),
+            cg_partials: mk("cg_partials"),
+            cg: mk("cg"),
+            cg_slots: CG_MAX_PARTS as u32,
+            total_bytes: sizes.iter().map(|(_, b)| *b).sum(),
         };
-        let total: u64 = sizes.iter().map(|(_, b)| *b).sum();
+        let total = buffers.total_bytes;
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(format!(
                 "out of GPU memory allocating {total} bytes of state buffers on {}: {e}",
@@ -224,6 +262,46 @@ impl GpuBuffers {
             ));
         }
         Ok(buffers)
+    }
+
+    /// The buffer whose WGSL variable name is `name` (the field of the same name).
+    pub fn by_name(&self, name: &str) -> Option<&wgpu::Buffer> {
+        Some(match name {
+            "params" => &self.params,
+            "parcel_pos" => &self.parcel_pos,
+            "parcel_vel" => &self.parcel_vel,
+            "parcel_drag" => &self.parcel_drag,
+            "parcel_alive" => &self.parcel_alive,
+            "accumulators" => &self.accumulators,
+            "solids_fraction" => &self.solids_fraction,
+            "solids_fraction_prev" => &self.solids_fraction_prev,
+            "solids_velocity" => &self.solids_velocity,
+            "drag_coefficient" => &self.drag_coefficient,
+            "drag_velocity" => &self.drag_velocity,
+            "granular_temperature" => &self.granular_temperature,
+            "isotropic_solid_stress" => &self.isotropic_solid_stress,
+            "solids_shear_viscosity" => &self.solids_shear_viscosity,
+            "solids_bulk_viscosity" => &self.solids_bulk_viscosity,
+            "pressure" => &self.pressure,
+            "pressure_rhs" => &self.pressure_rhs,
+            "pressure_diag" => &self.pressure_diag,
+            "gas_velocity_x" => &self.gas_velocity_x,
+            "gas_predicted_x" => &self.gas_predicted_x,
+            "pressure_coef_x" => &self.pressure_coef_x,
+            "stress_accel_x" => &self.stress_accel_x,
+            "gas_velocity_y" => &self.gas_velocity_y,
+            "gas_predicted_y" => &self.gas_predicted_y,
+            "pressure_coef_y" => &self.pressure_coef_y,
+            "stress_accel_y" => &self.stress_accel_y,
+            "step_stats" => &self.step_stats,
+            "shear_divergence" => &self.shear_divergence,
+            "cg_residual" => &self.cg_residual,
+            "cg_direction" => &self.cg_direction,
+            "cg_operator" => &self.cg_operator,
+            "cg_partials" => &self.cg_partials,
+            "cg" => &self.cg,
+            _ => return None,
+        })
     }
 
     pub fn n_parcels(&self) -> u32 {
@@ -286,9 +364,15 @@ impl GpuBuffers {
             ("drag_coefficient", fields.drag_coefficient.len()),
             ("drag_velocity", fields.drag_velocity.len()),
             ("granular_temperature", fields.granular_temperature.len()),
-            ("solid_pressure", fields.solid_pressure.len()),
-            ("shear_viscosity", fields.shear_viscosity.len()),
-            ("bulk_viscosity", fields.bulk_viscosity.len()),
+            (
+                "isotropic_solid_stress",
+                fields.isotropic_solid_stress.len(),
+            ),
+            (
+                "solids_shear_viscosity",
+                fields.solids_shear_viscosity.len(),
+            ),
+            ("solids_bulk_viscosity", fields.solids_bulk_viscosity.len()),
             ("pressure", fields.pressure.len()),
             ("pressure_rhs", fields.pressure_rhs.len()),
             ("pressure_diag", fields.pressure_diag.len()),
@@ -330,9 +414,18 @@ impl GpuBuffers {
         w(&self.drag_coefficient, cs(&fields.drag_coefficient));
         w(&self.drag_velocity, cs(&fields.drag_velocity));
         w(&self.granular_temperature, cs(&fields.granular_temperature));
-        w(&self.solid_pressure, cs(&fields.solid_pressure));
-        w(&self.shear_viscosity, cs(&fields.shear_viscosity));
-        w(&self.bulk_viscosity, cs(&fields.bulk_viscosity));
+        w(
+            &self.isotropic_solid_stress,
+            cs(&fields.isotropic_solid_stress),
+        );
+        w(
+            &self.solids_shear_viscosity,
+            cs(&fields.solids_shear_viscosity),
+        );
+        w(
+            &self.solids_bulk_viscosity,
+            cs(&fields.solids_bulk_viscosity),
+        );
         w(&self.pressure, cs(&fields.pressure));
         w(&self.pressure_rhs, cs(&fields.pressure_rhs));
         w(&self.pressure_diag, cs(&fields.pressure_diag));
@@ -372,9 +465,9 @@ impl GpuBuffers {
             (&self.drag_coefficient, cells as u64 * 4),
             (&self.drag_velocity, cells as u64 * 8),
             (&self.granular_temperature, cells as u64 * 4),
-            (&self.solid_pressure, cells as u64 * 4),
-            (&self.shear_viscosity, cells as u64 * 4),
-            (&self.bulk_viscosity, cells as u64 * 4),
+            (&self.isotropic_solid_stress, cells as u64 * 4),
+            (&self.solids_shear_viscosity, cells as u64 * 4),
+            (&self.solids_bulk_viscosity, cells as u64 * 4),
             (&self.pressure, cells as u64 * 4),
             (&self.pressure_rhs, cells as u64 * 4),
             (&self.pressure_diag, cells as u64 * 4),
@@ -401,9 +494,9 @@ impl GpuBuffers {
         fields.drag_coefficient = pod_vec(next());
         fields.drag_velocity = pod_vec(next());
         fields.granular_temperature = pod_vec(next());
-        fields.solid_pressure = pod_vec(next());
-        fields.shear_viscosity = pod_vec(next());
-        fields.bulk_viscosity = pod_vec(next());
+        fields.isotropic_solid_stress = pod_vec(next());
+        fields.solids_shear_viscosity = pod_vec(next());
+        fields.solids_bulk_viscosity = pod_vec(next());
         fields.pressure = pod_vec(next());
         fields.pressure_rhs = pod_vec(next());
         fields.pressure_diag = pod_vec(next());
@@ -425,6 +518,12 @@ impl GpuBuffers {
             &self.accumulators,
             ACC_PLANES * self.n_cells() as usize,
         )
+    }
+
+    /// The step's reductions so far, left in place.
+    pub fn peek_step_stats(&self, ctx: &GpuContext) -> Result<StepStats, String> {
+        let words: Vec<u32> = read_vec(ctx, &self.step_stats, STAT_SLOTS)?;
+        Ok(step_stats_from_words(&words))
     }
 
     /// The step's reductions, then zero them for the next step (both in one submit).

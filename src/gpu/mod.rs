@@ -1,24 +1,35 @@
-//! The wgpu backend's building blocks: the device ([`device`]), the state buffers ([`buffers`])
-//! and one module per pass, each the Rust half of a `shaders/<pass>.wgsl` file (bindings,
-//! pipelines, dispatch). Every WGSL entry point has a CPU twin of the same name in `crate::cpu`.
+//! The wgpu backend: the device ([`device`]), the state buffers ([`buffers`]), one module per
+//! pass, each the Rust half of a `shaders/<pass>.wgsl` file, and [`backend::GpuBackend`], which
+//! implements [`crate::backend::Backend`] with them. Every WGSL entry point has a CPU twin of the
+//! same name in `crate::cpu`.
 //!
 //! Shaders are composed by plain string concatenation: `shaders/common.wgsl` (the `Params`
-//! mirror, constants, CIC kernel, index helpers) followed by the pass file. WGSL error messages
-//! therefore count lines from the top of common.wgsl; [`shader_module`] says by how much.
+//! mirror, constants, CIC kernel, index helpers), optionally `shaders/closures.wgsl` (the
+//! physics), then the pass file. WGSL error messages therefore count lines from the top of
+//! common.wgsl; [`shader_module`] says by how much.
 //!
 //! Pipelines use wgpu's automatic layouts (derived from each entry point's bindings), so every
-//! entry point gets its own bind group listing exactly the bindings it uses; group 0 binding 0
-//! is always the `params` uniform.
+//! entry point gets its own bind group listing exactly the buffers it uses. A [`Kernel`] is one
+//! entry point with its pipeline and bind group: the pass module lists the buffers by name (the
+//! WGSL variable names are the [`GpuBuffers`] field names) and the binding numbers are read
+//! from the `@binding(N) var<...> name` declarations of the pass file, so a renumbered binding
+//! cannot go out of sync. Group 0 binding 0 is always the `params` uniform.
 //!
-//! Adding a pass (stress, gas_predictor, pressure_assemble, cg, correct, gather_advect) follows
-//! `scatter.rs`: a `shaders/<pass>.wgsl`, a `src/gpu/<pass>.rs` with a `<Pass>Pipelines`
-//! (`new(ctx)`), a `<Pass>BindGroups` (`new(ctx, &pipelines, &buffers)`) and `encode_*`
-//! functions, then one field in [`Pipelines`] and one in [`BindGroups`].
+//! Adding a pass: a `shaders/<pass>.wgsl`, a `src/gpu/<pass>.rs` with a `<Pass>Kernels` struct
+//! (`new(ctx, buffers)`, `encode(pass, buffers)`), and one field in [`backend::Kernels`].
 
+pub mod backend;
 pub mod buffers;
+pub mod correct;
 pub mod device;
+pub mod gas_predictor;
+pub mod gather_advect;
+pub mod pressure_assemble;
+pub mod pressure_solve;
 pub mod scatter;
+pub mod stress;
 
+pub use backend::GpuBackend;
 pub use buffers::GpuBuffers;
 pub use device::{gpu_context, list_adapters, require_gpu_or_skip, AdapterSummary, GpuContext};
 
@@ -27,42 +38,45 @@ pub const WORKGROUP_SIZE: u32 = 256;
 
 /// Source of `shaders/common.wgsl`.
 pub const COMMON_WGSL: &str = include_str!("../../shaders/common.wgsl");
+/// Source of `shaders/closures.wgsl` (WGSL twins of `crate::closures`).
+pub const CLOSURES_WGSL: &str = include_str!("../../shaders/closures.wgsl");
 
-/// common.wgsl followed by a pass file.
-pub fn compose(pass_source: &str) -> String {
-    let mut s = String::with_capacity(COMMON_WGSL.len() + pass_source.len() + 1);
-    s.push_str(COMMON_WGSL);
-    if !s.ends_with('\n') {
-        s.push('\n');
+/// common.wgsl followed by the given files.
+pub fn compose(parts: &[&str]) -> String {
+    let mut s = String::from(COMMON_WGSL);
+    for part in parts {
+        if !s.ends_with('\n') {
+            s.push('\n');
+        }
+        s.push_str(part);
     }
-    s.push_str(pass_source);
     s
 }
 
-/// Lines of common.wgsl in front of every pass file (to translate shader error line numbers).
-pub fn common_lines() -> usize {
-    COMMON_WGSL.lines().count()
-}
-
-/// Compile common.wgsl + `pass_source`; `Err` carries the compiler's message.
+/// Compile common.wgsl + `parts`; `Err` carries the compiler's message.
 pub fn shader_module(
     ctx: &GpuContext,
     label: &str,
-    pass_source: &str,
+    parts: &[&str],
 ) -> Result<wgpu::ShaderModule, String> {
     let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = ctx
-        .device
-        .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(compose(pass_source).into()),
-        });
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(compose(parts).into()),
+    };
+    let module = ctx.device.create_shader_module(desc);
     match pollster::block_on(scope.pop()) {
         None => Ok(module),
-        Some(e) => Err(format!(
-            "shader {label} does not compile (line numbers include the {} lines of common.wgsl): {e}",
-            common_lines()
-        )),
+        Some(e) => {
+            let prefix: usize = parts[..parts.len() - 1]
+                .iter()
+                .map(|p| p.lines().count())
+                .sum::<usize>()
+                + COMMON_WGSL.lines().count();
+            Err(format!(
+                "shader {label} does not compile (line numbers include the {prefix} lines composed in front of it): {e}"
+            ))
+        }
     }
 }
 
@@ -89,26 +103,20 @@ pub fn compute_pipeline(
     }
 }
 
-/// Bind group 0 of `pipeline`: whole buffers at the given binding numbers (exactly the bindings
-/// the entry point uses).
-pub fn bind_group(
-    ctx: &GpuContext,
-    pipeline: &wgpu::ComputePipeline,
-    label: &str,
-    entries: &[(u32, &wgpu::Buffer)],
-) -> wgpu::BindGroup {
-    let layout = pipeline.get_bind_group_layout(0);
-    let entries: Vec<wgpu::BindGroupEntry> = entries
-        .iter()
-        .map(|(binding, buffer)| wgpu::BindGroupEntry {
-            binding: *binding,
-            resource: buffer.as_entire_binding(),
-        })
-        .collect();
-    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout: &layout,
-        entries: &entries,
+/// The binding number of `var<...> name` in group 0 of a WGSL source (`None` if not declared).
+pub fn binding_number(source: &str, name: &str) -> Option<u32> {
+    source.lines().find_map(|line| {
+        let l = line.trim();
+        if !l.starts_with("@group(0) @binding(") {
+            return None;
+        }
+        let rest = &l["@group(0) @binding(".len()..];
+        let close = rest.find(')')?;
+        let number: u32 = rest[..close].parse().ok()?;
+        let var = rest[close..].split_once("var")?.1;
+        let after = var.split_once('>')?.1.trim_start();
+        let declared = after.split(':').next()?.trim();
+        (declared == name).then_some(number)
     })
 }
 
@@ -126,47 +134,90 @@ pub fn workgroups_1d(n: u32, max_per_dim: u32) -> (u32, u32) {
     }
 }
 
-/// Record a 1D dispatch of `n` invocations.
-pub fn dispatch_1d(
-    pass: &mut wgpu::ComputePass<'_>,
-    pipeline: &wgpu::ComputePipeline,
-    bind_group: &wgpu::BindGroup,
-    n: u32,
+/// One compute entry point bound to the state buffers.
+pub struct Kernel {
+    pub entry: &'static str,
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
     max_per_dim: u32,
-) {
-    if n == 0 {
-        return;
+}
+
+impl Kernel {
+    /// `buffers`: every buffer the entry point uses besides `params` (always bound), by its WGSL
+    /// name (= [`GpuBuffers`] field name); the binding numbers come from `source` (the pass file).
+    pub fn new(
+        ctx: &GpuContext,
+        module: &wgpu::ShaderModule,
+        source: &str,
+        entry: &'static str,
+        state: &GpuBuffers,
+        buffers: &[&str],
+    ) -> Result<Kernel, String> {
+        let mut all = vec!["params"];
+        all.extend_from_slice(buffers);
+        Self::with_exact_bindings(ctx, module, source, entry, state, &all)
     }
-    let (x, y) = workgroups_1d(n, max_per_dim);
-    pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, bind_group, &[]);
-    pass.dispatch_workgroups(x, y, 1);
-}
 
-/// Every compute pipeline of the GPU backend, one field per pass.
-pub struct Pipelines {
-    pub scatter: scatter::ScatterPipelines,
-    // stress, gas_predictor, pressure_assemble, cg, correct, gather_advect: added the same way.
-}
-
-impl Pipelines {
-    pub fn new(ctx: &GpuContext) -> Result<Pipelines, String> {
-        Ok(Pipelines {
-            scatter: scatter::ScatterPipelines::new(ctx)?,
+    /// As [`Kernel::new`] for an entry point that does not read `params`: `buffers` is the
+    /// complete list.
+    pub fn with_exact_bindings(
+        ctx: &GpuContext,
+        module: &wgpu::ShaderModule,
+        source: &str,
+        entry: &'static str,
+        state: &GpuBuffers,
+        buffers: &[&str],
+    ) -> Result<Kernel, String> {
+        let pipeline = compute_pipeline(ctx, module, entry)?;
+        let layout = pipeline.get_bind_group_layout(0);
+        let mut entries = Vec::with_capacity(buffers.len());
+        for name in buffers {
+            let binding = if *name == "params" {
+                0
+            } else {
+                binding_number(source, name).ok_or_else(|| {
+                    format!("{entry}: no `@binding(N) var<...> {name}` in its shader")
+                })?
+            };
+            let buffer = state
+                .by_name(name)
+                .ok_or_else(|| format!("{entry}: no GPU buffer named {name}"))?;
+            entries.push(wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            });
+        }
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(entry),
+            layout: &layout,
+            entries: &entries,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(format!("bind group of {entry} ({buffers:?}): {e}"));
+        }
+        Ok(Kernel {
+            entry,
+            pipeline,
+            bind_group,
+            max_per_dim: ctx.limits.max_compute_workgroups_per_dimension,
         })
     }
-}
 
-/// Every bind group (they tie pipelines to one [`GpuBuffers`]; rebuild when the buffers change).
-pub struct BindGroups {
-    pub scatter: scatter::ScatterBindGroups,
-}
-
-impl BindGroups {
-    pub fn new(ctx: &GpuContext, pipelines: &Pipelines, buffers: &GpuBuffers) -> BindGroups {
-        BindGroups {
-            scatter: scatter::ScatterBindGroups::new(ctx, &pipelines.scatter, buffers),
+    /// Record a 1D dispatch of `n` invocations (nothing for n = 0).
+    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, n: u32) {
+        if n == 0 {
+            return;
         }
+        let (x, y) = workgroups_1d(n, self.max_per_dim);
+        self.dispatch_groups(pass, x, y);
+    }
+
+    /// Record a dispatch of x × y workgroups.
+    pub fn dispatch_groups(&self, pass: &mut wgpu::ComputePass<'_>, x: u32, y: u32) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.dispatch_workgroups(x, y, 1);
     }
 }
 

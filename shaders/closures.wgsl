@@ -1,0 +1,155 @@
+// closures.wgsl — WGSL twins of src/closures.rs (pure f32 physics). Composed after common.wgsl
+// into the passes that need them (stress, gather_advect). Same formulas, same operation order;
+// tests/gpu_passes.rs checks the kernels that use them against the CPU passes.
+//
+// WGSL's pow(x, y) is exp2(y · log2(x)): undefined for x < 0 and not guaranteed at x = 0, where
+// Rust's powf gives 0 for y > 0. `pow_nonneg` keeps the Rust value at x ≤ 0.
+
+const PI: f32 = 3.14159265358979;
+
+// Smallest distance to the packing limit, relative to εmax, at which the stiffness is evaluated
+// (src/closures.rs STIFFNESS_MIN_GAP).
+const STIFFNESS_MIN_GAP: f32 = 1e-4;
+
+fn pow_nonneg(x: f32, y: f32) -> f32 {
+    if (x <= 0.0) {
+        return 0.0;
+    }
+    return pow(x, y);
+}
+
+// Gidaspow drag as β/εp (kg/m³/s); `slip` = |ug − vp| (m/s).
+fn drag_over_solids_fraction(eps_p_in: f32, slip: f32, gas_density: f32, gas_viscosity: f32,
+                             diameter: f32) -> f32 {
+    let eps_p = clamp(eps_p_in, 0.0, 0.95);
+    let eps_g = 1.0 - eps_p;
+    if (eps_g < 0.8) {
+        return 150.0 * eps_p * gas_viscosity / (eps_g * diameter * diameter)
+            + 1.75 * gas_density * slip / diameter;
+    }
+    let re = gas_density * diameter * slip / gas_viscosity;
+    let eg_re = eps_g * re;
+    var cd_slip: f32;
+    if (eg_re < 1000.0) {
+        cd_slip = 24.0 * gas_viscosity / (eps_g * gas_density * diameter)
+            * (1.0 + 0.15 * pow_nonneg(eg_re, 0.687));
+    } else {
+        cd_slip = 0.44 * slip;
+    }
+    return 0.75 * cd_slip * eps_g * gas_density * pow(eps_g, -2.65) / diameter;
+}
+
+// g0 = [1 − (εp/εmax)^(1/3)]^(−1), capped at g0_max.
+fn radial_distribution(eps_p: f32, packing_limit: f32, g0_max: f32) -> f32 {
+    let r = min(max(eps_p, 0.0) / packing_limit, 1.0);
+    let denom = 1.0 - pow_nonneg(r, 1.0 / 3.0);
+    if (denom * g0_max <= 1.0) {
+        return g0_max;
+    }
+    return 1.0 / denom;
+}
+
+// KTGF solid pressure (Pa).
+fn solid_pressure(eps_p: f32, rho_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    return eps_p * rho_p * theta * (1.0 + 2.0 * (1.0 + e) * eps_p * g0);
+}
+
+// Bulk viscosity λp (Pa s).
+fn bulk_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    return 4.0 / 3.0 * eps_p * rho_p * d_p * g0 * (1.0 + e) * sqrt(max(theta, 0.0) / PI);
+}
+
+// Shear viscosity μp (Pa s), Gidaspow kinetic + collisional.
+fn shear_viscosity(eps_p_in: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    let eps_p = max(eps_p_in, 1e-6);
+    let t = max(theta, 0.0);
+    let a = 1.0 + 0.8 * eps_p * g0 * (1.0 + e);
+    return 10.0 * rho_p * d_p * sqrt(t * PI) / (96.0 * eps_p * g0 * (1.0 + e)) * a * a
+        + 0.8 * eps_p * rho_p * d_p * g0 * (1.0 + e) * sqrt(t / PI);
+}
+
+// Collisional dissipation γΘ (W/m³).
+fn collisional_dissipation(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    return 12.0 * (1.0 - e * e) * g0 * rho_p * eps_p * eps_p * pow_nonneg(max(theta, 0.0), 1.5)
+        / (d_p * sqrt(PI));
+}
+
+// Cell-centred solids velocity gradient (1/s).
+struct VelocityGradient {
+    dudx: f32,
+    dudy: f32,
+    dvdx: f32,
+    dvdy: f32,
+}
+
+fn divergence(g: VelocityGradient) -> f32 {
+    return g.dudx + g.dvdy;
+}
+
+fn strain_rate_squared(g: VelocityGradient) -> f32 {
+    let s = 0.5 * (g.dudy + g.dvdx);
+    return g.dudx * g.dudx + g.dvdy * g.dvdy + 2.0 * s * s;
+}
+
+// Algebraic Θ: non-negative root in √Θ of K4 x² + (K1 ∇·v + 3β) x − A = 0 (src/closures.rs).
+fn algebraic_granular_temperature(eps_p: f32, grad: VelocityGradient, beta: f32, rho_p: f32, d_p: f32,
+                        e: f32, g0: f32, theta_min: f32, theta_max: f32) -> f32 {
+    if (eps_p <= 0.0) {
+        return theta_min;
+    }
+    let k1 = eps_p * rho_p * (1.0 + 2.0 * (1.0 + e) * eps_p * g0);
+    let k_mu = shear_viscosity(eps_p, rho_p, d_p, 1.0, e, g0);
+    let k_lambda = bulk_viscosity(eps_p, rho_p, d_p, 1.0, e, g0);
+    let k4 = collisional_dissipation(eps_p, rho_p, d_p, 1.0, e, g0);
+    let div = divergence(grad);
+    let a = max(eps_p * (k_mu * (2.0 * strain_rate_squared(grad) - 2.0 / 3.0 * div * div)
+        + k_lambda * div * div), 0.0);
+    let b = k1 * div + 3.0 * max(beta, 0.0);
+    var x: f32;
+    if (k4 > 0.0) {
+        let disc = sqrt(b * b + 4.0 * k4 * a);
+        if (b >= 0.0) {
+            if (disc + b > 0.0) {
+                x = 2.0 * a / (b + disc);
+            } else {
+                x = 0.0;
+            }
+        } else {
+            x = (disc - b) / (2.0 * k4);
+        }
+    } else if (b > 0.0) {
+        x = a / b;
+    } else {
+        x = sqrt(theta_max);
+    }
+    return clamp(x * x, theta_min, theta_max);
+}
+
+// MP-PIC isotropic stress τ (Pa).
+fn mppic_stress(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+    let e = max(eps_p, 0.0);
+    return ps * pow_nonneg(e, exponent) / max(packing_limit - e, eps_small * (1.0 - e));
+}
+
+// The shared packing limiter: MP-PIC τ above the onset, shifted to switch on continuously.
+fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packing_limit: f32,
+                          eps_small: f32) -> f32 {
+    if (eps_p <= onset) {
+        return 0.0;
+    }
+    return mppic_stress(eps_p, ps, exponent, packing_limit, eps_small)
+        - mppic_stress(onset, ps, exponent, packing_limit, eps_small);
+}
+
+// dτ/dεp of the MP-PIC stress (Pa), for the stress-wave time-step limit.
+fn mppic_stiffness(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_small: f32) -> f32 {
+    let e = max(eps_p, 1e-6);
+    let floor_gap = eps_small * (1.0 - e);
+    let gap = packing_limit - e;
+    if (gap > floor_gap) {
+        let g = max(gap, STIFFNESS_MIN_GAP * packing_limit);
+        return ps * pow_nonneg(e, exponent) / g * (exponent / e + 1.0 / g);
+    }
+    let d = max(floor_gap, STIFFNESS_MIN_GAP * packing_limit);
+    return ps * pow_nonneg(e, exponent) / d * (exponent / e + 1.0 / (1.0 - e));
+}

@@ -1,0 +1,60 @@
+// correct.wgsl — pass 5 (SPEC §3.3): u = u* − (K/εg) ∂p/∂n at every face that is not a wall or
+// the inlet, and the largest gas speed. Rust side: src/gpu/correct.rs. CPU twin:
+// src/cpu/gas.rs `correct`.
+
+@group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
+@group(0) @binding(2) var<storage, read> gas_predicted_x: array<f32>;
+@group(0) @binding(3) var<storage, read> gas_predicted_y: array<f32>;
+@group(0) @binding(4) var<storage, read> pressure_coef_x: array<f32>;
+@group(0) @binding(5) var<storage, read> pressure_coef_y: array<f32>;
+@group(0) @binding(6) var<storage, read> pressure: array<f32>;
+@group(0) @binding(7) var<storage, read_write> gas_velocity_x: array<f32>;
+@group(0) @binding(8) var<storage, read_write> gas_velocity_y: array<f32>;
+@group(0) @binding(9) var<storage, read_write> step_stats: array<atomic<u32>>;
+
+// One invocation per face: x-faces first (n_xfaces), then y-faces.
+@compute @workgroup_size(WG)
+fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
+           @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    let nxf = n_xfaces();
+    var speed: f32;
+    if (k < nxf) {
+        let i = k % (params.nx + 1u);
+        let j = k / (params.nx + 1u);
+        var u = gas_predicted_x[k];
+        if (i > 0u && i < params.nx) {
+            let eg = face_gas_fraction(solids_fraction[cell(i - 1u, j)], solids_fraction[cell(i, j)]);
+            let dpdx = (pressure[cell(i, j)] - pressure[cell(i - 1u, j)]) / params.dx;
+            u -= pressure_coef_x[k] / eg * dpdx;
+        }
+        gas_velocity_x[k] = u;
+        speed = abs(u);
+    } else {
+        let ky = k - nxf;
+        if (ky >= n_yfaces()) {
+            return;
+        }
+        let i = ky % params.nx;
+        let j = ky / params.nx;
+        var v = gas_predicted_y[ky];
+        if (j > 0u) {
+            var eg: f32;
+            var dpdy: f32;
+            if (j == params.ny) {
+                eg = gas_fraction(solids_fraction[cell(i, j - 1u)]);
+                dpdy = (0.0 - pressure[cell(i, j - 1u)]) / (0.5 * params.dy);
+            } else {
+                eg = face_gas_fraction(solids_fraction[cell(i, j - 1u)], solids_fraction[cell(i, j)]);
+                dpdy = (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
+            }
+            v -= pressure_coef_y[ky] / eg * dpdy;
+        }
+        gas_velocity_y[ky] = v;
+        speed = abs(v);
+    }
+    // NaN never wins a CPU f32::max fold; keep that here (NaN compares false).
+    if (speed >= 0.0) {
+        atomicMax(&step_stats[STAT_MAX_GAS_SPEED], bitcast<u32>(speed));
+    }
+}

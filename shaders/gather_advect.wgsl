@@ -1,0 +1,166 @@
+// gather_advect.wgsl — pass 6 (SPEC §3.3): interpolate gas velocity, pressure gradient, a_int and
+// εp to each parcel with the scatter's CIC kernel, update the velocity with implicit drag, move,
+// bounce off the side walls and the distributor, remove at the outlet.
+// Rust side: src/gpu/gather_advect.rs. CPU twin: src/cpu/gather_advect.rs `gather_advect`.
+// Composed as common.wgsl + closures.wgsl + this file.
+
+@group(0) @binding(1) var<storage, read_write> parcel_pos: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read_write> parcel_drag: array<f32>;
+@group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
+@group(0) @binding(5) var<storage, read> solids_fraction: array<f32>;
+@group(0) @binding(6) var<storage, read> gas_velocity_x: array<f32>;
+@group(0) @binding(7) var<storage, read> gas_velocity_y: array<f32>;
+@group(0) @binding(8) var<storage, read> pressure: array<f32>;
+@group(0) @binding(9) var<storage, read> stress_accel_x: array<f32>;
+@group(0) @binding(10) var<storage, read> stress_accel_y: array<f32>;
+@group(0) @binding(11) var<storage, read_write> step_stats: array<atomic<u32>>;
+
+// Bilinear weights of a point on one lattice: node indices and weight fractions per axis.
+struct Lattice {
+    i0: u32,
+    i1: u32,
+    j0: u32,
+    j1: u32,
+    fx0: f32,
+    fx1: f32,
+    fy0: f32,
+    fy1: f32,
+}
+
+fn lattice(x: f32, y: f32, ox: i32, oy: i32, nxl: u32, nyl: u32) -> Lattice {
+    let cx = cic_weights(x, params.inv_dx_fixed, ox, nxl);
+    let cy = cic_weights(y, params.inv_dy_fixed, oy, nyl);
+    var l: Lattice;
+    l.i0 = cx.a;
+    l.i1 = cx.b;
+    l.j0 = cy.a;
+    l.j1 = cy.b;
+    l.fx0 = weight_fraction(cx.wa);
+    l.fx1 = weight_fraction(cx.wb);
+    l.fy0 = weight_fraction(cy.wa);
+    l.fy1 = weight_fraction(cy.wb);
+    return l;
+}
+
+// src/cpu/gather_advect.rs interpolate, with the four node values already loaded.
+fn bilinear(l: Lattice, a00: f32, a10: f32, a01: f32, a11: f32) -> f32 {
+    return l.fy0 * (l.fx0 * a00 + l.fx1 * a10) + l.fy1 * (l.fx0 * a01 + l.fx1 * a11);
+}
+
+// ∂p/∂x at x-face (i, j); zero on the walls.
+fn pressure_gradient_x(i: u32, j: u32) -> f32 {
+    if (i == 0u || i == params.nx) {
+        return 0.0;
+    }
+    return (pressure[cell(i, j)] - pressure[cell(i - 1u, j)]) / params.dx;
+}
+
+// ∂p/∂y at y-face (i, j): outlet sees p = 0 half a cell above; the bottom face repeats the first
+// interior face.
+fn pressure_gradient_y(i: u32, j: u32) -> f32 {
+    if (j == params.ny) {
+        return -pressure[cell(i, params.ny - 1u)] / (0.5 * params.dy);
+    }
+    if (j == 0u) {
+        if (params.ny > 1u) {
+            return (pressure[cell(i, 1u)] - pressure[cell(i, 0u)]) / params.dy;
+        }
+        return -pressure[cell(i, 0u)] / (0.5 * params.dy);
+    }
+    return (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
+}
+
+// One invocation per parcel.
+@compute @workgroup_size(WG)
+fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
+                 @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    if (k >= params.n_parcels) {
+        return;
+    }
+    if (parcel_alive[k] == 0u) {
+        return;
+    }
+    let nx = params.nx;
+    let ny = params.ny;
+    let w = params.dx * f32(nx);
+    let h = params.dy * f32(ny);
+    let dt = params.dt;
+    let rho = params.particle_density;
+    let pos = parcel_pos[k];
+    let vel = parcel_vel[k];
+    let x = pos.x;
+    let y = pos.y;
+    // x-face lattice (faces in x, centres in y), y-face lattice, cell-centre lattice.
+    let lx = lattice(x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1u, ny);
+    let ly = lattice(x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1u);
+    let lc = lattice(x, y, CENTRE_OFFSET, CENTRE_OFFSET, nx, ny);
+    let ug = bilinear(lx, gas_velocity_x[xface(lx.i0, lx.j0)], gas_velocity_x[xface(lx.i1, lx.j0)],
+                      gas_velocity_x[xface(lx.i0, lx.j1)], gas_velocity_x[xface(lx.i1, lx.j1)]);
+    let vg = bilinear(ly, gas_velocity_y[yface(ly.i0, ly.j0)], gas_velocity_y[yface(ly.i1, ly.j0)],
+                      gas_velocity_y[yface(ly.i0, ly.j1)], gas_velocity_y[yface(ly.i1, ly.j1)]);
+    let dpdx = bilinear(lx, pressure_gradient_x(lx.i0, lx.j0), pressure_gradient_x(lx.i1, lx.j0),
+                        pressure_gradient_x(lx.i0, lx.j1), pressure_gradient_x(lx.i1, lx.j1));
+    let dpdy = bilinear(ly, pressure_gradient_y(ly.i0, ly.j0), pressure_gradient_y(ly.i1, ly.j0),
+                        pressure_gradient_y(ly.i0, ly.j1), pressure_gradient_y(ly.i1, ly.j1));
+    var ax = bilinear(lx, stress_accel_x[xface(lx.i0, lx.j0)], stress_accel_x[xface(lx.i1, lx.j0)],
+                      stress_accel_x[xface(lx.i0, lx.j1)], stress_accel_x[xface(lx.i1, lx.j1)]);
+    var ay = bilinear(ly, stress_accel_y[yface(ly.i0, ly.j0)], stress_accel_y[yface(ly.i1, ly.j0)],
+                      stress_accel_y[yface(ly.i0, ly.j1)], stress_accel_y[yface(ly.i1, ly.j1)]);
+    let a_mag = sqrt(ax * ax + ay * ay);
+    if (a_mag > params.max_stress_accel) {
+        let s = params.max_stress_accel / a_mag;
+        ax *= s;
+        ay *= s;
+    }
+    let eps = bilinear(lc, solids_fraction[cell(lc.i0, lc.j0)], solids_fraction[cell(lc.i1, lc.j0)],
+                       solids_fraction[cell(lc.i0, lc.j1)], solids_fraction[cell(lc.i1, lc.j1)]);
+    let slip = sqrt((ug - vel.x) * (ug - vel.x) + (vg - vel.y) * (vg - vel.y));
+    let drag = min(drag_over_solids_fraction(eps, slip, params.gas_density, params.gas_viscosity,
+                                             params.particle_diameter),
+                   params.max_drag_over_eps);
+    // Implicit drag: v' = (v + Δt (D ug + f)) / (1 + Δt D), D = (β/εp)/ρp.
+    let d = drag / rho;
+    var nvx = (vel.x + dt * (d * ug - dpdx / rho + ax)) / (1.0 + dt * d);
+    var nvy = (vel.y + dt * (d * vg - dpdy / rho + params.gravity_y + ay)) / (1.0 + dt * d);
+    let speed = sqrt(nvx * nvx + nvy * nvy);
+    // Non-finite: NaN fails every comparison, +inf exceeds the largest finite f32.
+    if (!(speed <= 3.402823e38)) {
+        atomicOr(&step_stats[STAT_NON_FINITE], 1u);
+    }
+    if (speed > params.max_parcel_speed) {
+        let s = params.max_parcel_speed / speed;
+        nvx *= s;
+        nvy *= s;
+        atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], 1u);
+    }
+    var px = x + dt * nvx;
+    var py = y + dt * nvy;
+    if (px < 0.0) {
+        px = min(-px, w);
+        nvx *= -params.wall_restitution;
+        nvy *= params.wall_tangential;
+    } else if (px > w) {
+        px = max(2.0 * w - px, 0.0);
+        nvx *= -params.wall_restitution;
+        nvy *= params.wall_tangential;
+    }
+    if (py < 0.0) {
+        py = min(-py, h);
+        nvy *= -params.wall_restitution;
+        nvx *= params.wall_tangential;
+    }
+    parcel_pos[k] = vec2<f32>(px, py);
+    parcel_vel[k] = vec2<f32>(nvx, nvy);
+    parcel_drag[k] = drag;
+    if (py >= h) {
+        parcel_alive[k] = 0u;
+        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
+        return;
+    }
+    let s = sqrt(nvx * nvx + nvy * nvy);
+    if (s >= 0.0) {
+        atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], bitcast<u32>(s));
+    }
+}

@@ -1,0 +1,228 @@
+// pressure_solve.wgsl — pass 4b (SPEC §3.3): Jacobi-preconditioned conjugate gradients for the
+// pressure, warm-started from the last pressure, entirely on the device.
+//
+// CG_PARTS invocations (CG_WG per workgroup; both `const`s are prepended by the host,
+// src/gpu/pressure_solve.rs) share the cells: invocation k owns the cells c ≡ k (mod CG_PARTS)
+// and writes one partial sum per dot product into `cg_partials`. Every invocation of the next
+// kernel sums all CG_PARTS partials itself, in the same fixed order, so every invocation holds
+// the same α, β, ‖r‖ and the same stop decision without a workgroup barrier or an extra
+// single-workgroup dispatch; it keeps them in its own slot of `cg` (no two invocations write the
+// same word). The host reads slot 0 every `check_interval` iterations. One iteration is three
+// dispatches: cg_apply (A d, partials of d·Ad), cg_update (α; p += α d, r −= α Ad; partials of
+// r·z, r·r) and cg_direction (β, the stop test, d = z + β d). z = r / diag is never stored.
+//
+// Why this shape: on lavapipe a dispatch costs ~20 µs plus ~2 µs per workgroup, and ~20 µs per
+// workgroup that uses barriers, so the usual per-workgroup tree reductions plus scalar kernels
+// (five dispatches, barriers in each) cost more than the arithmetic; a few wide invocations per
+// CPU thread keep every core busy with the fewest dispatches.
+//
+// CPU twin: src/cpu/cg.rs `pressure_solve` (and src/cpu/gas.rs `pressure_apply` for A·x).
+
+// Mirror of src/gpu/pressure_solve.rs CgScalars: one per invocation, all equal.
+struct CgScalars {
+    tolerance: f32,
+    max_iterations: u32,
+    done: u32,
+    iterations: u32,
+    // r·z, r·r, b·b, ‖D p₀‖², the stopping threshold on r·r, β, d·Ad of the last iteration.
+    rz: f32,
+    rr: f32,
+    bb: f32,
+    stop2: f32,
+    beta: f32,
+    dp2: f32,
+    dad: f32,
+    alpha: f32,
+}
+
+@group(0) @binding(1) var<storage, read> pressure_coef_x: array<f32>;
+@group(0) @binding(2) var<storage, read> pressure_coef_y: array<f32>;
+@group(0) @binding(3) var<storage, read> pressure_rhs: array<f32>;
+@group(0) @binding(4) var<storage, read> pressure_diag: array<f32>;
+@group(0) @binding(5) var<storage, read_write> pressure: array<f32>;
+@group(0) @binding(6) var<storage, read_write> cg_residual: array<f32>;
+@group(0) @binding(7) var<storage, read_write> cg_direction: array<f32>;
+@group(0) @binding(8) var<storage, read_write> cg_operator: array<f32>;
+// Plane-major partial sums: PLANE_* × CG_PARTS.
+@group(0) @binding(9) var<storage, read_write> cg_partials: array<f32>;
+@group(0) @binding(10) var<storage, read_write> cg: array<CgScalars>;
+
+const PLANE_DAD: u32 = 0u;
+const PLANE_RZ: u32 = 1u;
+const PLANE_RR: u32 = 2u;
+const PLANE_BB: u32 = 3u;
+const PLANE_DP: u32 = 4u;
+
+// src/cpu/cg.rs ROUNDOFF_FLOOR × f32 ε.
+const ROUNDOFF_FLOOR_EPS: f32 = 8.0 * 1.1920929e-7;
+
+fn sum_plane(plane: u32) -> f32 {
+    var s = 0.0;
+    for (var k = 0u; k < CG_PARTS; k++) {
+        s += cg_partials[plane * CG_PARTS + k];
+    }
+    return s;
+}
+
+// (A x)_c given x at the cell and its four neighbours (w, e, s, n; missing ones ignored), in the
+// operation order of src/cpu/gas.rs pressure_apply.
+fn apply_stencil(c: u32, i: u32, j: u32, xp: f32, nb: vec4<f32>) -> f32 {
+    let ix2 = 1.0 / (params.dx * params.dx);
+    let iy2 = 1.0 / (params.dy * params.dy);
+    var s = pressure_diag[c] * xp;
+    if (i > 0u) {
+        s -= pressure_coef_x[xface(i, j)] * ix2 * nb.x;
+    }
+    if (i + 1u < params.nx) {
+        s -= pressure_coef_x[xface(i + 1u, j)] * ix2 * nb.y;
+    }
+    if (j > 0u) {
+        s -= pressure_coef_y[yface(i, j)] * iy2 * nb.z;
+    }
+    if (j + 1u < params.ny) {
+        s -= pressure_coef_y[yface(i, j + 1u)] * iy2 * nb.w;
+    }
+    return s;
+}
+
+fn pressure_neighbours(i: u32, j: u32) -> vec4<f32> {
+    var nb = vec4<f32>(0.0);
+    if (i > 0u) { nb.x = pressure[cell(i - 1u, j)]; }
+    if (i + 1u < params.nx) { nb.y = pressure[cell(i + 1u, j)]; }
+    if (j > 0u) { nb.z = pressure[cell(i, j - 1u)]; }
+    if (j + 1u < params.ny) { nb.w = pressure[cell(i, j + 1u)]; }
+    return nb;
+}
+
+fn direction_neighbours(i: u32, j: u32) -> vec4<f32> {
+    var nb = vec4<f32>(0.0);
+    if (i > 0u) { nb.x = cg_direction[cell(i - 1u, j)]; }
+    if (i + 1u < params.nx) { nb.y = cg_direction[cell(i + 1u, j)]; }
+    if (j > 0u) { nb.z = cg_direction[cell(i, j - 1u)]; }
+    if (j + 1u < params.ny) { nb.w = cg_direction[cell(i, j + 1u)]; }
+    return nb;
+}
+
+// r = b − A p, d = z = r/diag; partials of r·z, r·r, b·b, ‖D p‖².
+@compute @workgroup_size(CG_WG)
+fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    let n = n_cells();
+    var acc = vec4<f32>(0.0);
+    for (var c = k; c < n; c += CG_PARTS) {
+        let i = c % params.nx;
+        let j = c / params.nx;
+        let xp = pressure[c];
+        let b = pressure_rhs[c];
+        let r = b - apply_stencil(c, i, j, xp, pressure_neighbours(i, j));
+        let z = r / pressure_diag[c];
+        cg_residual[c] = r;
+        cg_direction[c] = z;
+        let q = pressure_diag[c] * xp;
+        acc += vec4<f32>(r * z, r * r, b * b, q * q);
+    }
+    cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
+    cg_partials[PLANE_RR * CG_PARTS + k] = acc.y;
+    cg_partials[PLANE_BB * CG_PARTS + k] = acc.z;
+    cg_partials[PLANE_DP * CG_PARTS + k] = acc.w;
+}
+
+// Every invocation: the starting scalars and the stopping threshold
+// max(tol ‖b‖, ROUNDOFF_FLOOR ε32 ‖D p₀‖), squared.
+@compute @workgroup_size(CG_WG)
+fn cg_start_scalars(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    var s = cg[k];
+    s.rz = sum_plane(PLANE_RZ);
+    s.rr = sum_plane(PLANE_RR);
+    s.bb = sum_plane(PLANE_BB);
+    s.dp2 = sum_plane(PLANE_DP);
+    s.stop2 = max(s.tolerance * s.tolerance * s.bb, ROUNDOFF_FLOOR_EPS * ROUNDOFF_FLOOR_EPS * s.dp2);
+    s.iterations = 0u;
+    s.beta = 0.0;
+    s.dad = 0.0;
+    s.alpha = 0.0;
+    s.done = select(0u, 1u, s.bb == 0.0 || s.rr <= s.stop2 || s.max_iterations == 0u);
+    cg[k] = s;
+}
+
+// A d and the partials of d·Ad.
+@compute @workgroup_size(CG_WG)
+fn cg_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    if (cg[k].done != 0u) {
+        return;
+    }
+    let n = n_cells();
+    var dad = 0.0;
+    for (var c = k; c < n; c += CG_PARTS) {
+        let i = c % params.nx;
+        let j = c / params.nx;
+        let d = cg_direction[c];
+        let ad = apply_stencil(c, i, j, d, direction_neighbours(i, j));
+        cg_operator[c] = ad;
+        dad += d * ad;
+    }
+    cg_partials[PLANE_DAD * CG_PARTS + k] = dad;
+}
+
+// α = rz / d·Ad; p += α d; r −= α Ad; partials of r·z and r·r.
+@compute @workgroup_size(CG_WG)
+fn cg_update(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    var s = cg[k];
+    if (s.done != 0u) {
+        return;
+    }
+    let dad = sum_plane(PLANE_DAD);
+    s.dad = dad;
+    if (!(dad > 0.0)) {
+        // Breakdown (A not positive on d, or NaN): stop without counting the iteration, as the
+        // CPU does.
+        s.done = 1u;
+        cg[k] = s;
+        return;
+    }
+    let alpha = s.rz / dad;
+    s.alpha = alpha;
+    cg[k] = s;
+    let n = n_cells();
+    var rz = 0.0;
+    var rr = 0.0;
+    for (var c = k; c < n; c += CG_PARTS) {
+        pressure[c] += alpha * cg_direction[c];
+        let r = cg_residual[c] - alpha * cg_operator[c];
+        cg_residual[c] = r;
+        rz += r * (r / pressure_diag[c]);
+        rr += r * r;
+    }
+    cg_partials[PLANE_RZ * CG_PARTS + k] = rz;
+    cg_partials[PLANE_RR * CG_PARTS + k] = rr;
+}
+
+// β = rz_new / rz, the iteration count, the stop test, d = z + β d.
+@compute @workgroup_size(CG_WG)
+fn cg_direction_update(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    var s = cg[k];
+    if (s.done != 0u) {
+        return;
+    }
+    let rz = sum_plane(PLANE_RZ);
+    let rr = sum_plane(PLANE_RR);
+    s.iterations += 1u;
+    s.beta = rz / s.rz;
+    s.rz = rz;
+    s.rr = rr;
+    if (rr <= s.stop2 || s.iterations >= s.max_iterations || rr != rr) {
+        s.done = 1u;
+    }
+    cg[k] = s;
+    if (s.done != 0u) {
+        return;
+    }
+    let n = n_cells();
+    for (var c = k; c < n; c += CG_PARTS) {
+        cg_direction[c] = cg_residual[c] / pressure_diag[c] + s.beta * cg_direction[c];
+    }
+}

@@ -1,0 +1,218 @@
+// stress.wgsl — pass 2 (SPEC §3.3): the model's solid stress at cell centres, then its divergence
+// per unit solids mass at faces, a_int = ∇·τp / (εp ρp) (m/s²).
+// Rust side: src/gpu/stress.rs. CPU twins: src/cpu/stress.rs `stress_cells`, `shear_divergence`
+// (here `stress_shear`, one invocation per cell) and `stress_faces`. Composed as
+// common.wgsl + closures.wgsl + this file.
+
+@group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
+@group(0) @binding(2) var<storage, read> solids_fraction_prev: array<f32>;
+@group(0) @binding(3) var<storage, read> solids_velocity: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read> drag_coefficient: array<f32>;
+@group(0) @binding(5) var<storage, read_write> granular_temperature: array<f32>;
+@group(0) @binding(6) var<storage, read_write> isotropic_solid_stress: array<f32>;
+@group(0) @binding(7) var<storage, read_write> solids_shear_viscosity: array<f32>;
+@group(0) @binding(8) var<storage, read_write> solids_bulk_viscosity: array<f32>;
+// Per cell (∂σxy/∂y, ∂σxy/∂x) with Johnson–Jackson wall shear (GPU scratch; the CPU keeps it in a
+// local vector inside stress_faces).
+@group(0) @binding(9) var<storage, read_write> shear_divergence: array<vec2<f32>>;
+@group(0) @binding(10) var<storage, read_write> stress_accel_x: array<f32>;
+@group(0) @binding(11) var<storage, read_write> stress_accel_y: array<f32>;
+@group(0) @binding(12) var<storage, read_write> step_stats: array<atomic<u32>>;
+
+// Central differences inside, one-sided at the boundary (src/cpu/stress.rs solids_velocity_gradient).
+fn solids_velocity_gradient(i: u32, j: u32) -> VelocityGradient {
+    let il = select(i - 1u, 0u, i == 0u);
+    let ir = min(i + 1u, params.nx - 1u);
+    let jb = select(j - 1u, 0u, j == 0u);
+    let jt = min(j + 1u, params.ny - 1u);
+    let hx = f32(ir - il) * params.dx;
+    let hy = f32(jt - jb) * params.dy;
+    let l = solids_velocity[cell(il, j)];
+    let r = solids_velocity[cell(ir, j)];
+    let b = solids_velocity[cell(i, jb)];
+    let t = solids_velocity[cell(i, jt)];
+    var g: VelocityGradient;
+    g.dudx = (r.x - l.x) / hx;
+    g.dvdx = (r.y - l.y) / hx;
+    g.dudy = (t.x - b.x) / hy;
+    g.dvdy = (t.y - b.y) / hy;
+    return g;
+}
+
+// Rate of approach to packing (1/s), src/cpu/stress.rs packing_rate.
+fn packing_rate(eps: f32, eps_prev: f32) -> f32 {
+    if (eps <= params.stress_min_solids_fraction || params.dt_prev <= 0.0) {
+        return 0.0;
+    }
+    let gap = max(max(params.packing_limit - eps, params.mppic_epsilon * (1.0 - eps)),
+                  STIFFNESS_MIN_GAP * params.packing_limit);
+    return max(eps - eps_prev, 0.0) / params.dt_prev / gap;
+}
+
+// Fold a non-negative value into a max statistic (bit order = float order for x ≥ 0).
+fn stat_max(slot: u32, x: f32) {
+    atomicMax(&step_stats[slot], bitcast<u32>(max(x, 0.0)));
+}
+
+// One invocation per cell: Θ, the isotropic stress, εpμp, εpλp (or the MP-PIC τ) and the
+// stress-wave speed, solids viscosity and packing-rate maxima.
+@compute @workgroup_size(WG)
+fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let c = linear_index(gid, nwg);
+    if (c >= n_cells()) {
+        return;
+    }
+    let i = c % params.nx;
+    let j = c / params.nx;
+    let rho = params.particle_density;
+    let dp = params.particle_diameter;
+    let e = params.restitution;
+    let emax = params.packing_limit;
+    let eps = solids_fraction[c];
+    stat_max(STAT_MAX_PACKING_RATE, packing_rate(eps, solids_fraction_prev[c]));
+    var stiffness: f32;
+    var isotropic: f32;
+    var theta = 0.0;
+    var emu = 0.0;
+    var elam = 0.0;
+    if (params.stress_model == STRESS_MPPIC) {
+        isotropic = mppic_stress(eps, params.mppic_pressure, params.mppic_exponent, emax,
+                                 params.mppic_epsilon);
+        stiffness = mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
+                                    params.mppic_epsilon);
+    } else {
+        let g0 = radial_distribution(eps, emax, params.g0_max);
+        let grad = solids_velocity_gradient(i, j);
+        theta = algebraic_granular_temperature(eps, grad, drag_coefficient[c], rho, dp, e, g0,
+                                     params.theta_min, params.theta_max);
+        let limiter = packing_limiter_stress(eps, params.limiter_onset, params.mppic_pressure,
+                                             params.mppic_exponent, emax, params.mppic_epsilon);
+        isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
+        stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
+        if (eps > params.limiter_onset) {
+            stiffness += mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
+                                         params.mppic_epsilon);
+        }
+        if (params.stress_model == STRESS_KTGF_STRESS && eps > params.stress_min_solids_fraction) {
+            let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
+            emu = eps * mu;
+            elam = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
+            stat_max(STAT_MAX_SOLIDS_VISCOSITY, mu / rho);
+        }
+    }
+    if (eps <= params.stress_min_solids_fraction) {
+        stiffness = 0.0;
+    }
+    granular_temperature[c] = theta;
+    solids_shear_viscosity[c] = emu;
+    solids_bulk_viscosity[c] = elam;
+    isotropic_solid_stress[c] = isotropic;
+    stat_max(STAT_MAX_STRESS_WAVE_SPEED, sqrt(max(stiffness / rho, 0.0)));
+}
+
+// Viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa (src/cpu/stress.rs viscous_stress).
+fn viscous_stress(i: u32, j: u32) -> vec3<f32> {
+    let c = cell(i, j);
+    let emu = solids_shear_viscosity[c];
+    let elam = solids_bulk_viscosity[c];
+    if (emu == 0.0 && elam == 0.0) {
+        return vec3<f32>(0.0, 0.0, 0.0);
+    }
+    let gr = solids_velocity_gradient(i, j);
+    let div = divergence(gr);
+    let bulk = (elam - 2.0 / 3.0 * emu) * div;
+    return vec3<f32>(2.0 * emu * gr.dudx + bulk, 2.0 * emu * gr.dvdy + bulk,
+                     emu * (gr.dudy + gr.dvdx));
+}
+
+// Johnson–Jackson wall shear coefficient (Pa s/m).
+fn johnson_jackson_coefficient(eps: f32, theta: f32) -> f32 {
+    let g0 = radial_distribution(eps, params.packing_limit, params.g0_max);
+    return PI / 6.0 * sqrt(3.0) * params.specularity * eps * params.particle_density * g0
+        * sqrt(max(theta, 0.0)) / params.packing_limit;
+}
+
+// One invocation per cell (ktgf-stress only): divergence of the viscous shear at the centre,
+// (∂σxy/∂y, ∂σxy/∂x), the wall shear standing in for σxy on wall faces.
+@compute @workgroup_size(WG)
+fn stress_shear(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let c = linear_index(gid, nwg);
+    if (c >= n_cells()) {
+        return;
+    }
+    let i = c % params.nx;
+    let j = c / params.nx;
+    let jb = select(j - 1u, 0u, j == 0u);
+    let jt = min(j + 1u, params.ny - 1u);
+    let d_dy = (viscous_stress(i, jt).z - viscous_stress(i, jb).z) / (f32(jt - jb) * params.dy);
+    let here = viscous_stress(i, j).z;
+    let jj = johnson_jackson_coefficient(solids_fraction[c], granular_temperature[c])
+        * solids_velocity[c].y;
+    var west: f32;
+    if (i == 0u) {
+        west = jj;
+    } else {
+        west = 0.5 * (here + viscous_stress(i - 1u, j).z);
+    }
+    var east: f32;
+    if (i + 1u == params.nx) {
+        east = -jj;
+    } else {
+        east = 0.5 * (here + viscous_stress(i + 1u, j).z);
+    }
+    shear_divergence[c] = vec2<f32>(d_dy, (east - west) / params.dx);
+}
+
+// One invocation per face: x-faces first (n_xfaces), then y-faces. Wall, inlet and outlet faces
+// get zero.
+@compute @workgroup_size(WG)
+fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    let nxf = n_xfaces();
+    let viscous = params.stress_model == STRESS_KTGF_STRESS;
+    let rho = params.particle_density;
+    if (k < nxf) {
+        let i = k % (params.nx + 1u);
+        let j = k / (params.nx + 1u);
+        var a = 0.0;
+        if (i > 0u && i < params.nx) {
+            let w = cell(i - 1u, j);
+            let e = cell(i, j);
+            let eps = 0.5 * (solids_fraction[w] + solids_fraction[e]);
+            if (eps > params.stress_min_solids_fraction) {
+                var div = -(isotropic_solid_stress[e] - isotropic_solid_stress[w]) / params.dx;
+                if (viscous) {
+                    div += (viscous_stress(i, j).x - viscous_stress(i - 1u, j).x) / params.dx;
+                    div += 0.5 * (shear_divergence[w].x + shear_divergence[e].x);
+                }
+                a = div / (eps * rho);
+            }
+        }
+        stress_accel_x[k] = a;
+        return;
+    }
+    let ky = k - nxf;
+    if (ky >= n_yfaces()) {
+        return;
+    }
+    let i = ky % params.nx;
+    let j = ky / params.nx;
+    var a = 0.0;
+    if (j > 0u && j < params.ny) {
+        let s = cell(i, j - 1u);
+        let n = cell(i, j);
+        let eps = 0.5 * (solids_fraction[s] + solids_fraction[n]);
+        if (eps > params.stress_min_solids_fraction) {
+            var div = -(isotropic_solid_stress[n] - isotropic_solid_stress[s]) / params.dy;
+            if (viscous) {
+                div += (viscous_stress(i, j).y - viscous_stress(i, j - 1u).y) / params.dy;
+                div += 0.5 * (shear_divergence[s].y + shear_divergence[n].y);
+            }
+            a = div / (eps * rho);
+        }
+    }
+    stress_accel_y[ky] = a;
+}

@@ -1,0 +1,388 @@
+//! [`GpuBackend`]: the [`Backend`] passes on wgpu. The whole state lives in [`GpuBuffers`]; the
+//! host records each pass into one command encoder and submits only where it needs a number
+//! back: the stress reductions (they set Δt), the CG scalars every `check_interval` iterations,
+//! and the step reductions at the end of the step. `set_params` submits what is pending before
+//! it writes the uniform, so no recorded pass sees the next step's Δt.
+//!
+//! With [`GpuBackend::enable_timestamps`] every pass is its own compute pass with timestamp
+//! queries (where the adapter has `TIMESTAMP_QUERY`; lavapipe does); [`GpuBackend::take_timestamps`]
+//! returns the device time per pass name.
+
+use super::buffers::{step_stats_from_words, GpuBuffers, STAT_SLOTS};
+use super::correct::CorrectKernels;
+use super::gas_predictor::GasPredictorKernels;
+use super::gather_advect::GatherAdvectKernels;
+use super::pressure_assemble::PressureAssembleKernels;
+use super::pressure_solve::{CgScalars, PressureSolveKernels};
+use super::scatter::ScatterKernels;
+use super::stress::StressKernels;
+use super::GpuContext;
+use crate::backend::Backend;
+use crate::params::Params;
+use crate::state::{CgReport, Fields, Parcels, StepStats};
+
+/// Every kernel of the step, one field per pass of SPEC §3.3.
+pub struct Kernels {
+    pub scatter: ScatterKernels,
+    pub stress: StressKernels,
+    pub gas_predictor: GasPredictorKernels,
+    pub pressure_assemble: PressureAssembleKernels,
+    pub pressure_solve: PressureSolveKernels,
+    pub correct: CorrectKernels,
+    pub gather_advect: GatherAdvectKernels,
+}
+
+impl Kernels {
+    pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<Kernels, String> {
+        Ok(Kernels {
+            scatter: ScatterKernels::new(ctx, b)?,
+            stress: StressKernels::new(ctx, b)?,
+            gas_predictor: GasPredictorKernels::new(ctx, b)?,
+            pressure_assemble: PressureAssembleKernels::new(ctx, b)?,
+            pressure_solve: PressureSolveKernels::new(ctx, b)?,
+            correct: CorrectKernels::new(ctx, b)?,
+            gather_advect: GatherAdvectKernels::new(ctx, b)?,
+        })
+    }
+}
+
+/// Most compute passes timed in one step (CG batches count one each).
+const MAX_TIMED_PASSES: u32 = 512;
+
+/// Timestamp queries of the passes recorded since the last read.
+struct Profiler {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    /// Pass name of each query pair, in order.
+    labels: Vec<&'static str>,
+    /// Nanoseconds per timestamp tick.
+    period_ns: f64,
+    /// Accumulated device seconds per pass since the last `take_pass_times`.
+    totals: Vec<(&'static str, f64)>,
+}
+
+/// The GPU implementation of the time step.
+pub struct GpuBackend {
+    pub ctx: GpuContext,
+    pub buffers: GpuBuffers,
+    pub kernels: Kernels,
+    encoder: Option<wgpu::CommandEncoder>,
+    /// Small MAP_READ buffers for the per-step readbacks.
+    stats_staging: wgpu::Buffer,
+    cg_staging: wgpu::Buffer,
+    profiler: Option<Profiler>,
+}
+
+impl GpuBackend {
+    /// Buffers sized from `params` (checked against the adapter's limits) and every pipeline.
+    pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend, String> {
+        let buffers = GpuBuffers::new(&ctx, params)?;
+        let kernels = Kernels::new(&ctx, &buffers)?;
+        let staging = |label, size| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let stats_staging = staging("step_stats staging", STAT_SLOTS as u64 * 4);
+        let cg_staging = staging("cg staging", std::mem::size_of::<CgScalars>() as u64);
+        Ok(GpuBackend {
+            ctx,
+            buffers,
+            kernels,
+            encoder: None,
+            stats_staging,
+            cg_staging,
+            profiler: None,
+        })
+    }
+
+    /// Time every pass with timestamp queries from now on. `Err` if the adapter has none.
+    pub fn enable_timestamps(&mut self) -> Result<(), String> {
+        if !self.ctx.has_timestamps() {
+            return Err(format!(
+                "{} has no TIMESTAMP_QUERY feature: no per-pass GPU times",
+                self.ctx.adapter_info.name
+            ));
+        }
+        let d = &self.ctx.device;
+        let bytes = 2 * MAX_TIMED_PASSES as u64 * 8;
+        self.profiler = Some(Profiler {
+            queries: d.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * MAX_TIMED_PASSES,
+            }),
+            resolve: d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: bytes,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            staging: d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp staging"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            labels: Vec::new(),
+            period_ns: self.ctx.queue.get_timestamp_period() as f64,
+            totals: Vec::new(),
+        });
+        Ok(())
+    }
+
+    /// Device seconds per pass accumulated since the last call (empty without profiling).
+    pub fn take_timestamps(&mut self) -> Vec<(&'static str, f64)> {
+        self.read_timestamps();
+        self.profiler
+            .as_mut()
+            .map(|p| std::mem::take(&mut p.totals))
+            .unwrap_or_default()
+    }
+
+    fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
+        self.encoder.get_or_insert_with(|| {
+            self.ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("fluidbed step"),
+                })
+        })
+    }
+
+    /// Record one compute pass named after the SPEC pass it belongs to.
+    fn pass(
+        &mut self,
+        label: &'static str,
+        record: impl FnOnce(&mut wgpu::ComputePass<'_>, &Kernels, &GpuBuffers),
+    ) {
+        let slot = match &mut self.profiler {
+            Some(p) if (p.labels.len() as u32) < MAX_TIMED_PASSES => {
+                p.labels.push(label);
+                Some(p.labels.len() as u32 - 1)
+            }
+            _ => None,
+        };
+        let encoder = self.encoder.get_or_insert_with(|| {
+            self.ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("fluidbed step"),
+                })
+        });
+        let timestamp_writes = match (&self.profiler, slot) {
+            (Some(p), Some(k)) => Some(wgpu::ComputePassTimestampWrites {
+                query_set: &p.queries,
+                beginning_of_pass_write_index: Some(2 * k),
+                end_of_pass_write_index: Some(2 * k + 1),
+            }),
+            _ => None,
+        };
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes,
+        });
+        record(&mut pass, &self.kernels, &self.buffers);
+    }
+
+    /// Submit what is recorded (if anything).
+    fn flush(&mut self) -> Option<wgpu::SubmissionIndex> {
+        self.encoder
+            .take()
+            .map(|e| self.ctx.queue.submit([e.finish()]))
+    }
+
+    /// Submit what is recorded plus a copy of `bytes` of `src` into `staging`, wait, and return
+    /// the bytes.
+    fn read_small(&mut self, src: Which, bytes: u64) -> Vec<u8> {
+        let (from, to) = match src {
+            Which::Stats => (&self.buffers.step_stats, &self.stats_staging),
+            Which::Cg => (&self.buffers.cg, &self.cg_staging),
+        };
+        let (from, to) = (from.clone(), to.clone());
+        self.encoder()
+            .copy_buffer_to_buffer(&from, 0, &to, 0, bytes);
+        let submission = self.flush();
+        map_and_read(&self.ctx, &to, bytes, submission)
+            .unwrap_or_else(|e| panic!("GPU readback failed: {e}"))
+    }
+
+    /// Resolve and read the timestamps recorded since the last read into the totals.
+    fn read_timestamps(&mut self) {
+        let Some(p) = &self.profiler else { return };
+        let n = p.labels.len() as u64;
+        if n == 0 {
+            return;
+        }
+        let (queries, resolve, staging) = (p.queries.clone(), p.resolve.clone(), p.staging.clone());
+        let enc = self.encoder();
+        enc.resolve_query_set(&queries, 0..2 * n as u32, &resolve, 0);
+        enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, 2 * n * 8);
+        let submission = self.flush();
+        let bytes = map_and_read(&self.ctx, &staging, 2 * n * 8, submission)
+            .unwrap_or_else(|e| panic!("reading GPU timestamps failed: {e}"));
+        let ticks: &[u64] = bytemuck::cast_slice(&bytes);
+        let p = self.profiler.as_mut().expect("profiler");
+        for (k, label) in p.labels.drain(..).enumerate() {
+            let dt = ticks[2 * k + 1].saturating_sub(ticks[2 * k]) as f64 * p.period_ns * 1e-9;
+            match p.totals.iter_mut().find(|(l, _)| *l == label) {
+                Some((_, t)) => *t += dt,
+                None => p.totals.push((label, dt)),
+            }
+        }
+    }
+
+    fn cg_scalars(&mut self) -> CgScalars {
+        let bytes = self.read_small(Which::Cg, std::mem::size_of::<CgScalars>() as u64);
+        bytemuck::pod_read_unaligned(&bytes)
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Which {
+    Stats,
+    Cg,
+}
+
+/// Map `staging` after `submission`, copy out `bytes`, unmap.
+fn map_and_read(
+    ctx: &GpuContext,
+    staging: &wgpu::Buffer,
+    bytes: u64,
+    submission: Option<wgpu::SubmissionIndex>,
+) -> Result<Vec<u8>, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait(submission)?;
+    let r = match rx.try_recv() {
+        Ok(r) => r,
+        Err(_) => {
+            ctx.wait(None)?;
+            rx.try_recv().map_err(|_| {
+                "the GPU finished but the readback buffer was not mapped".to_string()
+            })?
+        }
+    };
+    r.map_err(|e| format!("mapping a readback buffer: {e}"))?;
+    let out = staging
+        .get_mapped_range(..bytes)
+        .map_err(|e| format!("reading a readback buffer: {e}"))?
+        .to_vec();
+    staging.unmap();
+    Ok(out)
+}
+
+impl Backend for GpuBackend {
+    fn name(&self) -> String {
+        format!("gpu ({})", self.ctx.describe())
+    }
+    fn set_params(&mut self, params: &Params) {
+        self.flush();
+        self.buffers
+            .write_params(&self.ctx, params)
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) {
+        self.flush();
+        self.buffers
+            .upload(&self.ctx, parcels, fields)
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
+        self.flush();
+        self.buffers
+            .download(&self.ctx, parcels, fields)
+            .unwrap_or_else(|e| panic!("GPU download failed: {e}"));
+    }
+    fn scatter(&mut self) {
+        self.pass("scatter", |pass, k, b| k.scatter.encode(pass, b));
+    }
+    fn stress(&mut self) {
+        self.pass("stress", |pass, k, b| k.stress.encode(pass, b));
+    }
+    fn stress_stats(&mut self) -> StepStats {
+        let bytes = self.read_small(Which::Stats, STAT_SLOTS as u64 * 4);
+        step_stats_from_words(bytemuck::cast_slice(&bytes))
+    }
+    fn gas_predictor(&mut self) {
+        self.pass("gas_predictor", |pass, k, b| {
+            k.gas_predictor.encode(pass, b)
+        });
+    }
+    fn pressure_assemble(&mut self) {
+        self.pass("pressure_assemble", |pass, k, b| {
+            k.pressure_assemble.encode(pass, b)
+        });
+    }
+    fn pressure_solve(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> CgReport {
+        let k = check_interval.max(1);
+        let ps = &self.kernels.pressure_solve;
+        ps.write_start(&self.ctx, &self.buffers, tolerance, max_iterations);
+        let first = ps.first_batch(k).min(max_iterations);
+        self.pass("pressure_solve", |pass, ks, _| {
+            ks.pressure_solve.encode_start(pass);
+            ks.pressure_solve.encode_iterations(pass, first);
+        });
+        let mut recorded = first;
+        let mut s = self.cg_scalars();
+        while s.done == 0 && recorded < max_iterations {
+            let batch = k.min(max_iterations - recorded);
+            self.pass("pressure_solve", |pass, ks, _| {
+                ks.pressure_solve.encode_iterations(pass, batch)
+            });
+            recorded += batch;
+            s = self.cg_scalars();
+        }
+        self.kernels
+            .pressure_solve
+            .remember_iterations(s.iterations);
+        if s.bb == 0.0 {
+            // Zero right-hand side: the solution is p = 0 (the CPU does the same).
+            let p = self.buffers.pressure.clone();
+            self.encoder().clear_buffer(&p, 0, None);
+            return CgReport {
+                iterations: 0,
+                relative_residual: 0.0,
+                converged: true,
+            };
+        }
+        CgReport {
+            iterations: s.iterations,
+            relative_residual: (s.rr.max(0.0) / s.bb).sqrt(),
+            converged: s.rr <= s.stop2,
+        }
+    }
+    fn correct(&mut self) {
+        self.pass("correct", |pass, k, b| k.correct.encode(pass, b));
+    }
+    fn gather_advect(&mut self) {
+        self.pass("gather_advect", |pass, k, b| {
+            k.gather_advect.encode(pass, b)
+        });
+    }
+    fn step_stats(&mut self) -> StepStats {
+        let bytes = self.read_small(Which::Stats, STAT_SLOTS as u64 * 4);
+        let stats = step_stats_from_words(bytemuck::cast_slice(&bytes));
+        let s = self.buffers.step_stats.clone();
+        self.encoder().clear_buffer(&s, 0, None);
+        self.read_timestamps();
+        stats
+    }
+    fn enable_profiling(&mut self) -> Result<(), String> {
+        self.enable_timestamps()
+    }
+    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
+        self.take_timestamps()
+    }
+}

@@ -1,0 +1,444 @@
+//! Every GPU pass against its CPU twin on the same input (issue 3), plus the device CG on a
+//! manufactured solution. The input is a realistic mid-run state: the reduced bubbling bed
+//! (30 × 42 cells, 20 000 parcels) after 150 CPU steps with a short inflow ramp, so the bed is
+//! moving, the limiter is active, Θ and the viscosities are non-zero and gas flows everywhere.
+//!
+//! Tolerances: both backends evaluate the same f32 formulas in the same order, but WGSL allows
+//! pow/exp2/log2 a few ulp, sqrt and division 2.5 ulp (Vulkan precision rules), and the shader
+//! compiler may fuse multiply-adds. One such step perturbs a value by ~1e-7 relative; the longest
+//! chains here (Θ from a quadratic root through μp, λp, then a difference of neighbouring cells
+//! divided by dx) stack ~10–100 of them, so cell fields are compared to 1e-5 of the field's
+//! largest magnitude, and face accelerations (differences of near-equal stresses, which turn
+//! the absolute error of the stress into an error of its gradient) to 1e-4 of theirs.
+//!
+//! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
+
+use fluidbed::backend::Backend;
+use fluidbed::case::{load_case, Case};
+use fluidbed::cpu::CpuBackend;
+use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
+use fluidbed::init::seed_parcels;
+use fluidbed::params::{Params, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC};
+use fluidbed::solver::{case_grid, Solver};
+use fluidbed::state::{Fields, Parcels, StepStats};
+use std::path::Path;
+
+fn reduced_bed() -> Case {
+    let o: Vec<String> = [
+        "domain.nx=30",
+        "domain.ny=42",
+        "bed.parcels=20000",
+        "gas.inflow_ramp_time=0.01",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    load_case(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
+        &o,
+    )
+    .expect("reduced bed loads")
+}
+
+/// The state (and the Params of its last step) after `steps` CPU steps.
+fn mid_run_state(steps: usize) -> (Case, Params, Parcels, Fields) {
+    let case = reduced_bed();
+    let be = CpuBackend::new(Params::from_case(&case, &case_grid(&case)));
+    let mut s = Solver::new(&case, be, &seed_parcels(&case));
+    for _ in 0..steps {
+        s.step();
+    }
+    let mut parcels = Parcels::default();
+    let mut fields = Fields::new(&case_grid(&case));
+    s.download(&mut parcels, &mut fields);
+    (case, s.params, parcels, fields)
+}
+
+/// Both backends loaded with the same state and parameters.
+fn both(
+    name: &str,
+    params: &Params,
+    parcels: &Parcels,
+    fields: &Fields,
+) -> Option<(CpuBackend, GpuBackend)> {
+    let ctx = require_gpu_or_skip(name)?;
+    let mut gpu = GpuBackend::new(ctx, params).expect("GPU backend builds");
+    let mut cpu = CpuBackend::new(*params);
+    for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
+        b.upload(parcels, fields);
+        b.set_params(params);
+    }
+    Some((cpu, gpu))
+}
+
+fn download(b: &mut dyn Backend) -> (Parcels, Fields) {
+    let mut p = Parcels::default();
+    let mut f = Fields::default();
+    b.download(&mut p, &mut f);
+    (p, f)
+}
+
+/// max |gpu − cpu| ≤ rel · max |cpu| (+ a tiny absolute floor for all-zero fields).
+fn assert_close(what: &str, cpu: &[f32], gpu: &[f32], rel: f32) {
+    assert_eq!(cpu.len(), gpu.len(), "{what}: lengths differ");
+    let scale = cpu.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    let (mut worst, mut at) = (0.0f32, 0);
+    for (k, (a, b)) in cpu.iter().zip(gpu).enumerate() {
+        assert!(
+            b.is_finite() == a.is_finite(),
+            "{what}[{k}]: cpu {a} gpu {b}"
+        );
+        let d = (a - b).abs();
+        if d > worst {
+            worst = d;
+            at = k;
+        }
+    }
+    let bound = rel * scale + 1e-30;
+    println!(
+        "{what}: max |gpu - cpu| = {worst:.3e} at {at} (cpu {}, gpu {}), field max {scale:.3e}, bound {bound:.3e}",
+        cpu[at], gpu[at]
+    );
+    assert!(
+        worst <= bound,
+        "{what}: GPU differs from CPU by {worst:e} > {bound:e}"
+    );
+}
+
+fn flat(v: &[[f32; 2]]) -> Vec<f32> {
+    v.iter().flat_map(|x| *x).collect()
+}
+
+fn assert_stat(what: &str, cpu: f32, gpu: f32, rel: f32) {
+    println!("{what}: cpu {cpu:e} gpu {gpu:e}");
+    assert!(
+        (cpu - gpu).abs() <= rel * cpu.abs().max(gpu.abs()) + 1e-30,
+        "{what}: cpu {cpu:e} gpu {gpu:e}"
+    );
+}
+
+#[test]
+fn stress_matches_cpu_for_all_three_models() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    for model in [STRESS_MPPIC, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS] {
+        let mut p = params;
+        p.stress_model = model;
+        let Some((mut cpu, mut gpu)) = both("stress", &p, &parcels, &fields) else {
+            return;
+        };
+        cpu.stress();
+        gpu.stress();
+        let (sc, sg): (StepStats, StepStats) = (cpu.stress_stats(), gpu.stress_stats());
+        let (_, fc) = download(&mut cpu);
+        let (_, fg) = download(&mut gpu);
+        println!("model {model}");
+        assert_close(
+            "granular_temperature",
+            &fc.granular_temperature,
+            &fg.granular_temperature,
+            1e-5,
+        );
+        assert_close(
+            "isotropic_solid_stress",
+            &fc.isotropic_solid_stress,
+            &fg.isotropic_solid_stress,
+            1e-5,
+        );
+        assert_close(
+            "solids_shear_viscosity",
+            &fc.solids_shear_viscosity,
+            &fg.solids_shear_viscosity,
+            1e-5,
+        );
+        assert_close(
+            "solids_bulk_viscosity",
+            &fc.solids_bulk_viscosity,
+            &fg.solids_bulk_viscosity,
+            1e-5,
+        );
+        assert_close(
+            "stress_accel_x",
+            &fc.stress_accel_x,
+            &fg.stress_accel_x,
+            1e-4,
+        );
+        assert_close(
+            "stress_accel_y",
+            &fc.stress_accel_y,
+            &fg.stress_accel_y,
+            1e-4,
+        );
+        assert_stat(
+            "max_stress_wave_speed",
+            sc.max_stress_wave_speed,
+            sg.max_stress_wave_speed,
+            1e-5,
+        );
+        assert_stat(
+            "max_solids_viscosity",
+            sc.max_solids_viscosity,
+            sg.max_solids_viscosity,
+            1e-5,
+        );
+        assert_stat(
+            "max_packing_rate",
+            sc.max_packing_rate,
+            sg.max_packing_rate,
+            1e-5,
+        );
+        if model == STRESS_KTGF_STRESS {
+            assert!(
+                sc.max_solids_viscosity > 0.0,
+                "the test state must exercise the viscous stress"
+            );
+        }
+    }
+}
+
+#[test]
+fn gas_predictor_and_pressure_assemble_match_cpu() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    let Some((mut cpu, mut gpu)) = both("gas_predictor", &params, &parcels, &fields) else {
+        return;
+    };
+    cpu.gas_predictor();
+    gpu.gas_predictor();
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    assert_close(
+        "gas_predicted_x",
+        &fc.gas_predicted_x,
+        &fg.gas_predicted_x,
+        1e-5,
+    );
+    assert_close(
+        "gas_predicted_y",
+        &fc.gas_predicted_y,
+        &fg.gas_predicted_y,
+        1e-5,
+    );
+    assert_close(
+        "pressure_coef_x",
+        &fc.pressure_coef_x,
+        &fg.pressure_coef_x,
+        1e-5,
+    );
+    assert_close(
+        "pressure_coef_y",
+        &fc.pressure_coef_y,
+        &fg.pressure_coef_y,
+        1e-5,
+    );
+    // Assemble from the same predictor output on both (the CPU's), so only the assembly differs.
+    cpu.upload(&parcels, &fc);
+    gpu.upload(&parcels, &fc);
+    cpu.pressure_assemble();
+    gpu.pressure_assemble();
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    // b is a divergence: a difference of face fluxes of size |u*|/dx that nearly cancel, so its
+    // error is relative to the flux scale, not to max|b|; 1e-4 of max|b| covers it here.
+    assert_close("pressure_rhs", &fc.pressure_rhs, &fg.pressure_rhs, 1e-4);
+    assert_close("pressure_diag", &fc.pressure_diag, &fg.pressure_diag, 1e-5);
+}
+
+#[test]
+fn correct_matches_cpu() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    let Some((mut cpu, mut gpu)) = both("correct", &params, &parcels, &fields) else {
+        return;
+    };
+    cpu.correct();
+    gpu.correct();
+    let (sc, sg) = (cpu.step_stats(), gpu.step_stats());
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    assert_close(
+        "gas_velocity_x",
+        &fc.gas_velocity_x,
+        &fg.gas_velocity_x,
+        1e-5,
+    );
+    assert_close(
+        "gas_velocity_y",
+        &fc.gas_velocity_y,
+        &fg.gas_velocity_y,
+        1e-5,
+    );
+    assert_stat("max_gas_speed", sc.max_gas_speed, sg.max_gas_speed, 1e-5);
+}
+
+#[test]
+fn gather_advect_matches_cpu() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    let Some((mut cpu, mut gpu)) = both("gather_advect", &params, &parcels, &fields) else {
+        return;
+    };
+    cpu.gather_advect();
+    gpu.gather_advect();
+    let (sc, sg) = (cpu.step_stats(), gpu.step_stats());
+    let (pc, _) = download(&mut cpu);
+    let (pg, _) = download(&mut gpu);
+    assert_eq!(
+        pc.alive, pg.alive,
+        "the same parcels must leave through the outlet"
+    );
+    assert_eq!(sc.parcels_removed, sg.parcels_removed);
+    assert_eq!(sc.parcels_speed_capped, sg.parcels_speed_capped);
+    assert_eq!(sg.non_finite, 0);
+    assert_close("parcel_vel", &flat(&pc.vel), &flat(&pg.vel), 1e-5);
+    assert_close("parcel_drag", &pc.drag, &pg.drag, 1e-5);
+    // Positions move by Δt·v (≤ 2e-4 s · a few m/s): their error is Δt times the velocity
+    // error, far below one ulp of a position of ~0.1 m; compare the displacements.
+    let disp = |p: &Parcels| -> Vec<f32> {
+        p.pos
+            .iter()
+            .zip(&parcels.pos)
+            .flat_map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
+            .collect()
+    };
+    assert_close("parcel displacement", &disp(&pc), &disp(&pg), 1e-4);
+    assert_stat(
+        "max_parcel_speed",
+        sc.max_parcel_speed,
+        sg.max_parcel_speed,
+        1e-5,
+    );
+}
+
+/// y = A x on the CPU in f64 (the exact operator of the f32 coefficients).
+fn apply_f64(params: &Params, f: &Fields, x: &[f64]) -> Vec<f64> {
+    let g = params.grid();
+    let (ix2, iy2) = (
+        1.0 / (g.dx as f64 * g.dx as f64),
+        1.0 / (g.dy as f64 * g.dy as f64),
+    );
+    let mut y = vec![0.0; g.n_cells()];
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            let mut s = f.pressure_diag[c] as f64 * x[c];
+            if i > 0 {
+                s -= f.pressure_coef_x[g.xface(i, j)] as f64 * ix2 * x[g.cell(i - 1, j)];
+            }
+            if i + 1 < g.nx {
+                s -= f.pressure_coef_x[g.xface(i + 1, j)] as f64 * ix2 * x[g.cell(i + 1, j)];
+            }
+            if j > 0 {
+                s -= f.pressure_coef_y[g.yface(i, j)] as f64 * iy2 * x[g.cell(i, j - 1)];
+            }
+            if j + 1 < g.ny {
+                s -= f.pressure_coef_y[g.yface(i, j + 1)] as f64 * iy2 * x[g.cell(i, j + 1)];
+            }
+            y[c] = s;
+        }
+    }
+    y
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Manufactured solution: the pressure matrix of the mid-run state (variable coefficients, a
+/// Dirichlet outlet row, walls), p* = a field with a few cells per half-wave plus a linear
+/// part, b = A p* in f64. (A very smooth p* has ‖A p*‖ ≪ ‖D p*‖ and its f32 residual floor, printed
+/// below, would sit above the tolerance.)
+/// From p = 0 the device CG must reach ‖b − A p‖ ≤ tol ‖b‖ (checked here in f64, independently
+/// of what the device reports) and p must approach p*.
+#[test]
+fn device_cg_solves_a_manufactured_system() {
+    let (_, params, parcels, mut fields) = mid_run_state(150);
+    let g = params.grid();
+    let mut exact = vec![0.0f64; g.n_cells()];
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let (x, y) = g.cell_centre(i, j);
+            let (x, y) = (x as f64 / g.width() as f64, y as f64 / g.height() as f64);
+            let pi = std::f64::consts::PI;
+            exact[g.cell(i, j)] =
+                1000.0 * (7.0 * pi * x).sin() * (5.0 * pi * y).cos() + 200.0 * (1.0 - y);
+        }
+    }
+    let b = apply_f64(&params, &fields, &exact);
+    fields.pressure_rhs = b.iter().map(|&v| v as f32).collect();
+    fields.pressure.iter_mut().for_each(|p| *p = 0.0);
+    let Some((mut cpu, mut gpu)) = both("device_cg", &params, &parcels, &fields) else {
+        return;
+    };
+    // An f32 pressure cannot carry a residual below the rounding of p itself: |δp| ≤ ε/2 |p*|
+    // per cell gives ‖A δp‖ up to ~ε ‖D p*‖ (D the diagonal), relative to ‖b‖:
+    let dp: Vec<f64> = exact
+        .iter()
+        .zip(&fields.pressure_diag)
+        .map(|(p, d)| p * *d as f64)
+        .collect();
+    let floor = f32::EPSILON as f64 * norm(&dp) / norm(&b);
+    println!("f32 residual floor of this system: {floor:.3e}");
+    let tol = 1e-6f32;
+    for k in [1u32, 8, 64] {
+        gpu.upload(&parcels, &fields);
+        let rep = gpu.pressure_solve(tol, 2000, k);
+        let (_, fg) = download(&mut gpu);
+        let p: Vec<f64> = fg.pressure.iter().map(|&v| v as f64).collect();
+        let ap = apply_f64(&params, &fields, &p);
+        let b32: Vec<f64> = fields.pressure_rhs.iter().map(|&v| v as f64).collect();
+        let r: Vec<f64> = b32.iter().zip(&ap).map(|(b, a)| b - a).collect();
+        let rel = norm(&r) / norm(&b32);
+        let err: Vec<f64> = p.iter().zip(&exact).map(|(a, b)| a - b).collect();
+        let rel_err = norm(&err) / norm(&exact);
+        println!(
+            "check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
+            rep.iterations, rep.relative_residual
+        );
+        assert!(rep.converged, "device CG did not converge: {rep:?}");
+        // The recursively updated residual the device tests drifts from the true one by about
+        // the f32 floor above; the true residual must be within tol plus twice that floor.
+        let bound = tol as f64 + 2.0 * floor;
+        assert!(
+            rel <= bound,
+            "true residual {rel:e} above tol + 2 × floor = {bound:e}"
+        );
+        // The error is at most κ times the residual; with a smooth p* it is far smaller.
+        assert!(rel_err < 1e-3, "solution error {rel_err:e}");
+        if k == 1 {
+            let cpu_rep = {
+                cpu.upload(&parcels, &fields);
+                cpu.pressure_solve(tol, 2000, k)
+            };
+            println!("cpu: {} iterations", cpu_rep.iterations);
+            // Same algorithm, f32 vs f64 dot products: iteration counts agree to a few percent.
+            let (a, c) = (rep.iterations as f64, cpu_rep.iterations as f64);
+            assert!(
+                (a - c).abs() <= 0.1 * c + 2.0,
+                "gpu {a} vs cpu {c} iterations"
+            );
+        }
+    }
+}
+
+#[test]
+fn pressure_solve_matches_cpu_on_the_step_system() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    let Some((mut cpu, mut gpu)) = both("pressure_solve", &params, &parcels, &fields) else {
+        return;
+    };
+    // Re-solve the last step's system from a perturbed start.
+    let mut start = fields.clone();
+    start
+        .pressure
+        .iter_mut()
+        .enumerate()
+        .for_each(|(k, p)| *p *= 1.0 + 0.01 * ((k % 7) as f32 - 3.0));
+    cpu.upload(&parcels, &start);
+    gpu.upload(&parcels, &start);
+    let rc = cpu.pressure_solve(1e-6, 1000, 8);
+    let rg = gpu.pressure_solve(1e-6, 1000, 8);
+    println!("cpu {rc:?}\ngpu {rg:?}");
+    assert!(rc.converged && rg.converged);
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    // Both satisfy ‖r‖ ≤ 1e-6 ‖b‖; the pressure (≈ 4 kPa hydrostatic) then agrees to ~κ·1e-6 of
+    // its scale in the smooth part; 1e-4 of max |p| bounds it with room.
+    assert_close("pressure", &fc.pressure, &fg.pressure, 1e-4);
+}

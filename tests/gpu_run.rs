@@ -1,0 +1,143 @@
+//! Whole-run parity (issue 3): 200 steps of the reduced bubbling bed (30 × 42 cells, 20 000
+//! parcels, ktgf-stress) from the same seeded state on the CPU and the GPU backends.
+//!
+//! The backends are the same algorithm with different float rounding: the scatter is bit-exact,
+//! gas/correct/gather were bit-exact in tests/gpu_passes.rs on lavapipe, the stress closures
+//! differ by a few ulp (WGSL pow/sqrt), and the CG's f32 dot products differ from the CPU's f64
+//! ones, so each step's pressure agrees only to about the CG tolerance (1e-6 of ‖b‖). Over 200
+//! steps (0.04 s, inside the 0.2 s inflow ramp) these differences do not have time to grow
+//! through the bed's instabilities: parcels move a small fraction of a cell, so εp — a sum of
+//! fixed-point weights — can differ only where a parcel's position differs, by round-off times
+//! the velocity. Bounds:
+//! - εp: max |Δεp| over cells ≤ 1e-4 (a 20-parcel cell changes by 0.03 per parcel crossing, so
+//!   this also says no parcel took a different path across a cell boundary's CIC weights by more
+//!   than a few thousandths of a cell);
+//! - pressure drop across the bed within 0.1 % (the CG tolerance is 1e-6 relative; 0.1 % leaves
+//!   room for the εp-driven drift of the right-hand side over 200 steps);
+//! - the same number of parcels in the domain, and the same time reached (Δt is set from the
+//!   reductions, which agree to a few ulp, so Δt may differ in the last bits only).
+//!
+//! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
+
+use fluidbed::backend::Backend;
+use fluidbed::case::{load_case, Case};
+use fluidbed::cpu::CpuBackend;
+use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
+use fluidbed::init::seed_parcels;
+use fluidbed::params::Params;
+use fluidbed::probes;
+use fluidbed::solver::{case_grid, Solver};
+use fluidbed::state::{Fields, Parcels};
+use std::path::Path;
+
+fn reduced_bed() -> Case {
+    let o: Vec<String> = ["domain.nx=30", "domain.ny=42", "bed.parcels=20000"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    load_case(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
+        &o,
+    )
+    .expect("reduced bed loads")
+}
+
+fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fields) {
+    let mut s = Solver::new(case, backend, &seed_parcels(case));
+    for _ in 0..steps {
+        let r = s.step();
+        assert!(
+            r.cg.converged,
+            "CG did not converge at step {}: {:?}",
+            s.steps, r.cg
+        );
+        assert_eq!(r.stats.non_finite, 0);
+    }
+    let mut p = Parcels::default();
+    let mut f = Fields::new(&case_grid(case));
+    s.download(&mut p, &mut f);
+    (s.time, p, f)
+}
+
+#[test]
+fn two_hundred_steps_agree_on_both_backends() {
+    let case = reduced_bed();
+    let params = Params::from_case(&case, &case_grid(&case));
+    let Some(ctx) = require_gpu_or_skip("two_hundred_steps_agree_on_both_backends") else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let (tg, pg, fg) = run(&case, gpu, 200);
+    let (tc, pc, fc) = run(&case, CpuBackend::new(params), 200);
+    let g = case_grid(&case);
+    println!("time: cpu {tc} s, gpu {tg} s");
+    assert!(
+        (tg - tc).abs() <= 1e-6 * tc,
+        "time reached: cpu {tc}, gpu {tg}"
+    );
+    assert_eq!(pc.alive_count(), pg.alive_count());
+    let worst = fc
+        .solids_fraction
+        .iter()
+        .zip(&fg.solids_fraction)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    let moved = pc
+        .pos
+        .iter()
+        .zip(&seed_parcels(&case).pos)
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+        .fold(0.0f32, f32::max);
+    let (dpc, dpg) = (
+        probes::pressure_drop(&g, &fc),
+        probes::pressure_drop(&g, &fg),
+    );
+    println!(
+        "max |Δεp| = {worst:.3e}; pressure drop cpu {dpc:.3} Pa, gpu {dpg:.3} Pa; largest parcel displacement {moved:.4} m"
+    );
+    // The run must have done something, or agreement proves nothing.
+    assert!(moved > 0.2 * g.dy, "parcels barely moved ({moved} m)");
+    assert!(worst <= 1e-4, "solids fraction differs by {worst:e}");
+    assert!(
+        (dpc - dpg).abs() <= 1e-3 * dpc.abs(),
+        "pressure drop cpu {dpc} vs gpu {dpg}"
+    );
+}
+
+/// `fluidbed run --backend gpu` end to end: outputs written, summary names the GPU backend,
+/// parcels conserved.
+#[test]
+fn cli_run_on_the_gpu_backend_writes_its_outputs() {
+    if require_gpu_or_skip("cli_run_on_the_gpu_backend_writes_its_outputs").is_none() {
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("fluidbed-gpu-run-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args([
+            "run",
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures/base.toml")
+                .display()
+                .to_string(),
+            "--backend",
+            "gpu",
+            "--quiet",
+            "--out",
+            &out.display().to_string(),
+        ])
+        .status()
+        .expect("fluidbed runs");
+    assert!(status.success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["backend"].as_str().unwrap().starts_with("gpu"),
+        "{summary}"
+    );
+    assert_eq!(summary["status"], "ok");
+    let probes = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    assert!(probes.lines().count() >= 2, "{probes}");
+    assert!(out.join("fields.vtk").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
