@@ -2,10 +2,13 @@
 // Rust side: src/gpu/scatter.rs (bindings, dispatch). CPU twins: src/cpu/scatter.rs `scatter`
 // (= scatter_clear + scatter here) and `scatter_decode`. Prepended with common.wgsl.
 //
-// Determinism: every parcel adds integer counts with atomicAdd on i32; integer addition is
-// associative, so the sums do not depend on the order in which invocations run, and they equal
-// the CPU's sums bit for bit (same integer CIC weights, same f32 products in the same order,
-// both correctly rounded, same round-half-to-even).
+// Determinism: every parcel's counts are integers (same integer CIC weights, same f32 products
+// in the same order, both correctly rounded, same round-half-to-even as the CPU); an invocation
+// sums the counts of consecutive parcels with the same four target cells privately and adds
+// them with atomicAdd on i32. Integer addition is associative, so the sums depend neither on the
+// grouping nor on the order in which invocations run: they equal the CPU's sums bit for bit.
+// The grouping only saves atomics: with the parcels sorted by cell (sort.wgsl) a run of ~20
+// parcels costs 24 atomics instead of 24 per parcel.
 
 @group(0) @binding(1) var<storage, read> parcel_pos: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read> parcel_vel: array<vec2<f32>>;
@@ -31,21 +34,6 @@ fn scatter_clear(@builtin(global_invocation_id) gid: vec3<u32>,
     atomicStore(&accumulators[k], 0);
 }
 
-// Counts of one parcel into one cell; `wf` = f32 of the integer weight product wx·wy.
-// Each product is written exactly as in src/cpu/scatter.rs (left to right), so each count is
-// the same correctly rounded f32 value, rounded half to even.
-fn deposit(c: u32, wf: f32, v: vec2<f32>, drag: f32) {
-    let n = n_cells();
-    atomicAdd(&accumulators[ACC_SOLIDS * n + c], to_count(params.solids_unit * wf));
-    atomicAdd(&accumulators[ACC_MOMENTUM_X * n + c], to_count(params.momentum_unit * wf * v.x));
-    atomicAdd(&accumulators[ACC_MOMENTUM_Y * n + c], to_count(params.momentum_unit * wf * v.y));
-    atomicAdd(&accumulators[ACC_DRAG * n + c], to_count(params.drag_unit * wf * drag));
-    atomicAdd(&accumulators[ACC_DRAG_MOMENTUM_X * n + c],
-              to_count(params.drag_momentum_unit * wf * drag * v.x));
-    atomicAdd(&accumulators[ACC_DRAG_MOMENTUM_Y * n + c],
-              to_count(params.drag_momentum_unit * wf * drag * v.y));
-}
-
 // f32 of the product of two CIC weights. The CPU converts the i32 product (up to 2^30, more
 // than 24 significant bits) with `as f32`, which rounds to nearest even. WGSL leaves the rounding
 // of an int → float conversion to the implementation, but f32 multiplication is correctly
@@ -55,26 +43,97 @@ fn weight_product(a: i32, b: i32) -> f32 {
     return f32(a) * f32(b);
 }
 
-// One invocation per parcel; dead parcels add nothing.
+// Parcels per invocation of `scatter`.
+const SCATTER_RUN: u32 = 32u;
+
+// Running sums of consecutive parcels that deposit into the same four cells; component t is
+// target t: (a, a), (b, a), (a, b), (b, b) in (x, y).
+struct Run {
+    solids: vec4<i32>,
+    momentum_x: vec4<i32>,
+    momentum_y: vec4<i32>,
+    drag: vec4<i32>,
+    drag_momentum_x: vec4<i32>,
+    drag_momentum_y: vec4<i32>,
+}
+
+fn add_plane(plane: u32, cells: vec4<u32>, v: vec4<i32>) {
+    let n = n_cells();
+    for (var t = 0u; t < 4u; t++) {
+        if (v[t] != 0) {
+            atomicAdd(&accumulators[plane * n + cells[t]], v[t]);
+        }
+    }
+}
+
+fn flush(cells: vec4<u32>, r: Run) {
+    add_plane(ACC_SOLIDS, cells, r.solids);
+    add_plane(ACC_MOMENTUM_X, cells, r.momentum_x);
+    add_plane(ACC_MOMENTUM_Y, cells, r.momentum_y);
+    add_plane(ACC_DRAG, cells, r.drag);
+    add_plane(ACC_DRAG_MOMENTUM_X, cells, r.drag_momentum_x);
+    add_plane(ACC_DRAG_MOMENTUM_Y, cells, r.drag_momentum_y);
+}
+
+fn counts(unit: f32, w: vec4<f32>, q: f32) -> vec4<i32> {
+    // Same operation order as src/cpu/scatter.rs: (unit · wf) · q, one count per target.
+    return vec4<i32>(to_count(unit * w.x * q), to_count(unit * w.y * q),
+                     to_count(unit * w.z * q), to_count(unit * w.w * q));
+}
+
+fn counts2(unit: f32, w: vec4<f32>, q: f32, r: f32) -> vec4<i32> {
+    return vec4<i32>(to_count(unit * w.x * q * r), to_count(unit * w.y * q * r),
+                     to_count(unit * w.z * q * r), to_count(unit * w.w * q * r));
+}
+
+// One invocation per SCATTER_RUN consecutive parcels; dead parcels add nothing. Each parcel's
+// counts are rounded exactly as on the CPU; consecutive parcels with the same four target cells
+// are summed privately and added to the accumulators once (integer sums: the same totals in any
+// grouping), so a sorted parcel array needs about 24 atomics per run instead of per parcel.
 @compute @workgroup_size(WG)
 fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
            @builtin(num_workgroups) nwg: vec3<u32>) {
-    let k = linear_index(gid, nwg);
-    if (k >= params.n_parcels) {
+    let first = linear_index(gid, nwg) * SCATTER_RUN;
+    if (first >= params.n_parcels) {
         return;
     }
-    if (parcel_alive[k] == 0u) {
-        return;
+    let last = min(first + SCATTER_RUN, params.n_parcels);
+    var cells = vec4<u32>(0u);
+    var run: Run;
+    var open = false;
+    for (var k = first; k < last; k++) {
+        if (parcel_alive[k] == 0u) {
+            continue;
+        }
+        let pos = parcel_pos[k];
+        let v = parcel_vel[k];
+        let drag = parcel_drag[k];
+        let cx = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, params.nx);
+        let cy = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, params.ny);
+        let here = vec4<u32>(cell(cx.a, cy.a), cell(cx.b, cy.a), cell(cx.a, cy.b), cell(cx.b, cy.b));
+        if (open && any(here != cells)) {
+            flush(cells, run);
+            open = false;
+        }
+        if (!open) {
+            cells = here;
+            run = Run(vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0),
+                      vec4<i32>(0));
+            open = true;
+        }
+        let w = vec4<f32>(weight_product(cx.wa, cy.wa), weight_product(cx.wb, cy.wa),
+                          weight_product(cx.wa, cy.wb), weight_product(cx.wb, cy.wb));
+        run.solids += vec4<i32>(to_count(params.solids_unit * w.x), to_count(params.solids_unit * w.y),
+                                to_count(params.solids_unit * w.z), to_count(params.solids_unit * w.w));
+        run.momentum_x += counts(params.momentum_unit, w, v.x);
+        run.momentum_y += counts(params.momentum_unit, w, v.y);
+        run.drag += counts(params.drag_unit, w, drag);
+        run.drag_momentum_x += counts2(params.drag_momentum_unit, w, drag, v.x);
+        run.drag_momentum_y += counts2(params.drag_momentum_unit, w, drag, v.y);
     }
-    let pos = parcel_pos[k];
-    let v = parcel_vel[k];
-    let drag = parcel_drag[k];
-    let cx = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, params.nx);
-    let cy = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, params.ny);
-    deposit(cell(cx.a, cy.a), weight_product(cx.wa, cy.wa), v, drag);
-    deposit(cell(cx.b, cy.a), weight_product(cx.wb, cy.wa), v, drag);
-    deposit(cell(cx.a, cy.b), weight_product(cx.wa, cy.wb), v, drag);
-    deposit(cell(cx.b, cy.b), weight_product(cx.wb, cy.wb), v, drag);
+    if (open) {
+        flush(cells, run);
+    }
 }
 
 fn acc(plane: u32, c: u32) -> f32 {

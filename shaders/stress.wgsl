@@ -1,8 +1,8 @@
 // stress.wgsl — pass 2 (SPEC §3.3): the model's solid stress at cell centres, then its divergence
 // per unit solids mass at faces, a_int = ∇·τp / (εp ρp) (m/s²).
-// Rust side: src/gpu/stress.rs. CPU twins: src/cpu/stress.rs `stress_cells`, `shear_divergence`
-// (here `stress_shear`, one invocation per cell) and `stress_faces`. Composed as
-// common.wgsl + closures.wgsl + this file.
+// Rust side: src/gpu/stress.rs. CPU twins: src/cpu/stress.rs `stress_cells`, `stress_shear`
+// (per cell; here one invocation per cell writing `shear_divergence`) and `stress_faces`.
+// Composed as common.wgsl + closures.wgsl + this file.
 
 @group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
 @group(0) @binding(2) var<storage, read> solids_fraction_prev: array<f32>;

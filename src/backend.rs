@@ -15,6 +15,9 @@ pub trait Backend {
     /// Read the whole state back (output and tests only; never inside the time loop).
     fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields);
 
+    /// Reorder the parcels by the cell of their CIC base node (dead parcels last). Changes no
+    /// result (sums are integers, parcels independent), only memory order.
+    fn sort_parcels(&mut self);
     /// 1. Parcels → fixed-point sums of εp, εp v, β, β v; decoded into cell fields.
     fn scatter(&mut self);
     /// 2. εg, the model's solid stress (Θ, p_p, μp, λp for KTGF) and its divergence at faces.
@@ -63,6 +66,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
         (**self).download(parcels, fields)
+    }
+    fn sort_parcels(&mut self) {
+        (**self).sort_parcels()
     }
     fn scatter(&mut self) {
         (**self).scatter()

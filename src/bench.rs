@@ -12,7 +12,8 @@ use crate::solver::Solver;
 use std::time::Instant;
 
 /// The passes of SPEC §3.3 in step order (the names backends report).
-pub const PASSES: [&str; 7] = [
+pub const PASSES: [&str; 8] = [
+    "sort_parcels",
     "scatter",
     "stress",
     "gas_predictor",
@@ -35,8 +36,9 @@ pub struct Throughput {
     pub max_step: f64,
     /// Median CG iterations per step.
     pub median_cg_iterations: f64,
-    /// Median seconds per step in each pass (in [`PASSES`] order; empty if the backend cannot
-    /// time its passes), and the median wall time of the profiled steps.
+    /// Mean seconds per step in each pass (in [`PASSES`] order; empty if the backend cannot
+    /// time its passes; a mean, so a pass that runs every few steps, like the sort, counts), and
+    /// the mean wall time of the profiled steps.
     pub passes: Vec<(&'static str, f64)>,
     pub profiled_step: f64,
     /// How the split was measured, or why there is none.
@@ -62,16 +64,33 @@ pub fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// Shuffle the parcel order (deterministic Fisher–Yates): the memory order of a bed that has
+/// mixed for a long time, to measure what `numerics.sort_interval` buys.
+pub fn shuffle(parcels: &mut crate::state::Parcels, seed: u64) {
+    let mut rng = crate::init::SplitMix64(seed);
+    for k in (1..parcels.len()).rev() {
+        let j = (rng.next_u64() % (k as u64 + 1)) as usize;
+        parcels.pos.swap(k, j);
+        parcels.vel.swap(k, j);
+        parcels.drag.swap(k, j);
+        parcels.alive.swap(k, j);
+    }
+}
+
 /// Run `warmup` untimed steps, time `steps` steps one by one, then `steps` profiled steps for
-/// the per-pass split.
+/// the per-pass split. `shuffled`: start from a randomly ordered parcel array.
 pub fn throughput<B: Backend>(
     case: &Case,
     backend: B,
     warmup: usize,
     steps: usize,
+    shuffled: bool,
     split_source: &str,
 ) -> Throughput {
-    let parcels = seed_parcels(case);
+    let mut parcels = seed_parcels(case);
+    if shuffled {
+        shuffle(&mut parcels, 0x5EED);
+    }
     let name = backend.name();
     let mut s = Solver::new(case, backend, &parcels);
     for _ in 0..warmup {
@@ -103,17 +122,17 @@ pub fn throughput<B: Backend>(
                         .iter()
                         .filter(|(l, _)| l == pass)
                         .map(|(_, t)| t)
-                        .sum();
+                        .fold(0.0, |a, b| a + b);
                     per_pass[k].push(t);
                 }
             }
             (
                 PASSES
                     .iter()
-                    .zip(per_pass.iter_mut())
-                    .map(|(p, v)| (*p, median(v)))
+                    .zip(per_pass.iter())
+                    .map(|(p, v)| (*p, v.iter().sum::<f64>() / v.len() as f64))
                     .collect(),
-                median(&mut walls),
+                walls.iter().sum::<f64>() / walls.len() as f64,
                 split_source.to_string(),
             )
         }
@@ -157,7 +176,7 @@ pub fn report_tables(results: &[Throughput]) -> String {
             results[0].median_step / results[1].median_step
         ));
     }
-    s.push_str("\nper pass, median ms per step (");
+    s.push_str("\nper pass, mean ms per step over the profiled steps (");
     let sources: Vec<String> = results
         .iter()
         .map(|t| format!("{}: {}", t.backend, t.split_source))
@@ -194,7 +213,7 @@ pub fn report_tables(results: &[Throughput]) -> String {
             s.push_str(&format!(" {:.3} |", 1e3 * (t.profiled_step - sum)));
         }
     }
-    s.push_str("\n| profiled step (wall) |");
+    s.push_str("\n| profiled step (wall, mean) |");
     for t in results {
         if t.passes.is_empty() {
             s.push_str(" – |");

@@ -222,6 +222,9 @@ pub struct Numerics {
     pub cg_max_iterations: usize,
     /// The residual is checked (read back, on the GPU) every this many iterations.
     pub cg_check_interval: usize,
+    /// Parcels are reordered by cell every this many steps (0: never). Results do not depend on
+    /// the order; the GPU scatter is faster when neighbouring parcels share cells.
+    pub sort_interval: usize,
     /// Parcel speeds are capped here (m/s): keeps fixed-point momentum sums in range.
     pub max_parcel_speed: f64,
     /// Below this solids fraction a cell exerts no solid stress on parcels.
@@ -244,6 +247,7 @@ impl Default for Numerics {
             cg_tolerance: 1e-6,
             cg_max_iterations: 1000,
             cg_check_interval: 8,
+            sort_interval: 25,
             max_parcel_speed: 50.0,
             stress_min_solids_fraction: 1e-3,
             max_stress_acceleration: 500.0,
@@ -379,10 +383,12 @@ impl Case {
                 b.solids_fraction, p.packing_limit
             )));
         }
-        if !(1..=100_000_000).contains(&b.parcels) {
+        if !(1..=crate::params::MAX_PARCELS).contains(&b.parcels) {
             return Err(CaseError(format!(
-                "bed.parcels = {} is out of range: must be in [1, 100000000]",
-                b.parcels
+                "bed.parcels = {} is out of range: must be in [1, {}] (the 32-bit fixed-point scatter sums must resolve each parcel to {} counts)",
+                b.parcels,
+                crate::params::MAX_PARCELS,
+                crate::params::MIN_COUNTS_PER_PARCEL
             )));
         }
         if self.real_particles_per_parcel() < 1.0 {
@@ -1171,6 +1177,11 @@ mod tests {
         assert!(e.contains("model.stress") && e.contains("bogus"), "{e}");
         let e = one(load(base_text(), &["bed.parcels=-5"]));
         assert!(e.contains("bed.parcels"), "{e}");
+        let e = one(load(base_text(), &["bed.parcels=20000000"]));
+        assert!(
+            e.contains("bed.parcels") && e.contains("16609443") && e.contains("fixed-point"),
+            "{e}"
+        );
         let e = one(load(base_text(), &["noequals"]));
         assert!(e.contains("KEY=VALUE"), "{e}");
         let e = one(load(&base_text().replace("diameter", "diamter"), &[]));

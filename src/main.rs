@@ -96,6 +96,10 @@ struct BenchArgs {
     /// Replace an existing --report file.
     #[arg(long)]
     force: bool,
+    /// Start from a randomly ordered parcel array (a long-mixed bed), to measure the effect of
+    /// numerics.sort_interval.
+    #[arg(long)]
+    shuffle: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -176,6 +180,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             gpu,
             args.warmup,
             args.steps,
+            args.shuffle,
             "GPU timestamp queries",
         ));
     }
@@ -186,6 +191,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             cpu,
             args.warmup,
             args.steps,
+            args.shuffle,
             "host timers",
         ));
     }
@@ -206,7 +212,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             .unwrap_or(1);
         let command: Vec<String> = std::env::args().collect();
         let doc = format!(
-            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians), then {} profiled steps for the split\n\n{tables}",
+            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians), then {} profiled steps for the split{}\n\n{tables}",
             args.case.display(),
             case.bed.parcels,
             case.domain.nx,
@@ -216,6 +222,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             args.warmup,
             args.steps,
             args.steps,
+            if args.shuffle { "; parcels shuffled at the start" } else { "" },
         );
         fluidbed::output::write_atomic(path, doc.as_bytes())?;
         println!("written to {}", path.display());

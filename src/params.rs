@@ -112,6 +112,16 @@ pub struct FixedPointScales {
 /// Largest count we let a sum reach: a margin below i32::MAX absorbs the per-term rounding.
 const ACCUMULATOR_LIMIT: f64 = (i32::MAX as f64) * 0.99;
 
+/// Fewest εp counts one parcel may carry into a cell (ACCUMULATOR_LIMIT / parcels, since the
+/// bound gives the whole range to the case's parcels). Each deposit rounds to ±½ count, so at
+/// 128 counts a parcel's solids volume is resolved to better than 1 %; fewer would make the
+/// scatter's rounding, not the physics, set εp.
+pub const MIN_COUNTS_PER_PARCEL: f64 = 128.0;
+
+/// Most parcels a case may have: above this the 32-bit fixed-point sums cannot resolve one
+/// parcel to [`MIN_COUNTS_PER_PARCEL`] (16 609 443). Checked at case validation.
+pub const MAX_PARCELS: usize = (ACCUMULATOR_LIMIT / MIN_COUNTS_PER_PARCEL) as usize;
+
 impl FixedPointScales {
     pub fn for_case(case: &Case, grid: &Grid, max_drag_over_eps: f64) -> Self {
         let parcel_fraction =
@@ -235,6 +245,27 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn parcel_resolution_follows_the_parcel_count() {
+        // One parcel wholly in one cell (weight product 2^30) carries ACCUMULATOR_LIMIT / N counts.
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/cases/hernandez_bubbling_4m.toml"
+        );
+        let case = crate::case::load_case(std::path::Path::new(path), &[]).unwrap();
+        let p = Params::from_case(&case, &crate::solver::case_grid(&case));
+        let counts = p.solids_unit as f64 * (1u64 << 30) as f64;
+        let expected = ACCUMULATOR_LIMIT / case.bed.parcels as f64;
+        assert!(
+            (counts / expected - 1.0).abs() < 1e-5,
+            "{counts} vs {expected}"
+        );
+        assert!(counts >= MIN_COUNTS_PER_PARCEL);
+        // At the cap the resolution is exactly the minimum.
+        assert!(ACCUMULATOR_LIMIT / MAX_PARCELS as f64 >= MIN_COUNTS_PER_PARCEL);
+        assert!(ACCUMULATOR_LIMIT / (MAX_PARCELS + 1) as f64 <= MIN_COUNTS_PER_PARCEL + 1e-3);
+    }
+
     #[test]
     fn params_is_a_multiple_of_16_bytes() {
         assert_eq!(std::mem::size_of::<Params>() % 16, 0);

@@ -98,6 +98,10 @@ impl<B: Backend> Solver<B> {
 
     /// One step n → n+1.
     pub fn step(&mut self) -> StepReport {
+        let every = self.numerics.sort_interval as u64;
+        if every > 0 && self.steps.is_multiple_of(every) {
+            self.backend.sort_parcels();
+        }
         self.backend.scatter();
         self.backend.stress();
         let stress = self.backend.stress_stats();

@@ -5,6 +5,7 @@ pub mod cg;
 pub mod gas;
 pub mod gather_advect;
 pub mod scatter;
+pub mod sort;
 pub mod stress;
 
 use crate::backend::Backend;
@@ -68,6 +69,11 @@ impl Backend for CpuBackend {
     fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
         parcels.clone_from(&self.parcels);
         fields.clone_from(&self.fields);
+    }
+    fn sort_parcels(&mut self) {
+        self.timed("sort_parcels", |s| {
+            sort::sort_parcels(&s.params, &mut s.parcels)
+        })
     }
     fn scatter(&mut self) {
         self.timed("scatter", |s| {

@@ -167,7 +167,7 @@ pub fn johnson_jackson_coefficient(p: &Params, eps: f32, theta: f32) -> f32 {
 
 /// Divergence of the viscous shear at a cell centre: (∂σxy/∂y, ∂σxy/∂x), with Johnson–Jackson
 /// partial slip at the side walls.
-fn shear_divergence(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32) {
+pub fn stress_shear(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32) {
     let sxy = |i: usize, j: usize| viscous_stress(g, f, i, j).2;
     let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
     let d_dy = (sxy(i, jt) - sxy(i, jb)) / ((jt - jb) as f32 * g.dy);
@@ -199,7 +199,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
     let viscous = p.stress_model == STRESS_KTGF_STRESS;
     let cell_shear: Vec<(f32, f32)> = if viscous {
         (0..g.n_cells())
-            .map(|c| shear_divergence(p, &g, f, c % g.nx, c / g.nx))
+            .map(|c| stress_shear(p, &g, f, c % g.nx, c / g.nx))
             .collect()
     } else {
         Vec::new()

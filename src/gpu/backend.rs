@@ -15,6 +15,7 @@ use super::gather_advect::GatherAdvectKernels;
 use super::pressure_assemble::PressureAssembleKernels;
 use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
+use super::sort::SortKernels;
 use super::stress::StressKernels;
 use super::GpuContext;
 use crate::backend::Backend;
@@ -23,6 +24,7 @@ use crate::state::{CgReport, Fields, Parcels, StepStats};
 
 /// Every kernel of the step, one field per pass of SPEC §3.3.
 pub struct Kernels {
+    pub sort: SortKernels,
     pub scatter: ScatterKernels,
     pub stress: StressKernels,
     pub gas_predictor: GasPredictorKernels,
@@ -35,6 +37,7 @@ pub struct Kernels {
 impl Kernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<Kernels, String> {
         Ok(Kernels {
+            sort: SortKernels::new(ctx, b)?,
             scatter: ScatterKernels::new(ctx, b)?,
             stress: StressKernels::new(ctx, b)?,
             gas_predictor: GasPredictorKernels::new(ctx, b)?,
@@ -299,6 +302,20 @@ impl Backend for GpuBackend {
         self.buffers
             .download(&self.ctx, parcels, fields)
             .unwrap_or_else(|e| panic!("GPU download failed: {e}"));
+    }
+    fn sort_parcels(&mut self) {
+        self.pass("sort_parcels", |pass, k, b| k.sort.encode(pass, b));
+        let b = &self.buffers;
+        let copies = [
+            (b.parcel_pos_sorted.clone(), b.parcel_pos.clone()),
+            (b.parcel_vel_sorted.clone(), b.parcel_vel.clone()),
+            (b.parcel_drag_sorted.clone(), b.parcel_drag.clone()),
+            (b.parcel_alive_sorted.clone(), b.parcel_alive.clone()),
+        ];
+        let enc = self.encoder();
+        for (from, to) in &copies {
+            enc.copy_buffer_to_buffer(from, 0, to, 0, None);
+        }
     }
     fn scatter(&mut self) {
         self.pass("scatter", |pass, k, b| k.scatter.encode(pass, b));

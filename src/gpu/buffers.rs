@@ -99,6 +99,13 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("cg_direction", cells * f),
         ("cg_operator", cells * f),
         ("cg_partials", CG_PLANES * CG_MAX_PARTS * f),
+        // counting sort: key per parcel, n_cells + 1 bins, sorted copies of the parcel arrays
+        ("parcel_key", np * u),
+        ("sort_counts", (cells + 1) * u),
+        ("parcel_pos_sorted", np * v2),
+        ("parcel_vel_sorted", np * v2),
+        ("parcel_drag_sorted", np * f),
+        ("parcel_alive_sorted", np * u),
         ("cg", CG_MAX_PARTS * CG_SCALARS_BYTES),
     ]
 }
@@ -177,6 +184,13 @@ pub struct GpuBuffers {
     /// slot per CG invocation.
     pub cg: wgpu::Buffer,
     pub cg_slots: u32,
+    /// Counting sort scratch (`sort.wgsl`).
+    pub parcel_key: wgpu::Buffer,
+    pub sort_counts: wgpu::Buffer,
+    pub parcel_pos_sorted: wgpu::Buffer,
+    pub parcel_vel_sorted: wgpu::Buffer,
+    pub parcel_drag_sorted: wgpu::Buffer,
+    pub parcel_alive_sorted: wgpu::Buffer,
     /// Total bytes of all buffers.
     pub total_bytes: u64,
 }
@@ -246,6 +260,12 @@ impl GpuBuffers {
             cg_partials: mk("cg_partials"),
             cg: mk("cg"),
             cg_slots: CG_MAX_PARTS as u32,
+            parcel_key: mk("parcel_key"),
+            sort_counts: mk("sort_counts"),
+            parcel_pos_sorted: mk("parcel_pos_sorted"),
+            parcel_vel_sorted: mk("parcel_vel_sorted"),
+            parcel_drag_sorted: mk("parcel_drag_sorted"),
+            parcel_alive_sorted: mk("parcel_alive_sorted"),
             total_bytes: sizes.iter().map(|(_, b)| *b).sum(),
         };
         let total = buffers.total_bytes;
@@ -300,6 +320,12 @@ impl GpuBuffers {
             "cg_operator" => &self.cg_operator,
             "cg_partials" => &self.cg_partials,
             "cg" => &self.cg,
+            "parcel_key" => &self.parcel_key,
+            "sort_counts" => &self.sort_counts,
+            "parcel_pos_sorted" => &self.parcel_pos_sorted,
+            "parcel_vel_sorted" => &self.parcel_vel_sorted,
+            "parcel_drag_sorted" => &self.parcel_drag_sorted,
+            "parcel_alive_sorted" => &self.parcel_alive_sorted,
             _ => return None,
         })
     }

@@ -27,6 +27,7 @@ pub mod gather_advect;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
+pub mod sort;
 pub mod stress;
 
 pub use backend::GpuBackend;

@@ -4,7 +4,8 @@
 //! folded into `step_stats`.
 //!
 //! Entry points: `scatter_clear` (one invocation per accumulator count), `scatter` (one per
-//! parcel), `scatter_decode` (one per cell). The CPU `scatter` (which clears first) corresponds to
+//! [`SCATTER_RUN`] consecutive parcels, summing runs of parcels with the same target cells
+//! privately before the atomics), `scatter_decode` (one per cell). The CPU `scatter` (which clears first) corresponds to
 //! `scatter_clear` + `scatter`.
 
 use super::{shader_module, GpuBuffers, GpuContext, Kernel};
@@ -12,6 +13,9 @@ use crate::state::ACC_PLANES;
 
 /// Source of `shaders/scatter.wgsl` (composed with common.wgsl at pipeline creation).
 pub const SCATTER_WGSL: &str = include_str!("../../shaders/scatter.wgsl");
+
+/// Parcels per `scatter` invocation (`SCATTER_RUN` in scatter.wgsl).
+pub const SCATTER_RUN: u32 = 32;
 
 pub struct ScatterKernels {
     pub scatter_clear: Kernel,
@@ -54,7 +58,8 @@ impl ScatterKernels {
     pub fn encode_accumulate(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
         self.scatter_clear
             .dispatch(pass, ACC_PLANES as u32 * b.n_cells());
-        self.scatter.dispatch(pass, b.n_parcels());
+        self.scatter
+            .dispatch(pass, b.n_parcels().div_ceil(SCATTER_RUN));
     }
 
     /// The whole pass: clear, scatter, decode (wgpu orders the dispatches' storage accesses).

@@ -1,0 +1,52 @@
+//! `sort_parcels` — the Rust half of `shaders/sort.wgsl` (CPU twin `crate::cpu::sort`): a
+//! counting sort of the parcels by the cell of their CIC base node into the `*_sorted` buffers;
+//! `GpuBackend::sort_parcels` then copies them back over the parcel buffers.
+
+use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+
+pub const SORT_WGSL: &str = include_str!("../../shaders/sort.wgsl");
+
+pub struct SortKernels {
+    pub sort_clear: Kernel,
+    pub sort_count: Kernel,
+    pub sort_scan: Kernel,
+    pub sort_scatter: Kernel,
+}
+
+impl SortKernels {
+    pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<SortKernels, String> {
+        let m = shader_module(ctx, "sort.wgsl", &[SORT_WGSL])?;
+        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, SORT_WGSL, entry, b, names);
+        Ok(SortKernels {
+            sort_clear: k("sort_clear", &["sort_counts"])?,
+            sort_count: k(
+                "sort_count",
+                &["parcel_pos", "parcel_alive", "parcel_key", "sort_counts"],
+            )?,
+            sort_scan: k("sort_scan", &["sort_counts"])?,
+            sort_scatter: k(
+                "sort_scatter",
+                &[
+                    "parcel_pos",
+                    "parcel_vel",
+                    "parcel_drag",
+                    "parcel_alive",
+                    "parcel_key",
+                    "sort_counts",
+                    "parcel_pos_sorted",
+                    "parcel_vel_sorted",
+                    "parcel_drag_sorted",
+                    "parcel_alive_sorted",
+                ],
+            )?,
+        })
+    }
+
+    /// Histogram, scan and scatter into the sorted buffers.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+        self.sort_clear.dispatch(pass, b.n_cells() + 1);
+        self.sort_count.dispatch(pass, b.n_parcels());
+        self.sort_scan.dispatch_groups(pass, 1, 1);
+        self.sort_scatter.dispatch(pass, b.n_parcels());
+    }
+}
