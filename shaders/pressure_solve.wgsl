@@ -46,6 +46,9 @@ struct CgScalars {
 // Plane-major partial sums: PLANE_* × CG_PARTS.
 @group(0) @binding(9) var<storage, read_write> cg_partials: array<f32>;
 @group(0) @binding(10) var<storage, read_write> cg: array<CgScalars>;
+// Per cell, the conductances to the (west, east, south, north) neighbours, K·/h² of the face,
+// zero where there is no neighbour (set by cg_start): A·x then needs no branch and no face index.
+@group(0) @binding(11) var<storage, read_write> cg_conductance: array<vec4<f32>>;
 
 const PLANE_DAD: u32 = 0u;
 const PLANE_RZ: u32 = 1u;
@@ -64,43 +67,35 @@ fn sum_plane(plane: u32) -> f32 {
     return s;
 }
 
-// (A x)_c given x at the cell and its four neighbours (w, e, s, n; missing ones ignored), in the
-// operation order of src/cpu/gas.rs pressure_apply.
-fn apply_stencil(c: u32, i: u32, j: u32, xp: f32, nb: vec4<f32>) -> f32 {
+// Conductances of cell c (i, j) to its four neighbours; zero at walls, inlet and outlet.
+fn conductances(i: u32, j: u32) -> vec4<f32> {
     let ix2 = 1.0 / (params.dx * params.dx);
     let iy2 = 1.0 / (params.dy * params.dy);
+    var g = vec4<f32>(0.0);
+    if (i > 0u) { g.x = pressure_coef_x[xface(i, j)] * ix2; }
+    if (i + 1u < params.nx) { g.y = pressure_coef_x[xface(i + 1u, j)] * ix2; }
+    if (j > 0u) { g.z = pressure_coef_y[yface(i, j)] * iy2; }
+    if (j + 1u < params.ny) { g.w = pressure_coef_y[yface(i, j + 1u)] * iy2; }
+    return g;
+}
+
+// Neighbour indices (w, e, s, n) of cell c, clamped into the grid: where a neighbour is missing
+// its conductance is zero, so the clamped value is multiplied by zero.
+fn neighbours(c: u32) -> vec4<u32> {
+    let last = n_cells() - 1u;
+    return vec4<u32>(max(c, 1u) - 1u, min(c + 1u, last), max(c, params.nx) - params.nx,
+                     min(c + params.nx, last));
+}
+
+// (A x)_c = diag x_c − Σ g_nb x_nb, in the operation order of src/cpu/gas.rs pressure_apply (a
+// missing neighbour subtracts 0·x = 0, which leaves the sum unchanged).
+fn apply_stencil(c: u32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
     var s = pressure_diag[c] * xp;
-    if (i > 0u) {
-        s -= pressure_coef_x[xface(i, j)] * ix2 * nb.x;
-    }
-    if (i + 1u < params.nx) {
-        s -= pressure_coef_x[xface(i + 1u, j)] * ix2 * nb.y;
-    }
-    if (j > 0u) {
-        s -= pressure_coef_y[yface(i, j)] * iy2 * nb.z;
-    }
-    if (j + 1u < params.ny) {
-        s -= pressure_coef_y[yface(i, j + 1u)] * iy2 * nb.w;
-    }
+    s -= g.x * nb.x;
+    s -= g.y * nb.y;
+    s -= g.z * nb.z;
+    s -= g.w * nb.w;
     return s;
-}
-
-fn pressure_neighbours(i: u32, j: u32) -> vec4<f32> {
-    var nb = vec4<f32>(0.0);
-    if (i > 0u) { nb.x = pressure[cell(i - 1u, j)]; }
-    if (i + 1u < params.nx) { nb.y = pressure[cell(i + 1u, j)]; }
-    if (j > 0u) { nb.z = pressure[cell(i, j - 1u)]; }
-    if (j + 1u < params.ny) { nb.w = pressure[cell(i, j + 1u)]; }
-    return nb;
-}
-
-fn direction_neighbours(i: u32, j: u32) -> vec4<f32> {
-    var nb = vec4<f32>(0.0);
-    if (i > 0u) { nb.x = cg_direction[cell(i - 1u, j)]; }
-    if (i + 1u < params.nx) { nb.y = cg_direction[cell(i + 1u, j)]; }
-    if (j > 0u) { nb.z = cg_direction[cell(i, j - 1u)]; }
-    if (j + 1u < params.ny) { nb.w = cg_direction[cell(i, j + 1u)]; }
-    return nb;
 }
 
 // r = b − A p, d = z = r/diag; partials of r·z, r·r, b·b, ‖D p‖².
@@ -110,11 +105,13 @@ fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = n_cells();
     var acc = vec4<f32>(0.0);
     for (var c = k; c < n; c += CG_PARTS) {
-        let i = c % params.nx;
-        let j = c / params.nx;
+        let g = conductances(c % params.nx, c / params.nx);
+        cg_conductance[c] = g;
         let xp = pressure[c];
         let b = pressure_rhs[c];
-        let r = b - apply_stencil(c, i, j, xp, pressure_neighbours(i, j));
+        let m = neighbours(c);
+        let nb = vec4<f32>(pressure[m.x], pressure[m.y], pressure[m.z], pressure[m.w]);
+        let r = b - apply_stencil(c, xp, g, nb);
         let z = r / pressure_diag[c];
         cg_residual[c] = r;
         cg_direction[c] = z;
@@ -156,10 +153,11 @@ fn cg_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = n_cells();
     var dad = 0.0;
     for (var c = k; c < n; c += CG_PARTS) {
-        let i = c % params.nx;
-        let j = c / params.nx;
         let d = cg_direction[c];
-        let ad = apply_stencil(c, i, j, d, direction_neighbours(i, j));
+        let m = neighbours(c);
+        let nb = vec4<f32>(cg_direction[m.x], cg_direction[m.y], cg_direction[m.z],
+                           cg_direction[m.w]);
+        let ad = apply_stencil(c, d, cg_conductance[c], nb);
         cg_operator[c] = ad;
         dad += d * ad;
     }

@@ -169,11 +169,18 @@ pub fn report_tables(results: &[Throughput]) -> String {
         ));
     }
     if results.len() == 2 && results[1].median_step > 0.0 {
+        let r = results[0].median_step / results[1].median_step;
         s.push_str(&format!(
-            "\nratio {} / {}: {:.2}× per step\n",
+            "\nmedian step time, {} ÷ {}: {:.2} ({} is {:.2}× faster)\n",
             results[0].backend,
             results[1].backend,
-            results[0].median_step / results[1].median_step
+            r,
+            if r > 1.0 {
+                &results[1].backend
+            } else {
+                &results[0].backend
+            },
+            if r > 1.0 { r } else { 1.0 / r },
         ));
     }
     s.push_str("\nper pass, mean ms per step over the profiled steps (");
@@ -223,4 +230,13 @@ pub fn report_tables(results: &[Throughput]) -> String {
     }
     s.push('\n');
     s
+}
+
+/// Peak resident memory of this process (Linux `VmHWM`, bytes), if known. For a CPU adapter such
+/// as lavapipe the GPU buffers live in host memory, so this is the whole footprint.
+pub fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }

@@ -168,13 +168,11 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
         args.steps
     );
     let mut results = Vec::new();
+    let mut gpu_buffers = None;
     if args.backend != BenchBackend::Cpu {
         let ctx = fluidbed::gpu::gpu_context().map_err(|e| format!("GPU backend: {e}"))?;
         let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
-        eprintln!(
-            "gpu: {} MiB of state buffers",
-            gpu.buffers.total_bytes as f64 / (1 << 20) as f64
-        );
+        gpu_buffers = Some(gpu.buffers.total_bytes);
         results.push(throughput(
             &case,
             gpu,
@@ -195,7 +193,19 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             "host timers",
         ));
     }
-    let tables = report_tables(&results);
+    let mut tables = report_tables(&results);
+    if let Some(bytes) = gpu_buffers {
+        tables.push_str(&format!(
+            "\nGPU state buffers: {:.1} MiB\n",
+            bytes as f64 / (1 << 20) as f64
+        ));
+    }
+    if let Some(bytes) = fluidbed::bench::peak_resident_bytes() {
+        tables.push_str(&format!(
+            "\npeak resident memory of the benchmark process: {:.0} MiB\n",
+            bytes as f64 / (1 << 20) as f64
+        ));
+    }
     print!("{tables}");
     if let Some(path) = &args.report {
         let cpu_model = std::fs::read_to_string("/proc/cpuinfo")

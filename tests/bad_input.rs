@@ -242,3 +242,29 @@ fn bench_with_a_bad_case_fails_with_one_line() {
     assert_eq!(err.lines().count(), 1, "stderr: {err}");
     assert!(err.contains("particles.diameter"), "stderr: {err}");
 }
+
+/// `--backend auto` with no usable adapter runs on the CPU and says so once on stderr.
+#[test]
+fn auto_backend_falls_back_to_the_cpu_with_a_notice() {
+    let out_dir = std::env::temp_dir().join(format!("fluidbed-auto-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let out = fluidbed(
+        &[
+            "run",
+            &fixture("base.toml"),
+            "--out",
+            &out_dir.display().to_string(),
+        ],
+        &[("FLUIDBED_ADAPTER", "no-such-adapter")],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "stderr: {stderr}");
+    assert_eq!(
+        stderr.matches("running on the CPU backend").count(),
+        1,
+        "stderr: {stderr}"
+    );
+    let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"backend\": \"cpu"), "{summary}");
+    std::fs::remove_dir_all(&out_dir).unwrap();
+}

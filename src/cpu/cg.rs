@@ -28,10 +28,53 @@ pub fn stopping_residual(tol: f32, b_norm: f64, diag_p_norm: f64) -> f64 {
     (tol as f64 * b_norm).max(ROUNDOFF_FLOOR as f64 * f32::EPSILON as f64 * diag_p_norm)
 }
 
+/// The CG scalars both backends carry (the GPU's `CgScalars`, in f64 here).
+#[derive(Clone, Copy, Debug, Default)]
+struct Scalars {
+    rz: f64,
+    rr: f64,
+    stop: f64,
+}
+
+/// `cg_start`: r = b − A p, d = z = r/diag; returns r·z, r·r.
+fn cg_start(g: &Grid, f: &Fields, w: &mut CgWork) -> (f64, f64) {
+    pressure_apply(g, f, &f.pressure, &mut w.ad);
+    for c in 0..g.n_cells() {
+        w.r[c] = f.pressure_rhs[c] - w.ad[c];
+        w.z[c] = w.r[c] / f.pressure_diag[c];
+        w.d[c] = w.z[c];
+    }
+    (dot(&w.r, &w.z), dot(&w.r, &w.r))
+}
+
+/// `cg_apply`: Ad; returns d·Ad.
+fn cg_apply(g: &Grid, f: &Fields, w: &mut CgWork) -> f64 {
+    pressure_apply(g, f, &w.d, &mut w.ad);
+    dot(&w.d, &w.ad)
+}
+
+/// `cg_update`: p += α d, r −= α Ad, z = r/diag; returns r·z, r·r.
+fn cg_update(f: &mut Fields, w: &mut CgWork, alpha: f32) -> (f64, f64) {
+    for c in 0..w.r.len() {
+        f.pressure[c] += alpha * w.d[c];
+        w.r[c] -= alpha * w.ad[c];
+        w.z[c] = w.r[c] / f.pressure_diag[c];
+    }
+    (dot(&w.r, &w.z), dot(&w.r, &w.r))
+}
+
+/// `cg_direction_update`: d = z + β d.
+fn cg_direction_update(w: &mut CgWork, beta: f32) {
+    for c in 0..w.d.len() {
+        w.d[c] = w.z[c] + beta * w.d[c];
+    }
+}
+
 /// Solve A p = b in place on `f.pressure` (warm start), stopping at the first iteration whose
 /// residual is below [`stopping_residual`] (tested every iteration, as the GPU does on the
 /// device; `_check_interval` only sets how often the GPU host reads the result back). The
-/// reported relative residual is ‖r‖/‖b‖.
+/// reported relative residual is ‖r‖/‖b‖. The steps are named after the WGSL entry points of
+/// `shaders/pressure_solve.wgsl`.
 pub fn pressure_solve(
     g: &Grid,
     f: &mut Fields,
@@ -53,44 +96,37 @@ pub fn pressure_solve(
             converged: true,
         };
     }
+    // cg_start_scalars: the stopping threshold from ‖b‖ and ‖D p₀‖.
     let diag_p: f64 = (0..n)
         .map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2))
         .sum::<f64>()
         .sqrt();
-    let stop = stopping_residual(tol, b_norm, diag_p);
-    pressure_apply(g, f, &f.pressure, &mut w.ad);
-    for c in 0..n {
-        w.r[c] = f.pressure_rhs[c] - w.ad[c];
-        w.z[c] = w.r[c] / f.pressure_diag[c];
-        w.d[c] = w.z[c];
-    }
-    let mut rz = dot(&w.r, &w.z);
-    let mut r_norm = dot(&w.r, &w.r).sqrt();
+    let (rz, rr) = cg_start(g, f, w);
+    let mut s = Scalars {
+        rz,
+        rr,
+        stop: stopping_residual(tol, b_norm, diag_p),
+    };
     let mut it = 0u32;
-    while it < max_iter && r_norm > stop {
-        pressure_apply(g, f, &w.d, &mut w.ad);
-        let dad = dot(&w.d, &w.ad);
+    while it < max_iter && s.rr.sqrt() > s.stop {
+        let dad = cg_apply(g, f, w);
         if dad <= 0.0 {
             break;
         }
-        let alpha = (rz / dad) as f32;
-        for c in 0..n {
-            f.pressure[c] += alpha * w.d[c];
-            w.r[c] -= alpha * w.ad[c];
-            w.z[c] = w.r[c] / f.pressure_diag[c];
-        }
+        let (rz_new, rr) = cg_update(f, w, (s.rz / dad) as f32);
         it += 1;
-        r_norm = dot(&w.r, &w.r).sqrt();
-        let rz_new = dot(&w.r, &w.z);
-        let beta = (rz_new / rz) as f32;
-        rz = rz_new;
-        for c in 0..n {
-            w.d[c] = w.z[c] + beta * w.d[c];
+        let beta = (rz_new / s.rz) as f32;
+        s.rz = rz_new;
+        s.rr = rr;
+        if s.rr.sqrt() <= s.stop {
+            break;
         }
+        cg_direction_update(w, beta);
     }
+    let r_norm = s.rr.sqrt();
     CgReport {
         iterations: it,
         relative_residual: (r_norm / b_norm) as f32,
-        converged: r_norm <= stop,
+        converged: r_norm <= s.stop,
     }
 }

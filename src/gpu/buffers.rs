@@ -98,6 +98,7 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("cg_residual", cells * f),
         ("cg_direction", cells * f),
         ("cg_operator", cells * f),
+        ("cg_conductance", cells * 16),
         ("cg_partials", CG_PLANES * CG_MAX_PARTS * f),
         // counting sort: key per parcel, n_cells + 1 bins, sorted copies of the parcel arrays
         ("parcel_key", np * u),
@@ -178,6 +179,8 @@ pub struct GpuBuffers {
     pub cg_residual: wgpu::Buffer,
     pub cg_direction: wgpu::Buffer,
     pub cg_operator: wgpu::Buffer,
+    /// Per cell, conductances to the four neighbours (vec4), set at the start of each solve.
+    pub cg_conductance: wgpu::Buffer,
     /// Per-invocation partial dot products, CG_PLANES planes of CG_MAX_PARTS.
     pub cg_partials: wgpu::Buffer,
     /// The CG scalars (α/β, norms, iteration count, stop flag), one `pressure_solve::CgScalars`
@@ -257,6 +260,7 @@ impl GpuBuffers {
             cg_residual: mk("cg_residual"),
             cg_direction: mk("cg_direction"),
             cg_operator: mk("cg_operator"),
+            cg_conductance: mk("cg_conductance"),
             cg_partials: mk("cg_partials"),
             cg: mk("cg"),
             cg_slots: CG_MAX_PARTS as u32,
@@ -318,6 +322,7 @@ impl GpuBuffers {
             "cg_residual" => &self.cg_residual,
             "cg_direction" => &self.cg_direction,
             "cg_operator" => &self.cg_operator,
+            "cg_conductance" => &self.cg_conductance,
             "cg_partials" => &self.cg_partials,
             "cg" => &self.cg,
             "parcel_key" => &self.parcel_key,

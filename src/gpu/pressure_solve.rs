@@ -85,6 +85,7 @@ impl PressureSolveKernels {
                     "cg_residual",
                     "cg_direction",
                     "cg_partials",
+                    "cg_conductance",
                 ],
             )?,
             cg_start_scalars: Kernel::with_exact_bindings(
@@ -98,8 +99,7 @@ impl PressureSolveKernels {
             cg_apply: k(
                 "cg_apply",
                 &[
-                    "pressure_coef_x",
-                    "pressure_coef_y",
+                    "cg_conductance",
                     "pressure_diag",
                     "cg_direction",
                     "cg_operator",
