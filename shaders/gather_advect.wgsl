@@ -28,9 +28,8 @@ struct Lattice {
     fy1: f32,
 }
 
-fn lattice(x: f32, y: f32, ox: i32, oy: i32, nxl: u32, nyl: u32) -> Lattice {
-    let cx = cic_weights(x, params.inv_dx_fixed, ox, nxl);
-    let cy = cic_weights(y, params.inv_dy_fixed, oy, nyl);
+// The bilinear weights of a point from its per-axis CIC weights.
+fn lattice(cx: Cic, cy: Cic) -> Lattice {
     var l: Lattice;
     l.i0 = cx.a;
     l.i1 = cx.b;
@@ -92,10 +91,16 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     let vel = parcel_vel[k];
     let x = pos.x;
     let y = pos.y;
-    // x-face lattice (faces in x, centres in y), y-face lattice, cell-centre lattice.
-    let lx = lattice(x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1u, ny);
-    let ly = lattice(x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1u);
-    let lc = lattice(x, y, CENTRE_OFFSET, CENTRE_OFFSET, nx, ny);
+    // Per-axis weights on the face and centre lattices (the CPU's `interpolate` recomputes them
+    // per field; the integers are the same), then the x-face lattice (faces in x, centres in y),
+    // the y-face lattice and the cell-centre lattice.
+    let x_face = cic_weights(x, params.inv_dx_fixed, FACE_OFFSET, nx + 1u);
+    let x_centre = cic_weights(x, params.inv_dx_fixed, CENTRE_OFFSET, nx);
+    let y_face = cic_weights(y, params.inv_dy_fixed, FACE_OFFSET, ny + 1u);
+    let y_centre = cic_weights(y, params.inv_dy_fixed, CENTRE_OFFSET, ny);
+    let lx = lattice(x_face, y_centre);
+    let ly = lattice(x_centre, y_face);
+    let lc = lattice(x_centre, y_centre);
     let ug = bilinear(lx, gas_velocity_x[xface(lx.i0, lx.j0)], gas_velocity_x[xface(lx.i1, lx.j0)],
                       gas_velocity_x[xface(lx.i0, lx.j1)], gas_velocity_x[xface(lx.i1, lx.j1)]);
     let vg = bilinear(ly, gas_velocity_y[yface(ly.i0, ly.j0)], gas_velocity_y[yface(ly.i1, ly.j0)],
