@@ -505,3 +505,23 @@ fn sort_parcels_orders_by_cell_and_changes_no_result() {
         "sums after the GPU sort differ from the unsorted CPU sums"
     );
 }
+
+/// Every buffer `buffer_sizes` sizes can be bound by its WGSL name (the two lists in
+/// src/gpu/buffers.rs stay in step).
+#[test]
+fn every_state_buffer_is_bindable_by_name() {
+    let case = reduced_bed();
+    let params = Params::from_case(&case, &case_grid(&case));
+    let Some(ctx) = require_gpu_or_skip("every_state_buffer_is_bindable_by_name") else {
+        return;
+    };
+    let b = fluidbed::gpu::GpuBuffers::new(&ctx, &params).expect("buffers");
+    for (name, _) in fluidbed::gpu::buffers::buffer_sizes(&params) {
+        assert!(
+            b.by_name(name).is_some(),
+            "no buffer bound to the name {name}"
+        );
+    }
+    assert!(b.by_name("params").is_some());
+    assert!(b.by_name("no_such_buffer").is_none());
+}

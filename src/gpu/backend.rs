@@ -148,13 +148,8 @@ impl GpuBackend {
     }
 
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
-        self.encoder.get_or_insert_with(|| {
-            self.ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("fluidbed step"),
-                })
-        })
+        let device = &self.ctx.device;
+        self.encoder.get_or_insert_with(|| step_encoder(device))
     }
 
     /// Record one compute pass named after the SPEC pass it belongs to.
@@ -170,13 +165,8 @@ impl GpuBackend {
             }
             _ => None,
         };
-        let encoder = self.encoder.get_or_insert_with(|| {
-            self.ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("fluidbed step"),
-                })
-        });
+        let device = &self.ctx.device;
+        let encoder = self.encoder.get_or_insert_with(|| step_encoder(device));
         let timestamp_writes = match (&self.profiler, slot) {
             (Some(p), Some(k)) => Some(wgpu::ComputePassTimestampWrites {
                 query_set: &p.queries,
@@ -243,6 +233,12 @@ impl GpuBackend {
         let bytes = self.read_small(Which::Cg, std::mem::size_of::<CgScalars>() as u64);
         bytemuck::pod_read_unaligned(&bytes)
     }
+}
+
+fn step_encoder(device: &wgpu::Device) -> wgpu::CommandEncoder {
+    device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("fluidbed step"),
+    })
 }
 
 #[derive(Clone, Copy)]
