@@ -137,10 +137,30 @@ fn linear_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
 
 // ---- exact conversions (bit-identical to the CPU backend) ----
 
+// NaN and infinity tests on the bits: WGSL lets a compiler assume floats are finite, so a
+// comparison such as x != x may be folded away; an integer test on the exponent may not.
+fn is_nan(x: f32) -> bool {
+    let b = bitcast<u32>(x);
+    return (b & 0x7f800000u) == 0x7f800000u && (b & 0x007fffffu) != 0u;
+}
+fn is_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// Fold x into a max statistic of u32 atomics holding f32 bits (bit order = float order for
+// x ≥ 0, start value 0 = +0.0) as the CPU's f32::max fold from 0 does: a NaN never wins,
+// negative values never win, +inf does.
+fn stat_max_bits(x: f32) -> u32 {
+    if (is_nan(x) || x < 0.0) {
+        return 0u;
+    }
+    return bitcast<u32>(x);
+}
+
 // Rust's `x as i32`: saturating at both ends, NaN → 0. WGSL's i32(f32) clamps to
 // [-2^31, 2^31 - 128] (the largest f32 below 2^31) and leaves NaN undefined, so handle both here.
 fn f32_to_i32_sat(x: f32) -> i32 {
-    if (x != x) {
+    if (is_nan(x)) {
         return 0;
     }
     if (x >= 2147483648.0) {
@@ -150,6 +170,15 @@ fn f32_to_i32_sat(x: f32) -> i32 {
         return I32_MIN;
     }
     return i32(x);
+}
+
+// Rust's `v as f32` (round to nearest, ties to even) for any i32. WGSL leaves the rounding of an
+// inexact int → float conversion to the implementation; split v = hi·2^16 + lo with both parts
+// exact in f32, then hi·2^16 is exact and the one addition rounds the exact v to nearest even.
+fn i32_to_f32_exact(v: i32) -> f32 {
+    let hi = v >> 16u;
+    let lo = v & 0xffff;
+    return f32(hi) * 65536.0 + f32(lo);
 }
 
 // src/cpu/scatter.rs to_count: round half to even (WGSL round), then a saturating cast.

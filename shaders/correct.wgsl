@@ -53,8 +53,5 @@ fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
         gas_velocity_y[ky] = v;
         speed = abs(v);
     }
-    // NaN never wins a CPU f32::max fold; keep that here (NaN compares false).
-    if (speed >= 0.0) {
-        atomicMax(&step_stats[STAT_MAX_GAS_SPEED], bitcast<u32>(speed));
-    }
+    atomicMax(&step_stats[STAT_MAX_GAS_SPEED], stat_max_bits(speed));
 }

@@ -130,8 +130,7 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     var nvx = (vel.x + dt * (d * ug - dpdx / rho + ax)) / (1.0 + dt * d);
     var nvy = (vel.y + dt * (d * vg - dpdy / rho + params.gravity_y + ay)) / (1.0 + dt * d);
     let speed = sqrt(nvx * nvx + nvy * nvy);
-    // Non-finite: NaN fails every comparison, +inf exceeds the largest finite f32.
-    if (!(speed <= 3.402823e38)) {
+    if (!is_finite(speed)) {
         atomicOr(&step_stats[STAT_NON_FINITE], 1u);
     }
     if (speed > params.max_parcel_speed) {
@@ -164,8 +163,5 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
         atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
         return;
     }
-    let s = sqrt(nvx * nvx + nvy * nvy);
-    if (s >= 0.0) {
-        atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], bitcast<u32>(s));
-    }
+    atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], stat_max_bits(sqrt(nvx * nvx + nvy * nvy)));
 }

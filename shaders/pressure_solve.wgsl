@@ -212,7 +212,7 @@ fn cg_direction_update(@builtin(global_invocation_id) gid: vec3<u32>) {
     s.beta = rz / s.rz;
     s.rz = rz;
     s.rr = rr;
-    if (rr <= s.stop2 || s.iterations >= s.max_iterations || rr != rr) {
+    if (rr <= s.stop2 || s.iterations >= s.max_iterations || is_nan(rr)) {
         s.done = 1u;
     }
     cg[k] = s;

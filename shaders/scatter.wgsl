@@ -137,7 +137,7 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
 }
 
 fn acc(plane: u32, c: u32) -> f32 {
-    return f32(atomicLoad(&accumulators[plane * n_cells() + c]));
+    return i32_to_f32_exact(atomicLoad(&accumulators[plane * n_cells() + c]));
 }
 
 // One invocation per cell: decode the sums (same formulas as the CPU scatter_decode), keep last
@@ -153,7 +153,7 @@ fn scatter_decode(@builtin(global_invocation_id) gid: vec3<u32>,
     solids_fraction_prev[c] = solids_fraction[c];
     solids_fraction[c] = eps;
     // The CPU folds with f32::max starting from 0: negative values never win.
-    atomicMax(&step_stats[STAT_MAX_SOLIDS_FRACTION], bitcast<u32>(max(eps, 0.0)));
+    atomicMax(&step_stats[STAT_MAX_SOLIDS_FRACTION], stat_max_bits(eps));
     var vs = vec2<f32>(0.0, 0.0);
     if (eps > 1e-9) {
         let m = params.momentum_decode / eps;

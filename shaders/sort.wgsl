@@ -6,13 +6,13 @@
 //
 // sort_clear (one per bin) → sort_count (one per parcel: key, histogram) → sort_scan (one
 // workgroup: exclusive prefix sum of the histogram, in place) → sort_scatter (one per parcel:
-// slot = atomicAdd(start of its bin), copy into the *_sorted buffers); the host then copies the
-// sorted buffers back.
+// slot = atomicAdd(start of its bin), copy into the *_sorted buffers) → sort_copy_back (one per
+// parcel: the sorted arrays back over the parcel arrays).
 
-@group(0) @binding(1) var<storage, read> parcel_pos: array<vec2<f32>>;
-@group(0) @binding(2) var<storage, read> parcel_vel: array<vec2<f32>>;
-@group(0) @binding(3) var<storage, read> parcel_drag: array<f32>;
-@group(0) @binding(4) var<storage, read> parcel_alive: array<u32>;
+@group(0) @binding(1) var<storage, read_write> parcel_pos: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read_write> parcel_drag: array<f32>;
+@group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
 @group(0) @binding(5) var<storage, read_write> parcel_key: array<u32>;
 // n_cells + 1 bins (the last for dead parcels).
 @group(0) @binding(6) var<storage, read_write> sort_counts: array<atomic<u32>>;
@@ -94,4 +94,17 @@ fn sort_scatter(@builtin(global_invocation_id) gid: vec3<u32>,
     parcel_vel_sorted[slot] = parcel_vel[k];
     parcel_drag_sorted[slot] = parcel_drag[k];
     parcel_alive_sorted[slot] = parcel_alive[k];
+}
+
+@compute @workgroup_size(WG)
+fn sort_copy_back(@builtin(global_invocation_id) gid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    if (k >= params.n_parcels) {
+        return;
+    }
+    parcel_pos[k] = parcel_pos_sorted[k];
+    parcel_vel[k] = parcel_vel_sorted[k];
+    parcel_drag[k] = parcel_drag_sorted[k];
+    parcel_alive[k] = parcel_alive_sorted[k];
 }

@@ -49,9 +49,9 @@ fn packing_rate(eps: f32, eps_prev: f32) -> f32 {
     return max(eps - eps_prev, 0.0) / params.dt_prev / gap;
 }
 
-// Fold a non-negative value into a max statistic (bit order = float order for x ≥ 0).
+// Fold a value into a max statistic (common.wgsl stat_max_bits: as the CPU's f32::max fold).
 fn stat_max(slot: u32, x: f32) {
-    atomicMax(&step_stats[slot], bitcast<u32>(max(x, 0.0)));
+    atomicMax(&step_stats[slot], stat_max_bits(x));
 }
 
 // One invocation per cell: Θ, the isotropic stress, εpμp, εpλp (or the MP-PIC τ) and the
@@ -108,7 +108,12 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     solids_shear_viscosity[c] = emu;
     solids_bulk_viscosity[c] = elam;
     isotropic_solid_stress[c] = isotropic;
-    stat_max(STAT_MAX_STRESS_WAVE_SPEED, sqrt(max(stiffness / rho, 0.0)));
+    // The CPU takes the square root of the largest stiffness/ρ; sqrt is monotone, so the
+    // largest square root is the same value (NaN cells are skipped by both).
+    let c2 = stiffness / rho;
+    if (!is_nan(c2)) {
+        stat_max(STAT_MAX_STRESS_WAVE_SPEED, sqrt(max(c2, 0.0)));
+    }
 }
 
 // Viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa (src/cpu/stress.rs viscous_stress).

@@ -117,6 +117,13 @@ enum BenchCommand {
 }
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan device-select layer connects to the display server to rank GPUs and, on a
+    // headless machine, prints "XDG_RUNTIME_DIR is invalid" to stderr, breaking the one-line
+    // error contract. fluidbed ranks adapters itself (gpu::device), so the layer adds nothing:
+    // switch it off unless the user set the variable. Set before any thread exists.
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     let cli = Cli::parse();
     match dispatch(cli.command) {
         Ok(code) => code,

@@ -123,6 +123,7 @@ pub fn simulate<B: Backend>(
                 break;
             }
         }
+        rec.parcel_steps += (case.bed.parcels as u64 - solver.parcels_removed) as f64;
         let r = solver.step();
         last_dt = r.dt as f64;
         cg_since += r.cg.iterations as u64;
@@ -182,7 +183,6 @@ pub fn simulate<B: Backend>(
     rec.steps = solver.steps;
     rec.simulated_time = solver.time;
     rec.wall_time = start.elapsed().as_secs_f64();
-    rec.parcel_steps = rec.steps as f64 * case.bed.parcels as f64;
     if capped > 0 {
         rec.warnings.push(format!(
             "{capped} parcel-steps had their speed capped at numerics.max_parcel_speed"

@@ -5,10 +5,12 @@
 //!   same correctly rounded f32 products, same round-half-to-even, and integer sums do not depend
 //!   on the order in which parcels are added.
 //! - Two GPU runs, and a run with the parcels in another order, must give identical buffers.
-//! - Decoded fields: εp = f32(count) · decode is one correctly rounded multiply, but WGSL leaves the
-//!   rounding of an int → float conversion of counts above 2^24 to the implementation (up to 1 ulp);
-//!   v̄p and the drag velocity divide (decode / εp, then × count) and WGSL allows 2.5 ulp for f32
-//!   division, so they may differ from the CPU by a few ulp. εp_prev is a copy: exact.
+//! - Decoded fields: εp and β are f32(count) · decode. WGSL leaves the rounding of an inexact
+//!   int → float conversion (counts above 2^24) to the implementation, so the shader converts
+//!   exactly (`i32_to_f32_exact`: two exact halves, one correctly rounded add = Rust's `as f32`)
+//!   and the multiply is correctly rounded: εp and β must be bit-identical (0 ulp). v̄p and the drag
+//!   velocity divide (decode / εp, then × count) and WGSL allows 2.5 ulp for f32 division, so they
+//!   may differ from the CPU by a few ulp. εp_prev is a copy: exact.
 //!
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
@@ -252,13 +254,13 @@ fn gpu_scatter_matches_cpu() {
         "solids_fraction",
         &gpu.solids_fraction,
         &cpu.solids_fraction,
-        1,
+        0,
     );
     let u_beta = max_ulps(
         "drag_coefficient",
         &gpu.drag_coefficient,
         &cpu.drag_coefficient,
-        1,
+        0,
     );
     let u_v = max_ulps(
         "solids_velocity",
@@ -275,7 +277,7 @@ fn gpu_scatter_matches_cpu() {
     println!("decode, largest difference GPU vs CPU (ulp): εp {u_eps}, β {u_beta}, v̄p {u_v}, drag velocity {u_dv}");
 
     assert!(
-        ulps(stats.max_solids_fraction, cpu_max) <= 1,
+        ulps(stats.max_solids_fraction, cpu_max) == 0,
         "max εp: GPU {} vs CPU {cpu_max}",
         stats.max_solids_fraction
     );
@@ -348,7 +350,7 @@ fn gpu_scatter_with_2d_dispatch_matches_cpu() {
         "solids_fraction",
         &gpu.solids_fraction,
         &cpu.solids_fraction,
-        1,
+        0,
     );
 }
 

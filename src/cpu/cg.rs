@@ -110,7 +110,8 @@ pub fn pressure_solve(
     let mut it = 0u32;
     while it < max_iter && s.rr.sqrt() > s.stop {
         let dad = cg_apply(g, f, w);
-        if dad <= 0.0 {
+        // Breakdown (A not positive on d) or NaN: stop, as the device does.
+        if dad.is_nan() || dad <= 0.0 {
             break;
         }
         let (rz_new, rr) = cg_update(f, w, (s.rz / dad) as f32);

@@ -301,17 +301,6 @@ impl Backend for GpuBackend {
     }
     fn sort_parcels(&mut self) {
         self.pass("sort_parcels", |pass, k, b| k.sort.encode(pass, b));
-        let b = &self.buffers;
-        let copies = [
-            (b.parcel_pos_sorted.clone(), b.parcel_pos.clone()),
-            (b.parcel_vel_sorted.clone(), b.parcel_vel.clone()),
-            (b.parcel_drag_sorted.clone(), b.parcel_drag.clone()),
-            (b.parcel_alive_sorted.clone(), b.parcel_alive.clone()),
-        ];
-        let enc = self.encoder();
-        for (from, to) in &copies {
-            enc.copy_buffer_to_buffer(from, 0, to, 0, None);
-        }
     }
     fn scatter(&mut self) {
         self.pass("scatter", |pass, k, b| k.scatter.encode(pass, b));
@@ -372,7 +361,8 @@ impl Backend for GpuBackend {
         }
         CgReport {
             iterations: s.iterations,
-            relative_residual: (s.rr.max(0.0) / s.bb).sqrt(),
+            // A NaN residual must reach the run's divergence check, so no clamping here.
+            relative_residual: (s.rr / s.bb).sqrt(),
             converged: s.rr <= s.stop2,
         }
     }

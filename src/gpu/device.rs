@@ -186,12 +186,29 @@ pub fn pick_adapter(adapters: &[wgpu::Adapter]) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
+/// The adapters of the native APIs (Vulkan, Metal, DX12); OpenGL only where none of them has an
+/// adapter, or where `WGPU_BACKEND` asks for it. (Probing OpenGL makes Mesa's EGL print to stderr on
+/// a headless machine, which would break the one-line error contract of the CLI.)
 fn instance_and_adapters() -> (wgpu::Backends, Vec<wgpu::Adapter>) {
-    let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-    let backends = desc.backends;
-    let instance = wgpu::Instance::new(desc);
-    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-    (backends, adapters)
+    let from_env = std::env::var_os("WGPU_BACKEND").is_some();
+    let enumerate = |backends: Option<wgpu::Backends>| {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        if let Some(b) = backends {
+            desc.backends = b;
+        }
+        let chosen = desc.backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        (chosen, adapters)
+    };
+    if from_env {
+        return enumerate(None);
+    }
+    let (chosen, adapters) = enumerate(Some(wgpu::Backends::PRIMARY));
+    if !adapters.is_empty() {
+        return (chosen, adapters);
+    }
+    enumerate(Some(wgpu::Backends::all()))
 }
 
 fn summarize(a: &wgpu::Adapter, preferred: bool) -> AdapterSummary {
@@ -219,7 +236,7 @@ fn summarize(a: &wgpu::Adapter, preferred: bool) -> AdapterSummary {
     }
 }
 
-/// Every adapter wgpu can see (honouring `WGPU_BACKEND`), the preferred one marked.
+/// Every adapter [`instance_and_adapters`] finds (honouring `WGPU_BACKEND`), the preferred one marked.
 pub fn list_adapters() -> Vec<AdapterSummary> {
     let (_, adapters) = instance_and_adapters();
     let pick = pick_adapter(&adapters);

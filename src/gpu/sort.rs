@@ -1,6 +1,7 @@
 //! `sort_parcels` — the Rust half of `shaders/sort.wgsl` (CPU twin `crate::cpu::sort`): a
-//! counting sort of the parcels by the cell of their CIC base node into the `*_sorted` buffers;
-//! `GpuBackend::sort_parcels` then copies them back over the parcel buffers.
+//! counting sort of the parcels by the cell of their CIC base node into the `*_sorted` buffers,
+//! then copied back over the parcel buffers (all in one compute pass, so the benchmark's
+//! timestamps cover the whole sort).
 
 use super::{shader_module, GpuBuffers, GpuContext, Kernel};
 
@@ -11,6 +12,7 @@ pub struct SortKernels {
     pub sort_count: Kernel,
     pub sort_scan: Kernel,
     pub sort_scatter: Kernel,
+    pub sort_copy_back: Kernel,
 }
 
 impl SortKernels {
@@ -39,14 +41,28 @@ impl SortKernels {
                     "parcel_alive_sorted",
                 ],
             )?,
+            sort_copy_back: k(
+                "sort_copy_back",
+                &[
+                    "parcel_pos",
+                    "parcel_vel",
+                    "parcel_drag",
+                    "parcel_alive",
+                    "parcel_pos_sorted",
+                    "parcel_vel_sorted",
+                    "parcel_drag_sorted",
+                    "parcel_alive_sorted",
+                ],
+            )?,
         })
     }
 
-    /// Histogram, scan and scatter into the sorted buffers.
+    /// Histogram, scan, scatter into the sorted buffers, copy back.
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
         self.sort_clear.dispatch(pass, b.n_cells() + 1);
         self.sort_count.dispatch(pass, b.n_parcels());
         self.sort_scan.dispatch_groups(pass, 1, 1);
         self.sort_scatter.dispatch(pass, b.n_parcels());
+        self.sort_copy_back.dispatch(pass, b.n_parcels());
     }
 }
