@@ -14,30 +14,18 @@
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::backend::Backend;
-use fluidbed::case::{load_case, Case};
+use fluidbed::case::Case;
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::{Params, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC};
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels, StepStats};
-use std::path::Path;
+
+mod common;
 
 fn reduced_bed() -> Case {
-    let o: Vec<String> = [
-        "domain.nx=30",
-        "domain.ny=42",
-        "bed.parcels=20000",
-        "gas.inflow_ramp_time=0.01",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    load_case(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
-        &o,
-    )
-    .expect("reduced bed loads")
+    common::reduced_bubbling_bed(&["gas.inflow_ramp_time=0.01"])
 }
 
 /// The state (and the Params of its last step) after `steps` CPU steps.
@@ -524,4 +512,30 @@ fn every_state_buffer_is_bindable_by_name() {
     }
     assert!(b.by_name("params").is_some());
     assert!(b.by_name("no_such_buffer").is_none());
+}
+
+/// The inflow closure (`inflow_at`, Rust and WGSL) with a jet narrower than a cell and offset
+/// across a face boundary, so the covered-fraction branch runs on both backends.
+#[test]
+fn gas_predictor_matches_cpu_with_a_jet() {
+    let (_, mut params, parcels, fields) = mid_run_state(150);
+    params.jet_velocity = 10.0;
+    params.jet_left = 4.7 * params.dx;
+    params.jet_right = 5.4 * params.dx;
+    let Some((mut cpu, mut gpu)) = both("gas_predictor_jet", &params, &parcels, &fields) else {
+        return;
+    };
+    cpu.gas_predictor();
+    gpu.gas_predictor();
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    // The jet faces carry a larger prescribed flux than the background inflow.
+    let g = params.grid();
+    assert!(fc.gas_predicted_y[g.yface(5, 0)] > fc.gas_predicted_y[g.yface(0, 0)]);
+    assert_close(
+        "gas_predicted_y (jet)",
+        &fc.gas_predicted_y,
+        &fg.gas_predicted_y,
+        1e-5,
+    );
 }

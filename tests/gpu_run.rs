@@ -20,7 +20,7 @@
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::backend::Backend;
-use fluidbed::case::{load_case, Case};
+use fluidbed::case::Case;
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
@@ -30,17 +30,7 @@ use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels};
 use std::path::Path;
 
-fn reduced_bed() -> Case {
-    let o: Vec<String> = ["domain.nx=30", "domain.ny=42", "bed.parcels=20000"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    load_case(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
-        &o,
-    )
-    .expect("reduced bed loads")
-}
+mod common;
 
 fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fields) {
     let mut s = Solver::new(case, backend, &seed_parcels(case));
@@ -61,7 +51,7 @@ fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fiel
 
 #[test]
 fn two_hundred_steps_agree_on_both_backends() {
-    let case = reduced_bed();
+    let case = common::reduced_bubbling_bed(&[]);
     let params = Params::from_case(&case, &case_grid(&case));
     let Some(ctx) = require_gpu_or_skip("two_hundred_steps_agree_on_both_backends") else {
         return;

@@ -1,7 +1,7 @@
 //! Whole-run verification against analytic and published numbers (SPEC §7), on the CPU
 //! reference backend. Each test runs a small case from `cases/` for a short simulated time.
 
-use fluidbed::case::{load_case, schiller_naumann_terminal_velocity, Case};
+use fluidbed::case::{schiller_naumann_terminal_velocity, Case};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::output::ProbeRow;
 use fluidbed::params::Params;
@@ -9,17 +9,11 @@ use fluidbed::probes;
 use fluidbed::run::{simulate, RunRecord};
 use fluidbed::solver::case_grid;
 use fluidbed::state::{Fields, Parcels};
-use std::path::Path;
+
+mod common;
 
 fn case(name: &str, overrides: &[&str]) -> Case {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    load_case(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("cases")
-            .join(name),
-        &o,
-    )
-    .unwrap()
+    common::shipped_case(name, overrides)
 }
 
 /// Run on the CPU backend, keeping every output's probes and the final state.

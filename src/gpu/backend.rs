@@ -75,6 +75,8 @@ pub struct GpuBackend {
     stats_staging: wgpu::Buffer,
     cg_staging: wgpu::Buffer,
     profiler: Option<Profiler>,
+    /// CG iterations of the last solve: how many to record before the first readback.
+    cg_last_iterations: u32,
 }
 
 impl GpuBackend {
@@ -100,6 +102,7 @@ impl GpuBackend {
             stats_staging,
             cg_staging,
             profiler: None,
+            cg_last_iterations: 0,
         })
     }
 
@@ -191,12 +194,7 @@ impl GpuBackend {
 
     /// Submit what is recorded plus a copy of `bytes` of `src` into `staging`, wait, and return
     /// the bytes.
-    fn read_small(&mut self, src: Which, bytes: u64) -> Vec<u8> {
-        let (from, to) = match src {
-            Which::Stats => (&self.buffers.step_stats, &self.stats_staging),
-            Which::Cg => (&self.buffers.cg, &self.cg_staging),
-        };
-        let (from, to) = (from.clone(), to.clone());
+    fn read_small(&mut self, from: wgpu::Buffer, to: wgpu::Buffer, bytes: u64) -> Vec<u8> {
         self.encoder()
             .copy_buffer_to_buffer(&from, 0, &to, 0, bytes);
         let submission = self.flush();
@@ -229,8 +227,20 @@ impl GpuBackend {
         }
     }
 
+    fn stats_words(&mut self) -> Vec<u8> {
+        self.read_small(
+            self.buffers.step_stats.clone(),
+            self.stats_staging.clone(),
+            STAT_SLOTS as u64 * 4,
+        )
+    }
+
     fn cg_scalars(&mut self) -> CgScalars {
-        let bytes = self.read_small(Which::Cg, std::mem::size_of::<CgScalars>() as u64);
+        let bytes = self.read_small(
+            self.buffers.cg.clone(),
+            self.cg_staging.clone(),
+            std::mem::size_of::<CgScalars>() as u64,
+        );
         bytemuck::pod_read_unaligned(&bytes)
     }
 }
@@ -239,12 +249,6 @@ fn step_encoder(device: &wgpu::Device) -> wgpu::CommandEncoder {
     device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("fluidbed step"),
     })
-}
-
-#[derive(Clone, Copy)]
-enum Which {
-    Stats,
-    Cg,
 }
 
 /// Map `staging` after `submission`, copy out `bytes`, unmap.
@@ -309,7 +313,7 @@ impl Backend for GpuBackend {
         self.pass("stress", |pass, k, b| k.stress.encode(pass, b));
     }
     fn stress_stats(&mut self) -> StepStats {
-        let bytes = self.read_small(Which::Stats, STAT_SLOTS as u64 * 4);
+        let bytes = self.stats_words();
         step_stats_from_words(bytemuck::cast_slice(&bytes))
     }
     fn gas_predictor(&mut self) {
@@ -331,7 +335,8 @@ impl Backend for GpuBackend {
         let k = check_interval.max(1);
         let ps = &self.kernels.pressure_solve;
         ps.write_start(&self.ctx, &self.buffers, tolerance, max_iterations);
-        let first = ps.first_batch(k).min(max_iterations);
+        let first =
+            PressureSolveKernels::first_batch(self.cg_last_iterations, k).min(max_iterations);
         self.pass("pressure_solve", |pass, ks, _| {
             ks.pressure_solve.encode_start(pass);
             ks.pressure_solve.encode_iterations(pass, first);
@@ -346,9 +351,7 @@ impl Backend for GpuBackend {
             recorded += batch;
             s = self.cg_scalars();
         }
-        self.kernels
-            .pressure_solve
-            .remember_iterations(s.iterations);
+        self.cg_last_iterations = s.iterations;
         if s.bb == 0.0 {
             // Zero right-hand side: the solution is p = 0 (the CPU does the same).
             let p = self.buffers.pressure.clone();
@@ -375,7 +378,7 @@ impl Backend for GpuBackend {
         });
     }
     fn step_stats(&mut self) -> StepStats {
-        let bytes = self.read_small(Which::Stats, STAT_SLOTS as u64 * 4);
+        let bytes = self.stats_words();
         let stats = step_stats_from_words(bytemuck::cast_slice(&bytes));
         let s = self.buffers.step_stats.clone();
         self.encoder().clear_buffer(&s, 0, None);

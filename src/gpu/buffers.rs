@@ -551,12 +551,6 @@ impl GpuBuffers {
         )
     }
 
-    /// The step's reductions so far, left in place.
-    pub fn peek_step_stats(&self, ctx: &GpuContext) -> Result<StepStats, String> {
-        let words: Vec<u32> = read_vec(ctx, &self.step_stats, STAT_SLOTS)?;
-        Ok(step_stats_from_words(&words))
-    }
-
     /// The step's reductions, then zero them for the next step (both in one submit).
     pub fn read_step_stats(&self, ctx: &GpuContext) -> Result<StepStats, String> {
         let words: Vec<u32> = read_vec(ctx, &self.step_stats, STAT_SLOTS)?;

@@ -53,11 +53,6 @@ impl GpuContext {
         self.features.contains(wgpu::Features::TIMESTAMP_QUERY)
     }
 
-    pub fn has_int64_atomics(&self) -> bool {
-        self.features
-            .contains(wgpu::Features::SHADER_INT64 | wgpu::Features::SHADER_INT64_ATOMIC_ALL_OPS)
-    }
-
     /// Block until `submission` (or, with `None`, everything submitted so far) has finished, at
     /// most [`WAIT_TIMEOUT`]; map callbacks run inside.
     pub fn wait(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<(), String> {

@@ -54,8 +54,6 @@ pub struct PressureSolveKernels {
     /// Invocations (= partial sums per dot product) and workgroups.
     pub parts: u32,
     groups: u32,
-    /// Iterations of the last solve, to size the first batch of the next.
-    last_iterations: std::cell::Cell<u32>,
 }
 
 impl PressureSolveKernels {
@@ -131,7 +129,6 @@ impl PressureSolveKernels {
             )?,
             parts,
             groups,
-            last_iterations: std::cell::Cell::new(0),
         })
     }
 
@@ -153,13 +150,10 @@ impl PressureSolveKernels {
             .write_buffer(&b.cg, 0, bytemuck::cast_slice(&slots));
     }
 
-    /// Iterations to record before the first read: the last solve's count, at least `batch`.
-    pub fn first_batch(&self, batch: u32) -> u32 {
-        self.last_iterations.get().div_ceil(batch.max(1)).max(1) * batch.max(1)
-    }
-
-    pub fn remember_iterations(&self, iterations: u32) {
-        self.last_iterations.set(iterations);
+    /// Iterations to record before the first read: `previous` (the last solve's count) rounded
+    /// up to whole batches, at least one batch.
+    pub fn first_batch(previous: u32, batch: u32) -> u32 {
+        previous.div_ceil(batch.max(1)).max(1) * batch.max(1)
     }
 
     /// r = b − A p, d = z, the norms and the stopping threshold.
