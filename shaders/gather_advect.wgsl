@@ -15,6 +15,12 @@
 @group(0) @binding(9) var<storage, read> stress_accel_x: array<f32>;
 @group(0) @binding(10) var<storage, read> stress_accel_y: array<f32>;
 @group(0) @binding(11) var<storage, read_write> step_stats: array<atomic<u32>>;
+// What the parcels read from the face lattices, packed per face by gather_prepare so a parcel
+// loads one vec4 per lattice node instead of three scalars (and the pressure-gradient branches
+// run once per face, not four times per parcel): x-faces (ug, ∂p/∂x, a_int,x, 0), y-faces
+// (vg, ∂p/∂y, a_int,y, 0).
+@group(0) @binding(12) var<storage, read_write> gather_face_x: array<vec4<f32>>;
+@group(0) @binding(13) var<storage, read_write> gather_face_y: array<vec4<f32>>;
 
 // Bilinear weights of a point on one lattice: node indices and weight fractions per axis.
 struct Lattice {
@@ -70,17 +76,59 @@ fn pressure_gradient_y(i: u32, j: u32) -> f32 {
     return (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
 }
 
-// One invocation per parcel.
+// One invocation per face, x-faces first: pack the face values the parcels interpolate.
+@compute @workgroup_size(WG)
+fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
+                  @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    let nxf = n_xfaces();
+    if (k < nxf) {
+        let i = k % (params.nx + 1u);
+        let j = k / (params.nx + 1u);
+        gather_face_x[k] = vec4<f32>(gas_velocity_x[k], pressure_gradient_x(i, j),
+                                     stress_accel_x[k], 0.0);
+        return;
+    }
+    let ky = k - nxf;
+    if (ky >= n_yfaces()) {
+        return;
+    }
+    let i = ky % params.nx;
+    let j = ky / params.nx;
+    gather_face_y[ky] = vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(i, j),
+                                  stress_accel_y[ky], 0.0);
+}
+
+// Parcels per invocation. Each workgroup owns GATHER_RUN × WG consecutive parcels and its lanes
+// step through them WG at a time (neighbouring lanes, neighbouring parcels), so an invocation
+// folds GATHER_RUN speeds into one atomicMax: one atomic on the shared maximum per parcel
+// serialised the cores on one cache line (src/gpu/gather_advect.rs GATHER_RUN).
+const GATHER_RUN: u32 = 16u;
+
 @compute @workgroup_size(WG)
 fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
                  @builtin(num_workgroups) nwg: vec3<u32>) {
-    let k = linear_index(gid, nwg);
-    if (k >= params.n_parcels) {
-        return;
+    let t = linear_index(gid, nwg);
+    let lane = t % WG;
+    let first = (t - lane) * GATHER_RUN + lane;
+    var max_speed_bits = 0u;
+    for (var m = 0u; m < GATHER_RUN; m++) {
+        let k = first + m * WG;
+        if (k >= params.n_parcels) {
+            break;
+        }
+        if (parcel_alive[k] != 0u) {
+            max_speed_bits = max(max_speed_bits, advect_parcel(k));
+        }
     }
-    if (parcel_alive[k] == 0u) {
-        return;
+    if (max_speed_bits != 0u) {
+        atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], max_speed_bits);
     }
+}
+
+// One live parcel: gather, implicit drag, move, walls, outlet. Returns the max-statistic bits
+// of its new speed (0 if it left through the outlet).
+fn advect_parcel(k: u32) -> u32 {
     let nx = params.nx;
     let ny = params.ny;
     let w = params.dx * f32(nx);
@@ -101,18 +149,20 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     let lx = lattice(x_face, y_centre);
     let ly = lattice(x_centre, y_face);
     let lc = lattice(x_centre, y_centre);
-    let ug = bilinear(lx, gas_velocity_x[xface(lx.i0, lx.j0)], gas_velocity_x[xface(lx.i1, lx.j0)],
-                      gas_velocity_x[xface(lx.i0, lx.j1)], gas_velocity_x[xface(lx.i1, lx.j1)]);
-    let vg = bilinear(ly, gas_velocity_y[yface(ly.i0, ly.j0)], gas_velocity_y[yface(ly.i1, ly.j0)],
-                      gas_velocity_y[yface(ly.i0, ly.j1)], gas_velocity_y[yface(ly.i1, ly.j1)]);
-    let dpdx = bilinear(lx, pressure_gradient_x(lx.i0, lx.j0), pressure_gradient_x(lx.i1, lx.j0),
-                        pressure_gradient_x(lx.i0, lx.j1), pressure_gradient_x(lx.i1, lx.j1));
-    let dpdy = bilinear(ly, pressure_gradient_y(ly.i0, ly.j0), pressure_gradient_y(ly.i1, ly.j0),
-                        pressure_gradient_y(ly.i0, ly.j1), pressure_gradient_y(ly.i1, ly.j1));
-    var ax = bilinear(lx, stress_accel_x[xface(lx.i0, lx.j0)], stress_accel_x[xface(lx.i1, lx.j0)],
-                      stress_accel_x[xface(lx.i0, lx.j1)], stress_accel_x[xface(lx.i1, lx.j1)]);
-    var ay = bilinear(ly, stress_accel_y[yface(ly.i0, ly.j0)], stress_accel_y[yface(ly.i1, ly.j0)],
-                      stress_accel_y[yface(ly.i0, ly.j1)], stress_accel_y[yface(ly.i1, ly.j1)]);
+    let x00 = gather_face_x[xface(lx.i0, lx.j0)];
+    let x10 = gather_face_x[xface(lx.i1, lx.j0)];
+    let x01 = gather_face_x[xface(lx.i0, lx.j1)];
+    let x11 = gather_face_x[xface(lx.i1, lx.j1)];
+    let y00 = gather_face_y[yface(ly.i0, ly.j0)];
+    let y10 = gather_face_y[yface(ly.i1, ly.j0)];
+    let y01 = gather_face_y[yface(ly.i0, ly.j1)];
+    let y11 = gather_face_y[yface(ly.i1, ly.j1)];
+    let ug = bilinear(lx, x00.x, x10.x, x01.x, x11.x);
+    let vg = bilinear(ly, y00.x, y10.x, y01.x, y11.x);
+    let dpdx = bilinear(lx, x00.y, x10.y, x01.y, x11.y);
+    let dpdy = bilinear(ly, y00.y, y10.y, y01.y, y11.y);
+    var ax = bilinear(lx, x00.z, x10.z, x01.z, x11.z);
+    var ay = bilinear(ly, y00.z, y10.z, y01.z, y11.z);
     let a_mag = sqrt(ax * ax + ay * ay);
     if (a_mag > params.max_stress_accel) {
         let s = params.max_stress_accel / a_mag;
@@ -161,7 +211,7 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     if (py >= h) {
         parcel_alive[k] = 0u;
         atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
-        return;
+        return 0u;
     }
-    atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], stat_max_bits(sqrt(nvx * nvx + nvy * nvy)));
+    return stat_max_bits(sqrt(nvx * nvx + nvy * nvy));
 }

@@ -1,15 +1,18 @@
-// pressure_solve.wgsl — pass 4b (SPEC §3.3): Jacobi-preconditioned conjugate gradients for the
-// pressure, warm-started from the last pressure, entirely on the device.
+// pressure_solve.wgsl — pass 4b (SPEC §3.3): preconditioned conjugate gradients for the
+// pressure, warm-started from the last pressure, entirely on the device. The preconditioner is
+// Jacobi (z = r / diag, never stored) or one multigrid V-cycle (multigrid.wgsl, composed after
+// this file; z in cg_preconditioned), chosen per solve by CgScalars.preconditioner.
 //
 // CG_PARTS invocations (CG_WG per workgroup; both `const`s are prepended by the host,
-// src/gpu/pressure_solve.rs) share the cells: invocation k owns the cells c ≡ k (mod CG_PARTS)
-// and writes one partial sum per dot product into `cg_partials`. Every invocation of the next
+// src/gpu/pressure_solve.rs) share the cells (part_cells: one contiguous block per workgroup)
+// and write one partial sum per dot product into `cg_partials`. Every invocation of the next
 // kernel sums all CG_PARTS partials itself, in the same fixed order, so every invocation holds
 // the same α, β, ‖r‖ and the same stop decision without a workgroup barrier or an extra
 // single-workgroup dispatch; it keeps them in its own slot of `cg` (no two invocations write the
 // same word). The host reads slot 0 every `check_interval` iterations. One iteration is three
 // dispatches: cg_apply (A d, partials of d·Ad), cg_update (α; p += α d, r −= α Ad; partials of
-// r·z, r·r) and cg_direction (β, the stop test, d = z + β d). z = r / diag is never stored.
+// r·r, and of r·z for Jacobi) and cg_direction (β, the stop test, d = z + β d); with multigrid
+// the V-cycle runs between the last two and writes the r·z partials.
 //
 // Why this shape: on lavapipe a dispatch costs ~20 µs plus ~2 µs per workgroup, and ~20 µs per
 // workgroup that uses barriers, so the usual per-workgroup tree reductions plus scalar kernels
@@ -33,12 +36,18 @@ struct CgScalars {
     dp2: f32,
     dad: f32,
     alpha: f32,
+    // PRECONDITIONER_JACOBI or PRECONDITIONER_MULTIGRID.
+    preconditioner: u32,
 }
+
+const PRECONDITIONER_JACOBI: u32 = 0u;
+const PRECONDITIONER_MULTIGRID: u32 = 1u;
 
 @group(0) @binding(1) var<storage, read> pressure_coef_x: array<f32>;
 @group(0) @binding(2) var<storage, read> pressure_coef_y: array<f32>;
 @group(0) @binding(3) var<storage, read> pressure_rhs: array<f32>;
 @group(0) @binding(4) var<storage, read> pressure_diag: array<f32>;
+// r on level 0, then the multigrid right-hand sides of the coarse levels (multigrid.wgsl).
 @group(0) @binding(5) var<storage, read_write> pressure: array<f32>;
 @group(0) @binding(6) var<storage, read_write> cg_residual: array<f32>;
 @group(0) @binding(7) var<storage, read_write> cg_direction: array<f32>;
@@ -48,6 +57,7 @@ struct CgScalars {
 @group(0) @binding(10) var<storage, read_write> cg: array<CgScalars>;
 // Per cell, the conductances to the (west, east, south, north) neighbours, K·/h² of the face,
 // zero where there is no neighbour (set by cg_start): A·x then needs no branch and no face index.
+// Level 0, then the multigrid levels (mg_coarsen).
 @group(0) @binding(11) var<storage, read_write> cg_conductance: array<vec4<f32>>;
 
 const PLANE_DAD: u32 = 0u;
@@ -58,6 +68,25 @@ const PLANE_DP: u32 = 4u;
 
 // src/cpu/cg.rs ROUNDOFF_FLOOR × f32 ε.
 const ROUNDOFF_FLOOR_EPS: f32 = 8.0 * 1.1920929e-7;
+
+// The cells of invocation k: its workgroup owns one contiguous block of the n cells (CG_WG-aligned
+// blocks), the lanes step through it CG_WG apart. Contiguous blocks keep two workgroups (two
+// threads on lavapipe) from writing the same cache line; a cyclic split made every store of one
+// core evict the other's line.
+struct Cells {
+    first: u32,
+    end: u32,
+}
+
+fn part_cells(k: u32, n: u32) -> Cells {
+    let groups = CG_PARTS / CG_WG;
+    let block = (n + groups * CG_WG - 1u) / (groups * CG_WG) * CG_WG;
+    let g = k / CG_WG;
+    var r: Cells;
+    r.first = g * block + k % CG_WG;
+    r.end = min((g + 1u) * block, n);
+    return r;
+}
 
 fn sum_plane(plane: u32) -> f32 {
     var s = 0.0;
@@ -98,34 +127,44 @@ fn apply_stencil(c: u32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
     return s;
 }
 
-// r = b − A p, d = z = r/diag; partials of r·z, r·r, b·b, ‖D p‖².
+// r = b − A p, with Jacobi d = z = r/diag; partials of r·z (Jacobi), r·r, b·b, ‖D p‖². Also the
+// level-0 operator of the multigrid hierarchy (conductances, diagonal).
 @compute @workgroup_size(CG_WG)
 fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
     let n = n_cells();
+    let jacobi = cg[k].preconditioner == PRECONDITIONER_JACOBI;
     var acc = vec4<f32>(0.0);
-    for (var c = k; c < n; c += CG_PARTS) {
+    let part = part_cells(k, n);
+    for (var c = part.first; c < part.end; c += CG_WG) {
         let g = conductances(c % params.nx, c / params.nx);
         cg_conductance[c] = g;
+        mg_diagonal[c] = pressure_diag[c];
         let xp = pressure[c];
         let b = pressure_rhs[c];
         let m = neighbours(c);
         let nb = vec4<f32>(pressure[m.x], pressure[m.y], pressure[m.z], pressure[m.w]);
         let r = b - apply_stencil(c, xp, g, nb);
-        let z = r / pressure_diag[c];
         cg_residual[c] = r;
-        cg_direction[c] = z;
+        var rz = 0.0;
+        if (jacobi) {
+            let z = r / pressure_diag[c];
+            cg_direction[c] = z;
+            rz = r * z;
+        }
         let q = pressure_diag[c] * xp;
-        acc += vec4<f32>(r * z, r * r, b * b, q * q);
+        acc += vec4<f32>(rz, r * r, b * b, q * q);
     }
-    cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
+    if (jacobi) {
+        cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
+    }
     cg_partials[PLANE_RR * CG_PARTS + k] = acc.y;
     cg_partials[PLANE_BB * CG_PARTS + k] = acc.z;
     cg_partials[PLANE_DP * CG_PARTS + k] = acc.w;
 }
 
 // Every invocation: the starting scalars and the stopping threshold
-// max(tol ‖b‖, ROUNDOFF_FLOOR ε32 ‖D p₀‖), squared.
+// max(tol ‖b‖, ROUNDOFF_FLOOR ε32 ‖D p₀‖), squared; with multigrid also d = z.
 @compute @workgroup_size(CG_WG)
 fn cg_start_scalars(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
@@ -141,6 +180,12 @@ fn cg_start_scalars(@builtin(global_invocation_id) gid: vec3<u32>) {
     s.alpha = 0.0;
     s.done = select(0u, 1u, s.bb == 0.0 || s.rr <= s.stop2 || s.max_iterations == 0u);
     cg[k] = s;
+    if (s.preconditioner == PRECONDITIONER_MULTIGRID) {
+        let part = part_cells(k, n_cells());
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            cg_direction[c] = cg_preconditioned[c];
+        }
+    }
 }
 
 // A d and the partials of d·Ad.
@@ -152,7 +197,8 @@ fn cg_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let n = n_cells();
     var dad = 0.0;
-    for (var c = k; c < n; c += CG_PARTS) {
+    let part = part_cells(k, n);
+    for (var c = part.first; c < part.end; c += CG_WG) {
         let d = cg_direction[c];
         let m = neighbours(c);
         let nb = vec4<f32>(cg_direction[m.x], cg_direction[m.y], cg_direction[m.z],
@@ -164,7 +210,7 @@ fn cg_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     cg_partials[PLANE_DAD * CG_PARTS + k] = dad;
 }
 
-// α = rz / d·Ad; p += α d; r −= α Ad; partials of r·z and r·r.
+// α = rz / d·Ad; p += α d; r −= α Ad; partials of r·r, and of r·z for Jacobi.
 @compute @workgroup_size(CG_WG)
 fn cg_update(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
@@ -185,16 +231,22 @@ fn cg_update(@builtin(global_invocation_id) gid: vec3<u32>) {
     s.alpha = alpha;
     cg[k] = s;
     let n = n_cells();
+    let jacobi = s.preconditioner == PRECONDITIONER_JACOBI;
     var rz = 0.0;
     var rr = 0.0;
-    for (var c = k; c < n; c += CG_PARTS) {
+    let part = part_cells(k, n);
+    for (var c = part.first; c < part.end; c += CG_WG) {
         pressure[c] += alpha * cg_direction[c];
         let r = cg_residual[c] - alpha * cg_operator[c];
         cg_residual[c] = r;
-        rz += r * (r / pressure_diag[c]);
+        if (jacobi) {
+            rz += r * (r / pressure_diag[c]);
+        }
         rr += r * r;
     }
-    cg_partials[PLANE_RZ * CG_PARTS + k] = rz;
+    if (jacobi) {
+        cg_partials[PLANE_RZ * CG_PARTS + k] = rz;
+    }
     cg_partials[PLANE_RR * CG_PARTS + k] = rr;
 }
 
@@ -220,7 +272,15 @@ fn cg_direction_update(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let n = n_cells();
-    for (var c = k; c < n; c += CG_PARTS) {
-        cg_direction[c] = cg_residual[c] / pressure_diag[c] + s.beta * cg_direction[c];
+    if (s.preconditioner == PRECONDITIONER_MULTIGRID) {
+        let part = part_cells(k, n);
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            cg_direction[c] = cg_preconditioned[c] + s.beta * cg_direction[c];
+        }
+    } else {
+        let part = part_cells(k, n);
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            cg_direction[c] = cg_residual[c] / pressure_diag[c] + s.beta * cg_direction[c];
+        }
     }
 }

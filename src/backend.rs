@@ -2,6 +2,7 @@
 //! `solver.rs` is written once against it; `cpu` and `gpu` implement the passes over the same
 //! buffers (`state.rs`) in the same order.
 
+use crate::case::Preconditioner;
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, StepStats};
 
@@ -35,6 +36,7 @@ pub trait Backend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        preconditioner: Preconditioner,
     ) -> CgReport;
     /// 5. Correct the face velocities with the new pressure gradient.
     fn correct(&mut self);
@@ -90,8 +92,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        preconditioner: Preconditioner,
     ) -> CgReport {
-        (**self).pressure_solve(tolerance, max_iterations, check_interval)
+        (**self).pressure_solve(tolerance, max_iterations, check_interval, preconditioner)
     }
     fn correct(&mut self) {
         (**self).correct()

@@ -143,6 +143,16 @@ fn d_seed() -> u64 {
     1
 }
 
+/// Preconditioner of the pressure CG (the `[numerics] cg_preconditioner` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preconditioner {
+    /// Diagonal scaling.
+    Jacobi,
+    /// One multigrid V-cycle (`crate::multigrid`).
+    Multigrid,
+}
+
 /// Solid stress model (the `[model] stress` key).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -222,6 +232,9 @@ pub struct Numerics {
     pub cg_max_iterations: usize,
     /// The residual is checked (read back, on the GPU) every this many iterations.
     pub cg_check_interval: usize,
+    /// Preconditioner of the pressure CG: "multigrid" (one V-cycle, about ten times fewer
+    /// iterations) or "jacobi" (diagonal, SPEC §3.3's Jacobi-PCG).
+    pub cg_preconditioner: Preconditioner,
     /// Parcels are reordered by cell every this many steps (0: never). Results do not depend on
     /// the order; the GPU scatter is faster when neighbouring parcels share cells.
     pub sort_interval: usize,
@@ -246,7 +259,8 @@ impl Default for Numerics {
             cfl_stress: 0.5,
             cg_tolerance: 1e-6,
             cg_max_iterations: 1000,
-            cg_check_interval: 8,
+            cg_check_interval: 4,
+            cg_preconditioner: Preconditioner::Multigrid,
             sort_interval: 25,
             max_parcel_speed: 50.0,
             stress_min_solids_fraction: 1e-3,

@@ -11,6 +11,7 @@ pub mod cpu;
 pub mod gpu;
 pub mod grid;
 pub mod init;
+pub mod multigrid;
 pub mod output;
 pub mod params;
 pub mod probes;

@@ -126,6 +126,7 @@ impl<B: Backend> Solver<B> {
             n.cg_tolerance as f32,
             n.cg_max_iterations as u32,
             n.cg_check_interval as u32,
+            n.cg_preconditioner,
         );
         self.backend.correct();
         self.backend.gather_advect();

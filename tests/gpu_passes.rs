@@ -14,7 +14,7 @@
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::backend::Backend;
-use fluidbed::case::Case;
+use fluidbed::case::{Case, Preconditioner};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
@@ -333,7 +333,8 @@ fn norm(v: &[f64]) -> f64 {
 /// part, b = A p* in f64. (A very smooth p* has ‖A p*‖ ≪ ‖D p*‖ and its f32 residual floor, printed
 /// below, would sit above the tolerance.)
 /// From p = 0 the device CG must reach ‖b − A p‖ ≤ tol ‖b‖ (checked here in f64, independently
-/// of what the device reports) and p must approach p*.
+/// of what the device reports) and p must approach p*, with either preconditioner; multigrid
+/// must need far fewer iterations than Jacobi (the reason it exists).
 #[test]
 fn device_cg_solves_a_manufactured_system() {
     let (_, params, parcels, mut fields) = mid_run_state(150);
@@ -364,9 +365,18 @@ fn device_cg_solves_a_manufactured_system() {
     let floor = f32::EPSILON as f64 * norm(&dp) / norm(&b);
     println!("f32 residual floor of this system: {floor:.3e}");
     let tol = 1e-6f32;
-    for k in [1u32, 8, 64] {
+    let mut iterations = Vec::new();
+    for (pc, k) in [
+        (Preconditioner::Jacobi, 1u32),
+        (Preconditioner::Jacobi, 8),
+        (Preconditioner::Jacobi, 64),
+        (Preconditioner::Multigrid, 1),
+        (Preconditioner::Multigrid, 4),
+        (Preconditioner::Multigrid, 64),
+    ] {
         gpu.upload(&parcels, &fields);
-        let rep = gpu.pressure_solve(tol, 2000, k);
+        let rep = gpu.pressure_solve(tol, 2000, k, pc);
+        iterations.push((pc, rep.iterations));
         let (_, fg) = download(&mut gpu);
         let p: Vec<f64> = fg.pressure.iter().map(|&v| v as f64).collect();
         let ap = apply_f64(&params, &fields, &p);
@@ -376,7 +386,7 @@ fn device_cg_solves_a_manufactured_system() {
         let err: Vec<f64> = p.iter().zip(&exact).map(|(a, b)| a - b).collect();
         let rel_err = norm(&err) / norm(&exact);
         println!(
-            "check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
+            "{pc:?}, check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
             rep.iterations, rep.relative_residual
         );
         assert!(rep.converged, "device CG did not converge: {rep:?}");
@@ -392,7 +402,7 @@ fn device_cg_solves_a_manufactured_system() {
         if k == 1 {
             let cpu_rep = {
                 cpu.upload(&parcels, &fields);
-                cpu.pressure_solve(tol, 2000, k)
+                cpu.pressure_solve(tol, 2000, k, pc)
             };
             println!("cpu: {} iterations", cpu_rep.iterations);
             // Same algorithm, f32 vs f64 dot products: iteration counts agree to a few percent.
@@ -403,6 +413,17 @@ fn device_cg_solves_a_manufactured_system() {
             );
         }
     }
+    let count = |p: Preconditioner| iterations.iter().find(|(q, _)| *q == p).unwrap().1;
+    let (jacobi, multigrid) = (
+        count(Preconditioner::Jacobi),
+        count(Preconditioner::Multigrid),
+    );
+    // Measured 127 vs 10 on lavapipe; a V-cycle costs about three Jacobi iterations, so below a
+    // fifth of the count it pays for itself with room.
+    assert!(
+        5 * multigrid <= jacobi,
+        "multigrid {multigrid} iterations vs Jacobi {jacobi}"
+    );
 }
 
 #[test]
@@ -418,17 +439,25 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
         .iter_mut()
         .enumerate()
         .for_each(|(k, p)| *p *= 1.0 + 0.01 * ((k % 7) as f32 - 3.0));
-    cpu.upload(&parcels, &start);
-    gpu.upload(&parcels, &start);
-    let rc = cpu.pressure_solve(1e-6, 1000, 8);
-    let rg = gpu.pressure_solve(1e-6, 1000, 8);
-    println!("cpu {rc:?}\ngpu {rg:?}");
-    assert!(rc.converged && rg.converged);
-    let (_, fc) = download(&mut cpu);
-    let (_, fg) = download(&mut gpu);
-    // Both satisfy ‖r‖ ≤ 1e-6 ‖b‖; the pressure (≈ 4 kPa hydrostatic) then agrees to ~κ·1e-6 of
-    // its scale in the smooth part; 1e-4 of max |p| bounds it with room.
-    assert_close("pressure", &fc.pressure, &fg.pressure, 1e-4);
+    for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
+        cpu.upload(&parcels, &start);
+        gpu.upload(&parcels, &start);
+        let rc = cpu.pressure_solve(1e-6, 1000, 8, pc);
+        let rg = gpu.pressure_solve(1e-6, 1000, 8, pc);
+        println!("{pc:?}\ncpu {rc:?}\ngpu {rg:?}");
+        assert!(rc.converged && rg.converged);
+        // Same algorithm, f32 vs f64 dot products (and f32 rounding inside the V-cycle).
+        let (a, c) = (rg.iterations as f64, rc.iterations as f64);
+        assert!(
+            (a - c).abs() <= 0.1 * c + 2.0,
+            "{pc:?}: gpu {a} vs cpu {c} iterations"
+        );
+        let (_, fc) = download(&mut cpu);
+        let (_, fg) = download(&mut gpu);
+        // Both satisfy ‖r‖ ≤ 1e-6 ‖b‖; the pressure (≈ 4 kPa hydrostatic) then agrees to ~κ·1e-6
+        // of its scale in the smooth part; 1e-4 of max |p| bounds it with room.
+        assert_close("pressure", &fc.pressure, &fg.pressure, 1e-4);
+    }
 }
 
 /// The device counting sort orders the parcels by the cell of their CIC base node (dead ones

@@ -72,21 +72,26 @@ fn two_hundred_steps_agree_on_both_backends() {
         .zip(&fg.solids_fraction)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0f32, f32::max);
-    let moved = pc
-        .pos
+    // How far the bed evolved: parcels are reordered by the sort, so compare fields, not
+    // parcels: the largest change of εp since the start must dwarf the backend difference.
+    let (_, _, f0) = run(&case, CpuBackend::new(params), 0);
+    let evolved = fc
+        .solids_fraction
         .iter()
-        .zip(&seed_parcels(&case).pos)
-        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+        .zip(&f0.solids_fraction)
+        .map(|(a, b)| (a - b).abs())
         .fold(0.0f32, f32::max);
     let (dpc, dpg) = (
         probes::pressure_drop(&g, &fc),
         probes::pressure_drop(&g, &fg),
     );
     println!(
-        "max |Δεp| = {worst:.3e}; pressure drop cpu {dpc:.3} Pa, gpu {dpg:.3} Pa; largest parcel displacement {moved:.4} m"
+        "max |Δεp| = {worst:.3e}; pressure drop cpu {dpc:.3} Pa, gpu {dpg:.3} Pa; largest change of εp over the run {evolved:.3e}"
     );
-    // The run must have done something, or agreement proves nothing.
-    assert!(moved > 0.2 * g.dy, "parcels barely moved ({moved} m)");
+    assert!(
+        evolved > 100.0 * worst && evolved > 1e-2,
+        "the bed barely evolved (max εp change {evolved}) against a backend difference of {worst}"
+    );
     assert!(worst <= 1e-4, "solids fraction differs by {worst:e}");
     assert!(
         (dpc - dpg).abs() <= 1e-3 * dpc.abs(),

@@ -1,17 +1,70 @@
-//! Pass 4b, Jacobi-preconditioned conjugate gradients for the pressure (CPU twin of
-//! `shaders/cg.wgsl`). Dot products accumulate in f64 here; the GPU reduces pairwise in f32.
+//! Pass 4b, preconditioned conjugate gradients for the pressure (CPU twin of
+//! `shaders/pressure_solve.wgsl`; the multigrid preconditioner is `super::multigrid`). Dot
+//! products accumulate in f64 here; the GPU sums f32 partials in a fixed order.
 
 use super::gas::pressure_apply;
+use super::multigrid;
+use crate::case::Preconditioner;
 use crate::grid::Grid;
+use crate::multigrid::MgLevel;
 use crate::state::{CgReport, Fields};
 
-/// Scratch vectors kept between steps so the time loop allocates nothing.
+/// Scratch vectors kept between steps so the time loop allocates nothing. `r`, `z`,
+/// `conductance` and `diagonal` hold every multigrid level (level 0 first).
 #[derive(Default, Clone)]
 pub struct CgWork {
     r: Vec<f32>,
     z: Vec<f32>,
     d: Vec<f32>,
     ad: Vec<f32>,
+    levels: Vec<MgLevel>,
+    conductance: Vec<[f32; 4]>,
+    diagonal: Vec<f32>,
+}
+
+/// Level-0 conductances (west, east, south, north: K/h² of the face, zero where there is no
+/// neighbour), as the GPU's `conductances` computes them, and the diagonal; then the Galerkin
+/// operators of the coarse levels.
+fn mg_setup(g: &Grid, f: &Fields, w: &mut CgWork) {
+    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let mut k = [0.0f32; 4];
+            if i > 0 {
+                k[0] = f.pressure_coef_x[g.xface(i, j)] * ix2;
+            }
+            if i + 1 < g.nx {
+                k[1] = f.pressure_coef_x[g.xface(i + 1, j)] * ix2;
+            }
+            if j > 0 {
+                k[2] = f.pressure_coef_y[g.yface(i, j)] * iy2;
+            }
+            if j + 1 < g.ny {
+                k[3] = f.pressure_coef_y[g.yface(i, j + 1)] * iy2;
+            }
+            let c = g.cell(i, j);
+            w.conductance[c] = k;
+            w.diagonal[c] = f.pressure_diag[c];
+        }
+    }
+    for l in 1..w.levels.len() {
+        let (fine, coarse) = (w.levels[l - 1], w.levels[l]);
+        multigrid::mg_coarsen(&fine, &coarse, &mut w.conductance, &mut w.diagonal);
+    }
+}
+
+/// z = M r for the chosen preconditioner.
+fn precondition(w: &mut CgWork, preconditioner: Preconditioner, n: usize) {
+    match preconditioner {
+        Preconditioner::Jacobi => {
+            for c in 0..n {
+                w.z[c] = w.r[c] / w.diagonal[c];
+            }
+        }
+        Preconditioner::Multigrid => {
+            multigrid::v_cycle(&w.levels, &w.conductance, &w.diagonal, &mut w.r, &mut w.z)
+        }
+    }
 }
 
 fn dot(a: &[f32], b: &[f32]) -> f64 {
@@ -36,15 +89,17 @@ struct Scalars {
     stop: f64,
 }
 
-/// `cg_start`: r = b − A p, d = z = r/diag; returns r·z, r·r.
-fn cg_start(g: &Grid, f: &Fields, w: &mut CgWork) -> (f64, f64) {
+/// `cg_start` (+ the V-cycle and `cg_start_scalars`): r = b − A p, d = z = M r; returns r·z,
+/// r·r.
+fn cg_start(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner) -> (f64, f64) {
+    let n = g.n_cells();
     pressure_apply(g, f, &f.pressure, &mut w.ad);
-    for c in 0..g.n_cells() {
+    for c in 0..n {
         w.r[c] = f.pressure_rhs[c] - w.ad[c];
-        w.z[c] = w.r[c] / f.pressure_diag[c];
-        w.d[c] = w.z[c];
     }
-    (dot(&w.r, &w.z), dot(&w.r, &w.r))
+    precondition(w, preconditioner, n);
+    w.d.copy_from_slice(&w.z[..n]);
+    (dot(&w.r[..n], &w.z[..n]), dot(&w.r[..n], &w.r[..n]))
 }
 
 /// `cg_apply`: Ad; returns d·Ad.
@@ -53,14 +108,14 @@ fn cg_apply(g: &Grid, f: &Fields, w: &mut CgWork) -> f64 {
     dot(&w.d, &w.ad)
 }
 
-/// `cg_update`: p += α d, r −= α Ad, z = r/diag; returns r·z, r·r.
-fn cg_update(f: &mut Fields, w: &mut CgWork, alpha: f32) -> (f64, f64) {
-    for c in 0..w.r.len() {
+/// `cg_update`: p += α d, r −= α Ad; returns r·r.
+fn cg_update(f: &mut Fields, w: &mut CgWork, alpha: f32) -> f64 {
+    let n = w.d.len();
+    for c in 0..n {
         f.pressure[c] += alpha * w.d[c];
         w.r[c] -= alpha * w.ad[c];
-        w.z[c] = w.r[c] / f.pressure_diag[c];
     }
-    (dot(&w.r, &w.z), dot(&w.r, &w.r))
+    dot(&w.r[..n], &w.r[..n])
 }
 
 /// `cg_direction_update`: d = z + β d.
@@ -82,9 +137,18 @@ pub fn pressure_solve(
     tol: f32,
     max_iter: u32,
     _check_interval: u32,
+    preconditioner: Preconditioner,
 ) -> CgReport {
     let n = g.n_cells();
-    for v in [&mut w.r, &mut w.z, &mut w.d, &mut w.ad] {
+    if w.levels.first().map(|l| l.cells as usize) != Some(n) {
+        w.levels = crate::multigrid::levels(g.nx as u32, g.ny as u32);
+    }
+    let total = crate::multigrid::total_cells(&w.levels);
+    for v in [&mut w.r, &mut w.z, &mut w.diagonal] {
+        v.resize(total, 0.0);
+    }
+    w.conductance.resize(total, [0.0; 4]);
+    for v in [&mut w.d, &mut w.ad] {
         v.resize(n, 0.0);
     }
     let b_norm = dot(&f.pressure_rhs, &f.pressure_rhs).sqrt();
@@ -101,7 +165,8 @@ pub fn pressure_solve(
         .map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2))
         .sum::<f64>()
         .sqrt();
-    let (rz, rr) = cg_start(g, f, w);
+    mg_setup(g, f, w);
+    let (rz, rr) = cg_start(g, f, w, preconditioner);
     let mut s = Scalars {
         rz,
         rr,
@@ -114,14 +179,15 @@ pub fn pressure_solve(
         if dad.is_nan() || dad <= 0.0 {
             break;
         }
-        let (rz_new, rr) = cg_update(f, w, (s.rz / dad) as f32);
+        s.rr = cg_update(f, w, (s.rz / dad) as f32);
         it += 1;
-        let beta = (rz_new / s.rz) as f32;
-        s.rz = rz_new;
-        s.rr = rr;
         if s.rr.sqrt() <= s.stop {
             break;
         }
+        precondition(w, preconditioner, n);
+        let rz_new = dot(&w.r[..n], &w.z[..n]);
+        let beta = (rz_new / s.rz) as f32;
+        s.rz = rz_new;
         cg_direction_update(w, beta);
     }
     let r_norm = s.rr.sqrt();
@@ -129,5 +195,92 @@ pub fn pressure_solve(
         iterations: it,
         relative_residual: (r_norm / b_norm) as f32,
         converged: r_norm <= s.stop,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::init::SplitMix64;
+
+    /// A pressure system like the bed's: face coefficients spread over two decades, walls and
+    /// inlet closed, outlet on top; b = A p* for a random p* (kPa-sized), so that an f32 p can
+    /// resolve the tolerance (a rough b has a smooth solution whose rounding alone leaves a
+    /// residual above 1e-6).
+    fn random_system(g: &Grid, seed: u64) -> Fields {
+        let mut f = Fields::new(g);
+        let mut rng = SplitMix64(seed);
+        let coef = |rng: &mut SplitMix64| 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
+        for j in 0..g.ny {
+            for i in 1..g.nx {
+                f.pressure_coef_x[g.xface(i, j)] = coef(&mut rng);
+            }
+        }
+        for j in 1..=g.ny {
+            for i in 0..g.nx {
+                f.pressure_coef_y[g.yface(i, j)] = coef(&mut rng);
+            }
+        }
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let c = g.cell(i, j);
+                let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
+                let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
+                let ky =
+                    f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
+                f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
+                f.pressure[c] = 1e3 * (rng.next_f64() as f32 - 0.5);
+            }
+        }
+        let mut b = vec![0.0; g.n_cells()];
+        pressure_apply(g, &f, &f.pressure, &mut b);
+        f.pressure_rhs = b;
+        f.pressure.fill(0.0);
+        f
+    }
+
+    /// Both preconditioners reach the tolerance (true residual, recomputed in f64 against the
+    /// f32 operator); multigrid in a fraction of Jacobi's iterations.
+    #[test]
+    fn multigrid_and_jacobi_pcg_converge_multigrid_much_faster() {
+        let g = Grid::new(45, 70, 0.25, 0.35, 0.005);
+        let f0 = random_system(&g, 3);
+        let mut iterations = Vec::new();
+        for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
+            let mut f = f0.clone();
+            let mut w = CgWork::default();
+            let rep = pressure_solve(&g, &mut f, &mut w, 1e-6, 5000, 1, pc);
+            let mut ap = vec![0.0; g.n_cells()];
+            pressure_apply(&g, &f, &f.pressure, &mut ap);
+            let r: f64 = (0..g.n_cells())
+                .map(|c| (f.pressure_rhs[c] as f64 - ap[c] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let b = dot(&f.pressure_rhs, &f.pressure_rhs).sqrt();
+            assert!(rep.converged, "{pc:?}: {rep:?}");
+            // An f32 p cannot carry a residual below its own rounding, ~ε ‖D p‖ (a rough random
+            // b gives a smooth p with ‖D p‖ ≫ ‖b‖), and the recursive residual CG tests drifts
+            // from the true one by about that: the bound is tol + 2 × that floor.
+            let dp: f64 = (0..g.n_cells())
+                .map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let bound = 1e-6 + 2.0 * f32::EPSILON as f64 * dp / b;
+            println!(
+                "{pc:?}: {rep:?}, true residual {:.3e}, bound {bound:.3e}",
+                r / b
+            );
+            assert!(
+                r / b <= bound,
+                "{pc:?}: true relative residual {} > {bound}",
+                r / b
+            );
+            iterations.push(rep.iterations);
+        }
+        println!(
+            "jacobi {} vs multigrid {} iterations",
+            iterations[0], iterations[1]
+        );
+        assert!(5 * iterations[1] <= iterations[0], "{iterations:?}");
     }
 }

@@ -4,6 +4,7 @@
 pub mod cg;
 pub mod gas;
 pub mod gather_advect;
+pub mod multigrid;
 pub mod scatter;
 pub mod sort;
 pub mod stress;
@@ -106,6 +107,7 @@ impl Backend for CpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        preconditioner: crate::case::Preconditioner,
     ) -> CgReport {
         self.timed("pressure_solve", |s| {
             let g = s.params.grid();
@@ -116,6 +118,7 @@ impl Backend for CpuBackend {
                 tolerance,
                 max_iterations,
                 check_interval,
+                preconditioner,
             )
         })
     }

@@ -331,22 +331,31 @@ impl Backend for GpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        preconditioner: crate::case::Preconditioner,
     ) -> CgReport {
         let k = check_interval.max(1);
         let ps = &self.kernels.pressure_solve;
-        ps.write_start(&self.ctx, &self.buffers, tolerance, max_iterations);
+        ps.write_start(
+            &self.ctx,
+            &self.buffers,
+            tolerance,
+            max_iterations,
+            preconditioner,
+        );
         let first =
             PressureSolveKernels::first_batch(self.cg_last_iterations, k).min(max_iterations);
         self.pass("pressure_solve", |pass, ks, _| {
-            ks.pressure_solve.encode_start(pass);
-            ks.pressure_solve.encode_iterations(pass, first);
+            ks.pressure_solve.encode_start(pass, preconditioner);
+            ks.pressure_solve
+                .encode_iterations(pass, first, preconditioner);
         });
         let mut recorded = first;
         let mut s = self.cg_scalars();
         while s.done == 0 && recorded < max_iterations {
             let batch = k.min(max_iterations - recorded);
             self.pass("pressure_solve", |pass, ks, _| {
-                ks.pressure_solve.encode_iterations(pass, batch)
+                ks.pressure_solve
+                    .encode_iterations(pass, batch, preconditioner)
             });
             recorded += batch;
             s = self.cg_scalars();

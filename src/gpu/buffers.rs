@@ -51,10 +51,13 @@ pub fn step_stats_from_words(w: &[u32]) -> StepStats {
 const MIN_BUFFER_BYTES: u64 = 16;
 
 /// Bytes of one `pressure_solve::CgScalars` slot.
-pub const CG_SCALARS_BYTES: u64 = 48;
+pub const CG_SCALARS_BYTES: u64 = 52;
 /// Slots of the `cg` buffer and partial sums per CG plane: the most CG invocations any adapter
 /// layout uses (`pressure_solve::cg_layout`: at most 64 × 8 on a CPU adapter, 64 × 4 on a GPU).
 pub const CG_MAX_PARTS: u64 = 512;
+/// Bytes between the per-level slots of `mg_level` (wgpu's default
+/// min_uniform_buffer_offset_alignment, the largest any adapter asks for).
+pub const MG_LEVEL_STRIDE: u64 = 256;
 /// Planes of CG partial sums (`PLANE_*` in shaders/pressure_solve.wgsl).
 pub const CG_PLANES: u64 = 5;
 
@@ -66,6 +69,9 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
     let xf = (nx + 1) * ny;
     let yf = nx * (ny + 1);
     let (f, v2, u) = (4u64, 8u64, 4u64);
+    // Cells of every multigrid level (level 0 first) for the level-concatenated CG buffers.
+    let levels = crate::multigrid::levels(p.nx, p.ny);
+    let all_levels = crate::multigrid::total_cells(&levels) as u64;
     vec![
         ("parcel_pos", np * v2),
         ("parcel_vel", np * v2),
@@ -95,11 +101,17 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("step_stats", STAT_SLOTS as u64 * 4),
         // GPU-only scratch: per-cell shear divergence of the stress pass, CG vectors and sums.
         ("shear_divergence", cells * v2),
-        ("cg_residual", cells * f),
+        ("cg_residual", all_levels * f),
         ("cg_direction", cells * f),
         ("cg_operator", cells * f),
-        ("cg_conductance", cells * 16),
+        ("cg_conductance", all_levels * 16),
+        ("cg_preconditioned", all_levels * f),
+        ("mg_diagonal", all_levels * f),
+        ("mg_levels", levels.len() as u64 * 16),
         ("cg_partials", CG_PLANES * CG_MAX_PARTS * f),
+        // per face, what gather_advect interpolates (vec4: velocity, ∂p/∂n, a_int, 0)
+        ("gather_face_x", xf * 16),
+        ("gather_face_y", yf * 16),
         // counting sort: key per parcel, n_cells + 1 bins, sorted copies of the parcel arrays
         ("parcel_key", np * u),
         ("sort_counts", (cells + 1) * u),
@@ -175,12 +187,27 @@ pub struct GpuBuffers {
     // GPU-only scratch
     /// Per cell (∂σxy/∂y, ∂σxy/∂x) (Pa/m), between `stress_shear` and `stress_faces`.
     pub shear_divergence: wgpu::Buffer,
-    /// CG residual r, search direction d and A·d.
+    /// CG residual r (then the rhs of every coarser multigrid level), search direction d and A·d.
     pub cg_residual: wgpu::Buffer,
     pub cg_direction: wgpu::Buffer,
     pub cg_operator: wgpu::Buffer,
-    /// Per cell, conductances to the four neighbours (vec4), set at the start of each solve.
+    /// Per cell of every multigrid level, conductances to the four neighbours (vec4), set at the
+    /// start of each solve.
     pub cg_conductance: wgpu::Buffer,
+    /// z = M r (level 0) and the coarse-level solutions of the V-cycle.
+    pub cg_preconditioned: wgpu::Buffer,
+    /// Diagonal of the operator on every multigrid level.
+    pub mg_diagonal: wgpu::Buffer,
+    /// Per x-face / y-face (gas velocity, pressure gradient, a_int, 0), packed by
+    /// `gather_prepare` for `gather_advect`.
+    pub gather_face_x: wgpu::Buffer,
+    pub gather_face_y: wgpu::Buffer,
+    /// The `crate::multigrid::MgLevel` table (written once here).
+    pub mg_levels: wgpu::Buffer,
+    /// One 256-byte uniform slot per level holding its index (`mg_level` in multigrid.wgsl);
+    /// each level's bind group points at its slot.
+    pub mg_level: wgpu::Buffer,
+    pub levels: Vec<crate::multigrid::MgLevel>,
     /// Per-invocation partial dot products, CG_PLANES planes of CG_MAX_PARTS.
     pub cg_partials: wgpu::Buffer,
     /// The CG scalars (α/β, norms, iteration count, stop flag), one `pressure_solve::CgScalars`
@@ -225,6 +252,20 @@ impl GpuBuffers {
             mapped_at_creation: false,
         });
         ctx.queue.write_buffer(&params, 0, bytemuck::bytes_of(p));
+        let levels = crate::multigrid::levels(p.nx, p.ny);
+        let mg_level = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("mg_level"),
+            size: MG_LEVEL_STRIDE * levels.len() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        for l in 0..levels.len() {
+            ctx.queue.write_buffer(
+                &mg_level,
+                l as u64 * MG_LEVEL_STRIDE,
+                bytemuck::bytes_of(&(l as u32)),
+            );
+        }
         let validation = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let buffers = GpuBuffers {
@@ -261,6 +302,13 @@ impl GpuBuffers {
             cg_direction: mk("cg_direction"),
             cg_operator: mk("cg_operator"),
             cg_conductance: mk("cg_conductance"),
+            cg_preconditioned: mk("cg_preconditioned"),
+            mg_diagonal: mk("mg_diagonal"),
+            mg_levels: mk("mg_levels"),
+            gather_face_x: mk("gather_face_x"),
+            gather_face_y: mk("gather_face_y"),
+            mg_level,
+            levels: levels.clone(),
             cg_partials: mk("cg_partials"),
             cg: mk("cg"),
             cg_slots: CG_MAX_PARTS as u32,
@@ -285,6 +333,8 @@ impl GpuBuffers {
                 ctx.adapter_info.name
             ));
         }
+        ctx.queue
+            .write_buffer(&buffers.mg_levels, 0, bytemuck::cast_slice(&buffers.levels));
         Ok(buffers)
     }
 
@@ -323,6 +373,11 @@ impl GpuBuffers {
             "cg_direction" => &self.cg_direction,
             "cg_operator" => &self.cg_operator,
             "cg_conductance" => &self.cg_conductance,
+            "cg_preconditioned" => &self.cg_preconditioned,
+            "mg_diagonal" => &self.mg_diagonal,
+            "mg_levels" => &self.mg_levels,
+            "gather_face_x" => &self.gather_face_x,
+            "gather_face_y" => &self.gather_face_y,
             "cg_partials" => &self.cg_partials,
             "cg" => &self.cg,
             "parcel_key" => &self.parcel_key,

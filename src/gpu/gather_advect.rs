@@ -5,7 +5,11 @@ use super::{shader_module, GpuBuffers, GpuContext, Kernel, CLOSURES_WGSL};
 
 pub const GATHER_ADVECT_WGSL: &str = include_str!("../../shaders/gather_advect.wgsl");
 
+/// Parcels per invocation (`GATHER_RUN` in gather_advect.wgsl).
+pub const GATHER_RUN: u32 = 16;
+
 pub struct GatherAdvectKernels {
+    pub gather_prepare: Kernel,
     pub gather_advect: Kernel,
 }
 
@@ -17,6 +21,22 @@ impl GatherAdvectKernels {
             &[CLOSURES_WGSL, GATHER_ADVECT_WGSL],
         )?;
         Ok(GatherAdvectKernels {
+            gather_prepare: Kernel::new(
+                ctx,
+                &m,
+                GATHER_ADVECT_WGSL,
+                "gather_prepare",
+                b,
+                &[
+                    "gas_velocity_x",
+                    "gas_velocity_y",
+                    "pressure",
+                    "stress_accel_x",
+                    "stress_accel_y",
+                    "gather_face_x",
+                    "gather_face_y",
+                ],
+            )?,
             gather_advect: Kernel::new(
                 ctx,
                 &m,
@@ -29,11 +49,8 @@ impl GatherAdvectKernels {
                     "parcel_drag",
                     "parcel_alive",
                     "solids_fraction",
-                    "gas_velocity_x",
-                    "gas_velocity_y",
-                    "pressure",
-                    "stress_accel_x",
-                    "stress_accel_y",
+                    "gather_face_x",
+                    "gather_face_y",
                     "step_stats",
                 ],
             )?,
@@ -41,6 +58,11 @@ impl GatherAdvectKernels {
     }
 
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
-        self.gather_advect.dispatch(pass, b.n_parcels());
+        let p = &b.host_params;
+        self.gather_prepare
+            .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1));
+        // Workgroup w owns parcels [w WG RUN, (w+1) WG RUN): ceil(n/RUN) invocations cover all.
+        self.gather_advect
+            .dispatch(pass, b.n_parcels().div_ceil(GATHER_RUN));
     }
 }

@@ -140,6 +140,9 @@ pub struct Kernel {
     pub entry: &'static str,
     pipeline: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
+    /// Kernels of the multigrid levels: one bind group per level, differing only in the slot of
+    /// the `mg_level` uniform (empty otherwise).
+    level_bind_groups: Vec<wgpu::BindGroup>,
     max_per_dim: u32,
 }
 
@@ -170,15 +173,70 @@ impl Kernel {
         buffers: &[&str],
     ) -> Result<Kernel, String> {
         let pipeline = compute_pipeline(ctx, module, entry)?;
+        let bind_group = Self::bind_group(ctx, &pipeline, source, entry, state, buffers, None)?;
+        Ok(Kernel {
+            entry,
+            pipeline,
+            bind_group,
+            level_bind_groups: Vec::new(),
+            max_per_dim: ctx.limits.max_compute_workgroups_per_dimension,
+        })
+    }
+
+    /// For a multigrid entry point (which does not read `params`): `buffers` and the
+    /// `mg_level` uniform, one bind group per level (see [`Kernel::dispatch_level`]).
+    pub fn per_level(
+        ctx: &GpuContext,
+        module: &wgpu::ShaderModule,
+        source: &str,
+        entry: &'static str,
+        state: &GpuBuffers,
+        buffers: &[&str],
+    ) -> Result<Kernel, String> {
+        let pipeline = compute_pipeline(ctx, module, entry)?;
+        let mut groups = Vec::new();
+        for level in 0..state.levels.len() {
+            groups.push(Self::bind_group(
+                ctx,
+                &pipeline,
+                source,
+                entry,
+                state,
+                buffers,
+                Some(level),
+            )?);
+        }
+        Ok(Kernel {
+            entry,
+            pipeline,
+            bind_group: groups[0].clone(),
+            level_bind_groups: groups,
+            max_per_dim: ctx.limits.max_compute_workgroups_per_dimension,
+        })
+    }
+
+    /// The bind group of `entry`: every buffer by name at the binding number its shader gives
+    /// it, and, for a level, the `mg_level` uniform slot of that level.
+    fn bind_group(
+        ctx: &GpuContext,
+        pipeline: &wgpu::ComputePipeline,
+        source: &str,
+        entry: &'static str,
+        state: &GpuBuffers,
+        buffers: &[&str],
+        level: Option<usize>,
+    ) -> Result<wgpu::BindGroup, String> {
         let layout = pipeline.get_bind_group_layout(0);
-        let mut entries = Vec::with_capacity(buffers.len());
+        let binding_of = |name: &str| {
+            binding_number(source, name)
+                .ok_or_else(|| format!("{entry}: no `@binding(N) var<...> {name}` in its shader"))
+        };
+        let mut entries = Vec::with_capacity(buffers.len() + 1);
         for name in buffers {
             let binding = if *name == "params" {
                 0
             } else {
-                binding_number(source, name).ok_or_else(|| {
-                    format!("{entry}: no `@binding(N) var<...> {name}` in its shader")
-                })?
+                binding_of(name)?
             };
             let buffer = state
                 .by_name(name)
@@ -186,6 +244,16 @@ impl Kernel {
             entries.push(wgpu::BindGroupEntry {
                 binding,
                 resource: buffer.as_entire_binding(),
+            });
+        }
+        if let Some(level) = level {
+            entries.push(wgpu::BindGroupEntry {
+                binding: binding_of("mg_level")?,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &state.mg_level,
+                    offset: level as u64 * buffers::MG_LEVEL_STRIDE,
+                    size: wgpu::BufferSize::new(16),
+                }),
             });
         }
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -197,12 +265,14 @@ impl Kernel {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(format!("bind group of {entry} ({buffers:?}): {e}"));
         }
-        Ok(Kernel {
-            entry,
-            pipeline,
-            bind_group,
-            max_per_dim: ctx.limits.max_compute_workgroups_per_dimension,
-        })
+        Ok(bind_group)
+    }
+
+    /// Record a dispatch of `groups` workgroups on multigrid level `level`.
+    pub fn dispatch_level(&self, pass: &mut wgpu::ComputePass<'_>, level: usize, groups: u32) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.level_bind_groups[level], &[]);
+        pass.dispatch_workgroups(groups, 1, 1);
     }
 
     /// Record a 1D dispatch of `n` invocations (nothing for n = 0).

@@ -1,6 +1,8 @@
-//! Pass 4b, `pressure_solve` — the Rust half of `shaders/pressure_solve.wgsl` (CPU twin
-//! `crate::cpu::cg::pressure_solve`): Jacobi-PCG with every dot product, α, β and the convergence
-//! test on the device (replicated in every invocation, see the shader's header).
+//! Pass 4b, `pressure_solve` — the Rust half of `shaders/pressure_solve.wgsl` and
+//! `shaders/multigrid.wgsl` (CPU twins `crate::cpu::cg::pressure_solve`,
+//! `crate::cpu::multigrid`): PCG (Jacobi or one multigrid V-cycle) with every dot product, α, β
+//! and the convergence test on the device (replicated in every invocation, see the shader's
+//! header).
 //!
 //! The host writes the starting [`CgScalars`] (tolerance, iteration cap) into every slot, records
 //! `cg_start`, `cg_start_scalars` and enough iterations (in batches of `check_interval`) to cover
@@ -9,11 +11,22 @@
 //! running ahead costs near-empty dispatches, never a different answer.
 
 use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+use crate::case::Preconditioner;
+use crate::multigrid::{COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
 use bytemuck::{Pod, Zeroable};
 
 pub const PRESSURE_SOLVE_WGSL: &str = include_str!("../../shaders/pressure_solve.wgsl");
+pub const MULTIGRID_WGSL: &str = include_str!("../../shaders/multigrid.wgsl");
 
-/// Mirror of `struct CgScalars` in pressure_solve.wgsl (12 four-byte words), one per invocation.
+/// `CgScalars::preconditioner` values (`PRECONDITIONER_*` in pressure_solve.wgsl).
+pub fn preconditioner_code(p: Preconditioner) -> u32 {
+    match p {
+        Preconditioner::Jacobi => 0,
+        Preconditioner::Multigrid => 1,
+    }
+}
+
+/// Mirror of `struct CgScalars` in pressure_solve.wgsl (13 four-byte words), one per invocation.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct CgScalars {
@@ -29,6 +42,7 @@ pub struct CgScalars {
     pub dp2: f32,
     pub dad: f32,
     pub alpha: f32,
+    pub preconditioner: u32,
 }
 
 /// (invocations per workgroup, workgroups) of the CG kernels. On a CPU adapter (lavapipe runs a
@@ -51,6 +65,12 @@ pub struct PressureSolveKernels {
     pub cg_apply: Kernel,
     pub cg_update: Kernel,
     pub cg_direction_update: Kernel,
+    pub mg_coarsen: Kernel,
+    pub mg_restrict: Kernel,
+    pub mg_coarsest: Kernel,
+    pub mg_prolong_smooth: Kernel,
+    /// Multigrid levels (level 0 = the grid).
+    levels: usize,
     /// Invocations (= partial sums per dot product) and workgroups.
     pub parts: u32,
     groups: u32,
@@ -66,11 +86,18 @@ impl PressureSolveKernels {
                 b.cg_slots
             ));
         }
+        // The multigrid constants come from crate::multigrid (one source for both backends);
+        // {:?} prints an f32 with a decimal point, as WGSL needs.
         let source = format!(
-            "const CG_WG: u32 = {wg}u;\nconst CG_PARTS: u32 = {parts}u;\n{PRESSURE_SOLVE_WGSL}"
+            "const CG_WG: u32 = {wg}u;\nconst CG_PARTS: u32 = {parts}u;\n\
+             const MG_OMEGA: f32 = {SMOOTHING_WEIGHT:?};\nconst MG_COARSEST_SWEEPS: u32 = {COARSEST_SWEEPS}u;\n\
+             const MG_COARSE_SCALE: f32 = {COARSE_CORRECTION_SCALE:?};\n\
+             {PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}"
         );
-        let m = shader_module(ctx, "pressure_solve.wgsl", &[&source])?;
-        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, PRESSURE_SOLVE_WGSL, entry, b, names);
+        let both = format!("{PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}");
+        let m = shader_module(ctx, "pressure_solve.wgsl + multigrid.wgsl", &[&source])?;
+        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, &both, entry, b, names);
+        let mg = |entry, names: &[&str]| Kernel::per_level(ctx, &m, &both, entry, b, names);
         Ok(PressureSolveKernels {
             cg_start: k(
                 "cg_start",
@@ -83,16 +110,14 @@ impl PressureSolveKernels {
                     "cg_residual",
                     "cg_direction",
                     "cg_partials",
+                    "cg",
                     "cg_conductance",
+                    "mg_diagonal",
                 ],
             )?,
-            cg_start_scalars: Kernel::with_exact_bindings(
-                ctx,
-                &m,
-                PRESSURE_SOLVE_WGSL,
+            cg_start_scalars: k(
                 "cg_start_scalars",
-                b,
-                &["cg_partials", "cg"],
+                &["cg_partials", "cg", "cg_direction", "cg_preconditioned"],
             )?,
             cg_apply: k(
                 "cg_apply",
@@ -125,8 +150,48 @@ impl PressureSolveKernels {
                     "cg_direction",
                     "cg_partials",
                     "cg",
+                    "cg_preconditioned",
                 ],
             )?,
+            mg_coarsen: mg(
+                "mg_coarsen",
+                &["cg_conductance", "mg_diagonal", "mg_levels"],
+            )?,
+            mg_restrict: mg(
+                "mg_restrict",
+                &[
+                    "cg",
+                    "cg_conductance",
+                    "mg_diagonal",
+                    "cg_residual",
+                    "mg_levels",
+                ],
+            )?,
+            mg_coarsest: mg(
+                "mg_coarsest",
+                &[
+                    "cg",
+                    "cg_partials",
+                    "cg_conductance",
+                    "mg_diagonal",
+                    "cg_residual",
+                    "cg_preconditioned",
+                    "mg_levels",
+                ],
+            )?,
+            mg_prolong_smooth: mg(
+                "mg_prolong_smooth",
+                &[
+                    "cg",
+                    "cg_partials",
+                    "cg_conductance",
+                    "mg_diagonal",
+                    "cg_residual",
+                    "cg_preconditioned",
+                    "mg_levels",
+                ],
+            )?,
+            levels: b.levels.len(),
             parts,
             groups,
         })
@@ -139,10 +204,12 @@ impl PressureSolveKernels {
         b: &GpuBuffers,
         tolerance: f32,
         max_iterations: u32,
+        preconditioner: Preconditioner,
     ) {
         let s = CgScalars {
             tolerance,
             max_iterations,
+            preconditioner: preconditioner_code(preconditioner),
             ..Default::default()
         };
         let slots = vec![s; self.parts as usize];
@@ -150,23 +217,55 @@ impl PressureSolveKernels {
             .write_buffer(&b.cg, 0, bytemuck::cast_slice(&slots));
     }
 
-    /// Iterations to record before the first read: `previous` (the last solve's count) rounded
-    /// up to whole batches, at least one batch.
+    /// Iterations to record before the first read: the last solve's count (consecutive solves
+    /// need about as many), at least one batch when there was none. Iterations recorded past
+    /// the device's stop cost a dispatch each, which on lavapipe is most of an iteration's time.
     pub fn first_batch(previous: u32, batch: u32) -> u32 {
-        previous.div_ceil(batch.max(1)).max(1) * batch.max(1)
+        if previous == 0 {
+            batch.max(1)
+        } else {
+            previous
+        }
     }
 
-    /// r = b − A p, d = z, the norms and the stopping threshold.
-    pub fn encode_start(&self, pass: &mut wgpu::ComputePass<'_>) {
+    /// r = b − A p, (multigrid: the coarse operators and z = M r), d = z, the norms and the
+    /// stopping threshold.
+    pub fn encode_start(&self, pass: &mut wgpu::ComputePass<'_>, p: Preconditioner) {
         self.cg_start.dispatch_groups(pass, self.groups, 1);
+        if p == Preconditioner::Multigrid {
+            for l in 0..self.levels - 1 {
+                self.mg_coarsen.dispatch_level(pass, l, self.groups);
+            }
+            self.encode_v_cycle(pass);
+        }
         self.cg_start_scalars.dispatch_groups(pass, self.groups, 1);
     }
 
+    /// z = M r: restrict down to the coarsest level, solve there, prolong and smooth back up.
+    fn encode_v_cycle(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let last = self.levels - 1;
+        for l in 0..last {
+            self.mg_restrict.dispatch_level(pass, l, self.groups);
+        }
+        self.mg_coarsest.dispatch_level(pass, last, self.groups);
+        for l in (0..last).rev() {
+            self.mg_prolong_smooth.dispatch_level(pass, l, self.groups);
+        }
+    }
+
     /// `iterations` CG iterations (no-ops once the device has stopped).
-    pub fn encode_iterations(&self, pass: &mut wgpu::ComputePass<'_>, iterations: u32) {
+    pub fn encode_iterations(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        iterations: u32,
+        p: Preconditioner,
+    ) {
         for _ in 0..iterations {
             self.cg_apply.dispatch_groups(pass, self.groups, 1);
             self.cg_update.dispatch_groups(pass, self.groups, 1);
+            if p == Preconditioner::Multigrid {
+                self.encode_v_cycle(pass);
+            }
             self.cg_direction_update
                 .dispatch_groups(pass, self.groups, 1);
         }
