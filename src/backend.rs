@@ -30,7 +30,8 @@ pub trait Backend {
     fn gas_predictor(&mut self);
     /// 4a. Right-hand side and diagonal of the pressure equation.
     fn pressure_assemble(&mut self);
-    /// 4b. Jacobi-preconditioned CG for the pressure, warm-started from the last pressure.
+    /// 4b. Preconditioned CG for the pressure (multigrid V-cycle or Jacobi), warm-started from the
+    /// last pressure.
     fn pressure_solve(
         &mut self,
         tolerance: f32,

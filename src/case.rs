@@ -967,6 +967,23 @@ impl Case {
                 sig4(self.model.limiter_threshold * self.particles.packing_limit)
             ),
         ));
+        let levels = crate::multigrid::levels(self.domain.nx as u32, self.domain.ny as u32);
+        lines.push((
+            "pressure solve".into(),
+            match self.numerics.cg_preconditioner {
+                Preconditioner::Jacobi => format!(
+                    "CG, Jacobi preconditioner, relative tolerance {:e}",
+                    self.numerics.cg_tolerance
+                ),
+                Preconditioner::Multigrid => format!(
+                    "CG, multigrid preconditioner ({} levels, coarsest {} x {}), relative tolerance {:e}",
+                    levels.len(),
+                    levels.last().map_or(0, |l| l.nx),
+                    levels.last().map_or(0, |l| l.ny),
+                    self.numerics.cg_tolerance
+                ),
+            },
+        ));
 
         // Advice, not errors: the case is valid, but these usually are not what was meant.
         if parcels_per_bed_cell < 10.0 {
@@ -1231,6 +1248,7 @@ mod tests {
             "terminal velocity (Schiller-Naumann):",
             "inflow / Umf:",
             "stress model:",
+            "pressure solve:",
         ] {
             assert!(r.contains(label), "{label} missing from\n{r}");
         }

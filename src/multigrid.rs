@@ -6,8 +6,9 @@
 //! outlet, conductances that drop ~1000× from the freeboard into the bed): ~300 per step on the
 //! 90 × 140 bed, and every iteration is a global synchronisation. One V-cycle of unsmoothed
 //! aggregation (2 × 2 cells per coarse cell, Galerkin coarse operators, one damped-Jacobi sweep
-//! before and after, symmetric Gauss–Seidel on the coarsest level) costs about three fine-grid
-//! sweeps and cuts the count about tenfold.
+//! before and after, symmetric Gauss–Seidel on the coarsest level, the coarse correction scaled
+//! by [`COARSE_CORRECTION_SCALE`]) costs about three fine-grid sweeps and cuts the count to ~8
+//! (measured on the bubbling bed, `fluidbed bench throughput`: 348 → 8.5 iterations per step).
 //!
 //! Coarse operators are Galerkin, A_c = Pᵀ A P with P piecewise constant on the 2 × 2 blocks:
 //! still a five-point stencil, whose conductance between two coarse cells is the sum of the
@@ -32,7 +33,11 @@ pub struct MgLevel {
 pub const COARSEST_MAX_CELLS: u32 = 32;
 /// Forward + backward Gauss–Seidel sweep pairs on the coarsest level.
 pub const COARSEST_SWEEPS: u32 = 16;
-/// Scale s of the prolonged coarse correction, x += s P x_c.
+/// Scale s of the prolonged coarse correction, x += s P x_c. Piecewise-constant prolongation
+/// corrects a smooth error by only about half (the coarse operator of aggregates is about twice
+/// too stiff for smooth modes), so the correction is over-relaxed, as is usual for unsmoothed
+/// aggregation. Below 2 the two-level cycle stays an A-norm contraction, so the V-cycle stays
+/// positive definite (tested); on the bubbling bed 1.0 needs 19 iterations, 1.7–2.0 about 8.
 pub const COARSE_CORRECTION_SCALE: f32 = 1.7;
 /// Damping ω of the Jacobi smoother (x += ω D⁻¹ r): below 1 so the smoother damps the
 /// checkerboard mode of a five-point stencil (λ(D⁻¹A) ≤ 2) instead of flipping it.

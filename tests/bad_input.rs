@@ -164,6 +164,10 @@ fn set_bad_value_names_key_and_range() {
         &["model.stress", "bogus"],
     );
     assert_fails_with(
+        &["check", &base, "--set", "numerics.cg_preconditioner=ilu"],
+        &["numerics.cg_preconditioner", "ilu", "multigrid"],
+    );
+    assert_fails_with(
         &["check", &base, "--set", "domain.nx=ten"],
         &["domain.nx", "integer"],
     );
