@@ -53,5 +53,9 @@ fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
         gas_velocity_y[ky] = v;
         speed = abs(v);
     }
-    atomicMax(&step_stats[STAT_MAX_GAS_SPEED], stat_max_bits(speed));
+    // Read first: a plain load leaves the shared line alone (see stress.wgsl stat_max).
+    let bits = stat_max_bits(speed);
+    if (bits > atomicLoad(&step_stats[STAT_MAX_GAS_SPEED])) {
+        atomicMax(&step_stats[STAT_MAX_GAS_SPEED], bits);
+    }
 }

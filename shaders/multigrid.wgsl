@@ -2,9 +2,12 @@
 // pressure_solve.wgsl (it shares its buffers, the CG_PARTS layout and the stop flag). Unsmoothed
 // aggregation: each coarse cell is a 2 × 2 block of the level above, Galerkin operators, one
 // damped-Jacobi sweep before and after, symmetric Gauss–Seidel on the coarsest level
-// (src/multigrid.rs says why). Level-concatenated buffers: cg_conductance, mg_diagonal,
-// cg_residual (the rhs of every level; level 0 is r) and cg_preconditioned (the solution of
-// every level; level 0 is z). The level a dispatch works on is `mg_level.level` (one bind group
+// (src/multigrid.rs says why). Level-concatenated buffers: cg_conductance, mg_diagonal, mg_cell
+// (per cell (b, ω b / D, D, 0): the rhs of the level, its one-sweep pre-smoothed value and the
+// diagonal in one load; level 0 holds b = r, written by cg_start / cg_update) and
+// cg_preconditioned (the solution of every level; level 0 is z). Packing matters on lavapipe,
+// where every load instruction costs a per-lane loop: the fine-level kernels were 0.35 and
+// 0.55 ms each with b and D loaded separately at five points. The level a dispatch works on is `mg_level.level` (one bind group
 // per level); `mg_levels` holds every level's nx, ny, offset and cell count.
 // Rust side: src/gpu/pressure_solve.rs. CPU twins: src/cpu/multigrid.rs, same names.
 
@@ -26,6 +29,7 @@ struct MgIndex {
 @group(0) @binding(13) var<storage, read_write> cg_preconditioned: array<f32>;
 @group(0) @binding(14) var<storage, read> mg_levels: array<MgLevel>;
 @group(0) @binding(15) var<uniform> mg_level: MgIndex;
+@group(0) @binding(16) var<storage, read_write> mg_cell: array<vec4<f32>>;
 
 // Concatenated index of the four neighbours of local cell (i, j) of level l, clamped into the
 // level where a neighbour is missing (its conductance is zero there).
@@ -47,7 +51,13 @@ fn mg_stencil(d: f32, x: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
 
 // ω b / D at concatenated index k: one damped-Jacobi sweep from zero.
 fn presmoothed(k: u32) -> f32 {
-    return MG_OMEGA * cg_residual[k] / mg_diagonal[k];
+    return mg_cell[k].y;
+}
+
+// The mg_cell entry of a cell with rhs b and diagonal d (same operations as the CPU's
+// presmoothed).
+fn mg_cell_of(b: f32, d: f32) -> vec4<f32> {
+    return vec4<f32>(b, MG_OMEGA * b / d, d, 0.0);
 }
 
 // Galerkin operator of level L+1 from level L = mg_level.level.
@@ -122,11 +132,11 @@ fn mg_restrict(@builtin(global_invocation_id) gid: vec3<u32>) {
                 let m = mg_neighbours(f, i, j);
                 let nb = vec4<f32>(presmoothed(m.x), presmoothed(m.y), presmoothed(m.z),
                                    presmoothed(m.w));
-                s += cg_residual[k] - mg_stencil(mg_diagonal[k], presmoothed(k),
-                                                 cg_conductance[k], nb);
+                let here = mg_cell[k];
+                s += here.x - mg_stencil(here.z, here.y, cg_conductance[k], nb);
             }
         }
-        cg_residual[c.offset + q] = s;
+        mg_cell[c.offset + q] = mg_cell_of(s, mg_diagonal[c.offset + q]);
     }
 }
 
@@ -135,12 +145,13 @@ fn mg_relax(l: MgLevel, q: u32) {
     let k = l.offset + q;
     let m = mg_neighbours(l, q % l.nx, q / l.nx);
     let g = cg_conductance[k];
-    var t = cg_residual[k];
+    let here = mg_cell[k];
+    var t = here.x;
     t += g.x * cg_preconditioned[m.x];
     t += g.y * cg_preconditioned[m.y];
     t += g.z * cg_preconditioned[m.z];
     t += g.w * cg_preconditioned[m.w];
-    cg_preconditioned[k] = t / mg_diagonal[k];
+    cg_preconditioned[k] = t / here.z;
 }
 
 // The coarsest level (mg_level.level): MG_COARSEST_SWEEPS forward + backward Gauss–Seidel sweeps
@@ -206,9 +217,10 @@ fn mg_prolong_smooth(@builtin(global_invocation_id) gid: vec3<u32>) {
                            prolonged(f, c, min(i + 1u, f.nx - 1u), j),
                            prolonged(f, c, i, max(j, 1u) - 1u),
                            prolonged(f, c, i, min(j + 1u, f.ny - 1u)));
-        let b = cg_residual[k];
-        let r = b - mg_stencil(mg_diagonal[k], y, cg_conductance[k], nb);
-        let x = y + MG_OMEGA * r / mg_diagonal[k];
+        let here = mg_cell[k];
+        let b = here.x;
+        let r = b - mg_stencil(here.z, y, cg_conductance[k], nb);
+        let x = y + MG_OMEGA * r / here.z;
         cg_preconditioned[k] = x;
         rz += b * x;
     }

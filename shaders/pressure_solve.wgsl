@@ -47,7 +47,6 @@ const PRECONDITIONER_MULTIGRID: u32 = 1u;
 @group(0) @binding(2) var<storage, read> pressure_coef_y: array<f32>;
 @group(0) @binding(3) var<storage, read> pressure_rhs: array<f32>;
 @group(0) @binding(4) var<storage, read> pressure_diag: array<f32>;
-// r on level 0, then the multigrid right-hand sides of the coarse levels (multigrid.wgsl).
 @group(0) @binding(5) var<storage, read_write> pressure: array<f32>;
 @group(0) @binding(6) var<storage, read_write> cg_residual: array<f32>;
 @group(0) @binding(7) var<storage, read_write> cg_direction: array<f32>;
@@ -151,6 +150,8 @@ fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
             let z = r / pressure_diag[c];
             cg_direction[c] = z;
             rz = r * z;
+        } else {
+            mg_cell[c] = mg_cell_of(r, pressure_diag[c]);
         }
         let q = pressure_diag[c] * xp;
         acc += vec4<f32>(rz, r * r, b * b, q * q);
@@ -241,6 +242,8 @@ fn cg_update(@builtin(global_invocation_id) gid: vec3<u32>) {
         cg_residual[c] = r;
         if (jacobi) {
             rz += r * (r / pressure_diag[c]);
+        } else {
+            mg_cell[c] = mg_cell_of(r, pressure_diag[c]);
         }
         rr += r * r;
     }

@@ -153,7 +153,11 @@ fn scatter_decode(@builtin(global_invocation_id) gid: vec3<u32>,
     solids_fraction_prev[c] = solids_fraction[c];
     solids_fraction[c] = eps;
     // The CPU folds with f32::max starting from 0: negative values never win.
-    atomicMax(&step_stats[STAT_MAX_SOLIDS_FRACTION], stat_max_bits(eps));
+    // Read first: a plain load leaves the shared line alone (see stress.wgsl stat_max).
+    let bits = stat_max_bits(eps);
+    if (bits > atomicLoad(&step_stats[STAT_MAX_SOLIDS_FRACTION])) {
+        atomicMax(&step_stats[STAT_MAX_SOLIDS_FRACTION], bits);
+    }
     var vs = vec2<f32>(0.0, 0.0);
     if (eps > 1e-9) {
         let m = params.momentum_decode / eps;

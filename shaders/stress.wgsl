@@ -50,8 +50,13 @@ fn packing_rate(eps: f32, eps_prev: f32) -> f32 {
 }
 
 // Fold a value into a max statistic (common.wgsl stat_max_bits: as the CPU's f32::max fold).
+// Read first: the maximum rarely grows, and a plain load leaves the shared cache line alone where
+// an atomicMax per cell made the cores take turns owning it (same result either way).
 fn stat_max(slot: u32, x: f32) {
-    atomicMax(&step_stats[slot], stat_max_bits(x));
+    let bits = stat_max_bits(x);
+    if (bits > atomicLoad(&step_stats[slot])) {
+        atomicMax(&step_stats[slot], bits);
+    }
 }
 
 // One invocation per cell: Θ, the isotropic stress, εpμp, εpλp (or the MP-PIC τ) and the

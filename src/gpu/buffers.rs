@@ -101,12 +101,13 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("step_stats", STAT_SLOTS as u64 * 4),
         // GPU-only scratch: per-cell shear divergence of the stress pass, CG vectors and sums.
         ("shear_divergence", cells * v2),
-        ("cg_residual", all_levels * f),
+        ("cg_residual", cells * f),
         ("cg_direction", cells * f),
         ("cg_operator", cells * f),
         ("cg_conductance", all_levels * 16),
         ("cg_preconditioned", all_levels * f),
         ("mg_diagonal", all_levels * f),
+        ("mg_cell", all_levels * 16),
         ("mg_levels", levels.len() as u64 * 16),
         ("cg_partials", CG_PLANES * CG_MAX_PARTS * f),
         // per face, what gather_advect interpolates (vec4: velocity, ∂p/∂n, a_int, 0)
@@ -187,7 +188,7 @@ pub struct GpuBuffers {
     // GPU-only scratch
     /// Per cell (∂σxy/∂y, ∂σxy/∂x) (Pa/m), between `stress_shear` and `stress_faces`.
     pub shear_divergence: wgpu::Buffer,
-    /// CG residual r (then the rhs of every coarser multigrid level), search direction d and A·d.
+    /// CG residual r, search direction d and A·d.
     pub cg_residual: wgpu::Buffer,
     pub cg_direction: wgpu::Buffer,
     pub cg_operator: wgpu::Buffer,
@@ -198,6 +199,8 @@ pub struct GpuBuffers {
     pub cg_preconditioned: wgpu::Buffer,
     /// Diagonal of the operator on every multigrid level.
     pub mg_diagonal: wgpu::Buffer,
+    /// Per cell of every level (rhs b, ω b / D, D, 0), what the V-cycle kernels load.
+    pub mg_cell: wgpu::Buffer,
     /// Per x-face / y-face (gas velocity, pressure gradient, a_int, 0), packed by
     /// `gather_prepare` for `gather_advect`.
     pub gather_face_x: wgpu::Buffer,
@@ -304,6 +307,7 @@ impl GpuBuffers {
             cg_conductance: mk("cg_conductance"),
             cg_preconditioned: mk("cg_preconditioned"),
             mg_diagonal: mk("mg_diagonal"),
+            mg_cell: mk("mg_cell"),
             mg_levels: mk("mg_levels"),
             gather_face_x: mk("gather_face_x"),
             gather_face_y: mk("gather_face_y"),
@@ -375,6 +379,7 @@ impl GpuBuffers {
             "cg_conductance" => &self.cg_conductance,
             "cg_preconditioned" => &self.cg_preconditioned,
             "mg_diagonal" => &self.mg_diagonal,
+            "mg_cell" => &self.mg_cell,
             "mg_levels" => &self.mg_levels,
             "gather_face_x" => &self.gather_face_x,
             "gather_face_y" => &self.gather_face_y,
