@@ -77,8 +77,120 @@ pub fn shuffle(parcels: &mut crate::state::Parcels, seed: u64) {
     }
 }
 
-/// Run `warmup` untimed steps, time `steps` steps one by one, then `steps` profiled steps for
-/// the per-pass split. `shuffled`: start from a randomly ordered parcel array.
+/// One backend under test: a solver warmed up on the case, and the step times taken so far.
+pub struct Timer<B: Backend> {
+    solver: Solver<B>,
+    name: String,
+    times: Vec<f64>,
+    cg: Vec<f64>,
+}
+
+impl<B: Backend> Timer<B> {
+    /// Set up the case on `backend` and run `warmup` untimed steps. `shuffled`: start from a
+    /// randomly ordered parcel array.
+    pub fn new(case: &Case, backend: B, warmup: usize, shuffled: bool) -> Self {
+        let mut parcels = seed_parcels(case);
+        if shuffled {
+            shuffle(&mut parcels, 0x5EED);
+        }
+        let name = backend.name();
+        let mut solver = Solver::new(case, backend, &parcels);
+        for _ in 0..warmup {
+            solver.step();
+        }
+        Timer {
+            solver,
+            name,
+            times: Vec::new(),
+            cg: Vec::new(),
+        }
+    }
+
+    /// Time `steps` more steps one by one.
+    pub fn time(&mut self, steps: usize) {
+        for _ in 0..steps {
+            let t = Instant::now();
+            let r = self.solver.step();
+            self.times.push(t.elapsed().as_secs_f64());
+            self.cg.push(r.cg.iterations as f64);
+        }
+    }
+
+    /// Then `steps` profiled steps for the per-pass split, and the result.
+    pub fn finish(mut self, steps: usize, split_source: &str) -> Throughput {
+        let s = &mut self.solver;
+        let min_step = self.times.iter().cloned().fold(f64::MAX, f64::min);
+        let max_step = self.times.iter().cloned().fold(0.0, f64::max);
+        let (passes, profiled_step, split_source) = match s.backend.enable_profiling() {
+            Err(why) => (Vec::new(), f64::NAN, why),
+            Ok(()) => {
+                s.backend.take_pass_times();
+                let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); PASSES.len()];
+                let mut walls = Vec::new();
+                for _ in 0..steps {
+                    let t = Instant::now();
+                    s.step();
+                    walls.push(t.elapsed().as_secs_f64());
+                    let times = s.backend.take_pass_times();
+                    for (k, pass) in PASSES.iter().enumerate() {
+                        let t = times
+                            .iter()
+                            .filter(|(l, _)| l == pass)
+                            .map(|(_, t)| t)
+                            .fold(0.0, |a, b| a + b);
+                        per_pass[k].push(t);
+                    }
+                }
+                (
+                    PASSES
+                        .iter()
+                        .zip(per_pass.iter())
+                        .map(|(p, v)| (*p, v.iter().sum::<f64>() / v.len() as f64))
+                        .collect(),
+                    walls.iter().sum::<f64>() / walls.len() as f64,
+                    split_source.to_string(),
+                )
+            }
+        };
+        Throughput {
+            backend: self.name,
+            parcels: s.params.n_parcels as usize,
+            cells: (s.params.nx * s.params.ny) as usize,
+            steps_timed: self.times.len(),
+            median_step: median(&mut self.times),
+            min_step,
+            max_step,
+            median_cg_iterations: median(&mut self.cg),
+            passes,
+            profiled_step,
+            split_source,
+        }
+    }
+}
+
+/// Time backends side by side: each is set up and warmed up, then the timed steps are taken in
+/// `rounds` rounds that alternate between the backends, so that a change in the machine's load
+/// (a shared VM's neighbours) falls on all of them alike; then each runs its profiled steps.
+pub fn throughput_interleaved(
+    mut timers: Vec<(Timer<Box<dyn Backend>>, &'static str)>,
+    steps: usize,
+    rounds: usize,
+) -> Vec<Throughput> {
+    let rounds = rounds.clamp(1, steps.max(1));
+    for r in 0..rounds {
+        // Steps of this round: `steps` spread as evenly as the rounds allow.
+        let n = steps * (r + 1) / rounds - steps * r / rounds;
+        for (t, _) in timers.iter_mut() {
+            t.time(n);
+        }
+    }
+    timers
+        .into_iter()
+        .map(|(t, source)| t.finish(steps, source))
+        .collect()
+}
+
+/// One backend alone: `warmup` untimed steps, `steps` timed, `steps` profiled.
 pub fn throughput<B: Backend>(
     case: &Case,
     backend: B,
@@ -87,69 +199,9 @@ pub fn throughput<B: Backend>(
     shuffled: bool,
     split_source: &str,
 ) -> Throughput {
-    let mut parcels = seed_parcels(case);
-    if shuffled {
-        shuffle(&mut parcels, 0x5EED);
-    }
-    let name = backend.name();
-    let mut s = Solver::new(case, backend, &parcels);
-    for _ in 0..warmup {
-        s.step();
-    }
-    let mut times = Vec::with_capacity(steps);
-    let mut cg = Vec::with_capacity(steps);
-    for _ in 0..steps {
-        let t = Instant::now();
-        let r = s.step();
-        times.push(t.elapsed().as_secs_f64());
-        cg.push(r.cg.iterations as f64);
-    }
-    let min_step = times.iter().cloned().fold(f64::MAX, f64::min);
-    let max_step = times.iter().cloned().fold(0.0, f64::max);
-    let (passes, profiled_step, split_source) = match s.backend.enable_profiling() {
-        Err(why) => (Vec::new(), f64::NAN, why),
-        Ok(()) => {
-            s.backend.take_pass_times();
-            let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); PASSES.len()];
-            let mut walls = Vec::new();
-            for _ in 0..steps {
-                let t = Instant::now();
-                s.step();
-                walls.push(t.elapsed().as_secs_f64());
-                let times = s.backend.take_pass_times();
-                for (k, pass) in PASSES.iter().enumerate() {
-                    let t = times
-                        .iter()
-                        .filter(|(l, _)| l == pass)
-                        .map(|(_, t)| t)
-                        .fold(0.0, |a, b| a + b);
-                    per_pass[k].push(t);
-                }
-            }
-            (
-                PASSES
-                    .iter()
-                    .zip(per_pass.iter())
-                    .map(|(p, v)| (*p, v.iter().sum::<f64>() / v.len() as f64))
-                    .collect(),
-                walls.iter().sum::<f64>() / walls.len() as f64,
-                split_source.to_string(),
-            )
-        }
-    };
-    Throughput {
-        backend: name,
-        parcels: case.bed.parcels,
-        cells: case.domain.nx * case.domain.ny,
-        steps_timed: steps,
-        median_step: median(&mut times),
-        min_step,
-        max_step,
-        median_cg_iterations: median(&mut cg),
-        passes,
-        profiled_step,
-        split_source,
-    }
+    let mut t = Timer::new(case, backend, warmup, shuffled);
+    t.time(steps);
+    t.finish(steps, split_source)
 }
 
 /// The two Markdown tables of a benchmark: per backend, and per pass.

@@ -87,6 +87,10 @@ struct BenchArgs {
     /// Timed steps; the median is reported (as many again run with per-pass timing).
     #[arg(long, default_value_t = 10)]
     steps: usize,
+    /// The timed steps are taken in this many rounds alternating between the backends, so both
+    /// see the same machine load
+    #[arg(long, default_value_t = 5)]
+    rounds: usize,
     /// Which backends to time.
     #[arg(long, value_enum, default_value_t = BenchBackend::Both)]
     backend: BenchBackend,
@@ -150,7 +154,8 @@ fn dispatch(command: Command) -> Result<ExitCode, String> {
 }
 
 fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
-    use fluidbed::bench::{report_tables, throughput};
+    use fluidbed::backend::Backend;
+    use fluidbed::bench::{report_tables, throughput_interleaved, Timer};
     let case = load_case(&args.case, &args.set).map_err(|e| e.to_string())?;
     if args.steps == 0 {
         return Err("--steps must be at least 1".into());
@@ -165,41 +170,36 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
     }
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
     println!(
-        "case {} ({} parcels, {} x {} cells), {} warm-up + {} timed + {} profiled steps",
+        "case {} ({} parcels, {} x {} cells), {} warm-up + {} timed (in {} alternating rounds) + {} profiled steps",
         case.name,
         case.bed.parcels,
         case.domain.nx,
         case.domain.ny,
         args.warmup,
         args.steps,
+        args.rounds.clamp(1, args.steps),
         args.steps
     );
-    let mut results = Vec::new();
+    let mut timers: Vec<(Timer<Box<dyn Backend>>, &'static str)> = Vec::new();
     let mut gpu_buffers = None;
     if args.backend != BenchBackend::Cpu {
         let ctx = fluidbed::gpu::gpu_context().map_err(|e| format!("GPU backend: {e}"))?;
         let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
         gpu_buffers = Some(gpu.buffers.total_bytes);
-        results.push(throughput(
-            &case,
-            gpu,
-            args.warmup,
-            args.steps,
-            args.shuffle,
+        let gpu: Box<dyn Backend> = Box::new(gpu);
+        timers.push((
+            Timer::new(&case, gpu, args.warmup, args.shuffle),
             "GPU timestamp queries",
         ));
     }
     if args.backend != BenchBackend::Gpu {
-        let cpu = fluidbed::cpu::CpuBackend::new(params);
-        results.push(throughput(
-            &case,
-            cpu,
-            args.warmup,
-            args.steps,
-            args.shuffle,
+        let cpu: Box<dyn Backend> = Box::new(fluidbed::cpu::CpuBackend::new(params));
+        timers.push((
+            Timer::new(&case, cpu, args.warmup, args.shuffle),
             "host timers",
         ));
     }
+    let results = throughput_interleaved(timers, args.steps, args.rounds);
     let mut tables = report_tables(&results);
     if let Some(bytes) = gpu_buffers {
         tables.push_str(&format!(
@@ -229,7 +229,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             .unwrap_or(1);
         let command: Vec<String> = std::env::args().collect();
         let doc = format!(
-            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians), then {} profiled steps for the split{}\n\n{tables}",
+            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians; taken in {} rounds alternating between the backends, so both see the same machine load), then {} profiled steps for the split{}\n\n{tables}",
             args.case.display(),
             case.bed.parcels,
             case.domain.nx,
@@ -238,6 +238,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
             command.join(" "),
             args.warmup,
             args.steps,
+            args.rounds.clamp(1, args.steps),
             args.steps,
             if args.shuffle { "; parcels shuffled at the start" } else { "" },
         );
