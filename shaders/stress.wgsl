@@ -18,6 +18,10 @@
 @group(0) @binding(10) var<storage, read_write> stress_accel_x: array<f32>;
 @group(0) @binding(11) var<storage, read_write> stress_accel_y: array<f32>;
 @group(0) @binding(12) var<storage, read_write> step_stats: array<atomic<u32>>;
+// Per cell (σ'xx, σ'yy, σxy, 0) of the ktgf-stress model, written by stress_cells from the values
+// it already holds (GPU scratch): stress_shear and stress_faces read it instead of recomputing
+// the velocity gradient nine times per cell as the CPU's viscous_stress does (same values).
+@group(0) @binding(13) var<storage, read_write> solids_viscous_stress: array<vec4<f32>>;
 
 // Central differences inside, one-sided at the boundary (src/cpu/stress.rs solids_velocity_gradient).
 fn solids_velocity_gradient(i: u32, j: u32) -> VelocityGradient {
@@ -105,6 +109,9 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
             elam = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
             stat_max(STAT_MAX_SOLIDS_VISCOSITY, mu / rho);
         }
+        if (params.stress_model == STRESS_KTGF_STRESS) {
+            solids_viscous_stress[c] = vec4<f32>(viscous_stress_of(emu, elam, grad), 0.0);
+        }
     }
     if (eps <= params.stress_min_solids_fraction) {
         stiffness = 0.0;
@@ -121,19 +128,21 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
-// Viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa (src/cpu/stress.rs viscous_stress).
-fn viscous_stress(i: u32, j: u32) -> vec3<f32> {
-    let c = cell(i, j);
-    let emu = solids_shear_viscosity[c];
-    let elam = solids_bulk_viscosity[c];
+// Viscous stress (σ'xx, σ'yy, σxy) in Pa from εpμp, εpλp and the velocity gradient
+// (src/cpu/stress.rs viscous_stress).
+fn viscous_stress_of(emu: f32, elam: f32, gr: VelocityGradient) -> vec3<f32> {
     if (emu == 0.0 && elam == 0.0) {
         return vec3<f32>(0.0, 0.0, 0.0);
     }
-    let gr = solids_velocity_gradient(i, j);
     let div = divergence(gr);
     let bulk = (elam - 2.0 / 3.0 * emu) * div;
     return vec3<f32>(2.0 * emu * gr.dudx + bulk, 2.0 * emu * gr.dvdy + bulk,
                      emu * (gr.dudy + gr.dvdx));
+}
+
+// Viscous stress at cell (i, j), as stress_cells stored it.
+fn viscous_stress(i: u32, j: u32) -> vec3<f32> {
+    return solids_viscous_stress[cell(i, j)].xyz;
 }
 
 // Johnson–Jackson wall shear coefficient (Pa s/m).

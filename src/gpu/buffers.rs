@@ -101,6 +101,7 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("step_stats", STAT_SLOTS as u64 * 4),
         // GPU-only scratch: per-cell shear divergence of the stress pass, CG vectors and sums.
         ("shear_divergence", cells * v2),
+        ("solids_viscous_stress", cells * 16),
         ("cg_residual", cells * f),
         ("cg_direction", cells * f),
         ("cg_operator", cells * f),
@@ -188,6 +189,8 @@ pub struct GpuBuffers {
     // GPU-only scratch
     /// Per cell (∂σxy/∂y, ∂σxy/∂x) (Pa/m), between `stress_shear` and `stress_faces`.
     pub shear_divergence: wgpu::Buffer,
+    /// Per cell (σ'xx, σ'yy, σxy, 0) (Pa), from `stress_cells` to `stress_shear`/`stress_faces`.
+    pub solids_viscous_stress: wgpu::Buffer,
     /// CG residual r, search direction d and A·d.
     pub cg_residual: wgpu::Buffer,
     pub cg_direction: wgpu::Buffer,
@@ -301,6 +304,7 @@ impl GpuBuffers {
             stress_accel_y: mk("stress_accel_y"),
             step_stats: mk("step_stats"),
             shear_divergence: mk("shear_divergence"),
+            solids_viscous_stress: mk("solids_viscous_stress"),
             cg_residual: mk("cg_residual"),
             cg_direction: mk("cg_direction"),
             cg_operator: mk("cg_operator"),
@@ -373,6 +377,7 @@ impl GpuBuffers {
             "stress_accel_y" => &self.stress_accel_y,
             "step_stats" => &self.step_stats,
             "shear_divergence" => &self.shear_divergence,
+            "solids_viscous_stress" => &self.solids_viscous_stress,
             "cg_residual" => &self.cg_residual,
             "cg_direction" => &self.cg_direction,
             "cg_operator" => &self.cg_operator,
