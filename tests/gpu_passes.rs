@@ -568,3 +568,77 @@ fn gas_predictor_matches_cpu_with_a_jet() {
         1e-5,
     );
 }
+
+/// The multigrid preconditioner on hierarchies of one level (the grid is its own coarsest
+/// level, solved by Gauss–Seidel alone), two levels and five (odd edges on every level): a
+/// random system with a manufactured solution solves on both backends in the same number of
+/// iterations to the same pressure.
+#[test]
+fn multigrid_solves_on_one_two_and_five_level_grids() {
+    for (nx, ny) in [(4usize, 8usize), (10, 12), (64, 70)] {
+        let (sx, sy) = (format!("domain.nx={nx}"), format!("domain.ny={ny}"));
+        let case = common::reduced_bubbling_bed(&[&sx, &sy, "bed.parcels=500"]);
+        let params = Params::from_case(&case, &case_grid(&case));
+        let g = params.grid();
+        let levels = fluidbed::multigrid::levels(nx as u32, ny as u32);
+        let mut f = Fields::new(&g);
+        let mut rng = fluidbed::init::SplitMix64(nx as u64);
+        let mut coef = || 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
+        for j in 0..g.ny {
+            for i in 1..g.nx {
+                f.pressure_coef_x[g.xface(i, j)] = coef();
+            }
+        }
+        for j in 1..=g.ny {
+            for i in 0..g.nx {
+                f.pressure_coef_y[g.yface(i, j)] = coef();
+            }
+        }
+        let mut exact = vec![0.0f64; g.n_cells()];
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let c = g.cell(i, j);
+                let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
+                let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
+                let ky =
+                    f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
+                f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
+                exact[c] = 1000.0 * (i as f64 * 0.7).sin() * (j as f64 * 0.3).cos() + 50.0;
+            }
+        }
+        f.pressure_rhs = apply_f64(&params, &f, &exact)
+            .iter()
+            .map(|&v| v as f32)
+            .collect();
+        let parcels = seed_parcels(&case);
+        let Some((mut cpu, mut gpu)) = both("multigrid_levels", &params, &parcels, &f) else {
+            return;
+        };
+        let rc = cpu.pressure_solve(1e-6, 500, 4, Preconditioner::Multigrid);
+        let rg = gpu.pressure_solve(1e-6, 500, 4, Preconditioner::Multigrid);
+        println!(
+            "{nx} x {ny} ({} levels): cpu {rc:?}, gpu {rg:?}",
+            levels.len()
+        );
+        assert!(rc.converged && rg.converged, "{nx} x {ny}");
+        // Same algorithm; f32 vs f64 dot products may move the stop by an iteration or two.
+        assert!(
+            (rg.iterations as f64 - rc.iterations as f64).abs() <= 0.1 * rc.iterations as f64 + 2.0,
+            "{nx} x {ny}: gpu {} vs cpu {} iterations",
+            rg.iterations,
+            rc.iterations
+        );
+        let (_, fc) = download(&mut cpu);
+        let (_, fg) = download(&mut gpu);
+        // Both reach ‖r‖ ≤ 1e-6 ‖b‖; the error is at most κ times that, far below 1e-3 of the
+        // ~1 kPa solution on these small grids.
+        assert_close("pressure", &fc.pressure, &fg.pressure, 1e-3);
+        let err = fg
+            .pressure
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (*a as f64 - b).abs())
+            .fold(0.0f64, f64::max);
+        assert!(err < 1.0, "{nx} x {ny}: max |p − p*| = {err} Pa");
+    }
+}
