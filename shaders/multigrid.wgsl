@@ -60,6 +60,17 @@ fn mg_cell_of(b: f32, d: f32) -> vec4<f32> {
     return vec4<f32>(b, MG_OMEGA * b / d, d, 0.0);
 }
 
+// Whether the V-cycle kernels of this iteration have nothing to do: the solve stopped, or the
+// residual cg_update just produced is already below the threshold (cg_direction_update will stop
+// on it without using z; the CPU does not precondition there either). All invocations sum the
+// same partials in the same order, so all agree. Before the first iteration stop2 is still 0
+// (cg_start_scalars sets it after the first V-cycle), so only r = 0 exactly skips it, and then
+// the solve stops at once.
+fn v_cycle_skipped(k: u32) -> bool {
+    let s = cg[k];
+    return s.done != 0u || sum_plane(PLANE_RR) <= s.stop2;
+}
+
 // Galerkin operator of level L+1 from level L = mg_level.level.
 @compute @workgroup_size(CG_WG)
 fn mg_coarsen(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -111,7 +122,7 @@ fn mg_coarsen(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(CG_WG)
 fn mg_restrict(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k0 = gid.x;
-    if (cg[k0].done != 0u) {
+    if (v_cycle_skipped(k0)) {
         return;
     }
     let f = mg_levels[mg_level.level];
@@ -160,7 +171,7 @@ fn mg_relax(l: MgLevel, q: u32) {
 @compute @workgroup_size(CG_WG)
 fn mg_coarsest(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k0 = gid.x;
-    if (cg[k0].done != 0u) {
+    if (v_cycle_skipped(k0)) {
         return;
     }
     let l = mg_levels[mg_level.level];
@@ -201,7 +212,7 @@ fn prolonged(f: MgLevel, c: MgLevel, i: u32, j: u32) -> f32 {
 @compute @workgroup_size(CG_WG)
 fn mg_prolong_smooth(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k0 = gid.x;
-    if (cg[k0].done != 0u) {
+    if (v_cycle_skipped(k0)) {
         return;
     }
     let f = mg_levels[mg_level.level];

@@ -36,8 +36,10 @@ pub const COARSEST_SWEEPS: u32 = 16;
 /// Scale s of the prolonged coarse correction, x += s P x_c. Piecewise-constant prolongation
 /// corrects a smooth error by only about half (the coarse operator of aggregates is about twice
 /// too stiff for smooth modes), so the correction is over-relaxed, as is usual for unsmoothed
-/// aggregation. Below 2 the two-level cycle stays an A-norm contraction, so the V-cycle stays
-/// positive definite (tested); on the bubbling bed 1.0 needs 19 iterations, 1.7–2.0 about 8.
+/// aggregation. Any s > 0 keeps M symmetric positive definite (with a convergent smoother,
+/// I − M A = E*(I − s P M_c Pᵀ A)E and the middle factor is ≤ I; tested); below 2 the two-level
+/// cycle is also a convergent iteration on its own. On the bubbling bed 1.0 needs 19
+/// iterations, 1.7–2.0 about 8.
 pub const COARSE_CORRECTION_SCALE: f32 = 1.7;
 /// Damping ω of the Jacobi smoother (x += ω D⁻¹ r): below 1 so the smoother damps the
 /// checkerboard mode of a five-point stencil (λ(D⁻¹A) ≤ 2) instead of flipping it.

@@ -140,7 +140,7 @@ pub fn pressure_solve(
     preconditioner: Preconditioner,
 ) -> CgReport {
     let n = g.n_cells();
-    if w.levels.first().map(|l| l.cells as usize) != Some(n) {
+    if w.levels.first().map(|l| (l.nx as usize, l.ny as usize)) != Some((g.nx, g.ny)) {
         w.levels = crate::multigrid::levels(g.nx as u32, g.ny as u32);
     }
     let total = crate::multigrid::total_cells(&w.levels);

@@ -1,5 +1,6 @@
 //! Pass 6, `gather_advect` — the Rust half of `shaders/gather_advect.wgsl` (CPU twin
-//! `crate::cpu::gather_advect::gather_advect`): one invocation per parcel.
+//! `crate::cpu::gather_advect::gather_advect`): `gather_prepare` packs the face values, then one
+//! invocation per [`GATHER_RUN`] parcels.
 
 use super::{shader_module, GpuBuffers, GpuContext, Kernel, CLOSURES_WGSL};
 

@@ -6,7 +6,7 @@
 //!
 //! The host writes the starting [`CgScalars`] (tolerance, iteration cap) into every slot, records
 //! `cg_start`, `cg_start_scalars` and enough iterations (in batches of `check_interval`) to cover
-//! the previous solve's count, then reads slot 0 (48 bytes); while the device has not stopped it
+//! the previous solve's count, then reads slot 0 (52 bytes); while the device has not stopped it
 //! records one more batch and reads again. An iteration after the stop returns at once, so
 //! running ahead costs near-empty dispatches, never a different answer.
 
@@ -163,6 +163,7 @@ impl PressureSolveKernels {
                 "mg_restrict",
                 &[
                     "cg",
+                    "cg_partials",
                     "cg_conductance",
                     "mg_diagonal",
                     "mg_cell",
