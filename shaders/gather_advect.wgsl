@@ -102,8 +102,7 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
 // Parcels per invocation. Each workgroup owns GATHER_RUN × WG consecutive parcels and its lanes
 // step through them WG at a time (neighbouring lanes, neighbouring parcels), so an invocation
 // folds GATHER_RUN speeds into one atomicMax: one atomic on the shared maximum per parcel
-// serialised the cores on one cache line (src/gpu/gather_advect.rs GATHER_RUN).
-const GATHER_RUN: u32 = 16u;
+// serialised the cores on one cache line. GATHER_RUN is prepended by src/gpu/gather_advect.rs.
 
 @compute @workgroup_size(WG)
 fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,

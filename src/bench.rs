@@ -190,20 +190,6 @@ pub fn throughput_interleaved(
         .collect()
 }
 
-/// One backend alone: `warmup` untimed steps, `steps` timed, `steps` profiled.
-pub fn throughput<B: Backend>(
-    case: &Case,
-    backend: B,
-    warmup: usize,
-    steps: usize,
-    shuffled: bool,
-    split_source: &str,
-) -> Throughput {
-    let mut t = Timer::new(case, backend, warmup, shuffled);
-    t.time(steps);
-    t.finish(steps, split_source)
-}
-
 /// The two Markdown tables of a benchmark: per backend, and per pass.
 pub fn report_tables(results: &[Throughput]) -> String {
     let mut s = String::new();

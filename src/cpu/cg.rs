@@ -24,8 +24,12 @@ pub struct CgWork {
 
 /// Level-0 conductances (west, east, south, north: K/h² of the face, zero where there is no
 /// neighbour), as the GPU's `conductances` computes them, and the diagonal; then the Galerkin
-/// operators of the coarse levels.
-fn mg_setup(g: &Grid, f: &Fields, w: &mut CgWork) {
+/// operators of the coarse levels. Jacobi needs the diagonal only.
+fn mg_setup(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner) {
+    if preconditioner == Preconditioner::Jacobi {
+        w.diagonal[..g.n_cells()].copy_from_slice(&f.pressure_diag);
+        return;
+    }
     let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
     for j in 0..g.ny {
         for i in 0..g.nx {
@@ -165,7 +169,7 @@ pub fn pressure_solve(
         .map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2))
         .sum::<f64>()
         .sqrt();
-    mg_setup(g, f, w);
+    mg_setup(g, f, w, preconditioner);
     let (rz, rr) = cg_start(g, f, w, preconditioner);
     let mut s = Scalars {
         rz,

@@ -6,7 +6,7 @@ use super::{shader_module, GpuBuffers, GpuContext, Kernel, CLOSURES_WGSL};
 
 pub const GATHER_ADVECT_WGSL: &str = include_str!("../../shaders/gather_advect.wgsl");
 
-/// Parcels per invocation (`GATHER_RUN` in gather_advect.wgsl).
+/// Parcels per `gather_advect` invocation (prepended to gather_advect.wgsl as `GATHER_RUN`).
 pub const GATHER_RUN: u32 = 16;
 
 pub struct GatherAdvectKernels {
@@ -16,10 +16,12 @@ pub struct GatherAdvectKernels {
 
 impl GatherAdvectKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<GatherAdvectKernels, String> {
+        // The run length is defined here once and prepended for the shader.
+        let run = format!("const GATHER_RUN: u32 = {GATHER_RUN}u;\n");
         let m = shader_module(
             ctx,
             "gather_advect.wgsl",
-            &[CLOSURES_WGSL, GATHER_ADVECT_WGSL],
+            &[&run, CLOSURES_WGSL, GATHER_ADVECT_WGSL],
         )?;
         Ok(GatherAdvectKernels {
             gather_prepare: Kernel::new(

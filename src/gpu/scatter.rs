@@ -14,7 +14,7 @@ use crate::state::ACC_PLANES;
 /// Source of `shaders/scatter.wgsl` (composed with common.wgsl at pipeline creation).
 pub const SCATTER_WGSL: &str = include_str!("../../shaders/scatter.wgsl");
 
-/// Parcels per `scatter` invocation (`SCATTER_RUN` in scatter.wgsl).
+/// Parcels per `scatter` invocation (prepended to scatter.wgsl as `SCATTER_RUN`).
 pub const SCATTER_RUN: u32 = 32;
 
 pub struct ScatterKernels {
@@ -25,7 +25,9 @@ pub struct ScatterKernels {
 
 impl ScatterKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<ScatterKernels, String> {
-        let m = shader_module(ctx, "scatter.wgsl", &[SCATTER_WGSL])?;
+        // The run length is defined here once and prepended for the shader.
+        let run = format!("const SCATTER_RUN: u32 = {SCATTER_RUN}u;\n");
+        let m = shader_module(ctx, "scatter.wgsl", &[&run, SCATTER_WGSL])?;
         let k = |entry, names: &[&str]| Kernel::new(ctx, &m, SCATTER_WGSL, entry, b, names);
         Ok(ScatterKernels {
             scatter_clear: k("scatter_clear", &["accumulators"])?,
