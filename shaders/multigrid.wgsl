@@ -71,12 +71,14 @@ fn v_cycle_skipped(k: u32) -> bool {
     return s.done != 0u || sum_plane(PLANE_RR) <= s.stop2;
 }
 
-// Galerkin operator of level L+1 from level L = mg_level.level.
-@compute @workgroup_size(CG_WG)
-fn mg_coarsen(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let f = mg_levels[mg_level.level];
-    let c = mg_levels[mg_level.level + 1u];
-    let part = part_cells(gid.x, c.cells);
+// The per-level loops, shared by the one-workgroup kernel (pressure_solve_one_workgroup.wgsl)
+// and the per-level entry points below; each works on the cells of invocation k0 (part_cells).
+
+// Galerkin operator of level lv + 1 from level lv.
+fn coarsen_level(k0: u32, lv: u32) {
+    let f = mg_levels[lv];
+    let c = mg_levels[lv + 1u];
+    let part = part_cells(k0, c.cells);
     for (var q = part.first; q < part.end; q += CG_WG) {
         let ci = q % c.nx;
         let cj = q / c.nx;
@@ -118,35 +120,77 @@ fn mg_coarsen(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-// Level L → L+1: the residual of x = ω D⁻¹ b (never stored) summed over each 2 × 2 block.
-@compute @workgroup_size(CG_WG)
-fn mg_restrict(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k0 = gid.x;
-    if (v_cycle_skipped(k0)) {
-        return;
+// The 2 × 2 block of level f under coarse cell (ci, cj): local (i, j) of the lower-left child,
+// the other column and row clamped into the level where the block is cut by an odd edge (those
+// children do not exist: `has_east` / `has_north` say so and their terms are skipped).
+struct Block {
+    i0: u32,
+    j0: u32,
+    i1: u32,
+    j1: u32,
+    has_east: bool,
+    has_north: bool,
+}
+
+fn block(f: MgLevel, ci: u32, cj: u32) -> Block {
+    var b: Block;
+    b.i0 = 2u * ci;
+    b.j0 = 2u * cj;
+    b.has_east = b.i0 + 1u < f.nx;
+    b.has_north = b.j0 + 1u < f.ny;
+    b.i1 = min(b.i0 + 1u, f.nx - 1u);
+    b.j1 = min(b.j0 + 1u, f.ny - 1u);
+    return b;
+}
+
+// Concatenated index of local (i, j) of level l.
+fn at(l: MgLevel, i: u32, j: u32) -> u32 {
+    return l.offset + i + j * l.nx;
+}
+
+// The residual b − A x of the block's children, x = ω D⁻¹ b, in the order (0,0), (1,0), (0,1),
+// (1,1) (src/cpu/multigrid.rs mg_restrict, same operations). A child's neighbour inside the
+// block is read from the block's own loads; only the eight outside neighbours are loaded (on
+// lavapipe every load costs a per-lane loop). A neighbour clamped into the level (no neighbour)
+// has zero conductance, so the value it reads is multiplied by zero.
+fn block_residual(f: MgLevel, bl: Block) -> f32 {
+    let m00 = mg_cell[at(f, bl.i0, bl.j0)];
+    let m10 = mg_cell[at(f, bl.i1, bl.j0)];
+    let m01 = mg_cell[at(f, bl.i0, bl.j1)];
+    let m11 = mg_cell[at(f, bl.i1, bl.j1)];
+    let west = max(bl.i0, 1u) - 1u;
+    let east = min(bl.i1 + 1u, f.nx - 1u);
+    let south = max(bl.j0, 1u) - 1u;
+    let north = min(bl.j1 + 1u, f.ny - 1u);
+    var s = 0.0;
+    s += m00.x - mg_stencil(m00.z, m00.y, cg_conductance[at(f, bl.i0, bl.j0)],
+                            vec4<f32>(presmoothed(at(f, west, bl.j0)), m10.y,
+                                      presmoothed(at(f, bl.i0, south)), m01.y));
+    if (bl.has_east) {
+        s += m10.x - mg_stencil(m10.z, m10.y, cg_conductance[at(f, bl.i1, bl.j0)],
+                                vec4<f32>(m00.y, presmoothed(at(f, east, bl.j0)),
+                                          presmoothed(at(f, bl.i1, south)), m11.y));
     }
-    let f = mg_levels[mg_level.level];
-    let c = mg_levels[mg_level.level + 1u];
+    if (bl.has_north) {
+        s += m01.x - mg_stencil(m01.z, m01.y, cg_conductance[at(f, bl.i0, bl.j1)],
+                                vec4<f32>(presmoothed(at(f, west, bl.j1)), m11.y, m00.y,
+                                          presmoothed(at(f, bl.i0, north))));
+        if (bl.has_east) {
+            s += m11.x - mg_stencil(m11.z, m11.y, cg_conductance[at(f, bl.i1, bl.j1)],
+                                    vec4<f32>(m01.y, presmoothed(at(f, east, bl.j1)), m10.y,
+                                              presmoothed(at(f, bl.i1, north))));
+        }
+    }
+    return s;
+}
+
+// Level lv → lv + 1: the residual of x = ω D⁻¹ b (never stored) summed over each 2 × 2 block.
+fn restrict_level(k0: u32, lv: u32) {
+    let f = mg_levels[lv];
+    let c = mg_levels[lv + 1u];
     let part = part_cells(k0, c.cells);
     for (var q = part.first; q < part.end; q += CG_WG) {
-        let ci = q % c.nx;
-        let cj = q / c.nx;
-        var s = 0.0;
-        for (var b = 0u; b < 2u; b++) {
-            for (var a = 0u; a < 2u; a++) {
-                let i = 2u * ci + a;
-                let j = 2u * cj + b;
-                if (i >= f.nx || j >= f.ny) {
-                    continue;
-                }
-                let k = f.offset + i + j * f.nx;
-                let m = mg_neighbours(f, i, j);
-                let nb = vec4<f32>(presmoothed(m.x), presmoothed(m.y), presmoothed(m.z),
-                                   presmoothed(m.w));
-                let here = mg_cell[k];
-                s += here.x - mg_stencil(here.z, here.y, cg_conductance[k], nb);
-            }
-        }
+        let s = block_residual(f, block(f, q % c.nx, q / c.nx));
         mg_cell[c.offset + q] = mg_cell_of(s, mg_diagonal[c.offset + q]);
     }
 }
@@ -165,22 +209,11 @@ fn mg_relax(l: MgLevel, q: u32) {
     cg_preconditioned[k] = t / here.z;
 }
 
-// The coarsest level (mg_level.level): MG_COARSEST_SWEEPS forward + backward Gauss–Seidel sweeps
-// from zero, by invocation 0 alone (a few dozen cells). On a one-level hierarchy this is all of
-// M, so it also writes the r·z partials.
-@compute @workgroup_size(CG_WG)
-fn mg_coarsest(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k0 = gid.x;
-    if (v_cycle_skipped(k0)) {
-        return;
-    }
-    let l = mg_levels[mg_level.level];
-    if (mg_level.level == 0u) {
-        cg_partials[PLANE_RZ * CG_PARTS + k0] = 0.0;
-    }
-    if (k0 != 0u) {
-        return;
-    }
+// The coarsest level lv: MG_COARSEST_SWEEPS forward + backward Gauss–Seidel sweeps from zero, by
+// the caller alone (invocation 0: a few dozen cells). Returns r·z when lv is level 0 (a
+// one-level hierarchy, where this is all of M), else 0.
+fn coarsest_level(lv: u32) -> f32 {
+    let l = mg_levels[lv];
     for (var q = 0u; q < l.cells; q++) {
         cg_preconditioned[l.offset + q] = 0.0;
     }
@@ -192,49 +225,125 @@ fn mg_coarsest(@builtin(global_invocation_id) gid: vec3<u32>) {
             mg_relax(l, q - 1u);
         }
     }
-    if (mg_level.level == 0u) {
-        var rz = 0.0;
+    var rz = 0.0;
+    if (lv == 0u) {
         for (var q = 0u; q < l.cells; q++) {
-            rz += cg_residual[q] * cg_preconditioned[q];
+            rz += mg_cell[q].x * cg_preconditioned[q];
         }
+    }
+    return rz;
+}
+
+// One child of a block: x = y + ω D⁻¹ (b − A y) from its mg_cell m, its y and its neighbours'
+// y; stored as the level's solution. Returns b·x.
+fn smooth_child(k: u32, m: vec4<f32>, y: f32, nb: vec4<f32>) -> f32 {
+    let r = m.x - mg_stencil(m.z, y, cg_conductance[k], nb);
+    let x = y + MG_OMEGA * r / m.z;
+    cg_preconditioned[k] = x;
+    return m.x * x;
+}
+
+// Level lv, one 2 × 2 block per coarse cell of level lv + 1: y = ω D⁻¹ b + s x_c (x_c the
+// coarse solution of the cell's parent), then x = y + ω D⁻¹ (b − A y) (src/cpu/multigrid.rs
+// mg_prolong_smooth, same operations per cell). Neighbours inside the block use the block's own
+// y; outside ones load their ω D⁻¹ b and their parent's x_c (the coarse neighbour's). On level 0
+// x is z; returns this invocation's part of b·x (r·z on level 0).
+fn prolong_smooth_level(k0: u32, lv: u32) -> f32 {
+    let f = mg_levels[lv];
+    let c = mg_levels[lv + 1u];
+    var rz = 0.0;
+    let part = part_cells(k0, c.cells);
+    for (var q = part.first; q < part.end; q += CG_WG) {
+        let ci = q % c.nx;
+        let cj = q / c.nx;
+        let bl = block(f, ci, cj);
+        let xc = MG_COARSE_SCALE * cg_preconditioned[c.offset + q];
+        let xw = MG_COARSE_SCALE * cg_preconditioned[at(c, max(ci, 1u) - 1u, cj)];
+        let xe = MG_COARSE_SCALE * cg_preconditioned[at(c, min(ci + 1u, c.nx - 1u), cj)];
+        let xs = MG_COARSE_SCALE * cg_preconditioned[at(c, ci, max(cj, 1u) - 1u)];
+        let xn = MG_COARSE_SCALE * cg_preconditioned[at(c, ci, min(cj + 1u, c.ny - 1u))];
+        let west = max(bl.i0, 1u) - 1u;
+        let east = min(bl.i1 + 1u, f.nx - 1u);
+        let south = max(bl.j0, 1u) - 1u;
+        let north = min(bl.j1 + 1u, f.ny - 1u);
+        // An outside neighbour's parent is the coarse neighbour on that side, except where the
+        // index was clamped (no neighbour: zero conductance, any finite value will do).
+        let k00 = at(f, bl.i0, bl.j0);
+        let k10 = at(f, bl.i1, bl.j0);
+        let k01 = at(f, bl.i0, bl.j1);
+        let k11 = at(f, bl.i1, bl.j1);
+        let m00 = mg_cell[k00];
+        let m10 = mg_cell[k10];
+        let m01 = mg_cell[k01];
+        let m11 = mg_cell[k11];
+        let y00 = m00.y + xc;
+        let y10 = m10.y + xc;
+        let y01 = m01.y + xc;
+        let y11 = m11.y + xc;
+        rz += smooth_child(k00, m00, y00,
+                           vec4<f32>(presmoothed(at(f, west, bl.j0)) + xw, y10,
+                                     presmoothed(at(f, bl.i0, south)) + xs, y01));
+        if (bl.has_east) {
+            rz += smooth_child(k10, m10, y10,
+                               vec4<f32>(y00, presmoothed(at(f, east, bl.j0)) + xe,
+                                         presmoothed(at(f, bl.i1, south)) + xs, y11));
+        }
+        if (bl.has_north) {
+            rz += smooth_child(k01, m01, y01,
+                               vec4<f32>(presmoothed(at(f, west, bl.j1)) + xw, y11, y00,
+                                         presmoothed(at(f, bl.i0, north)) + xn));
+            if (bl.has_east) {
+                rz += smooth_child(k11, m11, y11,
+                                   vec4<f32>(y01, presmoothed(at(f, east, bl.j1)) + xe, y10,
+                                             presmoothed(at(f, bl.i1, north)) + xn));
+            }
+        }
+    }
+    return rz;
+}
+
+// The per-level entry points of the wide CG (level mg_level.level, one bind group per level).
+
+@compute @workgroup_size(CG_WG)
+fn mg_coarsen(@builtin(global_invocation_id) gid: vec3<u32>) {
+    coarsen_level(gid.x, mg_level.level);
+}
+
+@compute @workgroup_size(CG_WG)
+fn mg_restrict(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (v_cycle_skipped(gid.x)) {
+        return;
+    }
+    restrict_level(gid.x, mg_level.level);
+}
+
+// On a one-level hierarchy this is all of M, so it also writes the r·z partials.
+@compute @workgroup_size(CG_WG)
+fn mg_coarsest(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k0 = gid.x;
+    if (v_cycle_skipped(k0)) {
+        return;
+    }
+    if (mg_level.level == 0u) {
+        cg_partials[PLANE_RZ * CG_PARTS + k0] = 0.0;
+    }
+    if (k0 != 0u) {
+        return;
+    }
+    let rz = coarsest_level(mg_level.level);
+    if (mg_level.level == 0u) {
         cg_partials[PLANE_RZ * CG_PARTS] = rz;
     }
 }
 
-// y = ω D⁻¹ b + s (the coarse solution of the parent block) at local (i, j) of level f.
-fn prolonged(f: MgLevel, c: MgLevel, i: u32, j: u32) -> f32 {
-    return presmoothed(f.offset + i + j * f.nx)
-        + MG_COARSE_SCALE * cg_preconditioned[c.offset + i / 2u + (j / 2u) * c.nx];
-}
-
-// Level L: x = y + ω D⁻¹ (b − A y) with y the prolonged correction; on level 0 x is z and the
-// r·z partials are written.
+// On level 0 the r·z partials are written.
 @compute @workgroup_size(CG_WG)
 fn mg_prolong_smooth(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k0 = gid.x;
     if (v_cycle_skipped(k0)) {
         return;
     }
-    let f = mg_levels[mg_level.level];
-    let c = mg_levels[mg_level.level + 1u];
-    var rz = 0.0;
-    let part = part_cells(k0, f.cells);
-    for (var q = part.first; q < part.end; q += CG_WG) {
-        let i = q % f.nx;
-        let j = q / f.nx;
-        let k = f.offset + q;
-        let y = prolonged(f, c, i, j);
-        let nb = vec4<f32>(prolonged(f, c, max(i, 1u) - 1u, j),
-                           prolonged(f, c, min(i + 1u, f.nx - 1u), j),
-                           prolonged(f, c, i, max(j, 1u) - 1u),
-                           prolonged(f, c, i, min(j + 1u, f.ny - 1u)));
-        let here = mg_cell[k];
-        let b = here.x;
-        let r = b - mg_stencil(here.z, y, cg_conductance[k], nb);
-        let x = y + MG_OMEGA * r / here.z;
-        cg_preconditioned[k] = x;
-        rz += b * x;
-    }
+    let rz = prolong_smooth_level(k0, mg_level.level);
     if (mg_level.level == 0u) {
         cg_partials[PLANE_RZ * CG_PARTS + k0] = rz;
     }

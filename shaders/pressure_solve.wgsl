@@ -126,13 +126,15 @@ fn apply_stencil(c: u32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
     return s;
 }
 
-// r = b − A p, with Jacobi d = z = r/diag; partials of r·z (Jacobi), r·r, b·b, ‖D p‖². Also the
-// level-0 operator of the multigrid hierarchy (conductances, diagonal).
-@compute @workgroup_size(CG_WG)
-fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k = gid.x;
+// The per-cell loops of the CG, shared by the one-workgroup kernel (pressure_solve_one_workgroup.wgsl)
+// and the wide kernels below; each works on the cells of invocation k (part_cells).
+
+// r = b − A p, with Jacobi r in cg_residual and d = z = r/diag, multigrid r in the level-0
+// mg_cell (see update_cells); also the level-0
+// operator of the multigrid hierarchy (conductances, diagonal). Returns this invocation's
+// (r·z (Jacobi only), r·r, b·b, ‖D p‖²).
+fn start_cells(k: u32, jacobi: bool) -> vec4<f32> {
     let n = n_cells();
-    let jacobi = cg[k].preconditioner == PRECONDITIONER_JACOBI;
     var acc = vec4<f32>(0.0);
     let part = part_cells(k, n);
     for (var c = part.first; c < part.end; c += CG_WG) {
@@ -144,9 +146,9 @@ fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
         let m = neighbours(c);
         let nb = vec4<f32>(pressure[m.x], pressure[m.y], pressure[m.z], pressure[m.w]);
         let r = b - apply_stencil(c, xp, g, nb);
-        cg_residual[c] = r;
         var rz = 0.0;
         if (jacobi) {
+            cg_residual[c] = r;
             let z = r / pressure_diag[c];
             cg_direction[c] = z;
             rz = r * z;
@@ -156,6 +158,113 @@ fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
         let q = pressure_diag[c] * xp;
         acc += vec4<f32>(rz, r * r, b * b, q * q);
     }
+    return acc;
+}
+
+// d = z (multigrid start).
+fn direction_from_preconditioned(k: u32) {
+    let part = part_cells(k, n_cells());
+    for (var c = part.first; c < part.end; c += CG_WG) {
+        cg_direction[c] = cg_preconditioned[c];
+    }
+}
+
+// Ad = A d; returns this invocation's part of d·Ad.
+fn apply_cells(k: u32) -> f32 {
+    var dad = 0.0;
+    let part = part_cells(k, n_cells());
+    for (var c = part.first; c < part.end; c += CG_WG) {
+        let d = cg_direction[c];
+        let m = neighbours(c);
+        let nb = vec4<f32>(cg_direction[m.x], cg_direction[m.y], cg_direction[m.z],
+                           cg_direction[m.w]);
+        let ad = apply_stencil(c, d, cg_conductance[c], nb);
+        cg_operator[c] = ad;
+        dad += d * ad;
+    }
+    return dad;
+}
+
+// p += α d; r −= α Ad; returns this invocation's (r·z (Jacobi only), r·r). Jacobi keeps r in
+// cg_residual; multigrid keeps it in the level-0 mg_cell (b = r, ω r / D, D), which already
+// holds D: one vector load and store per cell instead of separate r and D traffic.
+fn update_cells(k: u32, alpha: f32, jacobi: bool) -> vec2<f32> {
+    var rz = 0.0;
+    var rr = 0.0;
+    let part = part_cells(k, n_cells());
+    if (jacobi) {
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            pressure[c] += alpha * cg_direction[c];
+            let r = cg_residual[c] - alpha * cg_operator[c];
+            cg_residual[c] = r;
+            rz += r * (r / pressure_diag[c]);
+            rr += r * r;
+        }
+    } else {
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            pressure[c] += alpha * cg_direction[c];
+            let m = mg_cell[c];
+            let r = m.x - alpha * cg_operator[c];
+            mg_cell[c] = mg_cell_of(r, m.z);
+            rr += r * r;
+        }
+    }
+    return vec2<f32>(rz, rr);
+}
+
+// d = z + β d.
+fn direction_cells(k: u32, beta: f32, jacobi: bool) {
+    let part = part_cells(k, n_cells());
+    if (jacobi) {
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            cg_direction[c] = cg_residual[c] / pressure_diag[c] + beta * cg_direction[c];
+        }
+    } else {
+        for (var c = part.first; c < part.end; c += CG_WG) {
+            cg_direction[c] = cg_preconditioned[c] + beta * cg_direction[c];
+        }
+    }
+}
+
+// The starting scalars from the sums (r·z, r·r, b·b, ‖D p₀‖²) and the settings in s: the
+// stopping threshold max(tol ‖b‖, ROUNDOFF_FLOOR ε32 ‖D p₀‖), squared, and whether the solve is
+// already done.
+fn start_scalars(settings: CgScalars, sums: vec4<f32>) -> CgScalars {
+    var s = settings;
+    s.rz = sums.x;
+    s.rr = sums.y;
+    s.bb = sums.z;
+    s.dp2 = sums.w;
+    s.stop2 = max(s.tolerance * s.tolerance * s.bb, ROUNDOFF_FLOOR_EPS * ROUNDOFF_FLOOR_EPS * s.dp2);
+    s.iterations = 0u;
+    s.beta = 0.0;
+    s.dad = 0.0;
+    s.alpha = 0.0;
+    s.done = select(0u, 1u, s.bb == 0.0 || s.rr <= s.stop2 || s.max_iterations == 0u);
+    return s;
+}
+
+// After the update: the iteration count, β = rz_new / rz, and the stop test.
+fn next_scalars(settings: CgScalars, rz: f32, rr: f32) -> CgScalars {
+    var s = settings;
+    s.iterations += 1u;
+    s.beta = rz / s.rz;
+    s.rz = rz;
+    s.rr = rr;
+    if (rr <= s.stop2 || s.iterations >= s.max_iterations || is_nan(rr)) {
+        s.done = 1u;
+    }
+    return s;
+}
+
+// The wide kernels: one dispatch per step of the iteration, partial sums in cg_partials.
+
+// r = b − A p (see start_cells); partials of r·z (Jacobi), r·r, b·b, ‖D p‖².
+@compute @workgroup_size(CG_WG)
+fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    let jacobi = cg[k].preconditioner == PRECONDITIONER_JACOBI;
+    let acc = start_cells(k, jacobi);
     if (jacobi) {
         cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
     }
@@ -164,28 +273,16 @@ fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
     cg_partials[PLANE_DP * CG_PARTS + k] = acc.w;
 }
 
-// Every invocation: the starting scalars and the stopping threshold
-// max(tol ‖b‖, ROUNDOFF_FLOOR ε32 ‖D p₀‖), squared; with multigrid also d = z.
+// Every invocation: the starting scalars (start_scalars); with multigrid also d = z.
 @compute @workgroup_size(CG_WG)
 fn cg_start_scalars(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
-    var s = cg[k];
-    s.rz = sum_plane(PLANE_RZ);
-    s.rr = sum_plane(PLANE_RR);
-    s.bb = sum_plane(PLANE_BB);
-    s.dp2 = sum_plane(PLANE_DP);
-    s.stop2 = max(s.tolerance * s.tolerance * s.bb, ROUNDOFF_FLOOR_EPS * ROUNDOFF_FLOOR_EPS * s.dp2);
-    s.iterations = 0u;
-    s.beta = 0.0;
-    s.dad = 0.0;
-    s.alpha = 0.0;
-    s.done = select(0u, 1u, s.bb == 0.0 || s.rr <= s.stop2 || s.max_iterations == 0u);
+    let sums = vec4<f32>(sum_plane(PLANE_RZ), sum_plane(PLANE_RR), sum_plane(PLANE_BB),
+                         sum_plane(PLANE_DP));
+    let s = start_scalars(cg[k], sums);
     cg[k] = s;
     if (s.preconditioner == PRECONDITIONER_MULTIGRID) {
-        let part = part_cells(k, n_cells());
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            cg_direction[c] = cg_preconditioned[c];
-        }
+        direction_from_preconditioned(k);
     }
 }
 
@@ -196,19 +293,7 @@ fn cg_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (cg[k].done != 0u) {
         return;
     }
-    let n = n_cells();
-    var dad = 0.0;
-    let part = part_cells(k, n);
-    for (var c = part.first; c < part.end; c += CG_WG) {
-        let d = cg_direction[c];
-        let m = neighbours(c);
-        let nb = vec4<f32>(cg_direction[m.x], cg_direction[m.y], cg_direction[m.z],
-                           cg_direction[m.w]);
-        let ad = apply_stencil(c, d, cg_conductance[c], nb);
-        cg_operator[c] = ad;
-        dad += d * ad;
-    }
-    cg_partials[PLANE_DAD * CG_PARTS + k] = dad;
+    cg_partials[PLANE_DAD * CG_PARTS + k] = apply_cells(k);
 }
 
 // α = rz / d·Ad; p += α d; r −= α Ad; partials of r·r, and of r·z for Jacobi.
@@ -231,59 +316,25 @@ fn cg_update(@builtin(global_invocation_id) gid: vec3<u32>) {
     let alpha = s.rz / dad;
     s.alpha = alpha;
     cg[k] = s;
-    let n = n_cells();
     let jacobi = s.preconditioner == PRECONDITIONER_JACOBI;
-    var rz = 0.0;
-    var rr = 0.0;
-    let part = part_cells(k, n);
-    for (var c = part.first; c < part.end; c += CG_WG) {
-        pressure[c] += alpha * cg_direction[c];
-        let r = cg_residual[c] - alpha * cg_operator[c];
-        cg_residual[c] = r;
-        if (jacobi) {
-            rz += r * (r / pressure_diag[c]);
-        } else {
-            mg_cell[c] = mg_cell_of(r, pressure_diag[c]);
-        }
-        rr += r * r;
-    }
+    let sums = update_cells(k, alpha, jacobi);
     if (jacobi) {
-        cg_partials[PLANE_RZ * CG_PARTS + k] = rz;
+        cg_partials[PLANE_RZ * CG_PARTS + k] = sums.x;
     }
-    cg_partials[PLANE_RR * CG_PARTS + k] = rr;
+    cg_partials[PLANE_RR * CG_PARTS + k] = sums.y;
 }
 
 // β = rz_new / rz, the iteration count, the stop test, d = z + β d.
 @compute @workgroup_size(CG_WG)
 fn cg_direction_update(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
-    var s = cg[k];
-    if (s.done != 0u) {
+    if (cg[k].done != 0u) {
         return;
     }
-    let rz = sum_plane(PLANE_RZ);
-    let rr = sum_plane(PLANE_RR);
-    s.iterations += 1u;
-    s.beta = rz / s.rz;
-    s.rz = rz;
-    s.rr = rr;
-    if (rr <= s.stop2 || s.iterations >= s.max_iterations || is_nan(rr)) {
-        s.done = 1u;
-    }
+    let s = next_scalars(cg[k], sum_plane(PLANE_RZ), sum_plane(PLANE_RR));
     cg[k] = s;
     if (s.done != 0u) {
         return;
     }
-    let n = n_cells();
-    if (s.preconditioner == PRECONDITIONER_MULTIGRID) {
-        let part = part_cells(k, n);
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            cg_direction[c] = cg_preconditioned[c] + s.beta * cg_direction[c];
-        }
-    } else {
-        let part = part_cells(k, n);
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            cg_direction[c] = cg_residual[c] / pressure_diag[c] + s.beta * cg_direction[c];
-        }
-    }
+    direction_cells(k, s.beta, s.preconditioner == PRECONDITIONER_JACOBI);
 }
