@@ -5,7 +5,8 @@
 // Determinism: every parcel's counts are integers (same integer CIC weights, same f32 products
 // in the same order, both correctly rounded, same round-half-to-even as the CPU); an invocation
 // sums the counts of consecutive parcels with the same four target cells privately and adds
-// them with atomicAdd on i32. Integer addition is associative, so the sums depend neither on the
+// them with atomic integer adds (i32 per plane, or i64 per pair of planes: scatter_sums_*.wgsl).
+// Integer addition is associative, so the sums depend neither on the
 // grouping nor on the order in which invocations run: they equal the CPU's sums bit for bit.
 // The grouping only saves atomics: with the parcels sorted by cell (sort.wgsl) a run of ~20
 // parcels costs 24 atomics instead of 24 per parcel.
@@ -14,8 +15,9 @@
 @group(0) @binding(2) var<storage, read> parcel_vel: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> parcel_drag: array<f32>;
 @group(0) @binding(4) var<storage, read> parcel_alive: array<u32>;
-// ACC_PLANES planes of n_cells i32 counts.
-@group(0) @binding(5) var<storage, read_write> accumulators: array<atomic<i32>>;
+// Binding 5, `accumulators`, and how counts are added to it and read back (acc_slots, acc_zero,
+// flush, acc_count) come from scatter_sums_i32.wgsl or scatter_sums_i64.wgsl, composed before
+// this file by src/gpu/scatter.rs.
 @group(0) @binding(6) var<storage, read_write> solids_fraction: array<f32>;
 @group(0) @binding(7) var<storage, read_write> solids_fraction_prev: array<f32>;
 @group(0) @binding(8) var<storage, read_write> solids_velocity: array<vec2<f32>>;
@@ -23,15 +25,15 @@
 @group(0) @binding(10) var<storage, read_write> drag_velocity: array<vec2<f32>>;
 @group(0) @binding(11) var<storage, read_write> step_stats: array<atomic<u32>>;
 
-// Zero all ACC_PLANES × n_cells counts. One invocation per count.
+// Zero all sums. One invocation per atomic slot.
 @compute @workgroup_size(WG)
 fn scatter_clear(@builtin(global_invocation_id) gid: vec3<u32>,
                  @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = linear_index(gid, nwg);
-    if (k >= ACC_PLANES * n_cells()) {
+    if (k >= acc_slots()) {
         return;
     }
-    atomicStore(&accumulators[k], 0);
+    acc_zero(k);
 }
 
 // f32 of the product of two CIC weights. The CPU converts the i32 product (up to 2^30, more
@@ -54,24 +56,6 @@ struct Run {
     drag: vec4<i32>,
     drag_momentum_x: vec4<i32>,
     drag_momentum_y: vec4<i32>,
-}
-
-fn add_plane(plane: u32, cells: vec4<u32>, v: vec4<i32>) {
-    let n = n_cells();
-    for (var t = 0u; t < 4u; t++) {
-        if (v[t] != 0) {
-            atomicAdd(&accumulators[plane * n + cells[t]], v[t]);
-        }
-    }
-}
-
-fn flush(cells: vec4<u32>, r: Run) {
-    add_plane(ACC_SOLIDS, cells, r.solids);
-    add_plane(ACC_MOMENTUM_X, cells, r.momentum_x);
-    add_plane(ACC_MOMENTUM_Y, cells, r.momentum_y);
-    add_plane(ACC_DRAG, cells, r.drag);
-    add_plane(ACC_DRAG_MOMENTUM_X, cells, r.drag_momentum_x);
-    add_plane(ACC_DRAG_MOMENTUM_Y, cells, r.drag_momentum_y);
 }
 
 fn counts(unit: f32, w: vec4<f32>, q: f32) -> vec4<i32> {
@@ -136,7 +120,7 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
 }
 
 fn acc(plane: u32, c: u32) -> f32 {
-    return i32_to_f32_exact(atomicLoad(&accumulators[plane * n_cells() + c]));
+    return i32_to_f32_exact(acc_count(plane, c));
 }
 
 // One invocation per cell: decode the sums (same formulas as the CPU scatter_decode), keep last

@@ -223,17 +223,40 @@ fn flat(v: &[[f32; 2]]) -> Vec<f32> {
     v.iter().flatten().copied().collect()
 }
 
+/// Both ways of storing the sums: i64 atomics on pairs of planes where the adapter has them
+/// (lavapipe does), and one i32 plane per sum (forced here by hiding the feature).
 #[test]
 fn gpu_scatter_matches_cpu() {
-    let Some(ctx) = require_gpu_or_skip("gpu_scatter_matches_cpu") else {
+    let Some(mut ctx) = require_gpu_or_skip("gpu_scatter_matches_cpu") else {
         return;
     };
     println!("adapter: {}", ctx.describe());
+    let paired = fluidbed::gpu::scatter::paired_accumulators(&ctx);
+    scatter_matches_cpu(&ctx);
+    if paired {
+        ctx.features
+            .remove(wgpu::Features::SHADER_INT64_ATOMIC_ALL_OPS);
+        assert!(!fluidbed::gpu::scatter::paired_accumulators(&ctx));
+        scatter_matches_cpu(&ctx);
+    } else {
+        println!("no 64-bit atomics on this adapter: only the i32 layout was tested");
+    }
+}
+
+fn scatter_matches_cpu(ctx: &GpuContext) {
+    println!(
+        "sums in {} atomics",
+        if fluidbed::gpu::scatter::paired_accumulators(ctx) {
+            "paired i64"
+        } else {
+            "i32"
+        }
+    );
     let (p, g) = setup();
     let parcels = cloud(&p, &g, 7);
     let fields = start_fields(&g, 11);
     let (cpu, cpu_max) = cpu_run(&p, &parcels, &fields);
-    let (gpu, stats) = gpu_run(&ctx, &p, &parcels, &fields);
+    let (gpu, stats) = gpu_run(ctx, &p, &parcels, &fields);
 
     assert_accumulators_equal(
         &gpu.accumulators,

@@ -220,6 +220,10 @@ pub struct GpuBuffers {
     /// slot per CG invocation.
     pub cg: wgpu::Buffer,
     pub cg_slots: u32,
+    /// Whether `accumulators` holds the planes in pairs of one 64-bit atomic per cell
+    /// (`scatter_sums_i64.wgsl`, where the adapter has 64-bit atomics) instead of one i32 plane
+    /// per sum (`scatter_sums_i32.wgsl`); see `super::scatter::pack_accumulators`.
+    pub paired_accumulators: bool,
     /// Counting sort scratch (`sort.wgsl`).
     pub parcel_key: wgpu::Buffer,
     pub sort_counts: wgpu::Buffer,
@@ -320,6 +324,7 @@ impl GpuBuffers {
             cg_partials: mk("cg_partials"),
             cg: mk("cg"),
             cg_slots: CG_MAX_PARTS as u32,
+            paired_accumulators: super::scatter::paired_accumulators(ctx),
             parcel_key: mk("parcel_key"),
             sort_counts: mk("sort_counts"),
             parcel_pos_sorted: mk("parcel_pos_sorted"),
@@ -503,7 +508,8 @@ impl GpuBuffers {
         w(&self.parcel_vel, cs(&parcels.vel));
         w(&self.parcel_drag, cs(&parcels.drag));
         w(&self.parcel_alive, cs(&parcels.alive));
-        w(&self.accumulators, cs(&fields.accumulators));
+        let accumulators = self.device_accumulators(&fields.accumulators);
+        w(&self.accumulators, cs(&accumulators));
         w(&self.solids_fraction, cs(&fields.solids_fraction));
         w(&self.solids_fraction_prev, cs(&fields.solids_fraction_prev));
         w(&self.solids_velocity, cs(&fields.solids_velocity));
@@ -583,7 +589,7 @@ impl GpuBuffers {
         parcels.vel = pod_vec(next());
         parcels.drag = pod_vec(next());
         parcels.alive = pod_vec(next());
-        fields.accumulators = pod_vec(next());
+        fields.accumulators = self.host_accumulators(pod_vec(next()));
         fields.solids_fraction = pod_vec(next());
         fields.solids_fraction_prev = pod_vec(next());
         fields.solids_velocity = pod_vec(next());
@@ -607,13 +613,32 @@ impl GpuBuffers {
         Ok(())
     }
 
-    /// The fixed-point sums (ACC_PLANES × n_cells).
+    /// The fixed-point sums (ACC_PLANES × n_cells, the CPU's plane layout).
     pub fn read_accumulators(&self, ctx: &GpuContext) -> Result<Vec<i32>, String> {
-        read_vec(
+        let words = read_vec(
             ctx,
             &self.accumulators,
             ACC_PLANES * self.n_cells() as usize,
-        )
+        )?;
+        Ok(self.host_accumulators(words))
+    }
+
+    /// Plane-layout sums in the device's layout.
+    fn device_accumulators(&self, planes: &[i32]) -> Vec<i32> {
+        if self.paired_accumulators {
+            super::scatter::pack_accumulators(planes, self.n_cells() as usize)
+        } else {
+            planes.to_vec()
+        }
+    }
+
+    /// The device's words in the plane layout.
+    fn host_accumulators(&self, words: Vec<i32>) -> Vec<i32> {
+        if self.paired_accumulators {
+            super::scatter::unpack_accumulators(&words, self.n_cells() as usize)
+        } else {
+            words
+        }
     }
 
     /// The step's reductions, then zero them for the next step (both in one submit).
