@@ -71,8 +71,8 @@ fn v_cycle_skipped(k: u32) -> bool {
     return s.done != 0u || sum_plane(PLANE_RR) <= s.stop2;
 }
 
-// The per-level loops, shared by the one-workgroup kernel (pressure_solve_one_workgroup.wgsl)
-// and the per-level entry points below; each works on the cells of invocation k0 (part_cells).
+// The per-level loops of the entry points below; each works on the coarse cells of invocation
+// k0 (part_cells).
 
 // Galerkin operator of level lv + 1 from level lv.
 fn coarsen_level(k0: u32, lv: u32) {

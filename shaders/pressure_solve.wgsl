@@ -45,12 +45,17 @@ const PRECONDITIONER_MULTIGRID: u32 = 1u;
 
 @group(0) @binding(1) var<storage, read> pressure_coef_x: array<f32>;
 @group(0) @binding(2) var<storage, read> pressure_coef_y: array<f32>;
-@group(0) @binding(3) var<storage, read> pressure_rhs: array<f32>;
-@group(0) @binding(4) var<storage, read> pressure_diag: array<f32>;
-@group(0) @binding(5) var<storage, read_write> pressure: array<f32>;
-@group(0) @binding(6) var<storage, read_write> cg_residual: array<f32>;
-@group(0) @binding(7) var<storage, read_write> cg_direction: array<f32>;
-@group(0) @binding(8) var<storage, read_write> cg_operator: array<f32>;
+// The cell vectors of the CG in blocks of four consecutive cells (cells 4q … 4q + 3 in element
+// q; the buffers are padded to whole blocks and the padding stays zero): the loops that run every
+// iteration load and store a block as one vec4, which on lavapipe costs about as much as one
+// scalar per lane, not four (src/gpu/buffers.rs pads them). Other passes bind the same buffers as
+// arrays of f32.
+@group(0) @binding(3) var<storage, read> pressure_rhs: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> pressure_diag: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> pressure: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> cg_residual: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> cg_direction: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> cg_operator: array<vec4<f32>>;
 // Plane-major partial sums: PLANE_* × CG_PARTS.
 @group(0) @binding(9) var<storage, read_write> cg_partials: array<f32>;
 @group(0) @binding(10) var<storage, read_write> cg: array<CgScalars>;
@@ -115,10 +120,21 @@ fn neighbours(c: u32) -> vec4<u32> {
                      min(c + params.nx, last));
 }
 
+// One cell of the block arrays.
+fn pressure_at(c: u32) -> f32 {
+    return pressure[c >> 2u][c & 3u];
+}
+fn diag_at(c: u32) -> f32 {
+    return pressure_diag[c >> 2u][c & 3u];
+}
+fn direction_at(c: u32) -> f32 {
+    return cg_direction[c >> 2u][c & 3u];
+}
+
 // (A x)_c = diag x_c − Σ g_nb x_nb, in the operation order of src/cpu/gas.rs pressure_apply (a
 // missing neighbour subtracts 0·x = 0, which leaves the sum unchanged).
-fn apply_stencil(c: u32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
-    var s = pressure_diag[c] * xp;
+fn apply_stencil(d: f32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
+    var s = d * xp;
     s -= g.x * nb.x;
     s -= g.y * nb.y;
     s -= g.z * nb.z;
@@ -126,61 +142,121 @@ fn apply_stencil(c: u32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
     return s;
 }
 
-// The per-cell loops of the CG, shared by the one-workgroup kernel (pressure_solve_one_workgroup.wgsl)
-// and the wide kernels below; each works on the cells of invocation k (part_cells).
+// Blocks of four cells: how many, the cells of block q, and which of them are in the grid.
+fn n_blocks() -> u32 {
+    return (n_cells() + 3u) / 4u;
+}
+fn block_cells(q: u32) -> vec4<u32> {
+    return vec4<u32>(4u * q) + vec4<u32>(0u, 1u, 2u, 3u);
+}
+fn in_grid(c: vec4<u32>) -> vec4<bool> {
+    return c < vec4<u32>(n_cells());
+}
+
+// x · y summed over the block's lanes in lane order (the scalar loop's order).
+fn block_dot(x: vec4<f32>, y: vec4<f32>) -> f32 {
+    var s = x.x * y.x;
+    s += x.y * y.y;
+    s += x.z * y.z;
+    s += x.w * y.w;
+    return s;
+}
+
+// The per-cell loops of the kernels below; each works on the blocks of invocation k (part_cells
+// over n_blocks).
 
 // r = b − A p, with Jacobi r in cg_residual and d = z = r/diag, multigrid r in the level-0
-// mg_cell (see update_cells); also the level-0
-// operator of the multigrid hierarchy (conductances, diagonal). Returns this invocation's
-// (r·z (Jacobi only), r·r, b·b, ‖D p‖²).
+// mg_cell (see update_cells); also the level-0 operator of the multigrid hierarchy
+// (conductances, diagonal). Returns this invocation's (r·z (Jacobi only), r·r, b·b, ‖D p‖²).
+// Once per solve, so cell by cell.
 fn start_cells(k: u32, jacobi: bool) -> vec4<f32> {
     let n = n_cells();
     var acc = vec4<f32>(0.0);
-    let part = part_cells(k, n);
-    for (var c = part.first; c < part.end; c += CG_WG) {
-        let g = conductances(c % params.nx, c / params.nx);
-        cg_conductance[c] = g;
-        mg_diagonal[c] = pressure_diag[c];
-        let xp = pressure[c];
-        let b = pressure_rhs[c];
-        let m = neighbours(c);
-        let nb = vec4<f32>(pressure[m.x], pressure[m.y], pressure[m.z], pressure[m.w]);
-        let r = b - apply_stencil(c, xp, g, nb);
-        var rz = 0.0;
-        if (jacobi) {
-            cg_residual[c] = r;
-            let z = r / pressure_diag[c];
-            cg_direction[c] = z;
-            rz = r * z;
-        } else {
-            mg_cell[c] = mg_cell_of(r, pressure_diag[c]);
+    let part = part_cells(k, n_blocks());
+    for (var q = part.first; q < part.end; q += CG_WG) {
+        for (var c = 4u * q; c < min(4u * q + 4u, n); c++) {
+            let g = conductances(c % params.nx, c / params.nx);
+            cg_conductance[c] = g;
+            let d = diag_at(c);
+            mg_diagonal[c] = d;
+            let xp = pressure_at(c);
+            let b = pressure_rhs[q][c & 3u];
+            let m = neighbours(c);
+            let nb = vec4<f32>(pressure_at(m.x), pressure_at(m.y), pressure_at(m.z),
+                               pressure_at(m.w));
+            let r = b - apply_stencil(d, xp, g, nb);
+            var rz = 0.0;
+            if (jacobi) {
+                cg_residual[q][c & 3u] = r;
+                let z = r / d;
+                cg_direction[q][c & 3u] = z;
+                rz = r * z;
+            } else {
+                mg_cell[c] = mg_cell_of(r, d);
+            }
+            let dp = d * xp;
+            acc += vec4<f32>(rz, r * r, b * b, dp * dp);
         }
-        let q = pressure_diag[c] * xp;
-        acc += vec4<f32>(rz, r * r, b * b, q * q);
     }
     return acc;
 }
 
-// d = z (multigrid start).
+// d = z (multigrid start); zero in the padding.
 fn direction_from_preconditioned(k: u32) {
-    let part = part_cells(k, n_cells());
-    for (var c = part.first; c < part.end; c += CG_WG) {
-        cg_direction[c] = cg_preconditioned[c];
+    let part = part_cells(k, n_blocks());
+    for (var q = part.first; q < part.end; q += CG_WG) {
+        cg_direction[q] = preconditioned_block(q);
     }
 }
 
-// Ad = A d; returns this invocation's part of d·Ad.
+// z (level 0 of cg_preconditioned, one f32 per cell) of block q, zero in the padding (the
+// entries past n belong to level 1).
+fn preconditioned_block(q: u32) -> vec4<f32> {
+    let c = block_cells(q);
+    let k = min(c, vec4<u32>(n_cells() - 1u));
+    let z = vec4<f32>(cg_preconditioned[k.x], cg_preconditioned[k.y], cg_preconditioned[k.z],
+                      cg_preconditioned[k.w]);
+    return select(vec4<f32>(0.0), z, in_grid(c));
+}
+
+// Ad = A d, a block at a time; returns this invocation's part of d·Ad. The block's own four
+// values give the inner west/east neighbours; the outer two and the south/north rows (not
+// aligned to blocks when nx is not a multiple of four) are loaded per cell.
 fn apply_cells(k: u32) -> f32 {
+    let n = n_cells();
+    let nq = n_blocks();
+    let nx = params.nx;
     var dad = 0.0;
-    let part = part_cells(k, n_cells());
-    for (var c = part.first; c < part.end; c += CG_WG) {
-        let d = cg_direction[c];
-        let m = neighbours(c);
-        let nb = vec4<f32>(cg_direction[m.x], cg_direction[m.y], cg_direction[m.z],
-                           cg_direction[m.w]);
-        let ad = apply_stencil(c, d, cg_conductance[c], nb);
-        cg_operator[c] = ad;
-        dad += d * ad;
+    let part = part_cells(k, nq);
+    for (var q = part.first; q < part.end; q += CG_WG) {
+        let c = block_cells(q);
+        let live = in_grid(c);
+        let cc = min(c, vec4<u32>(n - 1u));
+        let d = cg_direction[q];
+        // West of the first cell: the last of block q − 1 (at q = 0 there is none, conductance 0);
+        // east of the last: the first of block q + 1 (clamped likewise).
+        let west = vec4<f32>(select(cg_direction[max(q, 1u) - 1u].w, d.x, q == 0u), d.x, d.y,
+                             d.z);
+        let east = vec4<f32>(d.y, d.z, d.w, cg_direction[min(q + 1u, nq - 1u)].x);
+        let sk = max(cc, vec4<u32>(nx)) - vec4<u32>(nx);
+        let nk = min(cc + vec4<u32>(nx), vec4<u32>(n - 1u));
+        let south = vec4<f32>(direction_at(sk.x), direction_at(sk.y), direction_at(sk.z),
+                              direction_at(sk.w));
+        let north = vec4<f32>(direction_at(nk.x), direction_at(nk.y), direction_at(nk.z),
+                              direction_at(nk.w));
+        let g0 = cg_conductance[cc.x];
+        let g1 = cg_conductance[cc.y];
+        let g2 = cg_conductance[cc.z];
+        let g3 = cg_conductance[cc.w];
+        // Per lane exactly apply_stencil's operations.
+        var ad = pressure_diag[q] * d;
+        ad -= vec4<f32>(g0.x, g1.x, g2.x, g3.x) * west;
+        ad -= vec4<f32>(g0.y, g1.y, g2.y, g3.y) * east;
+        ad -= vec4<f32>(g0.z, g1.z, g2.z, g3.z) * south;
+        ad -= vec4<f32>(g0.w, g1.w, g2.w, g3.w) * north;
+        ad = select(vec4<f32>(0.0), ad, live);
+        cg_operator[q] = ad;
+        dad += block_dot(d, ad);
     }
     return dad;
 }
@@ -191,38 +267,44 @@ fn apply_cells(k: u32) -> f32 {
 fn update_cells(k: u32, alpha: f32, jacobi: bool) -> vec2<f32> {
     var rz = 0.0;
     var rr = 0.0;
-    let part = part_cells(k, n_cells());
-    if (jacobi) {
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            pressure[c] += alpha * cg_direction[c];
-            let r = cg_residual[c] - alpha * cg_operator[c];
-            cg_residual[c] = r;
-            rz += r * (r / pressure_diag[c]);
-            rr += r * r;
-        }
-    } else {
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            pressure[c] += alpha * cg_direction[c];
-            let m = mg_cell[c];
-            let r = m.x - alpha * cg_operator[c];
-            mg_cell[c] = mg_cell_of(r, m.z);
-            rr += r * r;
+    let n = n_cells();
+    let part = part_cells(k, n_blocks());
+    for (var q = part.first; q < part.end; q += CG_WG) {
+        pressure[q] += alpha * cg_direction[q];
+        let ad = cg_operator[q];
+        if (jacobi) {
+            let r = cg_residual[q] - alpha * ad;
+            cg_residual[q] = r;
+            // Padding: r = 0, diag = 0; keep its 0/0 out of the sum.
+            let z = select(vec4<f32>(0.0), r / pressure_diag[q], in_grid(block_cells(q)));
+            rz += block_dot(r, z);
+            rr += block_dot(r, r);
+        } else {
+            let c = 4u * q;
+            for (var t = 0u; t < 4u; t++) {
+                if (c + t < n) {
+                    let m = mg_cell[c + t];
+                    let r = m.x - alpha * ad[t];
+                    mg_cell[c + t] = mg_cell_of(r, m.z);
+                    rr += r * r;
+                }
+            }
         }
     }
     return vec2<f32>(rz, rr);
 }
 
-// d = z + β d.
+// d = z + β d (zero in the padding).
 fn direction_cells(k: u32, beta: f32, jacobi: bool) {
-    let part = part_cells(k, n_cells());
-    if (jacobi) {
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            cg_direction[c] = cg_residual[c] / pressure_diag[c] + beta * cg_direction[c];
+    let part = part_cells(k, n_blocks());
+    for (var q = part.first; q < part.end; q += CG_WG) {
+        var z: vec4<f32>;
+        if (jacobi) {
+            z = select(vec4<f32>(0.0), cg_residual[q] / pressure_diag[q], in_grid(block_cells(q)));
+        } else {
+            z = preconditioned_block(q);
         }
-    } else {
-        for (var c = part.first; c < part.end; c += CG_WG) {
-            cg_direction[c] = cg_preconditioned[c] + beta * cg_direction[c];
-        }
+        cg_direction[q] = z + beta * cg_direction[q];
     }
 }
 
@@ -256,8 +338,6 @@ fn next_scalars(settings: CgScalars, rz: f32, rr: f32) -> CgScalars {
     }
     return s;
 }
-
-// The wide kernels: one dispatch per step of the iteration, partial sums in cg_partials.
 
 // r = b − A p (see start_cells); partials of r·z (Jacobi), r·r, b·b, ‖D p‖².
 @compute @workgroup_size(CG_WG)

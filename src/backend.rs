@@ -54,10 +54,6 @@ pub trait Backend {
     fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
-    /// One-line notes on choices the backend made while running (benchmark reports).
-    fn run_notes(&self) -> Vec<String> {
-        Vec::new()
-    }
 }
 
 /// A boxed backend is a backend, so the CLI can choose one at run time (`Box<dyn Backend>`).
@@ -76,9 +72,6 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn sort_parcels(&mut self) {
         (**self).sort_parcels()
-    }
-    fn run_notes(&self) -> Vec<String> {
-        (**self).run_notes()
     }
     fn scatter(&mut self) {
         (**self).scatter()

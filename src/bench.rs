@@ -43,8 +43,6 @@ pub struct Throughput {
     pub profiled_step: f64,
     /// How the split was measured, or why there is none.
     pub split_source: String,
-    /// The backend's notes on its choices (`Backend::run_notes`), over all its steps.
-    pub notes: Vec<String>,
 }
 
 impl Throughput {
@@ -166,7 +164,6 @@ impl<B: Backend> Timer<B> {
             passes,
             profiled_step,
             split_source,
-            notes: s.backend.run_notes(),
         }
     }
 }
@@ -270,11 +267,6 @@ pub fn report_tables(results: &[Throughput]) -> String {
         }
     }
     s.push('\n');
-    for t in results {
-        for n in &t.notes {
-            s.push_str(&format!("\n{}: {n}\n", t.backend));
-        }
-    }
     s
 }
 

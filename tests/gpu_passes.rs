@@ -16,7 +16,6 @@
 use fluidbed::backend::Backend;
 use fluidbed::case::{Case, Preconditioner};
 use fluidbed::cpu::CpuBackend;
-use fluidbed::gpu::pressure_solve::CgLayout;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::{Params, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC};
@@ -367,18 +366,14 @@ fn device_cg_solves_a_manufactured_system() {
     println!("f32 residual floor of this system: {floor:.3e}");
     let tol = 1e-6f32;
     let mut iterations = Vec::new();
-    // The check interval matters to the wide layout only (one workgroup never reads mid-solve).
-    for (layout, pc, k) in [
-        (CgLayout::Wide, Preconditioner::Jacobi, 1u32),
-        (CgLayout::Wide, Preconditioner::Jacobi, 8),
-        (CgLayout::Wide, Preconditioner::Jacobi, 64),
-        (CgLayout::Wide, Preconditioner::Multigrid, 1),
-        (CgLayout::Wide, Preconditioner::Multigrid, 4),
-        (CgLayout::Wide, Preconditioner::Multigrid, 64),
-        (CgLayout::OneWorkgroup, Preconditioner::Jacobi, 1),
-        (CgLayout::OneWorkgroup, Preconditioner::Multigrid, 1),
+    for (pc, k) in [
+        (Preconditioner::Jacobi, 1u32),
+        (Preconditioner::Jacobi, 8),
+        (Preconditioner::Jacobi, 64),
+        (Preconditioner::Multigrid, 1),
+        (Preconditioner::Multigrid, 4),
+        (Preconditioner::Multigrid, 64),
     ] {
-        gpu.cg_layout = Some(layout);
         gpu.upload(&parcels, &fields);
         let rep = gpu.pressure_solve(tol, 2000, k, pc);
         iterations.push((pc, rep.iterations));
@@ -391,7 +386,7 @@ fn device_cg_solves_a_manufactured_system() {
         let err: Vec<f64> = p.iter().zip(&exact).map(|(a, b)| a - b).collect();
         let rel_err = norm(&err) / norm(&exact);
         println!(
-            "{layout:?}, {pc:?}, check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
+            "{pc:?}, check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
             rep.iterations, rep.relative_residual
         );
         assert!(rep.converged, "device CG did not converge: {rep:?}");
@@ -462,49 +457,6 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
         // Both satisfy ‖r‖ ≤ 1e-6 ‖b‖; the pressure (≈ 4 kPa hydrostatic) then agrees to ~κ·1e-6
         // of its scale in the smooth part; 1e-4 of max |p| bounds it with room.
         assert_close("pressure", &fc.pressure, &fg.pressure, 1e-4);
-    }
-}
-
-/// The two layouts of the device CG (the whole solve in one workgroup; one dispatch per step over
-/// several workgroups) compute the same bits: the one-workgroup kernel owns the same cells and
-/// adds the same partial sums in the same order. That is what lets the backend choose between
-/// them by timing without making runs irreproducible, so it is asserted exactly.
-#[test]
-fn cg_layouts_compute_the_same_bits() {
-    let (_, params, parcels, fields) = mid_run_state(150);
-    let Some((_, mut gpu)) = both("cg_layouts", &params, &parcels, &fields) else {
-        return;
-    };
-    let mut start = fields.clone();
-    start
-        .pressure
-        .iter_mut()
-        .enumerate()
-        .for_each(|(k, p)| *p *= 1.0 + 0.01 * ((k % 5) as f32 - 2.0));
-    for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
-        let mut results = Vec::new();
-        for layout in [CgLayout::OneWorkgroup, CgLayout::Wide] {
-            gpu.cg_layout = Some(layout);
-            gpu.upload(&parcels, &start);
-            let rep = gpu.pressure_solve(1e-6, 1000, 4, pc);
-            let (_, f) = download(&mut gpu);
-            let bits: Vec<u32> = f.pressure.iter().map(|p| p.to_bits()).collect();
-            println!("{pc:?} {layout:?}: {rep:?}");
-            results.push((rep, bits));
-        }
-        let (one, wide) = (&results[0], &results[1]);
-        assert!(
-            one.0.iterations > 0,
-            "the start must not already be converged"
-        );
-        assert_eq!(one.0.iterations, wide.0.iterations, "{pc:?}: iterations");
-        assert_eq!(
-            one.0.relative_residual.to_bits(),
-            wide.0.relative_residual.to_bits(),
-            "{pc:?}: reported residual"
-        );
-        let differing = one.1.iter().zip(&wide.1).filter(|(a, b)| a != b).count();
-        assert_eq!(differing, 0, "{pc:?}: {differing} pressure values differ");
     }
 }
 
@@ -618,12 +570,14 @@ fn gas_predictor_matches_cpu_with_a_jet() {
 }
 
 /// The multigrid preconditioner on hierarchies of one level (the grid is its own coarsest
-/// level, solved by Gauss–Seidel alone), two levels and five (odd edges on every level): a
-/// random system with a manufactured solution solves on both backends in the same number of
-/// iterations to the same pressure.
+/// level, solved by Gauss–Seidel alone), two levels and five (odd edges on every level), and on
+/// a 9 × 13 grid whose 117 cells leave a partly filled last block of four (the CG works on
+/// blocks of four cells and must ignore the padding): a random system with a manufactured
+/// solution solves on both backends in the same number of iterations to the same pressure, with
+/// either preconditioner.
 #[test]
 fn multigrid_solves_on_one_two_and_five_level_grids() {
-    for (nx, ny) in [(4usize, 8usize), (10, 12), (64, 70)] {
+    for (nx, ny) in [(4usize, 8usize), (10, 12), (9, 13), (64, 70)] {
         let (sx, sy) = (format!("domain.nx={nx}"), format!("domain.ny={ny}"));
         let case = common::reduced_bubbling_bed(&[&sx, &sy, "bed.parcels=500"]);
         let params = Params::from_case(&case, &case_grid(&case));
@@ -662,31 +616,36 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
         let Some((mut cpu, mut gpu)) = both("multigrid_levels", &params, &parcels, &f) else {
             return;
         };
-        let rc = cpu.pressure_solve(1e-6, 500, 4, Preconditioner::Multigrid);
-        let rg = gpu.pressure_solve(1e-6, 500, 4, Preconditioner::Multigrid);
-        println!(
-            "{nx} x {ny} ({} levels): cpu {rc:?}, gpu {rg:?}",
-            levels.len()
-        );
-        assert!(rc.converged && rg.converged, "{nx} x {ny}");
-        // Same algorithm; f32 vs f64 dot products may move the stop by an iteration or two.
-        assert!(
-            (rg.iterations as f64 - rc.iterations as f64).abs() <= 0.1 * rc.iterations as f64 + 2.0,
-            "{nx} x {ny}: gpu {} vs cpu {} iterations",
-            rg.iterations,
-            rc.iterations
-        );
-        let (_, fc) = download(&mut cpu);
-        let (_, fg) = download(&mut gpu);
-        // Both reach ‖r‖ ≤ 1e-6 ‖b‖; the error is at most κ times that, far below 1e-3 of the
-        // ~1 kPa solution on these small grids.
-        assert_close("pressure", &fc.pressure, &fg.pressure, 1e-3);
-        let err = fg
-            .pressure
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (*a as f64 - b).abs())
-            .fold(0.0f64, f64::max);
-        assert!(err < 1.0, "{nx} x {ny}: max |p − p*| = {err} Pa");
+        for pc in [Preconditioner::Multigrid, Preconditioner::Jacobi] {
+            cpu.upload(&parcels, &f);
+            gpu.upload(&parcels, &f);
+            let rc = cpu.pressure_solve(1e-6, 500, 4, pc);
+            let rg = gpu.pressure_solve(1e-6, 500, 4, pc);
+            println!(
+                "{nx} x {ny} ({} levels), {pc:?}: cpu {rc:?}, gpu {rg:?}",
+                levels.len()
+            );
+            assert!(rc.converged && rg.converged, "{nx} x {ny}");
+            // Same algorithm; f32 vs f64 dot products may move the stop by an iteration or two.
+            assert!(
+                (rg.iterations as f64 - rc.iterations as f64).abs()
+                    <= 0.1 * rc.iterations as f64 + 2.0,
+                "{nx} x {ny}: gpu {} vs cpu {} iterations",
+                rg.iterations,
+                rc.iterations
+            );
+            let (_, fc) = download(&mut cpu);
+            let (_, fg) = download(&mut gpu);
+            // Both reach ‖r‖ ≤ 1e-6 ‖b‖; the error is at most κ times that, far below 1e-3 of the
+            // ~1 kPa solution on these small grids.
+            assert_close("pressure", &fc.pressure, &fg.pressure, 1e-3);
+            let err = fg
+                .pressure
+                .iter()
+                .zip(&exact)
+                .map(|(a, b)| (*a as f64 - b).abs())
+                .fold(0.0f64, f64::max);
+            assert!(err < 1.0, "{nx} x {ny}: max |p − p*| = {err} Pa");
+        }
     }
 }

@@ -13,7 +13,7 @@ use super::correct::CorrectKernels;
 use super::gas_predictor::GasPredictorKernels;
 use super::gather_advect::GatherAdvectKernels;
 use super::pressure_assemble::PressureAssembleKernels;
-use super::pressure_solve::{CgLayout, CgLayoutTimer, CgScalars, PressureSolveKernels};
+use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
 use super::sort::SortKernels;
 use super::stress::StressKernels;
@@ -77,10 +77,6 @@ pub struct GpuBackend {
     profiler: Option<Profiler>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
-    /// How the pressure solve runs: `None` (the default) picks each solve's layout by timing
-    /// (`cg_timer`); tests fix one.
-    pub cg_layout: Option<CgLayout>,
-    pub cg_timer: CgLayoutTimer,
 }
 
 impl GpuBackend {
@@ -107,8 +103,6 @@ impl GpuBackend {
             cg_staging,
             profiler: None,
             cg_last_iterations: 0,
-            cg_layout: cg_layout_from_env()?,
-            cg_timer: CgLayoutTimer::default(),
         })
     }
 
@@ -241,9 +235,9 @@ impl GpuBackend {
         )
     }
 
-    /// The wide CG: start and the last solve's iteration count in one submission, then batches
-    /// of `k` iterations until the device has stopped.
-    fn pressure_solve_wide(
+    /// The CG: start and the last solve's iteration count in one submission, then batches of
+    /// `k` iterations until the device has stopped.
+    fn pressure_solve_batches(
         &mut self,
         max_iterations: u32,
         k: u32,
@@ -277,19 +271,6 @@ impl GpuBackend {
             std::mem::size_of::<CgScalars>() as u64,
         );
         bytemuck::pod_read_unaligned(&bytes)
-    }
-}
-
-/// `FLUIDBED_CG_LAYOUT` = `timed` (default) | `one-workgroup` | `wide`: fixes the pressure
-/// solve's layout (benchmarks; the layouts give the same bits).
-fn cg_layout_from_env() -> Result<Option<CgLayout>, String> {
-    match std::env::var("FLUIDBED_CG_LAYOUT").as_deref() {
-        Err(_) | Ok("timed") => Ok(None),
-        Ok("one-workgroup") => Ok(Some(CgLayout::OneWorkgroup)),
-        Ok("wide") => Ok(Some(CgLayout::Wide)),
-        Ok(other) => Err(format!(
-            "FLUIDBED_CG_LAYOUT={other:?}: expected timed, one-workgroup or wide"
-        )),
     }
 }
 
@@ -390,21 +371,7 @@ impl Backend for GpuBackend {
             max_iterations,
             preconditioner,
         );
-        let layout = self.cg_layout.unwrap_or_else(|| self.cg_timer.pick());
-        // Wall time to the readback: it includes the passes recorded since the last submission
-        // (gas predictor, assembly), the same whichever layout runs.
-        let started = std::time::Instant::now();
-        let s = match layout {
-            CgLayout::OneWorkgroup => {
-                self.pass("pressure_solve", |pass, ks, _| {
-                    ks.pressure_solve.encode_one_workgroup(pass)
-                });
-                self.cg_scalars()
-            }
-            CgLayout::Wide => self.pressure_solve_wide(max_iterations, k, preconditioner),
-        };
-        self.cg_timer
-            .record(layout, started.elapsed().as_secs_f64());
+        let s = self.pressure_solve_batches(max_iterations, k, preconditioner);
         self.cg_last_iterations = s.iterations;
         if s.bb == 0.0 {
             // Zero right-hand side: the solution is p = 0 (the CPU does the same).
@@ -444,14 +411,5 @@ impl Backend for GpuBackend {
     }
     fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
         self.take_timestamps()
-    }
-    fn run_notes(&self) -> Vec<String> {
-        let [one, wide] = self.cg_timer.counts;
-        vec![match self.cg_layout {
-            Some(l) => format!("pressure solve layout fixed to {l:?}: {} solves", one + wide),
-            None => format!(
-                "pressure solve layout chosen per solve by timing: one workgroup {one} solves, wide {wide} solves"
-            ),
-        }]
     }
 }

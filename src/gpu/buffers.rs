@@ -72,6 +72,9 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
     // Cells of every multigrid level (level 0 first) for the level-concatenated CG buffers.
     let levels = crate::multigrid::levels(p.nx, p.ny);
     let all_levels = crate::multigrid::total_cells(&levels) as u64;
+    // The CG reads and writes these four cells at a time (vec4 blocks, pressure_solve.wgsl), so
+    // they are padded to a whole number of blocks (the padding stays zero).
+    let blocks = cells.div_ceil(4) * 4;
     vec![
         ("parcel_pos", np * v2),
         ("parcel_vel", np * v2),
@@ -87,9 +90,9 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("isotropic_solid_stress", cells * f),
         ("solids_shear_viscosity", cells * f),
         ("solids_bulk_viscosity", cells * f),
-        ("pressure", cells * f),
-        ("pressure_rhs", cells * f),
-        ("pressure_diag", cells * f),
+        ("pressure", blocks * f),
+        ("pressure_rhs", blocks * f),
+        ("pressure_diag", blocks * f),
         ("gas_velocity_x", xf * f),
         ("gas_predicted_x", xf * f),
         ("pressure_coef_x", xf * f),
@@ -102,9 +105,9 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         // GPU-only scratch: per-cell shear divergence of the stress pass, CG vectors and sums.
         ("shear_divergence", cells * v2),
         ("solids_viscous_stress", cells * 16),
-        ("cg_residual", cells * f),
-        ("cg_direction", cells * f),
-        ("cg_operator", cells * f),
+        ("cg_residual", blocks * f),
+        ("cg_direction", blocks * f),
+        ("cg_operator", blocks * f),
         ("cg_conductance", all_levels * 16),
         ("cg_preconditioned", all_levels * f),
         ("mg_diagonal", all_levels * f),
@@ -123,6 +126,33 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("parcel_alive_sorted", np * u),
         ("cg", CG_MAX_PARTS * CG_SCALARS_BYTES),
     ]
+}
+
+/// `Ok` when no invocation of a kernel would run more loop iterations than a CPU adapter allows
+/// (`pressure_solve::LAVAPIPE_LOOP_BUDGET`): the CG at its widest layout, and the sort's
+/// single-workgroup scan (⌈bins / WG⌉ twice, plus WG for its first invocation).
+pub fn check_loop_budget(p: &Params, adapter: &str) -> Result<(), String> {
+    use super::pressure_solve::{cg_loop_iterations, LAVAPIPE_LOOP_BUDGET};
+    let cells = p.nx * p.ny;
+    let wg = super::WORKGROUP_SIZE as u64;
+    let checks = [
+        (
+            "pressure_solve",
+            cg_loop_iterations(cells, CG_MAX_PARTS as u32),
+        ),
+        ("sort_scan", 2 * (cells as u64 + 1).div_ceil(wg) + wg),
+    ];
+    for (kernel, iterations) in checks {
+        if iterations > LAVAPIPE_LOOP_BUDGET {
+            return Err(format!(
+                "a grid of {} x {} = {cells} cells needs {iterations} loop iterations per invocation in {kernel}, \
+                 more than {adapter} runs correctly ({LAVAPIPE_LOOP_BUDGET}: lavapipe ends every loop of an invocation \
+                 after 65 535); use a coarser grid (domain.nx, domain.ny) or a hardware GPU",
+                p.nx, p.ny
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `Ok` when every buffer fits the device's limits; otherwise the first that does not, by name.
@@ -239,6 +269,9 @@ impl GpuBuffers {
     /// Allocate every buffer for `p` (zero-filled) and upload `p`.
     pub fn new(ctx: &GpuContext, p: &Params) -> Result<GpuBuffers, String> {
         check_sizes(p, &ctx.limits, &ctx.adapter_info.name)?;
+        if ctx.adapter_info.device_type == wgpu::DeviceType::Cpu {
+            check_loop_budget(p, &ctx.adapter_info.name)?;
+        }
         let sizes = buffer_sizes(p);
         let mk = |name: &'static str| -> wgpu::Buffer {
             let bytes = sizes
@@ -785,5 +818,33 @@ mod tests {
         );
         p.n_parcels = 1000;
         assert!(check_sizes(&p, &limits, "test adapter").is_ok());
+    }
+
+    /// lavapipe ends an invocation's loops after 65 535 iterations: the CG widens its layout to
+    /// stay inside the budget, and a grid too large even at the widest is refused by name.
+    #[test]
+    fn loop_budget_widens_the_cg_then_refuses_the_grid() {
+        use crate::gpu::pressure_solve::{cg_layout, cg_loop_iterations, LAVAPIPE_LOOP_BUDGET};
+        let cpu = wgpu::DeviceType::Cpu;
+        let (wg, groups) = cg_layout(cpu, 90 * 140);
+        assert!(cg_loop_iterations(90 * 140, wg * groups) <= LAVAPIPE_LOOP_BUDGET);
+        let (wg, wide) = cg_layout(cpu, 1000 * 1000);
+        assert!(
+            wide > groups,
+            "1 M cells need more workgroups than {groups}"
+        );
+        assert!(cg_loop_iterations(1000 * 1000, wg * wide) <= LAVAPIPE_LOOP_BUDGET);
+        let case = |nx: u32, ny: u32| {
+            let mut p: Params = bytemuck::Zeroable::zeroed();
+            p.nx = nx;
+            p.ny = ny;
+            p
+        };
+        assert!(check_loop_budget(&case(1000, 1000), "lavapipe").is_ok());
+        let e = check_loop_budget(&case(4000, 4000), "lavapipe").unwrap_err();
+        assert!(
+            e.contains("pressure_solve") && e.contains("4000 x 4000"),
+            "{e}"
+        );
     }
 }

@@ -1,11 +1,10 @@
-//! Pass 4b, `pressure_solve` — the Rust half of `shaders/pressure_solve.wgsl`,
-//! `shaders/multigrid.wgsl` and `shaders/pressure_solve_one_workgroup.wgsl` (CPU twins
-//! `crate::cpu::cg::pressure_solve`, `crate::cpu::multigrid`): PCG (Jacobi or one multigrid
-//! V-cycle) with every dot product, α, β and the convergence test on the device, in one of two
-//! [`CgLayout`]s that compute the same bits; [`CgLayoutTimer`] picks the faster per solve.
+//! Pass 4b, `pressure_solve` — the Rust half of `shaders/pressure_solve.wgsl` and
+//! `shaders/multigrid.wgsl` (CPU twins `crate::cpu::cg::pressure_solve`,
+//! `crate::cpu::multigrid`): PCG (Jacobi or one multigrid V-cycle) with every dot product, α, β
+//! and the convergence test on the device (replicated in every invocation, see the shader's
+//! header).
 //!
-//! One workgroup: the host writes the starting [`CgScalars`], dispatches `pressure_solve` once and
-//! reads slot 0. Wide: the host writes the starting [`CgScalars`] (tolerance, iteration cap) into every slot, records
+//! The host writes the starting [`CgScalars`] (tolerance, iteration cap) into every slot, records
 //! `cg_start`, `cg_start_scalars` and enough iterations (in batches of `check_interval`) to cover
 //! the previous solve's count, then reads slot 0 (52 bytes); while the device has not stopped it
 //! records one more batch and reads again. An iteration after the stop returns at once, so
@@ -18,83 +17,6 @@ use bytemuck::{Pod, Zeroable};
 
 pub const PRESSURE_SOLVE_WGSL: &str = include_str!("../../shaders/pressure_solve.wgsl");
 pub const MULTIGRID_WGSL: &str = include_str!("../../shaders/multigrid.wgsl");
-pub const PRESSURE_SOLVE_ONE_WORKGROUP_WGSL: &str =
-    include_str!("../../shaders/pressure_solve_one_workgroup.wgsl");
-
-/// How the device runs the CG.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CgLayout {
-    /// The whole solve in one dispatch of one workgroup (`pressure_solve` in
-    /// pressure_solve_one_workgroup.wgsl); the host reads the result once.
-    OneWorkgroup,
-    /// One dispatch per step of an iteration over several workgroups (`cg_*`, `mg_*`); the host
-    /// reads the scalars every `check_interval` iterations.
-    Wide,
-}
-
-/// Chooses the [`CgLayout`] of each solve by timing both. They compute the same bits (the
-/// one-workgroup kernel owns the same cells and adds the same partials in the same order as the
-/// wide kernels; tested), so the choice changes the speed only, never the answer. Which is
-/// faster depends on the adapter and, on lavapipe, on the machine's load: on this 2-core VM the
-/// wide kernels win on a quiet machine (both cores work) and one workgroup wins once the cores
-/// are contended (each of the wide CG's ~110 dispatches per solve waits for every lavapipe
-/// thread; one workgroup runs on one thread and syncs once): `fluidbed bench throughput`.
-#[derive(Clone, Debug, Default)]
-pub struct CgLayoutTimer {
-    /// Smoothed wall seconds per solve of [OneWorkgroup, Wide]; None until first timed.
-    seconds: [Option<f64>; 2],
-    /// Solves timed so far.
-    solves: u64,
-    /// Solves run with each layout.
-    pub counts: [u64; 2],
-}
-
-impl CgLayoutTimer {
-    /// Every this many solves the slower layout runs once, so a change of load (or of the
-    /// system) can change the choice; costs at most one slower solve in this many.
-    pub const REPROBE_EVERY: u64 = 16;
-    /// Weight of the newest time in the smoothed time (recent load matters most).
-    const WEIGHT: f64 = 0.5;
-
-    fn index(l: CgLayout) -> usize {
-        match l {
-            CgLayout::OneWorkgroup => 0,
-            CgLayout::Wide => 1,
-        }
-    }
-
-    /// The layout for the next solve: each once, then the faster, the slower every
-    /// [`Self::REPROBE_EVERY`]-th solve.
-    pub fn pick(&self) -> CgLayout {
-        match self.seconds {
-            [None, _] => CgLayout::OneWorkgroup,
-            [_, None] => CgLayout::Wide,
-            [Some(one), Some(wide)] => {
-                let (faster, slower) = if one <= wide {
-                    (CgLayout::OneWorkgroup, CgLayout::Wide)
-                } else {
-                    (CgLayout::Wide, CgLayout::OneWorkgroup)
-                };
-                if (self.solves + 1).is_multiple_of(Self::REPROBE_EVERY) {
-                    slower
-                } else {
-                    faster
-                }
-            }
-        }
-    }
-
-    /// Record the wall time of a solve run with `layout`.
-    pub fn record(&mut self, layout: CgLayout, seconds: f64) {
-        let i = Self::index(layout);
-        self.seconds[i] = Some(match self.seconds[i] {
-            None => seconds,
-            Some(old) => (1.0 - Self::WEIGHT) * old + Self::WEIGHT * seconds,
-        });
-        self.solves += 1;
-        self.counts[i] += 1;
-    }
-}
 
 /// `CgScalars::preconditioner` values (`PRECONDITIONER_*` in pressure_solve.wgsl).
 pub fn preconditioner_code(p: Preconditioner) -> u32 {
@@ -123,15 +45,33 @@ pub struct CgScalars {
     pub preconditioner: u32,
 }
 
-/// (invocations per workgroup, workgroups) of the CG kernels. On a CPU adapter (lavapipe runs a
-/// workgroup on one thread, one SIMD vector of 8 lanes at a time): one 8-wide workgroup per
-/// core. On a GPU: 256 invocations, so every invocation sums 256 partials per reduction.
-pub fn cg_layout(device_type: wgpu::DeviceType) -> (u32, u32) {
+/// Loop iterations one invocation may run on a CPU adapter: half of the 65 535 after which
+/// lavapipe (gallivm's `LP_MAX_TGSI_LOOP_ITERATIONS`, one counter per invocation over all its
+/// loops) silently ends every loop of the invocation.
+pub const LAVAPIPE_LOOP_BUDGET: u64 = 32_768;
+
+/// Most loop iterations one of `parts` CG invocations runs in one kernel on a grid of `n_cells`:
+/// ⌈blocks / parts⌉ blocks of four cells, each one iteration plus up to four per-cell ones
+/// (`start_cells`, `update_cells`).
+pub fn cg_loop_iterations(n_cells: u32, parts: u32) -> u64 {
+    5 * (n_cells.div_ceil(4) as u64).div_ceil(parts as u64)
+}
+
+/// (invocations per workgroup, workgroups) of the CG kernels for a grid of `n_cells`. On a CPU
+/// adapter (lavapipe runs a workgroup on one thread, one SIMD vector of 8 lanes at a time): one
+/// 8-wide workgroup per core, more where a grid is so large that an invocation's loops would run
+/// past [`LAVAPIPE_LOOP_BUDGET`] (at most 64: past that `GpuBuffers::new` refuses the grid). On a
+/// GPU: 256 invocations, so every invocation sums 256 partials per reduction.
+pub fn cg_layout(device_type: wgpu::DeviceType, n_cells: u32) -> (u32, u32) {
     if device_type == wgpu::DeviceType::Cpu {
         let cores = std::thread::available_parallelism()
             .map(|n| n.get() as u32)
             .unwrap_or(2);
-        (8, cores.clamp(2, 64))
+        let mut groups = cores.clamp(2, 64);
+        while groups < 64 && cg_loop_iterations(n_cells, 8 * groups) > LAVAPIPE_LOOP_BUDGET {
+            groups *= 2;
+        }
+        (8, groups.min(64))
     } else {
         (64, 4)
     }
@@ -147,8 +87,6 @@ pub struct PressureSolveKernels {
     pub mg_restrict: Kernel,
     pub mg_coarsest: Kernel,
     pub mg_prolong_smooth: Kernel,
-    /// The whole solve in one workgroup ([`CgLayout::OneWorkgroup`]).
-    pub pressure_solve: Kernel,
     /// Multigrid levels (level 0 = the grid).
     levels: usize,
     /// Invocations (= partial sums per dot product) and workgroups.
@@ -158,7 +96,7 @@ pub struct PressureSolveKernels {
 
 impl PressureSolveKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<PressureSolveKernels, String> {
-        let (wg, groups) = cg_layout(ctx.adapter_info.device_type);
+        let (wg, groups) = cg_layout(ctx.adapter_info.device_type, b.n_cells());
         let parts = wg * groups;
         if b.cg_slots < parts {
             return Err(format!(
@@ -172,37 +110,13 @@ impl PressureSolveKernels {
             "const CG_WG: u32 = {wg}u;\nconst CG_PARTS: u32 = {parts}u;\n\
              const MG_OMEGA: f32 = {SMOOTHING_WEIGHT:?};\nconst MG_COARSEST_SWEEPS: u32 = {COARSEST_SWEEPS}u;\n\
              const MG_COARSE_SCALE: f32 = {COARSE_CORRECTION_SCALE:?};\n\
-             {PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}\n{PRESSURE_SOLVE_ONE_WORKGROUP_WGSL}"
+             {PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}"
         );
-        let both =
-            format!("{PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}\n{PRESSURE_SOLVE_ONE_WORKGROUP_WGSL}");
-        let m = shader_module(
-            ctx,
-            "pressure_solve.wgsl + multigrid.wgsl + pressure_solve_one_workgroup.wgsl",
-            &[&source],
-        )?;
+        let both = format!("{PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}");
+        let m = shader_module(ctx, "pressure_solve.wgsl + multigrid.wgsl", &[&source])?;
         let k = |entry, names: &[&str]| Kernel::new(ctx, &m, &both, entry, b, names);
         let mg = |entry, names: &[&str]| Kernel::per_level(ctx, &m, &both, entry, b, names);
         Ok(PressureSolveKernels {
-            pressure_solve: k(
-                "pressure_solve",
-                &[
-                    "pressure_coef_x",
-                    "pressure_coef_y",
-                    "pressure_rhs",
-                    "pressure_diag",
-                    "pressure",
-                    "cg_residual",
-                    "cg_direction",
-                    "cg_operator",
-                    "cg",
-                    "cg_conductance",
-                    "mg_diagonal",
-                    "cg_preconditioned",
-                    "mg_levels",
-                    "mg_cell",
-                ],
-            )?,
             cg_start: k(
                 "cg_start",
                 &[
@@ -358,11 +272,6 @@ impl PressureSolveKernels {
         }
     }
 
-    /// The whole solve as one workgroup ([`CgLayout::OneWorkgroup`]).
-    pub fn encode_one_workgroup(&self, pass: &mut wgpu::ComputePass<'_>) {
-        self.pressure_solve.dispatch_groups(pass, 1, 1);
-    }
-
     /// `iterations` CG iterations (no-ops once the device has stopped).
     pub fn encode_iterations(
         &self,
@@ -379,46 +288,5 @@ impl PressureSolveKernels {
             self.cg_direction_update
                 .dispatch_groups(pass, self.groups, 1);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The policy of the timed layout choice: each layout once, then the faster, the slower once
-    /// every REPROBE_EVERY solves, and a switch once the re-probed layout has become faster.
-    #[test]
-    fn layout_timer_explores_then_keeps_the_faster_and_reprobes() {
-        let mut t = CgLayoutTimer::default();
-        assert_eq!(t.pick(), CgLayout::OneWorkgroup);
-        t.record(CgLayout::OneWorkgroup, 0.020);
-        assert_eq!(t.pick(), CgLayout::Wide);
-        t.record(CgLayout::Wide, 0.010);
-        let mut picks = Vec::new();
-        for _ in 0..2 * CgLayoutTimer::REPROBE_EVERY {
-            let l = t.pick();
-            picks.push(l);
-            // Each layout keeps its speed: the choice must not drift.
-            t.record(l, if l == CgLayout::Wide { 0.010 } else { 0.020 });
-        }
-        let slower = picks
-            .iter()
-            .filter(|&&l| l == CgLayout::OneWorkgroup)
-            .count();
-        assert_eq!(
-            slower,
-            2,
-            "one re-probe per {} solves: {picks:?}",
-            CgLayoutTimer::REPROBE_EVERY
-        );
-        // The load changes: the wide layout now takes 50 ms. Its own next solves show it, and the
-        // choice moves to one workgroup (smoothed time 20 ms) as soon as wide's exceeds that.
-        for _ in 0..3 {
-            let l = t.pick();
-            t.record(l, if l == CgLayout::Wide { 0.050 } else { 0.020 });
-        }
-        assert_eq!(t.pick(), CgLayout::OneWorkgroup);
-        assert_eq!(t.counts.iter().sum::<u64>(), t.solves);
     }
 }
