@@ -317,25 +317,6 @@ fn mg_restrict(@builtin(global_invocation_id) gid: vec3<u32>) {
     restrict_level(gid.x, mg_level.level);
 }
 
-// On a one-level hierarchy this is all of M, so it also writes the r·z partials.
-@compute @workgroup_size(CG_WG)
-fn mg_coarsest(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k0 = gid.x;
-    if (v_cycle_skipped(k0)) {
-        return;
-    }
-    if (mg_level.level == 0u) {
-        cg_partials[PLANE_RZ * CG_PARTS + k0] = 0.0;
-    }
-    if (k0 != 0u) {
-        return;
-    }
-    let rz = coarsest_level(mg_level.level);
-    if (mg_level.level == 0u) {
-        cg_partials[PLANE_RZ * CG_PARTS] = rz;
-    }
-}
-
 // On level 0 the r·z partials are written.
 @compute @workgroup_size(CG_WG)
 fn mg_prolong_smooth(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -346,5 +327,53 @@ fn mg_prolong_smooth(@builtin(global_invocation_id) gid: vec3<u32>) {
     let rz = prolong_smooth_level(k0, mg_level.level);
     if (mg_level.level == 0u) {
         cg_partials[PLANE_RZ * CG_PARTS + k0] = rz;
+    }
+}
+
+var<workgroup> coarse_cycle_skipped: u32;
+
+// The V-cycle from level mg_level.level down to the coarsest and back, in one workgroup: the
+// restrictions, the coarsest solve, the prolongations and smoothings, with a storage barrier
+// between levels instead of a dispatch. For the small levels (at most COARSE_CYCLE_MAX_CELLS
+// cells, src/multigrid.rs): on lavapipe every dispatch waits for all of its threads, which cost
+// more than these levels' work, and far more on a contended machine. Each of the CG_WG
+// invocations does the work of CG_PARTS / CG_WG invocations of the per-level kernels (the same
+// cells in the same order), so the result is the same as theirs.
+@compute @workgroup_size(CG_WG)
+fn mg_coarse_cycle(@builtin(local_invocation_index) k: u32) {
+    if (k == 0u) {
+        coarse_cycle_skipped = select(0u, 1u, v_cycle_skipped(0u));
+    }
+    if (workgroupUniformLoad(&coarse_cycle_skipped) != 0u) {
+        return;
+    }
+    let first = mg_level.level;
+    let last = arrayLength(&mg_levels) - 1u;
+    let shares = CG_PARTS / CG_WG;
+    for (var lv = first; lv < last; lv++) {
+        for (var v = 0u; v < shares; v++) {
+            restrict_level(k + v * CG_WG, lv);
+        }
+        storageBarrier();
+    }
+    if (k == 0u) {
+        let rz = coarsest_level(last);
+        if (last == 0u) {
+            // A one-level hierarchy: this is all of M; its r·z is the only partial.
+            for (var v = 0u; v < CG_PARTS; v++) {
+                cg_partials[PLANE_RZ * CG_PARTS + v] = 0.0;
+            }
+            cg_partials[PLANE_RZ * CG_PARTS] = rz;
+        }
+    }
+    storageBarrier();
+    for (var lv = last; lv > first; lv--) {
+        for (var v = 0u; v < shares; v++) {
+            let part = prolong_smooth_level(k + v * CG_WG, lv - 1u);
+            if (lv == 1u) {
+                cg_partials[PLANE_RZ * CG_PARTS + k + v * CG_WG] = part;
+            }
+        }
+        storageBarrier();
     }
 }

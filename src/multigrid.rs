@@ -31,6 +31,20 @@ pub struct MgLevel {
 /// Levels stop coarsening once a level has at most this many cells; it is solved by
 /// [`COARSEST_SWEEPS`] symmetric Gauss–Seidel sweeps (one invocation on the GPU).
 pub const COARSEST_MAX_CELLS: u32 = 32;
+/// From the first level with at most this many cells down to the coarsest, the GPU runs the
+/// V-cycle in one workgroup (`mg_coarse_cycle`, one dispatch) instead of one dispatch per level:
+/// on lavapipe a dispatch costs more than these levels' work (measured on the bubbling bed:
+/// levels 2–5 of 90 × 140, 805 cells and fewer).
+pub const COARSE_CYCLE_MAX_CELLS: u32 = 1024;
+
+/// The first level the GPU's one-workgroup coarse cycle covers.
+pub fn coarse_cycle_level(levels: &[MgLevel]) -> usize {
+    levels
+        .iter()
+        .position(|l| l.cells <= COARSE_CYCLE_MAX_CELLS)
+        .unwrap_or(levels.len() - 1)
+}
+
 /// Forward + backward Gauss–Seidel sweep pairs on the coarsest level.
 pub const COARSEST_SWEEPS: u32 = 16;
 /// Scale s of the prolonged coarse correction, x += s P x_c. Piecewise-constant prolongation

@@ -167,6 +167,33 @@ pub fn mg_prolong_smooth(
     }
 }
 
+/// `mg_coarse_cycle`: the V-cycle from level `first` down to the coarsest and back up to `first`
+/// (the GPU runs these small levels in one workgroup; here it is the same sequence of passes).
+pub fn mg_coarse_cycle(
+    levels: &[MgLevel],
+    first: usize,
+    conductance: &[[f32; 4]],
+    diagonal: &[f32],
+    rhs: &mut [f32],
+    solution: &mut [f32],
+) {
+    let last = levels.len() - 1;
+    for l in first..last {
+        mg_restrict(&levels[l], &levels[l + 1], conductance, diagonal, rhs);
+    }
+    mg_coarsest(&levels[last], conductance, diagonal, rhs, solution);
+    for l in (first..last).rev() {
+        mg_prolong_smooth(
+            &levels[l],
+            &levels[l + 1],
+            conductance,
+            diagonal,
+            rhs,
+            solution,
+        );
+    }
+}
+
 /// z = M r: one V-cycle over `levels` (rhs of level 0 = r, result in level 0 of `solution`).
 pub fn v_cycle(
     levels: &[MgLevel],
@@ -175,12 +202,12 @@ pub fn v_cycle(
     rhs: &mut [f32],
     solution: &mut [f32],
 ) {
-    let last = levels.len() - 1;
-    for l in 0..last {
+    let split = crate::multigrid::coarse_cycle_level(levels);
+    for l in 0..split {
         mg_restrict(&levels[l], &levels[l + 1], conductance, diagonal, rhs);
     }
-    mg_coarsest(&levels[last], conductance, diagonal, rhs, solution);
-    for l in (0..last).rev() {
+    mg_coarse_cycle(levels, split, conductance, diagonal, rhs, solution);
+    for l in (0..split).rev() {
         mg_prolong_smooth(
             &levels[l],
             &levels[l + 1],

@@ -85,8 +85,10 @@ pub struct PressureSolveKernels {
     pub cg_direction_update: Kernel,
     pub mg_coarsen: Kernel,
     pub mg_restrict: Kernel,
-    pub mg_coarsest: Kernel,
     pub mg_prolong_smooth: Kernel,
+    pub mg_coarse_cycle: Kernel,
+    /// The first level `mg_coarse_cycle` covers.
+    coarse_level: usize,
     /// Multigrid levels (level 0 = the grid).
     levels: usize,
     /// Invocations (= partial sums per dot product) and workgroups.
@@ -188,17 +190,6 @@ impl PressureSolveKernels {
                     "mg_levels",
                 ],
             )?,
-            mg_coarsest: mg(
-                "mg_coarsest",
-                &[
-                    "cg",
-                    "cg_partials",
-                    "cg_conductance",
-                    "mg_cell",
-                    "cg_preconditioned",
-                    "mg_levels",
-                ],
-            )?,
             mg_prolong_smooth: mg(
                 "mg_prolong_smooth",
                 &[
@@ -210,6 +201,19 @@ impl PressureSolveKernels {
                     "mg_levels",
                 ],
             )?,
+            mg_coarse_cycle: mg(
+                "mg_coarse_cycle",
+                &[
+                    "cg",
+                    "cg_partials",
+                    "cg_conductance",
+                    "mg_diagonal",
+                    "mg_cell",
+                    "cg_preconditioned",
+                    "mg_levels",
+                ],
+            )?,
+            coarse_level: crate::multigrid::coarse_cycle_level(&b.levels),
             levels: b.levels.len(),
             parts,
             groups,
@@ -260,14 +264,15 @@ impl PressureSolveKernels {
         self.cg_start_scalars.dispatch_groups(pass, self.groups, 1);
     }
 
-    /// z = M r: restrict down to the coarsest level, solve there, prolong and smooth back up.
+    /// z = M r: restrict down to the coarsest level, solve there, prolong and smooth back up; the
+    /// small levels from `coarse_level` down and back in one single-workgroup dispatch.
     fn encode_v_cycle(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let last = self.levels - 1;
-        for l in 0..last {
+        let split = self.coarse_level;
+        for l in 0..split {
             self.mg_restrict.dispatch_level(pass, l, self.groups);
         }
-        self.mg_coarsest.dispatch_level(pass, last, self.groups);
-        for l in (0..last).rev() {
+        self.mg_coarse_cycle.dispatch_level(pass, split, 1);
+        for l in (0..split).rev() {
             self.mg_prolong_smooth.dispatch_level(pass, l, self.groups);
         }
     }
