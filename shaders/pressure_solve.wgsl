@@ -4,7 +4,8 @@
 // this file; z in cg_preconditioned), chosen per solve by CgScalars.preconditioner.
 //
 // CG_PARTS invocations (CG_WG per workgroup; both `const`s are prepended by the host,
-// src/gpu/pressure_solve.rs) share the cells (part_cells: one contiguous block per workgroup)
+// src/gpu/pressure_solve.rs) share the level-0 blocks of four cells (part_cells: one contiguous
+// range per workgroup)
 // and write one partial sum per dot product into `cg_partials`. Every invocation of the next
 // kernel sums all CG_PARTS partials itself, in the same fixed order, so every invocation holds
 // the same α, β, ‖r‖ and the same stop decision without a workgroup barrier or an extra
@@ -153,7 +154,8 @@ fn in_grid(c: vec4<u32>) -> vec4<bool> {
     return c < vec4<u32>(n_cells());
 }
 
-// x · y summed over the block's lanes in lane order (the scalar loop's order).
+// x · y summed over the block's lanes in lane order (then added to the invocation's sum: the
+// rounding differs from a per-cell running sum, which nothing depends on).
 fn block_dot(x: vec4<f32>, y: vec4<f32>) -> f32 {
     var s = x.x * y.x;
     s += x.y * y.y;

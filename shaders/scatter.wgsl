@@ -9,7 +9,7 @@
 // Integer addition is associative, so the sums depend neither on the
 // grouping nor on the order in which invocations run: they equal the CPU's sums bit for bit.
 // The grouping only saves atomics: with the parcels sorted by cell (sort.wgsl) a run of ~20
-// parcels costs 24 atomics instead of 24 per parcel.
+// parcels costs 24 atomics (12 with the i64 pairs) instead of that many per parcel.
 
 @group(0) @binding(1) var<storage, read> parcel_pos: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read> parcel_vel: array<vec2<f32>>;
@@ -72,7 +72,8 @@ fn counts2(unit: f32, w: vec4<f32>, q: f32, r: f32) -> vec4<i32> {
 // One invocation per SCATTER_RUN consecutive parcels; dead parcels add nothing. Each parcel's
 // counts are rounded exactly as on the CPU; consecutive parcels with the same four target cells
 // are summed privately and added to the accumulators once (integer sums: the same totals in any
-// grouping), so a sorted parcel array needs about 24 atomics per run instead of per parcel.
+// grouping), so a sorted parcel array needs 24 (i64 pairs: 12) atomics per run instead of per
+// parcel.
 @compute @workgroup_size(WG)
 fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
            @builtin(num_workgroups) nwg: vec3<u32>) {

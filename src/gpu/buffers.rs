@@ -138,7 +138,7 @@ pub fn check_loop_budget(p: &Params, adapter: &str) -> Result<(), String> {
     let checks = [
         (
             "pressure_solve",
-            cg_loop_iterations(cells, CG_MAX_PARTS as u32),
+            cg_loop_iterations(p.nx, p.ny, CG_MAX_PARTS as u32),
         ),
         ("sort_scan", 2 * (cells as u64 + 1).div_ceil(wg) + wg),
     ];
@@ -826,14 +826,12 @@ mod tests {
     fn loop_budget_widens_the_cg_then_refuses_the_grid() {
         use crate::gpu::pressure_solve::{cg_layout, cg_loop_iterations, LAVAPIPE_LOOP_BUDGET};
         let cpu = wgpu::DeviceType::Cpu;
-        let (wg, groups) = cg_layout(cpu, 90 * 140);
-        assert!(cg_loop_iterations(90 * 140, wg * groups) <= LAVAPIPE_LOOP_BUDGET);
-        let (wg, wide) = cg_layout(cpu, 1000 * 1000);
-        assert!(
-            wide > groups,
-            "1 M cells need more workgroups than {groups}"
-        );
-        assert!(cg_loop_iterations(1000 * 1000, wg * wide) <= LAVAPIPE_LOOP_BUDGET);
+        let (wg, groups) = cg_layout(cpu, 90, 140);
+        assert!(cg_loop_iterations(90, 140, wg * groups) <= LAVAPIPE_LOOP_BUDGET);
+        // 1 M cells would pass the budget with two 8-wide workgroups; the layout widens.
+        assert!(cg_loop_iterations(1000, 1000, 8 * 2) > LAVAPIPE_LOOP_BUDGET);
+        let (wg, wide) = cg_layout(cpu, 1000, 1000);
+        assert!(cg_loop_iterations(1000, 1000, wg * wide) <= LAVAPIPE_LOOP_BUDGET);
         let case = |nx: u32, ny: u32| {
             let mut p: Params = bytemuck::Zeroable::zeroed();
             p.nx = nx;

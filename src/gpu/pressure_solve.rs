@@ -50,25 +50,30 @@ pub struct CgScalars {
 /// loops) silently ends every loop of the invocation.
 pub const LAVAPIPE_LOOP_BUDGET: u64 = 32_768;
 
-/// Most loop iterations one of `parts` CG invocations runs in one kernel on a grid of `n_cells`:
-/// ⌈blocks / parts⌉ blocks of four cells, each one iteration plus up to four per-cell ones
-/// (`start_cells`, `update_cells`).
-pub fn cg_loop_iterations(n_cells: u32, parts: u32) -> u64 {
-    5 * (n_cells.div_ceil(4) as u64).div_ceil(parts as u64)
+/// An upper bound on the loop iterations one of `parts` CG invocations runs in one kernel on an
+/// `nx` × `ny` grid: the larger of ⌈blocks / parts⌉ blocks of four cells at up to five iterations
+/// each (`start_cells`, `update_cells`) and the ⌈nx/2⌉⌈ny/2⌉ coarse cells of level 1 at up to
+/// seven (`mg_coarsen`'s 2 × 2 loops), plus the partial sums every invocation adds up
+/// (`sum_plane`, four planes of `parts` in `cg_start_scalars`).
+pub fn cg_loop_iterations(nx: u32, ny: u32, parts: u32) -> u64 {
+    let parts = parts as u64;
+    let blocks = (nx as u64 * ny as u64).div_ceil(4);
+    let coarse = nx.div_ceil(2) as u64 * ny.div_ceil(2) as u64;
+    (5 * blocks.div_ceil(parts)).max(7 * coarse.div_ceil(parts)) + 4 * parts
 }
 
-/// (invocations per workgroup, workgroups) of the CG kernels for a grid of `n_cells`. On a CPU
+/// (invocations per workgroup, workgroups) of the CG kernels for an `nx` × `ny` grid. On a CPU
 /// adapter (lavapipe runs a workgroup on one thread, one SIMD vector of 8 lanes at a time): one
 /// 8-wide workgroup per core, more where a grid is so large that an invocation's loops would run
 /// past [`LAVAPIPE_LOOP_BUDGET`] (at most 64: past that `GpuBuffers::new` refuses the grid). On a
 /// GPU: 256 invocations, so every invocation sums 256 partials per reduction.
-pub fn cg_layout(device_type: wgpu::DeviceType, n_cells: u32) -> (u32, u32) {
+pub fn cg_layout(device_type: wgpu::DeviceType, nx: u32, ny: u32) -> (u32, u32) {
     if device_type == wgpu::DeviceType::Cpu {
         let cores = std::thread::available_parallelism()
             .map(|n| n.get() as u32)
             .unwrap_or(2);
         let mut groups = cores.clamp(2, 64);
-        while groups < 64 && cg_loop_iterations(n_cells, 8 * groups) > LAVAPIPE_LOOP_BUDGET {
+        while groups < 64 && cg_loop_iterations(nx, ny, 8 * groups) > LAVAPIPE_LOOP_BUDGET {
             groups *= 2;
         }
         (8, groups.min(64))
@@ -98,7 +103,11 @@ pub struct PressureSolveKernels {
 
 impl PressureSolveKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<PressureSolveKernels, String> {
-        let (wg, groups) = cg_layout(ctx.adapter_info.device_type, b.n_cells());
+        let (wg, groups) = cg_layout(
+            ctx.adapter_info.device_type,
+            b.host_params.nx,
+            b.host_params.ny,
+        );
         let parts = wg * groups;
         if b.cg_slots < parts {
             return Err(format!(
