@@ -9,6 +9,10 @@
 @group(0) @binding(3) var<storage, read_write> parcel_drag: array<f32>;
 @group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
 @group(0) @binding(5) var<storage, read> solids_fraction: array<f32>;
+// Per cell (εp of the cell, εp of its east neighbour, or of itself on the east wall), packed by
+// gather_prepare: a parcel loads its four εp nodes as two vec2 (one per row) instead of four
+// scalars.
+@group(0) @binding(14) var<storage, read_write> gather_solids_pair: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read> gas_velocity_x: array<f32>;
 @group(0) @binding(7) var<storage, read> gas_velocity_y: array<f32>;
 @group(0) @binding(8) var<storage, read> pressure: array<f32>;
@@ -76,7 +80,8 @@ fn pressure_gradient_y(i: u32, j: u32) -> f32 {
     return (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
 }
 
-// One invocation per face, x-faces first: pack the face values the parcels interpolate.
+// One invocation per face, x-faces first, then one per cell: pack the face values and the εp
+// pairs the parcels interpolate.
 @compute @workgroup_size(WG)
 fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -90,13 +95,19 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let ky = k - nxf;
-    if (ky >= n_yfaces()) {
+    if (ky < n_yfaces()) {
+        let i = ky % params.nx;
+        let j = ky / params.nx;
+        gather_face_y[ky] = vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(i, j),
+                                      stress_accel_y[ky], 0.0);
         return;
     }
-    let i = ky % params.nx;
-    let j = ky / params.nx;
-    gather_face_y[ky] = vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(i, j),
-                                  stress_accel_y[ky], 0.0);
+    let c = ky - n_yfaces();
+    if (c >= n_cells()) {
+        return;
+    }
+    let east = select(c, c + 1u, c % params.nx + 1u < params.nx);
+    gather_solids_pair[c] = vec2<f32>(solids_fraction[c], solids_fraction[east]);
 }
 
 // Parcels per invocation. Each workgroup owns GATHER_RUN × WG consecutive parcels and its lanes
@@ -168,8 +179,13 @@ fn advect_parcel(k: u32) -> u32 {
         ax *= s;
         ay *= s;
     }
-    let eps = bilinear(lc, solids_fraction[cell(lc.i0, lc.j0)], solids_fraction[cell(lc.i1, lc.j0)],
-                       solids_fraction[cell(lc.i0, lc.j1)], solids_fraction[cell(lc.i1, lc.j1)]);
+    // εp at (i1, j) is the pair's second value, except where the CIC weights collapsed both
+    // nodes onto one column (i1 = i0 at a wall).
+    let e0 = gather_solids_pair[cell(lc.i0, lc.j0)];
+    let e1 = gather_solids_pair[cell(lc.i0, lc.j1)];
+    let one_column = lc.i1 == lc.i0;
+    let eps = bilinear(lc, e0.x, select(e0.y, e0.x, one_column), e1.x,
+                       select(e1.y, e1.x, one_column));
     let slip = sqrt((ug - vel.x) * (ug - vel.x) + (vg - vel.y) * (vg - vel.y));
     let drag = min(drag_over_solids_fraction(eps, slip, params.gas_density, params.gas_viscosity,
                                              params.particle_diameter),

@@ -117,6 +117,8 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         // per face, what gather_advect interpolates (vec4: velocity, ∂p/∂n, a_int, 0)
         ("gather_face_x", xf * 16),
         ("gather_face_y", yf * 16),
+        // per cell, εp of the cell and of its east neighbour (itself on the east wall)
+        ("gather_solids_pair", cells * v2),
         // counting sort: key per parcel, n_cells + 1 bins, sorted copies of the parcel arrays
         ("parcel_key", np * u),
         ("sort_counts", (cells + 1) * u),
@@ -238,6 +240,7 @@ pub struct GpuBuffers {
     /// `gather_prepare` for `gather_advect`.
     pub gather_face_x: wgpu::Buffer,
     pub gather_face_y: wgpu::Buffer,
+    pub gather_solids_pair: wgpu::Buffer,
     /// The `crate::multigrid::MgLevel` table (written once here).
     pub mg_levels: wgpu::Buffer,
     /// One 256-byte uniform slot per level holding its index (`mg_level` in multigrid.wgsl);
@@ -352,6 +355,7 @@ impl GpuBuffers {
             mg_levels: mk("mg_levels"),
             gather_face_x: mk("gather_face_x"),
             gather_face_y: mk("gather_face_y"),
+            gather_solids_pair: mk("gather_solids_pair"),
             mg_level,
             levels: levels.clone(),
             cg_partials: mk("cg_partials"),
@@ -426,6 +430,7 @@ impl GpuBuffers {
             "mg_levels" => &self.mg_levels,
             "gather_face_x" => &self.gather_face_x,
             "gather_face_y" => &self.gather_face_y,
+            "gather_solids_pair" => &self.gather_solids_pair,
             "cg_partials" => &self.cg_partials,
             "cg" => &self.cg,
             "parcel_key" => &self.parcel_key,

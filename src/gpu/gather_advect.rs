@@ -38,6 +38,8 @@ impl GatherAdvectKernels {
                     "stress_accel_y",
                     "gather_face_x",
                     "gather_face_y",
+                    "solids_fraction",
+                    "gather_solids_pair",
                 ],
             )?,
             gather_advect: Kernel::new(
@@ -51,7 +53,7 @@ impl GatherAdvectKernels {
                     "parcel_vel",
                     "parcel_drag",
                     "parcel_alive",
-                    "solids_fraction",
+                    "gather_solids_pair",
                     "gather_face_x",
                     "gather_face_y",
                     "step_stats",
@@ -63,7 +65,7 @@ impl GatherAdvectKernels {
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
         let p = &b.host_params;
         self.gather_prepare
-            .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1));
+            .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1) + p.nx * p.ny);
         // Workgroup w owns parcels [w WG RUN, (w+1) WG RUN): ceil(n/RUN) invocations cover all.
         self.gather_advect
             .dispatch(pass, b.n_parcels().div_ceil(GATHER_RUN));
