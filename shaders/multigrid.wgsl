@@ -39,16 +39,6 @@ fn mg_neighbours(l: MgLevel, i: u32, j: u32) -> vec4<u32> {
                      o + i + (max(j, 1u) - 1u) * l.nx, o + i + min(j + 1u, l.ny - 1u) * l.nx);
 }
 
-// D x − Σ g x_nb in the order of src/cpu/multigrid.rs apply_stencil.
-fn mg_stencil(d: f32, x: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
-    var s = d * x;
-    s -= g.x * nb.x;
-    s -= g.y * nb.y;
-    s -= g.z * nb.z;
-    s -= g.w * nb.w;
-    return s;
-}
-
 // ω b / D at concatenated index k: one damped-Jacobi sweep from zero.
 fn presmoothed(k: u32) -> f32 {
     return mg_cell[k].y;
@@ -163,20 +153,20 @@ fn block_residual(f: MgLevel, bl: Block) -> f32 {
     let south = max(bl.j0, 1u) - 1u;
     let north = min(bl.j1 + 1u, f.ny - 1u);
     var s = 0.0;
-    s += m00.x - mg_stencil(m00.z, m00.y, cg_conductance[at(f, bl.i0, bl.j0)],
+    s += m00.x - apply_stencil(m00.z, m00.y, cg_conductance[at(f, bl.i0, bl.j0)],
                             vec4<f32>(presmoothed(at(f, west, bl.j0)), m10.y,
                                       presmoothed(at(f, bl.i0, south)), m01.y));
     if (bl.has_east) {
-        s += m10.x - mg_stencil(m10.z, m10.y, cg_conductance[at(f, bl.i1, bl.j0)],
+        s += m10.x - apply_stencil(m10.z, m10.y, cg_conductance[at(f, bl.i1, bl.j0)],
                                 vec4<f32>(m00.y, presmoothed(at(f, east, bl.j0)),
                                           presmoothed(at(f, bl.i1, south)), m11.y));
     }
     if (bl.has_north) {
-        s += m01.x - mg_stencil(m01.z, m01.y, cg_conductance[at(f, bl.i0, bl.j1)],
+        s += m01.x - apply_stencil(m01.z, m01.y, cg_conductance[at(f, bl.i0, bl.j1)],
                                 vec4<f32>(presmoothed(at(f, west, bl.j1)), m11.y, m00.y,
                                           presmoothed(at(f, bl.i0, north))));
         if (bl.has_east) {
-            s += m11.x - mg_stencil(m11.z, m11.y, cg_conductance[at(f, bl.i1, bl.j1)],
+            s += m11.x - apply_stencil(m11.z, m11.y, cg_conductance[at(f, bl.i1, bl.j1)],
                                     vec4<f32>(m01.y, presmoothed(at(f, east, bl.j1)), m10.y,
                                               presmoothed(at(f, bl.i1, north))));
         }
@@ -237,7 +227,7 @@ fn coarsest_level(lv: u32) -> f32 {
 // One child of a block: x = y + ω D⁻¹ (b − A y) from its mg_cell m, its y and its neighbours'
 // y; stored as the level's solution. Returns b·x.
 fn smooth_child(k: u32, m: vec4<f32>, y: f32, nb: vec4<f32>) -> f32 {
-    let r = m.x - mg_stencil(m.z, y, cg_conductance[k], nb);
+    let r = m.x - apply_stencil(m.z, y, cg_conductance[k], nb);
     let x = y + MG_OMEGA * r / m.z;
     cg_preconditioned[k] = x;
     return m.x * x;

@@ -132,8 +132,9 @@ fn direction_at(c: u32) -> f32 {
     return cg_direction[c >> 2u][c & 3u];
 }
 
-// (A x)_c = diag x_c − Σ g_nb x_nb, in the operation order of src/cpu/gas.rs pressure_apply (a
-// missing neighbour subtracts 0·x = 0, which leaves the sum unchanged).
+// (A x)_c = diag x_c − Σ g_nb x_nb, in the operation order of src/cpu/gas.rs pressure_apply and
+// src/cpu/multigrid.rs apply_stencil (a missing neighbour subtracts 0·x = 0, which leaves the sum
+// unchanged); also the stencil of every multigrid level (multigrid.wgsl).
 fn apply_stencil(d: f32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
     var s = d * xp;
     s -= g.x * nb.x;

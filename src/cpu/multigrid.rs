@@ -194,7 +194,8 @@ pub fn mg_coarse_cycle(
     }
 }
 
-/// z = M r: one V-cycle over `levels` (rhs of level 0 = r, result in level 0 of `solution`).
+/// z = M r: one V-cycle over `levels` (rhs of level 0 = r, result in level 0 of `solution`). The
+/// GPU runs the same sequence, its small levels as one `mg_coarse_cycle` dispatch.
 pub fn v_cycle(
     levels: &[MgLevel],
     conductance: &[[f32; 4]],
@@ -202,21 +203,7 @@ pub fn v_cycle(
     rhs: &mut [f32],
     solution: &mut [f32],
 ) {
-    let split = crate::multigrid::coarse_cycle_level(levels);
-    for l in 0..split {
-        mg_restrict(&levels[l], &levels[l + 1], conductance, diagonal, rhs);
-    }
-    mg_coarse_cycle(levels, split, conductance, diagonal, rhs, solution);
-    for l in (0..split).rev() {
-        mg_prolong_smooth(
-            &levels[l],
-            &levels[l + 1],
-            conductance,
-            diagonal,
-            rhs,
-            solution,
-        );
-    }
+    mg_coarse_cycle(levels, 0, conductance, diagonal, rhs, solution);
 }
 
 #[cfg(test)]
