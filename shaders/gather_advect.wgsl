@@ -9,10 +9,6 @@
 @group(0) @binding(3) var<storage, read_write> parcel_drag: array<f32>;
 @group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
 @group(0) @binding(5) var<storage, read> solids_fraction: array<f32>;
-// Per cell (εp of the cell, εp of its east neighbour, or of itself on the east wall), packed by
-// gather_prepare: a parcel loads its four εp nodes as two vec2 (one per row) instead of four
-// scalars.
-@group(0) @binding(14) var<storage, read_write> gather_solids_pair: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read> gas_velocity_x: array<f32>;
 @group(0) @binding(7) var<storage, read> gas_velocity_y: array<f32>;
 @group(0) @binding(8) var<storage, read> pressure: array<f32>;
@@ -20,11 +16,24 @@
 @group(0) @binding(10) var<storage, read> stress_accel_y: array<f32>;
 @group(0) @binding(11) var<storage, read_write> step_stats: array<atomic<u32>>;
 // What the parcels read from the face lattices, packed per face by gather_prepare so a parcel
-// loads one vec4 per lattice node instead of three scalars (and the pressure-gradient branches
-// run once per face, not four times per parcel): x-faces (ug, ∂p/∂x, a_int,x, 0), y-faces
-// (vg, ∂p/∂y, a_int,y, 0).
-@group(0) @binding(12) var<storage, read_write> gather_face_x: array<vec4<f32>>;
-@group(0) @binding(13) var<storage, read_write> gather_face_y: array<vec4<f32>>;
+// loads one texel per lattice node instead of three scalars (and the pressure-gradient branches
+// run once per face, not four times per parcel): x-faces (ug, ∂p/∂x, a_int,x, 0) at texel (i, j)
+// of an (nx + 1) × ny texture, y-faces (vg, ∂p/∂y, a_int,y, 0) at (i, j) of nx × (ny + 1); and
+// per cell (εp of the cell, εp of its east neighbour, or of itself on the east wall) at (i, j)
+// of nx × ny, so a parcel's four εp nodes are two texels (one per row).
+//
+// Textures, not storage buffers, because lavapipe loads a storage-buffer value at a per-lane
+// address one lane and one component at a time (a loop with a bounds test per lane), while a
+// texel fetch gathers the whole texel of every lane in straight-line vector code. Counted with
+// callgrind on the bubbling bed (250 000 parcels): 228 M instructions per dispatch with buffers,
+// 142 M with textures. The values are the same f32 bits either way.
+// gather_prepare writes them through the `_out` storage views of the same textures.
+@group(0) @binding(12) var gather_face_x: texture_2d<f32>;
+@group(0) @binding(13) var gather_face_y: texture_2d<f32>;
+@group(0) @binding(14) var gather_solids_pair: texture_2d<f32>;
+@group(0) @binding(15) var gather_face_x_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(16) var gather_face_y_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(17) var gather_solids_pair_out: texture_storage_2d<rg32float, write>;
 
 // Bilinear weights of a point on one lattice: node indices and weight fractions per axis.
 struct Lattice {
@@ -90,24 +99,26 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
     if (k < nxf) {
         let i = k % (params.nx + 1u);
         let j = k / (params.nx + 1u);
-        gather_face_x[k] = vec4<f32>(gas_velocity_x[k], pressure_gradient_x(i, j),
-                                     stress_accel_x[k], 0.0);
+        textureStore(gather_face_x_out, vec2<u32>(i, j),
+                     vec4<f32>(gas_velocity_x[k], pressure_gradient_x(i, j), stress_accel_x[k], 0.0));
         return;
     }
     let ky = k - nxf;
     if (ky < n_yfaces()) {
         let i = ky % params.nx;
         let j = ky / params.nx;
-        gather_face_y[ky] = vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(i, j),
-                                      stress_accel_y[ky], 0.0);
+        textureStore(gather_face_y_out, vec2<u32>(i, j),
+                     vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(i, j), stress_accel_y[ky], 0.0));
         return;
     }
     let c = ky - n_yfaces();
     if (c >= n_cells()) {
         return;
     }
-    let east = select(c, c + 1u, c % params.nx + 1u < params.nx);
-    gather_solids_pair[c] = vec2<f32>(solids_fraction[c], solids_fraction[east]);
+    let i = c % params.nx;
+    let east = select(c, c + 1u, i + 1u < params.nx);
+    textureStore(gather_solids_pair_out, vec2<u32>(i, c / params.nx),
+                 vec4<f32>(solids_fraction[c], solids_fraction[east], 0.0, 0.0));
 }
 
 // Parcels per invocation. Each workgroup owns GATHER_RUN × WG consecutive parcels and its lanes
@@ -159,14 +170,14 @@ fn advect_parcel(k: u32) -> u32 {
     let lx = lattice(x_face, y_centre);
     let ly = lattice(x_centre, y_face);
     let lc = lattice(x_centre, y_centre);
-    let x00 = gather_face_x[xface(lx.i0, lx.j0)];
-    let x10 = gather_face_x[xface(lx.i1, lx.j0)];
-    let x01 = gather_face_x[xface(lx.i0, lx.j1)];
-    let x11 = gather_face_x[xface(lx.i1, lx.j1)];
-    let y00 = gather_face_y[yface(ly.i0, ly.j0)];
-    let y10 = gather_face_y[yface(ly.i1, ly.j0)];
-    let y01 = gather_face_y[yface(ly.i0, ly.j1)];
-    let y11 = gather_face_y[yface(ly.i1, ly.j1)];
+    let x00 = textureLoad(gather_face_x, vec2<u32>(lx.i0, lx.j0), 0);
+    let x10 = textureLoad(gather_face_x, vec2<u32>(lx.i1, lx.j0), 0);
+    let x01 = textureLoad(gather_face_x, vec2<u32>(lx.i0, lx.j1), 0);
+    let x11 = textureLoad(gather_face_x, vec2<u32>(lx.i1, lx.j1), 0);
+    let y00 = textureLoad(gather_face_y, vec2<u32>(ly.i0, ly.j0), 0);
+    let y10 = textureLoad(gather_face_y, vec2<u32>(ly.i1, ly.j0), 0);
+    let y01 = textureLoad(gather_face_y, vec2<u32>(ly.i0, ly.j1), 0);
+    let y11 = textureLoad(gather_face_y, vec2<u32>(ly.i1, ly.j1), 0);
     let ug = bilinear(lx, x00.x, x10.x, x01.x, x11.x);
     let vg = bilinear(ly, y00.x, y10.x, y01.x, y11.x);
     let dpdx = bilinear(lx, x00.y, x10.y, x01.y, x11.y);
@@ -181,8 +192,8 @@ fn advect_parcel(k: u32) -> u32 {
     }
     // εp at (i1, j) is the pair's second value, except where the CIC weights collapsed both
     // nodes onto one column (i1 = i0 at a wall).
-    let e0 = gather_solids_pair[cell(lc.i0, lc.j0)];
-    let e1 = gather_solids_pair[cell(lc.i0, lc.j1)];
+    let e0 = textureLoad(gather_solids_pair, vec2<u32>(lc.i0, lc.j0), 0);
+    let e1 = textureLoad(gather_solids_pair, vec2<u32>(lc.i0, lc.j1), 0);
     let one_column = lc.i1 == lc.i0;
     let eps = bilinear(lc, e0.x, select(e0.y, e0.x, one_column), e1.x,
                        select(e1.y, e1.x, one_column));

@@ -541,6 +541,27 @@ fn every_state_buffer_is_bindable_by_name() {
     }
     assert!(b.by_name("params").is_some());
     assert!(b.by_name("no_such_buffer").is_none());
+    // Textures: the sampled name and the storage (`_out`) name reach the same texture, of the
+    // size texture_sizes gives.
+    for (name, w, h, format) in fluidbed::gpu::buffers::texture_sizes(&params) {
+        let t = b
+            .texture_by_name(name)
+            .unwrap_or_else(|| panic!("no texture {name}"));
+        let out = b
+            .texture_by_name(&format!("{name}_out"))
+            .unwrap_or_else(|| panic!("no texture {name}_out"));
+        assert_eq!(t, out, "{name} and {name}_out are different textures");
+        assert_eq!(
+            (t.width(), t.height(), t.format()),
+            (w, h, format),
+            "{name}"
+        );
+        assert!(
+            b.by_name(name).is_none(),
+            "{name} is both a buffer and a texture"
+        );
+    }
+    assert!(b.texture_by_name("no_such_texture_out").is_none());
 }
 
 /// The inflow closure (`inflow_at`, Rust and WGSL) with a jet narrower than a cell and offset

@@ -114,11 +114,6 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("mg_cell", all_levels * 16),
         ("mg_levels", levels.len() as u64 * 16),
         ("cg_partials", CG_PLANES * CG_MAX_PARTS * f),
-        // per face, what gather_advect interpolates (vec4: velocity, ∂p/∂n, a_int, 0)
-        ("gather_face_x", xf * 16),
-        ("gather_face_y", yf * 16),
-        // per cell, εp of the cell and of its east neighbour (itself on the east wall)
-        ("gather_solids_pair", cells * v2),
         // counting sort: key per parcel, n_cells + 1 bins, sorted copies of the parcel arrays
         ("parcel_key", np * u),
         ("sort_counts", (cells + 1) * u),
@@ -128,6 +123,26 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         ("parcel_alive_sorted", np * u),
         ("cg", CG_MAX_PARTS * CG_SCALARS_BYTES),
     ]
+}
+
+/// The GPU-only textures (`gather_advect.wgsl` says why textures): name, width, height, format.
+/// Per face what `gather_advect` interpolates (velocity, ∂p/∂n, a_int, 0); per cell εp of the
+/// cell and of its east neighbour (itself on the east wall).
+pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureFormat); 3] {
+    use wgpu::TextureFormat::{Rg32Float, Rgba32Float};
+    [
+        ("gather_face_x", p.nx + 1, p.ny, Rgba32Float),
+        ("gather_face_y", p.nx, p.ny + 1, Rgba32Float),
+        ("gather_solids_pair", p.nx, p.ny, Rg32Float),
+    ]
+}
+
+/// Bytes of the textures of [`texture_sizes`].
+fn texture_bytes(p: &Params) -> u64 {
+    texture_sizes(p)
+        .iter()
+        .map(|(_, w, h, f)| *w as u64 * *h as u64 * f.block_copy_size(None).unwrap_or(16) as u64)
+        .sum()
 }
 
 /// `Ok` when no invocation of a kernel would run more loop iterations than a CPU adapter allows
@@ -174,6 +189,16 @@ pub fn check_sizes(p: &Params, limits: &wgpu::Limits, adapter: &str) -> Result<(
                 "GPU buffer {name} needs {bytes} bytes, above the adapter's max_buffer_size of {buffer} bytes \
                  ({adapter}; nx = {}, ny = {}, parcels = {})",
                 p.nx, p.ny, p.n_parcels
+            ));
+        }
+    }
+    let side = limits.max_texture_dimension_2d;
+    for (name, w, h, _) in texture_sizes(p) {
+        if w.max(h) > side {
+            return Err(format!(
+                "GPU texture {name} needs {w} x {h} texels, above the adapter's max_texture_dimension_2d of {side} \
+                 ({adapter}; nx = {}, ny = {})",
+                p.nx, p.ny
             ));
         }
     }
@@ -236,11 +261,11 @@ pub struct GpuBuffers {
     pub mg_diagonal: wgpu::Buffer,
     /// Per cell of every level (rhs b, ω b / D, D, 0), what the V-cycle kernels load.
     pub mg_cell: wgpu::Buffer,
-    /// Per x-face / y-face (gas velocity, pressure gradient, a_int, 0), packed by
-    /// `gather_prepare` for `gather_advect`.
-    pub gather_face_x: wgpu::Buffer,
-    pub gather_face_y: wgpu::Buffer,
-    pub gather_solids_pair: wgpu::Buffer,
+    /// Textures (`texture_sizes`): per x-face / y-face (gas velocity, pressure gradient, a_int,
+    /// 0) and per cell (εp, εp east), written by `gather_prepare` for `gather_advect`.
+    pub gather_face_x: wgpu::Texture,
+    pub gather_face_y: wgpu::Texture,
+    pub gather_solids_pair: wgpu::Texture,
     /// The `crate::multigrid::MgLevel` table (written once here).
     pub mg_levels: wgpu::Buffer,
     /// One 256-byte uniform slot per level holding its index (`mg_level` in multigrid.wgsl);
@@ -264,7 +289,7 @@ pub struct GpuBuffers {
     pub parcel_vel_sorted: wgpu::Buffer,
     pub parcel_drag_sorted: wgpu::Buffer,
     pub parcel_alive_sorted: wgpu::Buffer,
-    /// Total bytes of all buffers.
+    /// Total bytes of all buffers and textures.
     pub total_bytes: u64,
 }
 
@@ -289,6 +314,27 @@ impl GpuBuffers {
                     | wgpu::BufferUsages::COPY_SRC
                     | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
+            })
+        };
+        let textures = texture_sizes(p);
+        let texture = |name: &'static str| -> wgpu::Texture {
+            let (_, width, height, format) = *textures
+                .iter()
+                .find(|(n, ..)| *n == name)
+                .unwrap_or_else(|| panic!("texture {name} missing from texture_sizes"));
+            ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(name),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
+                view_formats: &[],
             })
         };
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -353,9 +399,9 @@ impl GpuBuffers {
             mg_diagonal: mk("mg_diagonal"),
             mg_cell: mk("mg_cell"),
             mg_levels: mk("mg_levels"),
-            gather_face_x: mk("gather_face_x"),
-            gather_face_y: mk("gather_face_y"),
-            gather_solids_pair: mk("gather_solids_pair"),
+            gather_face_x: texture("gather_face_x"),
+            gather_face_y: texture("gather_face_y"),
+            gather_solids_pair: texture("gather_solids_pair"),
             mg_level,
             levels: levels.clone(),
             cg_partials: mk("cg_partials"),
@@ -368,7 +414,7 @@ impl GpuBuffers {
             parcel_vel_sorted: mk("parcel_vel_sorted"),
             parcel_drag_sorted: mk("parcel_drag_sorted"),
             parcel_alive_sorted: mk("parcel_alive_sorted"),
-            total_bytes: sizes.iter().map(|(_, b)| *b).sum(),
+            total_bytes: sizes.iter().map(|(_, b)| *b).sum::<u64>() + texture_bytes(p),
         };
         let total = buffers.total_bytes;
         if let Some(e) = pollster::block_on(oom.pop()) {
@@ -428,9 +474,6 @@ impl GpuBuffers {
             "mg_diagonal" => &self.mg_diagonal,
             "mg_cell" => &self.mg_cell,
             "mg_levels" => &self.mg_levels,
-            "gather_face_x" => &self.gather_face_x,
-            "gather_face_y" => &self.gather_face_y,
-            "gather_solids_pair" => &self.gather_solids_pair,
             "cg_partials" => &self.cg_partials,
             "cg" => &self.cg,
             "parcel_key" => &self.parcel_key,
@@ -439,6 +482,17 @@ impl GpuBuffers {
             "parcel_vel_sorted" => &self.parcel_vel_sorted,
             "parcel_drag_sorted" => &self.parcel_drag_sorted,
             "parcel_alive_sorted" => &self.parcel_alive_sorted,
+            _ => return None,
+        })
+    }
+
+    /// The texture whose WGSL variable name is `name`: the sampled view (`gather_face_x`) or the
+    /// storage view that writes it (`gather_face_x_out`).
+    pub fn texture_by_name(&self, name: &str) -> Option<&wgpu::Texture> {
+        Some(match name.strip_suffix("_out").unwrap_or(name) {
+            "gather_face_x" => &self.gather_face_x,
+            "gather_face_y" => &self.gather_face_y,
+            "gather_solids_pair" => &self.gather_solids_pair,
             _ => return None,
         })
     }
@@ -823,6 +877,14 @@ mod tests {
         );
         p.n_parcels = 1000;
         assert!(check_sizes(&p, &limits, "test adapter").is_ok());
+        // A grid whose buffers fit but whose x-face texture is wider than the adapter allows.
+        p.nx = 8192;
+        p.ny = 2;
+        let e = check_sizes(&p, &wgpu::Limits::defaults(), "test adapter").unwrap_err();
+        assert!(
+            e.contains("gather_face_x") && e.contains("8193 x 2") && e.contains("8192"),
+            "{e}"
+        );
     }
 
     /// lavapipe ends an invocation's loops after 65 535 iterations: the CG widens its layout to

@@ -36,10 +36,10 @@ impl GatherAdvectKernels {
                     "pressure",
                     "stress_accel_x",
                     "stress_accel_y",
-                    "gather_face_x",
-                    "gather_face_y",
+                    "gather_face_x_out",
+                    "gather_face_y_out",
                     "solids_fraction",
-                    "gather_solids_pair",
+                    "gather_solids_pair_out",
                 ],
             )?,
             gather_advect: Kernel::new(

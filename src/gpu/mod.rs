@@ -104,7 +104,8 @@ pub fn compute_pipeline(
     }
 }
 
-/// The binding number of `var<...> name` in group 0 of a WGSL source (`None` if not declared).
+/// The binding number of `var<...> name` (a buffer) or `var name` (a texture) in group 0 of a
+/// WGSL source (`None` if not declared).
 pub fn binding_number(source: &str, name: &str) -> Option<u32> {
     source.lines().find_map(|line| {
         let l = line.trim();
@@ -114,9 +115,13 @@ pub fn binding_number(source: &str, name: &str) -> Option<u32> {
         let rest = &l["@group(0) @binding(".len()..];
         let close = rest.find(')')?;
         let number: u32 = rest[..close].parse().ok()?;
-        let var = rest[close..].split_once("var")?.1;
-        let after = var.split_once('>')?.1.trim_start();
-        let declared = after.split(':').next()?.trim();
+        let var = rest[close..].split_once("var")?.1.trim_start();
+        // `var<storage, …> name: …` (a buffer) or `var name: texture_…` (a texture).
+        let after = match var.strip_prefix('<') {
+            Some(r) => r.split_once('>')?.1,
+            None => var,
+        };
+        let declared = after.trim_start().split(':').next()?.trim();
         (declared == name).then_some(number)
     })
 }
@@ -231,20 +236,30 @@ impl Kernel {
             binding_number(source, name)
                 .ok_or_else(|| format!("{entry}: no `@binding(N) var<...> {name}` in its shader"))
         };
+        // Texture views live until the bind group is created (it keeps what it needs).
+        let views: Vec<Option<wgpu::TextureView>> = buffers
+            .iter()
+            .map(|name| {
+                state
+                    .texture_by_name(name)
+                    .map(|t| t.create_view(&Default::default()))
+            })
+            .collect();
         let mut entries = Vec::with_capacity(buffers.len() + 1);
-        for name in buffers {
+        for (name, view) in buffers.iter().zip(&views) {
             let binding = if *name == "params" {
                 0
             } else {
                 binding_of(name)?
             };
-            let buffer = state
-                .by_name(name)
-                .ok_or_else(|| format!("{entry}: no GPU buffer named {name}"))?;
-            entries.push(wgpu::BindGroupEntry {
-                binding,
-                resource: buffer.as_entire_binding(),
-            });
+            let resource = match (state.by_name(name), view) {
+                (Some(buffer), _) => buffer.as_entire_binding(),
+                (None, Some(view)) => wgpu::BindingResource::TextureView(view),
+                (None, None) => {
+                    return Err(format!("{entry}: no GPU buffer or texture named {name}"))
+                }
+            };
+            entries.push(wgpu::BindGroupEntry { binding, resource });
         }
         if let Some(level) = level {
             entries.push(wgpu::BindGroupEntry {
@@ -373,6 +388,18 @@ mod tests {
                 "common.wgsl const {name} differs from the Rust constant"
             );
         }
+    }
+
+    #[test]
+    fn binding_numbers_of_buffers_and_textures() {
+        let src = "@group(0) @binding(3) var<storage, read_write> parcel_pos: array<vec2<f32>>;\n\
+                   @group(0) @binding(12) var gather_face_x: texture_2d<f32>;\n\
+                   @group(0) @binding(15) var gather_face_x_out: texture_storage_2d<rgba32float, write>;\n";
+        assert_eq!(binding_number(src, "parcel_pos"), Some(3));
+        assert_eq!(binding_number(src, "gather_face_x"), Some(12));
+        assert_eq!(binding_number(src, "gather_face_x_out"), Some(15));
+        assert_eq!(binding_number(src, "gather_face"), None);
+        assert_eq!(binding_number(src, "pressure"), None);
     }
 
     #[test]
