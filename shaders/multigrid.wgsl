@@ -39,6 +39,15 @@ fn mg_neighbours(l: MgLevel, i: u32, j: u32) -> vec4<u32> {
                      o + i + (max(j, 1u) - 1u) * l.nx, o + i + min(j + 1u, l.ny - 1u) * l.nx);
 }
 
+// The conductances at concatenated index k of level f: level 0 (offset 0) from the texture
+// copy (pressure_solve.wgsl cg_conductance_fine), the coarse levels from the buffer.
+fn level_conductance(f: MgLevel, k: u32) -> vec4<f32> {
+    if (f.offset == 0u) {
+        return fine_conductance(k);
+    }
+    return cg_conductance[k];
+}
+
 // ω b / D at concatenated index k: one damped-Jacobi sweep from zero.
 fn presmoothed(k: u32) -> f32 {
     return mg_cell[k].y;
@@ -153,20 +162,20 @@ fn block_residual(f: MgLevel, bl: Block) -> f32 {
     let south = max(bl.j0, 1u) - 1u;
     let north = min(bl.j1 + 1u, f.ny - 1u);
     var s = 0.0;
-    s += m00.x - apply_stencil(m00.z, m00.y, cg_conductance[at(f, bl.i0, bl.j0)],
+    s += m00.x - apply_stencil(m00.z, m00.y, level_conductance(f, at(f, bl.i0, bl.j0)),
                             vec4<f32>(presmoothed(at(f, west, bl.j0)), m10.y,
                                       presmoothed(at(f, bl.i0, south)), m01.y));
     if (bl.has_east) {
-        s += m10.x - apply_stencil(m10.z, m10.y, cg_conductance[at(f, bl.i1, bl.j0)],
+        s += m10.x - apply_stencil(m10.z, m10.y, level_conductance(f, at(f, bl.i1, bl.j0)),
                                 vec4<f32>(m00.y, presmoothed(at(f, east, bl.j0)),
                                           presmoothed(at(f, bl.i1, south)), m11.y));
     }
     if (bl.has_north) {
-        s += m01.x - apply_stencil(m01.z, m01.y, cg_conductance[at(f, bl.i0, bl.j1)],
+        s += m01.x - apply_stencil(m01.z, m01.y, level_conductance(f, at(f, bl.i0, bl.j1)),
                                 vec4<f32>(presmoothed(at(f, west, bl.j1)), m11.y, m00.y,
                                           presmoothed(at(f, bl.i0, north))));
         if (bl.has_east) {
-            s += m11.x - apply_stencil(m11.z, m11.y, cg_conductance[at(f, bl.i1, bl.j1)],
+            s += m11.x - apply_stencil(m11.z, m11.y, level_conductance(f, at(f, bl.i1, bl.j1)),
                                     vec4<f32>(m01.y, presmoothed(at(f, east, bl.j1)), m10.y,
                                               presmoothed(at(f, bl.i1, north))));
         }
@@ -226,8 +235,8 @@ fn coarsest_level(lv: u32) -> f32 {
 
 // One child of a block: x = y + ω D⁻¹ (b − A y) from its mg_cell m, its y and its neighbours'
 // y; stored as the level's solution. Returns b·x.
-fn smooth_child(k: u32, m: vec4<f32>, y: f32, nb: vec4<f32>) -> f32 {
-    let r = m.x - apply_stencil(m.z, y, cg_conductance[k], nb);
+fn smooth_child(f: MgLevel, k: u32, m: vec4<f32>, y: f32, nb: vec4<f32>) -> f32 {
+    let r = m.x - apply_stencil(m.z, y, level_conductance(f, k), nb);
     let x = y + MG_OMEGA * r / m.z;
     cg_preconditioned[k] = x;
     return m.x * x;
@@ -270,20 +279,20 @@ fn prolong_smooth_level(k0: u32, lv: u32) -> f32 {
         let y10 = m10.y + xc;
         let y01 = m01.y + xc;
         let y11 = m11.y + xc;
-        rz += smooth_child(k00, m00, y00,
+        rz += smooth_child(f, k00, m00, y00,
                            vec4<f32>(presmoothed(at(f, west, bl.j0)) + xw, y10,
                                      presmoothed(at(f, bl.i0, south)) + xs, y01));
         if (bl.has_east) {
-            rz += smooth_child(k10, m10, y10,
+            rz += smooth_child(f, k10, m10, y10,
                                vec4<f32>(y00, presmoothed(at(f, east, bl.j0)) + xe,
                                          presmoothed(at(f, bl.i1, south)) + xs, y11));
         }
         if (bl.has_north) {
-            rz += smooth_child(k01, m01, y01,
+            rz += smooth_child(f, k01, m01, y01,
                                vec4<f32>(presmoothed(at(f, west, bl.j1)) + xw, y11, y00,
                                          presmoothed(at(f, bl.i0, north)) + xn));
             if (bl.has_east) {
-                rz += smooth_child(k11, m11, y11,
+                rz += smooth_child(f, k11, m11, y11,
                                    vec4<f32>(y01, presmoothed(at(f, east, bl.j1)) + xe, y10,
                                              presmoothed(at(f, bl.i1, north)) + xn));
             }

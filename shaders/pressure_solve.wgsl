@@ -64,6 +64,14 @@ const PRECONDITIONER_MULTIGRID: u32 = 1u;
 // zero where there is no neighbour (set by cg_start): A·x then needs no branch and no face index.
 // Level 0, then the multigrid levels (mg_coarsen).
 @group(0) @binding(11) var<storage, read_write> cg_conductance: array<vec4<f32>>;
+// Level 0 of the same conductances once more, as a texture (cell c at texel fine_texel(c);
+// src/gpu/buffers.rs texture_sizes), written by cg_start through the `_out` storage view and
+// read by the level-0 loops of every iteration (cg_apply, and mg_restrict / mg_prolong_smooth
+// on level 0): lavapipe loads a storage-buffer vec4 at per-lane addresses one lane and one
+// component at a time, a texel fetch gathers the whole texel for all lanes in vector code
+// (gather_advect.wgsl). The coarse levels, mg_coarsen and the coarsest solve keep the buffer.
+@group(0) @binding(17) var cg_conductance_fine: texture_2d<f32>;
+@group(0) @binding(18) var cg_conductance_fine_out: texture_storage_2d<rgba32float, write>;
 
 const PLANE_DAD: u32 = 0u;
 const PLANE_RZ: u32 = 1u;
@@ -111,6 +119,20 @@ fn conductances(i: u32, j: u32) -> vec4<f32> {
     if (j > 0u) { g.z = pressure_coef_y[yface(i, j)] * iy2; }
     if (j + 1u < params.ny) { g.w = pressure_coef_y[yface(i, j + 1u)] * iy2; }
     return g;
+}
+
+// Texels per row of cg_conductance_fine (src/gpu/buffers.rs, a test keeps the two equal); a
+// power of two, so the division below is a shift.
+const CONDUCTANCE_TEXTURE_WIDTH: u32 = 256u;
+
+// The texel of level-0 cell c in cg_conductance_fine.
+fn fine_texel(c: u32) -> vec2<u32> {
+    return vec2<u32>(c % CONDUCTANCE_TEXTURE_WIDTH, c / CONDUCTANCE_TEXTURE_WIDTH);
+}
+
+// The conductances of level-0 cell c (cg_conductance[c], from the texture).
+fn fine_conductance(c: u32) -> vec4<f32> {
+    return textureLoad(cg_conductance_fine, fine_texel(c), 0);
 }
 
 // Neighbour indices (w, e, s, n) of cell c, clamped into the grid: where a neighbour is missing
@@ -180,6 +202,7 @@ fn start_cells(k: u32, jacobi: bool) -> vec4<f32> {
         for (var c = 4u * q; c < min(4u * q + 4u, n); c++) {
             let g = conductances(c % params.nx, c / params.nx);
             cg_conductance[c] = g;
+            textureStore(cg_conductance_fine_out, fine_texel(c), g);
             let d = diag_at(c);
             mg_diagonal[c] = d;
             let xp = pressure_at(c);
@@ -247,10 +270,10 @@ fn apply_cells(k: u32) -> f32 {
                               direction_at(sk.w));
         let north = vec4<f32>(direction_at(nk.x), direction_at(nk.y), direction_at(nk.z),
                               direction_at(nk.w));
-        let g0 = cg_conductance[cc.x];
-        let g1 = cg_conductance[cc.y];
-        let g2 = cg_conductance[cc.z];
-        let g3 = cg_conductance[cc.w];
+        let g0 = fine_conductance(cc.x);
+        let g1 = fine_conductance(cc.y);
+        let g2 = fine_conductance(cc.z);
+        let g3 = fine_conductance(cc.w);
         // Per lane exactly apply_stencil's operations.
         var ad = pressure_diag[q] * d;
         ad -= vec4<f32>(g0.x, g1.x, g2.x, g3.x) * west;

@@ -128,14 +128,27 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
 /// The GPU-only textures (`gather_advect.wgsl` says why textures): name, width, height, format.
 /// Per face what `gather_advect` interpolates (velocity, ∂p/∂n, a_int, 0); per cell εp of the
 /// cell and of its east neighbour (itself on the east wall).
-pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureFormat); 3] {
+/// And level 0 of the CG's conductances (pressure_solve.wgsl `cg_conductance_fine`), cell c at
+/// texel (c mod [`CONDUCTANCE_TEXTURE_WIDTH`], c / width).
+pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureFormat); 4] {
     use wgpu::TextureFormat::{Rg32Float, Rgba32Float};
+    let w = CONDUCTANCE_TEXTURE_WIDTH;
     [
         ("gather_face_x", p.nx + 1, p.ny, Rgba32Float),
         ("gather_face_y", p.nx, p.ny + 1, Rgba32Float),
         ("gather_solids_pair", p.nx, p.ny, Rg32Float),
+        (
+            "cg_conductance_fine",
+            w,
+            (p.nx * p.ny).div_ceil(w).max(1),
+            Rgba32Float,
+        ),
     ]
 }
+
+/// Row length of the `cg_conductance_fine` texture (a power of two: `fine_texel` in
+/// pressure_solve.wgsl splits a cell index with a mask and a shift, no division).
+pub const CONDUCTANCE_TEXTURE_WIDTH: u32 = 256;
 
 /// Bytes of the textures of [`texture_sizes`].
 fn texture_bytes(p: &Params) -> u64 {
@@ -266,6 +279,8 @@ pub struct GpuBuffers {
     pub gather_face_x: wgpu::Texture,
     pub gather_face_y: wgpu::Texture,
     pub gather_solids_pair: wgpu::Texture,
+    /// Level 0 of `cg_conductance` as a texture (`texture_sizes`), written by `cg_start`.
+    pub cg_conductance_fine: wgpu::Texture,
     /// The `crate::multigrid::MgLevel` table (written once here).
     pub mg_levels: wgpu::Buffer,
     /// One 256-byte uniform slot per level holding its index (`mg_level` in multigrid.wgsl);
@@ -402,6 +417,7 @@ impl GpuBuffers {
             gather_face_x: texture("gather_face_x"),
             gather_face_y: texture("gather_face_y"),
             gather_solids_pair: texture("gather_solids_pair"),
+            cg_conductance_fine: texture("cg_conductance_fine"),
             mg_level,
             levels: levels.clone(),
             cg_partials: mk("cg_partials"),
@@ -493,6 +509,7 @@ impl GpuBuffers {
             "gather_face_x" => &self.gather_face_x,
             "gather_face_y" => &self.gather_face_y,
             "gather_solids_pair" => &self.gather_solids_pair,
+            "cg_conductance_fine" => &self.cg_conductance_fine,
             _ => return None,
         })
     }

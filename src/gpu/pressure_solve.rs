@@ -143,6 +143,7 @@ impl PressureSolveKernels {
                     "cg_conductance",
                     "mg_diagonal",
                     "mg_cell",
+                    "cg_conductance_fine_out",
                 ],
             )?,
             cg_start_scalars: k(
@@ -152,7 +153,7 @@ impl PressureSolveKernels {
             cg_apply: k(
                 "cg_apply",
                 &[
-                    "cg_conductance",
+                    "cg_conductance_fine",
                     "pressure_diag",
                     "cg_direction",
                     "cg_operator",
@@ -194,6 +195,7 @@ impl PressureSolveKernels {
                     "cg",
                     "cg_partials",
                     "cg_conductance",
+                    "cg_conductance_fine",
                     "mg_diagonal",
                     "mg_cell",
                     "mg_levels",
@@ -205,6 +207,7 @@ impl PressureSolveKernels {
                     "cg",
                     "cg_partials",
                     "cg_conductance",
+                    "cg_conductance_fine",
                     "mg_cell",
                     "cg_preconditioned",
                     "mg_levels",
@@ -216,6 +219,7 @@ impl PressureSolveKernels {
                     "cg",
                     "cg_partials",
                     "cg_conductance",
+                    "cg_conductance_fine",
                     "mg_diagonal",
                     "mg_cell",
                     "cg_preconditioned",
@@ -302,5 +306,23 @@ impl PressureSolveKernels {
             self.cg_direction_update
                 .dispatch_groups(pass, self.groups, 1);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The texture row length is defined on both sides; they must agree (and stay a power of
+    /// two, which makes `fine_texel`'s division a shift).
+    #[test]
+    fn conductance_texture_width_matches_the_shader() {
+        let w = super::super::buffers::CONDUCTANCE_TEXTURE_WIDTH;
+        assert!(w.is_power_of_two());
+        let line = format!("const CONDUCTANCE_TEXTURE_WIDTH: u32 = {w}u;");
+        assert!(
+            PRESSURE_SOLVE_WGSL.contains(&line),
+            "pressure_solve.wgsl lacks `{line}`"
+        );
     }
 }
