@@ -118,6 +118,31 @@ enum BenchCommand {
     /// Median wall time per step, parcel-steps per second and the split by pass, on the CPU
     /// and GPU backends.
     Throughput(BenchArgs),
+    /// One GPU kernel dispatched over and over on the state a case reaches: device time per
+    /// dispatch (see src/gpu/kernel_bench.rs for instruction counts under callgrind).
+    Kernel(KernelArgs),
+}
+
+#[derive(Args)]
+struct KernelArgs {
+    /// The entry point: scatter, gather_advect, cg_apply, cg_update, mg_restrict,
+    /// mg_coarse_cycle, mg_prolong_smooth, cg_direction_update or cg_start.
+    entry: String,
+    /// The case whose state the kernel runs on.
+    #[arg(default_value = "cases/hernandez_bubbling.toml")]
+    case: PathBuf,
+    /// Override a case value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Steps before the kernel runs.
+    #[arg(long, default_value_t = 10)]
+    warmup: usize,
+    /// Dispatches per timed pass (0: set up only, the baseline of an instruction count).
+    #[arg(long, default_value_t = 10)]
+    reps: u32,
+    /// Timed passes; the median and the minimum are reported.
+    #[arg(long, default_value_t = 10)]
+    rounds: usize,
 }
 
 fn main() -> ExitCode {
@@ -150,7 +175,56 @@ fn dispatch(command: Command) -> Result<ExitCode, String> {
         Command::Bench {
             which: BenchCommand::Throughput(args),
         } => bench_throughput(args),
+        Command::Bench {
+            which: BenchCommand::Kernel(args),
+        } => bench_kernel(args),
     }
+}
+
+fn bench_kernel(args: KernelArgs) -> Result<ExitCode, String> {
+    use fluidbed::gpu::kernel_bench::KERNELS;
+    if !KERNELS.contains(&args.entry.as_str()) {
+        return Err(format!(
+            "unknown kernel {}; expected one of {}",
+            args.entry,
+            KERNELS.join(", ")
+        ));
+    }
+    let case = load_case(&args.case, &args.set).map_err(|e| e.to_string())?;
+    if args.rounds == 0 {
+        return Err("--rounds must be at least 1".into());
+    }
+    let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
+    let ctx = fluidbed::gpu::gpu_context().map_err(|e| format!("GPU backend: {e}"))?;
+    let adapter = ctx.describe();
+    let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
+    let mut times = fluidbed::gpu::kernel_bench::time_kernel(
+        &case,
+        gpu,
+        &args.entry,
+        args.warmup,
+        args.reps,
+        args.rounds,
+    )?;
+    if times.is_empty() {
+        println!(
+            "{} on {} after {} steps: set up only (--reps 0)",
+            args.entry, case.name, args.warmup
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "{} on {} ({adapter}) after {} steps: median {:.4} ms, min {:.4} ms per dispatch ({} passes of {} dispatches)",
+        args.entry,
+        case.name,
+        args.warmup,
+        times[times.len() / 2],
+        times[0],
+        args.rounds,
+        args.reps
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {

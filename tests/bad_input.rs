@@ -247,6 +247,15 @@ fn bench_with_a_bad_case_fails_with_one_line() {
     assert!(err.contains("particles.diameter"), "stderr: {err}");
 }
 
+/// `bench kernel` names the kernels it knows before it looks for a GPU or reads the case.
+#[test]
+fn bench_kernel_with_an_unknown_kernel_fails_with_one_line() {
+    assert_fails_with(
+        &["bench", "kernel", "gather", "no_such_case.toml"],
+        &["unknown kernel gather", "gather_advect", "cg_apply"],
+    );
+}
+
 /// `--backend auto` with no usable adapter runs on the CPU and says so once on stderr.
 #[test]
 fn auto_backend_falls_back_to_the_cpu_with_a_notice() {

@@ -670,3 +670,34 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
         }
     }
 }
+
+/// `fluidbed bench kernel` runs every entry it names on a real state (binding or setup errors
+/// would surface here, not in a benchmark session), reports one finite, positive time per round,
+/// and refuses a name it does not know.
+#[test]
+fn kernel_bench_runs_every_kernel() {
+    use fluidbed::gpu::kernel_bench::{time_kernel, KERNELS};
+    let case = reduced_bed();
+    let params = Params::from_case(&case, &case_grid(&case));
+    for entry in KERNELS {
+        let Some(ctx) = require_gpu_or_skip("kernel_bench_runs_every_kernel") else {
+            return;
+        };
+        let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+        let times = time_kernel(&case, gpu, entry, 2, 2, 2).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(times.len(), 2, "{entry}");
+        assert!(
+            times.iter().all(|t| t.is_finite() && *t > 0.0),
+            "{entry}: {times:?}"
+        );
+    }
+    let Some(ctx) = require_gpu_or_skip("kernel_bench_runs_every_kernel") else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let e = time_kernel(&case, gpu, "no_such_kernel", 0, 1, 1).unwrap_err();
+    assert!(
+        e.contains("no_such_kernel") && e.contains("cg_apply"),
+        "{e}"
+    );
+}

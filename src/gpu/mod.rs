@@ -24,6 +24,7 @@ pub mod correct;
 pub mod device;
 pub mod gas_predictor;
 pub mod gather_advect;
+pub mod kernel_bench;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;

@@ -233,6 +233,16 @@ impl PressureSolveKernels {
         })
     }
 
+    /// Workgroups of the wide CG kernels.
+    pub fn groups(&self) -> u32 {
+        self.groups
+    }
+
+    /// The first level `mg_coarse_cycle` covers.
+    pub fn coarse_level(&self) -> usize {
+        self.coarse_level
+    }
+
     /// Queue the starting scalars in every slot (visible to the next submit).
     pub fn write_start(
         &self,

@@ -1,0 +1,137 @@
+//! `fluidbed bench kernel`: one GPU entry point dispatched over and over on the state a case
+//! reaches after some steps, to see what a change to that kernel buys. On this project's 2-core
+//! VM the timings of one kernel wander by ±30 % from minute to minute; run the command under
+//! `valgrind --tool=callgrind` with `--reps 0` and `--reps N` (after one run that fills lavapipe's
+//! shader cache) and the difference of the two instruction totals over N is the kernel's
+//! instructions per dispatch, repeatable to ~0.1 % (docs/architecture.md quotes such counts).
+//!
+//! The CG kernels start from a solve that cannot stop (pressure zeroed, tolerance 0), so every
+//! repetition does a full iteration's work instead of returning on the device-side stop flag.
+
+use super::GpuBackend;
+use crate::case::{Case, Preconditioner};
+use crate::init::seed_parcels;
+use crate::solver::Solver;
+
+/// The entry points `time_kernel` knows, in step order: `scatter` and `gather_advect` as their
+/// passes record them (with `scatter_clear`, with `gather_prepare`), the multigrid kernels on
+/// level 0, the coarse cycle from its first level.
+pub const KERNELS: [&str; 9] = [
+    "scatter",
+    "gather_advect",
+    "cg_apply",
+    "cg_update",
+    "mg_restrict",
+    "mg_coarse_cycle",
+    "mg_prolong_smooth",
+    "cg_direction_update",
+    "cg_start",
+];
+
+/// Run `warmup` steps of `case` on `gpu`, then `rounds` times one compute pass of `reps`
+/// dispatches of `entry`; returns the device milliseconds per dispatch of each round (empty for
+/// `reps` = 0, which only sets up: the baseline for an instruction count).
+pub fn time_kernel(
+    case: &Case,
+    gpu: GpuBackend,
+    entry: &str,
+    warmup: usize,
+    reps: u32,
+    rounds: usize,
+) -> Result<Vec<f64>, String> {
+    if !KERNELS.contains(&entry) {
+        return Err(format!(
+            "unknown kernel {entry}; expected one of {}",
+            KERNELS.join(", ")
+        ));
+    }
+    let mut solver = Solver::new(case, gpu, &seed_parcels(case));
+    for _ in 0..warmup {
+        solver.step();
+    }
+    let gpu = &solver.backend;
+    let (ctx, b, k) = (&gpu.ctx, &gpu.buffers, &gpu.kernels);
+    let ps = &k.pressure_solve;
+    if entry.starts_with("cg_") || entry.starts_with("mg_") {
+        let zeros = vec![0.0f32; b.n_cells() as usize];
+        ctx.queue
+            .write_buffer(&b.pressure, 0, bytemuck::cast_slice(&zeros));
+        ps.write_start(ctx, b, 0.0, u32::MAX, Preconditioner::Multigrid);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            ps.encode_start(&mut pass, Preconditioner::Multigrid);
+        }
+        ctx.wait(Some(ctx.queue.submit([enc.finish()])))?;
+    }
+    let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
+        "scatter" => k.scatter.encode_accumulate(pass, b),
+        "gather_advect" => k.gather_advect.encode(pass, b),
+        "cg_apply" => ps.cg_apply.dispatch_groups(pass, ps.groups(), 1),
+        "cg_update" => ps.cg_update.dispatch_groups(pass, ps.groups(), 1),
+        "cg_direction_update" => ps.cg_direction_update.dispatch_groups(pass, ps.groups(), 1),
+        "cg_start" => ps.cg_start.dispatch_groups(pass, ps.groups(), 1),
+        "mg_restrict" => ps.mg_restrict.dispatch_level(pass, 0, ps.groups()),
+        "mg_prolong_smooth" => ps.mg_prolong_smooth.dispatch_level(pass, 0, ps.groups()),
+        _ => ps
+            .mg_coarse_cycle
+            .dispatch_level(pass, ps.coarse_level(), 1),
+    };
+    if reps == 0 {
+        return Ok(Vec::new());
+    }
+    if !ctx.has_timestamps() {
+        return Err(format!(
+            "{} has no TIMESTAMP_QUERY feature: no kernel times (under callgrind, count instructions instead)",
+            ctx.adapter_info.name
+        ));
+    }
+    let queries = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some("kernel bench"),
+        ty: wgpu::QueryType::Timestamp,
+        count: 2,
+    });
+    let buffer = |usage| {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("kernel bench timestamps"),
+            size: 16,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let resolve = buffer(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC);
+    let staging = buffer(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+    let period_ns = ctx.queue.get_timestamp_period() as f64;
+    let mut times = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(entry),
+                timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                    query_set: &queries,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
+            });
+            for _ in 0..reps {
+                record(&mut pass);
+            }
+        }
+        enc.resolve_query_set(&queries, 0..2, &resolve, 0);
+        enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, 16);
+        let submission = ctx.queue.submit([enc.finish()]);
+        staging.map_async(wgpu::MapMode::Read, .., |_| {});
+        ctx.wait(Some(submission))?;
+        let ticks: [u64; 2] = {
+            let view = staging
+                .get_mapped_range(..)
+                .map_err(|e| format!("reading the kernel timestamps: {e}"))?;
+            bytemuck::pod_read_unaligned(&view[..16])
+        };
+        staging.unmap();
+        let ms = ticks[1].saturating_sub(ticks[0]) as f64 * period_ns * 1e-6;
+        times.push(ms / reps as f64);
+    }
+    Ok(times)
+}
