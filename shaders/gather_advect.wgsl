@@ -26,14 +26,15 @@
 // address one lane and one component at a time (a loop with a bounds test per lane), while a
 // texel fetch gathers the whole texel of every lane in straight-line vector code. Counted with
 // callgrind on the bubbling bed (250 000 parcels): 228 M instructions per dispatch with buffers,
-// 142 M with textures. The values are the same f32 bits either way.
+// 142 M with textures. The values are the stored f32s either way (textureLoad does not filter;
+// bit for bit on lavapipe, tests/gpu_passes.rs compares with the CPU within a few ulp).
 // gather_prepare writes them through the `_out` storage views of the same textures.
 @group(0) @binding(12) var gather_face_x: texture_2d<f32>;
 @group(0) @binding(13) var gather_face_y: texture_2d<f32>;
 @group(0) @binding(14) var gather_solids_pair: texture_2d<f32>;
 @group(0) @binding(15) var gather_face_x_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(16) var gather_face_y_out: texture_storage_2d<rgba32float, write>;
-@group(0) @binding(17) var gather_solids_pair_out: texture_storage_2d<rg32float, write>;
+@group(0) @binding(17) var gather_solids_pair_out: texture_storage_2d<rgba32float, write>;
 
 // Bilinear weights of a point on one lattice: node indices and weight fractions per axis.
 struct Lattice {

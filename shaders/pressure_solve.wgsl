@@ -48,9 +48,9 @@ const PRECONDITIONER_MULTIGRID: u32 = 1u;
 @group(0) @binding(2) var<storage, read> pressure_coef_y: array<f32>;
 // The cell vectors of the CG in blocks of four consecutive cells (cells 4q … 4q + 3 in element
 // q; the buffers are padded to whole blocks and the padding stays zero): the loops that run every
-// iteration load and store a block as one vec4, which on lavapipe costs about as much as one
-// scalar per lane, not four (src/gpu/buffers.rs pads them). Other passes bind the same buffers as
-// arrays of f32.
+// iteration load and store a block as one vec4, which saves the per-cell index arithmetic and
+// loop overhead (on lavapipe the load itself still costs one per-lane loop per component;
+// src/gpu/buffers.rs pads them). Other passes bind the same buffers as arrays of f32.
 @group(0) @binding(3) var<storage, read> pressure_rhs: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> pressure_diag: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> pressure: array<vec4<f32>>;
@@ -66,8 +66,8 @@ const PRECONDITIONER_MULTIGRID: u32 = 1u;
 @group(0) @binding(11) var<storage, read_write> cg_conductance: array<vec4<f32>>;
 // Level 0 of the same conductances once more, as a texture (cell c at texel fine_texel(c);
 // src/gpu/buffers.rs texture_sizes), written by cg_start through the `_out` storage view and
-// read by the level-0 loops of every iteration (cg_apply, and mg_restrict / mg_prolong_smooth
-// on level 0): lavapipe loads a storage-buffer vec4 at per-lane addresses one lane and one
+// read by the level-0 loops of every iteration (cg_apply, and mg_restrict / mg_prolong_smooth /
+// mg_coarse_cycle on level 0): lavapipe loads a storage-buffer vec4 at per-lane addresses one lane and one
 // component at a time, a texel fetch gathers the whole texel for all lanes in vector code
 // (gather_advect.wgsl). The coarse levels, mg_coarsen and the coarsest solve keep the buffer.
 @group(0) @binding(17) var cg_conductance_fine: texture_2d<f32>;
@@ -123,7 +123,7 @@ fn conductances(i: u32, j: u32) -> vec4<f32> {
 
 // Texels per row of cg_conductance_fine (src/gpu/buffers.rs, a test keeps the two equal); a
 // power of two, so the division below is a shift.
-const CONDUCTANCE_TEXTURE_WIDTH: u32 = 256u;
+const CONDUCTANCE_TEXTURE_WIDTH: u32 = 1024u;
 
 // The texel of level-0 cell c in cg_conductance_fine.
 fn fine_texel(c: u32) -> vec2<u32> {

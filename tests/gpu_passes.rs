@@ -672,8 +672,10 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
 }
 
 /// `fluidbed bench kernel` runs every entry it names on a real state (binding or setup errors
-/// would surface here, not in a benchmark session), reports one finite, positive time per round,
-/// and refuses a name it does not know.
+/// would surface here, not in a benchmark session), reports one finite, positive time per round
+/// (time_kernel fails if the CG's stop flag was set before or after the timing, i.e. if the CG
+/// dispatches returned at once), and refuses a name it does not know and a CG set up from a
+/// zero right-hand side (no warm-up step).
 #[test]
 fn kernel_bench_runs_every_kernel() {
     use fluidbed::gpu::kernel_bench::{time_kernel, KERNELS};
@@ -683,6 +685,12 @@ fn kernel_bench_runs_every_kernel() {
         let Some(ctx) = require_gpu_or_skip("kernel_bench_runs_every_kernel") else {
             return;
         };
+        if !ctx.has_timestamps() {
+            println!(
+                "kernel_bench_runs_every_kernel: skipped, the adapter has no timestamp queries"
+            );
+            return;
+        }
         let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
         let times = time_kernel(&case, gpu, entry, 2, 2, 2).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(times.len(), 2, "{entry}");
@@ -700,4 +708,10 @@ fn kernel_bench_runs_every_kernel() {
         e.contains("no_such_kernel") && e.contains("cg_apply"),
         "{e}"
     );
+    let Some(ctx) = require_gpu_or_skip("kernel_bench_runs_every_kernel") else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let e = time_kernel(&case, gpu, "cg_apply", 0, 1, 1).unwrap_err();
+    assert!(e.contains("stopped at its start"), "{e}");
 }

@@ -131,12 +131,13 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
 /// And level 0 of the CG's conductances (pressure_solve.wgsl `cg_conductance_fine`), cell c at
 /// texel (c mod [`CONDUCTANCE_TEXTURE_WIDTH`], c / width).
 pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureFormat); 4] {
-    use wgpu::TextureFormat::{Rg32Float, Rgba32Float};
+    use wgpu::TextureFormat::Rgba32Float;
     let w = CONDUCTANCE_TEXTURE_WIDTH;
     [
         ("gather_face_x", p.nx + 1, p.ny, Rgba32Float),
         ("gather_face_y", p.nx, p.ny + 1, Rgba32Float),
-        ("gather_solids_pair", p.nx, p.ny, Rg32Float),
+        // rgba, not rg: rg32float has no storage-image format on GL/GLES backends.
+        ("gather_solids_pair", p.nx, p.ny, Rgba32Float),
         (
             "cg_conductance_fine",
             w,
@@ -146,9 +147,10 @@ pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureForma
     ]
 }
 
-/// Row length of the `cg_conductance_fine` texture (a power of two: `fine_texel` in
-/// pressure_solve.wgsl splits a cell index with a mask and a shift, no division).
-pub const CONDUCTANCE_TEXTURE_WIDTH: u32 = 256;
+/// Row length of the `cg_conductance_fine` texture: a power of two, so `fine_texel`'s `%` and
+/// `/` by this constant compile to a mask and a shift; 1024 keeps grids of up to 1024 ×
+/// max_texture_dimension_2d cells (8.4 M at the WebGPU default of 8192) inside the texture.
+pub const CONDUCTANCE_TEXTURE_WIDTH: u32 = 1024;
 
 /// Bytes of the textures of [`texture_sizes`].
 fn texture_bytes(p: &Params) -> u64 {
@@ -185,7 +187,8 @@ pub fn check_loop_budget(p: &Params, adapter: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// `Ok` when every buffer fits the device's limits; otherwise the first that does not, by name.
+/// `Ok` when every buffer and texture fits the device's limits; otherwise the first that does
+/// not, by name.
 pub fn check_sizes(p: &Params, limits: &wgpu::Limits, adapter: &str) -> Result<(), String> {
     let binding = limits.max_storage_buffer_binding_size;
     let buffer = limits.max_buffer_size;

@@ -257,6 +257,8 @@ pub fn requested_limits(adapter: &wgpu::Limits) -> wgpu::Limits {
     l.max_compute_workgroup_size_y = adapter.max_compute_workgroup_size_y;
     l.max_compute_workgroup_size_z = adapter.max_compute_workgroup_size_z;
     l.max_compute_workgroups_per_dimension = adapter.max_compute_workgroups_per_dimension;
+    // The textures are sized by the grid (src/gpu/buffers.rs texture_sizes).
+    l.max_texture_dimension_2d = adapter.max_texture_dimension_2d;
     l
 }
 

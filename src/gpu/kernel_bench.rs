@@ -1,14 +1,18 @@
 //! `fluidbed bench kernel`: one GPU entry point dispatched over and over on the state a case
 //! reaches after some steps, to see what a change to that kernel buys. On this project's 2-core
 //! VM the timings of one kernel wander by ±30 % from minute to minute; run the command under
-//! `valgrind --tool=callgrind` with `--reps 0` and `--reps N` (after one run that fills lavapipe's
-//! shader cache) and the difference of the two instruction totals over N is the kernel's
-//! instructions per dispatch, repeatable to ~0.1 % (docs/architecture.md quotes such counts).
+//! `valgrind --tool=callgrind` with `--reps 0` and with `--reps N --rounds 1` (after one run that
+//! fills lavapipe's shader cache): the difference of the two instruction totals over N is the
+//! kernel's instructions per dispatch plus 1/N of one round's submit and readback, repeatable to
+//! ~0.1 % (docs/architecture.md quotes such counts).
 //!
-//! The CG kernels start from a solve that cannot stop (pressure zeroed, tolerance 0), so every
-//! repetition does a full iteration's work instead of returning on the device-side stop flag.
+//! The CG kernels start from a solve that cannot stop (pressure zeroed, tolerance 0, after at
+//! least one step so the pressure equation has a right-hand side; `cg_update` after one
+//! `cg_apply`, so its d·Ad is this solve's), and the device-side stop flag is read before and
+//! after the timing: a run whose dispatches returned at once is an error, not a time.
 
-use super::GpuBackend;
+use super::pressure_solve::CgScalars;
+use super::{GpuBackend, GpuContext};
 use crate::case::{Case, Preconditioner};
 use crate::init::seed_parcels;
 use crate::solver::Solver;
@@ -52,7 +56,17 @@ pub fn time_kernel(
     let gpu = &solver.backend;
     let (ctx, b, k) = (&gpu.ctx, &gpu.buffers, &gpu.kernels);
     let ps = &k.pressure_solve;
-    if entry.starts_with("cg_") || entry.starts_with("mg_") {
+    let level0 = entry == "mg_restrict" || entry == "mg_prolong_smooth";
+    if level0 && ps.coarse_level() == 0 {
+        return Err(format!(
+            "on this {} x {} grid level 0 is inside mg_coarse_cycle ({} cells or fewer), so the solve never dispatches {entry} there; time mg_coarse_cycle",
+            case.domain.nx,
+            case.domain.ny,
+            crate::multigrid::COARSE_CYCLE_MAX_CELLS
+        ));
+    }
+    let solve = entry.starts_with("cg_") || entry.starts_with("mg_");
+    if solve {
         let zeros = vec![0.0f32; b.n_cells() as usize];
         ctx.queue
             .write_buffer(&b.pressure, 0, bytemuck::cast_slice(&zeros));
@@ -61,8 +75,16 @@ pub fn time_kernel(
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             ps.encode_start(&mut pass, Preconditioner::Multigrid);
+            if entry == "cg_update" {
+                ps.cg_apply.dispatch_groups(&mut pass, ps.groups(), 1);
+            }
         }
         ctx.wait(Some(ctx.queue.submit([enc.finish()])))?;
+        if read_cg(ctx, b)?.done != 0 {
+            return Err(format!(
+                "the CG set up for timing {entry} stopped at its start (zero right-hand side after {warmup} steps?): use --warmup 1 or more"
+            ));
+        }
     }
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
         "scatter" => k.scatter.encode_accumulate(pass, b),
@@ -133,5 +155,34 @@ pub fn time_kernel(
         let ms = ticks[1].saturating_sub(ticks[0]) as f64 * period_ns * 1e-6;
         times.push(ms / reps as f64);
     }
+    if solve && read_cg(ctx, b)?.done != 0 {
+        return Err(format!(
+            "the CG stopped while {entry} was timed: the times would be of dispatches that returned at once"
+        ));
+    }
     Ok(times)
+}
+
+/// Slot 0 of the CG scalars.
+fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars, String> {
+    let bytes = std::mem::size_of::<CgScalars>() as u64;
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("kernel bench cg"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(&b.cg, 0, &staging, 0, bytes);
+    let submission = ctx.queue.submit([enc.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |_| {});
+    ctx.wait(Some(submission))?;
+    let s = {
+        let view = staging
+            .get_mapped_range(..)
+            .map_err(|e| format!("reading the CG scalars: {e}"))?;
+        bytemuck::pod_read_unaligned(&view[..bytes as usize])
+    };
+    staging.unmap();
+    Ok(s)
 }

@@ -153,8 +153,9 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// `buffers`: every buffer the entry point uses besides `params` (always bound), by its WGSL
-    /// name (= [`GpuBuffers`] field name); the binding numbers come from `source` (the pass file).
+    /// `buffers`: every buffer or texture the entry point uses besides `params` (always bound),
+    /// by its WGSL name (= [`GpuBuffers`] field name; a texture's storage view adds `_out`); the
+    /// binding numbers come from `source` (the pass file).
     pub fn new(
         ctx: &GpuContext,
         module: &wgpu::ShaderModule,
@@ -221,8 +222,8 @@ impl Kernel {
         })
     }
 
-    /// The bind group of `entry`: every buffer by name at the binding number its shader gives
-    /// it, and, for a level, the `mg_level` uniform slot of that level.
+    /// The bind group of `entry`: every buffer or texture by name at the binding number its
+    /// shader gives it, and, for a level, the `mg_level` uniform slot of that level.
     fn bind_group(
         ctx: &GpuContext,
         pipeline: &wgpu::ComputePipeline,
@@ -235,7 +236,7 @@ impl Kernel {
         let layout = pipeline.get_bind_group_layout(0);
         let binding_of = |name: &str| {
             binding_number(source, name)
-                .ok_or_else(|| format!("{entry}: no `@binding(N) var<...> {name}` in its shader"))
+                .ok_or_else(|| format!("{entry}: no `@binding(N) var ... {name}` in its shader"))
         };
         // Texture views live until the bind group is created (it keeps what it needs).
         let views: Vec<Option<wgpu::TextureView>> = buffers
