@@ -125,7 +125,19 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
 // Parcels per invocation. Each workgroup owns GATHER_RUN × WG consecutive parcels and its lanes
 // step through them WG at a time (neighbouring lanes, neighbouring parcels), so an invocation
 // folds GATHER_RUN speeds into one atomicMax: one atomic on the shared maximum per parcel
-// serialised the cores on one cache line. GATHER_RUN is prepended by src/gpu/gather_advect.rs.
+// serialised the cores on one cache line. The rare statistics (non-finite, speed-capped,
+// removed) are folded the same way: on lavapipe an atomic under a branch costs a loop over the
+// lanes wherever any lane of the SIMD vector takes the branch, so once per invocation instead
+// of once per parcel (callgrind: 156.5 → 150.7 M instructions per gather pass on the bubbling
+// bed). GATHER_RUN is prepended by src/gpu/gather_advect.rs.
+
+// What one invocation's parcels add to step_stats.
+struct RunStats {
+    max_speed_bits: u32,
+    non_finite: u32,
+    speed_capped: u32,
+    removed: u32,
+}
 
 @compute @workgroup_size(WG)
 fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
@@ -133,24 +145,33 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     let t = linear_index(gid, nwg);
     let lane = t % WG;
     let first = (t - lane) * GATHER_RUN + lane;
-    var max_speed_bits = 0u;
+    var stats = RunStats(0u, 0u, 0u, 0u);
     for (var m = 0u; m < GATHER_RUN; m++) {
         let k = first + m * WG;
         if (k >= params.n_parcels) {
             break;
         }
         if (parcel_alive[k] != 0u) {
-            max_speed_bits = max(max_speed_bits, advect_parcel(k));
+            advect_parcel(k, &stats);
         }
     }
-    if (max_speed_bits != 0u) {
-        atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], max_speed_bits);
+    if (stats.max_speed_bits != 0u) {
+        atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], stats.max_speed_bits);
+    }
+    if (stats.non_finite != 0u) {
+        atomicOr(&step_stats[STAT_NON_FINITE], 1u);
+    }
+    if (stats.speed_capped != 0u) {
+        atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], stats.speed_capped);
+    }
+    if (stats.removed != 0u) {
+        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], stats.removed);
     }
 }
 
-// One live parcel: gather, implicit drag, move, walls, outlet. Returns the max-statistic bits
-// of its new speed (0 if it left through the outlet).
-fn advect_parcel(k: u32) -> u32 {
+// One live parcel: gather, implicit drag, move, walls, outlet; folds its statistics into
+// `stats` (its new speed into the maximum unless it left through the outlet).
+fn advect_parcel(k: u32, stats: ptr<function, RunStats>) {
     let nx = params.nx;
     let ny = params.ny;
     let w = params.dx * f32(nx);
@@ -208,13 +229,13 @@ fn advect_parcel(k: u32) -> u32 {
     var nvy = (vel.y + dt * (d * vg - dpdy / rho + params.gravity_y + ay)) / (1.0 + dt * d);
     let speed = sqrt(nvx * nvx + nvy * nvy);
     if (!is_finite(speed)) {
-        atomicOr(&step_stats[STAT_NON_FINITE], 1u);
+        (*stats).non_finite = 1u;
     }
     if (speed > params.max_parcel_speed) {
         let s = params.max_parcel_speed / speed;
         nvx *= s;
         nvy *= s;
-        atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], 1u);
+        (*stats).speed_capped += 1u;
     }
     var px = x + dt * nvx;
     var py = y + dt * nvy;
@@ -237,8 +258,8 @@ fn advect_parcel(k: u32) -> u32 {
     parcel_drag[k] = drag;
     if (py >= h) {
         parcel_alive[k] = 0u;
-        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
-        return 0u;
+        (*stats).removed += 1u;
+        return;
     }
-    return stat_max_bits(sqrt(nvx * nvx + nvy * nvy));
+    (*stats).max_speed_bits = max((*stats).max_speed_bits, stat_max_bits(sqrt(nvx * nvx + nvy * nvy)));
 }

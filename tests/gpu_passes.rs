@@ -258,7 +258,15 @@ fn correct_matches_cpu() {
 
 #[test]
 fn gather_advect_matches_cpu() {
-    let (_, params, parcels, fields) = mid_run_state(150);
+    let (_, mut params, mut parcels, fields) = mid_run_state(150);
+    // Exercise the rare statistics too: a speed cap low enough to bite on some parcels, and a
+    // few parcels just below the outlet moving up, which leave in this gather.
+    params.max_parcel_speed = 0.05;
+    let h = params.dy * params.ny as f32;
+    for k in 0..7 {
+        parcels.pos[k][1] = h - 1e-6;
+        parcels.vel[k] = [0.0, 0.04];
+    }
     let Some((mut cpu, mut gpu)) = both("gather_advect", &params, &parcels, &fields) else {
         return;
     };
@@ -273,6 +281,12 @@ fn gather_advect_matches_cpu() {
     );
     assert_eq!(sc.parcels_removed, sg.parcels_removed);
     assert_eq!(sc.parcels_speed_capped, sg.parcels_speed_capped);
+    assert!(
+        sc.parcels_removed > 0 && sc.parcels_speed_capped > 0,
+        "the test should remove and cap parcels: removed {}, capped {}",
+        sc.parcels_removed,
+        sc.parcels_speed_capped
+    );
     assert_eq!(sg.non_finite, 0);
     assert_close("parcel_vel", &flat(&pc.vel), &flat(&pg.vel), 1e-5);
     assert_close("parcel_drag", &pc.drag, &pg.drag, 1e-5);

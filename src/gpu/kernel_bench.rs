@@ -1,8 +1,9 @@
 //! `fluidbed bench kernel`: one GPU entry point dispatched over and over on the state a case
 //! reaches after some steps, to see what a change to that kernel buys. On this project's 2-core
 //! VM the timings of one kernel wander by ±30 % from minute to minute; run the command under
-//! `valgrind --tool=callgrind` with `--reps 0` and with `--reps N --rounds 1` (after one run that
-//! fills lavapipe's shader cache): the difference of the two instruction totals over N is the
+//! `valgrind --tool=callgrind` with `--reps 0` and with `--reps N --rounds 1` (after one run under
+//! callgrind that fills lavapipe's shader cache; a native run does not, seemingly because the
+//! cache is keyed by the CPU features valgrind reports differently): the difference of the two instruction totals over N is the
 //! kernel's instructions per dispatch plus 1/N of one round's submit and readback, repeatable to
 //! ~0.1 % (docs/architecture.md quotes such counts).
 //!
