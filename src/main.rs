@@ -182,14 +182,7 @@ fn dispatch(command: Command) -> Result<ExitCode, String> {
 }
 
 fn bench_kernel(args: KernelArgs) -> Result<ExitCode, String> {
-    use fluidbed::gpu::kernel_bench::KERNELS;
-    if !KERNELS.contains(&args.entry.as_str()) {
-        return Err(format!(
-            "unknown kernel {}; expected one of {}",
-            args.entry,
-            KERNELS.join(", ")
-        ));
-    }
+    fluidbed::gpu::kernel_bench::check_kernel(&args.entry)?;
     let case = load_case(&args.case, &args.set).map_err(|e| e.to_string())?;
     if args.rounds == 0 {
         return Err("--rounds must be at least 1".into());

@@ -3,15 +3,16 @@
 //! VM the timings of one kernel wander by ±30 % from minute to minute; run the command under
 //! `valgrind --tool=callgrind` with `--reps 0` and with `--reps N --rounds 1` (after one run under
 //! callgrind that fills lavapipe's shader cache; a native run does not, seemingly because the
-//! cache is keyed by the CPU features valgrind reports differently): the difference of the two instruction totals over N is the
-//! kernel's instructions per dispatch plus 1/N of one round's submit and readback, repeatable to
-//! ~0.1 % (docs/architecture.md quotes such counts).
+//! cache is keyed by the CPU features valgrind reports differently): the difference of the two
+//! instruction totals over N is the kernel's instructions per dispatch plus 1/N of one round's
+//! submit and readback, repeatable to ~0.1 % (docs/architecture.md quotes such counts).
 //!
 //! The CG kernels start from a solve that cannot stop (pressure zeroed, tolerance 0, after at
 //! least one step so the pressure equation has a right-hand side; `cg_update` after one
 //! `cg_apply`, so its d·Ad is this solve's), and the device-side stop flag is read before and
 //! after the timing: a run whose dispatches returned at once is an error, not a time.
 
+use super::backend::map_and_read;
 use super::pressure_solve::CgScalars;
 use super::{GpuBackend, GpuContext};
 use crate::case::{Case, Preconditioner};
@@ -33,6 +34,17 @@ pub const KERNELS: [&str; 9] = [
     "cg_start",
 ];
 
+/// `Ok` for a name in [`KERNELS`]; otherwise the one-line error naming the known ones.
+pub fn check_kernel(entry: &str) -> Result<(), String> {
+    if KERNELS.contains(&entry) {
+        return Ok(());
+    }
+    Err(format!(
+        "unknown kernel {entry}; expected one of {}",
+        KERNELS.join(", ")
+    ))
+}
+
 /// Run `warmup` steps of `case` on `gpu`, then `rounds` times one compute pass of `reps`
 /// dispatches of `entry`; returns the device milliseconds per dispatch of each round (empty for
 /// `reps` = 0, which only sets up: the baseline for an instruction count).
@@ -44,12 +56,7 @@ pub fn time_kernel(
     reps: u32,
     rounds: usize,
 ) -> Result<Vec<f64>, String> {
-    if !KERNELS.contains(&entry) {
-        return Err(format!(
-            "unknown kernel {entry}; expected one of {}",
-            KERNELS.join(", ")
-        ));
-    }
+    check_kernel(entry)?;
     let mut solver = Solver::new(case, gpu, &seed_parcels(case));
     for _ in 0..warmup {
         solver.step();
@@ -144,15 +151,8 @@ pub fn time_kernel(
         enc.resolve_query_set(&queries, 0..2, &resolve, 0);
         enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, 16);
         let submission = ctx.queue.submit([enc.finish()]);
-        staging.map_async(wgpu::MapMode::Read, .., |_| {});
-        ctx.wait(Some(submission))?;
-        let ticks: [u64; 2] = {
-            let view = staging
-                .get_mapped_range(..)
-                .map_err(|e| format!("reading the kernel timestamps: {e}"))?;
-            bytemuck::pod_read_unaligned(&view[..16])
-        };
-        staging.unmap();
+        let ticks: [u64; 2] =
+            bytemuck::pod_read_unaligned(&map_and_read(ctx, &staging, 16, Some(submission))?);
         let ms = ticks[1].saturating_sub(ticks[0]) as f64 * period_ns * 1e-6;
         times.push(ms / reps as f64);
     }
@@ -176,14 +176,6 @@ fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars, String>
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     enc.copy_buffer_to_buffer(&b.cg, 0, &staging, 0, bytes);
     let submission = ctx.queue.submit([enc.finish()]);
-    staging.map_async(wgpu::MapMode::Read, .., |_| {});
-    ctx.wait(Some(submission))?;
-    let s = {
-        let view = staging
-            .get_mapped_range(..)
-            .map_err(|e| format!("reading the CG scalars: {e}"))?;
-        bytemuck::pod_read_unaligned(&view[..bytes as usize])
-    };
-    staging.unmap();
-    Ok(s)
+    let data = map_and_read(ctx, &staging, bytes, Some(submission))?;
+    Ok(bytemuck::pod_read_unaligned(&data))
 }
