@@ -1,107 +1,15 @@
-// common.wgsl — prepended (by plain string concatenation in src/gpu/mod.rs) to every pass file.
+// common.wgsl — composed after the generated prelude (src/gpu/interface.rs: the `Params`,
+// `CgScalars` and `MgLevel` structs and the constants shared with Rust) and before every pass
+// file (src/gpu/mod.rs `compose`).
 //
-// Holds the WGSL mirror of the Rust `Params` (src/params.rs), the constants shared with the CPU
-// backend (src/grid.rs, src/state.rs, src/gpu/buffers.rs) and the helpers every kernel uses:
-// the fixed-point CIC kernel and the grid index helpers. Kernels index through cell/xface/yface,
-// never through a raw `i + j * nx` (SPEC §1: 3D must be addable here).
-//
-// Tests keep this file honest: tests/params_layout.rs checks the Params struct field by field
-// against the Rust struct, and src/gpu/mod.rs's unit tests check the constants below.
-
-// The uniform parameter block: same fields, same order, same (4-byte scalar) types as the Rust
-// `Params`. A uniform struct of 4-byte scalars has no implicit padding, so its size is
-// 4 × (field count); the Rust struct pads explicitly (_pad0.._pad2) to a multiple of 16 bytes.
-struct Params {
-    nx: u32,
-    ny: u32,
-    n_parcels: u32,
-    stress_model: u32,
-    dx: f32,
-    dy: f32,
-    lz: f32,
-    dt: f32,
-    dt_prev: f32,
-    gas_density: f32,
-    gas_viscosity: f32,
-    gravity_y: f32,
-    inlet_velocity: f32,
-    jet_velocity: f32,
-    jet_left: f32,
-    jet_right: f32,
-    particle_density: f32,
-    particle_diameter: f32,
-    parcel_volume: f32,
-    restitution: f32,
-    wall_restitution: f32,
-    wall_tangential: f32,
-    specularity: f32,
-    packing_limit: f32,
-    mppic_pressure: f32,
-    mppic_exponent: f32,
-    mppic_epsilon: f32,
-    limiter_onset: f32,
-    theta_min: f32,
-    theta_max: f32,
-    g0_max: f32,
-    stress_min_solids_fraction: f32,
-    max_parcel_speed: f32,
-    max_drag_over_eps: f32,
-    inv_dx_fixed: f32,
-    inv_dy_fixed: f32,
-    solids_unit: f32,
-    momentum_unit: f32,
-    drag_unit: f32,
-    drag_momentum_unit: f32,
-    solids_decode: f32,
-    momentum_decode: f32,
-    drag_decode: f32,
-    drag_momentum_decode: f32,
-    max_stress_accel: f32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-}
+// Holds the helpers every kernel uses: the `params` binding, exact conversions, the fixed-point
+// CIC kernel and the grid operators. Kernels index through the grid operators, never through a
+// raw `i + j * nx` (SPEC §1: 3D must be addable here).
 
 // Every pass binds the parameters at group 0, binding 0.
 @group(0) @binding(0) var<uniform> params: Params;
 
-// Stress model codes (src/params.rs STRESS_*).
-const STRESS_MPPIC: u32 = 0u;
-const STRESS_KTGF_PRESSURE: u32 = 1u;
-const STRESS_KTGF_STRESS: u32 = 2u;
-
-// Workgroup size of every 1D kernel (src/gpu/mod.rs WORKGROUP_SIZE).
-const WG: u32 = 256u;
-
-// Fixed-point CIC (src/grid.rs).
-const CIC_BITS: u32 = 15u;
-const CIC_ONE: i32 = 32768;
-const CENTRE_OFFSET: i32 = 16384;
-const FACE_OFFSET: i32 = 0;
-
-// Accumulator planes, each n_cells long (src/state.rs ACC_*).
-const ACC_SOLIDS: u32 = 0u;
-const ACC_MOMENTUM_X: u32 = 1u;
-const ACC_MOMENTUM_Y: u32 = 2u;
-const ACC_DRAG: u32 = 3u;
-const ACC_DRAG_MOMENTUM_X: u32 = 4u;
-const ACC_DRAG_MOMENTUM_Y: u32 = 5u;
-const ACC_PLANES: u32 = 6u;
-
-// Slots of the `step_stats` buffer of u32 atomics (src/gpu/buffers.rs STAT_*). The f32 maxima
-// are stored as bit patterns: for non-negative floats, u32 order equals float order, so
-// atomicMax on the bits is a max of the values (start value 0 = +0.0).
-const STAT_MAX_SOLIDS_FRACTION: u32 = 0u;
-const STAT_MAX_GAS_SPEED: u32 = 1u;
-const STAT_MAX_PARCEL_SPEED: u32 = 2u;
-const STAT_MAX_STRESS_WAVE_SPEED: u32 = 3u;
-const STAT_MAX_SOLIDS_VISCOSITY: u32 = 4u;
-const STAT_MAX_PACKING_RATE: u32 = 5u;
-const STAT_PARCELS_REMOVED: u32 = 6u;
-const STAT_PARCELS_SPEED_CAPPED: u32 = 7u;
-const STAT_NON_FINITE: u32 = 8u;
-const STAT_SLOTS: u32 = 9u;
-
+// Limits of i32 (WGSL has no such constants).
 const I32_MIN: i32 = -2147483647 - 1;
 const I32_MAX: i32 = 2147483647;
 

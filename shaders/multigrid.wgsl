@@ -11,12 +11,7 @@
 // per level); `mg_levels` holds every level's nx, ny, offset and cell count.
 // Rust side: src/gpu/pressure_solve.rs. CPU twins: src/cpu/multigrid.rs, same names.
 
-struct MgLevel {
-    nx: u32,
-    ny: u32,
-    offset: u32,
-    cells: u32,
-}
+// struct MgLevel (src/multigrid.rs) is generated in front of this file.
 
 struct MgIndex {
     level: u32,

@@ -22,25 +22,8 @@
 //
 // CPU twin: src/cpu/cg.rs `pressure_solve` (and src/cpu/gas.rs `pressure_apply` for A·x).
 
-// Mirror of src/gpu/pressure_solve.rs CgScalars: one per invocation, all equal.
-struct CgScalars {
-    tolerance: f32,
-    max_iterations: u32,
-    done: u32,
-    iterations: u32,
-    // r·z, r·r, b·b, ‖D p₀‖², the stopping threshold on r·r, β, d·Ad of the last iteration.
-    rz: f32,
-    rr: f32,
-    bb: f32,
-    stop2: f32,
-    beta: f32,
-    dp2: f32,
-    dad: f32,
-    alpha: f32,
-    // PRECONDITIONER_JACOBI or PRECONDITIONER_MULTIGRID.
-    preconditioner: u32,
-}
-
+// struct CgScalars (src/gpu/pressure_solve.rs, generated in front of this file): one per
+// invocation, all equal; `preconditioner` is PRECONDITIONER_JACOBI or PRECONDITIONER_MULTIGRID.
 const PRECONDITIONER_JACOBI: u32 = 0u;
 const PRECONDITIONER_MULTIGRID: u32 = 1u;
 
@@ -121,10 +104,8 @@ fn conductances(i: u32, j: u32) -> vec4<f32> {
     return g;
 }
 
-// Texels per row of cg_conductance_fine (src/gpu/buffers.rs, a test keeps the two equal); a
-// power of two, so the division below is a shift.
-const CONDUCTANCE_TEXTURE_WIDTH: u32 = 1024u;
-
+// CONDUCTANCE_TEXTURE_WIDTH (generated from src/gpu/buffers.rs): texels per row of
+// cg_conductance_fine, a power of two, so the division below is a shift.
 // The texel of level-0 cell c in cg_conductance_fine.
 fn fine_texel(c: u32) -> vec2<u32> {
     return vec2<u32>(c % CONDUCTANCE_TEXTURE_WIDTH, c / CONDUCTANCE_TEXTURE_WIDTH);

@@ -18,3 +18,4 @@ pub mod probes;
 pub mod run;
 pub mod solver;
 pub mod state;
+pub mod wgsl;

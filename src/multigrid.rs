@@ -18,14 +18,15 @@
 //! adjoint; a fixed number of symmetric Gauss–Seidel sweeps from zero is symmetric), so CG stays
 //! CG.
 
+crate::shared_struct! {
 /// One level: `nx` × `ny` cells stored from `offset` in the concatenated level buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
 pub struct MgLevel {
     pub nx: u32,
     pub ny: u32,
     pub offset: u32,
     pub cells: u32,
+}
 }
 
 /// Levels stop coarsening once a level has at most this many cells; it is solved by

@@ -1,8 +1,8 @@
 //! The uniform parameter block shared by every pass, on both backends.
 //!
-//! `#[repr(C)]` + `Pod`, only 4-byte scalars, size a multiple of 16 bytes: the WGSL mirror in
-//! `shaders/common.wgsl` declares the same fields in the same order (a test checks size and
-//! offsets against the shader source).
+//! Declared with [`crate::shared_struct!`]: only 4-byte scalars, size a multiple of 16 bytes,
+//! and the WGSL `struct Params` every shader sees is generated from this declaration
+//! (`crate::gpu::interface`).
 
 use crate::case::{Case, StressModel};
 use crate::grid::{Grid, CIC_ONE};
@@ -16,7 +16,7 @@ pub const STRESS_MPPIC: u32 = 0;
 pub const STRESS_KTGF_PRESSURE: u32 = 1;
 pub const STRESS_KTGF_STRESS: u32 = 2;
 
-#[repr(C)]
+crate::shared_struct! {
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
 pub struct Params {
     // grid
@@ -96,6 +96,7 @@ pub struct Params {
     pub _pad0: u32,
     pub _pad1: u32,
     pub _pad2: u32,
+}
 }
 
 /// Fixed-point scales, chosen so that no accumulator can overflow an i32 for any state of the case:

@@ -1,19 +1,129 @@
 //! The simulation state as structure-of-arrays `f32` buffers, shared by both backends
 //! (SPEC §3.4). Names and units are the contract between the CPU passes and the WGSL kernels.
+//!
+//! [`Parcels`] and [`Fields`] are declared once with `soa!`, which also lists every member's
+//! name, [`Location`] and element size in `MEMBERS`: the GPU backend sizes, uploads and
+//! downloads its buffers from that list, and a member's name is its GPU buffer's (and WGSL
+//! variable's) name.
 
 use crate::grid::Grid;
+use bytemuck::{Pod, Zeroable};
 
-/// Parcels. Index p is the same parcel in every buffer.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Parcels {
-    /// Position (m).
-    pub pos: Vec<[f32; 2]>,
-    /// Velocity (m/s).
-    pub vel: Vec<[f32; 2]>,
-    /// β/εp at the parcel from the last gather (kg/m³/s); the next scatter sums it for the gas.
-    pub drag: Vec<f32>,
-    /// 1 while the parcel is in the domain, 0 once it left through the outlet.
-    pub alive: Vec<u32>,
+/// Where the entries of a state member live (SPEC §3.1): one per parcel, cell centre, x-face
+/// or y-face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Location {
+    Parcel,
+    Cell,
+    XFace,
+    YFace,
+}
+
+impl Location {
+    /// Entries at this location on grid `g` with `parcels` parcels.
+    pub fn count(self, g: &Grid, parcels: usize) -> usize {
+        match self {
+            Location::Parcel => parcels,
+            Location::Cell => g.n_cells(),
+            Location::XFace => g.n_xfaces(),
+            Location::YFace => g.n_yfaces(),
+        }
+    }
+}
+
+/// One member of a structure of arrays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Member {
+    /// Name of the GPU buffer (and WGSL variable) that mirrors it.
+    pub name: &'static str,
+    pub location: Location,
+    /// Planes of `location`-many entries (the accumulators hold several sums per cell).
+    pub planes: usize,
+    /// Bytes per entry.
+    pub element_bytes: usize,
+}
+
+impl Member {
+    /// Entries on grid `g` with `parcels` parcels.
+    pub fn len(&self, g: &Grid, parcels: usize) -> usize {
+        self.planes * self.location.count(g, parcels)
+    }
+}
+
+/// Reinterpret bytes as a vector of `T` (copies; no alignment requirement on `bytes`).
+pub fn pod_vec<T: Pod>(bytes: &[u8]) -> Vec<T> {
+    let n = bytes.len() / std::mem::size_of::<T>();
+    let mut v = vec![T::zeroed(); n];
+    bytemuck::cast_slice_mut::<T, u8>(&mut v)
+        .copy_from_slice(&bytes[..n * std::mem::size_of::<T>()]);
+    v
+}
+
+/// Declares a structure of arrays (every member a `Vec` of a `Pod` type at a [`Location`],
+/// optionally `* planes`) with its `MEMBERS` table, a zeroed constructor and byte views in
+/// table order. GPU buffer names are `prefix` + member name.
+macro_rules! soa {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident prefix $prefix:literal {
+            $( $(#[$fmeta:meta])* pub $field:ident : Vec<$ty:ty> @ $loc:ident $(* $planes:expr)? ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        pub struct $name {
+            $( $(#[$fmeta])* pub $field: Vec<$ty>, )*
+        }
+        impl $name {
+            /// Every member, in declaration order.
+            pub const MEMBERS: &'static [Member] = &[$(
+                Member {
+                    name: concat!($prefix, stringify!($field)),
+                    location: Location::$loc,
+                    planes: soa!(@planes $($planes)?),
+                    element_bytes: std::mem::size_of::<$ty>(),
+                },
+            )*];
+            /// Every member zero-filled at its length on grid `g` with `parcels` parcels.
+            pub fn zeroed(g: &Grid, parcels: usize) -> Self {
+                $name { $(
+                    $field: vec![<$ty as Zeroable>::zeroed();
+                        soa!(@planes $($planes)?) * Location::$loc.count(g, parcels)],
+                )* }
+            }
+            /// Each member's bytes, in `MEMBERS` order.
+            pub fn member_bytes(&self) -> Vec<&[u8]> {
+                vec![$( bytemuck::cast_slice(&self.$field), )*]
+            }
+            /// Entries of each member, in `MEMBERS` order.
+            pub fn member_lens(&self) -> Vec<usize> {
+                vec![$( self.$field.len(), )*]
+            }
+            /// Rebuild from one byte vector per member, in `MEMBERS` order.
+            pub fn from_member_bytes(parts: &[Vec<u8>]) -> Self {
+                let mut it = parts.iter();
+                $name { $(
+                    $field: pod_vec(it.next().expect(concat!("bytes of ", stringify!($field)))),
+                )* }
+            }
+        }
+    };
+    (@planes) => { 1 };
+    (@planes $planes:expr) => { $planes };
+}
+
+soa! {
+    /// Parcels. Index p is the same parcel in every buffer.
+    #[derive(Clone, Debug, Default, PartialEq)]
+    pub struct Parcels prefix "parcel_" {
+        /// Position (m).
+        pub pos: Vec<[f32; 2]> @ Parcel,
+        /// Velocity (m/s).
+        pub vel: Vec<[f32; 2]> @ Parcel,
+        /// β/εp at the parcel from the last gather (kg/m³/s); the next scatter sums it for the gas.
+        pub drag: Vec<f32> @ Parcel,
+        /// 1 while the parcel is in the domain, 0 once it left through the outlet.
+        pub alive: Vec<u32> @ Parcel,
+    }
 }
 
 impl Parcels {
@@ -37,84 +147,68 @@ pub const ACC_DRAG_MOMENTUM_X: usize = 4;
 pub const ACC_DRAG_MOMENTUM_Y: usize = 5;
 pub const ACC_PLANES: usize = 6;
 
-/// Grid fields. Cell fields have n_cells entries, x-face fields n_xfaces, y-face fields n_yfaces.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Fields {
-    /// Fixed-point scatter sums, ACC_PLANES planes of n_cells.
-    pub accumulators: Vec<i32>,
-    // cell centres
-    /// εp this step.
-    pub solids_fraction: Vec<f32>,
-    /// εp of the previous step (for ∂εg/∂t).
-    pub solids_fraction_prev: Vec<f32>,
-    /// Cell-averaged solids velocity v̄p (m/s).
-    pub solids_velocity: Vec<[f32; 2]>,
-    /// Interphase momentum-exchange coefficient β (kg/m³/s).
-    pub drag_coefficient: Vec<f32>,
-    /// Drag-weighted parcel velocity Σβv/Σβ (m/s): what the gas is dragged towards.
-    pub drag_velocity: Vec<[f32; 2]>,
-    /// Granular temperature Θ (m²/s²); zero for `mppic`.
-    pub granular_temperature: Vec<f32>,
-    /// Isotropic solid stress: KTGF p_p plus the packing limiter, or the MP-PIC τ (Pa).
-    pub isotropic_solid_stress: Vec<f32>,
-    /// εp μp (Pa s), zero unless `ktgf-stress`.
-    pub solids_shear_viscosity: Vec<f32>,
-    /// εp λp (Pa s), zero unless `ktgf-stress`.
-    pub solids_bulk_viscosity: Vec<f32>,
-    /// Gas pressure p (Pa), outlet at 0.
-    pub pressure: Vec<f32>,
-    /// Right-hand side of the pressure equation.
-    pub pressure_rhs: Vec<f32>,
-    /// Diagonal of the pressure matrix.
-    pub pressure_diag: Vec<f32>,
-    // x-faces
-    /// Gas x-velocity (m/s).
-    pub gas_velocity_x: Vec<f32>,
-    /// Predicted gas x-velocity u* (m/s).
-    pub gas_predicted_x: Vec<f32>,
-    /// Pressure-equation coefficient εg² Δt_eff at x-faces (s m³/kg).
-    pub pressure_coef_x: Vec<f32>,
-    /// Solid-stress acceleration a_int,x at x-faces (m/s²).
-    pub stress_accel_x: Vec<f32>,
-    // y-faces
-    pub gas_velocity_y: Vec<f32>,
-    pub gas_predicted_y: Vec<f32>,
-    pub pressure_coef_y: Vec<f32>,
-    pub stress_accel_y: Vec<f32>,
+soa! {
+    /// Grid fields. Cell fields have n_cells entries, x-face fields n_xfaces, y-face fields
+    /// n_yfaces (x-face (i, j) is the west face of cell (i, j), y-face (i, j) its south face).
+    #[derive(Clone, Debug, Default, PartialEq)]
+    pub struct Fields prefix "" {
+        /// Fixed-point scatter sums, ACC_PLANES planes of n_cells.
+        pub accumulators: Vec<i32> @ Cell * ACC_PLANES,
+        /// εp this step.
+        pub solids_fraction: Vec<f32> @ Cell,
+        /// εp of the previous step (for ∂εg/∂t).
+        pub solids_fraction_prev: Vec<f32> @ Cell,
+        /// Cell-averaged solids velocity v̄p (m/s).
+        pub solids_velocity: Vec<[f32; 2]> @ Cell,
+        /// Interphase momentum-exchange coefficient β (kg/m³/s).
+        pub drag_coefficient: Vec<f32> @ Cell,
+        /// Drag-weighted parcel velocity Σβv/Σβ (m/s): what the gas is dragged towards.
+        pub drag_velocity: Vec<[f32; 2]> @ Cell,
+        /// Granular temperature Θ (m²/s²); zero for `mppic`.
+        pub granular_temperature: Vec<f32> @ Cell,
+        /// Isotropic solid stress: KTGF p_p plus the packing limiter, or the MP-PIC τ (Pa).
+        pub isotropic_solid_stress: Vec<f32> @ Cell,
+        /// εp μp (Pa s), zero unless `ktgf-stress`.
+        pub solids_shear_viscosity: Vec<f32> @ Cell,
+        /// εp λp (Pa s), zero unless `ktgf-stress`.
+        pub solids_bulk_viscosity: Vec<f32> @ Cell,
+        /// Gas pressure p (Pa), outlet at 0.
+        pub pressure: Vec<f32> @ Cell,
+        /// Right-hand side of the pressure equation.
+        pub pressure_rhs: Vec<f32> @ Cell,
+        /// Diagonal of the pressure matrix.
+        pub pressure_diag: Vec<f32> @ Cell,
+        /// Gas x-velocity (m/s).
+        pub gas_velocity_x: Vec<f32> @ XFace,
+        /// Predicted gas x-velocity u* (m/s).
+        pub gas_predicted_x: Vec<f32> @ XFace,
+        /// Pressure-equation coefficient εg² Δt_eff at x-faces (s m³/kg).
+        pub pressure_coef_x: Vec<f32> @ XFace,
+        /// Solid-stress acceleration a_int,x at x-faces (m/s²).
+        pub stress_accel_x: Vec<f32> @ XFace,
+        /// Gas y-velocity (m/s).
+        pub gas_velocity_y: Vec<f32> @ YFace,
+        /// Predicted gas y-velocity v* (m/s).
+        pub gas_predicted_y: Vec<f32> @ YFace,
+        /// Pressure-equation coefficient εg² Δt_eff at y-faces (s m³/kg).
+        pub pressure_coef_y: Vec<f32> @ YFace,
+        /// Solid-stress acceleration a_int,y at y-faces (m/s²).
+        pub stress_accel_y: Vec<f32> @ YFace,
+    }
 }
 
 impl Fields {
     pub fn new(g: &Grid) -> Fields {
-        let (c, x, y) = (g.n_cells(), g.n_xfaces(), g.n_yfaces());
-        Fields {
-            accumulators: vec![0; ACC_PLANES * c],
-            solids_fraction: vec![0.0; c],
-            solids_fraction_prev: vec![0.0; c],
-            solids_velocity: vec![[0.0; 2]; c],
-            drag_coefficient: vec![0.0; c],
-            drag_velocity: vec![[0.0; 2]; c],
-            granular_temperature: vec![0.0; c],
-            isotropic_solid_stress: vec![0.0; c],
-            solids_shear_viscosity: vec![0.0; c],
-            solids_bulk_viscosity: vec![0.0; c],
-            pressure: vec![0.0; c],
-            pressure_rhs: vec![0.0; c],
-            pressure_diag: vec![0.0; c],
-            gas_velocity_x: vec![0.0; x],
-            gas_predicted_x: vec![0.0; x],
-            pressure_coef_x: vec![0.0; x],
-            stress_accel_x: vec![0.0; x],
-            gas_velocity_y: vec![0.0; y],
-            gas_predicted_y: vec![0.0; y],
-            pressure_coef_y: vec![0.0; y],
-            stress_accel_y: vec![0.0; y],
-        }
+        Fields::zeroed(g, 0)
     }
 }
 
+crate::shared_struct! {
 /// Per-step reductions every backend reports after a step (what the host needs for Δt and
-/// bound checks; the GPU computes them with atomics so only these few numbers come back).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// bound checks). The GPU folds them into a `step_stats` buffer of u32 atomics, one word per
+/// field in this order (the WGSL `STAT_*` slots are generated from it; maxima are f32 bit
+/// patterns, which order like the values for x ≥ 0), and reads the words back as this struct.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct StepStats {
     /// Largest cell εp after the scatter.
     pub max_solids_fraction: f32,
@@ -136,6 +230,7 @@ pub struct StepStats {
     pub parcels_speed_capped: u32,
     /// 1 if a non-finite value was met.
     pub non_finite: u32,
+}
 }
 
 /// Convergence of one pressure solve.

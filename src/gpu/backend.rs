@@ -8,10 +8,11 @@
 //! queries (where the adapter has `TIMESTAMP_QUERY`; lavapipe does); [`GpuBackend::take_timestamps`]
 //! returns the device time per pass name.
 
-use super::buffers::{step_stats_from_words, GpuBuffers, STAT_SLOTS};
+use super::buffers::{step_stats_from_words, GpuBuffers};
 use super::correct::CorrectKernels;
 use super::gas_predictor::GasPredictorKernels;
 use super::gather_advect::GatherAdvectKernels;
+use super::interface::STAT_SLOTS;
 use super::pressure_assemble::PressureAssembleKernels;
 use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
@@ -229,7 +230,7 @@ impl GpuBackend {
 
     fn stats_words(&mut self) -> Vec<u8> {
         self.read_small(
-            self.buffers.step_stats.clone(),
+            self.buffers.buffer("step_stats").clone(),
             self.stats_staging.clone(),
             STAT_SLOTS as u64 * 4,
         )
@@ -266,7 +267,7 @@ impl GpuBackend {
 
     fn cg_scalars(&mut self) -> CgScalars {
         let bytes = self.read_small(
-            self.buffers.cg.clone(),
+            self.buffers.buffer("cg").clone(),
             self.cg_staging.clone(),
             std::mem::size_of::<CgScalars>() as u64,
         );
@@ -343,7 +344,7 @@ impl Backend for GpuBackend {
     }
     fn stress_stats(&mut self) -> StepStats {
         let bytes = self.stats_words();
-        step_stats_from_words(bytemuck::cast_slice(&bytes))
+        step_stats_from_words(&bytes)
     }
     fn gas_predictor(&mut self) {
         self.pass("gas_predictor", |pass, k, b| {
@@ -375,7 +376,7 @@ impl Backend for GpuBackend {
         self.cg_last_iterations = s.iterations;
         if s.bb == 0.0 {
             // Zero right-hand side: the solution is p = 0 (the CPU does the same).
-            let p = self.buffers.pressure.clone();
+            let p = self.buffers.buffer("pressure").clone();
             self.encoder().clear_buffer(&p, 0, None);
             return CgReport {
                 iterations: 0,
@@ -400,8 +401,8 @@ impl Backend for GpuBackend {
     }
     fn step_stats(&mut self) -> StepStats {
         let bytes = self.stats_words();
-        let stats = step_stats_from_words(bytemuck::cast_slice(&bytes));
-        let s = self.buffers.step_stats.clone();
+        let stats = step_stats_from_words(&bytes);
+        let s = self.buffers.buffer("step_stats").clone();
         self.encoder().clear_buffer(&s, 0, None);
         self.read_timestamps();
         stats

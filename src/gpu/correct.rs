@@ -1,9 +1,13 @@
 //! Pass 5, `correct` — the Rust half of `shaders/correct.wgsl` (CPU twin
-//! `crate::cpu::gas::correct`): face velocities from u* and the new pressure, max gas speed.
+//! `crate::cpu::correct`): face velocities from u* and the new pressure, max gas speed.
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 
 pub const CORRECT_WGSL: &str = include_str!("../../shaders/correct.wgsl");
+
+pub fn shader_source() -> String {
+    compose(&[CORRECT_WGSL])
+}
 
 pub struct CorrectKernels {
     pub correct: Kernel,
@@ -11,26 +15,9 @@ pub struct CorrectKernels {
 
 impl CorrectKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<CorrectKernels, String> {
-        let m = shader_module(ctx, "correct.wgsl", &[CORRECT_WGSL])?;
+        let shader = Shader::new(ctx, "correct.wgsl", &shader_source())?;
         Ok(CorrectKernels {
-            correct: Kernel::new(
-                ctx,
-                &m,
-                CORRECT_WGSL,
-                "correct",
-                b,
-                &[
-                    "solids_fraction",
-                    "gas_predicted_x",
-                    "gas_predicted_y",
-                    "pressure_coef_x",
-                    "pressure_coef_y",
-                    "pressure",
-                    "gas_velocity_x",
-                    "gas_velocity_y",
-                    "step_stats",
-                ],
-            )?,
+            correct: Kernel::new(ctx, &shader, "correct", b)?,
         })
     }
 

@@ -1,9 +1,13 @@
 //! Pass 3, `gas_predictor` — the Rust half of `shaders/gas_predictor.wgsl` (CPU twin
-//! `crate::cpu::gas::gas_predictor`): u*, v* and K = εg² Δt_eff on every face.
+//! `crate::cpu::gas_predictor`): u*, v* and K = εg² Δt_eff on every face.
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 
 pub const GAS_PREDICTOR_WGSL: &str = include_str!("../../shaders/gas_predictor.wgsl");
+
+pub fn shader_source() -> String {
+    compose(&[GAS_PREDICTOR_WGSL])
+}
 
 pub struct GasPredictorKernels {
     pub gas_predictor: Kernel,
@@ -11,26 +15,9 @@ pub struct GasPredictorKernels {
 
 impl GasPredictorKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<GasPredictorKernels, String> {
-        let m = shader_module(ctx, "gas_predictor.wgsl", &[GAS_PREDICTOR_WGSL])?;
+        let shader = Shader::new(ctx, "gas_predictor.wgsl", &shader_source())?;
         Ok(GasPredictorKernels {
-            gas_predictor: Kernel::new(
-                ctx,
-                &m,
-                GAS_PREDICTOR_WGSL,
-                "gas_predictor",
-                b,
-                &[
-                    "solids_fraction",
-                    "drag_coefficient",
-                    "drag_velocity",
-                    "gas_velocity_x",
-                    "gas_velocity_y",
-                    "gas_predicted_x",
-                    "gas_predicted_y",
-                    "pressure_coef_x",
-                    "pressure_coef_y",
-                ],
-            )?,
+            gas_predictor: Kernel::new(ctx, &shader, "gas_predictor", b)?,
         })
     }
 

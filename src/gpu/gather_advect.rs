@@ -2,12 +2,16 @@
 //! `crate::cpu::gather_advect::gather_advect`): `gather_prepare` packs the face values, then one
 //! invocation per [`GATHER_RUN`] parcels.
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel, CLOSURES_WGSL};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader, CLOSURES_WGSL};
 
 pub const GATHER_ADVECT_WGSL: &str = include_str!("../../shaders/gather_advect.wgsl");
 
-/// Parcels per `gather_advect` invocation (prepended to gather_advect.wgsl as `GATHER_RUN`).
+/// Parcels per `gather_advect` invocation (`GATHER_RUN` in the shader).
 pub const GATHER_RUN: u32 = 16;
+
+pub fn shader_source() -> String {
+    compose(&[CLOSURES_WGSL, GATHER_ADVECT_WGSL])
+}
 
 pub struct GatherAdvectKernels {
     pub gather_prepare: Kernel,
@@ -16,49 +20,10 @@ pub struct GatherAdvectKernels {
 
 impl GatherAdvectKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<GatherAdvectKernels, String> {
-        // The run length is defined here once and prepended for the shader.
-        let run = format!("const GATHER_RUN: u32 = {GATHER_RUN}u;\n");
-        let m = shader_module(
-            ctx,
-            "gather_advect.wgsl",
-            &[&run, CLOSURES_WGSL, GATHER_ADVECT_WGSL],
-        )?;
+        let shader = Shader::new(ctx, "gather_advect.wgsl", &shader_source())?;
         Ok(GatherAdvectKernels {
-            gather_prepare: Kernel::new(
-                ctx,
-                &m,
-                GATHER_ADVECT_WGSL,
-                "gather_prepare",
-                b,
-                &[
-                    "gas_velocity_x",
-                    "gas_velocity_y",
-                    "pressure",
-                    "stress_accel_x",
-                    "stress_accel_y",
-                    "gather_face_x_out",
-                    "gather_face_y_out",
-                    "solids_fraction",
-                    "gather_solids_pair_out",
-                ],
-            )?,
-            gather_advect: Kernel::new(
-                ctx,
-                &m,
-                GATHER_ADVECT_WGSL,
-                "gather_advect",
-                b,
-                &[
-                    "parcel_pos",
-                    "parcel_vel",
-                    "parcel_drag",
-                    "parcel_alive",
-                    "gather_solids_pair",
-                    "gather_face_x",
-                    "gather_face_y",
-                    "step_stats",
-                ],
-            )?,
+            gather_prepare: Kernel::new(ctx, &shader, "gather_prepare", b)?,
+            gather_advect: Kernel::new(ctx, &shader, "gather_advect", b)?,
         })
     }
 

@@ -77,7 +77,7 @@ pub fn time_kernel(
     if solve {
         let zeros = vec![0.0f32; b.n_cells() as usize];
         ctx.queue
-            .write_buffer(&b.pressure, 0, bytemuck::cast_slice(&zeros));
+            .write_buffer(b.buffer("pressure"), 0, bytemuck::cast_slice(&zeros));
         ps.write_start(ctx, b, 0.0, u32::MAX, Preconditioner::Multigrid);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
@@ -174,7 +174,7 @@ fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars, String>
         mapped_at_creation: false,
     });
     let mut enc = ctx.device.create_command_encoder(&Default::default());
-    enc.copy_buffer_to_buffer(&b.cg, 0, &staging, 0, bytes);
+    enc.copy_buffer_to_buffer(b.buffer("cg"), 0, &staging, 0, bytes);
     let submission = ctx.queue.submit([enc.finish()]);
     let data = map_and_read(ctx, &staging, bytes, Some(submission))?;
     Ok(bytemuck::pod_read_unaligned(&data))

@@ -3,20 +3,17 @@
 //! implements [`crate::backend::Backend`] with them. Every WGSL entry point has a CPU twin of the
 //! same name in `crate::cpu`.
 //!
-//! Shaders are composed by plain string concatenation: `shaders/common.wgsl` (the `Params`
-//! mirror, constants, CIC kernel, index helpers), optionally `shaders/closures.wgsl` (the
-//! physics), then the pass file. WGSL error messages therefore count lines from the top of
-//! common.wgsl; [`shader_module`] says by how much.
+//! A shader is composed by plain string concatenation ([`compose`]): the generated
+//! [`interface::prelude`] (structs and constants from their Rust definitions),
+//! `shaders/common.wgsl`, then the pass files. naga validates the result before wgpu sees it
+//! ([`Shader::new`]), and its reflection says which bindings each entry point uses: a
+//! [`Kernel`] binds each of them by its WGSL name (= the name of a buffer or texture of
+//! [`GpuBuffers`]), so a pass module never lists buffers and a binding number cannot go out of
+//! sync. Group 0 binding 0 is the `params` uniform.
 //!
-//! Pipelines use wgpu's automatic layouts (derived from each entry point's bindings), so every
-//! entry point gets its own bind group listing exactly the buffers it uses. A [`Kernel`] is one
-//! entry point with its pipeline and bind group: the pass module lists the buffers by name (the
-//! WGSL variable names are the [`GpuBuffers`] field names) and the binding numbers are read
-//! from the `@binding(N) var<...> name` declarations of the pass file, so a renumbered binding
-//! cannot go out of sync. Group 0 binding 0 is always the `params` uniform.
-//!
-//! Adding a pass: a `shaders/<pass>.wgsl`, a `src/gpu/<pass>.rs` with a `<Pass>Kernels` struct
-//! (`new(ctx, buffers)`, `encode(pass, buffers)`), and one field in [`backend::Kernels`].
+//! Adding a pass: a `shaders/<pass>.wgsl`, a `src/gpu/<pass>.rs` with its `shader_source` and a
+//! `<Pass>Kernels` struct (`new(ctx, buffers)`, `encode(pass, buffers)`), a line in
+//! [`shader_sources`], and one field in [`backend::Kernels`].
 
 pub mod backend;
 pub mod buffers;
@@ -24,6 +21,7 @@ pub mod correct;
 pub mod device;
 pub mod gas_predictor;
 pub mod gather_advect;
+pub mod interface;
 pub mod kernel_bench;
 pub mod pressure_assemble;
 pub mod pressure_solve;
@@ -35,7 +33,7 @@ pub use backend::GpuBackend;
 pub use buffers::GpuBuffers;
 pub use device::{gpu_context, list_adapters, require_gpu_or_skip, AdapterSummary, GpuContext};
 
-/// Workgroup size of every 1D kernel (`WG` in common.wgsl).
+/// Workgroup size of every 1D kernel (`WG` in the shaders).
 pub const WORKGROUP_SIZE: u32 = 256;
 
 /// Source of `shaders/common.wgsl`.
@@ -43,9 +41,10 @@ pub const COMMON_WGSL: &str = include_str!("../../shaders/common.wgsl");
 /// Source of `shaders/closures.wgsl` (WGSL twins of `crate::closures`).
 pub const CLOSURES_WGSL: &str = include_str!("../../shaders/closures.wgsl");
 
-/// common.wgsl followed by the given files.
+/// The generated prelude, common.wgsl, then the given files.
 pub fn compose(parts: &[&str]) -> String {
-    let mut s = String::from(COMMON_WGSL);
+    let mut s = interface::prelude();
+    s.push_str(COMMON_WGSL);
     for part in parts {
         if !s.ends_with('\n') {
             s.push('\n');
@@ -55,30 +54,143 @@ pub fn compose(parts: &[&str]) -> String {
     s
 }
 
-/// Compile common.wgsl + `parts`; `Err` carries the compiler's message.
-pub fn shader_module(
-    ctx: &GpuContext,
+/// Every shader the backend builds, as composed for `p` (both scatter variants), labelled:
+/// what `tests/shader_interface.rs` validates without an adapter.
+pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> {
+    let (wg, groups) = pressure_solve::cg_layout(wgpu::DeviceType::DiscreteGpu, p.nx, p.ny);
+    vec![
+        ("sort.wgsl", sort::shader_source()),
+        ("scatter.wgsl (i32 sums)", scatter::shader_source(false)),
+        ("scatter.wgsl (i64 pairs)", scatter::shader_source(true)),
+        ("stress.wgsl", stress::shader_source()),
+        ("gas_predictor.wgsl", gas_predictor::shader_source()),
+        ("pressure_assemble.wgsl", pressure_assemble::shader_source()),
+        (
+            "pressure_solve.wgsl + multigrid.wgsl",
+            pressure_solve::shader_source(wg, wg * groups),
+        ),
+        ("correct.wgsl", correct::shader_source()),
+        ("gather_advect.wgsl", gather_advect::shader_source()),
+    ]
+}
+
+/// Parse and validate WGSL with naga (every capability allowed; the adapter's own limits are
+/// wgpu's to check). `Err` is naga's message with the offending line.
+pub fn validate_wgsl(
     label: &str,
-    parts: &[&str],
-) -> Result<wgpu::ShaderModule, String> {
-    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let desc = wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(compose(parts).into()),
-    };
-    let module = ctx.device.create_shader_module(desc);
-    match pollster::block_on(scope.pop()) {
-        None => Ok(module),
-        Some(e) => {
-            let prefix: usize = parts[..parts.len() - 1]
-                .iter()
-                .map(|p| p.lines().count())
-                .sum::<usize>()
-                + COMMON_WGSL.lines().count();
-            Err(format!(
-                "shader {label} does not compile (line numbers include the {prefix} lines composed in front of it): {e}"
-            ))
+    source: &str,
+) -> Result<(naga::Module, naga::valid::ModuleInfo), String> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| {
+        format!(
+            "shader {label}: {}",
+            e.emit_to_string_with_path(source, label)
+        )
+    })?;
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| {
+        format!(
+            "shader {label}: {}",
+            e.emit_to_string_with_path(source, label)
+        )
+    })?;
+    Ok((module, info))
+}
+
+/// What a binding of an entry point is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    Uniform,
+    Storage,
+    Texture,
+}
+
+/// One group-0 binding an entry point uses: its number, WGSL name and kind.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub binding: u32,
+    pub name: String,
+    pub kind: BindingKind,
+}
+
+/// The group-0 bindings `entry` of `module` uses (naga's reflection, the analysis wgpu's
+/// automatic layouts are built from), in binding order.
+pub fn entry_bindings(
+    module: &naga::Module,
+    info: &naga::valid::ModuleInfo,
+    entry: &str,
+) -> Result<Vec<Binding>, String> {
+    let index = module
+        .entry_points
+        .iter()
+        .position(|e| e.name == entry)
+        .ok_or_else(|| format!("no entry point {entry}"))?;
+    let uses = info.get_entry_point(index);
+    let mut out = Vec::new();
+    for (handle, var) in module.global_variables.iter() {
+        let Some(rb) = &var.binding else { continue };
+        if uses[handle].is_empty() {
+            continue;
         }
+        if rb.group != 0 {
+            return Err(format!(
+                "{entry}: binding group {} is not used by fluidbed",
+                rb.group
+            ));
+        }
+        let kind = match var.space {
+            naga::AddressSpace::Uniform => BindingKind::Uniform,
+            naga::AddressSpace::Storage { .. } => BindingKind::Storage,
+            naga::AddressSpace::Handle => BindingKind::Texture,
+            other => return Err(format!("{entry}: unexpected address space {other:?}")),
+        };
+        let name = var.name.clone().unwrap_or_default();
+        out.push(Binding {
+            binding: rb.binding,
+            name,
+            kind,
+        });
+    }
+    out.sort_by_key(|b| b.binding);
+    Ok(out)
+}
+
+/// A compiled shader and naga's view of it.
+pub struct Shader {
+    pub label: String,
+    pub module: wgpu::ShaderModule,
+    naga: naga::Module,
+    info: naga::valid::ModuleInfo,
+}
+
+impl Shader {
+    /// Validate `source` with naga (a clear message with the line on failure), then compile it.
+    pub fn new(ctx: &GpuContext, label: &str, source: &str) -> Result<Shader, String> {
+        let (naga_module, info) = validate_wgsl(label, source)?;
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(format!("shader {label} does not compile: {e}"));
+        }
+        Ok(Shader {
+            label: label.to_string(),
+            module,
+            naga: naga_module,
+            info,
+        })
+    }
+
+    /// The group-0 bindings `entry` uses.
+    pub fn bindings(&self, entry: &str) -> Result<Vec<Binding>, String> {
+        entry_bindings(&self.naga, &self.info, entry).map_err(|e| format!("{}: {e}", self.label))
     }
 }
 
@@ -103,28 +215,6 @@ pub fn compute_pipeline(
         None => Ok(pipeline),
         Some(e) => Err(format!("pipeline {entry}: {e}")),
     }
-}
-
-/// The binding number of `var<...> name` (a buffer) or `var name` (a texture) in group 0 of a
-/// WGSL source (`None` if not declared).
-pub fn binding_number(source: &str, name: &str) -> Option<u32> {
-    source.lines().find_map(|line| {
-        let l = line.trim();
-        if !l.starts_with("@group(0) @binding(") {
-            return None;
-        }
-        let rest = &l["@group(0) @binding(".len()..];
-        let close = rest.find(')')?;
-        let number: u32 = rest[..close].parse().ok()?;
-        let var = rest[close..].split_once("var")?.1.trim_start();
-        // `var<storage, …> name: …` (a buffer) or `var name: texture_…` (a texture).
-        let after = match var.strip_prefix('<') {
-            Some(r) => r.split_once('>')?.1,
-            None => var,
-        };
-        let declared = after.trim_start().split(':').next()?.trim();
-        (declared == name).then_some(number)
-    })
 }
 
 /// Workgroup grid (x, y) covering `n` invocations of [`WORKGROUP_SIZE`] with at most
@@ -153,34 +243,17 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// `buffers`: every buffer or texture the entry point uses besides `params` (always bound),
-    /// by its WGSL name (= [`GpuBuffers`] field name; a texture's storage view adds `_out`); the
-    /// binding numbers come from `source` (the pass file).
+    /// `entry` of `shader`, every binding it uses bound to the buffer or texture of that name in
+    /// `state` (a texture's storage view is named with `_out`).
     pub fn new(
         ctx: &GpuContext,
-        module: &wgpu::ShaderModule,
-        source: &str,
+        shader: &Shader,
         entry: &'static str,
         state: &GpuBuffers,
-        buffers: &[&str],
     ) -> Result<Kernel, String> {
-        let mut all = vec!["params"];
-        all.extend_from_slice(buffers);
-        Self::with_exact_bindings(ctx, module, source, entry, state, &all)
-    }
-
-    /// As [`Kernel::new`] for an entry point that does not read `params`: `buffers` is the
-    /// complete list.
-    pub fn with_exact_bindings(
-        ctx: &GpuContext,
-        module: &wgpu::ShaderModule,
-        source: &str,
-        entry: &'static str,
-        state: &GpuBuffers,
-        buffers: &[&str],
-    ) -> Result<Kernel, String> {
-        let pipeline = compute_pipeline(ctx, module, entry)?;
-        let bind_group = Self::bind_group(ctx, &pipeline, source, entry, state, buffers, None)?;
+        let pipeline = compute_pipeline(ctx, &shader.module, entry)?;
+        let bindings = shader.bindings(entry)?;
+        let bind_group = Self::bind_group(ctx, &pipeline, entry, &bindings, state, None)?;
         Ok(Kernel {
             entry,
             pipeline,
@@ -190,26 +263,24 @@ impl Kernel {
         })
     }
 
-    /// For a multigrid entry point (which does not read `params`): `buffers` and the
-    /// `mg_level` uniform, one bind group per level (see [`Kernel::dispatch_level`]).
+    /// For a multigrid entry point: one bind group per level, each with that level's slot of
+    /// the `mg_level` uniform (see [`Kernel::dispatch_level`]).
     pub fn per_level(
         ctx: &GpuContext,
-        module: &wgpu::ShaderModule,
-        source: &str,
+        shader: &Shader,
         entry: &'static str,
         state: &GpuBuffers,
-        buffers: &[&str],
     ) -> Result<Kernel, String> {
-        let pipeline = compute_pipeline(ctx, module, entry)?;
+        let pipeline = compute_pipeline(ctx, &shader.module, entry)?;
+        let bindings = shader.bindings(entry)?;
         let mut groups = Vec::new();
         for level in 0..state.levels.len() {
             groups.push(Self::bind_group(
                 ctx,
                 &pipeline,
-                source,
                 entry,
+                &bindings,
                 state,
-                buffers,
                 Some(level),
             )?);
         }
@@ -222,55 +293,54 @@ impl Kernel {
         })
     }
 
-    /// The bind group of `entry`: every buffer or texture by name at the binding number its
-    /// shader gives it, and, for a level, the `mg_level` uniform slot of that level.
+    /// The bind group of `entry`: every binding by name, and, for a level, the `mg_level`
+    /// uniform slot of that level.
     fn bind_group(
         ctx: &GpuContext,
         pipeline: &wgpu::ComputePipeline,
-        source: &str,
         entry: &'static str,
+        bindings: &[Binding],
         state: &GpuBuffers,
-        buffers: &[&str],
         level: Option<usize>,
     ) -> Result<wgpu::BindGroup, String> {
         let layout = pipeline.get_bind_group_layout(0);
-        let binding_of = |name: &str| {
-            binding_number(source, name)
-                .ok_or_else(|| format!("{entry}: no `@binding(N) var ... {name}` in its shader"))
-        };
         // Texture views live until the bind group is created (it keeps what it needs).
-        let views: Vec<Option<wgpu::TextureView>> = buffers
-            .iter()
-            .map(|name| {
-                state
-                    .texture_by_name(name)
-                    .map(|t| t.create_view(&Default::default()))
-            })
-            .collect();
-        let mut entries = Vec::with_capacity(buffers.len() + 1);
-        for (name, view) in buffers.iter().zip(&views) {
-            let binding = if *name == "params" {
-                0
-            } else {
-                binding_of(name)?
-            };
-            let resource = match (state.by_name(name), view) {
-                (Some(buffer), _) => buffer.as_entire_binding(),
-                (None, Some(view)) => wgpu::BindingResource::TextureView(view),
-                (None, None) => {
-                    return Err(format!("{entry}: no GPU buffer or texture named {name}"))
-                }
-            };
-            entries.push(wgpu::BindGroupEntry { binding, resource });
+        let mut views = Vec::new();
+        for b in bindings {
+            if b.kind == BindingKind::Texture {
+                let texture = state.texture_by_name(&b.name).ok_or_else(|| {
+                    format!("{entry} binds the texture `{}` (binding {}), which GpuBuffers does not have", b.name, b.binding)
+                })?;
+                views.push(texture.create_view(&Default::default()));
+            }
         }
-        if let Some(level) = level {
+        let mut views = views.iter();
+        let mut entries = Vec::with_capacity(bindings.len());
+        for b in bindings {
+            let resource = match (b.kind, b.name.as_str()) {
+                (BindingKind::Texture, _) => {
+                    wgpu::BindingResource::TextureView(views.next().expect("one view per texture"))
+                }
+                (BindingKind::Uniform, "mg_level") => {
+                    let level = level.ok_or_else(|| {
+                        format!("{entry} reads mg_level: build it with Kernel::per_level")
+                    })?;
+                    wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &state.mg_level,
+                        offset: level as u64 * buffers::MG_LEVEL_STRIDE,
+                        size: wgpu::BufferSize::new(16),
+                    })
+                }
+                (_, name) => state
+                    .by_name(name)
+                    .ok_or_else(|| {
+                        format!("{entry} binds `{name}` (binding {}), which no GPU buffer is called (src/gpu/buffers.rs)", b.binding)
+                    })?
+                    .as_entire_binding(),
+            };
             entries.push(wgpu::BindGroupEntry {
-                binding: binding_of("mg_level")?,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &state.mg_level,
-                    offset: level as u64 * buffers::MG_LEVEL_STRIDE,
-                    size: wgpu::BufferSize::new(16),
-                }),
+                binding: b.binding,
+                resource,
             });
         }
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -280,7 +350,8 @@ impl Kernel {
             entries: &entries,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!("bind group of {entry} ({buffers:?}): {e}"));
+            let names: Vec<&str> = bindings.iter().map(|b| b.name.as_str()).collect();
+            return Err(format!("bind group of {entry} ({names:?}): {e}"));
         }
         Ok(bind_group)
     }
@@ -312,97 +383,6 @@ impl Kernel {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Value of `const NAME: type = value;` in common.wgsl (integer constants).
-    fn wgsl_const(name: &str) -> i64 {
-        let pat = format!("const {name}:");
-        let line = COMMON_WGSL
-            .lines()
-            .find(|l| l.trim_start().starts_with(&pat))
-            .unwrap_or_else(|| panic!("common.wgsl has no `const {name}`"));
-        let v = line
-            .split('=')
-            .nth(1)
-            .unwrap()
-            .trim()
-            .trim_end_matches(';')
-            .trim();
-        v.trim_end_matches('u')
-            .trim_end_matches('i')
-            .parse()
-            .unwrap_or_else(|_| panic!("const {name} = {v} is not a plain integer"))
-    }
-
-    #[test]
-    fn wgsl_constants_match_rust() {
-        use crate::grid::*;
-        use crate::params::*;
-        use crate::state::*;
-        let pairs: &[(&str, i64)] = &[
-            ("WG", WORKGROUP_SIZE as i64),
-            ("CIC_BITS", CIC_BITS as i64),
-            ("CIC_ONE", CIC_ONE as i64),
-            ("CENTRE_OFFSET", CENTRE_OFFSET as i64),
-            ("FACE_OFFSET", FACE_OFFSET as i64),
-            ("ACC_SOLIDS", ACC_SOLIDS as i64),
-            ("ACC_MOMENTUM_X", ACC_MOMENTUM_X as i64),
-            ("ACC_MOMENTUM_Y", ACC_MOMENTUM_Y as i64),
-            ("ACC_DRAG", ACC_DRAG as i64),
-            ("ACC_DRAG_MOMENTUM_X", ACC_DRAG_MOMENTUM_X as i64),
-            ("ACC_DRAG_MOMENTUM_Y", ACC_DRAG_MOMENTUM_Y as i64),
-            ("ACC_PLANES", ACC_PLANES as i64),
-            ("STRESS_MPPIC", STRESS_MPPIC as i64),
-            ("STRESS_KTGF_PRESSURE", STRESS_KTGF_PRESSURE as i64),
-            ("STRESS_KTGF_STRESS", STRESS_KTGF_STRESS as i64),
-            (
-                "STAT_MAX_SOLIDS_FRACTION",
-                buffers::STAT_MAX_SOLIDS_FRACTION as i64,
-            ),
-            ("STAT_MAX_GAS_SPEED", buffers::STAT_MAX_GAS_SPEED as i64),
-            (
-                "STAT_MAX_PARCEL_SPEED",
-                buffers::STAT_MAX_PARCEL_SPEED as i64,
-            ),
-            (
-                "STAT_MAX_STRESS_WAVE_SPEED",
-                buffers::STAT_MAX_STRESS_WAVE_SPEED as i64,
-            ),
-            (
-                "STAT_MAX_SOLIDS_VISCOSITY",
-                buffers::STAT_MAX_SOLIDS_VISCOSITY as i64,
-            ),
-            (
-                "STAT_MAX_PACKING_RATE",
-                buffers::STAT_MAX_PACKING_RATE as i64,
-            ),
-            ("STAT_PARCELS_REMOVED", buffers::STAT_PARCELS_REMOVED as i64),
-            (
-                "STAT_PARCELS_SPEED_CAPPED",
-                buffers::STAT_PARCELS_SPEED_CAPPED as i64,
-            ),
-            ("STAT_NON_FINITE", buffers::STAT_NON_FINITE as i64),
-            ("STAT_SLOTS", buffers::STAT_SLOTS as i64),
-        ];
-        for (name, rust) in pairs {
-            assert_eq!(
-                wgsl_const(name),
-                *rust,
-                "common.wgsl const {name} differs from the Rust constant"
-            );
-        }
-    }
-
-    #[test]
-    fn binding_numbers_of_buffers_and_textures() {
-        let src = "@group(0) @binding(3) var<storage, read_write> parcel_pos: array<vec2<f32>>;\n\
-                   @group(0) @binding(12) var gather_face_x: texture_2d<f32>;\n\
-                   @group(0) @binding(15) var gather_face_x_out: texture_storage_2d<rgba32float, write>;\n";
-        assert_eq!(binding_number(src, "parcel_pos"), Some(3));
-        assert_eq!(binding_number(src, "gather_face_x"), Some(12));
-        assert_eq!(binding_number(src, "gather_face_x_out"), Some(15));
-        assert_eq!(binding_number(src, "gather_face"), None);
-        assert_eq!(binding_number(src, "pressure"), None);
-    }
 
     #[test]
     fn workgroup_grid_covers_and_respects_the_limit() {

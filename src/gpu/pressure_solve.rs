@@ -10,9 +10,8 @@
 //! records one more batch and reads again. An iteration after the stop returns at once, so
 //! running ahead costs near-empty dispatches, never a different answer.
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 use crate::case::Preconditioner;
-use crate::multigrid::{COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
 use bytemuck::{Pod, Zeroable};
 
 pub const PRESSURE_SOLVE_WGSL: &str = include_str!("../../shaders/pressure_solve.wgsl");
@@ -26,8 +25,9 @@ pub fn preconditioner_code(p: Preconditioner) -> u32 {
     }
 }
 
-/// Mirror of `struct CgScalars` in pressure_solve.wgsl (13 four-byte words), one per invocation.
-#[repr(C)]
+crate::shared_struct! {
+/// The CG's scalars, one slot per invocation of the device CG (all equal; the WGSL `struct
+/// CgScalars` is generated from this one).
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct CgScalars {
     pub tolerance: f32,
@@ -43,6 +43,7 @@ pub struct CgScalars {
     pub dad: f32,
     pub alpha: f32,
     pub preconditioner: u32,
+}
 }
 
 /// Loop iterations one invocation may run on a CPU adapter: half of the 65 535 after which
@@ -82,6 +83,13 @@ pub fn cg_layout(device_type: wgpu::DeviceType, nx: u32, ny: u32) -> (u32, u32) 
     }
 }
 
+/// pressure_solve.wgsl + multigrid.wgsl for a layout of `parts` invocations, `wg` per
+/// workgroup (`CG_WG`, `CG_PARTS` in the shader).
+pub fn shader_source(wg: u32, parts: u32) -> String {
+    let layout = crate::wgsl_consts![CG_WG = wg, CG_PARTS = parts];
+    compose(&[&layout, PRESSURE_SOLVE_WGSL, MULTIGRID_WGSL])
+}
+
 pub struct PressureSolveKernels {
     pub cg_start: Kernel,
     pub cg_start_scalars: Kernel,
@@ -115,117 +123,23 @@ impl PressureSolveKernels {
                 b.cg_slots
             ));
         }
-        // The multigrid constants come from crate::multigrid (one source for both backends);
-        // {:?} prints an f32 with a decimal point, as WGSL needs.
-        let source = format!(
-            "const CG_WG: u32 = {wg}u;\nconst CG_PARTS: u32 = {parts}u;\n\
-             const MG_OMEGA: f32 = {SMOOTHING_WEIGHT:?};\nconst MG_COARSEST_SWEEPS: u32 = {COARSEST_SWEEPS}u;\n\
-             const MG_COARSE_SCALE: f32 = {COARSE_CORRECTION_SCALE:?};\n\
-             {PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}"
-        );
-        let both = format!("{PRESSURE_SOLVE_WGSL}\n{MULTIGRID_WGSL}");
-        let m = shader_module(ctx, "pressure_solve.wgsl + multigrid.wgsl", &[&source])?;
-        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, &both, entry, b, names);
-        let mg = |entry, names: &[&str]| Kernel::per_level(ctx, &m, &both, entry, b, names);
+        let shader = Shader::new(
+            ctx,
+            "pressure_solve.wgsl + multigrid.wgsl",
+            &shader_source(wg, parts),
+        )?;
+        let k = |entry| Kernel::new(ctx, &shader, entry, b);
+        let mg = |entry| Kernel::per_level(ctx, &shader, entry, b);
         Ok(PressureSolveKernels {
-            cg_start: k(
-                "cg_start",
-                &[
-                    "pressure_coef_x",
-                    "pressure_coef_y",
-                    "pressure_rhs",
-                    "pressure_diag",
-                    "pressure",
-                    "cg_residual",
-                    "cg_direction",
-                    "cg_partials",
-                    "cg",
-                    "cg_conductance",
-                    "mg_diagonal",
-                    "mg_cell",
-                    "cg_conductance_fine_out",
-                ],
-            )?,
-            cg_start_scalars: k(
-                "cg_start_scalars",
-                &["cg_partials", "cg", "cg_direction", "cg_preconditioned"],
-            )?,
-            cg_apply: k(
-                "cg_apply",
-                &[
-                    "cg_conductance_fine",
-                    "pressure_diag",
-                    "cg_direction",
-                    "cg_operator",
-                    "cg_partials",
-                    "cg",
-                ],
-            )?,
-            cg_update: k(
-                "cg_update",
-                &[
-                    "pressure_diag",
-                    "pressure",
-                    "cg_residual",
-                    "cg_direction",
-                    "cg_operator",
-                    "cg_partials",
-                    "cg",
-                    "mg_cell",
-                ],
-            )?,
-            cg_direction_update: k(
-                "cg_direction_update",
-                &[
-                    "pressure_diag",
-                    "cg_residual",
-                    "cg_direction",
-                    "cg_partials",
-                    "cg",
-                    "cg_preconditioned",
-                ],
-            )?,
-            mg_coarsen: mg(
-                "mg_coarsen",
-                &["cg_conductance", "mg_diagonal", "mg_levels"],
-            )?,
-            mg_restrict: mg(
-                "mg_restrict",
-                &[
-                    "cg",
-                    "cg_partials",
-                    "cg_conductance",
-                    "cg_conductance_fine",
-                    "mg_diagonal",
-                    "mg_cell",
-                    "mg_levels",
-                ],
-            )?,
-            mg_prolong_smooth: mg(
-                "mg_prolong_smooth",
-                &[
-                    "cg",
-                    "cg_partials",
-                    "cg_conductance",
-                    "cg_conductance_fine",
-                    "mg_cell",
-                    "cg_preconditioned",
-                    "mg_levels",
-                ],
-            )?,
-            mg_coarse_cycle: mg(
-                "mg_coarse_cycle",
-                &[
-                    "cg",
-                    "cg_partials",
-                    "cg_conductance",
-                    "cg_conductance_fine",
-                    "mg_diagonal",
-                    "mg_cell",
-                    "cg_preconditioned",
-                    "mg_levels",
-                ],
-            )?,
+            cg_start: k("cg_start")?,
+            cg_start_scalars: k("cg_start_scalars")?,
+            cg_apply: k("cg_apply")?,
+            cg_update: k("cg_update")?,
+            cg_direction_update: k("cg_direction_update")?,
+            mg_coarsen: mg("mg_coarsen")?,
+            mg_restrict: mg("mg_restrict")?,
+            mg_prolong_smooth: mg("mg_prolong_smooth")?,
+            mg_coarse_cycle: mg("mg_coarse_cycle")?,
             coarse_level: crate::multigrid::coarse_cycle_level(&b.levels),
             levels: b.levels.len(),
             parts,
@@ -260,7 +174,7 @@ impl PressureSolveKernels {
         };
         let slots = vec![s; self.parts as usize];
         ctx.queue
-            .write_buffer(&b.cg, 0, bytemuck::cast_slice(&slots));
+            .write_buffer(b.buffer("cg"), 0, bytemuck::cast_slice(&slots));
     }
 
     /// Iterations to record before the first read: the last solve's count (consecutive solves
@@ -316,23 +230,5 @@ impl PressureSolveKernels {
             self.cg_direction_update
                 .dispatch_groups(pass, self.groups, 1);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The texture row length is defined on both sides; they must agree (and stay a power of
-    /// two, which makes `fine_texel`'s division a shift).
-    #[test]
-    fn conductance_texture_width_matches_the_shader() {
-        let w = super::super::buffers::CONDUCTANCE_TEXTURE_WIDTH;
-        assert!(w.is_power_of_two());
-        let line = format!("const CONDUCTANCE_TEXTURE_WIDTH: u32 = {w}u;");
-        assert!(
-            PRESSURE_SOLVE_WGSL.contains(&line),
-            "pressure_solve.wgsl lacks `{line}`"
-        );
     }
 }

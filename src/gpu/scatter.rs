@@ -8,15 +8,14 @@
 //! privately before the atomics), `scatter_decode` (one per cell). The CPU `scatter` (which clears first) corresponds to
 //! `scatter_clear` + `scatter`.
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 use crate::state::ACC_PLANES;
 
 /// Source of `shaders/scatter.wgsl` (composed with common.wgsl at pipeline creation).
 pub const SCATTER_WGSL: &str = include_str!("../../shaders/scatter.wgsl");
 /// How the sums are stored and added: one i32 atomic per plane and cell, or (where the adapter
-/// has 64-bit atomics) one i64 atomic per pair of planes and cell: half the atomics per run,
-/// which were about half of the scatter's time on lavapipe (measured: 11.3 → 5.7 ms per step
-/// with them replaced by one atomic per run).
+/// has 64-bit atomics) one i64 atomic per pair of planes and cell: half the atomics per run
+/// (the atomics are about half of the scatter's time on lavapipe, docs/benchmarks.md).
 pub const SCATTER_SUMS_I32_WGSL: &str = include_str!("../../shaders/scatter_sums_i32.wgsl");
 pub const SCATTER_SUMS_I64_WGSL: &str = include_str!("../../shaders/scatter_sums_i64.wgsl");
 
@@ -68,8 +67,18 @@ pub fn unpack_accumulators(words: &[i32], n_cells: usize) -> Vec<i32> {
     planes
 }
 
-/// Parcels per `scatter` invocation (prepended to scatter.wgsl as `SCATTER_RUN`).
+/// Parcels per `scatter` invocation (`SCATTER_RUN` in the shader).
 pub const SCATTER_RUN: u32 = 32;
+
+/// scatter.wgsl with the i64-pair (`paired`) or the i32 way of storing the sums.
+pub fn shader_source(paired: bool) -> String {
+    let sums = if paired {
+        SCATTER_SUMS_I64_WGSL
+    } else {
+        SCATTER_SUMS_I32_WGSL
+    };
+    compose(&[sums, SCATTER_WGSL])
+}
 
 pub struct ScatterKernels {
     pub scatter_clear: Kernel,
@@ -79,46 +88,17 @@ pub struct ScatterKernels {
 
 impl ScatterKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<ScatterKernels, String> {
-        // The run length is defined here once and prepended for the shader.
-        let run = format!("const SCATTER_RUN: u32 = {SCATTER_RUN}u;\n");
-        let (sums, label) = if b.paired_accumulators {
-            (
-                SCATTER_SUMS_I64_WGSL,
-                "scatter.wgsl + scatter_sums_i64.wgsl",
-            )
+        let label = if b.paired_accumulators {
+            "scatter.wgsl + scatter_sums_i64.wgsl"
         } else {
-            (
-                SCATTER_SUMS_I32_WGSL,
-                "scatter.wgsl + scatter_sums_i32.wgsl",
-            )
+            "scatter.wgsl + scatter_sums_i32.wgsl"
         };
-        let m = shader_module(ctx, label, &[&run, sums, SCATTER_WGSL])?;
-        let source = format!("{sums}\n{SCATTER_WGSL}");
-        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, &source, entry, b, names);
+        let shader = Shader::new(ctx, label, &shader_source(b.paired_accumulators))?;
+        let k = |entry| Kernel::new(ctx, &shader, entry, b);
         Ok(ScatterKernels {
-            scatter_clear: k("scatter_clear", &["accumulators"])?,
-            scatter: k(
-                "scatter",
-                &[
-                    "parcel_pos",
-                    "parcel_vel",
-                    "parcel_drag",
-                    "parcel_alive",
-                    "accumulators",
-                ],
-            )?,
-            scatter_decode: k(
-                "scatter_decode",
-                &[
-                    "accumulators",
-                    "solids_fraction",
-                    "solids_fraction_prev",
-                    "solids_velocity",
-                    "drag_coefficient",
-                    "drag_velocity",
-                    "step_stats",
-                ],
-            )?,
+            scatter_clear: k("scatter_clear")?,
+            scatter: k("scatter")?,
+            scatter_decode: k("scatter_decode")?,
         })
     }
 

@@ -3,9 +3,13 @@
 //! then copied back over the parcel buffers (all in one compute pass, so the benchmark's
 //! timestamps cover the whole sort).
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 
 pub const SORT_WGSL: &str = include_str!("../../shaders/sort.wgsl");
+
+pub fn shader_source() -> String {
+    compose(&[SORT_WGSL])
+}
 
 pub struct SortKernels {
     pub sort_clear: Kernel,
@@ -17,43 +21,14 @@ pub struct SortKernels {
 
 impl SortKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<SortKernels, String> {
-        let m = shader_module(ctx, "sort.wgsl", &[SORT_WGSL])?;
-        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, SORT_WGSL, entry, b, names);
+        let shader = Shader::new(ctx, "sort.wgsl", &shader_source())?;
+        let k = |entry| Kernel::new(ctx, &shader, entry, b);
         Ok(SortKernels {
-            sort_clear: k("sort_clear", &["sort_counts"])?,
-            sort_count: k(
-                "sort_count",
-                &["parcel_pos", "parcel_alive", "parcel_key", "sort_counts"],
-            )?,
-            sort_scan: k("sort_scan", &["sort_counts"])?,
-            sort_scatter: k(
-                "sort_scatter",
-                &[
-                    "parcel_pos",
-                    "parcel_vel",
-                    "parcel_drag",
-                    "parcel_alive",
-                    "parcel_key",
-                    "sort_counts",
-                    "parcel_pos_sorted",
-                    "parcel_vel_sorted",
-                    "parcel_drag_sorted",
-                    "parcel_alive_sorted",
-                ],
-            )?,
-            sort_copy_back: k(
-                "sort_copy_back",
-                &[
-                    "parcel_pos",
-                    "parcel_vel",
-                    "parcel_drag",
-                    "parcel_alive",
-                    "parcel_pos_sorted",
-                    "parcel_vel_sorted",
-                    "parcel_drag_sorted",
-                    "parcel_alive_sorted",
-                ],
-            )?,
+            sort_clear: k("sort_clear")?,
+            sort_count: k("sort_count")?,
+            sort_scan: k("sort_scan")?,
+            sort_scatter: k("sort_scatter")?,
+            sort_copy_back: k("sort_copy_back")?,
         })
     }
 

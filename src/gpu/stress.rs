@@ -3,10 +3,14 @@
 //! `stress_shear` (ktgf-stress only: per-cell shear divergence with Johnson–Jackson walls) and
 //! `stress_faces` (a_int on every face).
 
-use super::{shader_module, GpuBuffers, GpuContext, Kernel, CLOSURES_WGSL};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader, CLOSURES_WGSL};
 use crate::params::STRESS_KTGF_STRESS;
 
 pub const STRESS_WGSL: &str = include_str!("../../shaders/stress.wgsl");
+
+pub fn shader_source() -> String {
+    compose(&[CLOSURES_WGSL, STRESS_WGSL])
+}
 
 pub struct StressKernels {
     pub stress_cells: Kernel,
@@ -16,45 +20,12 @@ pub struct StressKernels {
 
 impl StressKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<StressKernels, String> {
-        let m = shader_module(ctx, "stress.wgsl", &[CLOSURES_WGSL, STRESS_WGSL])?;
-        let k = |entry, names: &[&str]| Kernel::new(ctx, &m, STRESS_WGSL, entry, b, names);
+        let shader = Shader::new(ctx, "stress.wgsl", &shader_source())?;
+        let k = |entry| Kernel::new(ctx, &shader, entry, b);
         Ok(StressKernels {
-            stress_cells: k(
-                "stress_cells",
-                &[
-                    "solids_fraction",
-                    "solids_fraction_prev",
-                    "solids_velocity",
-                    "drag_coefficient",
-                    "granular_temperature",
-                    "isotropic_solid_stress",
-                    "solids_shear_viscosity",
-                    "solids_bulk_viscosity",
-                    "step_stats",
-                    "solids_viscous_stress",
-                ],
-            )?,
-            stress_shear: k(
-                "stress_shear",
-                &[
-                    "solids_fraction",
-                    "solids_velocity",
-                    "granular_temperature",
-                    "solids_viscous_stress",
-                    "shear_divergence",
-                ],
-            )?,
-            stress_faces: k(
-                "stress_faces",
-                &[
-                    "solids_fraction",
-                    "isotropic_solid_stress",
-                    "solids_viscous_stress",
-                    "shear_divergence",
-                    "stress_accel_x",
-                    "stress_accel_y",
-                ],
-            )?,
+            stress_cells: k("stress_cells")?,
+            stress_shear: k("stress_shear")?,
+            stress_faces: k("stress_faces")?,
         })
     }
 

@@ -1,0 +1,120 @@
+//! The Rust ↔ WGSL interface is generated from Rust (`fluidbed::wgsl`, `gpu::interface`); these
+//! tests check the generator and everything composed with it, with naga and no adapter:
+//! - the generated WGSL structs have, under WGSL's own layout rules (naga's layouter), exactly
+//!   the offsets and size of their Rust `#[repr(C)]` twins;
+//! - every shader the GPU backend builds parses and validates, so a shader that reads a
+//!   `params` field, a constant or a struct member Rust does not define fails here by name;
+//! - every binding of every entry point names a buffer or texture of the GPU state table, and
+//!   every buffer of the table is bound somewhere, so a renamed buffer fails here by name.
+
+use fluidbed::gpu::buffers::{buffer_sizes, texture_sizes};
+use fluidbed::gpu::{entry_bindings, interface, shader_sources, validate_wgsl, BindingKind};
+use fluidbed::multigrid::MgLevel;
+use fluidbed::params::Params;
+use fluidbed::state::StepStats;
+use fluidbed::wgsl::SharedStruct;
+
+mod common;
+
+fn params() -> Params {
+    let case = common::reduced_bubbling_bed(&[]);
+    Params::from_case(&case, &fluidbed::solver::case_grid(&case))
+}
+
+/// naga's (name, offset) members and span of the struct `name` in `module`.
+fn naga_struct(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+    let ty = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("the generated prelude declares no struct {name}"))
+        .1;
+    match &ty.inner {
+        naga::TypeInner::Struct { members, span } => (
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect(),
+            *span,
+        ),
+        other => panic!("{name} is not a struct: {other:?}"),
+    }
+}
+
+fn assert_same_layout<S: SharedStruct>(module: &naga::Module) {
+    let (members, span) = naga_struct(module, S::NAME);
+    let rust: Vec<(String, u32)> = S::FIELDS
+        .iter()
+        .map(|f| (f.name.to_string(), f.offset as u32))
+        .collect();
+    assert_eq!(
+        members,
+        rust,
+        "WGSL struct {} (left) and its Rust twin (right) differ",
+        S::NAME
+    );
+    assert_eq!(
+        span as usize,
+        std::mem::size_of::<S>(),
+        "WGSL struct {} is {span} bytes, the Rust one {}",
+        S::NAME,
+        std::mem::size_of::<S>()
+    );
+}
+
+#[test]
+fn generated_structs_have_the_rust_layout() {
+    let prelude = interface::prelude();
+    let (module, _) = validate_wgsl("prelude", &prelude).unwrap_or_else(|e| panic!("{e}"));
+    assert_same_layout::<Params>(&module);
+    assert_same_layout::<StepStats>(&module);
+    assert_same_layout::<MgLevel>(&module);
+    assert_same_layout::<fluidbed::gpu::pressure_solve::CgScalars>(&module);
+    // Uniform buffers are bound in 16-byte units on some backends.
+    assert_eq!(std::mem::size_of::<Params>() % 16, 0);
+}
+
+#[test]
+fn every_shader_validates() {
+    for (label, source) in shader_sources(&params()) {
+        if let Err(e) = validate_wgsl(label, &source) {
+            panic!("{e}");
+        }
+    }
+}
+
+#[test]
+fn every_binding_names_a_state_buffer_and_every_buffer_is_bound() {
+    let p = params();
+    let buffers: Vec<&str> = buffer_sizes(&p).iter().map(|(n, _)| *n).collect();
+    let textures: Vec<&str> = texture_sizes(&p).iter().map(|t| t.0).collect();
+    let mut bound = std::collections::BTreeSet::new();
+    for (label, source) in shader_sources(&p) {
+        let (module, info) = validate_wgsl(label, &source).unwrap_or_else(|e| panic!("{e}"));
+        for entry in &module.entry_points {
+            let bindings = entry_bindings(&module, &info, &entry.name).unwrap();
+            for b in bindings {
+                let name = b.name.as_str();
+                let known = match b.kind {
+                    BindingKind::Uniform => ["params", "mg_level"].contains(&name),
+                    BindingKind::Storage => buffers.contains(&name),
+                    BindingKind::Texture => {
+                        textures.contains(&name.strip_suffix("_out").unwrap_or(name))
+                    }
+                };
+                assert!(
+                    known,
+                    "{label}: entry point {} binds `{name}` ({:?}, binding {}), which the GPU state (src/gpu/buffers.rs) does not have",
+                    entry.name, b.kind, b.binding
+                );
+                bound.insert(name.strip_suffix("_out").unwrap_or(name).to_string());
+            }
+        }
+    }
+    for name in buffers.iter().chain(&textures) {
+        assert!(
+            bound.contains(*name),
+            "GPU buffer or texture {name} is bound by no entry point"
+        );
+    }
+}
