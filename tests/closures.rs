@@ -14,6 +14,7 @@
 //! (e.g. 0.59f32 = 0.5899999737739563, 0.6f32 = 0.6000000238418579), and that is said in a comment.
 
 use fluidbed::closures::*;
+use fluidbed::params::GRAVITY;
 
 const RHO_P: f32 = 2500.0;
 const D_P: f32 = 7e-4;
@@ -220,7 +221,7 @@ fn drag_cd_switch_at_eg_re_1000() {
 #[test]
 fn drag_single_particle_terminal_velocity() {
     fn terminal(rho_p: f32, d_p: f32) -> f32 {
-        let weight = (rho_p - RHO_G) * 9.81;
+        let weight = (rho_p - RHO_G) * GRAVITY;
         let (mut lo, mut hi) = (0.01f32, 20.0f32);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);

@@ -1,0 +1,292 @@
+//! Derived quantities for `fluidbed check`: the correlations (Wen–Yu Umf, Schiller–Naumann
+//! terminal velocity) and the report that sets them beside the case's inflow and grid, so a
+//! case can be judged before it runs.
+
+use super::{Case, Preconditioner};
+use crate::params::GRAVITY_F64;
+
+/// Minimum-fluidization velocity (m/s) from the Wen–Yu correlation:
+/// Ar = ρg (ρp − ρg) g d³ / μ², Re_mf = √(33.7² + 0.0408 Ar) − 33.7, Umf = Re_mf μ / (ρg d).
+/// Arguments in SI: particle diameter, particle density, gas density, gas viscosity.
+pub fn wen_yu_minimum_fluidization_velocity(
+    diameter: f64,
+    particle_density: f64,
+    gas_density: f64,
+    gas_viscosity: f64,
+) -> f64 {
+    let ar = gas_density * (particle_density - gas_density) * GRAVITY_F64 * diameter.powi(3)
+        / gas_viscosity.powi(2);
+    let re_mf = (33.7f64.powi(2) + 0.0408 * ar).sqrt() - 33.7;
+    re_mf * gas_viscosity / (gas_density * diameter)
+}
+
+/// Cd·Re² of the Schiller–Naumann drag law, Cd = 24/Re (1 + 0.15 Re^0.687), with Cd = 0.44 from
+/// Re = 1000 on (the branch the solver's Wen–Yu drag uses). Written as Cd·Re² so it is finite at
+/// Re = 0 and increasing in Re.
+fn schiller_naumann_cd_re2(re: f64) -> f64 {
+    if re < 1000.0 {
+        24.0 * re * (1.0 + 0.15 * re.powf(0.687))
+    } else {
+        0.44 * re * re
+    }
+}
+
+/// Terminal settling velocity (m/s) of one particle in still gas with Schiller–Naumann drag:
+/// solves ρg Cd π d²/8 · w² = (ρp − ρg) g π d³/6 by bisection. The Stokes velocity is an upper
+/// bound (Schiller–Naumann drag is never below Stokes drag) and drag grows with w, so the
+/// bracket [0, w_Stokes] always holds the one root. 0 for a particle no denser than the gas.
+/// Arguments in SI: particle diameter, particle density, gas density, gas viscosity.
+pub fn schiller_naumann_terminal_velocity(
+    diameter: f64,
+    particle_density: f64,
+    gas_density: f64,
+    gas_viscosity: f64,
+) -> f64 {
+    let net_weight =
+        (particle_density - gas_density) * GRAVITY_F64 * std::f64::consts::PI * diameter.powi(3)
+            / 6.0;
+    if net_weight.is_nan() || net_weight <= 0.0 {
+        return 0.0;
+    }
+    // Drag force ρg Cd π d²/8 w² written with Re = ρg w d / μ: (π/8) μ²/ρg · Cd Re².
+    let excess = |w: f64| {
+        let re = gas_density * w * diameter / gas_viscosity;
+        std::f64::consts::PI / 8.0 * gas_viscosity.powi(2) / gas_density
+            * schiller_naumann_cd_re2(re)
+            - net_weight
+    };
+    let (mut lo, mut hi) = (
+        0.0,
+        (particle_density - gas_density) * GRAVITY_F64 * diameter.powi(2) / (18.0 * gas_viscosity),
+    );
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if excess(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A number with about 4 significant digits, fixed-point where that reads well.
+fn sig4(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+impl Case {
+    /// Wen–Yu minimum-fluidization velocity of the case's particles and gas (m/s).
+    pub fn minimum_fluidization_velocity(&self) -> f64 {
+        let (p, g) = (&self.particles, &self.gas);
+        wen_yu_minimum_fluidization_velocity(p.diameter, p.density, g.density, g.viscosity)
+    }
+
+    /// Schiller–Naumann terminal velocity of one of the case's particles (m/s).
+    pub fn terminal_velocity(&self) -> f64 {
+        let (p, g) = (&self.particles, &self.gas);
+        schiller_naumann_terminal_velocity(p.diameter, p.density, g.density, g.viscosity)
+    }
+
+    /// The derived quantities `fluidbed check` prints, one `label: value` per line. Computed in
+    /// f64 from the case itself (the solver's grid is f32; the numbers agree to print precision).
+    pub fn derived_report(&self) -> String {
+        let d = &self.domain;
+        let (dx, dy) = (d.width / d.nx as f64, d.height / d.ny as f64);
+        let cell_volume = dx * dy * d.depth;
+        // Cells the initial bed covers (fractional rows count): parcels per cell is the
+        // statistical-weight check of SPEC §9.
+        let bed_cells = d.nx as f64 * self.bed.height / dy;
+        let parcels_per_bed_cell = self.bed.parcels as f64 / bed_cells;
+        let parcel_volume_fraction =
+            self.real_particles_per_parcel() * self.particle_volume() / cell_volume;
+        let umf = self.minimum_fluidization_velocity();
+        let ut = self.terminal_velocity();
+        let re_t = self.gas.density * ut * self.particles.diameter / self.gas.viscosity;
+        let g = &self.gas;
+
+        let mut lines: Vec<(String, String)> = vec![
+            (
+                "cells".into(),
+                format!("{} x {} = {}", d.nx, d.ny, d.nx * d.ny),
+            ),
+            ("dx".into(), format!("{} m", sig4(dx))),
+            ("dy".into(), format!("{} m", sig4(dy))),
+            ("depth".into(), format!("{} m", sig4(d.depth))),
+            ("parcels".into(), format!("{}", self.bed.parcels)),
+            (
+                "real particles per parcel".into(),
+                sig4(self.real_particles_per_parcel()),
+            ),
+            ("bed mass".into(), format!("{} kg", sig4(self.bed_mass()))),
+            (
+                "bed weight pressure".into(),
+                format!("{} Pa", sig4(self.bed_weight_pressure())),
+            ),
+            (
+                "mean parcels per bed cell".into(),
+                sig4(parcels_per_bed_cell),
+            ),
+            (
+                "parcel solid volume / cell volume".into(),
+                sig4(parcel_volume_fraction),
+            ),
+            ("Umf (Wen-Yu)".into(), format!("{} m/s", sig4(umf))),
+            (
+                "terminal velocity (Schiller-Naumann)".into(),
+                format!("{} m/s (Re {})", sig4(ut), sig4(re_t)),
+            ),
+            (
+                "inflow / Umf".into(),
+                format!(
+                    "{} ({} m/s)",
+                    sig4(g.inlet_velocity / umf),
+                    sig4(g.inlet_velocity)
+                ),
+            ),
+        ];
+        if g.jet_velocity > 0.0 {
+            lines.push((
+                "jet".into(),
+                format!(
+                    "{} m/s over {} m at x = {} m (jet / Umf {})",
+                    sig4(g.jet_velocity),
+                    sig4(g.jet_width),
+                    sig4(self.jet_center()),
+                    sig4(g.jet_velocity / umf)
+                ),
+            ));
+        }
+        lines.push((
+            "stress model".into(),
+            self.model.stress.as_str().to_string(),
+        ));
+        lines.push((
+            "packing limit".into(),
+            format!(
+                "{} (limiter above {})",
+                sig4(self.particles.packing_limit),
+                sig4(self.model.limiter_threshold * self.particles.packing_limit)
+            ),
+        ));
+        let levels = crate::multigrid::levels(self.domain.nx as u32, self.domain.ny as u32);
+        lines.push((
+            "pressure solve".into(),
+            match self.numerics.cg_preconditioner {
+                Preconditioner::Jacobi => format!(
+                    "CG, Jacobi preconditioner, relative tolerance {:e}",
+                    self.numerics.cg_tolerance
+                ),
+                Preconditioner::Multigrid => format!(
+                    "CG, multigrid preconditioner ({} levels, coarsest {} x {}), relative tolerance {:e}",
+                    levels.len(),
+                    levels.last().map_or(0, |l| l.nx),
+                    levels.last().map_or(0, |l| l.ny),
+                    self.numerics.cg_tolerance
+                ),
+            },
+        ));
+
+        // Advice, not errors: the case is valid, but these usually are not what was meant.
+        if parcels_per_bed_cell < 10.0 {
+            lines.push((
+                "note".into(),
+                "fewer than 10 parcels per bed cell: the solids fraction will be noisy".into(),
+            ));
+        }
+        if g.inlet_velocity > 0.0 && g.inlet_velocity < umf {
+            lines.push((
+                "note".into(),
+                "inflow below Umf: the bed stays fixed away from any jet".into(),
+            ));
+        }
+        if g.inlet_velocity > ut {
+            lines.push((
+                "note".into(),
+                "inflow above the terminal velocity: particles will be carried out".into(),
+            ));
+        }
+
+        let width = lines.iter().map(|(l, _)| l.len()).max().unwrap_or(0) + 1;
+        lines
+            .iter()
+            .map(|(label, value)| format!("{:<width$} {value}\n", format!("{label}:")))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{base_text, load};
+    use super::*;
+
+    const AIR: (f64, f64) = (1.225, 1.7894e-5);
+
+    #[test]
+    fn wen_yu_matches_spec_reference_numbers() {
+        let umf_700 = wen_yu_minimum_fluidization_velocity(700e-6, 2500.0, AIR.0, AIR.1);
+        let umf_500 = wen_yu_minimum_fluidization_velocity(500e-6, 2660.0, AIR.0, AIR.1);
+        assert!((umf_700 - 0.33).abs() < 0.01, "Umf 700 um = {umf_700}");
+        assert!((umf_500 - 0.20).abs() < 0.01, "Umf 500 um = {umf_500}");
+    }
+
+    #[test]
+    fn schiller_naumann_matches_spec_reference_numbers() {
+        let ut_500 = schiller_naumann_terminal_velocity(500e-6, 2660.0, AIR.0, AIR.1);
+        let ut_700 = schiller_naumann_terminal_velocity(700e-6, 2500.0, AIR.0, AIR.1);
+        assert!((ut_500 / 3.835 - 1.0).abs() < 0.005, "ut 500 um = {ut_500}");
+        assert!((ut_700 / 4.996 - 1.0).abs() < 0.005, "ut 700 um = {ut_700}");
+        // At the root, drag balances net weight.
+        let (d, rp, (rg, mu)) = (500e-6, 2660.0, AIR);
+        let re = rg * ut_500 * d / mu;
+        let cd = 24.0 / re * (1.0 + 0.15 * re.powf(0.687));
+        let drag = rg * cd * std::f64::consts::PI * d * d / 8.0 * ut_500 * ut_500;
+        let weight = (rp - rg) * GRAVITY_F64 * std::f64::consts::PI * d.powi(3) / 6.0;
+        assert!((drag / weight - 1.0).abs() < 1e-9);
+        assert_eq!(
+            schiller_naumann_terminal_velocity(1e-3, 1.0, 1.225, AIR.1),
+            0.0
+        );
+    }
+    #[test]
+    fn derived_report_lists_the_quantities() {
+        let c = load(base_text(), &["gas.inlet_velocity=0.3"]).unwrap();
+        let r = c.derived_report();
+        for label in [
+            "cells:",
+            "dx:",
+            "dy:",
+            "parcels:",
+            "real particles per parcel:",
+            "bed mass:",
+            "bed weight pressure:",
+            "mean parcels per bed cell:",
+            "parcel solid volume / cell volume:",
+            "Umf (Wen-Yu):",
+            "terminal velocity (Schiller-Naumann):",
+            "inflow / Umf:",
+            "stress model:",
+            "pressure solve:",
+        ] {
+            assert!(r.contains(label), "{label} missing from\n{r}");
+        }
+        assert!(r.contains("10 x 20 = 200"), "{r}");
+        // 2000 parcels over the 10 x 5 cells of the bed.
+        assert!(
+            r.contains("mean parcels per bed cell:") && r.contains(" 40.00\n"),
+            "{r}"
+        );
+        assert!(r.contains("ktgf-stress"), "{r}");
+    }
+}

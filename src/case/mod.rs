@@ -1,0 +1,379 @@
+//! Case files: the TOML schema, defaults that match the paper, and the small quantities every
+//! user of a case needs (bed mass, parcel weight, jet position).
+//!
+//! Every table denies unknown keys, so a misspelt key is an error, never a silently ignored input.
+//! The rest of loading a case lives next door, one job per file: `validate` (ranges),
+//! `overrides` (reading the file and `--set`), `derived` (the `fluidbed check` report) and
+//! `to_params` (the solver's uniform block), so the schema can be read on its own.
+
+mod derived;
+mod overrides;
+mod to_params;
+mod validate;
+
+pub use derived::{schiller_naumann_terminal_velocity, wen_yu_minimum_fluidization_velocity};
+pub use overrides::{load_case, nearest_key, valid_keys};
+pub use to_params::max_drag_over_eps;
+
+use crate::params::GRAVITY_F64;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// A whole case. All quantities SI.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Short name; the default output folder is `out/<name>/`.
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub domain: Domain,
+    #[serde(default)]
+    pub gas: Gas,
+    pub particles: Particles,
+    pub bed: Bed,
+    #[serde(default)]
+    pub model: Model,
+    #[serde(default)]
+    pub numerics: Numerics,
+    #[serde(default)]
+    pub output: Output,
+}
+
+/// Column geometry and grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Column width (m), x.
+    pub width: f64,
+    /// Column height (m), y; the top is a pressure outlet.
+    pub height: f64,
+    /// Depth of the pseudo-2D bed (m).
+    pub depth: f64,
+    /// Cells across.
+    pub nx: usize,
+    /// Cells up.
+    pub ny: usize,
+}
+
+/// Gas properties and inflow.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gas {
+    /// kg/m³
+    pub density: f64,
+    /// Pa s
+    pub viscosity: f64,
+    /// Uniform superficial inflow through the bottom (m/s). 0 makes the bottom a closed wall.
+    pub inlet_velocity: f64,
+    /// Superficial velocity of the optional central jet (m/s); 0 disables it.
+    pub jet_velocity: f64,
+    /// Jet width (m).
+    pub jet_width: f64,
+    /// Jet centre (m from the left wall); default: the middle of the column.
+    pub jet_center: Option<f64>,
+    /// The inflow (background and jet) ramps linearly from zero to its value over this time (s).
+    /// A packed bed hit by its full fluidizing flow at once carries about twice its weight in
+    /// drag for a moment, which the packing limiter can only hold at a vanishing time step; a
+    /// short ramp, as when a valve opens, avoids that start-up shock. 0 switches it off.
+    pub inflow_ramp_time: f64,
+}
+
+impl Default for Gas {
+    fn default() -> Self {
+        // The paper's air (Table 1).
+        Gas {
+            density: 1.225,
+            viscosity: 1.7894e-5,
+            inlet_velocity: 0.0,
+            jet_velocity: 0.0,
+            jet_width: 0.0,
+            jet_center: None,
+            inflow_ramp_time: 0.2,
+        }
+    }
+}
+
+/// Particle properties and wall behaviour.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Particles {
+    /// m
+    pub diameter: f64,
+    /// kg/m³
+    pub density: f64,
+    /// Particle–particle restitution coefficient e (paper: 0.9–0.99).
+    #[serde(default = "d_restitution")]
+    pub restitution: f64,
+    /// Normal restitution of parcels bouncing off walls.
+    #[serde(default = "d_wall_restitution")]
+    pub wall_restitution: f64,
+    /// Fraction of the tangential velocity kept in a wall bounce (1 = frictionless).
+    #[serde(default = "d_wall_tangential")]
+    pub wall_tangential: f64,
+    /// Johnson–Jackson specularity coefficient φ (paper: 0.5).
+    #[serde(default = "d_specularity")]
+    pub specularity: f64,
+    /// Packing limit εmax (paper: 0.6).
+    #[serde(default = "d_packing_limit")]
+    pub packing_limit: f64,
+}
+fn d_restitution() -> f64 {
+    0.9
+}
+fn d_wall_restitution() -> f64 {
+    0.9
+}
+fn d_wall_tangential() -> f64 {
+    1.0
+}
+fn d_specularity() -> f64 {
+    0.5
+}
+fn d_packing_limit() -> f64 {
+    0.6
+}
+
+/// The initial particle load: a region filled uniformly with parcels.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bed {
+    /// Height of the filled region (m), from `bottom`.
+    pub height: f64,
+    /// Lower edge of the filled region (m); 0 fills from the distributor.
+    #[serde(default)]
+    pub bottom: f64,
+    /// Solids volume fraction of the filled region.
+    pub solids_fraction: f64,
+    /// Number of parcels; real particles per parcel follow from the bed mass.
+    pub parcels: usize,
+    /// Seed of the placement jitter (placement is deterministic for a given seed).
+    #[serde(default = "d_seed")]
+    pub seed: u64,
+}
+fn d_seed() -> u64 {
+    1
+}
+
+/// Preconditioner of the pressure CG (the `[numerics] cg_preconditioner` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preconditioner {
+    /// Diagonal scaling.
+    Jacobi,
+    /// One multigrid V-cycle (`crate::multigrid`).
+    Multigrid,
+}
+
+/// Solid stress model (the `[model] stress` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StressModel {
+    /// Snider / Harris–Crighton isotropic stress (MP-PIC codes).
+    Mppic,
+    /// KTGF solid pressure only (Popoff & Braun 2007).
+    KtgfPressure,
+    /// Full KTGF stress: pressure, shear and bulk viscosity (the paper's model).
+    KtgfStress,
+}
+
+impl StressModel {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StressModel::Mppic => "mppic",
+            StressModel::KtgfPressure => "ktgf-pressure",
+            StressModel::KtgfStress => "ktgf-stress",
+        }
+    }
+    pub fn uses_kinetic_theory(&self) -> bool {
+        !matches!(self, StressModel::Mppic)
+    }
+}
+
+/// Model choices and their parameters.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Model {
+    pub stress: StressModel,
+    /// MP-PIC stress constant Ps (Pa).
+    pub mppic_pressure: f64,
+    /// MP-PIC exponent (the paper's β in eq. 1; not the drag coefficient).
+    pub mppic_exponent: f64,
+    /// MP-PIC denominator floor ε_s.
+    pub mppic_epsilon: f64,
+    /// Packing limiter switches on above this fraction of εmax (all models).
+    pub limiter_threshold: f64,
+    /// Floor of the algebraic granular temperature (m²/s²).
+    pub theta_min: f64,
+    /// Cap of the algebraic granular temperature (m²/s²).
+    pub theta_max: f64,
+    /// Cap of the radial distribution function g0.
+    pub g0_max: f64,
+}
+
+impl Default for Model {
+    fn default() -> Self {
+        Model {
+            stress: StressModel::KtgfStress,
+            mppic_pressure: 10.0,
+            mppic_exponent: 3.0,
+            mppic_epsilon: 1e-7,
+            limiter_threshold: 0.95,
+            theta_min: 1e-8,
+            theta_max: 1.0,
+            g0_max: 1000.0,
+        }
+    }
+}
+
+/// Time stepping and linear solver.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Numerics {
+    /// Largest time step (s).
+    pub dt_max: f64,
+    /// Gas Courant number bound.
+    pub cfl_gas: f64,
+    /// Parcel Courant number bound (fraction of a cell per step).
+    pub cfl_parcel: f64,
+    /// Courant number bound on the solid-stress wave speed.
+    pub cfl_stress: f64,
+    /// Relative residual tolerance of the pressure solve.
+    pub cg_tolerance: f64,
+    /// Iteration cap of the pressure solve.
+    pub cg_max_iterations: usize,
+    /// The residual is checked (read back, on the GPU) every this many iterations.
+    pub cg_check_interval: usize,
+    /// Preconditioner of the pressure CG: "multigrid" (one V-cycle, about ten times fewer
+    /// iterations) or "jacobi" (diagonal, SPEC §3.3's Jacobi-PCG).
+    pub cg_preconditioner: Preconditioner,
+    /// Parcels are reordered by cell every this many steps (0: never). Results do not depend on
+    /// the order; the GPU scatter is faster when neighbouring parcels share cells.
+    pub sort_interval: usize,
+    /// Parcel speeds are capped here (m/s): keeps fixed-point momentum sums in range.
+    pub max_parcel_speed: f64,
+    /// Below this solids fraction a cell exerts no solid stress on parcels.
+    pub stress_min_solids_fraction: f64,
+    /// Bound on the interaction acceleration |a_int| (m/s²). Holding a packed bed against
+    /// gravity and drag needs a few g; larger values only arise for a moment when a cell
+    /// overshoots the packing limit, where the MP-PIC denominator makes the stress explode.
+    /// The bound turns that spike into a steady push that relieves the overshoot over a few
+    /// steps instead of launching parcels.
+    pub max_stress_acceleration: f64,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            dt_max: 2e-4,
+            cfl_gas: 0.5,
+            cfl_parcel: 0.3,
+            cfl_stress: 0.5,
+            cg_tolerance: 1e-6,
+            cg_max_iterations: 1000,
+            cg_check_interval: 4,
+            cg_preconditioner: Preconditioner::Multigrid,
+            sort_interval: 25,
+            max_parcel_speed: 50.0,
+            stress_min_solids_fraction: 1e-3,
+            max_stress_acceleration: 500.0,
+        }
+    }
+}
+
+/// What to write and how long to run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Simulated end time (s).
+    pub end_time: f64,
+    /// Time between probe rows and snapshots (s).
+    pub interval: f64,
+    /// Write PNG snapshots of the solids fraction.
+    pub snapshots: bool,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            end_time: 1.0,
+            interval: 0.05,
+            snapshots: true,
+        }
+    }
+}
+
+/// A case that failed to load or validate: one line naming the problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseError(pub String);
+
+impl fmt::Display for CaseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for CaseError {}
+
+impl Case {
+    /// Parse TOML text (no validation).
+    pub fn from_toml_str(text: &str) -> Result<Case, CaseError> {
+        toml::from_str(text).map_err(|e| CaseError(one_line(&e.to_string())))
+    }
+
+    pub fn jet_center(&self) -> f64 {
+        self.gas.jet_center.unwrap_or(0.5 * self.domain.width)
+    }
+    /// Volume of one particle (m³).
+    pub fn particle_volume(&self) -> f64 {
+        std::f64::consts::PI / 6.0 * self.particles.diameter.powi(3)
+    }
+    /// Solid volume of the initial bed (m³).
+    pub fn bed_solid_volume(&self) -> f64 {
+        self.bed.solids_fraction * self.domain.width * self.bed.height * self.domain.depth
+    }
+    /// Bed mass (kg).
+    pub fn bed_mass(&self) -> f64 {
+        self.bed_solid_volume() * self.particles.density
+    }
+    /// Real particles represented by one parcel (from the bed mass, so total mass is right for any
+    /// parcel count; paper Fig. 1).
+    pub fn real_particles_per_parcel(&self) -> f64 {
+        self.bed_solid_volume() / (self.particle_volume() * self.bed.parcels as f64)
+    }
+    /// Pressure drop that carries the bed's weight, net of buoyancy (Pa).
+    pub fn bed_weight_pressure(&self) -> f64 {
+        self.bed_mass() * (1.0 - self.gas.density / self.particles.density) * GRAVITY_F64
+            / (self.domain.width * self.domain.depth)
+    }
+}
+
+/// Collapse a multi-line parser message into one line.
+pub fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// A small valid case and a loader for it, shared by the tests of the sibling modules.
+#[cfg(test)]
+mod test_support {
+    use super::{load_case, Case, CaseError};
+
+    pub(super) fn base_text() -> &'static str {
+        "name = \"t\"\n[domain]\nwidth = 0.1\nheight = 0.2\ndepth = 0.005\nnx = 10\nny = 20\n\
+         [particles]\ndiameter = 500e-6\ndensity = 2660.0\n\
+         [bed]\nheight = 0.05\nsolids_fraction = 0.5\nparcels = 2000\n"
+    }
+
+    /// Write `text` to a fresh file and load it with `overrides`.
+    pub(super) fn load(text: &str, overrides: &[&str]) -> Result<Case, CaseError> {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let dir = std::env::temp_dir().join(format!("fluidbed-case-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("case{}.toml", N.fetch_add(1, Ordering::Relaxed)));
+        std::fs::write(&path, text).unwrap();
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let result = load_case(&path, &overrides);
+        std::fs::remove_file(&path).ok();
+        result
+    }
+}

@@ -1,0 +1,129 @@
+//! From a case to the solver's uniform block: [`Params::from_case`] and the fixed-point scales
+//! of the scatter sums. It lives with the case, not in `params`, so the parameter block does not
+//! depend on the case schema: the dependency runs one way, case -> params.
+
+use super::{Case, StressModel};
+use crate::grid::{Grid, CIC_ONE};
+use crate::params::{
+    FixedPointScales, Params, ACCUMULATOR_LIMIT, GRAVITY, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS,
+    STRESS_MPPIC,
+};
+
+impl FixedPointScales {
+    pub fn for_case(case: &Case, grid: &Grid, max_drag_over_eps: f64) -> Self {
+        let parcel_fraction =
+            case.particle_volume() * case.real_particles_per_parcel() / grid.cell_volume() as f64;
+        let total = parcel_fraction * case.bed.parcels as f64; // every parcel in one cell
+        let vmax = case.numerics.max_parcel_speed;
+        FixedPointScales {
+            solids: ACCUMULATOR_LIMIT / total,
+            momentum: ACCUMULATOR_LIMIT / (total * vmax),
+            drag: ACCUMULATOR_LIMIT / (total * max_drag_over_eps),
+            drag_momentum: ACCUMULATOR_LIMIT / (total * max_drag_over_eps * vmax),
+        }
+    }
+}
+
+/// The cap on β/εp: Gidaspow's Ergun branch at a solids fraction of twice εmax (capped at 0.9)
+/// and a slip of twice the parcel speed cap. Real states stay far below it; it exists so the
+/// drag sums have a proven range.
+pub fn max_drag_over_eps(case: &Case) -> f64 {
+    let ep = (2.0 * case.particles.packing_limit).min(0.9);
+    let eg = 1.0 - ep;
+    let d = case.particles.diameter;
+    let slip = 2.0 * case.numerics.max_parcel_speed;
+    150.0 * ep * case.gas.viscosity / (eg * d * d) + 1.75 * case.gas.density * slip / d
+}
+
+impl Params {
+    pub fn from_case(case: &Case, grid: &Grid) -> Params {
+        let drag_cap = max_drag_over_eps(case);
+        let s = FixedPointScales::for_case(case, grid, drag_cap);
+        let jet_c = case.jet_center();
+        let half = 0.5 * case.gas.jet_width;
+        let frac =
+            case.particle_volume() * case.real_particles_per_parcel() / grid.cell_volume() as f64;
+        let w2 = (CIC_ONE as f64) * (CIC_ONE as f64);
+        Params {
+            nx: grid.nx as u32,
+            ny: grid.ny as u32,
+            n_parcels: case.bed.parcels as u32,
+            stress_model: match case.model.stress {
+                StressModel::Mppic => STRESS_MPPIC,
+                StressModel::KtgfPressure => STRESS_KTGF_PRESSURE,
+                StressModel::KtgfStress => STRESS_KTGF_STRESS,
+            },
+            dx: grid.dx,
+            dy: grid.dy,
+            lz: grid.lz,
+            dt: case.numerics.dt_max as f32,
+            dt_prev: case.numerics.dt_max as f32,
+            gas_density: case.gas.density as f32,
+            gas_viscosity: case.gas.viscosity as f32,
+            gravity_y: -GRAVITY,
+            inlet_velocity: case.gas.inlet_velocity as f32,
+            jet_velocity: case.gas.jet_velocity as f32,
+            jet_left: (jet_c - half) as f32,
+            jet_right: (jet_c + half) as f32,
+            particle_density: case.particles.density as f32,
+            particle_diameter: case.particles.diameter as f32,
+            parcel_volume: (case.particle_volume() * case.real_particles_per_parcel()) as f32,
+            restitution: case.particles.restitution as f32,
+            wall_restitution: case.particles.wall_restitution as f32,
+            wall_tangential: case.particles.wall_tangential as f32,
+            specularity: case.particles.specularity as f32,
+            packing_limit: case.particles.packing_limit as f32,
+            mppic_pressure: case.model.mppic_pressure as f32,
+            mppic_exponent: case.model.mppic_exponent as f32,
+            mppic_epsilon: case.model.mppic_epsilon as f32,
+            limiter_onset: (case.model.limiter_threshold * case.particles.packing_limit) as f32,
+            theta_min: case.model.theta_min as f32,
+            theta_max: case.model.theta_max as f32,
+            g0_max: case.model.g0_max as f32,
+            stress_min_solids_fraction: case.numerics.stress_min_solids_fraction as f32,
+            max_parcel_speed: case.numerics.max_parcel_speed as f32,
+            max_drag_over_eps: drag_cap as f32,
+            inv_dx_fixed: (CIC_ONE as f64 / grid.dx as f64) as f32,
+            inv_dy_fixed: (CIC_ONE as f64 / grid.dy as f64) as f32,
+            solids_unit: (frac * s.solids / w2) as f32,
+            momentum_unit: (frac * s.momentum / w2) as f32,
+            drag_unit: (frac * s.drag / w2) as f32,
+            drag_momentum_unit: (frac * s.drag_momentum / w2) as f32,
+            solids_decode: (1.0 / s.solids) as f32,
+            momentum_decode: (1.0 / s.momentum) as f32,
+            drag_decode: (1.0 / s.drag) as f32,
+            drag_momentum_decode: (1.0 / s.drag_momentum) as f32,
+            max_stress_accel: f32::MAX,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{MAX_PARCELS, MIN_COUNTS_PER_PARCEL};
+
+    #[test]
+    fn parcel_resolution_follows_the_parcel_count() {
+        // One parcel wholly in one cell (weight product 2^30) carries ACCUMULATOR_LIMIT / N counts.
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/cases/hernandez_bubbling_4m.toml"
+        );
+        let case = crate::case::load_case(std::path::Path::new(path), &[]).unwrap();
+        let p = Params::from_case(&case, &crate::solver::case_grid(&case));
+        let counts = p.solids_unit as f64 * (1u64 << 30) as f64;
+        let expected = ACCUMULATOR_LIMIT / case.bed.parcels as f64;
+        assert!(
+            (counts / expected - 1.0).abs() < 1e-5,
+            "{counts} vs {expected}"
+        );
+        assert!(counts >= MIN_COUNTS_PER_PARCEL);
+        // At the cap the resolution is exactly the minimum.
+        assert!(ACCUMULATOR_LIMIT / MAX_PARCELS as f64 >= MIN_COUNTS_PER_PARCEL);
+        assert!(ACCUMULATOR_LIMIT / (MAX_PARCELS + 1) as f64 <= MIN_COUNTS_PER_PARCEL + 1e-3);
+    }
+}

@@ -1,0 +1,170 @@
+//! Range checks of a parsed case: every value against its physical or numerical range, with a
+//! message that names the key, the value and the valid range, so a bad case fails before any
+//! buffer is allocated.
+
+use super::{Case, CaseError};
+
+/// `v` must be finite and in `[lo, hi]`, or `(lo, hi]` with `lo_open`; the error names `key`.
+fn range(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), CaseError> {
+    let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+    if ok {
+        Ok(())
+    } else {
+        let lb = if lo_open { "(" } else { "[" };
+        Err(CaseError(format!(
+            "{key} = {v} is out of range: must be in {lb}{lo}, {hi}]"
+        )))
+    }
+}
+
+impl Case {
+    /// Check every value against its physical or numerical range.
+    pub fn validate(&self) -> Result<(), CaseError> {
+        let d = &self.domain;
+        if self.name.trim().is_empty() {
+            return Err(CaseError("name must not be empty".into()));
+        }
+        range("domain.width", d.width, 0.0, 100.0, true)?;
+        range("domain.height", d.height, 0.0, 100.0, true)?;
+        range("domain.depth", d.depth, 0.0, 100.0, true)?;
+        if !(2..=8192).contains(&d.nx) {
+            return Err(CaseError(format!(
+                "domain.nx = {} is out of range: must be in [2, 8192]",
+                d.nx
+            )));
+        }
+        if !(2..=8192).contains(&d.ny) {
+            return Err(CaseError(format!(
+                "domain.ny = {} is out of range: must be in [2, 8192]",
+                d.ny
+            )));
+        }
+        let g = &self.gas;
+        range("gas.density", g.density, 0.0, 1e4, true)?;
+        range("gas.viscosity", g.viscosity, 0.0, 1.0, true)?;
+        range("gas.inlet_velocity", g.inlet_velocity, 0.0, 100.0, false)?;
+        range("gas.jet_velocity", g.jet_velocity, 0.0, 500.0, false)?;
+        range("gas.jet_width", g.jet_width, 0.0, d.width, false).map_err(|_| {
+            CaseError(format!(
+                "gas.jet_width = {} is wider than the domain (domain.width = {})",
+                g.jet_width, d.width
+            ))
+        })?;
+        range("gas.inflow_ramp_time", g.inflow_ramp_time, 0.0, 1e3, false)?;
+        let c = self.jet_center();
+        if g.jet_velocity > 0.0 {
+            if g.jet_width <= 0.0 {
+                return Err(CaseError(
+                    "gas.jet_width must be > 0 when gas.jet_velocity > 0".into(),
+                ));
+            }
+            if c - 0.5 * g.jet_width < -1e-12 || c + 0.5 * g.jet_width > d.width + 1e-12 {
+                return Err(CaseError(format!(
+                    "gas.jet_center = {c} with gas.jet_width = {} puts the jet outside the domain [0, {}]",
+                    g.jet_width, d.width
+                )));
+            }
+        }
+        let p = &self.particles;
+        range("particles.diameter", p.diameter, 0.0, 0.1, true)?;
+        range("particles.density", p.density, 0.0, 1e5, true)?;
+        range("particles.restitution", p.restitution, 0.0, 1.0, false)?;
+        range(
+            "particles.wall_restitution",
+            p.wall_restitution,
+            0.0,
+            1.0,
+            false,
+        )?;
+        range(
+            "particles.wall_tangential",
+            p.wall_tangential,
+            0.0,
+            1.0,
+            false,
+        )?;
+        range("particles.specularity", p.specularity, 0.0, 1.0, false)?;
+        range("particles.packing_limit", p.packing_limit, 0.0, 1.0, true)?;
+        let b = &self.bed;
+        range("bed.bottom", b.bottom, 0.0, d.height, false)?;
+        range("bed.height", b.height, 0.0, d.height - b.bottom, true)?;
+        range("bed.solids_fraction", b.solids_fraction, 0.0, 1.0, true)?;
+        if b.solids_fraction > p.packing_limit {
+            return Err(CaseError(format!(
+                "bed.solids_fraction = {} overpacks the initial bed: it must not exceed particles.packing_limit = {}",
+                b.solids_fraction, p.packing_limit
+            )));
+        }
+        if !(1..=crate::params::MAX_PARCELS).contains(&b.parcels) {
+            return Err(CaseError(format!(
+                "bed.parcels = {} is out of range: must be in [1, {}] (the 32-bit fixed-point scatter sums must resolve each parcel to {} counts)",
+                b.parcels,
+                crate::params::MAX_PARCELS,
+                crate::params::MIN_COUNTS_PER_PARCEL
+            )));
+        }
+        if self.real_particles_per_parcel() < 1.0 {
+            return Err(CaseError(format!(
+                "bed.parcels = {} gives {:.3} real particles per parcel: use at most {} parcels",
+                b.parcels,
+                self.real_particles_per_parcel(),
+                (self.bed_solid_volume() / self.particle_volume()).floor()
+            )));
+        }
+        let m = &self.model;
+        range("model.mppic_pressure", m.mppic_pressure, 0.0, 1e6, false)?;
+        range("model.mppic_exponent", m.mppic_exponent, 1.0, 10.0, false)?;
+        range("model.mppic_epsilon", m.mppic_epsilon, 0.0, 0.1, true)?;
+        range(
+            "model.limiter_threshold",
+            m.limiter_threshold,
+            0.5,
+            1.0,
+            false,
+        )?;
+        range("model.theta_min", m.theta_min, 0.0, 1.0, false)?;
+        range("model.theta_max", m.theta_max, m.theta_min, 1e4, true)?;
+        range("model.g0_max", m.g0_max, 1.0, 1e7, true)?;
+        let n = &self.numerics;
+        range("numerics.dt_max", n.dt_max, 0.0, 0.1, true)?;
+        range("numerics.cfl_gas", n.cfl_gas, 0.0, 1.0, true)?;
+        range("numerics.cfl_parcel", n.cfl_parcel, 0.0, 1.0, true)?;
+        range("numerics.cfl_stress", n.cfl_stress, 0.0, 2.0, true)?;
+        range("numerics.cg_tolerance", n.cg_tolerance, 0.0, 0.1, true)?;
+        if n.cg_max_iterations == 0 {
+            return Err(CaseError(
+                "numerics.cg_max_iterations must be at least 1".into(),
+            ));
+        }
+        if n.cg_check_interval == 0 {
+            return Err(CaseError(
+                "numerics.cg_check_interval must be at least 1".into(),
+            ));
+        }
+        range(
+            "numerics.max_parcel_speed",
+            n.max_parcel_speed,
+            0.0,
+            1e3,
+            true,
+        )?;
+        if n.max_parcel_speed < g.jet_velocity.max(g.inlet_velocity) {
+            return Err(CaseError(format!(
+                "numerics.max_parcel_speed = {} is below the fastest inflow ({} m/s)",
+                n.max_parcel_speed,
+                g.jet_velocity.max(g.inlet_velocity)
+            )));
+        }
+        range(
+            "numerics.stress_min_solids_fraction",
+            n.stress_min_solids_fraction,
+            0.0,
+            0.1,
+            true,
+        )?;
+        let o = &self.output;
+        range("output.end_time", o.end_time, 0.0, 1e6, false)?;
+        range("output.interval", o.interval, 0.0, 1e6, true)?;
+        Ok(())
+    }
+}
