@@ -1,0 +1,175 @@
+//! Output writers (SPEC §8): the output folder, atomic whole-file writes and `summary.json`
+//! here; the snapshot PNGs, the probes CSV and the legacy VTK files each in their own module,
+//! re-exported so callers name them as `output::...`.
+//!
+//! Every whole-file write goes through [`write_atomic`] (temporary file in the same folder, then
+//! rename), so a run killed mid-write never leaves a truncated PNG, JSON or VTK file behind. The
+//! probes CSV is the exception: it grows row by row and is flushed after each row, so a killed
+//! run keeps every row written so far.
+
+mod png;
+mod probes_csv;
+mod vtk;
+
+pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
+pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
+pub use self::vtk::write_vtk_cells;
+
+use std::ffi::OsString;
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Name of the snapshot subfolder inside the output folder.
+pub const SNAPSHOT_DIR: &str = "snapshots";
+
+/// Create the output folder `dir` and its `snapshots/` subfolder.
+///
+/// An existing non-empty folder is refused unless `force` is set (SPEC §8: no silent
+/// overwrite). With `force`, existing files are left in place; the files this run writes replace
+/// them one by one through atomic renames.
+pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<(), String> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(format!(
+                "output path '{}' exists and is not a folder",
+                dir.display()
+            ));
+        }
+        let mut entries = fs::read_dir(dir)
+            .map_err(|e| format!("cannot read output folder '{}': {e}", dir.display()))?;
+        if entries.next().is_some() && !force {
+            return Err(format!(
+                "output folder '{}' exists and is not empty; pass --force to overwrite it",
+                dir.display()
+            ));
+        }
+    }
+    let snapshots = dir.join(SNAPSHOT_DIR);
+    fs::create_dir_all(&snapshots)
+        .map_err(|e| format!("cannot create output folder '{}': {e}", snapshots.display()))
+}
+
+/// Path of snapshot number `index` inside the output folder:
+/// `snapshots/solids_fraction_NNNNNN.png` (SPEC §8).
+pub fn snapshot_png_path(out_dir: &Path, index: usize) -> PathBuf {
+    out_dir
+        .join(SNAPSHOT_DIR)
+        .join(format!("solids_fraction_{index:06}.png"))
+}
+
+/// Write `bytes` to `path` atomically: write a temporary file in the same folder, sync it, then
+/// rename it over `path` (a rename within one file system is atomic). Readers see either the old
+/// file or the complete new one, never a partial file. The temporary file is removed on failure.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let tmp = temp_path(path)?;
+    let result = write_synced(&tmp, bytes).and_then(|()| fs::rename(&tmp, path));
+    if let Err(e) = result {
+        // Best effort: the temporary file may not even exist if creating it failed.
+        let _ = fs::remove_file(&tmp);
+        return Err(format!("cannot write '{}': {e}", path.display()));
+    }
+    Ok(())
+}
+
+/// A unique hidden sibling of `path`: `.NAME.PID.N.tmp`. The process id and a counter keep
+/// concurrent writers (other processes, other threads) from sharing a temporary file.
+fn temp_path(path: &Path) -> Result<PathBuf, String> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("cannot write '{}': not a file path", path.display()))?;
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let mut tmp_name = OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".{}.{n}.tmp", std::process::id()));
+    Ok(path.with_file_name(tmp_name))
+}
+
+fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut file = File::create(path)?;
+    file.write_all(bytes)?;
+    // Sync before the rename so a crash cannot leave a renamed but empty file.
+    file.sync_all()
+}
+
+/// Write `value` as pretty-printed JSON (with a final newline) to `path`, atomically.
+pub fn write_summary_json(path: &Path, value: &serde_json::Value) -> Result<(), String> {
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| format!("cannot serialise '{}': {e}", path.display()))?;
+    text.push('\n');
+    write_atomic(path, text.as_bytes())
+}
+
+/// A fresh, unique folder under the system temp dir for one test (removed by the test when
+/// done); shared by the tests of the submodules.
+#[cfg(test)]
+fn temp_dir(tag: &str) -> PathBuf {
+    static N: AtomicU64 = AtomicU64::new(0);
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    let dir =
+        std::env::temp_dir().join(format!("fluidbed_output_{tag}_{}_{n}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    dir
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn out_dir_refuses_non_empty_without_force() {
+        let dir = temp_dir("outdir");
+        prepare_out_dir(&dir, false).expect("fresh folder");
+        assert!(dir.join(SNAPSHOT_DIR).is_dir());
+        // Holds only snapshots/ now: non-empty, so a second run needs --force.
+        let err = prepare_out_dir(&dir, false).unwrap_err();
+        assert!(
+            err.contains("--force") && err.contains(&dir.display().to_string()),
+            "{err}"
+        );
+        assert!(!err.contains('\n'));
+        write_atomic(&dir.join("probes.csv"), b"old").unwrap();
+        prepare_out_dir(&dir, true).expect("force accepts a non-empty folder");
+        assert_eq!(fs::read(dir.join("probes.csv")).unwrap(), b"old");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn snapshot_path_is_numbered_inside_snapshots() {
+        let p = snapshot_png_path(Path::new("out"), 42);
+        assert_eq!(p, Path::new("out/snapshots/solids_fraction_000042.png"));
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp_files() {
+        let dir = temp_dir("atomic");
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.json");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"two");
+        assert_eq!(
+            fs::read_dir(&dir).unwrap().count(),
+            1,
+            "temporary file left behind"
+        );
+        let missing = dir.join("no_such_folder").join("b.json");
+        assert!(write_atomic(&missing, b"x").unwrap_err().contains("b.json"));
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn summary_json_is_pretty_and_parses() {
+        let dir = temp_dir("json");
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("summary.json");
+        let v = serde_json::json!({ "case": "demo", "steps": 10, "warnings": [] });
+        write_summary_json(&p, &v).unwrap();
+        let text = fs::read_to_string(&p).unwrap();
+        assert!(text.contains("\n  \"case\": \"demo\""));
+        assert_eq!(serde_json::from_str::<serde_json::Value>(&text).unwrap(), v);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}
