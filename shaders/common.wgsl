@@ -36,6 +36,30 @@ fn xface(i: u32, j: u32) -> u32 {
 fn yface(i: u32, j: u32) -> u32 {
     return i + j * params.nx;
 }
+// (i, j) of cell c, of x-face k and of y-face k: the inverses of cell, xface and yface.
+fn cell_ij(c: u32) -> vec2<u32> {
+    return vec2<u32>(c % params.nx, c / params.nx);
+}
+fn xface_ij(k: u32) -> vec2<u32> {
+    return vec2<u32>(k % (params.nx + 1u), k / (params.nx + 1u));
+}
+fn yface_ij(k: u32) -> vec2<u32> {
+    return vec2<u32>(k % params.nx, k / params.nx);
+}
+// x-face column i lies on a side wall; y-face row j is the outlet (j = 0 is the distributor).
+fn xface_on_side_wall(i: u32) -> bool {
+    return i == 0u || i == params.nx;
+}
+fn yface_is_outlet(j: u32) -> bool {
+    return j == params.ny;
+}
+// The last column and row of cells.
+fn last_column() -> u32 {
+    return params.nx - 1u;
+}
+fn last_row() -> u32 {
+    return params.ny - 1u;
+}
 
 // Flat invocation index of a 1D problem dispatched as a 2D grid of workgroups (the host splits
 // dispatches above max_compute_workgroups_per_dimension into rows; see gpu::workgroups_1d).
@@ -140,7 +164,7 @@ fn weight_fraction(w: i32) -> f32 {
     return f32(w) * (1.0 / f32(CIC_ONE));
 }
 
-// ---- gas fraction (src/cpu/gas.rs) ----
+// ---- gas fraction (src/cpu/gas_fraction.rs) ----
 
 // εg at a cell, floored so a momentarily overpacked cell keeps a finite pressure coefficient.
 fn gas_fraction(eps_p: f32) -> f32 {

@@ -1,6 +1,6 @@
 // correct.wgsl — pass 5 (SPEC §3.3): u = u* − (K/εg) ∂p/∂n at every face that is not a wall or
 // the inlet, and the largest gas speed. Rust side: src/gpu/correct.rs. CPU twin:
-// src/cpu/gas.rs `correct`.
+// src/cpu/correct.rs `correct`.
 
 @group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
 @group(0) @binding(2) var<storage, read> gas_predicted_x: array<f32>;
@@ -20,10 +20,11 @@ fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
     let nxf = n_xfaces();
     var speed: f32;
     if (k < nxf) {
-        let i = k % (params.nx + 1u);
-        let j = k / (params.nx + 1u);
+        let ij = xface_ij(k);
+        let i = ij.x;
+        let j = ij.y;
         var u = gas_predicted_x[k];
-        if (i > 0u && i < params.nx) {
+        if (!xface_on_side_wall(i)) {
             let eg = face_gas_fraction(solids_fraction[cell(i - 1u, j)], solids_fraction[cell(i, j)]);
             let dpdx = (pressure[cell(i, j)] - pressure[cell(i - 1u, j)]) / params.dx;
             u -= pressure_coef_x[k] / eg * dpdx;
@@ -35,13 +36,14 @@ fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
         if (ky >= n_yfaces()) {
             return;
         }
-        let i = ky % params.nx;
-        let j = ky / params.nx;
+        let ij = yface_ij(ky);
+        let i = ij.x;
+        let j = ij.y;
         var v = gas_predicted_y[ky];
         if (j > 0u) {
             var eg: f32;
             var dpdy: f32;
-            if (j == params.ny) {
+            if (yface_is_outlet(j)) {
                 eg = gas_fraction(solids_fraction[cell(i, j - 1u)]);
                 dpdy = (0.0 - pressure[cell(i, j - 1u)]) / (0.5 * params.dy);
             } else {

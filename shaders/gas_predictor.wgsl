@@ -1,6 +1,6 @@
 // gas_predictor.wgsl — pass 3 (SPEC §3.3): predicted face velocities u*, v* with drag implicit in
 // ug and no pressure gradient, and the pressure-equation coefficients K = εg² Δt_eff.
-// Rust side: src/gpu/gas_predictor.rs. CPU twin: src/cpu/gas.rs `gas_predictor`.
+// Rust side: src/gpu/gas_predictor.rs. CPU twin: src/cpu/gas_predictor.rs `gas_predictor`.
 
 @group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
 @group(0) @binding(2) var<storage, read> drag_coefficient: array<f32>;
@@ -25,8 +25,8 @@ fn u_at(i: u32, j: i32) -> f32 {
     if (j < 0) {
         return -gas_velocity_x[xface(i, 0u)];
     }
-    if (u32(j) >= params.ny) {
-        return gas_velocity_x[xface(i, params.ny - 1u)];
+    if (u32(j) > last_row()) {
+        return gas_velocity_x[xface(i, last_row())];
     }
     return gas_velocity_x[xface(i, u32(j))];
 }
@@ -36,8 +36,8 @@ fn v_at(i: i32, j: u32) -> f32 {
     if (i < 0) {
         return -gas_velocity_y[yface(0u, j)];
     }
-    if (u32(i) >= params.nx) {
-        return -gas_velocity_y[yface(params.nx - 1u, j)];
+    if (u32(i) > last_column()) {
+        return -gas_velocity_y[yface(last_column(), j)];
     }
     return gas_velocity_y[yface(u32(i), j)];
 }
@@ -62,9 +62,10 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
     let dx = params.dx;
     let dy = params.dy;
     if (k < nxf) {
-        let i = k % (params.nx + 1u);
-        let j = k / (params.nx + 1u);
-        if (i == 0u || i == params.nx) {
+        let ij = xface_ij(k);
+        let i = ij.x;
+        let j = ij.y;
+        if (xface_on_side_wall(i)) {
             gas_predicted_x[k] = 0.0;
             pressure_coef_x[k] = 0.0;
             return;
@@ -92,8 +93,9 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
     if (ky >= n_yfaces()) {
         return;
     }
-    let i = ky % params.nx;
-    let j = ky / params.nx;
+    let ij = yface_ij(ky);
+    let i = ij.x;
+    let j = ij.y;
     if (j == 0u) {
         // Inlet (or closed bottom): the superficial flux εg v is prescribed.
         let x0 = f32(i) * dx;
@@ -102,7 +104,7 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
         pressure_coef_y[ky] = 0.0;
         return;
     }
-    let top = j == params.ny;
+    let top = yface_is_outlet(j);
     let a = cell(i, j - 1u);
     var b = a;
     if (!top) {

@@ -69,7 +69,7 @@ fn bilinear(l: Lattice, a00: f32, a10: f32, a01: f32, a11: f32) -> f32 {
 
 // ∂p/∂x at x-face (i, j); zero on the walls.
 fn pressure_gradient_x(i: u32, j: u32) -> f32 {
-    if (i == 0u || i == params.nx) {
+    if (xface_on_side_wall(i)) {
         return 0.0;
     }
     return (pressure[cell(i, j)] - pressure[cell(i - 1u, j)]) / params.dx;
@@ -78,8 +78,8 @@ fn pressure_gradient_x(i: u32, j: u32) -> f32 {
 // ∂p/∂y at y-face (i, j): outlet sees p = 0 half a cell above; the bottom face repeats the first
 // interior face.
 fn pressure_gradient_y(i: u32, j: u32) -> f32 {
-    if (j == params.ny) {
-        return -pressure[cell(i, params.ny - 1u)] / (0.5 * params.dy);
+    if (yface_is_outlet(j)) {
+        return -pressure[cell(i, last_row())] / (0.5 * params.dy);
     }
     if (j == 0u) {
         if (params.ny > 1u) {
@@ -98,27 +98,25 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
     let k = linear_index(gid, nwg);
     let nxf = n_xfaces();
     if (k < nxf) {
-        let i = k % (params.nx + 1u);
-        let j = k / (params.nx + 1u);
-        textureStore(gather_face_x_out, vec2<u32>(i, j),
-                     vec4<f32>(gas_velocity_x[k], pressure_gradient_x(i, j), stress_accel_x[k], 0.0));
+        let ij = xface_ij(k);
+        textureStore(gather_face_x_out, ij,
+                     vec4<f32>(gas_velocity_x[k], pressure_gradient_x(ij.x, ij.y), stress_accel_x[k], 0.0));
         return;
     }
     let ky = k - nxf;
     if (ky < n_yfaces()) {
-        let i = ky % params.nx;
-        let j = ky / params.nx;
-        textureStore(gather_face_y_out, vec2<u32>(i, j),
-                     vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(i, j), stress_accel_y[ky], 0.0));
+        let ij = yface_ij(ky);
+        textureStore(gather_face_y_out, ij,
+                     vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(ij.x, ij.y), stress_accel_y[ky], 0.0));
         return;
     }
     let c = ky - n_yfaces();
     if (c >= n_cells()) {
         return;
     }
-    let i = c % params.nx;
-    let east = select(c, c + 1u, i + 1u < params.nx);
-    textureStore(gather_solids_pair_out, vec2<u32>(i, c / params.nx),
+    let ij = cell_ij(c);
+    let east = cell(min(ij.x + 1u, last_column()), ij.y);
+    textureStore(gather_solids_pair_out, ij,
                  vec4<f32>(solids_fraction[c], solids_fraction[east], 0.0, 0.0));
 }
 

@@ -1,7 +1,7 @@
 // pressure_assemble.wgsl — pass 4a (SPEC §3.3): right-hand side b = −(∇·(εg u*) + ∂εg/∂t) and
 // the diagonal of the pressure matrix, (A p)_P = Σ_faces K_f (p_P − p_nb)/h², the outlet face
 // (p = 0 half a cell above the top centres) contributing 2 K p_P / dy².
-// Rust side: src/gpu/pressure_assemble.rs. CPU twin: src/cpu/gas.rs `pressure_assemble`.
+// Rust side: src/gpu/pressure_assemble.rs. CPU twin: src/cpu/pressure_assemble.rs `pressure_assemble`.
 
 @group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
 @group(0) @binding(2) var<storage, read> solids_fraction_prev: array<f32>;
@@ -14,7 +14,7 @@
 
 // Gas flux εg u* through x-face (ii, j); walls carry none.
 fn flux_x(ii: u32, j: u32) -> f32 {
-    if (ii == 0u || ii == params.nx) {
+    if (xface_on_side_wall(ii)) {
         return 0.0;
     }
     let eg = face_gas_fraction(solids_fraction[cell(ii - 1u, j)], solids_fraction[cell(ii, j)]);
@@ -26,8 +26,8 @@ fn flux_y(i: u32, jj: u32) -> f32 {
     var eg: f32;
     if (jj == 0u) {
         eg = gas_fraction(solids_fraction[cell(i, 0u)]);
-    } else if (jj == params.ny) {
-        eg = gas_fraction(solids_fraction[cell(i, params.ny - 1u)]);
+    } else if (yface_is_outlet(jj)) {
+        eg = gas_fraction(solids_fraction[cell(i, last_row())]);
     } else {
         eg = face_gas_fraction(solids_fraction[cell(i, jj - 1u)], solids_fraction[cell(i, jj)]);
     }
@@ -42,8 +42,9 @@ fn pressure_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
     if (c >= n_cells()) {
         return;
     }
-    let i = c % params.nx;
-    let j = c / params.nx;
+    let ij = cell_ij(c);
+    let i = ij.x;
+    let j = ij.y;
     let div = (flux_x(i + 1u, j) - flux_x(i, j)) / params.dx
         + (flux_y(i, j + 1u) - flux_y(i, j)) / params.dy;
     // ∂εg/∂t = −∂εp/∂t, lagged one step.
@@ -51,7 +52,7 @@ fn pressure_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
     pressure_rhs[c] = -(div + d_eg_dt);
     let kx = pressure_coef_x[xface(i, j)] + pressure_coef_x[xface(i + 1u, j)];
     var top = 1.0;
-    if (j + 1u == params.ny) {
+    if (j == last_row()) {
         top = 2.0;
     }
     let ky = pressure_coef_y[yface(i, j)] + top * pressure_coef_y[yface(i, j + 1u)];

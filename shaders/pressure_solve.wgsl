@@ -20,7 +20,7 @@
 // (five dispatches, barriers in each) cost more than the arithmetic; a few wide invocations per
 // CPU thread keep every core busy with the fewest dispatches.
 //
-// CPU twin: src/cpu/cg.rs `pressure_solve` (and src/cpu/gas.rs `pressure_apply` for A·x).
+// CPU twin: src/cpu/pressure_solve.rs `pressure_solve` (and `pressure_apply` for A·x).
 
 // struct CgScalars (src/gpu/pressure_solve.rs, generated in front of this file): one per
 // invocation, all equal; `preconditioner` is PRECONDITIONER_JACOBI or PRECONDITIONER_MULTIGRID.
@@ -62,7 +62,7 @@ const PLANE_RR: u32 = 2u;
 const PLANE_BB: u32 = 3u;
 const PLANE_DP: u32 = 4u;
 
-// src/cpu/cg.rs ROUNDOFF_FLOOR × f32 ε.
+// src/cpu/pressure_solve.rs ROUNDOFF_FLOOR × f32 ε.
 const ROUNDOFF_FLOOR_EPS: f32 = 8.0 * 1.1920929e-7;
 
 // The cells of invocation k: its workgroup owns one contiguous block of the n cells (CG_WG-aligned
@@ -98,9 +98,9 @@ fn conductances(i: u32, j: u32) -> vec4<f32> {
     let iy2 = 1.0 / (params.dy * params.dy);
     var g = vec4<f32>(0.0);
     if (i > 0u) { g.x = pressure_coef_x[xface(i, j)] * ix2; }
-    if (i + 1u < params.nx) { g.y = pressure_coef_x[xface(i + 1u, j)] * ix2; }
+    if (i < last_column()) { g.y = pressure_coef_x[xface(i + 1u, j)] * ix2; }
     if (j > 0u) { g.z = pressure_coef_y[yface(i, j)] * iy2; }
-    if (j + 1u < params.ny) { g.w = pressure_coef_y[yface(i, j + 1u)] * iy2; }
+    if (j < last_row()) { g.w = pressure_coef_y[yface(i, j + 1u)] * iy2; }
     return g;
 }
 
@@ -135,7 +135,7 @@ fn direction_at(c: u32) -> f32 {
     return cg_direction[c >> 2u][c & 3u];
 }
 
-// (A x)_c = diag x_c − Σ g_nb x_nb, in the operation order of src/cpu/gas.rs pressure_apply and
+// (A x)_c = diag x_c − Σ g_nb x_nb, in the operation order of src/cpu/pressure_solve.rs pressure_apply and
 // src/cpu/multigrid.rs apply_stencil (a missing neighbour subtracts 0·x = 0, which leaves the sum
 // unchanged); also the stencil of every multigrid level (multigrid.wgsl).
 fn apply_stencil(d: f32, xp: f32, g: vec4<f32>, nb: vec4<f32>) -> f32 {
@@ -181,7 +181,7 @@ fn start_cells(k: u32, jacobi: bool) -> vec4<f32> {
     let part = part_cells(k, n_blocks());
     for (var q = part.first; q < part.end; q += CG_WG) {
         for (var c = 4u * q; c < min(4u * q + 4u, n); c++) {
-            let g = conductances(c % params.nx, c / params.nx);
+            let g = conductances(cell_ij(c).x, cell_ij(c).y);
             cg_conductance[c] = g;
             textureStore(cg_conductance_fine_out, fine_texel(c), g);
             let d = diag_at(c);

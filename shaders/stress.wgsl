@@ -26,9 +26,9 @@
 // Central differences inside, one-sided at the boundary (src/cpu/stress.rs solids_velocity_gradient).
 fn solids_velocity_gradient(i: u32, j: u32) -> VelocityGradient {
     let il = select(i - 1u, 0u, i == 0u);
-    let ir = min(i + 1u, params.nx - 1u);
+    let ir = min(i + 1u, last_column());
     let jb = select(j - 1u, 0u, j == 0u);
-    let jt = min(j + 1u, params.ny - 1u);
+    let jt = min(j + 1u, last_row());
     let hx = f32(ir - il) * params.dx;
     let hy = f32(jt - jb) * params.dy;
     let l = solids_velocity[cell(il, j)];
@@ -72,8 +72,9 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     if (c >= n_cells()) {
         return;
     }
-    let i = c % params.nx;
-    let j = c / params.nx;
+    let ij = cell_ij(c);
+    let i = ij.x;
+    let j = ij.y;
     let rho = params.particle_density;
     let dp = params.particle_diameter;
     let e = params.restitution;
@@ -161,10 +162,11 @@ fn stress_shear(@builtin(global_invocation_id) gid: vec3<u32>,
     if (c >= n_cells()) {
         return;
     }
-    let i = c % params.nx;
-    let j = c / params.nx;
+    let ij = cell_ij(c);
+    let i = ij.x;
+    let j = ij.y;
     let jb = select(j - 1u, 0u, j == 0u);
-    let jt = min(j + 1u, params.ny - 1u);
+    let jt = min(j + 1u, last_row());
     let d_dy = (viscous_stress(i, jt).z - viscous_stress(i, jb).z) / (f32(jt - jb) * params.dy);
     let here = viscous_stress(i, j).z;
     let jj = johnson_jackson_coefficient(solids_fraction[c], granular_temperature[c])
@@ -176,7 +178,7 @@ fn stress_shear(@builtin(global_invocation_id) gid: vec3<u32>,
         west = 0.5 * (here + viscous_stress(i - 1u, j).z);
     }
     var east: f32;
-    if (i + 1u == params.nx) {
+    if (i == last_column()) {
         east = -jj;
     } else {
         east = 0.5 * (here + viscous_stress(i + 1u, j).z);
@@ -194,10 +196,11 @@ fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
     let viscous = params.stress_model == STRESS_KTGF_STRESS;
     let rho = params.particle_density;
     if (k < nxf) {
-        let i = k % (params.nx + 1u);
-        let j = k / (params.nx + 1u);
+        let ij = xface_ij(k);
+        let i = ij.x;
+        let j = ij.y;
         var a = 0.0;
-        if (i > 0u && i < params.nx) {
+        if (!xface_on_side_wall(i)) {
             let w = cell(i - 1u, j);
             let e = cell(i, j);
             let eps = 0.5 * (solids_fraction[w] + solids_fraction[e]);
@@ -217,10 +220,11 @@ fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
     if (ky >= n_yfaces()) {
         return;
     }
-    let i = ky % params.nx;
-    let j = ky / params.nx;
+    let ij = yface_ij(ky);
+    let i = ij.x;
+    let j = ij.y;
     var a = 0.0;
-    if (j > 0u && j < params.ny) {
+    if (j > 0u && !yface_is_outlet(j)) {
         let s = cell(i, j - 1u);
         let n = cell(i, j);
         let eps = 0.5 * (solids_fraction[s] + solids_fraction[n]);

@@ -60,6 +60,38 @@ impl Grid {
     pub fn yface(&self, i: usize, j: usize) -> usize {
         i + j * self.nx
     }
+    /// (i, j) of cell c, of x-face k and of y-face k: the inverses of `cell`, `xface`, `yface`.
+    #[inline]
+    pub fn cell_ij(&self, c: usize) -> (usize, usize) {
+        (c % self.nx, c / self.nx)
+    }
+    #[inline]
+    pub fn xface_ij(&self, k: usize) -> (usize, usize) {
+        (k % (self.nx + 1), k / (self.nx + 1))
+    }
+    #[inline]
+    pub fn yface_ij(&self, k: usize) -> (usize, usize) {
+        (k % self.nx, k / self.nx)
+    }
+    /// x-face column i lies on a side wall.
+    #[inline]
+    pub fn xface_on_side_wall(&self, i: usize) -> bool {
+        i == 0 || i == self.nx
+    }
+    /// y-face row j is the outlet (row 0 is the distributor).
+    #[inline]
+    pub fn yface_is_outlet(&self, j: usize) -> bool {
+        j == self.ny
+    }
+    /// The last column and row of cells.
+    #[inline]
+    pub fn last_column(&self) -> usize {
+        self.nx - 1
+    }
+    #[inline]
+    pub fn last_row(&self) -> usize {
+        self.ny - 1
+    }
     /// Centre of cell (i, j) (m).
     pub fn cell_centre(&self, i: usize, j: usize) -> (f32, f32) {
         ((i as f32 + 0.5) * self.dx, (j as f32 + 0.5) * self.dy)
@@ -138,5 +170,21 @@ mod tests {
         assert_eq!(g.yface(3, 3), 15);
         assert_eq!(g.n_xfaces(), 15);
         assert_eq!(g.n_yfaces(), 16);
+        for c in 0..g.n_cells() {
+            let (i, j) = g.cell_ij(c);
+            assert_eq!(g.cell(i, j), c);
+        }
+        for k in 0..g.n_xfaces() {
+            let (i, j) = g.xface_ij(k);
+            assert!(i <= g.nx && j < g.ny);
+            assert_eq!(g.xface(i, j), k);
+        }
+        for k in 0..g.n_yfaces() {
+            let (i, j) = g.yface_ij(k);
+            assert!(i < g.nx && j <= g.ny);
+            assert_eq!(g.yface(i, j), k);
+        }
+        assert!(g.xface_on_side_wall(0) && g.xface_on_side_wall(4) && !g.xface_on_side_wall(3));
+        assert!(g.yface_is_outlet(3) && !g.yface_is_outlet(2));
     }
 }

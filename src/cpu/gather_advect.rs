@@ -35,7 +35,7 @@ pub fn interpolate(
 /// ∂p/∂x at x-face (i, j); zero on the walls (no flow through them).
 #[inline]
 pub fn pressure_gradient_x(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
-    if i == 0 || i == g.nx {
+    if g.xface_on_side_wall(i) {
         0.0
     } else {
         (pr[g.cell(i, j)] - pr[g.cell(i - 1, j)]) / g.dx
@@ -47,8 +47,8 @@ pub fn pressure_gradient_x(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
 /// support as those just above.
 #[inline]
 pub fn pressure_gradient_y(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
-    if j == g.ny {
-        -pr[g.cell(i, g.ny - 1)] / (0.5 * g.dy)
+    if g.yface_is_outlet(j) {
+        -pr[g.cell(i, g.last_row())] / (0.5 * g.dy)
     } else if j == 0 {
         if g.ny > 1 {
             (pr[g.cell(i, 1)] - pr[g.cell(i, 0)]) / g.dy

@@ -1,10 +1,13 @@
 //! The CPU reference backend: the passes of SPEC §3.3 over the shared SoA buffers, one module
 //! per pass, each function named after its WGSL entry point.
 
-pub mod cg;
-pub mod gas;
+pub mod correct;
+pub mod gas_fraction;
+pub mod gas_predictor;
 pub mod gather_advect;
 pub mod multigrid;
+pub mod pressure_assemble;
+pub mod pressure_solve;
 pub mod scatter;
 pub mod sort;
 pub mod stress;
@@ -18,7 +21,7 @@ pub struct CpuBackend {
     pub params: Params,
     pub parcels: Parcels,
     pub fields: Fields,
-    cg: cg::CgWork,
+    cg: pressure_solve::CgWork,
     stats: StepStats,
     /// Seconds per pass since the last `take_pass_times`, when profiling.
     timers: Option<Vec<(&'static str, f64)>>,
@@ -94,12 +97,12 @@ impl Backend for CpuBackend {
     }
     fn gas_predictor(&mut self) {
         self.timed("gas_predictor", |s| {
-            gas::gas_predictor(&s.params, &mut s.fields)
+            gas_predictor::gas_predictor(&s.params, &mut s.fields)
         })
     }
     fn pressure_assemble(&mut self) {
         self.timed("pressure_assemble", |s| {
-            gas::pressure_assemble(&s.params, &mut s.fields)
+            pressure_assemble::pressure_assemble(&s.params, &mut s.fields)
         })
     }
     fn pressure_solve(
@@ -111,7 +114,7 @@ impl Backend for CpuBackend {
     ) -> CgReport {
         self.timed("pressure_solve", |s| {
             let g = s.params.grid();
-            cg::pressure_solve(
+            pressure_solve::pressure_solve(
                 &g,
                 &mut s.fields,
                 &mut s.cg,
@@ -124,7 +127,7 @@ impl Backend for CpuBackend {
     }
     fn correct(&mut self) {
         self.timed("correct", |s| {
-            let v = gas::correct(&s.params, &mut s.fields);
+            let v = correct::correct(&s.params, &mut s.fields);
             s.stats.max_gas_speed = s.stats.max_gas_speed.max(v);
         })
     }

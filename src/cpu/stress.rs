@@ -11,8 +11,8 @@ use crate::state::Fields;
 
 /// Cell-centred gradient of v̄p: central differences inside, one-sided at the boundary.
 pub fn solids_velocity_gradient(g: &Grid, v: &[[f32; 2]], i: usize, j: usize) -> VelocityGradient {
-    let (il, ir) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
-    let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+    let (il, ir) = (i.saturating_sub(1), (i + 1).min(g.last_column()));
+    let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.last_row()));
     let hx = (ir - il) as f32 * g.dx;
     let hy = (jt - jb) as f32 * g.dy;
     let (l, r) = (v[g.cell(il, j)], v[g.cell(ir, j)]);
@@ -169,7 +169,7 @@ pub fn johnson_jackson_coefficient(p: &Params, eps: f32, theta: f32) -> f32 {
 /// partial slip at the side walls.
 pub fn stress_shear(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f32, f32) {
     let sxy = |i: usize, j: usize| viscous_stress(g, f, i, j).2;
-    let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+    let (jb, jt) = (j.saturating_sub(1), (j + 1).min(g.last_row()));
     let d_dy = (sxy(i, jt) - sxy(i, jb)) / ((jt - jb) as f32 * g.dy);
     let here = sxy(i, j);
     let c = g.cell(i, j);
@@ -183,7 +183,7 @@ pub fn stress_shear(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f3
     } else {
         0.5 * (here + sxy(i - 1, j))
     };
-    let east = if i + 1 == g.nx {
+    let east = if i == g.last_column() {
         -jj()
     } else {
         0.5 * (here + sxy(i + 1, j))
@@ -199,7 +199,10 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
     let viscous = p.stress_model == STRESS_KTGF_STRESS;
     let cell_shear: Vec<(f32, f32)> = if viscous {
         (0..g.n_cells())
-            .map(|c| stress_shear(p, &g, f, c % g.nx, c / g.nx))
+            .map(|c| {
+                let (i, j) = g.cell_ij(c);
+                stress_shear(p, &g, f, i, j)
+            })
             .collect()
     } else {
         Vec::new()
@@ -208,7 +211,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
         for i in 0..=g.nx {
             let k = g.xface(i, j);
             f.stress_accel_x[k] = 0.0;
-            if i == 0 || i == g.nx {
+            if g.xface_on_side_wall(i) {
                 continue;
             }
             let (w, e) = (g.cell(i - 1, j), g.cell(i, j));
@@ -228,7 +231,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
         for i in 0..g.nx {
             let k = g.yface(i, j);
             f.stress_accel_y[k] = 0.0;
-            if j == 0 || j == g.ny {
+            if j == 0 || g.yface_is_outlet(j) {
                 continue;
             }
             let (s, n) = (g.cell(i, j - 1), g.cell(i, j));

@@ -1,5 +1,5 @@
 //! Pass 4b, `pressure_solve` — the Rust half of `shaders/pressure_solve.wgsl` and
-//! `shaders/multigrid.wgsl` (CPU twins `crate::cpu::cg::pressure_solve`,
+//! `shaders/multigrid.wgsl` (CPU twins `crate::cpu::pressure_solve::pressure_solve`,
 //! `crate::cpu::multigrid`): PCG (Jacobi or one multigrid V-cycle) with every dot product, α, β
 //! and the convergence test on the device (replicated in every invocation, see the shader's
 //! header).

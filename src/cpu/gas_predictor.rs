@@ -1,5 +1,5 @@
-//! Passes 3–5 for the gas (CPU twins of `shaders/gas.wgsl`): momentum predictor with implicit
-//! drag, pressure-equation assembly, velocity correction.
+//! Pass 3, `gas_predictor` (CPU twin of `shaders/gas_predictor.wgsl`): the gas momentum
+//! predictor with implicit drag and the pressure-equation face coefficients.
 //!
 //! Pressure–velocity coupling is a projection on the staggered grid. The predictor leaves the
 //! pressure gradient out, u* = [εgρg u/Δt − εgρg (u·∇)u + εg μg ∇²u + εgρg g + β v_d] Δt_eff with
@@ -8,16 +8,10 @@
 //! p itself (the correction p′ = p − pⁿ in SPEC §3.3, same matrix) warm-starts CG from pⁿ and makes
 //! the tolerance relative to the full right-hand side.
 
+use super::gas_fraction::gas_fraction;
 use crate::grid::Grid;
 use crate::params::Params;
 use crate::state::Fields;
-
-/// Gas volume fraction at a cell, floored so a momentarily overpacked cell keeps a finite
-/// pressure coefficient.
-#[inline]
-pub fn gas_fraction(eps_p: f32) -> f32 {
-    (1.0 - eps_p).max(0.05)
-}
 
 /// Gas fraction, drag coefficient and drag-weighted parcel velocity (component `comp`) on the
 /// face between cells a and b.
@@ -47,7 +41,7 @@ fn u_at(g: &Grid, u: &[f32], i: usize, j: i64) -> f32 {
     if j < 0 {
         -u[g.xface(i, 0)]
     } else if j as usize >= g.ny {
-        u[g.xface(i, g.ny - 1)]
+        u[g.xface(i, g.last_row())]
     } else {
         u[g.xface(i, j as usize)]
     }
@@ -58,7 +52,7 @@ fn v_at(g: &Grid, v: &[f32], i: i64, j: usize) -> f32 {
     if i < 0 {
         -v[g.yface(0, j)]
     } else if i as usize >= g.nx {
-        -v[g.yface(g.nx - 1, j)]
+        -v[g.yface(g.last_column(), j)]
     } else {
         v[g.yface(i as usize, j)]
     }
@@ -74,7 +68,7 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
     for j in 0..g.ny {
         for i in 0..=g.nx {
             let k = g.xface(i, j);
-            if i == 0 || i == g.nx {
+            if g.xface_on_side_wall(i) {
                 f.gas_predicted_x[k] = 0.0;
                 f.pressure_coef_x[k] = 0.0;
                 continue;
@@ -110,7 +104,7 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
                 f.pressure_coef_y[k] = 0.0;
                 continue;
             }
-            let top = j == g.ny;
+            let top = g.yface_is_outlet(j);
             let (a, b) = if top {
                 (g.cell(i, j - 1), g.cell(i, j - 1))
             } else {
@@ -139,113 +133,4 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
             f.pressure_coef_y[k] = eg * eg * dt_eff;
         }
     }
-}
-
-/// Gas fraction used for the flux through x-face k (walls carry no flux).
-fn xface_gas_fraction(g: &Grid, f: &Fields, i: usize, j: usize) -> f32 {
-    if i == 0 || i == g.nx {
-        0.0
-    } else {
-        0.5 * (gas_fraction(f.solids_fraction[g.cell(i - 1, j)])
-            + gas_fraction(f.solids_fraction[g.cell(i, j)]))
-    }
-}
-
-/// Gas fraction used for the flux through y-face (i, j).
-fn yface_gas_fraction(g: &Grid, f: &Fields, i: usize, j: usize) -> f32 {
-    if j == 0 {
-        gas_fraction(f.solids_fraction[g.cell(i, 0)])
-    } else if j == g.ny {
-        gas_fraction(f.solids_fraction[g.cell(i, g.ny - 1)])
-    } else {
-        0.5 * (gas_fraction(f.solids_fraction[g.cell(i, j - 1)])
-            + gas_fraction(f.solids_fraction[g.cell(i, j)]))
-    }
-}
-
-/// Pass 4a: b = −(∇·(εg u*) + ∂εg/∂t) and the diagonal of A, where
-/// (A p)_P = Σ_faces K_f (p_P − p_nb)/h² and the outlet face (p = 0 half a cell above the top
-/// centres) contributes 2 K p_P / dy².
-pub fn pressure_assemble(p: &Params, f: &mut Fields) {
-    let g = p.grid();
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            let c = g.cell(i, j);
-            let flux_x =
-                |ii: usize| xface_gas_fraction(&g, f, ii, j) * f.gas_predicted_x[g.xface(ii, j)];
-            let flux_y =
-                |jj: usize| yface_gas_fraction(&g, f, i, jj) * f.gas_predicted_y[g.yface(i, jj)];
-            let div = (flux_x(i + 1) - flux_x(i)) / g.dx + (flux_y(j + 1) - flux_y(j)) / g.dy;
-            // ∂εg/∂t = −∂εp/∂t, lagged one step (the εp change the last advection produced).
-            let d_eg_dt = -(f.solids_fraction[c] - f.solids_fraction_prev[c]) / p.dt_prev;
-            f.pressure_rhs[c] = -(div + d_eg_dt);
-            let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
-            let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
-            let ky = f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
-            f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
-        }
-    }
-}
-
-/// y = A x for the pressure matrix (the CG operator; CPU twin of `cg.wgsl`'s `pressure_apply`).
-pub fn pressure_apply(g: &Grid, f: &Fields, x: &[f32], y: &mut [f32]) {
-    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            let c = g.cell(i, j);
-            let xp = x[c];
-            let mut s = f.pressure_diag[c] * xp;
-            if i > 0 {
-                s -= f.pressure_coef_x[g.xface(i, j)] * ix2 * x[g.cell(i - 1, j)];
-            }
-            if i + 1 < g.nx {
-                s -= f.pressure_coef_x[g.xface(i + 1, j)] * ix2 * x[g.cell(i + 1, j)];
-            }
-            if j > 0 {
-                s -= f.pressure_coef_y[g.yface(i, j)] * iy2 * x[g.cell(i, j - 1)];
-            }
-            if j + 1 < g.ny {
-                s -= f.pressure_coef_y[g.yface(i, j + 1)] * iy2 * x[g.cell(i, j + 1)];
-            }
-            y[c] = s;
-        }
-    }
-}
-
-/// Pass 5: u = u* − (K/εg) ∂p/∂n at every face that is not a wall or the inlet.
-/// Returns the largest gas speed over faces (m/s).
-pub fn correct(p: &Params, f: &mut Fields) -> f32 {
-    let g = p.grid();
-    let mut vmax = 0.0f32;
-    for j in 0..g.ny {
-        for i in 0..=g.nx {
-            let k = g.xface(i, j);
-            let mut u = f.gas_predicted_x[k];
-            if i > 0 && i < g.nx {
-                let eg = xface_gas_fraction(&g, f, i, j);
-                let dpdx = (f.pressure[g.cell(i, j)] - f.pressure[g.cell(i - 1, j)]) / g.dx;
-                u -= f.pressure_coef_x[k] / eg * dpdx;
-            }
-            f.gas_velocity_x[k] = u;
-            vmax = vmax.max(u.abs());
-        }
-    }
-    for j in 0..=g.ny {
-        for i in 0..g.nx {
-            let k = g.yface(i, j);
-            let mut v = f.gas_predicted_y[k];
-            if j > 0 {
-                let eg = yface_gas_fraction(&g, f, i, j);
-                let dpdy = if j == g.ny {
-                    (0.0 - f.pressure[g.cell(i, j - 1)]) / (0.5 * g.dy)
-                } else {
-                    (f.pressure[g.cell(i, j)] - f.pressure[g.cell(i, j - 1)]) / g.dy
-                };
-                v -= f.pressure_coef_y[k] / eg * dpdy;
-            }
-            f.gas_velocity_y[k] = v;
-            vmax = vmax.max(v.abs());
-        }
-    }
-    vmax
 }

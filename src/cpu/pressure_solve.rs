@@ -1,13 +1,37 @@
-//! Pass 4b, preconditioned conjugate gradients for the pressure (CPU twin of
+//! Pass 4b, `pressure_solve`: preconditioned conjugate gradients for the pressure (CPU twin of
 //! `shaders/pressure_solve.wgsl`; the multigrid preconditioner is `super::multigrid`). Dot
 //! products accumulate in f64 here; the GPU sums f32 partials in a fixed order.
 
-use super::gas::pressure_apply;
 use super::multigrid;
 use crate::case::Preconditioner;
 use crate::grid::Grid;
 use crate::multigrid::MgLevel;
 use crate::state::{CgReport, Fields};
+
+/// y = A x for the pressure matrix (the CG operator; `apply_stencil` in shaders/pressure_solve.wgsl).
+pub fn pressure_apply(g: &Grid, f: &Fields, x: &[f32], y: &mut [f32]) {
+    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            let xp = x[c];
+            let mut s = f.pressure_diag[c] * xp;
+            if i > 0 {
+                s -= f.pressure_coef_x[g.xface(i, j)] * ix2 * x[g.cell(i - 1, j)];
+            }
+            if i < g.last_column() {
+                s -= f.pressure_coef_x[g.xface(i + 1, j)] * ix2 * x[g.cell(i + 1, j)];
+            }
+            if j > 0 {
+                s -= f.pressure_coef_y[g.yface(i, j)] * iy2 * x[g.cell(i, j - 1)];
+            }
+            if j < g.last_row() {
+                s -= f.pressure_coef_y[g.yface(i, j + 1)] * iy2 * x[g.cell(i, j + 1)];
+            }
+            y[c] = s;
+        }
+    }
+}
 
 /// Scratch vectors kept between steps so the time loop allocates nothing. `r`, `z`,
 /// `conductance` and `diagonal` hold every multigrid level (level 0 first).
@@ -37,13 +61,13 @@ fn mg_setup(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner
             if i > 0 {
                 k[0] = f.pressure_coef_x[g.xface(i, j)] * ix2;
             }
-            if i + 1 < g.nx {
+            if i < g.last_column() {
                 k[1] = f.pressure_coef_x[g.xface(i + 1, j)] * ix2;
             }
             if j > 0 {
                 k[2] = f.pressure_coef_y[g.yface(i, j)] * iy2;
             }
-            if j + 1 < g.ny {
+            if j < g.last_row() {
                 k[3] = f.pressure_coef_y[g.yface(i, j + 1)] * iy2;
             }
             let c = g.cell(i, j);
@@ -229,7 +253,7 @@ mod tests {
             for i in 0..g.nx {
                 let c = g.cell(i, j);
                 let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
-                let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
+                let top = if j == g.last_row() { 2.0 } else { 1.0 };
                 let ky =
                     f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
                 f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
