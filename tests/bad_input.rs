@@ -5,6 +5,8 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+mod common;
+
 fn fixture(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures")
@@ -194,7 +196,7 @@ fn set_good_values() {
 
 #[test]
 fn run_rejects_bad_input_before_running() {
-    let out = std::env::temp_dir().join(format!("fluidbed-bad-input-{}", std::process::id()));
+    let out = common::temp_out_dir("bad-input");
     let out = out.display().to_string();
     // --backend gpu with no usable adapter (here: none matches the name filter) fails at once,
     // naming the filter; it never falls back silently.
@@ -259,8 +261,7 @@ fn bench_kernel_with_an_unknown_kernel_fails_with_one_line() {
 /// `--backend auto` with no usable adapter runs on the CPU and says so once on stderr.
 #[test]
 fn auto_backend_falls_back_to_the_cpu_with_a_notice() {
-    let out_dir = std::env::temp_dir().join(format!("fluidbed-auto-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out_dir);
+    let out_dir = common::temp_out_dir("auto");
     let out = fluidbed(
         &[
             "run",

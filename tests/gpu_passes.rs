@@ -24,6 +24,9 @@ use fluidbed::state::{Fields, Parcels, StepStats};
 
 mod common;
 
+use common::compare::{assert_close, assert_stat, flat};
+use common::download;
+
 fn reduced_bed() -> Case {
     common::reduced_bubbling_bed(&["gas.inflow_ramp_time=0.01"])
 }
@@ -57,52 +60,6 @@ fn both(
         b.set_params(params);
     }
     Some((cpu, gpu))
-}
-
-fn download(b: &mut dyn Backend) -> (Parcels, Fields) {
-    let mut p = Parcels::default();
-    let mut f = Fields::default();
-    b.download(&mut p, &mut f);
-    (p, f)
-}
-
-/// max |gpu − cpu| ≤ rel · max |cpu| (+ a tiny absolute floor for all-zero fields).
-fn assert_close(what: &str, cpu: &[f32], gpu: &[f32], rel: f32) {
-    assert_eq!(cpu.len(), gpu.len(), "{what}: lengths differ");
-    let scale = cpu.iter().fold(0.0f32, |m, v| m.max(v.abs()));
-    let (mut worst, mut at) = (0.0f32, 0);
-    for (k, (a, b)) in cpu.iter().zip(gpu).enumerate() {
-        assert!(
-            b.is_finite() == a.is_finite(),
-            "{what}[{k}]: cpu {a} gpu {b}"
-        );
-        let d = (a - b).abs();
-        if d > worst {
-            worst = d;
-            at = k;
-        }
-    }
-    let bound = rel * scale + 1e-30;
-    println!(
-        "{what}: max |gpu - cpu| = {worst:.3e} at {at} (cpu {}, gpu {}), field max {scale:.3e}, bound {bound:.3e}",
-        cpu[at], gpu[at]
-    );
-    assert!(
-        worst <= bound,
-        "{what}: GPU differs from CPU by {worst:e} > {bound:e}"
-    );
-}
-
-fn flat(v: &[[f32; 2]]) -> Vec<f32> {
-    v.iter().flat_map(|x| *x).collect()
-}
-
-fn assert_stat(what: &str, cpu: f32, gpu: f32, rel: f32) {
-    println!("{what}: cpu {cpu:e} gpu {gpu:e}");
-    assert!(
-        (cpu - gpu).abs() <= rel * cpu.abs().max(gpu.abs()) + 1e-30,
-        "{what}: cpu {cpu:e} gpu {gpu:e}"
-    );
 }
 
 #[test]
@@ -619,7 +576,7 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
         let g = params.grid();
         let levels = fluidbed::multigrid::levels(nx as u32, ny as u32);
         let mut f = Fields::new(&g);
-        let mut rng = fluidbed::init::SplitMix64(nx as u64);
+        let mut rng = common::rng::Rng::new(nx as u64);
         let mut coef = || 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
         for j in 0..g.ny {
             for i in 1..g.nx {

@@ -43,9 +43,7 @@ fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fiel
         );
         assert_eq!(r.stats.non_finite, 0);
     }
-    let mut p = Parcels::default();
-    let mut f = Fields::new(&case_grid(case));
-    s.download(&mut p, &mut f);
+    let (p, f) = common::download(&mut s.backend);
     (s.time, p, f)
 }
 
@@ -106,8 +104,7 @@ fn cli_run_on_the_gpu_backend_writes_its_outputs() {
     if require_gpu_or_skip("cli_run_on_the_gpu_backend_writes_its_outputs").is_none() {
         return;
     }
-    let out = std::env::temp_dir().join(format!("fluidbed-gpu-run-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+    let out = common::temp_out_dir("gpu-run");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_fluidbed"))
         .args([
             "run",

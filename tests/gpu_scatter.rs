@@ -23,6 +23,11 @@ use fluidbed::grid::Grid;
 use fluidbed::params::Params;
 use fluidbed::state::{Fields, Parcels, StepStats, ACC_PLANES};
 
+mod common;
+
+use common::compare::{flat, max_ulps, ulps};
+use common::rng::Rng;
+
 const CASE: &str = r#"
 name = "scatter-test"
 [domain]
@@ -40,22 +45,6 @@ solids_fraction = 0.55
 parcels = 20000
 "#;
 
-/// SplitMix64, so the cloud is the same on every machine.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
-        let u = (self.next_u64() >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
-        lo + (hi - lo) * u
-    }
-}
-
 fn setup() -> (Params, Grid) {
     let case = Case::from_toml_str(CASE).expect("test case parses");
     case.validate().expect("test case is valid");
@@ -70,7 +59,7 @@ fn setup() -> (Params, Grid) {
 /// and about 5 % dead parcels.
 fn cloud(p: &Params, g: &Grid, seed: u64) -> Parcels {
     let n = p.n_parcels as usize;
-    let mut r = Rng(seed);
+    let mut r = Rng::new(seed);
     let (w, h) = (g.width(), g.height());
     let vmax = p.max_parcel_speed;
     let mut parcels = Parcels::default();
@@ -80,17 +69,14 @@ fn cloud(p: &Params, g: &Grid, seed: u64) -> Parcels {
             6 => [r.uniform(0.10, 0.11), r.uniform(0.05, 0.06)],
             7 => [r.uniform(-0.02, w + 0.02), r.uniform(-0.02, h + 0.02)],
             8 => {
-                let (i, j) = (
-                    (r.next_u64() % g.nx as u64) as usize,
-                    (r.next_u64() % g.ny as u64) as usize,
-                );
+                let (i, j) = (r.below(g.nx as u64) as usize, r.below(g.ny as u64) as usize);
                 let (x, y) = g.cell_centre(i, j);
                 [x, y]
             }
             _ => {
                 let (i, j) = (
-                    (r.next_u64() % (g.nx as u64 + 1)) as f32,
-                    (r.next_u64() % (g.ny as u64 + 1)) as f32,
+                    r.below(g.nx as u64 + 1) as f32,
+                    r.below(g.ny as u64 + 1) as f32,
                 );
                 [i * g.dx, j * g.dy]
             }
@@ -115,7 +101,7 @@ fn cloud(p: &Params, g: &Grid, seed: u64) -> Parcels {
 /// Fields with a non-trivial "last step" εp, so the copy into εp_prev is visible.
 fn start_fields(g: &Grid, seed: u64) -> Fields {
     let mut f = Fields::new(g);
-    let mut r = Rng(seed);
+    let mut r = Rng::new(seed);
     for e in f.solids_fraction.iter_mut() {
         *e = r.uniform(0.0, 0.6);
     }
@@ -183,44 +169,6 @@ fn assert_accumulators_equal(gpu: &[i32], cpu: &[i32], n_cells: usize, what: &st
             cpu[k]
         );
     }
-}
-
-/// Distance in units in the last place between two finite f32 of the same sign (0 if equal).
-fn ulps(a: f32, b: f32) -> u32 {
-    if a == b {
-        return 0;
-    }
-    assert!(
-        a.is_finite() && b.is_finite(),
-        "non-finite value: {a} vs {b}"
-    );
-    if a.is_sign_negative() != b.is_sign_negative() {
-        return u32::MAX;
-    }
-    a.to_bits().abs_diff(b.to_bits())
-}
-
-fn max_ulps(name: &str, gpu: &[f32], cpu: &[f32], tol: u32) -> u32 {
-    assert_eq!(gpu.len(), cpu.len(), "{name}: lengths differ");
-    let mut worst = (0u32, 0usize);
-    for k in 0..gpu.len() {
-        let d = ulps(gpu[k], cpu[k]);
-        if d > worst.0 {
-            worst = (d, k);
-        }
-    }
-    let (d, k) = worst;
-    assert!(
-        d <= tol,
-        "{name}[{k}]: GPU {} vs CPU {} differ by {d} ulp (tolerance {tol})",
-        gpu[k],
-        cpu[k]
-    );
-    d
-}
-
-fn flat(v: &[[f32; 2]]) -> Vec<f32> {
-    v.iter().flatten().copied().collect()
 }
 
 /// Both ways of storing the sums: i64 atomics on pairs of planes where the adapter has them

@@ -1,35 +1,109 @@
-//! Whole-run verification against analytic and published numbers (SPEC §7), on the CPU
-//! reference backend. Each test runs a small case from `cases/` for a short simulated time.
+//! Whole-run verification against analytic and published numbers (SPEC §7), written once and run
+//! on every backend: `cpu::<test>` on the CPU reference backend, `gpu::<test>` on the GPU backend
+//! (the default one, `--backend auto`). Each test is one generic function over a
+//! [`BackendKind`] (the factory is tests/common/backends.rs); `verification_suite!` instantiates
+//! all of them per backend. Each runs a small case from `cases/` for a short simulated time
+//! through `fluidbed::run::simulate` (the path `fluidbed run` takes) or, for conservation, the
+//! `Solver` step by step.
+//!
+//! Without a GPU adapter the `gpu::` tests print a skip line and pass, unless
+//! FLUIDBED_REQUIRE_GPU=1, where they fail.
+//!
+//! Sizes: both copies run the same case at the same size. Measured on lavapipe (software Vulkan
+//! on 2 loaded cores, what CI has), the five GPU copies take about 90 s together (the bubbling
+//! bed 39 s, the settling column 30 s; mostly the per-step cost of dispatches and read-backs:
+//! the one-parcel column takes 1.6 ms a step), inside the few minutes CI allows them, so no GPU copy needs a reduced size and each
+//! proves on the GPU exactly what its CPU twin proves. If one is ever reduced, say here what the
+//! smaller size still proves.
 
+use common::backends::{make_backend, BackendKind};
 use fluidbed::case::{schiller_naumann_terminal_velocity, Case};
-use fluidbed::cpu::CpuBackend;
+use fluidbed::init::seed_parcels;
 use fluidbed::output::ProbeRow;
 use fluidbed::params::Params;
 use fluidbed::probes;
-use fluidbed::run::{simulate, RunRecord};
-use fluidbed::solver::case_grid;
+use fluidbed::run::{probe_row, simulate, RunRecord};
+use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels};
+use std::time::Instant;
 
 mod common;
+
+/// Every whole-run test, instantiated for one backend as `<backend>::<test>`: each calls the
+/// generic function of the same name below with the backend's [`BackendKind`] and its full test
+/// name (for the skip line). The list is written once, so a new test runs on every backend.
+macro_rules! verification_suite {
+    ($backend:ident, $kind:ident) => {
+        verification_suite!(
+            @tests $backend,
+            $kind,
+            [
+                terminal_velocity,
+                fixed_bed_follows_ergun,
+                bubbling_bed_carries_its_weight,
+                settling_column_packs,
+                conservation_with_elutriation,
+            ]
+        );
+    };
+    (@tests $backend:ident, $kind:ident, [$($test:ident),* $(,)?]) => {
+        mod $backend {
+            $(
+                #[test]
+                fn $test() {
+                    super::$test(
+                        super::BackendKind::$kind,
+                        concat!(stringify!($backend), "::", stringify!($test)),
+                    );
+                }
+            )*
+        }
+    };
+}
+
+verification_suite!(cpu, Cpu);
+verification_suite!(gpu, Gpu);
 
 fn case(name: &str, overrides: &[&str]) -> Case {
     common::shipped_case(name, overrides)
 }
 
-/// Run on the CPU backend, keeping every output's probes and the final state.
-fn run(case: &Case) -> (RunRecord, Parcels, Fields, Vec<(ProbeRow, Fields)>) {
-    let be = CpuBackend::new(Params::from_case(case, &case_grid(case)));
+/// What a whole run left: every output's probes (in `rec`) and the final state.
+struct Outcome {
+    rec: RunRecord,
+    parcels: Parcels,
+    fields: Fields,
+}
+
+/// Run `case` to its end on backend `kind` through `simulate`, keeping the final state; `None`
+/// when the GPU test is skipped (no adapter). Asserts the run finished and conserved its parcels.
+fn run(kind: BackendKind, case: &Case, name: &str) -> Option<Outcome> {
+    let be = make_backend(kind, &Params::from_case(case, &case_grid(case)), name)?;
+    let backend = be.name();
+    let start = Instant::now();
     let mut last = (Parcels::default(), Fields::default());
-    let mut outputs = Vec::new();
-    let rec = simulate(case, be, false, |_, row, p, f| {
+    let rec = simulate(case, be, false, |_, _, p, f| {
         last = (p.clone(), f.clone());
-        outputs.push((*row, f.clone()));
         Ok(())
     })
-    .unwrap();
-    assert!(rec.failure.is_none(), "run failed: {:?}", rec.failure);
+    .unwrap_or_else(|e| panic!("{name}: {e}"));
+    println!(
+        "{name}: {} steps to t = {:.3} s in {:.1} s wall on {backend}",
+        rec.steps,
+        rec.simulated_time,
+        start.elapsed().as_secs_f64()
+    );
+    assert!(
+        rec.failure.is_none(),
+        "{name}: run failed: {:?}",
+        rec.failure
+    );
     assert_conserved(case, &rec);
-    (rec, last.0, last.1, outputs)
+    Some(Outcome {
+        rec,
+        parcels: last.0,
+        fields: last.1,
+    })
 }
 
 /// Parcel count and mass are exact: every parcel is either in the domain or counted as
@@ -54,10 +128,11 @@ fn assert_conserved(case: &Case, rec: &RunRecord) {
     }
 }
 
-#[test]
-fn single_parcel_reaches_schiller_naumann_terminal_velocity() {
+fn terminal_velocity(kind: BackendKind, name: &str) {
     let c = case("single_parcel.toml", &[]);
-    let (_, parcels, _, _) = run(&c);
+    let Some(out) = run(kind, &c, name) else {
+        return;
+    };
     let expected = schiller_naumann_terminal_velocity(
         c.particles.diameter,
         c.particles.density,
@@ -69,7 +144,7 @@ fn single_parcel_reaches_schiller_naumann_terminal_velocity() {
         (expected - 3.835).abs() < 0.005,
         "Schiller–Naumann solve gives {expected}"
     );
-    let v = -parcels.vel[0][1] as f64;
+    let v = -out.parcels.vel[0][1] as f64;
     println!("settling speed {v:.4} m/s, Schiller–Naumann {expected:.4} m/s");
     // 1 %: after 2.5 s (≈ 6 relaxation times of v_t/g ≈ 0.39 s) the remaining approach
     // is below 0.1 %; the rest covers f32 arithmetic and the gas the parcel drags along.
@@ -77,7 +152,7 @@ fn single_parcel_reaches_schiller_naumann_terminal_velocity() {
         (v - expected).abs() < 0.01 * expected,
         "settling speed {v} m/s vs terminal {expected} m/s"
     );
-    assert!(parcels.vel[0][0].abs() < 1e-3);
+    assert!(out.parcels.vel[0][0].abs() < 1e-3);
 }
 
 /// Ergun pressure gradient (Pa/m) at superficial velocity u and voidage eps_g.
@@ -88,10 +163,11 @@ fn ergun(c: &Case, u: f64, eps_g: f64) -> f64 {
         + 1.75 * rho * u * u * ep / (eps_g.powi(3) * d)
 }
 
-#[test]
-fn fixed_bed_pressure_gradient_follows_ergun() {
+fn fixed_bed_follows_ergun(kind: BackendKind, name: &str) {
     let c = case("fixed_bed.toml", &["output.end_time=0.45"]);
-    let (rec, _, f, _) = run(&c);
+    let Some(Outcome { rec, fields: f, .. }) = run(kind, &c, name) else {
+        return;
+    };
     let g = case_grid(&c);
     // The bed stays packed (below minimum fluidization): its top is near the seeded height.
     let top = rec.probes.last().unwrap().bed_height / 0.95;
@@ -140,12 +216,13 @@ fn fixed_bed_pressure_gradient_follows_ergun() {
     );
 }
 
-#[test]
-fn settling_column_packs_without_overpacking() {
+fn settling_column_packs(kind: BackendKind, name: &str) {
     let c = case("settling_column.toml", &[]);
     let emax = c.particles.packing_limit;
-    let (_, _, f, outputs) = run(&c);
-    for (row, _) in &outputs {
+    let Some(Outcome { rec, fields: f, .. }) = run(kind, &c, name) else {
+        return;
+    };
+    for row in &rec.probes {
         assert!(
             row.max_solids_fraction <= emax + 0.02,
             "t = {}: max solids fraction {}",
@@ -185,20 +262,12 @@ fn settling_column_packs_without_overpacking() {
     );
 }
 
-#[test]
-fn fluidized_bed_pressure_drop_carries_bed_weight() {
+fn bubbling_bed_carries_its_weight(kind: BackendKind, name: &str) {
     // The freely bubbling bed at a reduced resolution (30 × 42 cells, 20 000 parcels).
-    let c = case(
-        "hernandez_bubbling.toml",
-        &[
-            "domain.nx=30",
-            "domain.ny=42",
-            "bed.parcels=20000",
-            "output.end_time=1.6",
-            "output.interval=0.02",
-        ],
-    );
-    let (rec, _, _, _) = run(&c);
+    let c = common::reduced_bubbling_bed(&["output.end_time=1.6", "output.interval=0.02"]);
+    let Some(Outcome { rec, .. }) = run(kind, &c, name) else {
+        return;
+    };
     // Average after the start-up (inflow ramp 0.2 s, first bubbles by ~0.4 s).
     let late: Vec<&ProbeRow> = rec.probes.iter().filter(|p| p.time >= 0.6).collect();
     let mean = late.iter().map(|p| p.pressure_drop).sum::<f64>() / late.len() as f64;
@@ -227,4 +296,139 @@ fn fluidized_bed_pressure_drop_carries_bed_weight() {
             p.max_solids_fraction
         );
     }
+}
+
+/// Conservation where parcels really leave: a dilute cloud (500 parcels, εp = 0.01, 0.15–0.25 m)
+/// in the settling column (0.3 m tall) under an inflow of 8 m/s, twice the particles' terminal
+/// velocity (3.835 m/s), so the cloud is carried up and out through the outlet during the run.
+/// At every output (every 0.01 s), stepping the `Solver` directly:
+/// - the probe row `simulate` would write (`probe_row`) counts every parcel exactly once: in the
+///   domain or elutriated, and its mass and elutriated mass add up to the bed mass;
+/// - the elutriated count equals the sum of the backend's per-step removal counts (the GPU's
+///   folded atomic counter, independent of the alive flags the probes count);
+/// - the parcels counted in the domain are inside it, the elutriated ones above the outlet
+///   (nothing is lost through a wall or the distributor, nothing comes back);
+/// - the solids mass the scatter puts on the grid, Σ εp V ρp, is the mass of the parcels it
+///   scattered (those in the domain plus those the last step removed).
+///
+/// And some, but not all, parcels have left by the end, over several outputs.
+fn conservation_with_elutriation(kind: BackendKind, name: &str) {
+    let c = case(
+        "settling_column.toml",
+        &[
+            "gas.inlet_velocity=8.0",
+            "gas.inflow_ramp_time=0.05",
+            "bed.bottom=0.15",
+            "bed.height=0.1",
+            "bed.solids_fraction=0.01",
+            "bed.parcels=500",
+            "output.end_time=0.2",
+            "output.interval=0.01",
+        ],
+    );
+    let vt = c.terminal_velocity();
+    assert!(
+        c.gas.inlet_velocity > 1.2 * vt,
+        "inflow {} m/s must exceed the terminal velocity {vt} m/s",
+        c.gas.inlet_velocity
+    );
+    // Parcels leaving at the gas speed must not be capped below it (they would stall).
+    assert!(c.numerics.max_parcel_speed > c.gas.inlet_velocity);
+    let g = case_grid(&c);
+    let params = Params::from_case(&c, &g);
+    let Some(be) = make_backend(kind, &params, name) else {
+        return;
+    };
+    let start = Instant::now();
+    let n = c.bed.parcels as u64;
+    let parcel_mass = c.bed_mass() / n as f64;
+    let (w, h) = (g.width(), g.height());
+    let mut s = Solver::new(&c, be, &seed_parcels(&c));
+    let (mut parcels, mut fields) = (Parcels::default(), Fields::default());
+    let mut next_out = 0.0f64;
+    let mut last_dt = 0.0f64;
+    let mut removed_last_step = 0u64;
+    let mut elutriated_by_output = Vec::new();
+    loop {
+        if s.time >= next_out - 1e-12 || s.time >= c.output.end_time {
+            s.download(&mut parcels, &mut fields);
+            let row = probe_row(&c, &fields, &parcels, s.time, last_dt, 0);
+            let t = s.time;
+            assert_eq!(parcels.len() as u64, n, "t = {t}: parcel array length");
+            let lost = (row.elutriated_mass / parcel_mass).round() as u64;
+            assert_eq!(row.parcels + lost, n, "t = {t}: parcels not conserved");
+            assert_eq!(
+                lost, s.parcels_removed,
+                "t = {t}: elutriated count vs the backend's per-step removal counts"
+            );
+            let total = row.mass + row.elutriated_mass;
+            // mass = count × parcel mass on both sides: equal to round-off of one product.
+            assert!(
+                (total - c.bed_mass()).abs() <= 1e-12 * c.bed_mass(),
+                "t = {t}: mass {total} vs {}",
+                c.bed_mass()
+            );
+            for k in 0..parcels.len() {
+                let [x, y] = parcels.pos[k];
+                if parcels.alive[k] != 0 {
+                    assert!(
+                        (0.0..=w).contains(&x) && (0.0..h).contains(&y),
+                        "t = {t}: parcel {k} in the domain at ({x}, {y})"
+                    );
+                } else {
+                    assert!(y >= h, "t = {t}: parcel {k} removed at ({x}, {y})");
+                }
+            }
+            // The grid's εp is this step's scatter, before the gather moved the parcels: it
+            // holds the parcels in the domain plus those the step removed. Per parcel the
+            // fixed-point CIC weights round by at most 2 counts of the ~4e6 a parcel carries
+            // (5e-7), and εp is f32 (6e-8 per cell): 1e-5 bounds both with room, and is 1/200
+            // of one parcel's mass, so a parcel missing or counted twice fails.
+            let on_grid = fields
+                .solids_fraction
+                .iter()
+                .map(|&e| e as f64)
+                .sum::<f64>()
+                * g.cell_volume() as f64
+                * c.particles.density;
+            let scattered = row.mass + removed_last_step as f64 * parcel_mass;
+            assert!(
+                (on_grid - scattered).abs() <= 1e-5 * c.bed_mass(),
+                "t = {t}: solids mass on the grid {on_grid} kg vs {scattered} kg scattered \
+                 ({} in the domain, {removed_last_step} removed by the last step)",
+                row.parcels
+            );
+            if let Some(&prev) = elutriated_by_output.last() {
+                assert!(lost >= prev, "t = {t}: parcels came back ({prev} → {lost})");
+            }
+            elutriated_by_output.push(lost);
+            next_out += c.output.interval;
+            if s.time >= c.output.end_time {
+                break;
+            }
+        }
+        let r = s.step();
+        last_dt = r.dt as f64;
+        removed_last_step = r.stats.parcels_removed as u64;
+        assert_eq!(r.stats.non_finite, 0, "t = {}: non-finite value", s.time);
+    }
+    let last = *elutriated_by_output.last().unwrap();
+    let rising = elutriated_by_output
+        .windows(2)
+        .filter(|p| p[1] > p[0])
+        .count();
+    println!(
+        "{name}: {} steps to t = {:.3} s in {:.1} s wall; elutriated by output: {elutriated_by_output:?}",
+        s.steps,
+        s.time,
+        start.elapsed().as_secs_f64()
+    );
+    assert!(
+        last > 0 && last < n,
+        "{last} of {n} parcels left: the test needs some to leave and some to stay"
+    );
+    assert!(
+        rising >= 3,
+        "parcels left at only {rising} outputs: {elutriated_by_output:?}"
+    );
 }

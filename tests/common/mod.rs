@@ -1,7 +1,22 @@
 //! Helpers shared by the integration tests (each test file includes this with `mod common;`).
+//!
+//! - [`backends`]: the backend factory the verification suite is written over (`cpu`, `gpu`);
+//! - [`compare`]: GPU-against-CPU comparisons of arrays (relative bound, ulps, `flat`);
+//! - [`rng`]: the seeded test RNG;
+//! - here: cases from `cases/`, the reduced bubbling bed, `download`, temporary output folders.
+//!
+//! Not every test file uses every helper, hence the `dead_code` allowances.
 
+#![allow(dead_code)]
+
+pub mod backends;
+pub mod compare;
+pub mod rng;
+
+use fluidbed::backend::Backend;
 use fluidbed::case::{load_case, Case};
-use std::path::Path;
+use fluidbed::state::{Fields, Parcels};
+use std::path::{Path, PathBuf};
 
 /// A case from `cases/` with `--set`-style overrides.
 pub fn shipped_case(name: &str, overrides: &[&str]) -> Case {
@@ -16,9 +31,25 @@ pub fn shipped_case(name: &str, overrides: &[&str]) -> Case {
 }
 
 /// The bubbling bed at reduced size: 30 × 42 cells, 20 000 parcels, plus `extra` overrides.
-#[allow(dead_code)] // not every test file uses it
 pub fn reduced_bubbling_bed(extra: &[&str]) -> Case {
     let mut o = vec!["domain.nx=30", "domain.ny=42", "bed.parcels=20000"];
     o.extend_from_slice(extra);
     shipped_case("hernandez_bubbling.toml", &o)
+}
+
+/// A backend's whole state, read back.
+pub fn download(b: &mut dyn Backend) -> (Parcels, Fields) {
+    let mut p = Parcels::default();
+    let mut f = Fields::default();
+    b.download(&mut p, &mut f);
+    (p, f)
+}
+
+/// A fresh path under the system temporary folder, unique to this test process and `tag`
+/// (`fluidbed-<tag>-<pid>`); anything a previous run left there is removed. The folder itself
+/// is not created: the binary under test creates its output folder.
+pub fn temp_out_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fluidbed-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
 }
