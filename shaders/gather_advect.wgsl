@@ -24,9 +24,8 @@
 //
 // Textures, not storage buffers, because lavapipe loads a storage-buffer value at a per-lane
 // address one lane and one component at a time (a loop with a bounds test per lane), while a
-// texel fetch gathers the whole texel of every lane in straight-line vector code. Counted with
-// callgrind on the bubbling bed (250 000 parcels): 228 M instructions per dispatch with buffers,
-// 142 M with textures. The values are the stored f32s either way (textureLoad does not filter;
+// texel fetch gathers the whole texel of every lane in straight-line vector code (the counts are
+// in docs/benchmarks_notes.md). The values are the stored f32s either way (textureLoad does not filter;
 // bit for bit on lavapipe, tests/gpu_passes.rs compares with the CPU within a few ulp).
 // gather_prepare writes them through the `_out` storage views of the same textures.
 @group(0) @binding(12) var gather_face_x: texture_2d<f32>;
@@ -126,8 +125,7 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
 // serialised the cores on one cache line. The rare statistics (non-finite, speed-capped,
 // removed) are folded the same way: on lavapipe an atomic under a branch costs a loop over the
 // lanes wherever any lane of the SIMD vector takes the branch, so once per invocation instead
-// of once per parcel (callgrind: 156.5 → 150.7 M instructions per gather pass on the bubbling
-// bed). GATHER_RUN is prepended by src/gpu/gather_advect.rs.
+// of once per parcel. GATHER_RUN is generated from src/gpu/gather_advect.rs.
 
 // What one invocation's parcels add to step_stats.
 struct RunStats {

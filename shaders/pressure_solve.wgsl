@@ -15,10 +15,10 @@
 // r·r, and of r·z for Jacobi) and cg_direction (β, the stop test, d = z + β d); with multigrid
 // the V-cycle runs between the last two and writes the r·z partials.
 //
-// Why this shape: on lavapipe a dispatch costs ~20 µs plus ~2 µs per workgroup, and ~20 µs per
-// workgroup that uses barriers, so the usual per-workgroup tree reductions plus scalar kernels
-// (five dispatches, barriers in each) cost more than the arithmetic; a few wide invocations per
-// CPU thread keep every core busy with the fewest dispatches.
+// Why this shape: on lavapipe a dispatch and a workgroup with barriers each cost more than this
+// arithmetic (docs/benchmarks_notes.md), so the usual per-workgroup tree reductions plus scalar
+// kernels lose; a few wide invocations per CPU thread keep every core busy with the fewest
+// dispatches.
 //
 // CPU twin: src/cpu/pressure_solve.rs `pressure_solve` (and `pressure_apply` for A·x).
 

@@ -45,7 +45,7 @@ fn weight_product(a: i32, b: i32) -> f32 {
     return f32(a) * f32(b);
 }
 
-// SCATTER_RUN, parcels per invocation of `scatter`, is prepended by src/gpu/scatter.rs.
+// SCATTER_RUN, parcels per invocation of `scatter`, is generated from src/gpu/scatter.rs.
 
 // Running sums of consecutive parcels that deposit into the same four cells; component t is
 // target t: (a, a), (b, a), (a, b), (b, b) in (x, y).

@@ -1,20 +1,22 @@
 //! The `Backend` trait: one method per pass of the time step (SPEC §3.3). The algorithm in
 //! `solver.rs` is written once against it; `cpu` and `gpu` implement the passes over the same
-//! buffers (`state.rs`) in the same order.
+//! buffers (`state.rs`) in the same order. Recording a pass cannot fail; the methods that move
+//! data between host and device (or wait for it) return [`Result`].
 
 use crate::case::Preconditioner;
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, StepStats};
+use crate::Result;
 
 pub trait Backend {
     /// Human-readable backend and adapter name.
     fn name(&self) -> String;
     /// Upload the uniform parameters (once per step: Δt changes).
-    fn set_params(&mut self, params: &Params);
+    fn set_params(&mut self, params: &Params) -> Result<()>;
     /// Replace the whole state.
-    fn upload(&mut self, parcels: &Parcels, fields: &Fields);
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()>;
     /// Read the whole state back (output and tests only; never inside the time loop).
-    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields);
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()>;
 
     /// Reorder the parcels by the cell of their CIC base node (dead parcels last). Changes no
     /// result (sums are integers, parcels independent), only memory order.
@@ -25,7 +27,7 @@ pub trait Backend {
     fn stress(&mut self);
     /// The reductions gathered so far in this step (after `stress`: max εp, stress wave speed,
     /// solids viscosity, packing rate), which set this step's Δt.
-    fn stress_stats(&mut self) -> StepStats;
+    fn stress_stats(&mut self) -> Result<StepStats>;
     /// 3. Gas momentum predictor u* with implicit drag; pressure-equation face coefficients.
     fn gas_predictor(&mut self);
     /// 4a. Right-hand side and diagonal of the pressure equation.
@@ -38,21 +40,24 @@ pub trait Backend {
         max_iterations: u32,
         check_interval: u32,
         preconditioner: Preconditioner,
-    ) -> CgReport;
+    ) -> Result<CgReport>;
     /// 5. Correct the face velocities with the new pressure gradient.
     fn correct(&mut self);
     /// 6. Gather ug, ∇p, a_int to parcels; implicit drag; move; walls; outlet.
     fn gather_advect(&mut self);
     /// Reductions of the step just taken (resets them for the next).
-    fn step_stats(&mut self) -> StepStats;
+    fn step_stats(&mut self) -> Result<StepStats>;
 
     /// Start measuring the time of every pass (benchmarks). `Err` says why it cannot.
-    fn enable_profiling(&mut self) -> Result<(), String> {
-        Err(format!("{} cannot time its passes", self.name()))
+    fn enable_profiling(&mut self) -> Result<()> {
+        Err(crate::Error::Input(format!(
+            "{} cannot time its passes",
+            self.name()
+        )))
     }
     /// Seconds spent in each pass since the last call, by pass name (empty without profiling).
-    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
-        Vec::new()
+    fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
+        Ok(Vec::new())
     }
 }
 
@@ -61,13 +66,13 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     fn name(&self) -> String {
         (**self).name()
     }
-    fn set_params(&mut self, params: &Params) {
+    fn set_params(&mut self, params: &Params) -> Result<()> {
         (**self).set_params(params)
     }
-    fn upload(&mut self, parcels: &Parcels, fields: &Fields) {
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()> {
         (**self).upload(parcels, fields)
     }
-    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
         (**self).download(parcels, fields)
     }
     fn sort_parcels(&mut self) {
@@ -79,7 +84,7 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     fn stress(&mut self) {
         (**self).stress()
     }
-    fn stress_stats(&mut self) -> StepStats {
+    fn stress_stats(&mut self) -> Result<StepStats> {
         (**self).stress_stats()
     }
     fn gas_predictor(&mut self) {
@@ -94,7 +99,7 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
         max_iterations: u32,
         check_interval: u32,
         preconditioner: Preconditioner,
-    ) -> CgReport {
+    ) -> Result<CgReport> {
         (**self).pressure_solve(tolerance, max_iterations, check_interval, preconditioner)
     }
     fn correct(&mut self) {
@@ -103,13 +108,13 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     fn gather_advect(&mut self) {
         (**self).gather_advect()
     }
-    fn step_stats(&mut self) -> StepStats {
+    fn step_stats(&mut self) -> Result<StepStats> {
         (**self).step_stats()
     }
-    fn enable_profiling(&mut self) -> Result<(), String> {
+    fn enable_profiling(&mut self) -> Result<()> {
         (**self).enable_profiling()
     }
-    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
+    fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         (**self).take_pass_times()
     }
 }

@@ -9,6 +9,7 @@ use crate::backend::Backend;
 use crate::case::Case;
 use crate::init::seed_parcels;
 use crate::solver::Solver;
+use crate::Result;
 use std::time::Instant;
 
 /// The passes of SPEC §3.3 in step order (the names backends report).
@@ -88,50 +89,51 @@ pub struct Timer<B: Backend> {
 impl<B: Backend> Timer<B> {
     /// Set up the case on `backend` and run `warmup` untimed steps. `shuffled`: start from a
     /// randomly ordered parcel array.
-    pub fn new(case: &Case, backend: B, warmup: usize, shuffled: bool) -> Self {
+    pub fn new(case: &Case, backend: B, warmup: usize, shuffled: bool) -> Result<Self> {
         let mut parcels = seed_parcels(case);
         if shuffled {
             shuffle(&mut parcels, 0x5EED);
         }
         let name = backend.name();
-        let mut solver = Solver::new(case, backend, &parcels);
+        let mut solver = Solver::new(case, backend, &parcels)?;
         for _ in 0..warmup {
-            solver.step();
+            solver.step()?;
         }
-        Timer {
+        Ok(Timer {
             solver,
             name,
             times: Vec::new(),
             cg: Vec::new(),
-        }
+        })
     }
 
     /// Time `steps` more steps one by one.
-    pub fn time(&mut self, steps: usize) {
+    pub fn time(&mut self, steps: usize) -> Result<()> {
         for _ in 0..steps {
             let t = Instant::now();
-            let r = self.solver.step();
+            let r = self.solver.step()?;
             self.times.push(t.elapsed().as_secs_f64());
             self.cg.push(r.cg.iterations as f64);
         }
+        Ok(())
     }
 
     /// Then `steps` profiled steps for the per-pass split, and the result.
-    pub fn finish(mut self, steps: usize, split_source: &str) -> Throughput {
+    pub fn finish(mut self, steps: usize, split_source: &str) -> Result<Throughput> {
         let s = &mut self.solver;
         let min_step = self.times.iter().cloned().fold(f64::MAX, f64::min);
         let max_step = self.times.iter().cloned().fold(0.0, f64::max);
         let (passes, profiled_step, split_source) = match s.backend.enable_profiling() {
-            Err(why) => (Vec::new(), f64::NAN, why),
+            Err(why) => (Vec::new(), f64::NAN, why.to_string()),
             Ok(()) => {
-                s.backend.take_pass_times();
+                s.backend.take_pass_times()?;
                 let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); PASSES.len()];
                 let mut walls = Vec::new();
                 for _ in 0..steps {
                     let t = Instant::now();
-                    s.step();
+                    s.step()?;
                     walls.push(t.elapsed().as_secs_f64());
-                    let times = s.backend.take_pass_times();
+                    let times = s.backend.take_pass_times()?;
                     for (k, pass) in PASSES.iter().enumerate() {
                         let t = times
                             .iter()
@@ -152,7 +154,7 @@ impl<B: Backend> Timer<B> {
                 )
             }
         };
-        Throughput {
+        Ok(Throughput {
             backend: self.name,
             parcels: s.params.n_parcels as usize,
             cells: (s.params.nx * s.params.ny) as usize,
@@ -164,7 +166,7 @@ impl<B: Backend> Timer<B> {
             passes,
             profiled_step,
             split_source,
-        }
+        })
     }
 }
 
@@ -175,13 +177,13 @@ pub fn throughput_interleaved(
     mut timers: Vec<(Timer<Box<dyn Backend>>, &'static str)>,
     steps: usize,
     rounds: usize,
-) -> Vec<Throughput> {
+) -> Result<Vec<Throughput>> {
     let rounds = rounds.clamp(1, steps.max(1));
     for r in 0..rounds {
         // Steps of this round: `steps` spread as evenly as the rounds allow.
         let n = steps * (r + 1) / rounds - steps * r / rounds;
         for (t, _) in timers.iter_mut() {
-            t.time(n);
+            t.time(n)?;
         }
     }
     timers

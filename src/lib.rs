@@ -8,6 +8,7 @@ pub mod bench;
 pub mod case;
 pub mod closures;
 pub mod cpu;
+pub mod error;
 pub mod gpu;
 pub mod grid;
 pub mod init;
@@ -19,3 +20,5 @@ pub mod run;
 pub mod solver;
 pub mod state;
 pub mod wgsl;
+
+pub use error::{Error, Result};

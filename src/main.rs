@@ -6,6 +6,7 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use fluidbed::case::{load_case, one_line, Case};
 use fluidbed::run::{run_case, BackendChoice, RunOptions};
+use fluidbed::{Error, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -158,13 +159,13 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(reason) => {
             // Reasons are meant to be one line already; collapse anyway so scripts can rely on it.
-            eprintln!("error: {}", one_line(&reason));
+            eprintln!("error: {}", one_line(&reason.to_string()));
             ExitCode::from(1)
         }
     }
 }
 
-fn dispatch(command: Command) -> Result<ExitCode, String> {
+fn dispatch(command: Command) -> Result<ExitCode> {
     match command {
         Command::Run(args) => run(args),
         Command::Check(args) => check(args),
@@ -181,14 +182,14 @@ fn dispatch(command: Command) -> Result<ExitCode, String> {
     }
 }
 
-fn bench_kernel(args: KernelArgs) -> Result<ExitCode, String> {
+fn bench_kernel(args: KernelArgs) -> Result<ExitCode> {
     fluidbed::gpu::kernel_bench::check_kernel(&args.entry)?;
-    let case = load_case(&args.case, &args.set).map_err(|e| e.to_string())?;
+    let case = load_case(&args.case, &args.set)?;
     if args.rounds == 0 {
-        return Err("--rounds must be at least 1".into());
+        return Err(Error::Input("--rounds must be at least 1".into()));
     }
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
-    let ctx = fluidbed::gpu::gpu_context().map_err(|e| format!("GPU backend: {e}"))?;
+    let ctx = fluidbed::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
     let adapter = ctx.describe();
     let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
     let mut times = fluidbed::gpu::kernel_bench::time_kernel(
@@ -220,19 +221,19 @@ fn bench_kernel(args: KernelArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
+fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
     use fluidbed::backend::Backend;
     use fluidbed::bench::{report_tables, throughput_interleaved, Timer};
-    let case = load_case(&args.case, &args.set).map_err(|e| e.to_string())?;
+    let case = load_case(&args.case, &args.set)?;
     if args.steps == 0 {
-        return Err("--steps must be at least 1".into());
+        return Err(Error::Input("--steps must be at least 1".into()));
     }
     if let Some(path) = &args.report {
         if path.exists() && !args.force {
-            return Err(format!(
+            return Err(Error::Input(format!(
                 "--report {} exists; pass --force to replace it",
                 path.display()
-            ));
+            )));
         }
     }
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
@@ -250,23 +251,24 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
     let mut timers: Vec<(Timer<Box<dyn Backend>>, &'static str)> = Vec::new();
     let mut gpu_buffers = None;
     if args.backend != BenchBackend::Cpu {
-        let ctx = fluidbed::gpu::gpu_context().map_err(|e| format!("GPU backend: {e}"))?;
+        let ctx =
+            fluidbed::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
         let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
         gpu_buffers = Some(gpu.buffers.total_bytes);
         let gpu: Box<dyn Backend> = Box::new(gpu);
         timers.push((
-            Timer::new(&case, gpu, args.warmup, args.shuffle),
+            Timer::new(&case, gpu, args.warmup, args.shuffle)?,
             "GPU timestamp queries",
         ));
     }
     if args.backend != BenchBackend::Gpu {
         let cpu: Box<dyn Backend> = Box::new(fluidbed::cpu::CpuBackend::new(params));
         timers.push((
-            Timer::new(&case, cpu, args.warmup, args.shuffle),
+            Timer::new(&case, cpu, args.warmup, args.shuffle)?,
             "host timers",
         ));
     }
-    let results = throughput_interleaved(timers, args.steps, args.rounds);
+    let results = throughput_interleaved(timers, args.steps, args.rounds)?;
     let mut tables = report_tables(&results);
     if let Some(bytes) = gpu_buffers {
         tables.push_str(&format!(
@@ -315,19 +317,19 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn load(args: &CaseArgs, extra: &[String]) -> Result<Case, String> {
+fn load(args: &CaseArgs, extra: &[String]) -> Result<Case> {
     let overrides: Vec<String> = args.set.iter().chain(extra).cloned().collect();
-    load_case(&args.case, &overrides).map_err(|e| e.to_string())
+    Ok(load_case(&args.case, &overrides)?)
 }
 
-fn check(args: CaseArgs) -> Result<ExitCode, String> {
+fn check(args: CaseArgs) -> Result<ExitCode> {
     let case = load(&args, &[])?;
     println!("{}: valid", case.name);
     print!("{}", case.derived_report());
     Ok(ExitCode::SUCCESS)
 }
 
-fn run(args: RunArgs) -> Result<ExitCode, String> {
+fn run(args: RunArgs) -> Result<ExitCode> {
     // Resolve the backend before loading anything, so an unavailable backend fails fast.
     let backend = resolve_backend(args.backend)?;
     // `--end-time` goes through the same override path, so it is validated like any case value.
@@ -353,7 +355,7 @@ fn run(args: RunArgs) -> Result<ExitCode, String> {
 
 /// The CLI's backend names onto the run's (the adapter is chosen when the run starts:
 /// `run::create_backend`).
-fn resolve_backend(requested: Backend) -> Result<BackendChoice, String> {
+fn resolve_backend(requested: Backend) -> Result<BackendChoice> {
     Ok(match requested {
         Backend::Cpu => BackendChoice::Cpu,
         Backend::Gpu => BackendChoice::Gpu,
@@ -362,12 +364,12 @@ fn resolve_backend(requested: Backend) -> Result<BackendChoice, String> {
 }
 
 /// `out/<case name>/`. The name becomes one folder name, so it must not be able to point elsewhere.
-fn default_out_dir(case: &Case) -> Result<PathBuf, String> {
+fn default_out_dir(case: &Case) -> Result<PathBuf> {
     let name = case.name.trim();
     if name == "." || name == ".." || name.contains(['/', '\\']) {
-        return Err(format!(
+        return Err(Error::Input(format!(
             "case name `{name}` cannot be used as a folder name under out/: pass --out DIR"
-        ));
+        )));
     }
     Ok(PathBuf::from("out").join(name))
 }

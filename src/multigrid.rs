@@ -7,8 +7,8 @@
 //! 90 × 140 bed, and every iteration is a global synchronisation. One V-cycle of unsmoothed
 //! aggregation (2 × 2 cells per coarse cell, Galerkin coarse operators, one damped-Jacobi sweep
 //! before and after, symmetric Gauss–Seidel on the coarsest level, the coarse correction scaled
-//! by [`COARSE_CORRECTION_SCALE`]) costs about three fine-grid sweeps and cuts the count to ~8
-//! (measured on the bubbling bed, `fluidbed bench throughput`: 348 → 8.5 iterations per step).
+//! by [`COARSE_CORRECTION_SCALE`]) costs about three fine-grid sweeps and cuts the count to
+//! about eight (docs/benchmarks_jacobi.md against docs/benchmarks.md).
 //!
 //! Coarse operators are Galerkin, A_c = Pᵀ A P with P piecewise constant on the 2 × 2 blocks:
 //! still a five-point stencil, whose conductance between two coarse cells is the sum of the
@@ -34,8 +34,7 @@ pub struct MgLevel {
 pub const COARSEST_MAX_CELLS: u32 = 32;
 /// From the first level with at most this many cells down to the coarsest, the GPU runs the
 /// V-cycle in one workgroup (`mg_coarse_cycle`, one dispatch) instead of one dispatch per level:
-/// on lavapipe a dispatch costs more than these levels' work (measured on the bubbling bed:
-/// levels 2–5 of 90 × 140, 805 cells and fewer).
+/// on lavapipe a dispatch costs more than these levels' work (on 90 × 140: levels 2–5).
 pub const COARSE_CYCLE_MAX_CELLS: u32 = 1024;
 
 /// The first level the GPU's one-workgroup coarse cycle covers.
@@ -53,8 +52,8 @@ pub const COARSEST_SWEEPS: u32 = 16;
 /// too stiff for smooth modes), so the correction is over-relaxed, as is usual for unsmoothed
 /// aggregation. Any s > 0 keeps M symmetric positive definite (with a convergent smoother,
 /// I − M A = E*(I − s P M_c Pᵀ A)E and the middle factor is ≤ I; tested); below 2 the two-level
-/// cycle is also a convergent iteration on its own. On the bubbling bed 1.0 needs 19
-/// iterations, 1.7–2.0 about 8.
+/// cycle is also a convergent iteration on its own; docs/benchmarks_notes.md has the iteration
+/// counts that chose 1.7.
 pub const COARSE_CORRECTION_SCALE: f32 = 1.7;
 /// Damping ω of the Jacobi smoother (x += ω D⁻¹ r): below 1 so the smoother damps the
 /// checkerboard mode of a five-point stencil (λ(D⁻¹A) ≤ 2) instead of flipping it.

@@ -9,6 +9,7 @@ use crate::params::Params;
 use crate::probes;
 use crate::solver::{case_grid, Solver};
 use crate::state::{Fields, Parcels};
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -84,11 +85,11 @@ pub fn simulate<B: Backend>(
     case: &Case,
     backend: B,
     progress: bool,
-    mut on_output: impl FnMut(usize, &ProbeRow, &Parcels, &Fields) -> Result<(), String>,
-) -> Result<RunRecord, String> {
+    mut on_output: impl FnMut(usize, &ProbeRow, &Parcels, &Fields) -> Result<()>,
+) -> Result<RunRecord> {
     let grid = case_grid(case);
     let parcels0 = seed_parcels(case);
-    let mut solver = Solver::new(case, backend, &parcels0);
+    let mut solver = Solver::new(case, backend, &parcels0)?;
     let mut parcels = Parcels::default();
     let mut fields = Fields::new(&grid);
     let mut rec = RunRecord::default();
@@ -106,14 +107,14 @@ pub fn simulate<B: Backend>(
     let mut last_dt = 0.0f64;
     loop {
         if solver.time >= next_out - 1e-12 || solver.time >= end {
-            solver.download(&mut parcels, &mut fields);
+            solver.download(&mut parcels, &mut fields)?;
             let row = probe_row(case, &fields, &parcels, solver.time, last_dt, cg_since);
             cg_since = 0;
             if out_index == 0 && row.max_solids_fraction > emax {
-                return Err(format!(
+                return Err(Error::Input(format!(
                     "the seeded bed overpacks a cell: solids fraction {:.4} above particles.packing_limit = {emax}; lower bed.solids_fraction or use more parcels",
                     row.max_solids_fraction
-                ));
+                )));
             }
             on_output(out_index, &row, &parcels, &fields)?;
             rec.probes.push(row);
@@ -124,7 +125,7 @@ pub fn simulate<B: Backend>(
             }
         }
         rec.parcel_steps += (case.bed.parcels as u64 - solver.parcels_removed) as f64;
-        let r = solver.step();
+        let r = solver.step()?;
         last_dt = r.dt as f64;
         cg_since += r.cg.iterations as u64;
         capped += r.stats.parcels_speed_capped as u64;
@@ -203,14 +204,14 @@ pub fn create_backend(
     choice: BackendChoice,
     params: &Params,
     notice: bool,
-) -> Result<Box<dyn Backend>, String> {
-    let gpu = || -> Result<Box<dyn Backend>, String> {
+) -> Result<Box<dyn Backend>> {
+    let gpu = || -> Result<Box<dyn Backend>> {
         let ctx = crate::gpu::gpu_context()?;
         Ok(Box::new(crate::gpu::GpuBackend::new(ctx, params)?))
     };
     match choice {
         BackendChoice::Cpu => Ok(Box::new(CpuBackend::new(*params))),
-        BackendChoice::Gpu => gpu().map_err(|e| format!("--backend gpu: {e}")),
+        BackendChoice::Gpu => gpu().map_err(|e| Error::Gpu(format!("--backend gpu: {e}"))),
         BackendChoice::Auto => match gpu() {
             Ok(b) => Ok(b),
             Err(e) => {
@@ -224,7 +225,7 @@ pub fn create_backend(
 }
 
 /// Run a validated case. Err is a one-line reason (the CLI prints it and exits non-zero).
-pub fn run_case(case: &Case, opts: &RunOptions) -> Result<(), String> {
+pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     let backend = create_backend(
         opts.backend,
         &Params::from_case(case, &case_grid(case)),
@@ -269,13 +270,17 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<(), String> {
         );
     }
     match result.failure {
-        Some(f) => Err(format!("{f}; last good state written to {}", out.display())),
+        // The run itself failed (diverged or stalled): not bad input, not the GPU, not a file.
+        Some(f) => Err(Error::Input(format!(
+            "{f}; last good state written to {}",
+            out.display()
+        ))),
         None => Ok(()),
     }
 }
 
 /// The final fields for ParaView.
-pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<(), String> {
+pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<()> {
     let g = case_grid(case);
     output::write_vtk_cells(
         path,

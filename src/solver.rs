@@ -4,6 +4,7 @@ use crate::backend::Backend;
 use crate::case::{Case, Numerics};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, StepStats};
+use crate::Result;
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default)]
@@ -36,19 +37,19 @@ impl<B: Backend> Solver<B> {
     /// Upload the initial state and prime the parcel drag and the lagged εp so the first step
     /// sees a consistent state: scatter, gather with Δt = 0 (evaluates β/εp without moving
     /// anything), scatter again (εp_prev = εp).
-    pub fn new(case: &Case, mut backend: B, parcels: &Parcels) -> Self {
+    pub fn new(case: &Case, mut backend: B, parcels: &Parcels) -> Result<Self> {
         let params = Params::from_case(case, &case_grid(case));
         let fields = Fields::new(&params.grid());
-        backend.upload(parcels, &fields);
+        backend.upload(parcels, &fields)?;
         let mut prime = params;
         prime.dt = 0.0;
-        backend.set_params(&prime);
+        backend.set_params(&prime)?;
         backend.scatter();
         backend.gather_advect();
         backend.scatter();
-        let mut last = backend.step_stats();
+        let mut last = backend.step_stats()?;
         last.max_parcel_speed = 0.0;
-        Solver {
+        Ok(Solver {
             backend,
             params,
             numerics: case.numerics.clone(),
@@ -60,7 +61,7 @@ impl<B: Backend> Solver<B> {
             inlet_velocity: params.inlet_velocity,
             jet_velocity: params.jet_velocity,
             inflow_ramp_time: case.gas.inflow_ramp_time,
-        }
+        })
     }
 
     /// Δt for this step: the largest allowed by dt_max, the gas and parcel Courant numbers (from
@@ -97,14 +98,14 @@ impl<B: Backend> Solver<B> {
     }
 
     /// One step n → n+1.
-    pub fn step(&mut self) -> StepReport {
+    pub fn step(&mut self) -> Result<StepReport> {
         let every = self.numerics.sort_interval as u64;
         if every > 0 && self.steps.is_multiple_of(every) {
             self.backend.sort_parcels();
         }
         self.backend.scatter();
         self.backend.stress();
-        let stress = self.backend.stress_stats();
+        let stress = self.backend.stress_stats()?;
         let dt = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;
@@ -118,7 +119,7 @@ impl<B: Backend> Solver<B> {
         };
         self.params.inlet_velocity = self.inlet_velocity * ramp;
         self.params.jet_velocity = self.jet_velocity * ramp;
-        self.backend.set_params(&self.params);
+        self.backend.set_params(&self.params)?;
         self.backend.gas_predictor();
         self.backend.pressure_assemble();
         let n = &self.numerics;
@@ -127,21 +128,21 @@ impl<B: Backend> Solver<B> {
             n.cg_max_iterations as u32,
             n.cg_check_interval as u32,
             n.cg_preconditioner,
-        );
+        )?;
         self.backend.correct();
         self.backend.gather_advect();
-        let stats = self.backend.step_stats();
+        let stats = self.backend.step_stats()?;
 
         self.last = stats;
         self.time += dt as f64;
         self.steps += 1;
         self.parcels_removed += stats.parcels_removed as u64;
         self.cg_iterations_total += cg.iterations as u64;
-        StepReport { dt, cg, stats }
+        Ok(StepReport { dt, cg, stats })
     }
 
-    pub fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
-        self.backend.download(parcels, fields);
+    pub fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
+        self.backend.download(parcels, fields)
     }
 }
 

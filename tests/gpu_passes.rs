@@ -35,13 +35,13 @@ fn reduced_bed() -> Case {
 fn mid_run_state(steps: usize) -> (Case, Params, Parcels, Fields) {
     let case = reduced_bed();
     let be = CpuBackend::new(Params::from_case(&case, &case_grid(&case)));
-    let mut s = Solver::new(&case, be, &seed_parcels(&case));
+    let mut s = Solver::new(&case, be, &seed_parcels(&case)).unwrap();
     for _ in 0..steps {
-        s.step();
+        s.step().unwrap();
     }
     let mut parcels = Parcels::default();
     let mut fields = Fields::new(&case_grid(&case));
-    s.download(&mut parcels, &mut fields);
+    s.download(&mut parcels, &mut fields).unwrap();
     (case, s.params, parcels, fields)
 }
 
@@ -56,8 +56,8 @@ fn both(
     let mut gpu = GpuBackend::new(ctx, params).expect("GPU backend builds");
     let mut cpu = CpuBackend::new(*params);
     for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
-        b.upload(parcels, fields);
-        b.set_params(params);
+        b.upload(parcels, fields).unwrap();
+        b.set_params(params).unwrap();
     }
     Some((cpu, gpu))
 }
@@ -73,7 +73,8 @@ fn stress_matches_cpu_for_all_three_models() {
         };
         cpu.stress();
         gpu.stress();
-        let (sc, sg): (StepStats, StepStats) = (cpu.stress_stats(), gpu.stress_stats());
+        let (sc, sg): (StepStats, StepStats) =
+            (cpu.stress_stats().unwrap(), gpu.stress_stats().unwrap());
         let (_, fc) = download(&mut cpu);
         let (_, fg) = download(&mut gpu);
         println!("model {model}");
@@ -175,8 +176,8 @@ fn gas_predictor_and_pressure_assemble_match_cpu() {
         1e-5,
     );
     // Assemble from the same predictor output on both (the CPU's), so only the assembly differs.
-    cpu.upload(&parcels, &fc);
-    gpu.upload(&parcels, &fc);
+    cpu.upload(&parcels, &fc).unwrap();
+    gpu.upload(&parcels, &fc).unwrap();
     cpu.pressure_assemble();
     gpu.pressure_assemble();
     let (_, fc) = download(&mut cpu);
@@ -195,7 +196,7 @@ fn correct_matches_cpu() {
     };
     cpu.correct();
     gpu.correct();
-    let (sc, sg) = (cpu.step_stats(), gpu.step_stats());
+    let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
     let (_, fc) = download(&mut cpu);
     let (_, fg) = download(&mut gpu);
     assert_close(
@@ -229,7 +230,7 @@ fn gather_advect_matches_cpu() {
     };
     cpu.gather_advect();
     gpu.gather_advect();
-    let (sc, sg) = (cpu.step_stats(), gpu.step_stats());
+    let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
     let (pc, _) = download(&mut cpu);
     let (pg, _) = download(&mut gpu);
     assert_eq!(
@@ -345,8 +346,8 @@ fn device_cg_solves_a_manufactured_system() {
         (Preconditioner::Multigrid, 4),
         (Preconditioner::Multigrid, 64),
     ] {
-        gpu.upload(&parcels, &fields);
-        let rep = gpu.pressure_solve(tol, 2000, k, pc);
+        gpu.upload(&parcels, &fields).unwrap();
+        let rep = gpu.pressure_solve(tol, 2000, k, pc).unwrap();
         iterations.push((pc, rep.iterations));
         let (_, fg) = download(&mut gpu);
         let p: Vec<f64> = fg.pressure.iter().map(|&v| v as f64).collect();
@@ -372,8 +373,8 @@ fn device_cg_solves_a_manufactured_system() {
         assert!(rel_err < 1e-3, "solution error {rel_err:e}");
         if k == 1 {
             let cpu_rep = {
-                cpu.upload(&parcels, &fields);
-                cpu.pressure_solve(tol, 2000, k, pc)
+                cpu.upload(&parcels, &fields).unwrap();
+                cpu.pressure_solve(tol, 2000, k, pc).unwrap()
             };
             println!("cpu: {} iterations", cpu_rep.iterations);
             // Same algorithm, f32 vs f64 dot products: iteration counts agree to a few percent.
@@ -411,10 +412,10 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
         .enumerate()
         .for_each(|(k, p)| *p *= 1.0 + 0.01 * ((k % 7) as f32 - 3.0));
     for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
-        cpu.upload(&parcels, &start);
-        gpu.upload(&parcels, &start);
-        let rc = cpu.pressure_solve(1e-6, 1000, 8, pc);
-        let rg = gpu.pressure_solve(1e-6, 1000, 8, pc);
+        cpu.upload(&parcels, &start).unwrap();
+        gpu.upload(&parcels, &start).unwrap();
+        let rc = cpu.pressure_solve(1e-6, 1000, 8, pc).unwrap();
+        let rg = gpu.pressure_solve(1e-6, 1000, 8, pc).unwrap();
         println!("{pc:?}\ncpu {rc:?}\ngpu {rg:?}");
         assert!(rc.converged && rg.converged);
         // Same algorithm, f32 vs f64 dot products (and f32 rounding inside the V-cycle).
@@ -448,7 +449,7 @@ fn sort_parcels_orders_by_cell_and_changes_no_result() {
     };
     cpu.scatter();
     let (_, before) = download(&mut cpu);
-    cpu.upload(&parcels, &fields);
+    cpu.upload(&parcels, &fields).unwrap();
     cpu.sort_parcels();
     gpu.sort_parcels();
     let (pc, _) = download(&mut cpu);
@@ -609,10 +610,10 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
             return;
         };
         for pc in [Preconditioner::Multigrid, Preconditioner::Jacobi] {
-            cpu.upload(&parcels, &f);
-            gpu.upload(&parcels, &f);
-            let rc = cpu.pressure_solve(1e-6, 500, 4, pc);
-            let rg = gpu.pressure_solve(1e-6, 500, 4, pc);
+            cpu.upload(&parcels, &f).unwrap();
+            gpu.upload(&parcels, &f).unwrap();
+            let rc = cpu.pressure_solve(1e-6, 500, 4, pc).unwrap();
+            let rg = gpu.pressure_solve(1e-6, 500, 4, pc).unwrap();
             println!(
                 "{nx} x {ny} ({} levels), {pc:?}: cpu {rc:?}, gpu {rg:?}",
                 levels.len()
@@ -674,7 +675,9 @@ fn kernel_bench_runs_every_kernel() {
         return;
     };
     let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
-    let e = time_kernel(&case, gpu, "no_such_kernel", 0, 1, 1).unwrap_err();
+    let e = time_kernel(&case, gpu, "no_such_kernel", 0, 1, 1)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("no_such_kernel") && e.contains("cg_apply"),
         "{e}"
@@ -683,6 +686,8 @@ fn kernel_bench_runs_every_kernel() {
         return;
     };
     let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
-    let e = time_kernel(&case, gpu, "cg_apply", 0, 1, 1).unwrap_err();
+    let e = time_kernel(&case, gpu, "cg_apply", 0, 1, 1)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("stopped at its start"), "{e}");
 }

@@ -33,9 +33,9 @@ use std::path::Path;
 mod common;
 
 fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fields) {
-    let mut s = Solver::new(case, backend, &seed_parcels(case));
+    let mut s = Solver::new(case, backend, &seed_parcels(case)).unwrap();
     for _ in 0..steps {
-        let r = s.step();
+        let r = s.step().unwrap();
         assert!(
             r.cg.converged,
             "CG did not converge at step {}: {:?}",

@@ -343,7 +343,7 @@ fn conservation_with_elutriation(kind: BackendKind, name: &str) {
     let n = c.bed.parcels as u64;
     let parcel_mass = c.bed_mass() / n as f64;
     let (w, h) = (g.width(), g.height());
-    let mut s = Solver::new(&c, be, &seed_parcels(&c));
+    let mut s = Solver::new(&c, be, &seed_parcels(&c)).unwrap();
     let (mut parcels, mut fields) = (Parcels::default(), Fields::default());
     let mut next_out = 0.0f64;
     let mut last_dt = 0.0f64;
@@ -351,7 +351,7 @@ fn conservation_with_elutriation(kind: BackendKind, name: &str) {
     let mut elutriated_by_output = Vec::new();
     loop {
         if s.time >= next_out - 1e-12 || s.time >= c.output.end_time {
-            s.download(&mut parcels, &mut fields);
+            s.download(&mut parcels, &mut fields).unwrap();
             let row = probe_row(&c, &fields, &parcels, s.time, last_dt, 0);
             let t = s.time;
             assert_eq!(parcels.len() as u64, n, "t = {t}: parcel array length");
@@ -407,7 +407,7 @@ fn conservation_with_elutriation(kind: BackendKind, name: &str) {
                 break;
             }
         }
-        let r = s.step();
+        let r = s.step().unwrap();
         last_dt = r.dt as f64;
         removed_last_step = r.stats.parcels_removed as u64;
         assert_eq!(r.stats.non_finite, 0, "t = {}: non-finite value", s.time);

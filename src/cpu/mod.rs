@@ -15,6 +15,7 @@ pub mod stress;
 use crate::backend::Backend;
 use crate::params::Params;
 use crate::state::*;
+use crate::Result;
 
 /// Single-threaded reference implementation.
 pub struct CpuBackend {
@@ -63,16 +64,19 @@ impl Backend for CpuBackend {
     fn name(&self) -> String {
         "cpu (reference, 1 thread)".into()
     }
-    fn set_params(&mut self, params: &Params) {
+    fn set_params(&mut self, params: &Params) -> Result<()> {
         self.params = *params;
+        Ok(())
     }
-    fn upload(&mut self, parcels: &Parcels, fields: &Fields) {
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()> {
         self.parcels = parcels.clone();
         self.fields = fields.clone();
+        Ok(())
     }
-    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
         parcels.clone_from(&self.parcels);
         fields.clone_from(&self.fields);
+        Ok(())
     }
     fn sort_parcels(&mut self) {
         self.timed("sort_parcels", |s| {
@@ -111,8 +115,8 @@ impl Backend for CpuBackend {
         max_iterations: u32,
         check_interval: u32,
         preconditioner: crate::case::Preconditioner,
-    ) -> CgReport {
-        self.timed("pressure_solve", |s| {
+    ) -> Result<CgReport> {
+        Ok(self.timed("pressure_solve", |s| {
             let g = s.params.grid();
             pressure_solve::pressure_solve(
                 &g,
@@ -123,7 +127,7 @@ impl Backend for CpuBackend {
                 check_interval,
                 preconditioner,
             )
-        })
+        }))
     }
     fn correct(&mut self) {
         self.timed("correct", |s| {
@@ -136,17 +140,17 @@ impl Backend for CpuBackend {
             gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
         })
     }
-    fn enable_profiling(&mut self) -> Result<(), String> {
+    fn enable_profiling(&mut self) -> Result<()> {
         self.timers.get_or_insert_with(Vec::new);
         Ok(())
     }
-    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
-        self.timers.as_mut().map(std::mem::take).unwrap_or_default()
+    fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
+        Ok(self.timers.as_mut().map(std::mem::take).unwrap_or_default())
     }
-    fn stress_stats(&mut self) -> StepStats {
-        self.stats
+    fn stress_stats(&mut self) -> Result<StepStats> {
+        Ok(self.stats)
     }
-    fn step_stats(&mut self) -> StepStats {
-        std::mem::take(&mut self.stats)
+    fn step_stats(&mut self) -> Result<StepStats> {
+        Ok(std::mem::take(&mut self.stats))
     }
 }

@@ -22,6 +22,7 @@ use super::GpuContext;
 use crate::backend::Backend;
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, StepStats};
+use crate::{Error, Result};
 
 /// Every kernel of the step, one field per pass of SPEC §3.3.
 pub struct Kernels {
@@ -82,9 +83,9 @@ pub struct GpuBackend {
 
 impl GpuBackend {
     /// Buffers sized from `params` (checked against the adapter's limits) and every pipeline.
-    pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend, String> {
-        let buffers = GpuBuffers::new(&ctx, params)?;
-        let kernels = Kernels::new(&ctx, &buffers)?;
+    pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend> {
+        let buffers = GpuBuffers::new(&ctx, params).map_err(Error::Gpu)?;
+        let kernels = Kernels::new(&ctx, &buffers).map_err(Error::Gpu)?;
         let staging = |label, size| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -108,12 +109,12 @@ impl GpuBackend {
     }
 
     /// Time every pass with timestamp queries from now on. `Err` if the adapter has none.
-    pub fn enable_timestamps(&mut self) -> Result<(), String> {
+    pub fn enable_timestamps(&mut self) -> Result<()> {
         if !self.ctx.has_timestamps() {
-            return Err(format!(
+            return Err(Error::Gpu(format!(
                 "{} has no TIMESTAMP_QUERY feature: no per-pass GPU times",
                 self.ctx.adapter_info.name
-            ));
+            )));
         }
         let d = &self.ctx.device;
         let bytes = 2 * MAX_TIMED_PASSES as u64 * 8;
@@ -143,12 +144,13 @@ impl GpuBackend {
     }
 
     /// Device seconds per pass accumulated since the last call (empty without profiling).
-    pub fn take_timestamps(&mut self) -> Vec<(&'static str, f64)> {
-        self.read_timestamps();
-        self.profiler
+    pub fn take_timestamps(&mut self) -> Result<Vec<(&'static str, f64)>> {
+        self.read_timestamps()?;
+        Ok(self
+            .profiler
             .as_mut()
             .map(|p| std::mem::take(&mut p.totals))
-            .unwrap_or_default()
+            .unwrap_or_default())
     }
 
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
@@ -195,20 +197,22 @@ impl GpuBackend {
 
     /// Submit what is recorded plus a copy of `bytes` of `src` into `staging`, wait, and return
     /// the bytes.
-    fn read_small(&mut self, from: wgpu::Buffer, to: wgpu::Buffer, bytes: u64) -> Vec<u8> {
+    fn read_small(&mut self, from: wgpu::Buffer, to: wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
         self.encoder()
             .copy_buffer_to_buffer(&from, 0, &to, 0, bytes);
         let submission = self.flush();
         map_and_read(&self.ctx, &to, bytes, submission)
-            .unwrap_or_else(|e| panic!("GPU readback failed: {e}"))
+            .map_err(|e| Error::Gpu(format!("GPU readback failed: {e}")))
     }
 
     /// Resolve and read the timestamps recorded since the last read into the totals.
-    fn read_timestamps(&mut self) {
-        let Some(p) = &self.profiler else { return };
+    fn read_timestamps(&mut self) -> Result<()> {
+        let Some(p) = &self.profiler else {
+            return Ok(());
+        };
         let n = p.labels.len() as u64;
         if n == 0 {
-            return;
+            return Ok(());
         }
         let (queries, resolve, staging) = (p.queries.clone(), p.resolve.clone(), p.staging.clone());
         let enc = self.encoder();
@@ -216,7 +220,7 @@ impl GpuBackend {
         enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, 2 * n * 8);
         let submission = self.flush();
         let bytes = map_and_read(&self.ctx, &staging, 2 * n * 8, submission)
-            .unwrap_or_else(|e| panic!("reading GPU timestamps failed: {e}"));
+            .map_err(|e| Error::Gpu(format!("reading GPU timestamps failed: {e}")))?;
         let ticks: &[u64] = bytemuck::cast_slice(&bytes);
         let p = self.profiler.as_mut().expect("profiler");
         for (k, label) in p.labels.drain(..).enumerate() {
@@ -226,9 +230,10 @@ impl GpuBackend {
                 None => p.totals.push((label, dt)),
             }
         }
+        Ok(())
     }
 
-    fn stats_words(&mut self) -> Vec<u8> {
+    fn stats_words(&mut self) -> Result<Vec<u8>> {
         self.read_small(
             self.buffers.buffer("step_stats").clone(),
             self.stats_staging.clone(),
@@ -243,7 +248,7 @@ impl GpuBackend {
         max_iterations: u32,
         k: u32,
         preconditioner: crate::case::Preconditioner,
-    ) -> CgScalars {
+    ) -> Result<CgScalars> {
         let first =
             PressureSolveKernels::first_batch(self.cg_last_iterations, k).min(max_iterations);
         self.pass("pressure_solve", |pass, ks, _| {
@@ -252,7 +257,7 @@ impl GpuBackend {
                 .encode_iterations(pass, first, preconditioner);
         });
         let mut recorded = first;
-        let mut s = self.cg_scalars();
+        let mut s = self.cg_scalars()?;
         while s.done == 0 && recorded < max_iterations {
             let batch = k.min(max_iterations - recorded);
             self.pass("pressure_solve", |pass, ks, _| {
@@ -260,18 +265,18 @@ impl GpuBackend {
                     .encode_iterations(pass, batch, preconditioner)
             });
             recorded += batch;
-            s = self.cg_scalars();
+            s = self.cg_scalars()?;
         }
-        s
+        Ok(s)
     }
 
-    fn cg_scalars(&mut self) -> CgScalars {
+    fn cg_scalars(&mut self) -> Result<CgScalars> {
         let bytes = self.read_small(
             self.buffers.buffer("cg").clone(),
             self.cg_staging.clone(),
             std::mem::size_of::<CgScalars>() as u64,
-        );
-        bytemuck::pod_read_unaligned(&bytes)
+        )?;
+        Ok(bytemuck::pod_read_unaligned(&bytes))
     }
 }
 
@@ -315,23 +320,23 @@ impl Backend for GpuBackend {
     fn name(&self) -> String {
         format!("gpu ({})", self.ctx.describe())
     }
-    fn set_params(&mut self, params: &Params) {
+    fn set_params(&mut self, params: &Params) -> Result<()> {
         self.flush();
         self.buffers
             .write_params(&self.ctx, params)
-            .unwrap_or_else(|e| panic!("{e}"));
+            .map_err(Error::Gpu)
     }
-    fn upload(&mut self, parcels: &Parcels, fields: &Fields) {
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()> {
         self.flush();
         self.buffers
             .upload(&self.ctx, parcels, fields)
-            .unwrap_or_else(|e| panic!("{e}"));
+            .map_err(Error::Gpu)
     }
-    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) {
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
         self.flush();
         self.buffers
             .download(&self.ctx, parcels, fields)
-            .unwrap_or_else(|e| panic!("GPU download failed: {e}"));
+            .map_err(|e| Error::Gpu(format!("GPU download failed: {e}")))
     }
     fn sort_parcels(&mut self) {
         self.pass("sort_parcels", |pass, k, b| k.sort.encode(pass, b));
@@ -342,9 +347,9 @@ impl Backend for GpuBackend {
     fn stress(&mut self) {
         self.pass("stress", |pass, k, b| k.stress.encode(pass, b));
     }
-    fn stress_stats(&mut self) -> StepStats {
-        let bytes = self.stats_words();
-        step_stats_from_words(&bytes)
+    fn stress_stats(&mut self) -> Result<StepStats> {
+        let bytes = self.stats_words()?;
+        Ok(step_stats_from_words(&bytes))
     }
     fn gas_predictor(&mut self) {
         self.pass("gas_predictor", |pass, k, b| {
@@ -362,7 +367,7 @@ impl Backend for GpuBackend {
         max_iterations: u32,
         check_interval: u32,
         preconditioner: crate::case::Preconditioner,
-    ) -> CgReport {
+    ) -> Result<CgReport> {
         let k = check_interval.max(1);
         let ps = &self.kernels.pressure_solve;
         ps.write_start(
@@ -372,24 +377,24 @@ impl Backend for GpuBackend {
             max_iterations,
             preconditioner,
         );
-        let s = self.pressure_solve_batches(max_iterations, k, preconditioner);
+        let s = self.pressure_solve_batches(max_iterations, k, preconditioner)?;
         self.cg_last_iterations = s.iterations;
         if s.bb == 0.0 {
             // Zero right-hand side: the solution is p = 0 (the CPU does the same).
             let p = self.buffers.buffer("pressure").clone();
             self.encoder().clear_buffer(&p, 0, None);
-            return CgReport {
+            return Ok(CgReport {
                 iterations: 0,
                 relative_residual: 0.0,
                 converged: true,
-            };
+            });
         }
-        CgReport {
+        Ok(CgReport {
             iterations: s.iterations,
             // A NaN residual must reach the run's divergence check, so no clamping here.
             relative_residual: (s.rr / s.bb).sqrt(),
             converged: s.rr <= s.stop2,
-        }
+        })
     }
     fn correct(&mut self) {
         self.pass("correct", |pass, k, b| k.correct.encode(pass, b));
@@ -399,18 +404,18 @@ impl Backend for GpuBackend {
             k.gather_advect.encode(pass, b)
         });
     }
-    fn step_stats(&mut self) -> StepStats {
-        let bytes = self.stats_words();
+    fn step_stats(&mut self) -> Result<StepStats> {
+        let bytes = self.stats_words()?;
         let stats = step_stats_from_words(&bytes);
         let s = self.buffers.buffer("step_stats").clone();
         self.encoder().clear_buffer(&s, 0, None);
-        self.read_timestamps();
-        stats
+        self.read_timestamps()?;
+        Ok(stats)
     }
-    fn enable_profiling(&mut self) -> Result<(), String> {
+    fn enable_profiling(&mut self) -> Result<()> {
         self.enable_timestamps()
     }
-    fn take_pass_times(&mut self) -> Vec<(&'static str, f64)> {
+    fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         self.take_timestamps()
     }
 }

@@ -263,7 +263,11 @@ pub fn requested_limits(adapter: &wgpu::Limits) -> wgpu::Limits {
 }
 
 /// Create the device on the preferred adapter. `Err` is one line saying why there is none.
-pub fn gpu_context() -> Result<GpuContext, String> {
+pub fn gpu_context() -> crate::Result<GpuContext> {
+    context_on_preferred_adapter().map_err(crate::Error::Gpu)
+}
+
+fn context_on_preferred_adapter() -> Result<GpuContext, String> {
     let (backends, adapters) = instance_and_adapters();
     let Some(index) = pick_adapter(&adapters) else {
         let seen: Vec<String> = adapters

@@ -18,6 +18,7 @@ use super::{GpuBackend, GpuContext};
 use crate::case::{Case, Preconditioner};
 use crate::init::seed_parcels;
 use crate::solver::Solver;
+use crate::{Error, Result};
 
 /// The entry points `time_kernel` knows, in step order: `scatter` and `gather_advect` as their
 /// passes record them (with `scatter_clear`, with `gather_prepare`), the multigrid kernels on
@@ -35,14 +36,14 @@ pub const KERNELS: [&str; 9] = [
 ];
 
 /// `Ok` for a name in [`KERNELS`]; otherwise the one-line error naming the known ones.
-pub fn check_kernel(entry: &str) -> Result<(), String> {
+pub fn check_kernel(entry: &str) -> Result<()> {
     if KERNELS.contains(&entry) {
         return Ok(());
     }
-    Err(format!(
+    Err(Error::Input(format!(
         "unknown kernel {entry}; expected one of {}",
         KERNELS.join(", ")
-    ))
+    )))
 }
 
 /// Run `warmup` steps of `case` on `gpu`, then `rounds` times one compute pass of `reps`
@@ -55,23 +56,23 @@ pub fn time_kernel(
     warmup: usize,
     reps: u32,
     rounds: usize,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>> {
     check_kernel(entry)?;
-    let mut solver = Solver::new(case, gpu, &seed_parcels(case));
+    let mut solver = Solver::new(case, gpu, &seed_parcels(case))?;
     for _ in 0..warmup {
-        solver.step();
+        solver.step()?;
     }
     let gpu = &solver.backend;
     let (ctx, b, k) = (&gpu.ctx, &gpu.buffers, &gpu.kernels);
     let ps = &k.pressure_solve;
     let level0 = entry == "mg_restrict" || entry == "mg_prolong_smooth";
     if level0 && ps.coarse_level() == 0 {
-        return Err(format!(
+        return Err(Error::Input(format!(
             "on this {} x {} grid level 0 is inside mg_coarse_cycle ({} cells or fewer), so the solve never dispatches {entry} there; time mg_coarse_cycle",
             case.domain.nx,
             case.domain.ny,
             crate::multigrid::COARSE_CYCLE_MAX_CELLS
-        ));
+        )));
     }
     let solve = entry.starts_with("cg_") || entry.starts_with("mg_");
     if solve {
@@ -87,11 +88,12 @@ pub fn time_kernel(
                 ps.cg_apply.dispatch_groups(&mut pass, ps.groups(), 1);
             }
         }
-        ctx.wait(Some(ctx.queue.submit([enc.finish()])))?;
+        ctx.wait(Some(ctx.queue.submit([enc.finish()])))
+            .map_err(Error::Gpu)?;
         if read_cg(ctx, b)?.done != 0 {
-            return Err(format!(
+            return Err(Error::Input(format!(
                 "the CG set up for timing {entry} stopped at its start (zero right-hand side after {warmup} steps?): use --warmup 1 or more"
-            ));
+            )));
         }
     }
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
@@ -111,10 +113,10 @@ pub fn time_kernel(
         return Ok(Vec::new());
     }
     if !ctx.has_timestamps() {
-        return Err(format!(
+        return Err(Error::Input(format!(
             "{} has no TIMESTAMP_QUERY feature: no kernel times (under callgrind, count instructions instead)",
             ctx.adapter_info.name
-        ));
+        )));
     }
     let queries = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
         label: Some("kernel bench"),
@@ -151,21 +153,22 @@ pub fn time_kernel(
         enc.resolve_query_set(&queries, 0..2, &resolve, 0);
         enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, 16);
         let submission = ctx.queue.submit([enc.finish()]);
-        let ticks: [u64; 2] =
-            bytemuck::pod_read_unaligned(&map_and_read(ctx, &staging, 16, Some(submission))?);
+        let ticks: [u64; 2] = bytemuck::pod_read_unaligned(
+            &map_and_read(ctx, &staging, 16, Some(submission)).map_err(Error::Gpu)?,
+        );
         let ms = ticks[1].saturating_sub(ticks[0]) as f64 * period_ns * 1e-6;
         times.push(ms / reps as f64);
     }
     if solve && read_cg(ctx, b)?.done != 0 {
-        return Err(format!(
+        return Err(Error::Input(format!(
             "the CG stopped while {entry} was timed: the times would be of dispatches that returned at once"
-        ));
+        )));
     }
     Ok(times)
 }
 
 /// Slot 0 of the CG scalars.
-fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars, String> {
+fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars> {
     let bytes = std::mem::size_of::<CgScalars>() as u64;
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("kernel bench cg"),
@@ -176,6 +179,6 @@ fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars, String>
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     enc.copy_buffer_to_buffer(b.buffer("cg"), 0, &staging, 0, bytes);
     let submission = ctx.queue.submit([enc.finish()]);
-    let data = map_and_read(ctx, &staging, bytes, Some(submission))?;
+    let data = map_and_read(ctx, &staging, bytes, Some(submission)).map_err(Error::Gpu)?;
     Ok(bytemuck::pod_read_unaligned(&data))
 }

@@ -15,6 +15,7 @@ pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
 pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
 pub use self::vtk::write_vtk_cells;
 
+use crate::{Error, Result};
 use std::ffi::OsString;
 use std::fs::{self, File};
 use std::io::Write;
@@ -29,26 +30,34 @@ pub const SNAPSHOT_DIR: &str = "snapshots";
 /// An existing non-empty folder is refused unless `force` is set (SPEC §8: no silent
 /// overwrite). With `force`, existing files are left in place; the files this run writes replace
 /// them one by one through atomic renames.
-pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<(), String> {
+pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
     if dir.exists() {
         if !dir.is_dir() {
-            return Err(format!(
+            return Err(Error::Output(format!(
                 "output path '{}' exists and is not a folder",
                 dir.display()
-            ));
+            )));
         }
-        let mut entries = fs::read_dir(dir)
-            .map_err(|e| format!("cannot read output folder '{}': {e}", dir.display()))?;
+        let mut entries = fs::read_dir(dir).map_err(|e| {
+            Error::Output(format!(
+                "cannot read output folder '{}': {e}",
+                dir.display()
+            ))
+        })?;
         if entries.next().is_some() && !force {
-            return Err(format!(
+            return Err(Error::Output(format!(
                 "output folder '{}' exists and is not empty; pass --force to overwrite it",
                 dir.display()
-            ));
+            )));
         }
     }
     let snapshots = dir.join(SNAPSHOT_DIR);
-    fs::create_dir_all(&snapshots)
-        .map_err(|e| format!("cannot create output folder '{}': {e}", snapshots.display()))
+    fs::create_dir_all(&snapshots).map_err(|e| {
+        Error::Output(format!(
+            "cannot create output folder '{}': {e}",
+            snapshots.display()
+        ))
+    })
 }
 
 /// Path of snapshot number `index` inside the output folder:
@@ -62,24 +71,30 @@ pub fn snapshot_png_path(out_dir: &Path, index: usize) -> PathBuf {
 /// Write `bytes` to `path` atomically: write a temporary file in the same folder, sync it, then
 /// rename it over `path` (a rename within one file system is atomic). Readers see either the old
 /// file or the complete new one, never a partial file. The temporary file is removed on failure.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = temp_path(path)?;
     let result = write_synced(&tmp, bytes).and_then(|()| fs::rename(&tmp, path));
     if let Err(e) = result {
         // Best effort: the temporary file may not even exist if creating it failed.
         let _ = fs::remove_file(&tmp);
-        return Err(format!("cannot write '{}': {e}", path.display()));
+        return Err(Error::Output(format!(
+            "cannot write '{}': {e}",
+            path.display()
+        )));
     }
     Ok(())
 }
 
 /// A unique hidden sibling of `path`: `.NAME.PID.N.tmp`. The process id and a counter keep
 /// concurrent writers (other processes, other threads) from sharing a temporary file.
-fn temp_path(path: &Path) -> Result<PathBuf, String> {
+fn temp_path(path: &Path) -> Result<PathBuf> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let name = path
-        .file_name()
-        .ok_or_else(|| format!("cannot write '{}': not a file path", path.display()))?;
+    let name = path.file_name().ok_or_else(|| {
+        Error::Output(format!(
+            "cannot write '{}': not a file path",
+            path.display()
+        ))
+    })?;
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let mut tmp_name = OsString::from(".");
     tmp_name.push(name);
@@ -95,9 +110,9 @@ fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 /// Write `value` as pretty-printed JSON (with a final newline) to `path`, atomically.
-pub fn write_summary_json(path: &Path, value: &serde_json::Value) -> Result<(), String> {
+pub fn write_summary_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value)
-        .map_err(|e| format!("cannot serialise '{}': {e}", path.display()))?;
+        .map_err(|e| Error::Output(format!("cannot serialise '{}': {e}", path.display())))?;
     text.push('\n');
     write_atomic(path, text.as_bytes())
 }
@@ -124,7 +139,7 @@ mod tests {
         prepare_out_dir(&dir, false).expect("fresh folder");
         assert!(dir.join(SNAPSHOT_DIR).is_dir());
         // Holds only snapshots/ now: non-empty, so a second run needs --force.
-        let err = prepare_out_dir(&dir, false).unwrap_err();
+        let err = prepare_out_dir(&dir, false).unwrap_err().to_string();
         assert!(
             err.contains("--force") && err.contains(&dir.display().to_string()),
             "{err}"
@@ -156,7 +171,10 @@ mod tests {
             "temporary file left behind"
         );
         let missing = dir.join("no_such_folder").join("b.json");
-        assert!(write_atomic(&missing, b"x").unwrap_err().contains("b.json"));
+        assert!(write_atomic(&missing, b"x")
+            .unwrap_err()
+            .to_string()
+            .contains("b.json"));
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -2,6 +2,7 @@
 //! the bottom of the bed at the bottom, a colour bar with ticks and labels, a vertical caption
 //! and a title. Text uses the `font8x8` glyphs. The solids-fraction snapshot is one such map.
 
+use crate::{Error, Result};
 use std::path::Path;
 
 use font8x8::{UnicodeFonts, BASIC_FONTS, GREEK_FONTS, LATIN_FONTS};
@@ -280,22 +281,22 @@ pub fn write_solids_fraction_png(
     field: &[f32],
     vmax: f32,
     time: f64,
-) -> Result<(), String> {
+) -> Result<()> {
     check_len(path, nx, ny, field)?;
     write_atomic(path, &solids_fraction_png(nx, ny, field, vmax, time))
 }
 
 /// The error a `write_*` function returns instead of the renderer's panic on a wrong length.
-fn check_len(path: &Path, nx: usize, ny: usize, field: &[f32]) -> Result<(), String> {
+fn check_len(path: &Path, nx: usize, ny: usize, field: &[f32]) -> Result<()> {
     if field.len() == nx * ny {
         return Ok(());
     }
-    Err(format!(
+    Err(Error::Output(format!(
         "cannot write '{}': field has {} values, expected nx*ny = {}",
         path.display(),
         field.len(),
         nx * ny
-    ))
+    )))
 }
 
 fn draw_field(
@@ -555,6 +556,6 @@ mod tests {
     fn write_png_rejects_wrong_length() {
         let dir = temp_dir("pnglen");
         let e = write_solids_fraction_png(&dir.join("x.png"), 3, 3, &[0.0; 8], 0.6, 0.0);
-        assert!(e.unwrap_err().contains("expected nx*ny = 9"));
+        assert!(e.unwrap_err().to_string().contains("expected nx*ny = 9"));
     }
 }

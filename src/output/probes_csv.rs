@@ -1,6 +1,7 @@
 //! `probes.csv` (SPEC §8): one row of bed-scale probes per output time, written through the
 //! `csv` crate from the serde-derived [`ProbeRow`] and read back the same way.
 
+use crate::{Error, Result};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
@@ -52,9 +53,9 @@ pub struct ProbeWriter {
 
 impl ProbeWriter {
     /// Create (or truncate) the CSV file at `path` and write the header line.
-    pub fn create(path: &Path) -> Result<Self, String> {
-        let file =
-            File::create(path).map_err(|e| format!("cannot create '{}': {e}", path.display()))?;
+    pub fn create(path: &Path) -> Result<Self> {
+        let file = File::create(path)
+            .map_err(|e| Error::Output(format!("cannot create '{}': {e}", path.display())))?;
         // The header is written here rather than by serde on the first row, so a run killed
         // before its first output still leaves a file that names its columns.
         let csv = csv::WriterBuilder::new()
@@ -72,7 +73,7 @@ impl ProbeWriter {
 
     /// Append one row and flush it to the file, so a killed run keeps every row written.
     /// Reals are written in their shortest form that parses back to the same value.
-    pub fn write_row(&mut self, row: &ProbeRow) -> Result<(), String> {
+    pub fn write_row(&mut self, row: &ProbeRow) -> Result<()> {
         let result = self.csv.serialize(row);
         self.finish_line(result)?;
         self.rows.push(*row);
@@ -85,37 +86,37 @@ impl ProbeWriter {
     }
 
     /// Flush the line just written (or report why writing it failed).
-    fn finish_line(&mut self, written: csv::Result<()>) -> Result<(), String> {
+    fn finish_line(&mut self, written: csv::Result<()>) -> Result<()> {
         let err =
             |e: &dyn std::fmt::Display| format!("cannot write '{}': {e}", self.path.display());
-        written.map_err(|e| err(&e))?;
-        self.csv.flush().map_err(|e| err(&e))
+        written.map_err(|e| Error::Output(err(&e)))?;
+        self.csv.flush().map_err(|e| Error::Output(err(&e)))
     }
 }
 
 /// Parse the text of a `probes.csv` file. Columns are found by header name, so extra columns
 /// (and another order) are accepted and cells may be padded with spaces; a missing column is an
 /// error naming it, a bad number or a short row an error naming the line (and the column).
-pub fn parse_probes_csv(text: &str) -> Result<Vec<ProbeRow>, String> {
+pub fn parse_probes_csv(text: &str) -> Result<Vec<ProbeRow>> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let header = reader
         .headers()
-        .map_err(|e| format!("probes CSV header: {e}"))?
+        .map_err(|e| Error::Input(format!("probes CSV header: {e}")))?
         .clone();
     if header.iter().all(str::is_empty) {
-        return Err("probes CSV is empty".to_string());
+        return Err(Error::Input("probes CSV is empty".to_string()));
     }
     if let Some(name) = PROBE_COLUMNS
         .iter()
         .find(|&&name| !header.iter().any(|h| h == name))
     {
-        return Err(format!("probes CSV has no column '{name}'"));
+        return Err(Error::Input(format!("probes CSV has no column '{name}'")));
     }
     reader
         .deserialize()
-        .map(|row| row.map_err(|e| describe_error(&e, &header)))
+        .map(|row| row.map_err(|e| Error::Input(describe_error(&e, &header))))
         .collect()
 }
 
@@ -232,20 +233,30 @@ mod tests {
 
     #[test]
     fn parse_errors_name_the_column_and_line() {
-        assert!(parse_probes_csv("").unwrap_err().contains("empty"));
+        assert!(parse_probes_csv("")
+            .unwrap_err()
+            .to_string()
+            .contains("empty"));
         let header = PROBE_COLUMNS.join(",");
         let no_mass = header.replace(",mass,", ",");
-        let e = parse_probes_csv(&format!("{no_mass}\n")).unwrap_err();
+        let e = parse_probes_csv(&format!("{no_mass}\n"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no column 'mass'"), "{e}");
 
         let good = "0.1,1e-5,10,0.2,0.6,5,1.5,0,3";
         let bad = "0.2,1e-5,10,0.2,0.6,5,heavy,0,3";
-        let e = parse_probes_csv(&format!("{header}\n{good}\n{bad}\n")).unwrap_err();
+        let e = parse_probes_csv(&format!("{header}\n{good}\n{bad}\n"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 3") && e.contains("bad mass"), "{e}");
         let e = parse_probes_csv(&format!("{header}\n{good}\n0.2,1e-5,10,0.2,0.6,-5,1,0,3\n"))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 3") && e.contains("bad parcels"), "{e}");
-        let e = parse_probes_csv(&format!("{header}\n0.1,1e-5\n")).unwrap_err();
+        let e = parse_probes_csv(&format!("{header}\n0.1,1e-5\n"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 2"), "{e}");
         assert!(!e.contains('\n'), "{e}");
     }

@@ -1,6 +1,7 @@
 //! Legacy ASCII VTK (`STRUCTURED_POINTS`) files of cell fields for ParaView and VisIt, and the
 //! round-trip number formatting they need.
 
+use crate::{Error, Result};
 use std::fmt::{Display, LowerExp};
 use std::path::Path;
 
@@ -21,19 +22,21 @@ pub fn write_vtk_cells(
     dy: f32,
     fields: &[(&str, &[f32])],
     vectors: &[(&str, &[[f32; 2]])],
-) -> Result<(), String> {
+) -> Result<()> {
     let err = |msg: String| format!("cannot write '{}': {msg}", path.display());
     if nx == 0 || ny == 0 || !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) {
-        return Err(err(format!("bad grid {nx}x{ny}, dx = {dx}, dy = {dy}")));
+        return Err(Error::Output(err(format!(
+            "bad grid {nx}x{ny}, dx = {dx}, dy = {dy}"
+        ))));
     }
     let n = nx * ny;
     let lengths = fields.iter().map(|(name, f)| (*name, f.len()));
     let lengths = lengths.chain(vectors.iter().map(|(name, v)| (*name, v.len())));
     for (name, len) in lengths {
         if len != n {
-            return Err(err(format!(
+            return Err(Error::Output(err(format!(
                 "field '{name}' has {len} values, expected {n}"
-            )));
+            ))));
         }
     }
     let mut out = vtk_header(nx, ny, dx, dy);

@@ -41,7 +41,7 @@ pub fn reduced_bubbling_bed(extra: &[&str]) -> Case {
 pub fn download(b: &mut dyn Backend) -> (Parcels, Fields) {
     let mut p = Parcels::default();
     let mut f = Fields::default();
-    b.download(&mut p, &mut f);
+    b.download(&mut p, &mut f).unwrap();
     (p, f)
 }
 
