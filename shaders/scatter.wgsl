@@ -142,6 +142,10 @@ fn scatter_decode(@builtin(global_invocation_id) gid: vec3<u32>,
     if (bits > atomicLoad(&step_stats[STAT_MAX_SOLIDS_FRACTION])) {
         atomicMax(&step_stats[STAT_MAX_SOLIDS_FRACTION], bits);
     }
+    let gas_bits = stat_max_bits(1.0 - eps);
+    if (gas_bits > atomicLoad(&step_stats[STAT_MAX_GAS_FRACTION])) {
+        atomicMax(&step_stats[STAT_MAX_GAS_FRACTION], gas_bits);
+    }
     var vs = vec2<f32>(0.0, 0.0);
     if (eps > 1e-9) {
         let m = params.momentum_decode / eps;

@@ -5,7 +5,7 @@
 
 use crate::case::Preconditioner;
 use crate::params::Params;
-use crate::state::{CgReport, Fields, Parcels, StepStats};
+use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 
 pub trait Backend {
@@ -47,6 +47,15 @@ pub trait Backend {
     fn gather_advect(&mut self);
     /// Reductions of the step just taken (resets them for the next).
     fn step_stats(&mut self) -> Result<StepStats>;
+
+    /// Add one statistics sample of the current state to the running sums (the `Fields`
+    /// `*_sum`/`*_count` members and [`Statistics`]), with this bubble threshold (solids
+    /// fraction). Nothing is read back.
+    fn sample_statistics(&mut self, threshold: f32) -> Result<()>;
+    /// The scalar statistics so far (the per-cell sums come with `download`).
+    fn statistics(&mut self) -> Result<Statistics>;
+    /// The cell solids fraction alone (a small readback, for bubble tracking).
+    fn solids_fraction(&mut self) -> Result<Vec<f32>>;
 
     /// Start measuring the time of every pass (benchmarks). `Err` says why it cannot.
     fn enable_profiling(&mut self) -> Result<()> {
@@ -110,6 +119,15 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         (**self).step_stats()
+    }
+    fn sample_statistics(&mut self, threshold: f32) -> Result<()> {
+        (**self).sample_statistics(threshold)
+    }
+    fn statistics(&mut self) -> Result<Statistics> {
+        (**self).statistics()
+    }
+    fn solids_fraction(&mut self) -> Result<Vec<f32>> {
+        (**self).solids_fraction()
     }
     fn enable_profiling(&mut self) -> Result<()> {
         (**self).enable_profiling()

@@ -127,7 +127,8 @@ enum BenchCommand {
 #[derive(Args)]
 struct KernelArgs {
     /// The entry point: scatter, gather_advect, cg_apply, cg_update, mg_restrict,
-    /// mg_coarse_cycle, mg_prolong_smooth, cg_direction_update or cg_start.
+    /// mg_coarse_cycle, mg_prolong_smooth, cg_direction_update, cg_start or statistics (one
+    /// statistics sample).
     entry: String,
     /// The case whose state the kernel runs on.
     #[arg(default_value = "cases/hernandez_bubbling.toml")]

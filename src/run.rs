@@ -6,9 +6,10 @@ use crate::cpu::CpuBackend;
 use crate::init::seed_parcels;
 use crate::output::{self, ProbeRow, ProbeWriter};
 use crate::params::Params;
+use crate::postprocess::averages::TimeAverages;
 use crate::probes;
 use crate::solver::{case_grid, Solver};
-use crate::state::{Fields, Parcels};
+use crate::state::{Fields, Parcels, Statistics, StepStats};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -51,6 +52,22 @@ pub struct RunRecord {
     pub warnings: Vec<String>,
     pub failure: Option<String>,
     pub max_solids_fraction_seen: f64,
+    /// The scalar statistics at the last output (`[statistics]`; the per-cell sums are in the
+    /// fields of that output).
+    pub statistics: Statistics,
+    /// Simulated times of the first and the last statistics sample (s).
+    pub statistics_window: Option<(f64, f64)>,
+    /// Wall time spent taking statistics samples (s).
+    pub statistics_wall_time: f64,
+}
+
+/// The bubble threshold of a statistics sample: the case's, or the mean of the sample's largest
+/// and smallest cell solids fraction (the paper's choice; both come from the step's reductions).
+pub fn bubble_threshold(case: &Case, stats: &StepStats) -> f32 {
+    match case.statistics.bubble_threshold {
+        Some(t) => t as f32,
+        None => 0.5 * (stats.max_solids_fraction + (1.0 - stats.max_gas_fraction)),
+    }
 }
 
 /// Sample the probes of the current state.
@@ -105,6 +122,8 @@ pub fn simulate<B: Backend>(
     // Ignore the packing tolerance while the bed first settles onto the limiter.
     let settle_time = 0.05f64.min(0.1 * end);
     let mut last_dt = 0.0f64;
+    let sampling = &case.statistics;
+    let mut next_sample = sampling.start;
     loop {
         if solver.time >= next_out - 1e-12 || solver.time >= end {
             solver.download(&mut parcels, &mut fields)?;
@@ -116,6 +135,7 @@ pub fn simulate<B: Backend>(
                     row.max_solids_fraction
                 )));
             }
+            rec.statistics = solver.backend.statistics()?;
             on_output(out_index, &row, &parcels, &fields)?;
             rec.probes.push(row);
             out_index += 1;
@@ -161,6 +181,18 @@ pub fn simulate<B: Backend>(
             && rec.warnings.len() < 20
         {
             rec.warnings.push(format!("t = {:.4} s: solids fraction {eps_max:.4} above packing limit + {PACKING_TOLERANCE}", solver.time));
+        }
+        if solver.time >= next_sample - 1e-9 {
+            let t = Instant::now();
+            solver
+                .backend
+                .sample_statistics(bubble_threshold(case, &r.stats))?;
+            rec.statistics_wall_time += t.elapsed().as_secs_f64();
+            let first = rec.statistics_window.map_or(solver.time, |w| w.0);
+            rec.statistics_window = Some((first, solver.time));
+            // The next sample time after now (a step longer than the interval skips samples).
+            let k = ((solver.time - sampling.start) / sampling.interval).floor() + 1.0;
+            next_sample = sampling.start + k * sampling.interval;
         }
         if progress && last_print.elapsed().as_secs_f64() > 2.0 {
             last_print = Instant::now();
@@ -255,6 +287,12 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     })?;
     if let Some((_, f, _)) = &last_good {
         write_fields_vtk(&out.join("fields.vtk"), case, f)?;
+        if let (Some(averages), Some(window)) = (
+            TimeAverages::from_sums(f, &result.statistics),
+            result.statistics_window,
+        ) {
+            averages.write(&out.join("statistics"), &g, emax, window)?;
+        }
     }
     let summary = summary_json(case, &backend_name, &result);
     output::write_summary_json(&out.join("summary.json"), &summary)?;
@@ -326,6 +364,7 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
         "failure": r.failure,
         "warnings": r.warnings,
         "bed_weight_pressure": case.bed_weight_pressure(),
+        "statistics": statistics_summary(case, r),
         "final": {
             "time": last.time,
             "pressure_drop": last.pressure_drop,
@@ -341,5 +380,36 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
             "bed_height_max": fold(|p| p.bed_height, true),
             "max_solids_fraction": r.max_solids_fraction_seen,
         },
+    })
+}
+
+/// The `statistics` entry of summary.json.
+fn statistics_summary(case: &Case, r: &RunRecord) -> serde_json::Value {
+    let s = &r.statistics;
+    let st = &case.statistics;
+    let Some((first, last)) = r.statistics_window.filter(|_| s.samples > 0) else {
+        return serde_json::json!({
+            "samples": 0,
+            "start": st.start,
+            "interval": st.interval,
+            "note": "no sample was taken: statistics.start is at or after the end of the run",
+        });
+    };
+    serde_json::json!({
+        "samples": s.samples,
+        "start": st.start,
+        "interval": st.interval,
+        "first_sample": first,
+        "last_sample": last,
+        "bubble_threshold": match st.bubble_threshold {
+            Some(t) => serde_json::json!(t),
+            None => serde_json::json!("mean of extremes"),
+        },
+        "mean_bubble_threshold": s.threshold_sum as f64 / s.samples as f64,
+        "pressure_drop_mean": s.pressure_drop_mean,
+        "pressure_drop_std": s.pressure_drop_std(),
+        "sampling_wall_time": r.statistics_wall_time,
+        "sampling_share_of_wall_time": r.statistics_wall_time / r.wall_time.max(1e-9),
+        "files": "statistics/time_averages.csv and one PNG map per quantity",
     })
 }

@@ -194,6 +194,17 @@ soa! {
         pub pressure_coef_y: Vec<f32> @ YFace,
         /// Solid-stress acceleration a_int,y at y-faces (m/s²).
         pub stress_accel_y: Vec<f32> @ YFace,
+        // Running sums of the statistics samples (`[statistics]`; divide by the sample count).
+        /// Σ εp over the samples.
+        pub solids_fraction_sum: Vec<f32> @ Cell,
+        /// Σ (1 − C): samples in which the cell was inside a bubble (C the bubble indicator).
+        pub bubble_count: Vec<f32> @ Cell,
+        /// Σ C: samples in which the cell was in the emulsion.
+        pub emulsion_count: Vec<f32> @ Cell,
+        /// Σ C v̄p,y (m/s): the emulsion-phase vertical solids velocity's numerator (eq. 13).
+        pub emulsion_solids_velocity_y_sum: Vec<f32> @ Cell,
+        /// Σ p (Pa).
+        pub pressure_sum: Vec<f32> @ Cell,
     }
 }
 
@@ -230,7 +241,39 @@ pub struct StepStats {
     pub parcels_speed_capped: u32,
     /// 1 if a non-finite value was met.
     pub non_finite: u32,
+    /// Largest cell gas fraction 1 − εp after the scatter (so the smallest εp is 1 − this).
+    pub max_gas_fraction: f32,
 }
+}
+
+crate::shared_struct! {
+/// The scalar part of the statistics (`[statistics]`), updated by each sample on the backend
+/// (the per-cell sums are `Fields` members).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Statistics {
+    /// Samples taken.
+    pub samples: u32,
+    /// Running mean (Pa) and sum of squared deviations (Pa², Welford) of the pressure drop
+    /// across the bed (distributor minus outlet, as `probes.csv`).
+    pub pressure_drop_mean: f32,
+    pub pressure_drop_m2: f32,
+    /// Σ of the bubble thresholds used.
+    pub threshold_sum: f32,
+    /// The bubble threshold of the next (or latest) sample, in solids fraction: the host writes
+    /// it, the sample reads it.
+    pub threshold: f32,
+}
+}
+
+impl Statistics {
+    /// Standard deviation of the sampled pressure drop (Pa); 0 below two samples.
+    pub fn pressure_drop_std(&self) -> f64 {
+        if self.samples < 2 {
+            0.0
+        } else {
+            (self.pressure_drop_m2 as f64 / (self.samples - 1) as f64).sqrt()
+        }
+    }
 }
 
 /// Convergence of one pressure solve.

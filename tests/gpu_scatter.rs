@@ -151,7 +151,7 @@ fn gpu_run(
 fn cpu_run(p: &Params, parcels: &Parcels, fields: &Fields) -> (Fields, f32) {
     let mut f = fields.clone();
     scatter(p, parcels, &mut f.accumulators);
-    let m = scatter_decode(p, &mut f);
+    let (m, _) = scatter_decode(p, &mut f);
     (f, m)
 }
 

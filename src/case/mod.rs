@@ -38,6 +38,12 @@ pub struct Case {
     pub numerics: Numerics,
     #[serde(default)]
     pub output: Output,
+    #[serde(default)]
+    pub statistics: Statistics,
+    /// Points and straight lines where time series and time-averaged profiles are written
+    /// (`[[probe]]` tables).
+    #[serde(default, rename = "probe")]
+    pub probes: Vec<Probe>,
 }
 
 /// Column geometry and grid.
@@ -299,6 +305,64 @@ impl Default for Output {
             end_time: 1.0,
             interval: 0.05,
             snapshots: true,
+        }
+    }
+}
+
+/// Time averaging during a run (SPEC §6, paper eq. 13–15): every `interval` from `start`, each
+/// cell's solids fraction, bubble indicator, emulsion-phase vertical solids velocity and gas
+/// pressure are added to running sums (on the device for the GPU backend).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Statistics {
+    /// First sample (s); before it the bed is still starting up.
+    pub start: f64,
+    /// Time between samples (s); the paper samples 10 frames per second.
+    pub interval: f64,
+    /// Solids fraction below which a cell is inside a bubble (the indicator C = 0). Unset: the
+    /// mean of the sample's largest and smallest cell solids fraction, the paper's choice.
+    pub bubble_threshold: Option<f64>,
+}
+
+impl Default for Statistics {
+    fn default() -> Self {
+        Statistics {
+            start: 1.0,
+            interval: 0.1,
+            bubble_threshold: None,
+        }
+    }
+}
+
+/// A probe: a point (`at`) or a straight line (`from`, `to`, sampled at `points` equally spaced
+/// points), in m from the bottom-left corner.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Probe {
+    /// Names its output files (`probes/<name>.csv`, `probes/<name>_profile.csv`).
+    pub name: String,
+    pub at: Option<[f64; 2]>,
+    pub from: Option<[f64; 2]>,
+    pub to: Option<[f64; 2]>,
+    /// Points along a line (default 50).
+    pub points: Option<usize>,
+}
+
+impl Probe {
+    /// The probe's points (m): one for a point probe, `points` for a line.
+    pub fn locations(&self) -> Vec<[f64; 2]> {
+        match (self.at, self.from, self.to) {
+            (Some(p), _, _) => vec![p],
+            (None, Some(a), Some(b)) => {
+                let n = self.points.unwrap_or(50).max(2);
+                (0..n)
+                    .map(|k| {
+                        let t = k as f64 / (n - 1) as f64;
+                        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+                    })
+                    .collect()
+            }
+            _ => Vec::new(),
         }
     }
 }

@@ -9,7 +9,10 @@ use std::path::Path;
 /// `None`, and TOML has no null, so they are missing from [`schema`]'s template. Each comes with a
 /// sample value of its type. Add a new optional field here, or `--set` will reject it.
 fn optional_keys() -> Vec<(&'static str, toml::Value)> {
-    vec![("gas.jet_center", toml::Value::Float(0.0))]
+    vec![
+        ("gas.jet_center", toml::Value::Float(0.0)),
+        ("statistics.bubble_threshold", toml::Value::Float(0.0)),
+    ]
 }
 
 /// The smallest case text that deserializes: only the required fields, all zero. Everything else

@@ -2,7 +2,7 @@
 //! message that names the key, the value and the valid range, so a bad case fails before any
 //! buffer is allocated.
 
-use super::{Case, CaseError};
+use super::{Case, CaseError, Probe};
 
 /// `v` must be finite and in `[lo, hi]`, or `(lo, hi]` with `lo_open`; the error names `key`.
 fn range(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), CaseError> {
@@ -165,6 +165,71 @@ impl Case {
         let o = &self.output;
         range("output.end_time", o.end_time, 0.0, 1e6, false)?;
         range("output.interval", o.interval, 0.0, 1e6, true)?;
+        let st = &self.statistics;
+        range("statistics.start", st.start, 0.0, 1e6, false)?;
+        range("statistics.interval", st.interval, 0.0, 1e6, true)?;
+        if let Some(t) = st.bubble_threshold {
+            range("statistics.bubble_threshold", t, 0.0, 1.0, true)?;
+        }
+        let mut names: Vec<&str> = Vec::new();
+        for (k, probe) in self.probes.iter().enumerate() {
+            self.validate_probe(k, probe)?;
+            if names.contains(&probe.name.as_str()) {
+                return Err(CaseError(format!(
+                    "probe {} (`{}`) has the name of an earlier probe: names must be unique",
+                    k + 1,
+                    probe.name
+                )));
+            }
+            names.push(&probe.name);
+        }
+        Ok(())
+    }
+
+    /// One `[[probe]]`: a file-safe name, a point or a line (not both), inside the domain.
+    fn validate_probe(&self, k: usize, probe: &Probe) -> Result<(), CaseError> {
+        let what = format!("probe {} (`{}`)", k + 1, probe.name);
+        let safe = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.';
+        if probe.name.is_empty() || !probe.name.chars().all(safe) || probe.name.starts_with('.') {
+            return Err(CaseError(format!(
+                "{what}: name must be non-empty and use only letters, digits, '_', '-' and '.' (it names files)"
+            )));
+        }
+        let ends = match (probe.at, probe.from, probe.to) {
+            (Some(p), None, None) => {
+                if probe.points.is_some() {
+                    return Err(CaseError(format!(
+                        "{what}: `points` is for a line (`from`, `to`), not a point (`at`)"
+                    )));
+                }
+                vec![("at", p)]
+            }
+            (None, Some(a), Some(b)) => {
+                if let Some(n) = probe.points {
+                    if !(2..=100_000).contains(&n) {
+                        return Err(CaseError(format!(
+                            "{what}: points = {n} is out of range: must be in [2, 100000]"
+                        )));
+                    }
+                }
+                vec![("from", a), ("to", b)]
+            }
+            _ => {
+                return Err(CaseError(format!(
+                    "{what}: give either `at = [x, y]` (a point) or both `from = [x, y]` and `to = [x, y]` (a line)"
+                )))
+            }
+        };
+        let (w, h) = (self.domain.width, self.domain.height);
+        for (key, [x, y]) in ends {
+            let inside =
+                x.is_finite() && y.is_finite() && (0.0..=w).contains(&x) && (0.0..=h).contains(&y);
+            if !inside {
+                return Err(CaseError(format!(
+                    "{what}: {key} = [{x}, {y}] is outside the domain [0, {w}] x [0, {h}] m"
+                )));
+            }
+        }
         Ok(())
     }
 }

@@ -10,6 +10,7 @@ pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
 pub mod sort;
+pub mod statistics;
 pub mod stress;
 
 use crate::backend::Backend;
@@ -24,6 +25,7 @@ pub struct CpuBackend {
     pub fields: Fields,
     cg: pressure_solve::CgWork,
     stats: StepStats,
+    statistics: Statistics,
     /// Seconds per pass since the last `take_pass_times`, when profiling.
     timers: Option<Vec<(&'static str, f64)>>,
 }
@@ -55,6 +57,7 @@ impl CpuBackend {
             fields: Fields::new(&grid),
             cg: Default::default(),
             stats: Default::default(),
+            statistics: Default::default(),
             timers: None,
         }
     }
@@ -86,8 +89,9 @@ impl Backend for CpuBackend {
     fn scatter(&mut self) {
         self.timed("scatter", |s| {
             scatter::scatter(&s.params, &s.parcels, &mut s.fields.accumulators);
-            let m = scatter::scatter_decode(&s.params, &mut s.fields);
+            let (m, gas) = scatter::scatter_decode(&s.params, &mut s.fields);
             s.stats.max_solids_fraction = s.stats.max_solids_fraction.max(m);
+            s.stats.max_gas_fraction = s.stats.max_gas_fraction.max(gas);
         })
     }
     fn stress(&mut self) {
@@ -152,5 +156,19 @@ impl Backend for CpuBackend {
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         Ok(std::mem::take(&mut self.stats))
+    }
+    fn sample_statistics(&mut self, threshold: f32) -> Result<()> {
+        self.timed("statistics", |s| {
+            s.statistics.threshold = threshold;
+            statistics::statistics_sample(&s.params, &mut s.fields, threshold);
+            statistics::statistics_pressure_drop(&s.params, &s.fields, &mut s.statistics);
+        });
+        Ok(())
+    }
+    fn statistics(&mut self) -> Result<Statistics> {
+        Ok(self.statistics)
+    }
+    fn solids_fraction(&mut self) -> Result<Vec<f32>> {
+        Ok(self.fields.solids_fraction.clone())
     }
 }

@@ -43,16 +43,19 @@ pub fn scatter(p: &Params, parcels: &Parcels, acc: &mut [i32]) {
     }
 }
 
-/// Decode the sums into cell fields; keeps last step's εp for ∂εg/∂t. Returns the largest εp.
-pub fn scatter_decode(p: &Params, f: &mut Fields) -> f32 {
+/// Decode the sums into cell fields; keeps last step's εp for ∂εg/∂t. Returns the largest εp
+/// and the largest gas fraction 1 − εp.
+pub fn scatter_decode(p: &Params, f: &mut Fields) -> (f32, f32) {
     let n = (p.nx * p.ny) as usize;
     let mut max_eps = 0.0f32;
+    let mut max_gas = 0.0f32;
     for c in 0..n {
         let acc = |plane: usize| f.accumulators[plane * n + c] as f32;
         let eps = acc(ACC_SOLIDS) * p.solids_decode;
         f.solids_fraction_prev[c] = f.solids_fraction[c];
         f.solids_fraction[c] = eps;
         max_eps = max_eps.max(eps);
+        max_gas = max_gas.max(1.0 - eps);
         f.solids_velocity[c] = if eps > 1e-9 {
             let m = p.momentum_decode / eps;
             [acc(ACC_MOMENTUM_X) * m, acc(ACC_MOMENTUM_Y) * m]
@@ -68,5 +71,5 @@ pub fn scatter_decode(p: &Params, f: &mut Fields) -> f32 {
             f.solids_velocity[c]
         };
     }
-    max_eps
+    (max_eps, max_gas)
 }

@@ -17,11 +17,12 @@ use super::pressure_assemble::PressureAssembleKernels;
 use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
 use super::sort::SortKernels;
+use super::statistics::StatisticsKernels;
 use super::stress::StressKernels;
 use super::GpuContext;
 use crate::backend::Backend;
 use crate::params::Params;
-use crate::state::{CgReport, Fields, Parcels, StepStats};
+use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::{Error, Result};
 
 /// Every kernel of the step, one field per pass of SPEC §3.3.
@@ -34,6 +35,7 @@ pub struct Kernels {
     pub pressure_solve: PressureSolveKernels,
     pub correct: CorrectKernels,
     pub gather_advect: GatherAdvectKernels,
+    pub statistics: StatisticsKernels,
 }
 
 impl Kernels {
@@ -47,6 +49,7 @@ impl Kernels {
             pressure_solve: PressureSolveKernels::new(ctx, b)?,
             correct: CorrectKernels::new(ctx, b)?,
             gather_advect: GatherAdvectKernels::new(ctx, b)?,
+            statistics: StatisticsKernels::new(ctx, b)?,
         })
     }
 }
@@ -411,6 +414,34 @@ impl Backend for GpuBackend {
         self.encoder().clear_buffer(&s, 0, None);
         self.read_timestamps()?;
         Ok(stats)
+    }
+    fn sample_statistics(&mut self, threshold: f32) -> Result<()> {
+        // Submit what is recorded first: the write lands before the next submission.
+        self.flush();
+        let offset = std::mem::offset_of!(Statistics, threshold) as u64;
+        self.ctx.queue.write_buffer(
+            self.buffers.buffer("statistics"),
+            offset,
+            bytemuck::bytes_of(&threshold),
+        );
+        self.pass("statistics", |pass, k, b| k.statistics.encode(pass, b));
+        Ok(())
+    }
+    fn statistics(&mut self) -> Result<Statistics> {
+        self.flush();
+        let words: Vec<Statistics> =
+            super::buffers::read_vec(&self.ctx, self.buffers.buffer("statistics"), 1)
+                .map_err(Error::Gpu)?;
+        Ok(words[0])
+    }
+    fn solids_fraction(&mut self) -> Result<Vec<f32>> {
+        self.flush();
+        super::buffers::read_vec(
+            &self.ctx,
+            self.buffers.buffer("solids_fraction"),
+            self.buffers.n_cells() as usize,
+        )
+        .map_err(Error::Gpu)
     }
     fn enable_profiling(&mut self) -> Result<()> {
         self.enable_timestamps()

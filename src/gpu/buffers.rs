@@ -58,6 +58,10 @@ fn scratch_sizes(p: &Params) -> Vec<(&'static str, u64)> {
     let blocks = cells.div_ceil(4) * 4;
     vec![
         ("step_stats", STAT_SLOTS as u64 * 4),
+        (
+            "statistics",
+            std::mem::size_of::<crate::state::Statistics>() as u64,
+        ),
         // per-cell shear divergence and viscous stress of the stress pass
         ("shear_divergence", cells * v2),
         ("solids_viscous_stress", cells * 16),

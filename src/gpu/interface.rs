@@ -1,5 +1,5 @@
 //! The generated head of every shader: the WGSL declarations of the structs shared with Rust
-//! ([`crate::shared_struct!`]: `Params`, `CgScalars`, `MgLevel`, `StepStats`) and the constants both sides
+//! ([`crate::shared_struct!`]: `Params`, `CgScalars`, `MgLevel`, `StepStats`, `Statistics`) and the constants both sides
 //! use, each taken from its Rust definition. `shaders/common.wgsl` and the pass files come after
 //! it ([`super::compose`]), so a shader reads `params.dt` or `CIC_BITS` exactly as Rust defines
 //! them; a name that exists on one side only fails shader validation (`tests/shader_interface.rs`
@@ -47,6 +47,7 @@ pub fn prelude() -> String {
     s.push_str(&declaration::<MgLevel>());
     // The `step_stats` words as a struct (the kernels address them by the STAT_* slots below).
     s.push_str(&declaration::<StepStats>());
+    s.push_str(&declaration::<Statistics>());
     s.push_str(&wgsl_consts![
         WG = WORKGROUP_SIZE,
         STRESS_MPPIC,

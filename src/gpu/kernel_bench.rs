@@ -22,8 +22,9 @@ use crate::{Error, Result};
 
 /// The entry points `time_kernel` knows, in step order: `scatter` and `gather_advect` as their
 /// passes record them (with `scatter_clear`, with `gather_prepare`), the multigrid kernels on
-/// level 0, the coarse cycle from its first level.
-pub const KERNELS: [&str; 9] = [
+/// level 0, the coarse cycle from its first level, and one statistics sample (`statistics_sample`
+/// and `statistics_pressure_drop`).
+pub const KERNELS: [&str; 10] = [
     "scatter",
     "gather_advect",
     "cg_apply",
@@ -33,6 +34,7 @@ pub const KERNELS: [&str; 9] = [
     "mg_prolong_smooth",
     "cg_direction_update",
     "cg_start",
+    "statistics",
 ];
 
 /// `Ok` for a name in [`KERNELS`]; otherwise the one-line error naming the known ones.
@@ -99,6 +101,7 @@ pub fn time_kernel(
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
         "scatter" => k.scatter.encode_accumulate(pass, b),
         "gather_advect" => k.gather_advect.encode(pass, b),
+        "statistics" => k.statistics.encode(pass, b),
         "cg_apply" => ps.cg_apply.dispatch_groups(pass, ps.groups(), 1),
         "cg_update" => ps.cg_update.dispatch_groups(pass, ps.groups(), 1),
         "cg_direction_update" => ps.cg_direction_update.dispatch_groups(pass, ps.groups(), 1),

@@ -27,6 +27,7 @@ pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
 pub mod sort;
+pub mod statistics;
 pub mod stress;
 
 pub use backend::GpuBackend;
@@ -71,6 +72,7 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
         ),
         ("correct.wgsl", correct::shader_source()),
         ("gather_advect.wgsl", gather_advect::shader_source()),
+        ("statistics.wgsl", statistics::shader_source()),
     ]
 }
 
