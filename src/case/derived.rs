@@ -198,6 +198,30 @@ impl Case {
             },
         ));
 
+        let st = &self.statistics;
+        lines.push((
+            "statistics".into(),
+            format!(
+                "every {} s from {} s, bubble threshold {}{}",
+                sig4(st.interval),
+                sig4(st.start),
+                st.bubble_threshold
+                    .map_or("mean of extremes".to_string(), sig4),
+                if st.start >= self.output.end_time {
+                    " (starts at or after output.end_time: no samples)"
+                } else {
+                    ""
+                }
+            ),
+        ));
+        for p in &self.probes {
+            let kind = match p.at {
+                Some([x, y]) => format!("point at ({}, {}) m", sig4(x), sig4(y)),
+                None => format!("line of {} points", p.locations().len()),
+            };
+            lines.push(("probe".into(), format!("{}: {kind}", p.name)));
+        }
+
         // Advice, not errors: the case is valid, but these usually are not what was meant.
         if parcels_per_bed_cell < 10.0 {
             lines.push((
