@@ -1,4 +1,4 @@
-//! The `fluidbed` command line (SPEC §8): `run`, `check`, `info`, `bench`.
+//! The `fluidbed` command line (SPEC §8): `run`, `check`, `info`, `bench`, `compare`.
 //!
 //! Every failure prints one line, `error: <reason>`, on stderr and exits with status 1; clap's own
 //! usage errors keep clap's multi-line help and status 2.
@@ -34,6 +34,8 @@ enum Command {
         #[command(subcommand)]
         which: BenchCommand,
     },
+    /// RMSD and CV (paper eq. 16-17) of a predicted profile against a measured one.
+    Compare(CompareArgs),
 }
 
 /// A case file and its overrides, shared by `run` and `check`.
@@ -65,6 +67,28 @@ struct RunArgs {
     /// No progress output.
     #[arg(long)]
     quiet: bool,
+}
+
+/// `fluidbed compare PROFILE.csv MEASURED.csv`: both CSV files with a header row.
+#[derive(Args)]
+struct CompareArgs {
+    /// The predicted profile; it is interpolated linearly onto MEASURED's points.
+    #[arg(value_name = "PROFILE.csv")]
+    profile: PathBuf,
+    /// The measured (reference) profile; its points outside PROFILE's range are skipped.
+    #[arg(value_name = "MEASURED.csv")]
+    measured: PathBuf,
+    /// Coordinate column of both files [default: the first column].
+    #[arg(long, value_name = "NAME")]
+    coordinate: Option<String>,
+    /// Value column of PROFILE [default: the first column that is not the coordinate].
+    #[arg(long, value_name = "NAME")]
+    column: Option<String>,
+    /// Value column of MEASURED [default: the --column name if MEASURED has that column or,
+    /// failing that, in a two-column file, the one that is not the coordinate; without
+    /// --column, the first column that is not the coordinate].
+    #[arg(long, value_name = "NAME")]
+    measured_column: Option<String>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -179,7 +203,31 @@ fn dispatch(command: Command) -> Result<ExitCode> {
         Command::Bench {
             which: BenchCommand::Kernel(args),
         } => bench_kernel(args),
+        Command::Compare(args) => compare(args),
     }
+}
+
+fn compare(args: CompareArgs) -> Result<ExitCode> {
+    use fluidbed::postprocess::{compare_profiles, Profile, ValueColumn};
+    let coordinate = args.coordinate.as_deref();
+    let column = args.column.as_deref();
+    let predicted = Profile::read_csv(
+        &args.profile,
+        coordinate,
+        column.map_or(ValueColumn::Default, ValueColumn::Named),
+    )?;
+    let measured_column = match (args.measured_column.as_deref(), column) {
+        (Some(name), _) => ValueColumn::Named(name),
+        (None, Some(name)) => ValueColumn::NamedOrOnly(name),
+        (None, None) => ValueColumn::Default,
+    };
+    let measured = Profile::read_csv(&args.measured, coordinate, measured_column)?;
+    let comparison = compare_profiles(&predicted, &measured)?;
+    println!(
+        "{}",
+        comparison.summary(&predicted.source, &measured.source)
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn bench_kernel(args: KernelArgs) -> Result<ExitCode> {

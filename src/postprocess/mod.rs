@@ -1,0 +1,43 @@
+//! Host-side post-processing for reproducing the paper (SPEC §6): pure functions on fields and
+//! profiles the run has already downloaded or averaged, so each can be tested on small
+//! synthetic inputs with known answers.
+//!
+//! - [`compare`]: RMSD and CV between a predicted and a measured profile (paper eq. 16–17), the
+//!   profile type read from CSV and the linear interpolation that puts both on the same points.
+//! - [`bubbles`]: the bubble indicator of one εp snapshot (the C of eq. 15) and its connected
+//!   voids: count, areas, equivalent diameters, centroids, mean εp inside.
+//! - [`lines`]: point and line probes, bilinear interpolation of a cell-centred field (how the
+//!   paper's lateral profiles at a height, e.g. Fig. 4 at y = 0.25 m, are taken).
+
+pub mod bubbles;
+pub mod compare;
+pub mod lines;
+
+pub use bubbles::{
+    detect_bubbles, emulsion_indicator, find_voids, mean_of_extremes_threshold, BubbleOptions,
+    BubbleSummary, Void,
+};
+pub use compare::{compare_profiles, cv, rmsd, Comparison, Profile, ValueColumn};
+pub use lines::{sample_cell_field, Probe, Sample};
+
+use crate::grid::Grid;
+use crate::{Error, Result};
+
+/// A cell field must have one value per cell of `grid` (row-major, `i + j·nx`).
+pub(crate) fn check_cell_field(what: &str, len: usize, grid: &Grid) -> Result<()> {
+    if grid.nx == 0 || grid.ny == 0 {
+        return Err(Error::Input(format!(
+            "{what}: the grid has no cells ({} x {})",
+            grid.nx, grid.ny
+        )));
+    }
+    if len != grid.n_cells() {
+        return Err(Error::Input(format!(
+            "{what}: {len} values for a {} x {} grid of {} cells",
+            grid.nx,
+            grid.ny,
+            grid.n_cells()
+        )));
+    }
+    Ok(())
+}
