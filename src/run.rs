@@ -7,6 +7,8 @@ use crate::init::seed_parcels;
 use crate::output::{self, ProbeRow, ProbeWriter};
 use crate::params::Params;
 use crate::postprocess::averages::TimeAverages;
+use crate::postprocess::probe_files::ProbeFiles;
+use crate::postprocess::{detect_bubbles, BubbleOptions, BubbleSummary};
 use crate::probes;
 use crate::solver::{case_grid, Solver};
 use crate::state::{Fields, Parcels, Statistics, StepStats};
@@ -59,6 +61,16 @@ pub struct RunRecord {
     pub statistics_window: Option<(f64, f64)>,
     /// Wall time spent taking statistics samples (s).
     pub statistics_wall_time: f64,
+    /// The bubbles found at every statistics sample.
+    pub bubbles: Vec<BubbleSample>,
+}
+
+/// The bubbles of one statistics sample (`postprocess::bubbles`, voids connected to the top
+/// left out: that is the freeboard).
+#[derive(Clone, Debug)]
+pub struct BubbleSample {
+    pub time: f64,
+    pub summary: BubbleSummary,
 }
 
 /// The bubble threshold of a statistics sample: the case's, or the mean of the sample's largest
@@ -184,9 +196,17 @@ pub fn simulate<B: Backend>(
         }
         if solver.time >= next_sample - 1e-9 {
             let t = Instant::now();
-            solver
-                .backend
-                .sample_statistics(bubble_threshold(case, &r.stats))?;
+            let threshold = bubble_threshold(case, &r.stats);
+            solver.backend.sample_statistics(threshold)?;
+            let eps = solver.backend.solids_fraction()?;
+            let options = BubbleOptions {
+                threshold: Some(threshold as f64),
+                include_top: false,
+            };
+            rec.bubbles.push(BubbleSample {
+                time: solver.time,
+                summary: detect_bubbles(&eps, &grid, &options)?,
+            });
             rec.statistics_wall_time += t.elapsed().as_secs_f64();
             let first = rec.statistics_window.map_or(solver.time, |w| w.0);
             rec.statistics_window = Some((first, solver.time));
@@ -267,11 +287,18 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     output::prepare_out_dir(&opts.out_dir, opts.force)?;
     let out = opts.out_dir.clone();
     let mut writer = ProbeWriter::create(&out.join("probes.csv"))?;
+    let probes: Vec<_> = case
+        .probes
+        .iter()
+        .map(|p| (p.name.clone(), p.sampler()))
+        .collect();
+    let mut probe_files = ProbeFiles::create(&out.join("probes"), &probes)?;
     let g = case_grid(case);
     let emax = case.particles.packing_limit as f32;
     let mut last_good: Option<(Parcels, Fields, f64)> = None;
     let result = simulate(case, backend, opts.progress, |k, row, parcels, fields| {
         writer.write_row(row)?;
+        probe_files.append(&g, fields, row.time)?;
         if case.output.snapshots {
             output::write_solids_fraction_png(
                 &output::snapshot_png_path(&out, k),
@@ -292,6 +319,10 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
             result.statistics_window,
         ) {
             averages.write(&out.join("statistics"), &g, emax, window)?;
+            probe_files.write_profiles(&g, &averages)?;
+        }
+        if !result.bubbles.is_empty() {
+            write_bubbles(&out.join("statistics"), &result.bubbles)?;
         }
     }
     let summary = summary_json(case, &backend_name, &result);
@@ -408,8 +439,108 @@ fn statistics_summary(case: &Case, r: &RunRecord) -> serde_json::Value {
         "mean_bubble_threshold": s.threshold_sum as f64 / s.samples as f64,
         "pressure_drop_mean": s.pressure_drop_mean,
         "pressure_drop_std": s.pressure_drop_std(),
+        "bubbles_per_sample": r.bubbles.iter().map(|b| b.summary.count as f64).sum::<f64>()
+            / r.bubbles.len().max(1) as f64,
+        "mean_bubble_diameter": mean_of(r.bubbles.iter().flat_map(|b| b.summary.diameters.iter().copied())),
+        "solids_fraction_in_bubbles": mean_of(r.bubbles.iter().map(|b| solids_fraction_in_bubbles(&b.summary)).filter(|v| v.is_finite())),
         "sampling_wall_time": r.statistics_wall_time,
         "sampling_share_of_wall_time": r.statistics_wall_time / r.wall_time.max(1e-9),
-        "files": "statistics/time_averages.csv and one PNG map per quantity",
+        "files": "statistics/time_averages.csv, one PNG map per quantity, bubbles.csv, bubble_counts.csv, probes/<name>_profile.csv",
     })
+}
+
+/// `statistics/bubbles.csv` (one row per bubble per sample) and `statistics/bubble_counts.csv`
+/// (one row per sample), atomically.
+pub fn write_bubbles(dir: &Path, samples: &[BubbleSample]) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Output(format!("cannot create '{}': {e}", dir.display())))?;
+    let fail = |path: &Path, e: &dyn std::fmt::Display| {
+        Error::Output(format!("cannot write '{}': {e}", path.display()))
+    };
+    let per_bubble = dir.join("bubbles.csv");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "time",
+        "bubble",
+        "cells",
+        "area",
+        "equivalent_diameter",
+        "x",
+        "y",
+        "solids_fraction",
+    ])
+    .map_err(|e| fail(&per_bubble, &e))?;
+    for s in samples {
+        for (k, b) in s.summary.bubbles.iter().enumerate() {
+            w.serialize((
+                s.time,
+                k,
+                b.cells,
+                b.area,
+                b.equivalent_diameter,
+                b.centroid[0],
+                b.centroid[1],
+                b.mean_solids_fraction,
+            ))
+            .map_err(|e| fail(&per_bubble, &e))?;
+        }
+    }
+    let bytes = w.into_inner().map_err(|e| fail(&per_bubble, &e))?;
+    output::write_atomic(&per_bubble, &bytes)?;
+    let counts = dir.join("bubble_counts.csv");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "time",
+        "threshold",
+        "bubbles",
+        "largest_diameter",
+        "total_area",
+        "solids_fraction_in_bubbles",
+    ])
+    .map_err(|e| fail(&counts, &e))?;
+    for s in samples {
+        w.serialize((
+            s.time,
+            s.summary.threshold,
+            s.summary.count,
+            s.summary
+                .largest
+                .as_ref()
+                .map_or(0.0, |b| b.equivalent_diameter),
+            total_area(&s.summary),
+            solids_fraction_in_bubbles(&s.summary),
+        ))
+        .map_err(|e| fail(&counts, &e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| fail(&counts, &e))?;
+    output::write_atomic(&counts, &bytes)
+}
+
+/// Area of all bubbles of a sample (m² per unit depth).
+fn total_area(s: &BubbleSummary) -> f64 {
+    s.bubbles.iter().fold(0.0, |a, b| a + b.area)
+}
+
+/// Area-weighted mean solids fraction inside the bubbles of a sample (NaN without bubbles).
+fn solids_fraction_in_bubbles(s: &BubbleSummary) -> f64 {
+    let area = total_area(s);
+    if area > 0.0 {
+        s.bubbles
+            .iter()
+            .map(|b| b.area * b.mean_solids_fraction)
+            .sum::<f64>()
+            / area
+    } else {
+        f64::NAN
+    }
+}
+
+/// Mean of the values (NaN when there are none; JSON writes it as null).
+fn mean_of(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
 }

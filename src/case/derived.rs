@@ -217,7 +217,7 @@ impl Case {
         for p in &self.probes {
             let kind = match p.at {
                 Some([x, y]) => format!("point at ({}, {}) m", sig4(x), sig4(y)),
-                None => format!("line of {} points", p.locations().len()),
+                None => format!("line of {} points", p.points.unwrap_or(50)),
             };
             lines.push(("probe".into(), format!("{}: {kind}", p.name)));
         }

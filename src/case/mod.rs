@@ -349,20 +349,21 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// The probe's points (m): one for a point probe, `points` for a line.
-    pub fn locations(&self) -> Vec<[f64; 2]> {
+    /// What samples the fields at this probe (`postprocess::lines`; default 50 points a line).
+    pub fn sampler(&self) -> crate::postprocess::Probe {
         match (self.at, self.from, self.to) {
-            (Some(p), _, _) => vec![p],
-            (None, Some(a), Some(b)) => {
-                let n = self.points.unwrap_or(50).max(2);
-                (0..n)
-                    .map(|k| {
-                        let t = k as f64 / (n - 1) as f64;
-                        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
-                    })
-                    .collect()
-            }
-            _ => Vec::new(),
+            (Some([x, y]), _, _) => crate::postprocess::Probe::Point { x, y },
+            (None, Some(start), Some(end)) => crate::postprocess::Probe::Line {
+                start,
+                end,
+                points: self.points.unwrap_or(50),
+            },
+            // validate() refuses a probe that is neither; an empty line samples nothing.
+            _ => crate::postprocess::Probe::Line {
+                start: [0.0; 2],
+                end: [0.0; 2],
+                points: 0,
+            },
         }
     }
 }

@@ -212,6 +212,12 @@ impl Case {
                         )));
                     }
                 }
+                if a == b {
+                    return Err(CaseError(format!(
+                        "{what}: from = to = [{}, {}]: a line needs two different ends",
+                        a[0], a[1]
+                    )));
+                }
                 vec![("from", a), ("to", b)]
             }
             _ => {

@@ -10,11 +10,13 @@
 //!   voids: count, areas, equivalent diameters, centroids, mean εp inside.
 //! - [`lines`]: point and line probes, bilinear interpolation of a cell-centred field (how the
 //!   paper's lateral profiles at a height, e.g. Fig. 4 at y = 0.25 m, are taken).
+//! - [`probe_files`]: the case's `[[probe]]` time series and time-averaged profiles as CSV.
 
 pub mod averages;
 pub mod bubbles;
 pub mod compare;
 pub mod lines;
+pub mod probe_files;
 
 pub use bubbles::{
     detect_bubbles, emulsion_indicator, find_voids, mean_of_extremes_threshold, BubbleOptions,

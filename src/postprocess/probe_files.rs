@@ -1,0 +1,114 @@
+//! The files of the case's `[[probe]]`s: `probes/<name>.csv`, a time series with one row per
+//! output and probe point (solids fraction, vertical solids velocity, gas pressure), appended
+//! and flushed as the run goes; and `probes/<name>_profile.csv`, the time-averaged profile along
+//! the probe (solids fraction, bubble probability, emulsion-phase vertical solids velocity, gas
+//! pressure) at the end. These are the columns to compare with measurements
+//! (`fluidbed compare`).
+
+use super::averages::TimeAverages;
+use super::lines::Probe;
+use crate::grid::Grid;
+use crate::output::write_atomic;
+use crate::state::Fields;
+use crate::{Error, Result};
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+/// Columns of a probe's time series.
+pub const SERIES_COLUMNS: [&str; 7] = [
+    "time",
+    "s",
+    "x",
+    "y",
+    "solids_fraction",
+    "solids_velocity_y",
+    "pressure",
+];
+
+/// One probe and its open time-series file.
+struct Series {
+    name: String,
+    probe: Probe,
+    path: PathBuf,
+    csv: csv::Writer<File>,
+}
+
+/// The time-series files of every probe of a run.
+pub struct ProbeFiles {
+    dir: PathBuf,
+    series: Vec<Series>,
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output(format!("cannot write '{}': {e}", path.display()))
+}
+
+impl ProbeFiles {
+    /// Create `dir` and one time-series file per probe (header only), replacing old ones.
+    pub fn create(dir: &Path, probes: &[(String, Probe)]) -> Result<ProbeFiles> {
+        if !probes.is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        }
+        let mut series = Vec::new();
+        for (name, probe) in probes {
+            let path = dir.join(format!("{name}.csv"));
+            let file = File::create(&path).map_err(|e| io(&path, e))?;
+            let mut csv = csv::Writer::from_writer(file);
+            csv.write_record(SERIES_COLUMNS).map_err(|e| io(&path, e))?;
+            csv.flush().map_err(|e| io(&path, e))?;
+            series.push(Series {
+                name: name.clone(),
+                probe: *probe,
+                path,
+                csv,
+            });
+        }
+        Ok(ProbeFiles {
+            dir: dir.to_path_buf(),
+            series,
+        })
+    }
+
+    /// Append the fields at `time` (s) to every probe's series (flushed: a killed run keeps
+    /// every row written).
+    pub fn append(&mut self, g: &Grid, f: &Fields, time: f64) -> Result<()> {
+        let vy: Vec<f32> = f.solids_velocity.iter().map(|v| v[1]).collect();
+        for s in &mut self.series {
+            let eps = s.probe.sample(&f.solids_fraction, g)?;
+            let v = s.probe.sample(&vy, g)?;
+            let p = s.probe.sample(&f.pressure, g)?;
+            for ((a, b), c) in eps.iter().zip(&v).zip(&p) {
+                s.csv
+                    .serialize((time, a.s, a.x, a.y, a.value, b.value, c.value))
+                    .map_err(|e| io(&s.path, e))?;
+            }
+            s.csv.flush().map_err(|e| io(&s.path, e))?;
+        }
+        Ok(())
+    }
+
+    /// Write every probe's time-averaged profile (`<name>_profile.csv`) atomically.
+    pub fn write_profiles(&self, g: &Grid, a: &TimeAverages) -> Result<()> {
+        for s in &self.series {
+            let path = self.dir.join(format!("{}_profile.csv", s.name));
+            let mut w = csv::Writer::from_writer(Vec::new());
+            let mut header = vec!["s", "x", "y"];
+            header.extend(a.columns().iter().map(|c| c.0));
+            w.write_record(&header).map_err(|e| io(&path, e))?;
+            let sampled: Vec<_> = a
+                .columns()
+                .iter()
+                .map(|c| s.probe.sample(c.2, g))
+                .collect::<Result<_>>()?;
+            for k in 0..sampled[0].len() {
+                let at = &sampled[0][k];
+                let mut row = vec![at.s, at.x, at.y];
+                row.extend(sampled.iter().map(|q| q[k].value));
+                w.serialize(row).map_err(|e| io(&path, e))?;
+            }
+            let bytes = w.into_inner().map_err(|e| io(&path, e))?;
+            write_atomic(&path, &bytes)?;
+        }
+        Ok(())
+    }
+}

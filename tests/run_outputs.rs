@@ -1,0 +1,170 @@
+//! What `fluidbed run` writes for the statistics and the probes (issue 11), end to end on the
+//! CPU backend with a small case: the files exist with their columns, the sample count follows
+//! `[statistics]`, a line probe's profile has one row per point, and bad probes are refused with
+//! one line before any work.
+
+use std::path::Path;
+use std::process::Command;
+
+mod common;
+
+const CASE: &str = r#"
+name = "statistics_outputs"
+[domain]
+width = 0.1
+height = 0.2
+depth = 0.005
+nx = 10
+ny = 20
+[gas]
+inlet_velocity = 0.5
+[particles]
+diameter = 500e-6
+density = 2660.0
+[bed]
+height = 0.08
+solids_fraction = 0.55
+parcels = 2000
+[output]
+end_time = 0.1
+interval = 0.02
+snapshots = false
+[statistics]
+start = 0.02
+interval = 0.01
+[[probe]]
+name = "lateral"
+from = [0.0, 0.04]
+to = [0.1, 0.04]
+points = 11
+[[probe]]
+name = "spot"
+at = [0.05, 0.02]
+"#;
+
+fn run(dir: &Path, case_text: &str) -> std::process::Output {
+    std::fs::create_dir_all(dir).unwrap();
+    let case = dir.join("case.toml");
+    std::fs::write(&case, case_text).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--force",
+        ])
+        .args(["--out", dir.join("out").to_str().unwrap()])
+        .output()
+        .expect("fluidbed runs")
+}
+
+fn header(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .next()
+        .unwrap()
+        .to_string()
+}
+
+fn rows(path: &Path) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().count() - 1
+}
+
+#[test]
+fn statistics_and_probe_files() {
+    let dir = common::temp_out_dir("run_outputs");
+    let out = run(&dir, CASE);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let o = dir.join("out");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    let st = &summary["statistics"];
+    // Samples at 0.02, 0.03, …, 0.10 s (the first step at or after each time): 9, or 8 when the
+    // last step ends just short of 0.1 s.
+    let samples = st["samples"].as_u64().unwrap();
+    assert!((8..=9).contains(&samples), "{st}");
+    assert!(st["pressure_drop_mean"].as_f64().unwrap() > 0.0, "{st}");
+    assert!(st["pressure_drop_std"].as_f64().unwrap() >= 0.0, "{st}");
+    let s = o.join("statistics");
+    assert_eq!(
+        header(&s.join("time_averages.csv")),
+        "x,y,solids_fraction,bubble_probability,emulsion_solids_velocity_y,pressure"
+    );
+    assert_eq!(rows(&s.join("time_averages.csv")), 200);
+    for png in [
+        "solids_fraction",
+        "bubble_probability",
+        "emulsion_solids_velocity_y",
+        "pressure",
+    ] {
+        assert!(s.join(format!("{png}.png")).is_file(), "{png}.png");
+    }
+    assert_eq!(
+        header(&s.join("bubble_counts.csv")),
+        "time,threshold,bubbles,largest_diameter,total_area,solids_fraction_in_bubbles"
+    );
+    assert_eq!(rows(&s.join("bubble_counts.csv")) as u64, samples);
+    assert!(s.join("bubbles.csv").is_file());
+    let p = o.join("probes");
+    assert_eq!(
+        header(&p.join("lateral.csv")),
+        "time,s,x,y,solids_fraction,solids_velocity_y,pressure"
+    );
+    // One row per output (t = 0, 0.02, …, 0.1: 6) and point.
+    assert_eq!(rows(&p.join("lateral.csv")), 6 * 11);
+    assert_eq!(rows(&p.join("spot.csv")), 6);
+    assert_eq!(
+        header(&p.join("lateral_profile.csv")),
+        "s,x,y,solids_fraction,bubble_probability,emulsion_solids_velocity_y,pressure"
+    );
+    assert_eq!(rows(&p.join("lateral_profile.csv")), 11);
+    // The profile is the time average at the probe: at y = 0.04 m, inside the bed, solids.
+    let text = std::fs::read_to_string(p.join("lateral_profile.csv")).unwrap();
+    let mid: Vec<f64> = text
+        .lines()
+        .nth(6)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(
+        (mid[1] - 0.05).abs() < 1e-12 && (mid[2] - 0.04).abs() < 1e-12,
+        "{mid:?}"
+    );
+    assert!(mid[3] > 0.3 && mid[3] < 0.62, "{mid:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_probes_are_refused_in_one_line() {
+    let dir = common::temp_out_dir("run_outputs_bad");
+    for (bad, needle) in [
+        ("at = [0.05, 0.3]", "outside the domain"),
+        ("from = [0.0, 0.04]", "give either"),
+        (
+            "from = [0.01, 0.04]\nto = [0.01, 0.04]",
+            "two different ends",
+        ),
+        ("at = [0.05, 0.02]\npoints = 3", "`points` is for a line"),
+    ] {
+        let text = CASE.replace("at = [0.05, 0.02]", bad);
+        let out = run(&dir, &text);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{bad}: accepted");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("probe 2 (`spot`)") && err.contains(needle),
+            "{bad}: {err}"
+        );
+    }
+    let out = run(&dir, &CASE.replace("name = \"spot\"", "name = \"lateral\""));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unique"));
+    std::fs::remove_dir_all(&dir).ok();
+}
