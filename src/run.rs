@@ -286,6 +286,9 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     let backend_name = backend.name();
     output::prepare_out_dir(&opts.out_dir, opts.force)?;
     let out = opts.out_dir.clone();
+    // The case as run, every default filled in: what produced these files, and what
+    // `fluidbed report` compares to reuse a finished run.
+    output::write_atomic(&out.join("case.toml"), case_toml(case)?.as_bytes())?;
     let mut writer = ProbeWriter::create(&out.join("probes.csv"))?;
     let probes: Vec<_> = case
         .probes
@@ -308,6 +311,10 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
                 emax,
                 row.time,
             )?;
+        }
+        if case.output.snapshot_csv {
+            let path = output::snapshot_png_path(&out, k).with_extension("csv");
+            output::write_cell_field_csv(&path, &g, "solids_fraction", &fields.solids_fraction)?;
         }
         last_good = Some((parcels.clone(), fields.clone(), row.time));
         Ok(())
@@ -543,4 +550,9 @@ fn mean_of(values: impl Iterator<Item = f64>) -> f64 {
     } else {
         sum / n as f64
     }
+}
+
+/// The case as TOML with every value explicit.
+pub fn case_toml(case: &Case) -> Result<String> {
+    toml::to_string(case).map_err(|e| Error::Output(format!("cannot write the case as TOML: {e}")))
 }

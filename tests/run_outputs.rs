@@ -139,6 +139,12 @@ fn statistics_and_probe_files() {
         "{mid:?}"
     );
     assert!(mid[3] > 0.3 && mid[3] < 0.62, "{mid:?}");
+    // case.toml is the case as run, every default explicit, and loads back to the same case.
+    let written = std::fs::read_to_string(o.join("case.toml")).unwrap();
+    let original = fluidbed::case::load_case(&dir.join("case.toml"), &[]).unwrap();
+    assert_eq!(written, fluidbed::run::case_toml(&original).unwrap());
+    let reloaded = fluidbed::case::load_case(&o.join("case.toml"), &[]).unwrap();
+    assert_eq!(fluidbed::run::case_toml(&reloaded).unwrap(), written);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -297,6 +297,9 @@ pub struct Output {
     pub interval: f64,
     /// Write PNG snapshots of the solids fraction.
     pub snapshots: bool,
+    /// With each snapshot also write its solids fraction as CSV (cell centre x, y, value), for
+    /// post-processing (`fluidbed report` draws its panels from these).
+    pub snapshot_csv: bool,
 }
 
 impl Default for Output {
@@ -305,6 +308,7 @@ impl Default for Output {
             end_time: 1.0,
             interval: 0.05,
             snapshots: true,
+            snapshot_csv: false,
         }
     }
 }

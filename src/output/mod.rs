@@ -15,6 +15,29 @@ pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
 pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
 pub use self::vtk::write_vtk_cells;
 
+/// A cell field as CSV, atomically: `x,y,<name>` with one row per cell centre (m), in cell
+/// order.
+pub fn write_cell_field_csv(
+    path: &Path,
+    g: &crate::grid::Grid,
+    name: &str,
+    values: &[f32],
+) -> Result<()> {
+    let fail = |e: &dyn std::fmt::Display| {
+        Error::Output(format!("cannot write '{}': {e}", path.display()))
+    };
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["x", "y", name]).map_err(|e| fail(&e))?;
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let (x, y) = g.cell_centre(i, j);
+            w.serialize((x, y, values[g.cell(i, j)]))
+                .map_err(|e| fail(&e))?;
+        }
+    }
+    write_atomic(path, &w.into_inner().map_err(|e| fail(&e))?)
+}
+
 use crate::{Error, Result};
 use std::ffi::OsString;
 use std::fs::{self, File};
