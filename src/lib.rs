@@ -15,6 +15,7 @@ pub mod init;
 pub mod multigrid;
 pub mod output;
 pub mod params;
+pub mod plot;
 pub mod probes;
 pub mod run;
 pub mod solver;
