@@ -36,6 +36,54 @@ enum Command {
     },
     /// RMSD and CV (paper eq. 16-17) of a predicted profile against a measured one.
     Compare(CompareArgs),
+    /// Run (or reuse) the paper's matrix — mppic, ktgf-pressure, ktgf-stress × e = 0.90, 0.99
+    /// on both beds — and write report.md with the equivalents of its Fig. 1–6 and Table 2.
+    ///
+    /// Example (a reduced report in a few minutes on two cores):
+    /// `fluidbed report --out docs/report-reduced --resolution 0.34 --parcels 0.08
+    /// --bubbling-end-time 3 --jet-end-time 0.4 --backend cpu --jobs 2`
+    Report(ReportArgs),
+}
+
+#[derive(Args)]
+struct ReportArgs {
+    /// The report folder (report.md and figures/).
+    #[arg(long, default_value = "out/report", value_name = "DIR")]
+    out: PathBuf,
+    /// Where the runs are written and looked for [default: <out>/runs].
+    #[arg(long, value_name = "DIR")]
+    runs: Option<PathBuf>,
+    /// The folder of the shipped case files.
+    #[arg(long, default_value = "cases", value_name = "DIR")]
+    cases: PathBuf,
+    /// Which backend computes the runs.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    backend: Backend,
+    /// Simulated time of the bubbling bed (s); the paper averages over 20-30 s.
+    #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
+    bubbling_end_time: f64,
+    /// Simulated time of the jet bed (s).
+    #[arg(long, default_value_t = 0.5, value_name = "SECONDS")]
+    jet_end_time: f64,
+    /// Factor on the cases' cells in x and y.
+    #[arg(long, default_value_t = 1.0)]
+    resolution: f64,
+    /// Factor on the cases' parcel counts.
+    #[arg(long, default_value_t = 1.0)]
+    parcels: f64,
+    /// A measured lateral bubble-probability profile at 0.25 m (CSV: x, probability) for
+    /// Table 2 [default: the ktgf-stress, e = 0.99 run].
+    #[arg(long, value_name = "CSV")]
+    reference: Option<PathBuf>,
+    /// Runs at a time.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Replace an existing report.
+    #[arg(long)]
+    force: bool,
+    /// No progress lines.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// A case file and its overrides, shared by `run` and `check`.
@@ -205,7 +253,40 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             which: BenchCommand::Kernel(args),
         } => bench_kernel(args),
         Command::Compare(args) => compare(args),
+        Command::Report(args) => report(args),
     }
+}
+
+fn report(args: ReportArgs) -> Result<ExitCode> {
+    for (flag, v) in [
+        ("--bubbling-end-time", args.bubbling_end_time),
+        ("--jet-end-time", args.jet_end_time),
+        ("--resolution", args.resolution),
+        ("--parcels", args.parcels),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::Input(format!(
+                "{flag} = {v}: must be a positive number"
+            )));
+        }
+    }
+    let opts = fluidbed::report::ReportOptions {
+        runs_dir: args.runs.unwrap_or_else(|| args.out.join("runs")),
+        out_dir: args.out,
+        cases_dir: args.cases,
+        backend: resolve_backend(args.backend)?,
+        bubbling_end_time: args.bubbling_end_time,
+        jet_end_time: args.jet_end_time,
+        resolution: args.resolution,
+        parcels: args.parcels,
+        reference: args.reference,
+        jobs: args.jobs.max(1),
+        force: args.force,
+        progress: !args.quiet,
+    };
+    let path = fluidbed::report::report(&opts)?;
+    println!("report written to {}", path.display());
+    Ok(ExitCode::SUCCESS)
 }
 
 fn compare(args: CompareArgs) -> Result<ExitCode> {

@@ -1,0 +1,775 @@
+//! `fluidbed report`: the paper's comparison from one command. It runs (or reuses finished runs
+//! of) the matrix of the three stress models × two restitution coefficients on both beds, reads
+//! what each run wrote (time averages, bubble counts, probe profiles, snapshot fields, summary)
+//! and writes a folder with `report.md` and its figures: the equivalents of the paper's Fig. 1–6
+//! and Table 2.
+//!
+//! A run is reused when its folder holds a `case.toml` equal to the case the report would run
+//! and a `summary.json` whose status is "ok"; otherwise it is run again. Options shorten the
+//! matrix (end times, a resolution and a parcel factor) so a reduced report fits a laptop.
+
+use crate::case::{load_case, Case, StressModel};
+use crate::grid::Grid;
+use crate::output::write_atomic;
+use crate::plot::{field_maps, line_plot, FieldMap, LinePlot, Series, SeriesStyle};
+use crate::postprocess::{compare_profiles, Profile, ValueColumn};
+use crate::run::{case_toml, run_case, BackendChoice, RunOptions};
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The two beds of the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bed {
+    /// Kuipers' single-bubble jet bed (`cases/kuipers_single_bubble.toml`).
+    Jet,
+    /// Hernández-Jiménez's freely bubbling bed (`cases/hernandez_bubbling.toml`).
+    Bubbling,
+}
+
+impl Bed {
+    fn case_file(self) -> &'static str {
+        match self {
+            Bed::Jet => "kuipers_single_bubble.toml",
+            Bed::Bubbling => "hernandez_bubbling.toml",
+        }
+    }
+    fn label(self) -> &'static str {
+        match self {
+            Bed::Jet => "single-bubble jet bed",
+            Bed::Bubbling => "freely bubbling bed",
+        }
+    }
+}
+
+pub const MODELS: [StressModel; 3] = [
+    StressModel::Mppic,
+    StressModel::KtgfPressure,
+    StressModel::KtgfStress,
+];
+pub const RESTITUTIONS: [f64; 2] = [0.90, 0.99];
+
+/// One run of the matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Combo {
+    pub bed: Bed,
+    pub model: StressModel,
+    pub restitution: f64,
+}
+
+impl Combo {
+    /// `<bed case name>_<model>_e<e>`, the run's folder name.
+    pub fn name(&self) -> String {
+        let bed = self.bed.case_file().trim_end_matches(".toml");
+        format!("{bed}_{}_e{:.2}", self.model.as_str(), self.restitution)
+    }
+    fn label(&self) -> String {
+        format!("{}, e = {:.2}", self.model.as_str(), self.restitution)
+    }
+}
+
+/// Every run of the report: both beds × three models × two restitution coefficients.
+pub fn matrix() -> Vec<Combo> {
+    let mut v = Vec::new();
+    for bed in [Bed::Jet, Bed::Bubbling] {
+        for model in MODELS {
+            for restitution in RESTITUTIONS {
+                v.push(Combo {
+                    bed,
+                    model,
+                    restitution,
+                });
+            }
+        }
+    }
+    v
+}
+
+/// What `fluidbed report` is asked for.
+#[derive(Clone, Debug)]
+pub struct ReportOptions {
+    /// The report folder (report.md, figures/).
+    pub out_dir: PathBuf,
+    /// Where the runs live (default `<out_dir>/runs`).
+    pub runs_dir: PathBuf,
+    /// The folder holding the shipped case files.
+    pub cases_dir: PathBuf,
+    pub backend: BackendChoice,
+    /// Simulated end times (s); the paper averages the bubbling bed over 20–30 s.
+    pub bubbling_end_time: f64,
+    pub jet_end_time: f64,
+    /// Factor on the cases' nx and ny, and on their parcel counts.
+    pub resolution: f64,
+    pub parcels: f64,
+    /// A measured lateral bubble-probability profile at 0.25 m (CSV: x, probability) for
+    /// Table 2; default: the ktgf-stress, e = 0.99 run.
+    pub reference: Option<PathBuf>,
+    /// Runs at a time (each run uses one thread on the CPU backend).
+    pub jobs: usize,
+    /// Replace an existing report folder.
+    pub force: bool,
+    pub progress: bool,
+}
+
+/// The first statistics sample of the bubbling bed: the paper averages the last 10 s of 30 s;
+/// a shorter run averages its last two thirds (the first third is the start-up).
+pub fn averaging_start(end_time: f64) -> f64 {
+    if end_time >= 20.0 {
+        end_time - 10.0
+    } else {
+        end_time / 3.0
+    }
+}
+
+/// The case of one run of the matrix.
+pub fn combo_case(combo: &Combo, o: &ReportOptions) -> Result<Case> {
+    let path = o.cases_dir.join(combo.bed.case_file());
+    let base = load_case(&path, &[])?;
+    let scale = |n: usize, f: f64| ((n as f64 * f).round() as usize).max(2);
+    let end = match combo.bed {
+        Bed::Jet => o.jet_end_time,
+        Bed::Bubbling => o.bubbling_end_time,
+    };
+    let mut set = vec![
+        format!("model.stress={}", combo.model.as_str()),
+        format!("particles.restitution={}", combo.restitution),
+        format!("output.end_time={end}"),
+        format!("domain.nx={}", scale(base.domain.nx, o.resolution)),
+        format!("domain.ny={}", scale(base.domain.ny, o.resolution)),
+        format!("bed.parcels={}", scale(base.bed.parcels, o.parcels)),
+        "output.snapshot_csv=true".into(),
+        "output.snapshots=true".into(),
+    ];
+    if combo.bed == Bed::Bubbling {
+        set.push(format!("statistics.start={}", averaging_start(end)));
+    }
+    Ok(load_case(&path, &set)?)
+}
+
+/// Whether `dir` holds a finished, successful run of exactly `case`.
+fn reusable(dir: &Path, case: &Case) -> bool {
+    let Ok(written) = std::fs::read_to_string(dir.join("case.toml")) else {
+        return false;
+    };
+    let Ok(summary) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return false;
+    };
+    let ok = serde_json::from_str::<serde_json::Value>(&summary)
+        .map(|s| s["status"] == "ok")
+        .unwrap_or(false);
+    ok && case_toml(case).map(|t| t == written).unwrap_or(false)
+}
+
+/// Run (or reuse) every run of the matrix, `jobs` at a time, with one progress line per run.
+fn run_matrix(o: &ReportOptions, cases: &[(Combo, Case)]) -> Result<()> {
+    let start = Instant::now();
+    let total = cases.len();
+    let next = std::sync::Mutex::new(0usize);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let failure: std::sync::Mutex<Option<Error>> = std::sync::Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..o.jobs.max(1) {
+            scope.spawn(|| loop {
+                let k = {
+                    let mut n = next.lock().expect("queue");
+                    if *n >= total || failure.lock().expect("failure").is_some() {
+                        return;
+                    }
+                    *n += 1;
+                    *n - 1
+                };
+                let (combo, case) = &cases[k];
+                let dir = o.runs_dir.join(combo.name());
+                let t = Instant::now();
+                let how = if reusable(&dir, case) {
+                    Ok("reused")
+                } else {
+                    let opts = RunOptions {
+                        backend: o.backend,
+                        out_dir: dir.clone(),
+                        force: true,
+                        progress: false,
+                    };
+                    run_case(case, &opts).map(|()| "ran")
+                };
+                match how {
+                    Ok(how) => {
+                        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                        if o.progress {
+                            let elapsed = start.elapsed().as_secs_f64();
+                            eprintln!(
+                                "report: {n}/{total} {} {how} in {:.0} s (matrix {:.0} s, eta {:.0} s)",
+                                combo.name(),
+                                t.elapsed().as_secs_f64(),
+                                elapsed,
+                                elapsed / n as f64 * (total - n) as f64
+                            );
+                        }
+                    }
+                    Err(e) => {
+                        *failure.lock().expect("failure") =
+                            Some(Error::Input(format!("report run {}: {e}", combo.name())));
+                        return;
+                    }
+                }
+            });
+        }
+    });
+    match failure.into_inner().expect("failure") {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// A CSV of numbers as columns by header name.
+struct Table {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Table> {
+        let fail =
+            |e: &dyn std::fmt::Display| Error::Input(format!("reading '{}': {e}", path.display()));
+        let mut r = csv::Reader::from_path(path).map_err(|e| fail(&e))?;
+        let header = r
+            .headers()
+            .map_err(|e| fail(&e))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(|e| fail(&e))?;
+            rows.push(
+                rec.iter()
+                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
+                    .collect(),
+            );
+        }
+        Ok(Table { header, rows })
+    }
+    fn column(&self, name: &str) -> Result<Vec<f64>> {
+        let k =
+            self.header.iter().position(|h| h == name).ok_or_else(|| {
+                Error::Input(format!("no column {name} (have {:?})", self.header))
+            })?;
+        Ok(self.rows.iter().map(|r| r[k]).collect())
+    }
+}
+
+/// One finished run as the report reads it.
+struct RunData {
+    combo: Combo,
+    case: Case,
+    dir: PathBuf,
+    summary: serde_json::Value,
+}
+
+impl RunData {
+    fn grid(&self) -> Grid {
+        crate::solver::case_grid(&self.case)
+    }
+    /// The snapshot field nearest to `time` (s) and its time.
+    fn snapshot(&self, time: f64) -> Result<(f64, Vec<f32>)> {
+        let dt = self.case.output.interval;
+        let k = (time / dt).round().max(0.0) as usize;
+        let path = crate::output::snapshot_png_path(&self.dir, k).with_extension("csv");
+        let t = Table::read(&path)?;
+        let v = t.column("solids_fraction")?;
+        Ok((k as f64 * dt, v.into_iter().map(|x| x as f32).collect()))
+    }
+    fn statistic(&self, key: &str) -> f64 {
+        self.summary["statistics"][key].as_f64().unwrap_or(f64::NAN)
+    }
+    fn averages(&self) -> Result<Table> {
+        Table::read(&self.dir.join("statistics/time_averages.csv"))
+    }
+}
+
+fn fig(o: &ReportOptions, name: &str) -> PathBuf {
+    o.out_dir.join("figures").join(name)
+}
+
+/// Fig. 1 equivalent: the solids mass the grid holds right after seeding against the parcel
+/// count (Σ εp V ρp over the cells, against the bed mass the case asks for).
+fn figure_1(o: &ReportOptions, md: &mut String) -> Result<()> {
+    let path = o.cases_dir.join(Bed::Bubbling.case_file());
+    let mut rows = Vec::new();
+    for n in [1_000usize, 5_000, 20_000, 50_000, 100_000, 250_000] {
+        let case = load_case(&path, &[format!("bed.parcels={n}")])?;
+        let g = crate::solver::case_grid(&case);
+        let params = crate::params::Params::from_case(&case, &g);
+        let mut solver = crate::solver::Solver::new(
+            &case,
+            crate::cpu::CpuBackend::new(params),
+            &crate::init::seed_parcels(&case),
+        )?;
+        let mut parcels = crate::state::Parcels::default();
+        let mut fields = crate::state::Fields::new(&g);
+        solver.download(&mut parcels, &mut fields)?;
+        let grid_mass: f64 = fields
+            .solids_fraction
+            .iter()
+            .map(|&e| e as f64 * g.cell_volume() as f64 * case.particles.density)
+            .sum();
+        let peak = fields.solids_fraction.iter().fold(0.0f32, |m, &e| m.max(e));
+        rows.push((n, grid_mass, case.bed_mass(), peak));
+    }
+    line_plot(
+        &fig(o, "fig1_mass_vs_parcels.png"),
+        &LinePlot {
+            title: "Bed mass on the grid after seeding (0.3 m static bed)".into(),
+            x_label: "parcels".into(),
+            y_label: "solids mass (kg)".into(),
+            series: vec![
+                Series {
+                    name: "grid sum of eps_p V rho_p".into(),
+                    points: rows.iter().map(|r| (r.0 as f64, r.1)).collect(),
+                    style: SeriesStyle::LineAndPoints,
+                },
+                Series {
+                    name: "bed mass of the case".into(),
+                    points: rows.iter().map(|r| (r.0 as f64, r.2)).collect(),
+                    style: SeriesStyle::Line,
+                },
+            ],
+            x_range: None,
+            y_range: Some((0.0, 1.2 * rows[0].2)),
+        },
+    )?;
+    md.push_str("## Fig. 1 — bed mass against the parcel count\n\n");
+    md.push_str("fluidbed gives each parcel the real-particle count that makes the bed's mass right for any parcel count, so the mass on the grid does not depend on it. What the count decides is how evenly the bed is represented: with a few parcels per cell single cells overpack (the peak cell εp below), which is why the paper needed at least 250 000 parcels to reach 0.6 everywhere. The grid sum after seeding on the full 90 × 140 grid:\n\n");
+    md.push_str("![Fig. 1](figures/fig1_mass_vs_parcels.png)\n\n| parcels | grid mass (kg) | case bed mass (kg) | peak cell εp |\n|---|---|---|---|\n");
+    for (n, m, want, peak) in &rows {
+        md.push_str(&format!("| {n} | {m:.5} | {want:.5} | {peak:.3} |\n"));
+    }
+    md.push('\n');
+    Ok(())
+}
+
+/// Panels of one bed's snapshots at `time` for every run.
+fn snapshot_panels(o: &ReportOptions, runs: &[&RunData], time: f64, file: &str) -> Result<f64> {
+    let mut fields = Vec::new();
+    let mut shown = time;
+    for r in runs {
+        let (t, v) = r.snapshot(time)?;
+        shown = t;
+        fields.push((r, v));
+    }
+    let maps: Vec<FieldMap> = fields
+        .iter()
+        .map(|(r, v)| {
+            let g = r.grid();
+            FieldMap {
+                title: r.combo.label(),
+                nx: g.nx,
+                ny: g.ny,
+                dx: g.dx as f64,
+                dy: g.dy as f64,
+                values: v,
+                vmin: 0.0,
+                vmax: r.case.particles.packing_limit,
+                colour_bar_label: "solids fraction".into(),
+            }
+        })
+        .collect();
+    field_maps(&fig(o, file), &maps, 3)?;
+    Ok(shown)
+}
+
+/// Bubble-count and diameter series of one run: (time, count), (time, largest diameter).
+type BubbleSeries = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+fn bubble_series(r: &RunData) -> Result<BubbleSeries> {
+    let t = Table::read(&r.dir.join("statistics/bubble_counts.csv"))?;
+    let time = t.column("time")?;
+    let count = t.column("bubbles")?;
+    let largest = t.column("largest_diameter")?;
+    Ok((
+        time.iter().copied().zip(count).collect(),
+        time.iter().copied().zip(largest).collect(),
+    ))
+}
+
+/// Fig. 2: the single bubble per model, and its tracked size and the void count in time.
+fn figure_2(o: &ReportOptions, runs: &[&RunData], md: &mut String) -> Result<()> {
+    let time = 0.4f64.min(o.jet_end_time);
+    let shown = snapshot_panels(o, runs, time, "fig2_single_bubble.png")?;
+    let mut count = Vec::new();
+    let mut size = Vec::new();
+    for r in runs {
+        let (c, d) = bubble_series(r)?;
+        count.push(Series {
+            name: r.combo.label(),
+            points: c,
+            style: SeriesStyle::Line,
+        });
+        size.push(Series {
+            name: r.combo.label(),
+            points: d.into_iter().map(|(t, d)| (t, 1e3 * d)).collect(),
+            style: SeriesStyle::Line,
+        });
+    }
+    line_plot(
+        &fig(o, "fig2_bubble_diameter.png"),
+        &LinePlot {
+            title: "Largest bubble, jet bed".into(),
+            x_label: "time (s)".into(),
+            y_label: "equivalent diameter (mm)".into(),
+            series: size,
+            x_range: None,
+            y_range: None,
+        },
+    )?;
+    line_plot(
+        &fig(o, "fig2_void_count.png"),
+        &LinePlot {
+            title: "Bubbles (voids below the threshold, freeboard excluded), jet bed".into(),
+            x_label: "time (s)".into(),
+            y_label: "bubbles".into(),
+            series: count,
+            x_range: None,
+            y_range: None,
+        },
+    )?;
+    md.push_str(&format!(
+        "## Fig. 2 — the single bubble (jet bed) at t = {shown:.2} s\n\n![Fig. 2](figures/fig2_single_bubble.png)\n\n\
+         The tracked bubbles (`statistics/bubble_counts.csv` of each run; a bubble is a 4-connected void below the sample's threshold, the void joined to the freeboard left out):\n\n\
+         ![largest bubble](figures/fig2_bubble_diameter.png)\n![bubble count](figures/fig2_void_count.png)\n\n"
+    ));
+    md.push_str("| run | largest bubble at the snapshot (mm) | bubbles at the snapshot | most bubbles at once |\n|---|---|---|---|\n");
+    for r in runs {
+        let (c, d) = bubble_series(r)?;
+        let at = |s: &[(f64, f64)]| {
+            s.iter()
+                .min_by(|a, b| (a.0 - shown).abs().total_cmp(&(b.0 - shown).abs()))
+                .map_or(f64::NAN, |p| p.1)
+        };
+        let most = c.iter().fold(0.0f64, |m, p| m.max(p.1));
+        md.push_str(&format!(
+            "| {} | {:.1} | {:.0} | {most:.0} |\n",
+            r.combo.label(),
+            1e3 * at(&d),
+            at(&c)
+        ));
+    }
+    md.push('\n');
+    Ok(())
+}
+
+/// Lateral bubble-probability profile of a bubbling run at 0.25 m.
+fn lateral_profile(r: &RunData) -> Result<Profile> {
+    Profile::read_csv(
+        &r.dir.join("probes/lateral_0.25m_profile.csv"),
+        Some("x"),
+        ValueColumn::Named("bubble_probability"),
+    )
+}
+
+/// Figs. 3–5 and Table 2 for the bubbling bed.
+fn bubbling_figures(o: &ReportOptions, runs: &[&RunData], md: &mut String) -> Result<()> {
+    let t3 = 1.0f64.min(o.bubbling_end_time);
+    let shown = snapshot_panels(o, runs, t3, "fig3_bubbling_snapshots.png")?;
+    md.push_str(&format!(
+        "## Fig. 3 — bubbling bed at t = {shown:.2} s\n\n![Fig. 3](figures/fig3_bubbling_snapshots.png)\n\n"
+    ));
+    // Fig. 4
+    let mut series = Vec::new();
+    for r in runs {
+        let p = lateral_profile(r)?;
+        series.push(Series {
+            name: r.combo.label(),
+            points: p.points().to_vec(),
+            style: SeriesStyle::Line,
+        });
+    }
+    let reference = match &o.reference {
+        Some(path) => Some(Profile::read_csv(path, None, ValueColumn::Default)?),
+        None => None,
+    };
+    if let Some(m) = &reference {
+        series.push(Series {
+            name: format!("measured ({})", m.source),
+            points: m.points().to_vec(),
+            style: SeriesStyle::Points,
+        });
+    }
+    line_plot(
+        &fig(o, "fig4_lateral_bubble_probability.png"),
+        &LinePlot {
+            title: "Bubble probability 0.25 m above the distributor".into(),
+            x_label: "x (m)".into(),
+            y_label: "bubble probability".into(),
+            series,
+            x_range: None,
+            y_range: Some((0.0, 1.0)),
+        },
+    )?;
+    let (first, last) = (
+        runs[0].statistic("first_sample"),
+        runs[0].statistic("last_sample"),
+    );
+    md.push_str(&format!(
+        "## Fig. 4 — lateral bubble probability at 0.25 m\n\nAveraged over {} samples from {first:.2} to {last:.2} s (`probes/lateral_0.25m_profile.csv`).\n\n![Fig. 4](figures/fig4_lateral_bubble_probability.png)\n\n",
+        runs[0].statistic("samples")
+    ));
+    // Fig. 5
+    let mut prob = Vec::new();
+    let mut eps = Vec::new();
+    for r in runs {
+        let a = r.averages()?;
+        let to32 = |v: Vec<f64>| v.into_iter().map(|x| x as f32).collect::<Vec<f32>>();
+        prob.push((r, to32(a.column("bubble_probability")?)));
+        eps.push((r, to32(a.column("solids_fraction")?)));
+    }
+    for (list, file, label, vmax) in [
+        (
+            &prob,
+            "fig5_bubble_probability.png",
+            "bubble probability",
+            None,
+        ),
+        (
+            &eps,
+            "fig5_mean_solids_fraction.png",
+            "mean solids fraction",
+            Some(()),
+        ),
+    ] {
+        let maps: Vec<FieldMap> = list
+            .iter()
+            .map(|(r, v)| {
+                let g = r.grid();
+                FieldMap {
+                    title: r.combo.label(),
+                    nx: g.nx,
+                    ny: g.ny,
+                    dx: g.dx as f64,
+                    dy: g.dy as f64,
+                    values: v,
+                    vmin: 0.0,
+                    vmax: if vmax.is_some() {
+                        r.case.particles.packing_limit
+                    } else {
+                        1.0
+                    },
+                    colour_bar_label: label.into(),
+                }
+            })
+            .collect();
+        field_maps(&fig(o, file), &maps, 3)?;
+    }
+    md.push_str("## Fig. 5 — bubble probability and time-averaged solids fraction\n\nAbove the bed the freeboard counts as \"bubble\" (its solids fraction is below the threshold).\n\n![bubble probability](figures/fig5_bubble_probability.png)\n\n![mean solids fraction](figures/fig5_mean_solids_fraction.png)\n\n");
+    // Table 2
+    let (reference, source) = match reference {
+        Some(m) => {
+            let s = m.source.clone();
+            (m, s)
+        }
+        None => {
+            let r = runs
+                .iter()
+                .find(|r| r.combo.model == StressModel::KtgfStress && r.combo.restitution > 0.95)
+                .ok_or_else(|| {
+                    Error::Input("no ktgf-stress, e = 0.99 run for the reference".into())
+                })?;
+            (lateral_profile(r)?, format!("the {} run", r.combo.label()))
+        }
+    };
+    md.push_str(&format!(
+        "## Table 2 — lateral bubble probability at 0.25 m against {source}\n\nRMSD = √(Σ(Y − X)²/N), CV = RMSD / √(ΣX²/N) (eq. 16–17), each run's profile interpolated onto the reference points (`fluidbed compare` computes the same).\n\n| run | RMSD | CV (%) | points |\n|---|---|---|---|\n"
+    ));
+    if reference.points().iter().all(|p| p.1 == 0.0) {
+        md.push_str("| (none: the reference has no bubble at 0.25 m in the averaging window, so CV is undefined) | | | |\n\n");
+        return Ok(());
+    }
+    for r in runs {
+        let c = compare_profiles(&lateral_profile(r)?, &reference)?;
+        md.push_str(&format!(
+            "| {} | {:.4} | {:.1} | {} |\n",
+            r.combo.label(),
+            c.rmsd,
+            100.0 * c.cv,
+            c.points_used
+        ));
+    }
+    md.push('\n');
+    Ok(())
+}
+
+/// Fig. 6: the solids fraction inside bubbles against the restitution coefficient.
+fn figure_6(o: &ReportOptions, runs: &[RunData], md: &mut String) -> Result<()> {
+    let mut series = Vec::new();
+    md.push_str("## Fig. 6 — solids fraction inside bubbles against the restitution coefficient\n\nArea-weighted mean εp inside the bubbles, averaged over the samples (`solids_fraction_in_bubbles` in summary.json).\n\n| bed | model | e = 0.90 | e = 0.99 |\n|---|---|---|---|\n");
+    for bed in [Bed::Jet, Bed::Bubbling] {
+        for model in MODELS {
+            let points: Vec<(f64, f64)> = runs
+                .iter()
+                .filter(|r| r.combo.bed == bed && r.combo.model == model)
+                .map(|r| {
+                    (
+                        r.combo.restitution,
+                        r.statistic("solids_fraction_in_bubbles"),
+                    )
+                })
+                .collect();
+            let cell = |p: Option<&(f64, f64)>| match p {
+                Some((_, v)) if v.is_finite() => format!("{v:.3}"),
+                _ => "– (no bubble)".into(),
+            };
+            md.push_str(&format!(
+                "| {} | {} | {} | {} |\n",
+                bed.label(),
+                model.as_str(),
+                cell(points.first()),
+                cell(points.get(1))
+            ));
+            series.push(Series {
+                name: format!("{}, {}", bed.label(), model.as_str()),
+                points,
+                style: SeriesStyle::LineAndPoints,
+            });
+        }
+    }
+    line_plot(
+        &fig(o, "fig6_solids_in_bubbles.png"),
+        &LinePlot {
+            title: "Solids fraction inside bubbles".into(),
+            x_label: "restitution coefficient".into(),
+            y_label: "mean solids fraction in bubbles".into(),
+            series,
+            x_range: Some((0.88, 1.0)),
+            y_range: None,
+        },
+    )?;
+    md.push_str("\n![Fig. 6](figures/fig6_solids_in_bubbles.png)\n\n");
+    Ok(())
+}
+
+/// Run the matrix and write the report. Returns the path of report.md.
+pub fn report(o: &ReportOptions) -> Result<PathBuf> {
+    if o.out_dir.join("report.md").exists() && !o.force {
+        return Err(Error::Output(format!(
+            "{} exists; pass --force to replace the report",
+            o.out_dir.join("report.md").display()
+        )));
+    }
+    let cases: Vec<(Combo, Case)> = matrix()
+        .into_iter()
+        .map(|c| Ok((c, combo_case(&c, o)?)))
+        .collect::<Result<_>>()?;
+    std::fs::create_dir_all(o.out_dir.join("figures"))
+        .map_err(|e| Error::Output(format!("cannot create '{}': {e}", o.out_dir.display())))?;
+    let start = Instant::now();
+    run_matrix(o, &cases)?;
+    let runs: Vec<RunData> = cases
+        .into_iter()
+        .map(|(combo, case)| {
+            let dir = o.runs_dir.join(combo.name());
+            let text = std::fs::read_to_string(dir.join("summary.json"))
+                .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+            let summary = serde_json::from_str(&text)
+                .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+            Ok(RunData {
+                combo,
+                case,
+                dir,
+                summary,
+            })
+        })
+        .collect::<Result<_>>()?;
+    let mut md = String::from("# fluidbed report: the paper's comparison\n\n");
+    let jet = &runs
+        .iter()
+        .find(|r| r.combo.bed == Bed::Jet)
+        .expect("jet runs")
+        .case;
+    let bub = &runs
+        .iter()
+        .find(|r| r.combo.bed == Bed::Bubbling)
+        .expect("bubbling runs")
+        .case;
+    md.push_str(&format!(
+        "Three solid-stress models × e = 0.90, 0.99 on both beds ({} runs, `{}`), made by `{}` in {:.0} s of wall time for the matrix.\n\n\
+         - jet bed: {} × {} cells, {} parcels, {} s simulated, statistics every {} s from {:.2} s;\n\
+         - bubbling bed: {} × {} cells, {} parcels, {} s simulated, statistics every {} s from {:.2} s.\n\n\
+         Each run's own files (probes.csv, statistics/, probes/, snapshots/, summary.json, case.toml) are in `{}`.\n\n",
+        runs.len(),
+        o.backend_label(),
+        std::env::args().collect::<Vec<_>>().join(" "),
+        start.elapsed().as_secs_f64(),
+        jet.domain.nx,
+        jet.domain.ny,
+        jet.bed.parcels,
+        jet.output.end_time,
+        jet.statistics.interval,
+        jet.statistics.start,
+        bub.domain.nx,
+        bub.domain.ny,
+        bub.bed.parcels,
+        bub.output.end_time,
+        bub.statistics.interval,
+        bub.statistics.start,
+        o.runs_dir.display()
+    ));
+    figure_1(o, &mut md)?;
+    let jet_runs: Vec<&RunData> = runs.iter().filter(|r| r.combo.bed == Bed::Jet).collect();
+    let bubbling: Vec<&RunData> = runs
+        .iter()
+        .filter(|r| r.combo.bed == Bed::Bubbling)
+        .collect();
+    figure_2(o, &jet_runs, &mut md)?;
+    bubbling_figures(o, &bubbling, &mut md)?;
+    figure_6(o, &runs, &mut md)?;
+    md.push_str("## Runs\n\n| run | steps | wall time (s) | max εp seen | pressure drop mean ± std (Pa) | bubbles per sample |\n|---|---|---|---|---|---|\n");
+    for r in &runs {
+        md.push_str(&format!(
+            "| {} | {} | {:.0} | {:.3} | {:.0} ± {:.0} | {:.2} |\n",
+            r.combo.name(),
+            r.summary["steps"],
+            r.summary["wall_time"].as_f64().unwrap_or(f64::NAN),
+            r.summary["extremes"]["max_solids_fraction"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            r.statistic("pressure_drop_mean"),
+            r.statistic("pressure_drop_std"),
+            r.statistic("bubbles_per_sample"),
+        ));
+    }
+    let path = o.out_dir.join("report.md");
+    write_atomic(&path, md.as_bytes())?;
+    Ok(path)
+}
+
+impl ReportOptions {
+    fn backend_label(&self) -> &'static str {
+        match self.backend {
+            BackendChoice::Auto => "--backend auto",
+            BackendChoice::Gpu => "--backend gpu",
+            BackendChoice::Cpu => "--backend cpu",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_matrix_has_twelve_distinct_runs() {
+        let m = matrix();
+        assert_eq!(m.len(), 12);
+        let mut names: Vec<String> = m.iter().map(Combo::name).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), 12);
+        assert!(names.contains(&"hernandez_bubbling_ktgf-stress_e0.99".to_string()));
+    }
+
+    #[test]
+    fn averaging_window_follows_the_paper_for_long_runs() {
+        assert_eq!(averaging_start(30.0), 20.0);
+        assert_eq!(averaging_start(3.0), 1.0);
+    }
+}
