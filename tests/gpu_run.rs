@@ -42,6 +42,11 @@ fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fiel
             s.steps, r.cg
         );
         assert_eq!(r.stats.non_finite, 0);
+        // A statistics sample every 20 steps, at a fixed threshold (the mean-of-extremes one
+        // may differ in its last bits between the backends).
+        if s.steps % 20 == 0 {
+            s.backend.sample_statistics(0.3).unwrap();
+        }
     }
     let (p, f) = common::download(&mut s.backend);
     (s.time, p, f)
@@ -94,6 +99,31 @@ fn two_hundred_steps_agree_on_both_backends() {
     assert!(
         (dpc - dpg).abs() <= 1e-3 * dpc.abs(),
         "pressure drop cpu {dpc} vs gpu {dpg}"
+    );
+    // The statistics of the same run: 10 samples. Each sample's εp agrees to the run's 1e-4, so
+    // the sums to 10 × 1e-4; the indicator can only flip in a cell whose εp was within that of
+    // the threshold in some sample, so at most a few cells' counts differ.
+    let worst_sum = fc
+        .solids_fraction_sum
+        .iter()
+        .zip(&fg.solids_fraction_sum)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    let flipped = fc
+        .bubble_count
+        .iter()
+        .zip(&fg.bubble_count)
+        .filter(|(a, b)| a != b)
+        .count();
+    println!("statistics: max |Δ Σεp| = {worst_sum:.3e} over 10 samples, {flipped} cells with another bubble count");
+    assert!(
+        fc.solids_fraction_sum.iter().any(|&v| v > 5.0),
+        "no samples were summed"
+    );
+    assert!(worst_sum <= 10.0 * 1e-4, "Σεp differs by {worst_sum}");
+    assert!(
+        flipped <= g.n_cells() / 100,
+        "{flipped} cells differ in their bubble count"
     );
 }
 
