@@ -44,7 +44,7 @@ fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fiel
         assert_eq!(r.stats.non_finite, 0);
         // A statistics sample every 20 steps, at a fixed threshold (the mean-of-extremes one
         // may differ in its last bits between the backends).
-        if s.steps % 20 == 0 {
+        if s.steps.is_multiple_of(20) {
             s.backend.sample_statistics(0.3).unwrap();
         }
     }
