@@ -54,6 +54,8 @@ pub trait Backend {
     fn sample_statistics(&mut self, threshold: f32) -> Result<()>;
     /// The scalar statistics so far (the per-cell sums come with `download`).
     fn statistics(&mut self) -> Result<Statistics>;
+    /// Replace the scalar statistics (a restart; the sums come with `upload`).
+    fn set_statistics(&mut self, statistics: &Statistics) -> Result<()>;
     /// The cell solids fraction alone (a small readback, for bubble tracking).
     fn solids_fraction(&mut self) -> Result<Vec<f32>>;
 
@@ -125,6 +127,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn statistics(&mut self) -> Result<Statistics> {
         (**self).statistics()
+    }
+    fn set_statistics(&mut self, statistics: &Statistics) -> Result<()> {
+        (**self).set_statistics(statistics)
     }
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         (**self).solids_fraction()

@@ -6,6 +6,7 @@
 pub mod backend;
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod closures;
 pub mod cpu;
 pub mod error;

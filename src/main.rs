@@ -115,6 +115,11 @@ struct RunArgs {
     /// No progress output.
     #[arg(long)]
     quiet: bool,
+    /// Continue a stopped or killed run from its checkpoint (`checkpoint.bin`, written every
+    /// `output.checkpoint_interval` and at the end) with the same case, into the checkpoint's
+    /// folder unless --out says otherwise; `--end-time` may extend a finished run.
+    #[arg(long, value_name = "CHECKPOINT")]
+    restart: Option<PathBuf>,
 }
 
 /// `fluidbed compare PROFILE.csv MEASURED.csv`: both CSV files with a header row.
@@ -469,15 +474,20 @@ fn run(args: RunArgs) -> Result<ExitCode> {
         .into_iter()
         .collect();
     let case = load(&args.case, &end_time)?;
-    let out_dir = match args.out {
-        Some(dir) => dir,
-        None => default_out_dir(&case)?,
+    let out_dir = match (args.out, &args.restart) {
+        (Some(dir), _) => dir,
+        (None, Some(checkpoint)) => checkpoint
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or_else(|| PathBuf::from("."), |p| p.to_path_buf()),
+        (None, None) => default_out_dir(&case)?,
     };
     let opts = RunOptions {
         backend,
         out_dir,
         force: args.force,
         progress: !args.quiet,
+        restart: args.restart,
     };
     run_case(&case, &opts)?;
     Ok(ExitCode::SUCCESS)

@@ -20,7 +20,7 @@ pub const STRESS_KTGF_PRESSURE: u32 = 1;
 pub const STRESS_KTGF_STRESS: u32 = 2;
 
 crate::shared_struct! {
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
     // grid
     pub nx: u32,

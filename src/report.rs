@@ -189,6 +189,7 @@ fn run_matrix(o: &ReportOptions, cases: &[(Combo, Case)]) -> Result<()> {
                         out_dir: dir.clone(),
                         force: true,
                         progress: false,
+                        restart: None,
                     };
                     run_case(case, &opts).map(|()| "ran")
                 };

@@ -2,6 +2,7 @@
 
 use crate::backend::Backend;
 use crate::case::Case;
+use crate::checkpoint::{self, Checkpoint, LoopState};
 use crate::cpu::CpuBackend;
 use crate::init::seed_parcels;
 use crate::output::{self, ProbeRow, ProbeWriter};
@@ -33,6 +34,50 @@ pub struct RunOptions {
     pub force: bool,
     /// Print progress to stderr.
     pub progress: bool,
+    /// Continue from this checkpoint (written by a run of the same case) into `out_dir`.
+    pub restart: Option<PathBuf>,
+}
+
+/// The checkpoint of `out_dir`.
+pub fn checkpoint_path(out_dir: &Path) -> PathBuf {
+    out_dir.join("checkpoint.bin")
+}
+
+/// The checkpoint at `path`, refused unless it was written by `case` (the end time may differ:
+/// a finished run can be extended).
+pub fn load_checkpoint_for(path: &Path, case: &Case) -> Result<Checkpoint> {
+    let c = Checkpoint::read(path)?;
+    let mut written: Case = toml::from_str(&c.header.case_toml).map_err(|e| {
+        Error::Input(format!(
+            "{}: the case in the checkpoint does not parse: {}",
+            path.display(),
+            crate::case::one_line(&e.to_string())
+        ))
+    })?;
+    written.output.end_time = case.output.end_time;
+    let (a, b) = (case_toml(&written)?, case_toml(case)?);
+    if a != b {
+        let differ = a
+            .lines()
+            .zip(b.lines())
+            .find(|(x, y)| x != y)
+            .map_or("(one has more lines)".to_string(), |(x, y)| {
+                format!("checkpoint `{x}`, case `{y}`")
+            });
+        return Err(Error::Input(format!(
+            "{} was written by a different case: {differ}; restart with the case that wrote it",
+            path.display()
+        )));
+    }
+    if c.header.solver.time >= case.output.end_time {
+        return Err(Error::Input(format!(
+            "{} is at t = {} s, not before output.end_time = {} s: give a later --end-time",
+            path.display(),
+            c.header.solver.time,
+            case.output.end_time
+        )));
+    }
+    Ok(c)
 }
 
 /// Cell solids fraction above εmax by more than this, after the start-up, is reported as a
@@ -44,7 +89,7 @@ pub const PACKING_FAILURE: f64 = 0.1;
 pub const DT_FLOOR: f32 = 1e-9;
 
 /// What a finished (or failed) run measured.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunRecord {
     pub probes: Vec<ProbeRow>,
     pub steps: u64,
@@ -67,7 +112,7 @@ pub struct RunRecord {
 
 /// The bubbles of one statistics sample (`postprocess::bubbles`, voids connected to the top
 /// left out: that is the freeboard).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BubbleSample {
     pub time: f64,
     pub summary: BubbleSummary,
@@ -114,56 +159,121 @@ pub fn simulate<B: Backend>(
     case: &Case,
     backend: B,
     progress: bool,
+    on_output: impl FnMut(usize, &ProbeRow, &Parcels, &Fields) -> Result<()>,
+) -> Result<RunRecord> {
+    simulate_from(case, backend, progress, None, None, on_output)
+}
+
+/// Where and how often [`simulate_from`] writes checkpoints.
+#[derive(Clone, Debug)]
+pub struct Checkpointing {
+    pub path: PathBuf,
+    /// Simulated time between checkpoints (s); one is also written at the end.
+    pub interval: f64,
+}
+
+/// [`simulate`], started from `resume` (a checkpoint of this case) or from the seeded bed, and
+/// writing a checkpoint at the first output after every `checkpointing.interval` and at the
+/// end.
+pub fn simulate_from<B: Backend>(
+    case: &Case,
+    backend: B,
+    progress: bool,
+    resume: Option<Checkpoint>,
+    checkpointing: Option<&Checkpointing>,
     mut on_output: impl FnMut(usize, &ProbeRow, &Parcels, &Fields) -> Result<()>,
 ) -> Result<RunRecord> {
     let grid = case_grid(case);
-    let parcels0 = seed_parcels(case);
-    let mut solver = Solver::new(case, backend, &parcels0)?;
+    let sampling = &case.statistics;
+    let (mut solver, mut lp) = match resume {
+        Some(c) => {
+            let solver = Solver::resume(
+                case,
+                backend,
+                &c.parcels,
+                &c.fields,
+                &c.header.solver,
+                &c.header.statistics,
+            )?;
+            (solver, c.header.run)
+        }
+        None => {
+            let solver = Solver::new(case, backend, &seed_parcels(case))?;
+            let lp = LoopState {
+                next_sample: sampling.start,
+                next_checkpoint: checkpointing.map_or(f64::INFINITY, |c| c.interval),
+                ..Default::default()
+            };
+            (solver, lp)
+        }
+    };
     let mut parcels = Parcels::default();
     let mut fields = Fields::new(&grid);
-    let mut rec = RunRecord::default();
     let emax = case.particles.packing_limit;
     let start = Instant::now();
+    let wall_before = lp.wall_time;
     let mut last_print = Instant::now();
-    let mut cg_since = 0u64;
-    let mut out_index = 0usize;
-    let mut next_out = 0.0f64;
-    let mut capped = 0u64;
-    let mut unconverged = 0u64;
     let end = case.output.end_time;
     // Ignore the packing tolerance while the bed first settles onto the limiter.
     let settle_time = 0.05f64.min(0.1 * end);
-    let mut last_dt = 0.0f64;
-    let sampling = &case.statistics;
-    let mut next_sample = sampling.start;
     loop {
-        if solver.time >= next_out - 1e-12 || solver.time >= end {
+        if solver.time >= lp.next_out - 1e-12 || solver.time >= end {
             solver.download(&mut parcels, &mut fields)?;
-            let row = probe_row(case, &fields, &parcels, solver.time, last_dt, cg_since);
-            cg_since = 0;
-            if out_index == 0 && row.max_solids_fraction > emax {
+            let row = probe_row(
+                case,
+                &fields,
+                &parcels,
+                solver.time,
+                lp.last_dt,
+                lp.cg_since,
+            );
+            lp.cg_since = 0;
+            if lp.out_index == 0 && row.max_solids_fraction > emax {
                 return Err(Error::Input(format!(
                     "the seeded bed overpacks a cell: solids fraction {:.4} above particles.packing_limit = {emax}; lower bed.solids_fraction or use more parcels",
                     row.max_solids_fraction
                 )));
             }
-            rec.statistics = solver.backend.statistics()?;
-            on_output(out_index, &row, &parcels, &fields)?;
-            rec.probes.push(row);
-            out_index += 1;
-            next_out += case.output.interval;
-            if solver.time >= end {
+            let statistics = solver.backend.statistics()?;
+            lp.record.statistics = statistics;
+            on_output(lp.out_index, &row, &parcels, &fields)?;
+            lp.record.probes.push(row);
+            lp.out_index += 1;
+            lp.next_out += case.output.interval;
+            let finished = solver.time >= end;
+            if let Some(c) = checkpointing {
+                if finished || solver.time >= lp.next_checkpoint - 1e-12 {
+                    while lp.next_checkpoint <= solver.time + 1e-12 {
+                        lp.next_checkpoint += c.interval;
+                    }
+                    lp.wall_time = wall_before + start.elapsed().as_secs_f64();
+                    let checkpoint = Checkpoint {
+                        header: checkpoint::Header {
+                            case_toml: case_toml(case)?,
+                            solver: solver.state(),
+                            statistics,
+                            run: lp.clone(),
+                        },
+                        parcels: std::mem::take(&mut parcels),
+                        fields: std::mem::replace(&mut fields, Fields::new(&grid)),
+                    };
+                    checkpoint.write(&c.path)?;
+                    (parcels, fields) = (checkpoint.parcels, checkpoint.fields);
+                }
+            }
+            if finished {
                 break;
             }
         }
-        rec.parcel_steps += (case.bed.parcels as u64 - solver.parcels_removed) as f64;
+        lp.record.parcel_steps += (case.bed.parcels as u64 - solver.parcels_removed) as f64;
         let r = solver.step()?;
-        last_dt = r.dt as f64;
-        cg_since += r.cg.iterations as u64;
-        capped += r.stats.parcels_speed_capped as u64;
+        lp.last_dt = r.dt as f64;
+        lp.cg_since += r.cg.iterations as u64;
+        lp.capped += r.stats.parcels_speed_capped as u64;
         if !r.cg.converged {
-            unconverged += 1;
+            lp.unconverged += 1;
         }
+        let rec = &mut lp.record;
         let eps_max = r.stats.max_solids_fraction as f64;
         rec.max_solids_fraction_seen = rec.max_solids_fraction_seen.max(eps_max);
         let failure = if r.stats.non_finite != 0 || !r.cg.relative_residual.is_finite() {
@@ -194,7 +304,7 @@ pub fn simulate<B: Backend>(
         {
             rec.warnings.push(format!("t = {:.4} s: solids fraction {eps_max:.4} above packing limit + {PACKING_TOLERANCE}", solver.time));
         }
-        if solver.time >= next_sample - 1e-9 {
+        if solver.time >= lp.next_sample - 1e-9 {
             let t = Instant::now();
             let threshold = bubble_threshold(case, &r.stats);
             solver.backend.sample_statistics(threshold)?;
@@ -212,11 +322,11 @@ pub fn simulate<B: Backend>(
             rec.statistics_window = Some((first, solver.time));
             // The next sample time after now (a step longer than the interval skips samples).
             let k = ((solver.time - sampling.start) / sampling.interval).floor() + 1.0;
-            next_sample = sampling.start + k * sampling.interval;
+            lp.next_sample = sampling.start + k * sampling.interval;
         }
         if progress && last_print.elapsed().as_secs_f64() > 2.0 {
             last_print = Instant::now();
-            let w = start.elapsed().as_secs_f64();
+            let w = wall_before + start.elapsed().as_secs_f64();
             let eta = if solver.time > 0.0 {
                 w * (end - solver.time) / solver.time
             } else {
@@ -233,17 +343,20 @@ pub fn simulate<B: Backend>(
             );
         }
     }
+    let mut rec = lp.record;
     rec.steps = solver.steps;
     rec.simulated_time = solver.time;
-    rec.wall_time = start.elapsed().as_secs_f64();
-    if capped > 0 {
+    rec.wall_time = wall_before + start.elapsed().as_secs_f64();
+    if lp.capped > 0 {
         rec.warnings.push(format!(
-            "{capped} parcel-steps had their speed capped at numerics.max_parcel_speed"
+            "{} parcel-steps had their speed capped at numerics.max_parcel_speed",
+            lp.capped
         ));
     }
-    if unconverged > 0 {
+    if lp.unconverged > 0 {
         rec.warnings.push(format!(
-            "{unconverged} pressure solves stopped at numerics.cg_max_iterations before converging"
+            "{} pressure solves stopped at numerics.cg_max_iterations before converging",
+            lp.unconverged
         ));
     }
     Ok(rec)
@@ -284,41 +397,76 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
         opts.progress,
     )?;
     let backend_name = backend.name();
-    output::prepare_out_dir(&opts.out_dir, opts.force)?;
+    let resume = match &opts.restart {
+        Some(path) => Some(load_checkpoint_for(path, case)?),
+        None => None,
+    };
+    // A restart continues in its own folder; a new run needs an empty one (or --force).
+    output::prepare_out_dir(&opts.out_dir, opts.force || resume.is_some())?;
     let out = opts.out_dir.clone();
     // The case as run, every default filled in: what produced these files, and what
     // `fluidbed report` compares to reuse a finished run.
     output::write_atomic(&out.join("case.toml"), case_toml(case)?.as_bytes())?;
-    let mut writer = ProbeWriter::create(&out.join("probes.csv"))?;
     let probes: Vec<_> = case
         .probes
         .iter()
         .map(|p| (p.name.clone(), p.sampler()))
         .collect();
-    let mut probe_files = ProbeFiles::create(&out.join("probes"), &probes)?;
+    let (mut writer, mut probe_files) = match &resume {
+        // Rows a killed run wrote after its checkpoint are dropped, then the run appends.
+        Some(c) => {
+            let until = c.header.solver.time;
+            let path = out.join("probes.csv");
+            output::truncate_csv_after(&path, until)?;
+            (
+                ProbeWriter::append(&path, c.header.run.record.probes.clone())?,
+                ProbeFiles::resume(&out.join("probes"), &probes, until)?,
+            )
+        }
+        None => (
+            ProbeWriter::create(&out.join("probes.csv"))?,
+            ProbeFiles::create(&out.join("probes"), &probes)?,
+        ),
+    };
+    let checkpointing = (case.output.checkpoint_interval > 0.0).then(|| Checkpointing {
+        path: checkpoint_path(&out),
+        interval: case.output.checkpoint_interval,
+    });
     let g = case_grid(case);
     let emax = case.particles.packing_limit as f32;
     let mut last_good: Option<(Parcels, Fields, f64)> = None;
-    let result = simulate(case, backend, opts.progress, |k, row, parcels, fields| {
-        writer.write_row(row)?;
-        probe_files.append(&g, fields, row.time)?;
-        if case.output.snapshots {
-            output::write_solids_fraction_png(
-                &output::snapshot_png_path(&out, k),
-                g.nx,
-                g.ny,
-                &fields.solids_fraction,
-                emax,
-                row.time,
-            )?;
-        }
-        if case.output.snapshot_csv {
-            let path = output::snapshot_png_path(&out, k).with_extension("csv");
-            output::write_cell_field_csv(&path, &g, "solids_fraction", &fields.solids_fraction)?;
-        }
-        last_good = Some((parcels.clone(), fields.clone(), row.time));
-        Ok(())
-    })?;
+    let result = simulate_from(
+        case,
+        backend,
+        opts.progress,
+        resume,
+        checkpointing.as_ref(),
+        |k, row, parcels, fields| {
+            writer.write_row(row)?;
+            probe_files.append(&g, fields, row.time)?;
+            if case.output.snapshots {
+                output::write_solids_fraction_png(
+                    &output::snapshot_png_path(&out, k),
+                    g.nx,
+                    g.ny,
+                    &fields.solids_fraction,
+                    emax,
+                    row.time,
+                )?;
+            }
+            if case.output.snapshot_csv {
+                let path = output::snapshot_png_path(&out, k).with_extension("csv");
+                output::write_cell_field_csv(
+                    &path,
+                    &g,
+                    "solids_fraction",
+                    &fields.solids_fraction,
+                )?;
+            }
+            last_good = Some((parcels.clone(), fields.clone(), row.time));
+            Ok(())
+        },
+    )?;
     if let Some((_, f, _)) = &last_good {
         write_fields_vtk(&out.join("fields.vtk"), case, f)?;
         if let (Some(averages), Some(window)) = (

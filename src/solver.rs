@@ -2,8 +2,9 @@
 
 use crate::backend::Backend;
 use crate::case::{Case, Numerics};
+use crate::checkpoint::SolverState;
 use crate::params::Params;
-use crate::state::{CgReport, Fields, Parcels, StepStats};
+use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 
 /// What one step did.
@@ -62,6 +63,62 @@ impl<B: Backend> Solver<B> {
             jet_velocity: params.jet_velocity,
             inflow_ramp_time: case.gas.inflow_ramp_time,
         })
+    }
+
+    /// Continue from a checkpointed state (`crate::checkpoint`): the state is uploaded as it
+    /// was, without the start-up priming, so the next step is the one the interrupted run would
+    /// have taken.
+    pub fn resume(
+        case: &Case,
+        mut backend: B,
+        parcels: &Parcels,
+        fields: &Fields,
+        state: &SolverState,
+        statistics: &Statistics,
+    ) -> Result<Self> {
+        let from_case = Params::from_case(case, &case_grid(case));
+        let params = state.params;
+        if (params.nx, params.ny, params.n_parcels)
+            != (from_case.nx, from_case.ny, from_case.n_parcels)
+        {
+            return Err(crate::Error::Input(format!(
+                "the checkpoint holds {} x {} cells and {} parcels, the case {} x {} and {}",
+                params.nx,
+                params.ny,
+                params.n_parcels,
+                from_case.nx,
+                from_case.ny,
+                from_case.n_parcels
+            )));
+        }
+        backend.upload(parcels, fields)?;
+        backend.set_params(&params)?;
+        backend.set_statistics(statistics)?;
+        Ok(Solver {
+            backend,
+            params,
+            numerics: case.numerics.clone(),
+            time: state.time,
+            steps: state.steps,
+            parcels_removed: state.parcels_removed,
+            last: state.last,
+            cg_iterations_total: state.cg_iterations_total,
+            inlet_velocity: from_case.inlet_velocity,
+            jet_velocity: from_case.jet_velocity,
+            inflow_ramp_time: case.gas.inflow_ramp_time,
+        })
+    }
+
+    /// What a checkpoint keeps of the solver.
+    pub fn state(&self) -> SolverState {
+        SolverState {
+            time: self.time,
+            steps: self.steps,
+            parcels_removed: self.parcels_removed,
+            cg_iterations_total: self.cg_iterations_total,
+            last: self.last,
+            params: self.params,
+        }
     }
 
     /// Δt for this step: the largest allowed by dt_max, the gas and parcel Courant numbers (from

@@ -219,7 +219,9 @@ crate::shared_struct! {
 /// bound checks). The GPU folds them into a `step_stats` buffer of u32 atomics, one word per
 /// field in this order (the WGSL `STAT_*` slots are generated from it; maxima are f32 bit
 /// patterns, which order like the values for x ≥ 0), and reads the words back as this struct.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable, serde::Serialize, serde::Deserialize,
+)]
 pub struct StepStats {
     /// Largest cell εp after the scatter.
     pub max_solids_fraction: f32,
@@ -249,7 +251,9 @@ pub struct StepStats {
 crate::shared_struct! {
 /// The scalar part of the statistics (`[statistics]`), updated by each sample on the backend
 /// (the per-cell sums are `Fields` members).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable, serde::Serialize, serde::Deserialize,
+)]
 pub struct Statistics {
     /// Samples taken.
     pub samples: u32,

@@ -300,6 +300,10 @@ pub struct Output {
     /// With each snapshot also write its solids fraction as CSV (cell centre x, y, value), for
     /// post-processing (`fluidbed report` draws its panels from these).
     pub snapshot_csv: bool,
+    /// Simulated time between checkpoints (`checkpoint.bin` in the output folder, replaced each
+    /// time; one is also written at the end), from which `fluidbed run --restart` continues a
+    /// stopped or killed run. 0 writes none.
+    pub checkpoint_interval: f64,
 }
 
 impl Default for Output {
@@ -309,6 +313,7 @@ impl Default for Output {
             interval: 0.05,
             snapshots: true,
             snapshot_csv: false,
+            checkpoint_interval: 1.0,
         }
     }
 }

@@ -165,6 +165,13 @@ impl Case {
         let o = &self.output;
         range("output.end_time", o.end_time, 0.0, 1e6, false)?;
         range("output.interval", o.interval, 0.0, 1e6, true)?;
+        range(
+            "output.checkpoint_interval",
+            o.checkpoint_interval,
+            0.0,
+            1e6,
+            false,
+        )?;
         let st = &self.statistics;
         range("statistics.start", st.start, 0.0, 1e6, false)?;
         range("statistics.interval", st.interval, 0.0, 1e6, true)?;

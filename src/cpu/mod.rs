@@ -168,6 +168,10 @@ impl Backend for CpuBackend {
     fn statistics(&mut self) -> Result<Statistics> {
         Ok(self.statistics)
     }
+    fn set_statistics(&mut self, statistics: &Statistics) -> Result<()> {
+        self.statistics = *statistics;
+        Ok(())
+    }
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         Ok(self.fields.solids_fraction.clone())
     }

@@ -434,6 +434,15 @@ impl Backend for GpuBackend {
                 .map_err(Error::Gpu)?;
         Ok(words[0])
     }
+    fn set_statistics(&mut self, statistics: &Statistics) -> Result<()> {
+        self.flush();
+        self.ctx.queue.write_buffer(
+            self.buffers.buffer("statistics"),
+            0,
+            bytemuck::bytes_of(statistics),
+        );
+        Ok(())
+    }
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         self.flush();
         super::buffers::read_vec(

@@ -15,6 +15,27 @@ pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
 pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
 pub use self::vtk::write_vtk_cells;
 
+/// Drop the rows of a CSV file whose first column (a time, s) is after `until` (a restart: what
+/// a killed run wrote after its checkpoint), atomically; the header stays. A missing file is
+/// left missing.
+pub fn truncate_csv_after(path: &Path, until: f64) -> Result<()> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let mut kept = String::with_capacity(text.len());
+    for (k, line) in text.lines().enumerate() {
+        let time = line
+            .split(',')
+            .next()
+            .and_then(|t| t.trim().parse::<f64>().ok());
+        if k == 0 || time.is_some_and(|t| t <= until + 1e-12) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    write_atomic(path, kept.as_bytes())
+}
+
 /// A cell field as CSV, atomically: `x,y,<name>` with one row per cell centre (m), in cell
 /// order.
 pub fn write_cell_field_csv(

@@ -71,6 +71,22 @@ impl ProbeWriter {
         Ok(w)
     }
 
+    /// Continue `path` (a restart): keep its header and `rows`, the rows of the run so far, and
+    /// append from here on.
+    pub fn append(path: &Path, rows: Vec<ProbeRow>) -> Result<Self> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| Error::Output(format!("cannot open '{}': {e}", path.display())))?;
+        Ok(ProbeWriter {
+            path: path.to_path_buf(),
+            csv: csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(file),
+            rows,
+        })
+    }
+
     /// Append one row and flush it to the file, so a killed run keeps every row written.
     /// Reals are written in their shortest form that parses back to the same value.
     pub fn write_row(&mut self, row: &ProbeRow) -> Result<()> {

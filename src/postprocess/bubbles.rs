@@ -58,7 +58,7 @@ pub fn emulsion_indicator<T: Copy + Into<f64>>(field: &[T], threshold: f64) -> V
 }
 
 /// One connected void (C = 0) of a snapshot.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Void {
     /// Number of cells.
     pub cells: usize,
@@ -155,7 +155,7 @@ pub struct BubbleOptions {
 }
 
 /// The bubbles of one snapshot.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BubbleSummary {
     /// The εp threshold used.
     pub threshold: f64,

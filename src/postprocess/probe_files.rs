@@ -69,6 +69,32 @@ impl ProbeFiles {
         })
     }
 
+    /// Continue the existing files of a run (a restart): rows after `until` (s) are dropped,
+    /// then new rows are appended.
+    pub fn resume(dir: &Path, probes: &[(String, Probe)], until: f64) -> Result<ProbeFiles> {
+        let mut series = Vec::new();
+        for (name, probe) in probes {
+            let path = dir.join(format!("{name}.csv"));
+            crate::output::truncate_csv_after(&path, until)?;
+            let file = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&path)
+                .map_err(|e| io(&path, e))?;
+            series.push(Series {
+                name: name.clone(),
+                probe: *probe,
+                path,
+                csv: csv::WriterBuilder::new()
+                    .has_headers(false)
+                    .from_writer(file),
+            });
+        }
+        Ok(ProbeFiles {
+            dir: dir.to_path_buf(),
+            series,
+        })
+    }
+
     /// Append the fields at `time` (s) to every probe's series (flushed: a killed run keeps
     /// every row written).
     pub fn append(&mut self, g: &Grid, f: &Fields, time: f64) -> Result<()> {

@@ -1,0 +1,216 @@
+//! `fluidbed run --restart`: a run stopped at a checkpoint and continued gives the same files
+//! as the run that was never interrupted — byte for byte on the CPU backend (the checkpoint
+//! holds the whole state, exactly) and, on the GPU backend, within the whole-run parity
+//! tolerance of tests/gpu_run.rs (in practice also identical: the device is deterministic).
+//! A corrupt checkpoint and one of another case are refused in one line.
+
+use std::path::Path;
+use std::process::Command;
+
+mod common;
+
+const CASE: &str = r#"
+name = "restart"
+[domain]
+width = 0.1
+height = 0.2
+depth = 0.005
+nx = 10
+ny = 20
+[gas]
+inlet_velocity = 0.5
+[particles]
+diameter = 500e-6
+density = 2660.0
+[bed]
+height = 0.08
+solids_fraction = 0.55
+parcels = 2000
+[output]
+interval = 0.01
+snapshots = false
+checkpoint_interval = 0.02
+[statistics]
+start = 0.01
+interval = 0.01
+[[probe]]
+name = "lateral"
+from = [0.0, 0.04]
+to = [0.1, 0.04]
+points = 11
+"#;
+
+fn fluidbed(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args(args)
+        .output()
+        .expect("fluidbed runs")
+}
+
+fn run(case: &Path, backend: &str, end: &str, out: &Path, restart: Option<&Path>) {
+    let mut args = vec![
+        "run",
+        case.to_str().unwrap(),
+        "--backend",
+        backend,
+        "--quiet",
+        "--end-time",
+        end,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    if let Some(c) = restart {
+        args.extend(["--restart", c.to_str().unwrap()]);
+    }
+    let o = fluidbed(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Files every run writes whose contents must not depend on the interruption.
+const FILES: [&str; 7] = [
+    "probes.csv",
+    "probes/lateral.csv",
+    "probes/lateral_profile.csv",
+    "statistics/time_averages.csv",
+    "statistics/bubbles.csv",
+    "statistics/bubble_counts.csv",
+    "fields.vtk",
+];
+
+/// Stop at 0.05 s, restart to 0.1 s, against one run to 0.1 s; returns the two folders.
+fn interrupted_and_whole(backend: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = common::temp_out_dir(&format!("restart-{backend}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("case.toml");
+    std::fs::write(&case, CASE).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    run(&case, backend, "0.05", &a, None);
+    run(&case, backend, "0.1", &a, Some(&a.join("checkpoint.bin")));
+    run(&case, backend, "0.1", &b, None);
+    (a, b)
+}
+
+#[test]
+fn cpu_restart_is_bit_for_bit_the_uninterrupted_run() {
+    let (a, b) = interrupted_and_whole("cpu");
+    for f in FILES {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(x == y, "{f} differs after the restart");
+    }
+    let rows = std::fs::read_to_string(a.join("probes.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(
+        rows,
+        1 + 11,
+        "probes.csv has one row per output, none twice"
+    );
+}
+
+#[test]
+fn gpu_restart_matches_within_the_parity_tolerance() {
+    if fluidbed::gpu::require_gpu_or_skip("gpu_restart_matches_within_the_parity_tolerance")
+        .is_none()
+    {
+        return;
+    }
+    let (a, b) = interrupted_and_whole("gpu");
+    let read = |dir: &Path| {
+        fluidbed::output::parse_probes_csv(
+            &std::fs::read_to_string(dir.join("probes.csv")).unwrap(),
+        )
+        .unwrap()
+    };
+    let (ra, rb) = (read(&a), read(&b));
+    assert_eq!(ra.len(), rb.len());
+    for (x, y) in ra.iter().zip(&rb) {
+        // tests/gpu_run.rs: εp to 1e-4, pressure drop to 0.1 %, the same parcels.
+        assert!(
+            (x.time - y.time).abs() <= 1e-6 * y.time.max(1e-3),
+            "{x:?} vs {y:?}"
+        );
+        assert!((x.max_solids_fraction - y.max_solids_fraction).abs() <= 1e-4);
+        assert!((x.pressure_drop - y.pressure_drop).abs() <= 1e-3 * y.pressure_drop.abs() + 1e-9);
+        assert_eq!(x.parcels, y.parcels);
+    }
+}
+
+#[test]
+fn corrupt_or_foreign_checkpoints_are_refused_in_one_line() {
+    let dir = common::temp_out_dir("restart-refusals");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("case.toml");
+    std::fs::write(&case, CASE).unwrap();
+    let a = dir.join("a");
+    run(&case, "cpu", "0.03", &a, None);
+    let good = a.join("checkpoint.bin");
+    let one_line = |args: &[&str], needle: &str| {
+        let o = fluidbed(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} accepted");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{err}");
+    };
+    let case_s = case.to_str().unwrap();
+    // A checkpoint cut short (what a non-atomic write killed midway would leave).
+    let bytes = std::fs::read(&good).unwrap();
+    let cut = dir.join("cut.bin");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out = a.to_str().unwrap();
+    one_line(
+        &[
+            "run",
+            case_s,
+            "--backend",
+            "cpu",
+            "--end-time",
+            "0.1",
+            "--restart",
+            cut.to_str().unwrap(),
+            "--out",
+            out,
+        ],
+        "checksum",
+    );
+    // Another case (a different restitution).
+    let other = dir.join("other.toml");
+    std::fs::write(
+        &other,
+        format!("{CASE}\n").replace("density = 2660.0", "density = 2660.0\nrestitution = 0.99"),
+    )
+    .unwrap();
+    one_line(
+        &[
+            "run",
+            other.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--end-time",
+            "0.1",
+            "--restart",
+            good.to_str().unwrap(),
+        ],
+        "different case",
+    );
+    // Not before the end time.
+    one_line(
+        &[
+            "run",
+            case_s,
+            "--backend",
+            "cpu",
+            "--end-time",
+            "0.03",
+            "--restart",
+            good.to_str().unwrap(),
+        ],
+        "not before output.end_time",
+    );
+    // The good checkpoint still works after the refusals.
+    run(&case, "cpu", "0.05", &a, Some(&good));
+    std::fs::remove_dir_all(&dir).ok();
+}
