@@ -44,6 +44,7 @@ pub struct LoopState {
     pub capped: u64,
     pub unconverged: u64,
     pub last_dt: f64,
+    pub last_dt_limit: crate::state::DtLimit,
     /// Wall time the run had taken when the checkpoint was written (s).
     pub wall_time: f64,
     pub record: RunRecord,

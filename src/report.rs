@@ -155,7 +155,7 @@ fn reusable(dir: &Path, case: &Case) -> bool {
         return false;
     };
     let ok = serde_json::from_str::<serde_json::Value>(&summary)
-        .map(|s| s["status"] == "ok")
+        .map(|s| s["status"] == "ok" || s["status"] == "overpacked")
         .unwrap_or(false);
     ok && case_toml(case).map(|t| t == written).unwrap_or(false)
 }

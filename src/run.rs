@@ -12,7 +12,7 @@ use crate::postprocess::probe_files::ProbeFiles;
 use crate::postprocess::{detect_bubbles, BubbleOptions, BubbleSummary};
 use crate::probes;
 use crate::solver::{case_grid, Solver};
-use crate::state::{Fields, Parcels, Statistics, StepStats};
+use crate::state::{DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -108,6 +108,52 @@ pub struct RunRecord {
     pub statistics_wall_time: f64,
     /// The bubbles found at every statistics sample.
     pub bubbles: Vec<BubbleSample>,
+    /// Steps whose Δt each bound set, in `DtLimit::ALL` order.
+    pub dt_limits: [u64; 7],
+    /// Cells past the packing limit + [`PACKING_TOLERANCE`] after the start-up.
+    pub overpacking: Overpacking,
+}
+
+/// Warnings of one kind listed one by one; the rest are counted.
+pub const LISTED_WARNINGS: u64 = 20;
+
+/// Where and when a run packed a cell past εmax + [`PACKING_TOLERANCE`] (after the start-up).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Overpacking {
+    /// Steps whose largest cell εp was past the bound.
+    pub steps: u64,
+    /// The largest εp of those steps and when (s).
+    pub worst: f64,
+    pub worst_time: f64,
+    /// The worst overpacked cell seen at an output: (i, j), its εp and the time.
+    pub worst_cell: Option<(usize, usize, f64, f64)>,
+}
+
+impl Overpacking {
+    /// Look at the cells of an output for the worst one past the bound.
+    fn note_output(&mut self, g: &crate::grid::Grid, f: &Fields, emax: f64, time: f64) {
+        let bound = emax + PACKING_TOLERANCE;
+        for (c, &eps) in f.solids_fraction.iter().enumerate() {
+            let eps = eps as f64;
+            if eps > bound && self.worst_cell.is_none_or(|w| eps > w.2) {
+                let (i, j) = g.cell_ij(c);
+                self.worst_cell = Some((i, j, eps, time));
+            }
+        }
+    }
+
+    /// The one line a run prints (and summary.json keeps) when it overpacked.
+    pub fn line(&self, emax: f64) -> Option<String> {
+        (self.steps > 0).then(|| {
+            let cell = self.worst_cell.map_or(String::new(), |(i, j, e, t)| {
+                format!("; worst cell at an output: ({i}, {j}) with {e:.4} at t = {t:.4} s")
+            });
+            format!(
+                "{} steps had a cell above the packing limit {emax} + {PACKING_TOLERANCE} (worst {:.4} at t = {:.4} s{cell})",
+                self.steps, self.worst, self.worst_time
+            )
+        })
+    }
 }
 
 /// The bubbles of one statistics sample (`postprocess::bubbles`, voids connected to the top
@@ -134,6 +180,7 @@ pub fn probe_row(
     parcels: &Parcels,
     time: f64,
     dt: f64,
+    dt_limit: DtLimit,
     cg: u64,
 ) -> ProbeRow {
     let g = case_grid(case);
@@ -149,6 +196,7 @@ pub fn probe_row(
         mass: alive as f64 * parcel_mass,
         elutriated_mass: (parcels.len() as u64 - alive) as f64 * parcel_mass,
         cg_iterations: cg,
+        dt_limit,
     }
 }
 
@@ -225,6 +273,7 @@ pub fn simulate_from<B: Backend>(
                 &parcels,
                 solver.time,
                 lp.last_dt,
+                lp.last_dt_limit,
                 lp.cg_since,
             );
             lp.cg_since = 0;
@@ -236,6 +285,11 @@ pub fn simulate_from<B: Backend>(
             }
             let statistics = solver.backend.statistics()?;
             lp.record.statistics = statistics;
+            if solver.time > settle_time {
+                lp.record
+                    .overpacking
+                    .note_output(&grid, &fields, emax, solver.time);
+            }
             on_output(lp.out_index, &row, &parcels, &fields)?;
             lp.record.probes.push(row);
             lp.out_index += 1;
@@ -268,6 +322,12 @@ pub fn simulate_from<B: Backend>(
         lp.record.parcel_steps += (case.bed.parcels as u64 - solver.parcels_removed) as f64;
         let r = solver.step()?;
         lp.last_dt = r.dt as f64;
+        lp.last_dt_limit = r.dt_limit;
+        let k = DtLimit::ALL
+            .iter()
+            .position(|l| *l == r.dt_limit)
+            .unwrap_or(0);
+        lp.record.dt_limits[k] += 1;
         lp.cg_since += r.cg.iterations as u64;
         lp.capped += r.stats.parcels_speed_capped as u64;
         if !r.cg.converged {
@@ -298,11 +358,16 @@ pub fn simulate_from<B: Backend>(
             rec.failure = Some(f);
             break;
         }
-        if solver.time > settle_time
-            && eps_max > emax + PACKING_TOLERANCE
-            && rec.warnings.len() < 20
-        {
-            rec.warnings.push(format!("t = {:.4} s: solids fraction {eps_max:.4} above packing limit + {PACKING_TOLERANCE}", solver.time));
+        if solver.time > settle_time && eps_max > emax + PACKING_TOLERANCE {
+            // Every such step is counted; the first few are also listed with their time.
+            let o = &mut rec.overpacking;
+            o.steps += 1;
+            if eps_max > o.worst {
+                (o.worst, o.worst_time) = (eps_max, solver.time);
+            }
+            if o.steps <= LISTED_WARNINGS {
+                rec.warnings.push(format!("t = {:.4} s: solids fraction {eps_max:.4} above packing limit + {PACKING_TOLERANCE}", solver.time));
+            }
         }
         if solver.time >= lp.next_sample - 1e-9 {
             let t = Instant::now();
@@ -344,6 +409,12 @@ pub fn simulate_from<B: Backend>(
         }
     }
     let mut rec = lp.record;
+    if rec.overpacking.steps > LISTED_WARNINGS {
+        rec.warnings.push(format!(
+            "{} steps in all had a cell above packing limit + {PACKING_TOLERANCE} (the first {LISTED_WARNINGS} are listed above)",
+            rec.overpacking.steps
+        ));
+    }
     rec.steps = solver.steps;
     rec.simulated_time = solver.time;
     rec.wall_time = wall_before + start.elapsed().as_secs_f64();
@@ -493,6 +564,10 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
             out.display()
         );
     }
+    // Said whether or not progress is shown: a finished run that overpacked is not a clean one.
+    if let Some(line) = result.overpacking.line(case.particles.packing_limit) {
+        eprintln!("warning: {line}");
+    }
     match result.failure {
         // The run itself failed (diverged or stalled): not bad input, not the GPU, not a file.
         Some(f) => Err(Error::Input(format!(
@@ -546,11 +621,20 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
         "simulated_time": r.simulated_time,
         "wall_time": r.wall_time,
         "parcel_steps_per_second": r.parcel_steps / r.wall_time.max(1e-9),
-        "status": if r.failure.is_some() { "failed" } else { "ok" },
+        // "overpacked": finished, but a cell went past εmax + PACKING_TOLERANCE after the start-up.
+        "status": if r.failure.is_some() {
+            "failed"
+        } else if r.overpacking.steps > 0 {
+            "overpacked"
+        } else {
+            "ok"
+        },
+        "overpacking": r.overpacking.line(case.particles.packing_limit),
         "failure": r.failure,
         "warnings": r.warnings,
         "bed_weight_pressure": case.bed_weight_pressure(),
         "statistics": statistics_summary(case, r),
+        "dt_limits": dt_limit_histogram(r),
         "final": {
             "time": last.time,
             "pressure_drop": last.pressure_drop,
@@ -703,4 +787,41 @@ fn mean_of(values: impl Iterator<Item = f64>) -> f64 {
 /// The case as TOML with every value explicit.
 pub fn case_toml(case: &Case) -> Result<String> {
     toml::to_string(case).map_err(|e| Error::Output(format!("cannot write the case as TOML: {e}")))
+}
+
+/// How many steps each bound set Δt, by name (summary.json `dt_limits`).
+fn dt_limit_histogram(r: &RunRecord) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (limit, n) in DtLimit::ALL.iter().zip(r.dt_limits) {
+        m.insert(limit.as_str().to_string(), n.into());
+    }
+    serde_json::Value::Object(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overpacking_names_the_count_the_worst_and_the_cell() {
+        let g = crate::grid::Grid::new(3, 2, 0.3, 0.2, 0.01);
+        let mut f = Fields::new(&g);
+        let mut o = Overpacking::default();
+        assert_eq!(o.line(0.6), None);
+        f.solids_fraction = vec![0.5, 0.63, 0.6, 0.61, 0.5, 0.5];
+        o.note_output(&g, &f, 0.6, 0.25);
+        // 0.61 is within the tolerance; 0.63 (cell 1 = (1, 0)) is past it.
+        assert_eq!(o.worst_cell, Some((1, 0, 0.63f32 as f64, 0.25)));
+        f.solids_fraction[5] = 0.65;
+        o.note_output(&g, &f, 0.6, 0.5);
+        assert_eq!(o.worst_cell, Some((2, 1, 0.65f32 as f64, 0.5)));
+        (o.steps, o.worst, o.worst_time) = (7, 0.66, 0.4);
+        let line = o.line(0.6).unwrap();
+        assert!(
+            line.starts_with("7 steps had a cell above the packing limit 0.6 + 0.02")
+                && line.contains("worst 0.6600 at t = 0.4000 s")
+                && line.contains("(2, 1) with 0.6500 at t = 0.5000 s"),
+            "{line}"
+        );
+    }
 }

@@ -4,13 +4,15 @@ use crate::backend::Backend;
 use crate::case::{Case, Numerics};
 use crate::checkpoint::SolverState;
 use crate::params::Params;
-use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
+use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StepReport {
     pub dt: f32,
+    /// The bound that set `dt`.
+    pub dt_limit: DtLimit,
     pub cg: CgReport,
     pub stats: StepStats,
 }
@@ -124,7 +126,7 @@ impl<B: Backend> Solver<B> {
     /// Δt for this step: the largest allowed by dt_max, the gas and parcel Courant numbers (from
     /// the last step), and, from this step's stress pass, the stress-wave Courant number, the
     /// explicit solids-viscosity limit and the packing-approach limit; at most 20 % growth.
-    pub fn step_dt(&self, stress: &StepStats) -> f32 {
+    pub fn step_dt(&self, stress: &StepStats) -> (f32, DtLimit) {
         let n = &self.numerics;
         let h = self.params.dx.min(self.params.dy) as f64;
         let mut s = self.last;
@@ -132,26 +134,46 @@ impl<B: Backend> Solver<B> {
         s.max_solids_viscosity = stress.max_solids_viscosity;
         s.max_packing_rate = stress.max_packing_rate;
         let mut dt = n.dt_max;
-        if s.max_packing_rate > 0.0 {
-            dt = dt.min(n.cfl_stress / s.max_packing_rate as f64);
-        }
-        let bound = |dt: f64, cfl: f64, speed: f32| {
-            if speed > 0.0 {
-                dt.min(cfl * h / speed as f64)
-            } else {
-                dt
+        let mut limit = DtLimit::DtMax;
+        // The smallest bound wins; on a tie the earlier one is named.
+        let mut apply = |bound: f64, which: DtLimit| {
+            if bound < dt {
+                dt = bound;
+                limit = which;
             }
         };
-        dt = bound(dt, n.cfl_gas, s.max_gas_speed);
-        dt = bound(dt, n.cfl_parcel, s.max_parcel_speed);
-        dt = bound(dt, n.cfl_stress, s.max_stress_wave_speed);
+        if s.max_packing_rate > 0.0 {
+            apply(
+                n.cfl_stress / s.max_packing_rate as f64,
+                DtLimit::PackingApproach,
+            );
+        }
+        let courant = |cfl: f64, speed: f32| {
+            if speed > 0.0 {
+                cfl * h / speed as f64
+            } else {
+                f64::INFINITY
+            }
+        };
+        apply(courant(n.cfl_gas, s.max_gas_speed), DtLimit::GasCourant);
+        apply(
+            courant(n.cfl_parcel, s.max_parcel_speed),
+            DtLimit::ParcelCourant,
+        );
+        apply(
+            courant(n.cfl_stress, s.max_stress_wave_speed),
+            DtLimit::StressWave,
+        );
         if s.max_solids_viscosity > 0.0 {
-            dt = dt.min(0.2 * h * h / s.max_solids_viscosity as f64);
+            apply(
+                0.2 * h * h / s.max_solids_viscosity as f64,
+                DtLimit::SolidsViscosity,
+            );
         }
         if self.steps > 0 {
-            dt = dt.min(1.2 * self.params.dt as f64);
+            apply(1.2 * self.params.dt as f64, DtLimit::Growth);
         }
-        dt as f32
+        (dt as f32, limit)
     }
 
     /// One step n → n+1.
@@ -163,7 +185,7 @@ impl<B: Backend> Solver<B> {
         self.backend.scatter();
         self.backend.stress();
         let stress = self.backend.stress_stats()?;
-        let dt = self.step_dt(&stress);
+        let (dt, dt_limit) = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;
         let h = self.params.dx.min(self.params.dy);
@@ -195,7 +217,12 @@ impl<B: Backend> Solver<B> {
         self.steps += 1;
         self.parcels_removed += stats.parcels_removed as u64;
         self.cg_iterations_total += cg.iterations as u64;
-        Ok(StepReport { dt, cg, stats })
+        Ok(StepReport {
+            dt,
+            dt_limit,
+            cg,
+            stats,
+        })
     }
 
     pub fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {

@@ -280,6 +280,54 @@ impl Statistics {
     }
 }
 
+/// The bound that set a step's Δt (`Solver::step_dt`), so a user sees why a run is slow.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum DtLimit {
+    /// `numerics.dt_max` (also the first output, before any step).
+    #[default]
+    DtMax,
+    /// The packing-approach limit: no cell may close more than `cfl_stress` of its distance to
+    /// εmax in one step.
+    PackingApproach,
+    /// The gas Courant number `cfl_gas`.
+    GasCourant,
+    /// The parcel Courant number `cfl_parcel`.
+    ParcelCourant,
+    /// The solid-stress wave Courant number `cfl_stress`.
+    StressWave,
+    /// The explicit solids-viscosity limit 0.2 h² / max(μp/ρp).
+    SolidsViscosity,
+    /// At most 20 % growth over the last step.
+    Growth,
+}
+
+impl DtLimit {
+    /// Every limit, in `step_dt`'s order.
+    pub const ALL: [DtLimit; 7] = [
+        DtLimit::DtMax,
+        DtLimit::PackingApproach,
+        DtLimit::GasCourant,
+        DtLimit::ParcelCourant,
+        DtLimit::StressWave,
+        DtLimit::SolidsViscosity,
+        DtLimit::Growth,
+    ];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DtLimit::DtMax => "dt-max",
+            DtLimit::PackingApproach => "packing-approach",
+            DtLimit::GasCourant => "gas-courant",
+            DtLimit::ParcelCourant => "parcel-courant",
+            DtLimit::StressWave => "stress-wave",
+            DtLimit::SolidsViscosity => "solids-viscosity",
+            DtLimit::Growth => "growth",
+        }
+    }
+}
+
 /// Convergence of one pressure solve.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CgReport {

@@ -187,11 +187,45 @@ fn set_good_values() {
         "check",
         &base,
         "--set",
-        "particles.restitution=1",
+        "particles.wall_restitution=1",
         "--set",
         "model.stress=ktgf-pressure",
     ]);
     assert!(stdout.contains("ktgf-pressure"), "{stdout}");
+}
+
+/// e = 1 removes the KTGF granular-temperature balance's dissipation: refused with the reason,
+/// for both KTGF models; MP-PIC does not use e and accepts it.
+#[test]
+fn restitution_one_is_refused_for_the_kinetic_theory_models() {
+    let base = fixture("base.toml");
+    for model in ["ktgf-stress", "ktgf-pressure"] {
+        let set = format!("model.stress={model}");
+        assert_fails_with(
+            &[
+                "check",
+                &base,
+                "--set",
+                "particles.restitution=1",
+                "--set",
+                &set,
+            ],
+            &[
+                "particles.restitution = 1",
+                model,
+                "collisional dissipation",
+                "e < 1",
+            ],
+        );
+    }
+    assert_check_ok(&[
+        "check",
+        &base,
+        "--set",
+        "particles.restitution=1",
+        "--set",
+        "model.stress=mppic",
+    ]);
 }
 
 #[test]

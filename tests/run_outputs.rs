@@ -92,6 +92,21 @@ fn statistics_and_probe_files() {
     assert!((8..=9).contains(&samples), "{st}");
     assert!(st["pressure_drop_mean"].as_f64().unwrap() > 0.0, "{st}");
     assert!(st["pressure_drop_std"].as_f64().unwrap() >= 0.0, "{st}");
+    // Every step's Δt bound is counted once, and probes.csv names the bound of each row.
+    let limits = summary["dt_limits"].as_object().unwrap();
+    let counted: u64 = limits.values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(counted, summary["steps"].as_u64().unwrap(), "{limits:?}");
+    assert!(header(&o.join("probes.csv")).ends_with(",cg_iterations,dt_limit"));
+    let last = std::fs::read_to_string(o.join("probes.csv")).unwrap();
+    let bound = last
+        .lines()
+        .last()
+        .unwrap()
+        .rsplit(',')
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(limits.contains_key(&bound), "{bound} is not a Δt bound");
     let s = o.join("statistics");
     assert_eq!(
         header(&s.join("time_averages.csv")),

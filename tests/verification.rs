@@ -352,7 +352,15 @@ fn conservation_with_elutriation(kind: BackendKind, name: &str) {
     loop {
         if s.time >= next_out - 1e-12 || s.time >= c.output.end_time {
             s.download(&mut parcels, &mut fields).unwrap();
-            let row = probe_row(&c, &fields, &parcels, s.time, last_dt, 0);
+            let row = probe_row(
+                &c,
+                &fields,
+                &parcels,
+                s.time,
+                last_dt,
+                Default::default(),
+                0,
+            );
             let t = s.time;
             assert_eq!(parcels.len() as u64, n, "t = {t}: parcel array length");
             let lost = (row.elutriated_mass / parcel_mass).round() as u64;

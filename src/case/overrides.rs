@@ -385,7 +385,7 @@ mod tests {
         let c = load(
             base_text(),
             &[
-                "particles.restitution=1",
+                "particles.wall_restitution=1",
                 "model.stress=ktgf-pressure",
                 "output.end_time=2",
                 "gas.jet_center=0.03",
@@ -395,7 +395,7 @@ mod tests {
             ],
         )
         .unwrap();
-        assert_eq!(c.particles.restitution, 1.0);
+        assert_eq!(c.particles.wall_restitution, 1.0);
         assert_eq!(c.model.stress, StressModel::KtgfPressure);
         assert_eq!(c.output.end_time, 2.0);
         assert_eq!(c.gas.jet_center, Some(0.03));

@@ -69,6 +69,13 @@ impl Case {
         range("particles.diameter", p.diameter, 0.0, 0.1, true)?;
         range("particles.density", p.density, 0.0, 1e5, true)?;
         range("particles.restitution", p.restitution, 0.0, 1.0, false)?;
+        if p.restitution >= 1.0 && self.model.stress.uses_kinetic_theory() {
+            return Err(CaseError(format!(
+                "particles.restitution = {} with model.stress = \"{}\": at e = 1 the granular-temperature balance loses its collisional dissipation (γ ∝ 1 − e²), so Θ is held only by model.theta_max and the run diverges; use e < 1 (the paper: 0.9–0.99) or model.stress = \"mppic\"",
+                p.restitution,
+                self.model.stress.as_str()
+            )));
+        }
         range(
             "particles.wall_restitution",
             p.wall_restitution,

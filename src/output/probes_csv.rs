@@ -7,9 +7,23 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-/// Column names of `probes.csv`, in order (SPEC §8). They are the field names of [`ProbeRow`],
-/// which serde uses to match columns when reading.
-pub const PROBE_COLUMNS: [&str; 9] = [
+/// Column names of `probes.csv`, in order: SPEC §8's, then `dt_limit`. They are the field names
+/// of [`ProbeRow`], which serde uses to match columns when reading.
+pub const PROBE_COLUMNS: [&str; 10] = [
+    "time",
+    "dt",
+    "pressure_drop",
+    "bed_height",
+    "max_solids_fraction",
+    "parcels",
+    "mass",
+    "elutriated_mass",
+    "cg_iterations",
+    "dt_limit",
+];
+
+/// The columns a `probes.csv` must have to be read (SPEC §8's; `dt_limit` came later).
+const REQUIRED_COLUMNS: &[&str] = &[
     "time",
     "dt",
     "pressure_drop",
@@ -42,6 +56,9 @@ pub struct ProbeRow {
     pub elutriated_mass: f64,
     /// Pressure-solver (CG) iterations of the last step.
     pub cg_iterations: u64,
+    /// The bound that set the last step's Δt (`dt-max`, `gas-courant`, `solids-viscosity`, …).
+    #[serde(default)]
+    pub dt_limit: crate::state::DtLimit,
 }
 
 /// Writes `probes.csv` row by row and keeps the rows in memory (for `summary.json`).
@@ -124,7 +141,7 @@ pub fn parse_probes_csv(text: &str) -> Result<Vec<ProbeRow>> {
     if header.iter().all(str::is_empty) {
         return Err(Error::Input("probes CSV is empty".to_string()));
     }
-    if let Some(name) = PROBE_COLUMNS
+    if let Some(name) = REQUIRED_COLUMNS
         .iter()
         .find(|&&name| !header.iter().any(|h| h == name))
     {
@@ -175,6 +192,7 @@ mod tests {
             mass: 1.5e-20,
             elutriated_mass: 0.0,
             cg_iterations: 42,
+            dt_limit: crate::state::DtLimit::SolidsViscosity,
         }
     }
 
@@ -201,7 +219,7 @@ mod tests {
         let first = text.lines().next().unwrap();
         assert_eq!(
             first,
-            "time,dt,pressure_drop,bed_height,max_solids_fraction,parcels,mass,elutriated_mass,cg_iterations"
+            "time,dt,pressure_drop,bed_height,max_solids_fraction,parcels,mass,elutriated_mass,cg_iterations,dt_limit"
         );
         assert_eq!(text.lines().count(), 3);
         // Bit-identical reals, not merely close ones.
@@ -243,6 +261,8 @@ mod tests {
             mass: 1.5,
             elutriated_mass: 0.0,
             cg_iterations: 7,
+            // A file from before the column: the default.
+            dt_limit: crate::state::DtLimit::DtMax,
         };
         assert_eq!(rows, vec![want]);
     }
@@ -253,7 +273,8 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("empty"));
-        let header = PROBE_COLUMNS.join(",");
+        // A file of SPEC's columns (no dt_limit, which is optional when reading).
+        let header = REQUIRED_COLUMNS.join(",");
         let no_mass = header.replace(",mass,", ",");
         let e = parse_probes_csv(&format!("{no_mass}\n"))
             .unwrap_err()
