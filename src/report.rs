@@ -349,16 +349,13 @@ fn figure_1(o: &ReportOptions, md: &mut String) -> Result<()> {
     Ok(())
 }
 
-/// Panels of one bed's snapshots at `time` for every run.
-fn snapshot_panels(o: &ReportOptions, runs: &[&RunData], time: f64, file: &str) -> Result<f64> {
-    let mut fields = Vec::new();
-    let mut shown = time;
-    for r in runs {
-        let (t, v) = r.snapshot(time)?;
-        shown = t;
-        fields.push((r, v));
-    }
-    let maps: Vec<FieldMap> = fields
+/// One map panel per run: its cell field on its grid, scaled 0..`vmax(run)`.
+fn run_maps<'a>(
+    fields: &'a [(&RunData, Vec<f32>)],
+    label: &str,
+    vmax: impl Fn(&RunData) -> f64,
+) -> Vec<FieldMap<'a>> {
+    fields
         .iter()
         .map(|(r, v)| {
             let g = r.grid();
@@ -370,11 +367,25 @@ fn snapshot_panels(o: &ReportOptions, runs: &[&RunData], time: f64, file: &str) 
                 dy: g.dy as f64,
                 values: v,
                 vmin: 0.0,
-                vmax: r.case.particles.packing_limit,
-                colour_bar_label: "solids fraction".into(),
+                vmax: vmax(r),
+                colour_bar_label: label.into(),
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Panels of one bed's snapshots at `time` for every run.
+fn snapshot_panels(o: &ReportOptions, runs: &[&RunData], time: f64, file: &str) -> Result<f64> {
+    let mut fields = Vec::new();
+    let mut shown = time;
+    for r in runs {
+        let (t, v) = r.snapshot(time)?;
+        shown = t;
+        fields.push((*r, v));
+    }
+    let maps = run_maps(&fields, "solids fraction", |r| {
+        r.case.particles.packing_limit
+    });
     field_maps(&fig(o, file), &maps, 3)?;
     Ok(shown)
 }
@@ -521,8 +532,8 @@ fn bubbling_figures(o: &ReportOptions, runs: &[&RunData], md: &mut String) -> Re
     for r in runs {
         let a = r.averages()?;
         let to32 = |v: Vec<f64>| v.into_iter().map(|x| x as f32).collect::<Vec<f32>>();
-        prob.push((r, to32(a.column("bubble_probability")?)));
-        eps.push((r, to32(a.column("solids_fraction")?)));
+        prob.push((*r, to32(a.column("bubble_probability")?)));
+        eps.push((*r, to32(a.column("solids_fraction")?)));
     }
     for (list, file, label, vmax) in [
         (
@@ -538,27 +549,13 @@ fn bubbling_figures(o: &ReportOptions, runs: &[&RunData], md: &mut String) -> Re
             Some(()),
         ),
     ] {
-        let maps: Vec<FieldMap> = list
-            .iter()
-            .map(|(r, v)| {
-                let g = r.grid();
-                FieldMap {
-                    title: r.combo.label(),
-                    nx: g.nx,
-                    ny: g.ny,
-                    dx: g.dx as f64,
-                    dy: g.dy as f64,
-                    values: v,
-                    vmin: 0.0,
-                    vmax: if vmax.is_some() {
-                        r.case.particles.packing_limit
-                    } else {
-                        1.0
-                    },
-                    colour_bar_label: label.into(),
-                }
-            })
-            .collect();
+        let maps = run_maps(list, label, |r| {
+            if vmax.is_some() {
+                r.case.particles.packing_limit
+            } else {
+                1.0
+            }
+        });
         field_maps(&fig(o, file), &maps, 3)?;
     }
     md.push_str("## Fig. 5 — bubble probability and time-averaged solids fraction\n\nAbove the bed the freeboard counts as \"bubble\" (its solids fraction is below the threshold).\n\n![bubble probability](figures/fig5_bubble_probability.png)\n\n![mean solids fraction](figures/fig5_mean_solids_fraction.png)\n\n");

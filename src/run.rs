@@ -693,66 +693,63 @@ fn statistics_summary(case: &Case, r: &RunRecord) -> serde_json::Value {
 pub fn write_bubbles(dir: &Path, samples: &[BubbleSample]) -> Result<()> {
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::Output(format!("cannot create '{}': {e}", dir.display())))?;
-    let fail = |path: &Path, e: &dyn std::fmt::Display| {
-        Error::Output(format!("cannot write '{}': {e}", path.display()))
-    };
-    let per_bubble = dir.join("bubbles.csv");
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record([
-        "time",
-        "bubble",
-        "cells",
-        "area",
-        "equivalent_diameter",
-        "x",
-        "y",
-        "solids_fraction",
-    ])
-    .map_err(|e| fail(&per_bubble, &e))?;
-    for s in samples {
-        for (k, b) in s.summary.bubbles.iter().enumerate() {
-            w.serialize((
+    let bubbles = samples.iter().flat_map(|s| {
+        s.summary.bubbles.iter().enumerate().map(|(k, b)| {
+            let [x, y] = b.centroid;
+            let shape = (b.cells, b.area, b.equivalent_diameter);
+            (
                 s.time,
                 k,
-                b.cells,
-                b.area,
-                b.equivalent_diameter,
-                b.centroid[0],
-                b.centroid[1],
+                shape.0,
+                shape.1,
+                shape.2,
+                x,
+                y,
                 b.mean_solids_fraction,
-            ))
-            .map_err(|e| fail(&per_bubble, &e))?;
-        }
-    }
-    let bytes = w.into_inner().map_err(|e| fail(&per_bubble, &e))?;
-    output::write_atomic(&per_bubble, &bytes)?;
-    let counts = dir.join("bubble_counts.csv");
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record([
-        "time",
-        "threshold",
-        "bubbles",
-        "largest_diameter",
-        "total_area",
-        "solids_fraction_in_bubbles",
-    ])
-    .map_err(|e| fail(&counts, &e))?;
-    for s in samples {
-        w.serialize((
+            )
+        })
+    });
+    output::write_csv(
+        &dir.join("bubbles.csv"),
+        &[
+            "time",
+            "bubble",
+            "cells",
+            "area",
+            "equivalent_diameter",
+            "x",
+            "y",
+            "solids_fraction",
+        ],
+        bubbles,
+    )?;
+    let counts = samples.iter().map(|s| {
+        let largest = s
+            .summary
+            .largest
+            .as_ref()
+            .map_or(0.0, |b| b.equivalent_diameter);
+        (
             s.time,
             s.summary.threshold,
             s.summary.count,
-            s.summary
-                .largest
-                .as_ref()
-                .map_or(0.0, |b| b.equivalent_diameter),
+            largest,
             total_area(&s.summary),
             solids_fraction_in_bubbles(&s.summary),
-        ))
-        .map_err(|e| fail(&counts, &e))?;
-    }
-    let bytes = w.into_inner().map_err(|e| fail(&counts, &e))?;
-    output::write_atomic(&counts, &bytes)
+        )
+    });
+    output::write_csv(
+        &dir.join("bubble_counts.csv"),
+        &[
+            "time",
+            "threshold",
+            "bubbles",
+            "largest_diameter",
+            "total_area",
+            "solids_fraction_in_bubbles",
+        ],
+        counts,
+    )
 }
 
 /// Area of all bubbles of a sample (m² per unit depth).

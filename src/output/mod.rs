@@ -44,17 +44,30 @@ pub fn write_cell_field_csv(
     name: &str,
     values: &[f32],
 ) -> Result<()> {
+    let rows = (0..g.n_cells()).map(|c| {
+        let (i, j) = g.cell_ij(c);
+        let (x, y) = g.cell_centre(i, j);
+        (x, y, values[c])
+    });
+    write_csv(path, &["x", "y", name], rows)
+}
+
+/// A whole CSV file, atomically: `header`, then one line per row (a tuple or a vector of
+/// values, serialized by the `csv` crate: reals in their shortest exact form).
+pub fn write_csv<R: serde::Serialize>(
+    path: &Path,
+    header: &[&str],
+    rows: impl IntoIterator<Item = R>,
+) -> Result<()> {
     let fail = |e: &dyn std::fmt::Display| {
         Error::Output(format!("cannot write '{}': {e}", path.display()))
     };
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["x", "y", name]).map_err(|e| fail(&e))?;
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            let (x, y) = g.cell_centre(i, j);
-            w.serialize((x, y, values[g.cell(i, j)]))
-                .map_err(|e| fail(&e))?;
-        }
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.write_record(header).map_err(|e| fail(&e))?;
+    for row in rows {
+        w.serialize(row).map_err(|e| fail(&e))?;
     }
     write_atomic(path, &w.into_inner().map_err(|e| fail(&e))?)
 }

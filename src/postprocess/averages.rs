@@ -3,7 +3,7 @@
 //! cell (centre x, y and the averages) and a PNG map with a colour bar per quantity.
 
 use crate::grid::Grid;
-use crate::output::{field_png, write_atomic};
+use crate::output::{field_png, write_atomic, write_csv};
 use crate::state::{Fields, Statistics};
 use crate::{Error, Result};
 use std::path::Path;
@@ -79,25 +79,16 @@ impl TimeAverages {
     ) -> Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|e| Error::Output(format!("cannot create '{}': {e}", dir.display())))?;
-        let path = dir.join("time_averages.csv");
-        let err = |e: &dyn std::fmt::Display| {
-            Error::Output(format!("cannot write '{}': {e}", path.display()))
-        };
-        let mut w = csv::Writer::from_writer(Vec::new());
-        let mut header = vec!["x".to_string(), "y".to_string()];
-        header.extend(self.columns().iter().map(|c| c.0.to_string()));
-        w.write_record(&header).map_err(|e| err(&e))?;
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let c = g.cell(i, j);
-                let (x, y) = g.cell_centre(i, j);
-                let mut row = vec![x.to_string(), y.to_string()];
-                row.extend(self.columns().iter().map(|col| col.2[c].to_string()));
-                w.write_record(&row).map_err(|e| err(&e))?;
-            }
-        }
-        let bytes = w.into_inner().map_err(|e| err(&e))?;
-        write_atomic(&path, &bytes)?;
+        let mut header = vec!["x", "y"];
+        header.extend(self.columns().iter().map(|c| c.0));
+        let rows = (0..g.n_cells()).map(|c| {
+            let (i, j) = g.cell_ij(c);
+            let (x, y) = g.cell_centre(i, j);
+            let mut row = vec![x, y];
+            row.extend(self.columns().iter().map(|col| col.2[c]));
+            row
+        });
+        write_csv(&dir.join("time_averages.csv"), &header, rows)?;
         let title = format!(
             "{} samples, t = {:.2} to {:.2} s",
             self.samples, window.0, window.1

@@ -8,7 +8,7 @@
 use super::averages::TimeAverages;
 use super::lines::Probe;
 use crate::grid::Grid;
-use crate::output::write_atomic;
+use crate::output::write_csv;
 use crate::state::Fields;
 use crate::{Error, Result};
 use std::fs::File;
@@ -117,23 +117,20 @@ impl ProbeFiles {
     pub fn write_profiles(&self, g: &Grid, a: &TimeAverages) -> Result<()> {
         for s in &self.series {
             let path = self.dir.join(format!("{}_profile.csv", s.name));
-            let mut w = csv::Writer::from_writer(Vec::new());
             let mut header = vec!["s", "x", "y"];
             header.extend(a.columns().iter().map(|c| c.0));
-            w.write_record(&header).map_err(|e| io(&path, e))?;
             let sampled: Vec<_> = a
                 .columns()
                 .iter()
                 .map(|c| s.probe.sample(c.2, g))
                 .collect::<Result<_>>()?;
-            for k in 0..sampled[0].len() {
+            let rows = (0..sampled[0].len()).map(|k| {
                 let at = &sampled[0][k];
                 let mut row = vec![at.s, at.x, at.y];
                 row.extend(sampled.iter().map(|q| q[k].value));
-                w.serialize(row).map_err(|e| io(&path, e))?;
-            }
-            let bytes = w.into_inner().map_err(|e| io(&path, e))?;
-            write_atomic(&path, &bytes)?;
+                row
+            });
+            write_csv(&path, &header, rows)?;
         }
         Ok(())
     }
