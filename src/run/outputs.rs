@@ -1,0 +1,380 @@
+//! A run with its output folder (`fluidbed run`): the folder and `case.toml`, a restart from a
+//! checkpoint, the per-output files (probes.csv, probe series, snapshots), and at the end the
+//! time averages, probe profiles, bubble files, fields.vtk and summary.json.
+
+use super::*;
+use crate::postprocess::averages::TimeAverages;
+use crate::postprocess::probe_files::ProbeFiles;
+use crate::postprocess::BubbleSummary;
+
+/// The checkpoint of `out_dir`.
+pub fn checkpoint_path(out_dir: &Path) -> PathBuf {
+    out_dir.join("checkpoint.bin")
+}
+
+/// The checkpoint at `path`, refused unless it was written by `case` (the end time may differ:
+/// a finished run can be extended).
+pub fn load_checkpoint_for(path: &Path, case: &Case) -> Result<Checkpoint> {
+    let c = Checkpoint::read(path)?;
+    let mut written: Case = toml::from_str(&c.header.case_toml).map_err(|e| {
+        Error::Input(format!(
+            "{}: the case in the checkpoint does not parse: {}",
+            path.display(),
+            crate::case::one_line(&e.to_string())
+        ))
+    })?;
+    written.output.end_time = case.output.end_time;
+    let (a, b) = (case_toml(&written)?, case_toml(case)?);
+    if a != b {
+        let differ = a
+            .lines()
+            .zip(b.lines())
+            .find(|(x, y)| x != y)
+            .map_or("(one has more lines)".to_string(), |(x, y)| {
+                format!("checkpoint `{x}`, case `{y}`")
+            });
+        return Err(Error::Input(format!(
+            "{} was written by a different case: {differ}; restart with the case that wrote it",
+            path.display()
+        )));
+    }
+    if c.header.solver.time >= case.output.end_time {
+        return Err(Error::Input(format!(
+            "{} is at t = {} s, not before output.end_time = {} s: give a later --end-time",
+            path.display(),
+            c.header.solver.time,
+            case.output.end_time
+        )));
+    }
+    Ok(c)
+}
+
+/// Run a validated case. Err is a one-line reason (the CLI prints it and exits non-zero).
+pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
+    let backend = create_backend(
+        opts.backend,
+        &Params::from_case(case, &case_grid(case)),
+        opts.progress,
+    )?;
+    let backend_name = backend.name();
+    let resume = match &opts.restart {
+        Some(path) => Some(load_checkpoint_for(path, case)?),
+        None => None,
+    };
+    // A restart continues in its own folder; a new run needs an empty one (or --force).
+    output::prepare_out_dir(&opts.out_dir, opts.force || resume.is_some())?;
+    let out = opts.out_dir.clone();
+    // The case as run, every default filled in: what produced these files, and what
+    // `fluidbed report` compares to reuse a finished run.
+    output::write_atomic(&out.join("case.toml"), case_toml(case)?.as_bytes())?;
+    let probes: Vec<_> = case
+        .probes
+        .iter()
+        .map(|p| (p.name.clone(), p.sampler()))
+        .collect();
+    let (mut writer, mut probe_files) = match &resume {
+        // Rows a killed run wrote after its checkpoint are dropped, then the run appends.
+        Some(c) => {
+            let until = c.header.solver.time;
+            let path = out.join("probes.csv");
+            output::truncate_csv_after(&path, until)?;
+            (
+                ProbeWriter::append(&path, c.header.run.record.probes.clone())?,
+                ProbeFiles::resume(&out.join("probes"), &probes, until)?,
+            )
+        }
+        None => (
+            ProbeWriter::create(&out.join("probes.csv"))?,
+            ProbeFiles::create(&out.join("probes"), &probes)?,
+        ),
+    };
+    let checkpointing = (case.output.checkpoint_interval > 0.0).then(|| Checkpointing {
+        path: checkpoint_path(&out),
+        interval: case.output.checkpoint_interval,
+    });
+    let g = case_grid(case);
+    let emax = case.particles.packing_limit as f32;
+    let mut last_good: Option<(Parcels, Fields, f64)> = None;
+    let result = simulate_from(
+        case,
+        backend,
+        opts.progress,
+        resume,
+        checkpointing.as_ref(),
+        |k, row, parcels, fields| {
+            writer.write_row(row)?;
+            probe_files.append(&g, fields, row.time)?;
+            if case.output.snapshots {
+                output::write_solids_fraction_png(
+                    &output::snapshot_png_path(&out, k),
+                    g.nx,
+                    g.ny,
+                    &fields.solids_fraction,
+                    emax,
+                    row.time,
+                )?;
+            }
+            if case.output.snapshot_csv {
+                let path = output::snapshot_png_path(&out, k).with_extension("csv");
+                output::write_cell_field_csv(
+                    &path,
+                    &g,
+                    "solids_fraction",
+                    &fields.solids_fraction,
+                )?;
+            }
+            last_good = Some((parcels.clone(), fields.clone(), row.time));
+            Ok(())
+        },
+    )?;
+    if let Some((_, f, _)) = &last_good {
+        write_fields_vtk(&out.join("fields.vtk"), case, f)?;
+        if let (Some(averages), Some(window)) = (
+            TimeAverages::from_sums(f, &result.statistics),
+            result.statistics_window,
+        ) {
+            averages.write(&out.join("statistics"), &g, emax, window)?;
+            probe_files.write_profiles(&g, &averages)?;
+        }
+        if !result.bubbles.is_empty() {
+            write_bubbles(&out.join("statistics"), &result.bubbles)?;
+        }
+    }
+    let summary = summary_json(case, &backend_name, &result);
+    output::write_summary_json(&out.join("summary.json"), &summary)?;
+    if opts.progress {
+        eprintln!("backend: {backend_name}");
+        eprintln!(
+            "done: {} steps, {:.3} s simulated in {:.1} s wall, {:.3e} parcel-steps/s; outputs in {}",
+            result.steps,
+            result.simulated_time,
+            result.wall_time,
+            result.parcel_steps / result.wall_time.max(1e-9),
+            out.display()
+        );
+    }
+    // Said whether or not progress is shown: a finished run that overpacked is not a clean one.
+    if let Some(line) = result.overpacking.line(case.particles.packing_limit) {
+        eprintln!("warning: {line}");
+    }
+    match result.failure {
+        // The run itself failed (diverged or stalled): not bad input, not the GPU, not a file.
+        Some(f) => Err(Error::Input(format!(
+            "{f}; last good state written to {}",
+            out.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// The final fields for ParaView.
+pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<()> {
+    let g = case_grid(case);
+    output::write_vtk_cells(
+        path,
+        g.nx,
+        g.ny,
+        g.dx,
+        g.dy,
+        &[
+            ("solids_fraction", &f.solids_fraction),
+            ("pressure", &f.pressure),
+            ("granular_temperature", &f.granular_temperature),
+            ("isotropic_solid_stress", &f.isotropic_solid_stress),
+            ("drag_coefficient", &f.drag_coefficient),
+        ],
+        &[("solids_velocity", &f.solids_velocity)],
+    )
+}
+
+fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value {
+    let last = r.probes.last().copied().unwrap_or_default();
+    let fold = |f: fn(&ProbeRow) -> f64, max: bool| {
+        r.probes
+            .iter()
+            .map(f)
+            .fold(if max { f64::MIN } else { f64::MAX }, |a, b| {
+                if max {
+                    a.max(b)
+                } else {
+                    a.min(b)
+                }
+            })
+    };
+    serde_json::json!({
+        "case": case.name,
+        "backend": backend,
+        "adapter": if backend.starts_with("cpu") { "none (CPU)".to_string() } else { backend.to_string() },
+        "stress_model": case.model.stress.as_str(),
+        "steps": r.steps,
+        "simulated_time": r.simulated_time,
+        "wall_time": r.wall_time,
+        "parcel_steps_per_second": r.parcel_steps / r.wall_time.max(1e-9),
+        // "overpacked": finished, but a cell went past εmax + PACKING_TOLERANCE after the start-up.
+        "status": if r.failure.is_some() {
+            "failed"
+        } else if r.overpacking.steps > 0 {
+            "overpacked"
+        } else {
+            "ok"
+        },
+        "overpacking": r.overpacking.line(case.particles.packing_limit),
+        "failure": r.failure,
+        "warnings": r.warnings,
+        "bed_weight_pressure": case.bed_weight_pressure(),
+        "statistics": statistics_summary(case, r),
+        "dt_limits": dt_limit_histogram(r),
+        "final": {
+            "time": last.time,
+            "pressure_drop": last.pressure_drop,
+            "bed_height": last.bed_height,
+            "max_solids_fraction": last.max_solids_fraction,
+            "parcels": last.parcels,
+            "mass": last.mass,
+            "elutriated_mass": last.elutriated_mass,
+        },
+        "extremes": {
+            "pressure_drop_min": fold(|p| p.pressure_drop, false),
+            "pressure_drop_max": fold(|p| p.pressure_drop, true),
+            "bed_height_max": fold(|p| p.bed_height, true),
+            "max_solids_fraction": r.max_solids_fraction_seen,
+        },
+    })
+}
+
+/// The `statistics` entry of summary.json.
+fn statistics_summary(case: &Case, r: &RunRecord) -> serde_json::Value {
+    let s = &r.statistics;
+    let st = &case.statistics;
+    let Some((first, last)) = r.statistics_window.filter(|_| s.samples > 0) else {
+        return serde_json::json!({
+            "samples": 0,
+            "start": st.start,
+            "interval": st.interval,
+            "note": "no sample was taken: statistics.start is at or after the end of the run",
+        });
+    };
+    serde_json::json!({
+        "samples": s.samples,
+        "start": st.start,
+        "interval": st.interval,
+        "first_sample": first,
+        "last_sample": last,
+        "bubble_threshold": match st.bubble_threshold {
+            Some(t) => serde_json::json!(t),
+            None => serde_json::json!("mean of extremes"),
+        },
+        "mean_bubble_threshold": s.threshold_sum as f64 / s.samples as f64,
+        "pressure_drop_mean": s.pressure_drop_mean,
+        "pressure_drop_std": s.pressure_drop_std(),
+        "bubbles_per_sample": r.bubbles.iter().map(|b| b.summary.count as f64).sum::<f64>()
+            / r.bubbles.len().max(1) as f64,
+        "mean_bubble_diameter": mean_of(r.bubbles.iter().flat_map(|b| b.summary.diameters.iter().copied())),
+        "solids_fraction_in_bubbles": mean_of(r.bubbles.iter().map(|b| solids_fraction_in_bubbles(&b.summary)).filter(|v| v.is_finite())),
+        "sampling_wall_time": r.statistics_wall_time,
+        "sampling_share_of_wall_time": r.statistics_wall_time / r.wall_time.max(1e-9),
+        "files": "statistics/time_averages.csv, one PNG map per quantity, bubbles.csv, bubble_counts.csv, probes/<name>_profile.csv",
+    })
+}
+
+/// `statistics/bubbles.csv` (one row per bubble per sample) and `statistics/bubble_counts.csv`
+/// (one row per sample), atomically.
+pub fn write_bubbles(dir: &Path, samples: &[BubbleSample]) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Output(format!("cannot create '{}': {e}", dir.display())))?;
+    let bubbles = samples.iter().flat_map(|s| {
+        s.summary.bubbles.iter().enumerate().map(|(k, b)| {
+            let [x, y] = b.centroid;
+            let shape = (b.cells, b.area, b.equivalent_diameter);
+            (
+                s.time,
+                k,
+                shape.0,
+                shape.1,
+                shape.2,
+                x,
+                y,
+                b.mean_solids_fraction,
+            )
+        })
+    });
+    output::write_csv(
+        &dir.join("bubbles.csv"),
+        &[
+            "time",
+            "bubble",
+            "cells",
+            "area",
+            "equivalent_diameter",
+            "x",
+            "y",
+            "solids_fraction",
+        ],
+        bubbles,
+    )?;
+    let counts = samples.iter().map(|s| {
+        let largest = s
+            .summary
+            .largest
+            .as_ref()
+            .map_or(0.0, |b| b.equivalent_diameter);
+        (
+            s.time,
+            s.summary.threshold,
+            s.summary.count,
+            largest,
+            total_area(&s.summary),
+            solids_fraction_in_bubbles(&s.summary),
+        )
+    });
+    output::write_csv(
+        &dir.join("bubble_counts.csv"),
+        &[
+            "time",
+            "threshold",
+            "bubbles",
+            "largest_diameter",
+            "total_area",
+            "solids_fraction_in_bubbles",
+        ],
+        counts,
+    )
+}
+
+/// Area of all bubbles of a sample (m² per unit depth).
+fn total_area(s: &BubbleSummary) -> f64 {
+    s.bubbles.iter().fold(0.0, |a, b| a + b.area)
+}
+
+/// Area-weighted mean solids fraction inside the bubbles of a sample (NaN without bubbles).
+fn solids_fraction_in_bubbles(s: &BubbleSummary) -> f64 {
+    let area = total_area(s);
+    if area > 0.0 {
+        s.bubbles
+            .iter()
+            .map(|b| b.area * b.mean_solids_fraction)
+            .sum::<f64>()
+            / area
+    } else {
+        f64::NAN
+    }
+}
+
+/// Mean of the values (NaN when there are none; JSON writes it as null).
+fn mean_of(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
+/// How many steps each bound set Δt, by name (summary.json `dt_limits`).
+fn dt_limit_histogram(r: &RunRecord) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (limit, n) in DtLimit::ALL.iter().zip(r.dt_limits) {
+        m.insert(limit.as_str().to_string(), n.into());
+    }
+    serde_json::Value::Object(m)
+}
