@@ -19,6 +19,9 @@ pub enum Error {
     /// A command-line value or request that cannot be carried out.
     #[error("{0}")]
     Input(String),
+    /// A run stopped on request (Ctrl-C) after writing its checkpoint.
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 /// `Result` with [`Error`].

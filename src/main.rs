@@ -233,6 +233,15 @@ fn main() -> ExitCode {
         std::env::set_var("NODEVICE_SELECT", "1");
     }
     let cli = Cli::parse();
+    // The first Ctrl-C asks the run to checkpoint and stop; a second one ends the process.
+    let _ = ctrlc::set_handler(|| {
+        static PRESSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+        if PRESSED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("stopping at the next step: writing the checkpoint (Ctrl-C again to quit now)");
+        fluidbed::run::request_stop();
+    });
     match dispatch(cli.command) {
         Ok(code) => code,
         Err(reason) => {

@@ -214,3 +214,67 @@ fn corrupt_or_foreign_checkpoints_are_refused_in_one_line() {
     run(&case, "cpu", "0.05", &a, Some(&good));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Ctrl-C (SIGINT) stops a run at a step boundary with its checkpoint written and a summary
+/// that says so; the run then continues from it to its end with every output time once.
+#[test]
+fn ctrl_c_checkpoints_and_the_run_continues() {
+    let dir = common::temp_out_dir("restart-ctrl-c");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("case.toml");
+    std::fs::write(&case, CASE).unwrap();
+    let out = dir.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args(["run", case.to_str().unwrap(), "--backend", "cpu", "--quiet"])
+        .args(["--end-time", "30", "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("fluidbed starts");
+    // Wait until the run is under way (a few outputs written), then interrupt it.
+    let probes = out.join("probes.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&probes).map_or(0, |t| t.lines().count()) < 4 {
+        assert!(started.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success(),
+        "an interrupted run exits non-zero: {err}"
+    );
+    assert!(
+        err.contains("interrupted at t = ") && err.contains("--restart"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+    let stopped = summary["simulated_time"].as_f64().unwrap();
+    assert!(stopped > 0.0 && stopped < 30.0, "{stopped}");
+    // Continue a little past the stop.
+    let end = format!("{}", (stopped * 100.0).ceil() / 100.0 + 0.03);
+    run(&case, "cpu", &end, &out, Some(&out.join("checkpoint.bin")));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["status"] == "ok" || summary["status"] == "overpacked",
+        "{summary}"
+    );
+    let rows =
+        fluidbed::output::parse_probes_csv(&std::fs::read_to_string(&probes).unwrap()).unwrap();
+    for w in rows.windows(2) {
+        assert!(
+            w[1].time > w[0].time,
+            "probes.csv times not increasing: {:?}",
+            w
+        );
+    }
+    assert!(rows.last().unwrap().time >= stopped);
+    std::fs::remove_dir_all(&dir).ok();
+}

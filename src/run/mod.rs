@@ -75,6 +75,22 @@ pub struct RunRecord {
     pub dt_limits: [u64; 7],
     /// Cells past the packing limit + [`PACKING_TOLERANCE`] after the start-up.
     pub overpacking: Overpacking,
+    /// The simulated time at which the run stopped on request (Ctrl-C), its checkpoint written.
+    pub interrupted: Option<f64>,
+}
+
+/// Set by [`request_stop`] (the CLI's Ctrl-C handler): the run loop writes a checkpoint at the
+/// next step boundary and stops.
+static STOP_REQUESTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Ask a running [`simulate_from`] to checkpoint and stop (safe to call from a signal handler's
+/// thread).
+pub fn request_stop() {
+    STOP_REQUESTED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+fn stop_requested() -> bool {
+    STOP_REQUESTED.load(std::sync::atomic::Ordering::SeqCst)
 }
 
 /// Warnings of one kind listed one by one; the rest are counted.
@@ -228,6 +244,18 @@ pub fn simulate_from<B: Backend>(
     // Ignore the packing tolerance while the bed first settles onto the limiter.
     let settle_time = 0.05f64.min(0.1 * end);
     loop {
+        if stop_requested() {
+            // Only the checkpoint: no output row at this odd time, so a restart continues
+            // exactly as the uninterrupted run would have.
+            if let Some(c) = checkpointing {
+                solver.download(&mut parcels, &mut fields)?;
+                lp.wall_time = wall_before + start.elapsed().as_secs_f64();
+                let statistics = solver.backend.statistics()?;
+                write_checkpoint(c, case, &solver, statistics, &lp, parcels, fields)?;
+            }
+            lp.record.interrupted = Some(solver.time);
+            break;
+        }
         if solver.time >= lp.next_out - 1e-12 || solver.time >= end {
             solver.download(&mut parcels, &mut fields)?;
             let row = probe_row(
@@ -264,18 +292,11 @@ pub fn simulate_from<B: Backend>(
                         lp.next_checkpoint += c.interval;
                     }
                     lp.wall_time = wall_before + start.elapsed().as_secs_f64();
-                    let checkpoint = Checkpoint {
-                        header: checkpoint::Header {
-                            case_toml: case_toml(case)?,
-                            solver: solver.state(),
-                            statistics,
-                            run: lp.clone(),
-                        },
-                        parcels: std::mem::take(&mut parcels),
-                        fields: std::mem::replace(&mut fields, Fields::new(&grid)),
-                    };
-                    checkpoint.write(&c.path)?;
-                    (parcels, fields) = (checkpoint.parcels, checkpoint.fields);
+                    let (p, f) = (
+                        std::mem::take(&mut parcels),
+                        std::mem::replace(&mut fields, Fields::new(&grid)),
+                    );
+                    (parcels, fields) = write_checkpoint(c, case, &solver, statistics, &lp, p, f)?;
                 }
             }
             if finished {
@@ -394,6 +415,30 @@ pub fn simulate_from<B: Backend>(
         ));
     }
     Ok(rec)
+}
+
+/// Write the checkpoint of the current state; hands the arrays back (no copy).
+fn write_checkpoint<B: Backend>(
+    c: &Checkpointing,
+    case: &Case,
+    solver: &Solver<B>,
+    statistics: Statistics,
+    lp: &LoopState,
+    parcels: Parcels,
+    fields: Fields,
+) -> Result<(Parcels, Fields)> {
+    let checkpoint = Checkpoint {
+        header: checkpoint::Header {
+            case_toml: case_toml(case)?,
+            solver: solver.state(),
+            statistics,
+            run: lp.clone(),
+        },
+        parcels,
+        fields,
+    };
+    checkpoint.write(&c.path)?;
+    Ok((checkpoint.parcels, checkpoint.fields))
 }
 
 /// The backend a run asks for, built for `params`. `Auto` takes the preferred GPU adapter

@@ -67,6 +67,16 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     // The case as run, every default filled in: what produced these files, and what
     // `fluidbed report` compares to reuse a finished run.
     output::write_atomic(&out.join("case.toml"), case_toml(case)?.as_bytes())?;
+    // Until the run ends this says it has not: a killed run leaves "running" behind.
+    output::write_summary_json(
+        &out.join("summary.json"),
+        &serde_json::json!({
+            "case": case.name,
+            "backend": backend_name,
+            "status": "running",
+            "restarted_from": opts.restart.as_ref().map(|p| p.display().to_string()),
+        }),
+    )?;
     let probes: Vec<_> = case
         .probes
         .iter()
@@ -157,6 +167,19 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     if let Some(line) = result.overpacking.line(case.particles.packing_limit) {
         eprintln!("warning: {line}");
     }
+    if let Some(t) = result.interrupted {
+        let how = match &checkpointing {
+            Some(c) => format!(
+                "checkpoint written to {}; continue with --restart {}",
+                c.path.display(),
+                c.path.display()
+            ),
+            None => "no checkpoint (output.checkpoint_interval = 0)".to_string(),
+        };
+        return Err(Error::Interrupted(format!(
+            "interrupted at t = {t:.6} s; {how}"
+        )));
+    }
     match result.failure {
         // The run itself failed (diverged or stalled): not bad input, not the GPU, not a file.
         Some(f) => Err(Error::Input(format!(
@@ -213,6 +236,8 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
         // "overpacked": finished, but a cell went past εmax + PACKING_TOLERANCE after the start-up.
         "status": if r.failure.is_some() {
             "failed"
+        } else if r.interrupted.is_some() {
+            "interrupted"
         } else if r.overpacking.steps > 0 {
             "overpacked"
         } else {
