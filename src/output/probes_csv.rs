@@ -22,18 +22,8 @@ pub const PROBE_COLUMNS: [&str; 10] = [
     "dt_limit",
 ];
 
-/// The columns a `probes.csv` must have to be read (SPEC §8's; `dt_limit` came later).
-const REQUIRED_COLUMNS: &[&str] = &[
-    "time",
-    "dt",
-    "pressure_drop",
-    "bed_height",
-    "max_solids_fraction",
-    "parcels",
-    "mass",
-    "elutriated_mass",
-    "cg_iterations",
-];
+/// The columns a `probes.csv` must have to be read: SPEC §8's (`dt_limit`, last, came later).
+const REQUIRED_COLUMNS: &[&str] = PROBE_COLUMNS.split_at(9).0;
 
 /// One row of `probes.csv` (SI units). Field order and names are the CSV columns.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
