@@ -52,6 +52,21 @@ pub fn write_cell_field_csv(
     write_csv(path, &["x", "y", name], rows)
 }
 
+/// A CSV read error as one line: a row of the wrong width names its line and both widths.
+pub fn csv_error_line(source: &str, e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            pos,
+            expected_len,
+            len,
+        } => {
+            let line = pos.as_ref().map_or(0, |p| p.line());
+            format!("{source} line {line}: {len} cells, the header has {expected_len}")
+        }
+        _ => format!("{source}: {e}"),
+    }
+}
+
 /// A whole CSV file, atomically: `header`, then one line per row (a tuple or a vector of
 /// values, serialized by the `csv` crate: reals in their shortest exact form).
 pub fn write_csv<R: serde::Serialize>(

@@ -153,15 +153,7 @@ fn describe_error(e: &csv::Error, header: &csv::StringRecord) -> String {
                 None => format!("probes CSV line {line}: {}", err.kind()),
             }
         }
-        csv::ErrorKind::UnequalLengths {
-            pos,
-            expected_len,
-            len,
-        } => {
-            let line = pos.as_ref().map_or(0, |p| p.line());
-            format!("probes CSV line {line}: {len} cells, the header has {expected_len}")
-        }
-        _ => format!("probes CSV: {e}"),
+        _ => super::csv_error_line("probes CSV", e),
     }
 }
 

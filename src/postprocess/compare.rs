@@ -185,7 +185,8 @@ impl Profile {
 
         let mut located = Vec::new();
         for record in reader.records() {
-            let record = record.map_err(|e| Error::Input(describe_csv_error(source, &e)))?;
+            let record =
+                record.map_err(|e| Error::Input(crate::output::csv_error_line(source, &e)))?;
             let line = record.position().map_or(0, |p| p.line()) as usize;
             let at = format!("{source} line {line}");
             let x = parse_cell(&at, c_name, record.get(c))?;
@@ -281,20 +282,6 @@ fn parse_cell(at: &str, column: &str, cell: Option<&str>) -> Result<f64> {
         .map_err(|_| Error::Input(format!("{at}, column '{column}': '{text}' is not a number")))?;
     check_finite(at, column, x)?;
     Ok(x)
-}
-
-fn describe_csv_error(source: &str, e: &csv::Error) -> String {
-    match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            pos,
-            expected_len,
-            len,
-        } => {
-            let line = pos.as_ref().map_or(0, |p| p.line());
-            format!("{source} line {line}: {len} cells, the header has {expected_len}")
-        }
-        _ => format!("{source}: {e}"),
-    }
 }
 
 /// Sort finite (coordinate, value, position) triples into a profile; `unit` names the position
