@@ -60,12 +60,36 @@ fn bulk_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32)
 }
 
 // Shear viscosity μp (Pa s), Gidaspow kinetic + collisional.
-fn shear_viscosity(eps_p_in: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+fn shear_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    return shear_viscosity_kinetic(eps_p, rho_p, d_p, theta, e, g0)
+        + shear_viscosity_collisional(eps_p, rho_p, d_p, theta, e, g0);
+}
+
+fn shear_viscosity_kinetic(eps_p_in: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
     let eps_p = max(eps_p_in, 1e-6);
-    let t = max(theta, 0.0);
     let a = 1.0 + 0.8 * eps_p * g0 * (1.0 + e);
-    return 10.0 * rho_p * d_p * sqrt(t * PI) / (96.0 * eps_p * g0 * (1.0 + e)) * a * a
-        + 0.8 * eps_p * rho_p * d_p * g0 * (1.0 + e) * sqrt(t / PI);
+    return 10.0 * rho_p * d_p * sqrt(max(theta, 0.0) * PI) / (96.0 * eps_p * g0 * (1.0 + e)) * a * a;
+}
+
+fn shear_viscosity_collisional(eps_p_in: f32, rho_p: f32, d_p: f32, theta: f32, e: f32,
+                               g0: f32) -> f32 {
+    let eps_p = max(eps_p_in, 1e-6);
+    return 0.8 * eps_p * rho_p * d_p * g0 * (1.0 + e) * sqrt(max(theta, 0.0) / PI);
+}
+
+// min(1, εp / ε_fp): bounds the kinetic viscosity's mean free path by the cell (src/closures.rs).
+fn free_path_factor(eps_p: f32, free_path_solids_fraction: f32) -> f32 {
+    if (eps_p >= free_path_solids_fraction) {
+        return 1.0;
+    }
+    return max(eps_p, 0.0) / free_path_solids_fraction;
+}
+
+fn shear_viscosity_free_path_limited(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32,
+                                     g0: f32, free_path_solids_fraction: f32) -> f32 {
+    return shear_viscosity_kinetic(eps_p, rho_p, d_p, theta, e, g0)
+        * free_path_factor(eps_p, free_path_solids_fraction)
+        + shear_viscosity_collisional(eps_p, rho_p, d_p, theta, e, g0);
 }
 
 // Collisional dissipation γΘ (W/m³).
@@ -139,6 +163,28 @@ fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packin
     }
     return mppic_stress(eps_p, ps, exponent, packing_limit, eps_small)
         - mppic_stress(onset, ps, exponent, packing_limit, eps_small);
+}
+
+// The model's packing stress and the implicit correction's ∂τ/∂εp (src/closures.rs).
+fn packing_stress(eps_p: f32) -> f32 {
+    if (params.stress_model == STRESS_MPPIC) {
+        return mppic_stress(eps_p, params.mppic_pressure, params.mppic_exponent,
+                            params.packing_limit, params.mppic_epsilon);
+    }
+    return packing_limiter_stress(eps_p, params.limiter_onset, params.mppic_pressure,
+                                  params.mppic_exponent, params.packing_limit,
+                                  params.mppic_epsilon);
+}
+
+fn packing_stress_stiffness(eps_p: f32) -> f32 {
+    if (params.stress_model != STRESS_MPPIC && eps_p <= params.limiter_onset) {
+        return 0.0;
+    }
+    let branch = (params.packing_limit - params.mppic_epsilon) / (1.0 - params.mppic_epsilon);
+    let e = clamp(eps_p, 1e-6, branch);
+    let gap = max(params.packing_limit - e, STIFFNESS_MIN_GAP * params.packing_limit);
+    return params.mppic_pressure * pow_nonneg(e, params.mppic_exponent) / gap
+        * (params.mppic_exponent / e + 1.0 / gap);
 }
 
 // dτ/dεp of the MP-PIC stress (Pa), for the stress-wave time-step limit.

@@ -186,3 +186,34 @@ fn inflow_at(x_left: f32, x_right: f32) -> f32 {
     }
     return params.inlet_velocity * (1.0 - f) + params.jet_velocity * f;
 }
+
+// Bilinear weights of a point on one lattice: node indices and weight fractions per axis.
+struct Lattice {
+    i0: u32,
+    i1: u32,
+    j0: u32,
+    j1: u32,
+    fx0: f32,
+    fx1: f32,
+    fy0: f32,
+    fy1: f32,
+}
+
+// The bilinear weights of a point from its per-axis CIC weights.
+fn lattice(cx: Cic, cy: Cic) -> Lattice {
+    var l: Lattice;
+    l.i0 = cx.a;
+    l.i1 = cx.b;
+    l.j0 = cy.a;
+    l.j1 = cy.b;
+    l.fx0 = weight_fraction(cx.wa);
+    l.fx1 = weight_fraction(cx.wb);
+    l.fy0 = weight_fraction(cy.wa);
+    l.fy1 = weight_fraction(cy.wb);
+    return l;
+}
+
+// src/cpu/gather_advect.rs interpolate, with the four node values already loaded.
+fn bilinear(l: Lattice, a00: f32, a10: f32, a01: f32, a11: f32) -> f32 {
+    return l.fy0 * (l.fx0 * a00 + l.fx1 * a10) + l.fy1 * (l.fx0 * a01 + l.fx1 * a11);
+}

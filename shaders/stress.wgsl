@@ -86,7 +86,11 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     var theta = 0.0;
     var emu = 0.0;
     var elam = 0.0;
-    if (params.stress_model == STRESS_MPPIC) {
+    let implicit = params.packing_implicit != 0u;
+    if (params.stress_model == STRESS_MPPIC && implicit) {
+        isotropic = 0.0;
+        stiffness = 0.0;
+    } else if (params.stress_model == STRESS_MPPIC) {
         isotropic = mppic_stress(eps, params.mppic_pressure, params.mppic_exponent, emax,
                                  params.mppic_epsilon);
         stiffness = mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
@@ -96,16 +100,20 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
         let grad = solids_velocity_gradient(i, j);
         theta = algebraic_granular_temperature(eps, grad, drag_coefficient[c], rho, dp, e, g0,
                                      params.theta_min, params.theta_max);
-        let limiter = packing_limiter_stress(eps, params.limiter_onset, params.mppic_pressure,
+        var limiter = 0.0;
+        if (!implicit) {
+            limiter = packing_limiter_stress(eps, params.limiter_onset, params.mppic_pressure,
                                              params.mppic_exponent, emax, params.mppic_epsilon);
+        }
         isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
         stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
-        if (eps > params.limiter_onset) {
+        if (eps > params.limiter_onset && !implicit) {
             stiffness += mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
                                          params.mppic_epsilon);
         }
         if (params.stress_model == STRESS_KTGF_STRESS && eps > params.stress_min_solids_fraction) {
-            let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
+            let mu = shear_viscosity_free_path_limited(eps, rho, dp, theta, e, g0,
+                                                       params.free_path_solids_fraction);
             emu = eps * mu;
             elam = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
             stat_max(STAT_MAX_SOLIDS_VISCOSITY, mu / rho);

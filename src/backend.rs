@@ -43,6 +43,19 @@ pub trait Backend {
     ) -> Result<CgReport>;
     /// 5. Correct the face velocities with the new pressure gradient.
     fn correct(&mut self);
+    /// 1b. Implicit packing correction (`numerics.packing = "implicit"`), after the scatter:
+    /// assemble the packing system from εp (with the last step's Δt) and solve it with the
+    /// pressure's CG, into `packing_fraction`.
+    fn packing_correction(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: Preconditioner,
+    ) -> Result<CgReport>;
+    /// 1c. The correction velocity at faces from the solve, and every parcel moved by it (the
+    /// scatter runs again after this).
+    fn packing_move(&mut self);
     /// 6. Gather ug, ∇p, a_int to parcels; implicit drag; move; walls; outlet.
     fn gather_advect(&mut self);
     /// Reductions of the step just taken (resets them for the next).
@@ -115,6 +128,18 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn correct(&mut self) {
         (**self).correct()
+    }
+    fn packing_correction(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: Preconditioner,
+    ) -> Result<CgReport> {
+        (**self).packing_correction(tolerance, max_iterations, check_interval, preconditioner)
+    }
+    fn packing_move(&mut self) {
+        (**self).packing_move()
     }
     fn gather_advect(&mut self) {
         (**self).gather_advect()

@@ -62,11 +62,66 @@ pub fn bulk_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: 
 /// The kinetic part carries 1/εp; callers use εp μp, which stays finite.
 #[inline]
 pub fn shear_viscosity(eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32 {
+    shear_viscosity_kinetic(eps_p, rho_p, d_p, theta, e, g0)
+        + shear_viscosity_collisional(eps_p, rho_p, d_p, theta, e, g0)
+}
+
+/// The kinetic part of [`shear_viscosity`] (Pa s).
+#[inline]
+pub fn shear_viscosity_kinetic(
+    eps_p: f32,
+    rho_p: f32,
+    d_p: f32,
+    theta: f32,
+    e: f32,
+    g0: f32,
+) -> f32 {
     let eps_p = eps_p.max(1e-6);
-    let t = theta.max(0.0);
     let a = 1.0 + 0.8 * eps_p * g0 * (1.0 + e);
-    10.0 * rho_p * d_p * (t * PI).sqrt() / (96.0 * eps_p * g0 * (1.0 + e)) * a * a
-        + 0.8 * eps_p * rho_p * d_p * g0 * (1.0 + e) * (t / PI).sqrt()
+    10.0 * rho_p * d_p * (theta.max(0.0) * PI).sqrt() / (96.0 * eps_p * g0 * (1.0 + e)) * a * a
+}
+
+/// The collisional part of [`shear_viscosity`] (Pa s).
+#[inline]
+pub fn shear_viscosity_collisional(
+    eps_p: f32,
+    rho_p: f32,
+    d_p: f32,
+    theta: f32,
+    e: f32,
+    g0: f32,
+) -> f32 {
+    let eps_p = eps_p.max(1e-6);
+    0.8 * eps_p * rho_p * d_p * g0 * (1.0 + e) * (theta.max(0.0) / PI).sqrt()
+}
+
+/// Factor on the kinetic viscosity that bounds its mean free path dp/(6√2 εp) by the cell:
+/// min(1, εp / ε_fp) with ε_fp = dp/(6√2 h) (`Params::free_path_solids_fraction`; 0 = no
+/// bound). The kinetic part grows as 1/εp, so past the bound it stays at its value at ε_fp.
+#[inline]
+pub fn free_path_factor(eps_p: f32, free_path_solids_fraction: f32) -> f32 {
+    if eps_p >= free_path_solids_fraction {
+        1.0
+    } else {
+        eps_p.max(0.0) / free_path_solids_fraction
+    }
+}
+
+/// Shear viscosity with the kinetic part's mean free path bounded ([`free_path_factor`]).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn shear_viscosity_free_path_limited(
+    eps_p: f32,
+    rho_p: f32,
+    d_p: f32,
+    theta: f32,
+    e: f32,
+    g0: f32,
+    free_path_solids_fraction: f32,
+) -> f32 {
+    shear_viscosity_kinetic(eps_p, rho_p, d_p, theta, e, g0)
+        * free_path_factor(eps_p, free_path_solids_fraction)
+        + shear_viscosity_collisional(eps_p, rho_p, d_p, theta, e, g0)
 }
 
 /// Collisional dissipation γΘ = 12 (1 − e²) g0 ρp εp² Θ^(3/2) / (dp √π) (W/m³).
@@ -183,6 +238,49 @@ pub fn packing_limiter_stress(
         mppic_stress(eps_p, ps, exponent, packing_limit, eps_small)
             - mppic_stress(onset, ps, exponent, packing_limit, eps_small)
     }
+}
+
+/// The packing stress of a model (Pa): the MP-PIC τ for `mppic`, the shared limiter for the
+/// KTGF models. With implicit packing this is the part the packing correction carries.
+#[inline]
+pub fn packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
+    if p.stress_model == crate::params::STRESS_MPPIC {
+        mppic_stress(
+            eps_p,
+            p.mppic_pressure,
+            p.mppic_exponent,
+            p.packing_limit,
+            p.mppic_epsilon,
+        )
+    } else {
+        packing_limiter_stress(
+            eps_p,
+            p.limiter_onset,
+            p.mppic_pressure,
+            p.mppic_exponent,
+            p.packing_limit,
+            p.mppic_epsilon,
+        )
+    }
+}
+
+/// The stiffness the implicit packing correction uses for [`packing_stress`] (Pa): ∂τ/∂εp of
+/// the MP-PIC τ below its ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), and its value at ε_b
+/// above it; zero below the limiter's onset for the KTGF models. On the floor branch the
+/// stress's own derivative falls ~50× (ε_s = 0.01), which would make an over-filled cell among
+/// the softest, so the correction could not empty it; held at its largest value it stays the
+/// stiffest. Not steeper: ε_s is what keeps the stiffness at the scale of one parcel's share of
+/// a cell's εp (a few 10⁻³ at ~40 parcels per cell) finite, and a correction that stiff would
+/// turn parcel noise into velocity kicks.
+#[inline]
+pub fn packing_stress_stiffness(p: &crate::params::Params, eps_p: f32) -> f32 {
+    if p.stress_model != crate::params::STRESS_MPPIC && eps_p <= p.limiter_onset {
+        return 0.0;
+    }
+    let branch = (p.packing_limit - p.mppic_epsilon) / (1.0 - p.mppic_epsilon);
+    let e = eps_p.clamp(1e-6, branch);
+    let gap = (p.packing_limit - e).max(STIFFNESS_MIN_GAP * p.packing_limit);
+    p.mppic_pressure * e.powf(p.mppic_exponent) / gap * (p.mppic_exponent / e + 1.0 / gap)
 }
 
 /// Smallest distance to the packing limit, relative to εmax, at which the stiffness is evaluated:

@@ -96,9 +96,12 @@ pub struct Params {
     /// cells per step (set by the host with Δt). Only bites where εp is pushed past the
     /// packing limit faster than the time-step limit anticipated.
     pub max_stress_accel: f32,
+    /// 1: the packing stress is solved implicitly (`packing_correction`), not in a_int.
+    pub packing_implicit: u32,
+    /// Solids fraction below which the kinetic viscosity's mean free path would exceed the
+    /// cell, dp / (6√2 min(dx, dy)); 0 leaves the viscosity unbounded.
+    pub free_path_solids_fraction: f32,
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
 }
 }
 

@@ -14,6 +14,8 @@ pub struct StepReport {
     /// The bound that set `dt`.
     pub dt_limit: DtLimit,
     pub cg: CgReport,
+    /// The packing solve (zero iterations where it did not run).
+    pub packing: CgReport,
     pub stats: StepStats,
 }
 
@@ -133,6 +135,7 @@ impl<B: Backend> Solver<B> {
         s.max_stress_wave_speed = stress.max_stress_wave_speed;
         s.max_solids_viscosity = stress.max_solids_viscosity;
         s.max_packing_rate = stress.max_packing_rate;
+        let implicit = self.params.packing_implicit != 0;
         let mut dt = n.dt_max;
         let mut limit = DtLimit::DtMax;
         // The smallest bound wins; on a tie the earlier one is named.
@@ -142,7 +145,8 @@ impl<B: Backend> Solver<B> {
                 limit = which;
             }
         };
-        if s.max_packing_rate > 0.0 {
+        // The implicit correction bounds packing itself; the approach limit is for explicit runs.
+        if s.max_packing_rate > 0.0 && !implicit {
             apply(
                 n.cfl_stress / s.max_packing_rate as f64,
                 DtLimit::PackingApproach,
@@ -183,14 +187,36 @@ impl<B: Backend> Solver<B> {
             self.backend.sort_parcels();
         }
         self.backend.scatter();
+        let packing = if self.params.packing_implicit != 0 {
+            let n = &self.numerics;
+            let r = self.backend.packing_correction(
+                n.packing_tolerance as f32,
+                n.cg_max_iterations as u32,
+                n.cg_check_interval as u32,
+                n.cg_preconditioner,
+            )?;
+            // Zero iterations: εp already solves the system to the tolerance (no cell stiff
+            // enough to need a correction), so nothing moves.
+            if r.iterations > 0 {
+                self.backend.packing_move();
+                self.backend.scatter();
+            }
+            r
+        } else {
+            CgReport::default()
+        };
         self.backend.stress();
         let stress = self.backend.stress_stats()?;
         let (dt, dt_limit) = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;
         let h = self.params.dx.min(self.params.dy);
-        self.params.max_stress_accel = (self.numerics.max_stress_acceleration as f32)
-            .min(self.numerics.cfl_parcel as f32 * h / (dt * dt));
+        let courant_accel = self.numerics.cfl_parcel as f32 * h / (dt * dt);
+        self.params.max_stress_accel = if self.params.packing_implicit != 0 {
+            courant_accel
+        } else {
+            (self.numerics.max_stress_acceleration as f32).min(courant_accel)
+        };
         let ramp = if self.inflow_ramp_time > 0.0 {
             ((self.time + dt as f64) / self.inflow_ramp_time).min(1.0) as f32
         } else {
@@ -221,6 +247,7 @@ impl<B: Backend> Solver<B> {
             dt,
             dt_limit,
             cg,
+            packing,
             stats,
         })
     }

@@ -166,8 +166,13 @@ soa! {
         pub drag_velocity: Vec<[f32; 2]> @ Cell,
         /// Granular temperature Θ (m²/s²); zero for `mppic`.
         pub granular_temperature: Vec<f32> @ Cell,
-        /// Isotropic solid stress: KTGF p_p plus the packing limiter, or the MP-PIC τ (Pa).
+        /// Isotropic solid stress the face stage differentiates (Pa): KTGF p_p, plus the packing
+        /// limiter, or the MP-PIC τ, where packing is explicit; with implicit packing the
+        /// packing stress is left out (it is a function of εp alone, `closures::packing_stress`).
         pub isotropic_solid_stress: Vec<f32> @ Cell,
+        /// ∂τ/∂εp of the packing stress over ρp (m²/s²), written by `packing_correction`: the
+        /// correction's diffusivity is Δt times it.
+        pub packing_stiffness: Vec<f32> @ Cell,
         /// εp μp (Pa s), zero unless `ktgf-stress`.
         pub solids_shear_viscosity: Vec<f32> @ Cell,
         /// εp λp (Pa s), zero unless `ktgf-stress`.
@@ -178,6 +183,11 @@ soa! {
         pub pressure_rhs: Vec<f32> @ Cell,
         /// Diagonal of the pressure matrix.
         pub pressure_diag: Vec<f32> @ Cell,
+        /// The packing solve's solution εp* (the solids fraction after the correction).
+        pub packing_fraction: Vec<f32> @ Cell,
+        /// Its right-hand side (εp) and diagonal.
+        pub packing_rhs: Vec<f32> @ Cell,
+        pub packing_diag: Vec<f32> @ Cell,
         /// Gas x-velocity (m/s).
         pub gas_velocity_x: Vec<f32> @ XFace,
         /// Predicted gas x-velocity u* (m/s).
@@ -186,6 +196,10 @@ soa! {
         pub pressure_coef_x: Vec<f32> @ XFace,
         /// Solid-stress acceleration a_int,x at x-faces (m/s²).
         pub stress_accel_x: Vec<f32> @ XFace,
+        /// Packing correction velocity u_c,x at x-faces (m/s).
+        pub packing_velocity_x: Vec<f32> @ XFace,
+        /// Packing-equation coefficient Δt D = Δt² ∂τ/∂εp / ρp at x-faces (m²).
+        pub packing_coef_x: Vec<f32> @ XFace,
         /// Gas y-velocity (m/s).
         pub gas_velocity_y: Vec<f32> @ YFace,
         /// Predicted gas y-velocity v* (m/s).
@@ -194,6 +208,10 @@ soa! {
         pub pressure_coef_y: Vec<f32> @ YFace,
         /// Solid-stress acceleration a_int,y at y-faces (m/s²).
         pub stress_accel_y: Vec<f32> @ YFace,
+        /// Packing correction velocity u_c,y at y-faces (m/s).
+        pub packing_velocity_y: Vec<f32> @ YFace,
+        /// Packing-equation coefficient at y-faces (m²).
+        pub packing_coef_y: Vec<f32> @ YFace,
         // Running sums of the statistics samples (`[statistics]`; divide by the sample count).
         /// Σ εp over the samples.
         pub solids_fraction_sum: Vec<f32> @ Cell,

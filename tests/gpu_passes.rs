@@ -65,9 +65,13 @@ fn both(
 #[test]
 fn stress_matches_cpu_for_all_three_models() {
     let (_, params, parcels, fields) = mid_run_state(150);
-    for model in [STRESS_MPPIC, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS] {
+    for (model, implicit) in [STRESS_MPPIC, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS]
+        .into_iter()
+        .flat_map(|m| [(m, 1), (m, 0)])
+    {
         let mut p = params;
         p.stress_model = model;
+        p.packing_implicit = implicit;
         let Some((mut cpu, mut gpu)) = both("stress", &p, &parcels, &fields) else {
             return;
         };
@@ -77,7 +81,7 @@ fn stress_matches_cpu_for_all_three_models() {
             (cpu.stress_stats().unwrap(), gpu.stress_stats().unwrap());
         let (_, fc) = download(&mut cpu);
         let (_, fg) = download(&mut gpu);
-        println!("model {model}");
+        println!("model {model}, implicit packing {implicit}");
         assert_close(
             "granular_temperature",
             &fc.granular_temperature,
@@ -429,6 +433,87 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
         // Both satisfy ‖r‖ ≤ 1e-6 ‖b‖; the pressure (≈ 4 kPa hydrostatic) then agrees to ~κ·1e-6
         // of its scale in the smooth part; 1e-4 of max |p| bounds it with room.
         assert_close("pressure", &fc.pressure, &fg.pressure, 1e-4);
+    }
+}
+
+/// The packing correction (assemble, the CG on the packing system, the face velocity, the
+/// parcel move) on both backends from the same mid-run state, for each model's packing stress.
+#[test]
+fn packing_correction_matches_cpu() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    for model in [STRESS_MPPIC, STRESS_KTGF_STRESS] {
+        let mut p = params;
+        p.stress_model = model;
+        let Some((mut cpu, mut gpu)) = both("packing_correction", &p, &parcels, &fields) else {
+            return;
+        };
+        let pc = Preconditioner::Multigrid;
+        let rc = cpu.packing_correction(1e-6, 1000, 4, pc).unwrap();
+        let rg = gpu.packing_correction(1e-6, 1000, 4, pc).unwrap();
+        println!("model {model}\ncpu {rc:?}\ngpu {rg:?}");
+        assert!(rc.converged && rg.converged && rc.iterations > 0);
+        cpu.packing_move();
+        gpu.packing_move();
+        let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
+        assert_eq!(sc.parcels_removed, sg.parcels_removed);
+        let (pcpu, fc) = download(&mut cpu);
+        let (pgpu, fg) = download(&mut gpu);
+        // The system is assembled by the same f32 formulas (a few ulp apart at most).
+        assert_close(
+            "packing_stiffness",
+            &fc.packing_stiffness,
+            &fg.packing_stiffness,
+            1e-5,
+        );
+        assert_close(
+            "packing_coef_x",
+            &fc.packing_coef_x,
+            &fg.packing_coef_x,
+            1e-5,
+        );
+        assert_close(
+            "packing_coef_y",
+            &fc.packing_coef_y,
+            &fg.packing_coef_y,
+            1e-5,
+        );
+        assert_close("packing_diag", &fc.packing_diag, &fg.packing_diag, 1e-5);
+        // Both solutions satisfy ‖r‖ ≤ 1e-6 ‖b‖ (b = εp ≲ 0.62): εp* agrees to ~κ·1e-6 of it.
+        assert_close(
+            "packing_fraction",
+            &fc.packing_fraction,
+            &fg.packing_fraction,
+            1e-5,
+        );
+        // u_c is a difference of neighbouring εp* over h: the solutions' ~1e-7 absolute
+        // disagreement becomes ~1e-7/Δεp* of the velocity where εp* is nearly flat.
+        assert_close(
+            "packing_velocity_x",
+            &fc.packing_velocity_x,
+            &fg.packing_velocity_x,
+            1e-3,
+        );
+        assert_close(
+            "packing_velocity_y",
+            &fc.packing_velocity_y,
+            &fg.packing_velocity_y,
+            1e-3,
+        );
+        // εp is restored to εp_prev for the scatter that follows (bit for bit: a copy).
+        assert_eq!(fc.solids_fraction, fields.solids_fraction_prev);
+        assert_eq!(fg.solids_fraction, fields.solids_fraction_prev);
+        // The parcels moved by u_c Δt ≲ 1e-5 m: positions to 1e-6 of the domain (f32 rounding of
+        // x + Δt u with the velocity's 1e-3 above), velocities to 1e-3 of the largest.
+        assert_close("parcel_pos", &flat(&pcpu.pos), &flat(&pgpu.pos), 1e-6);
+        assert_close("parcel_vel", &flat(&pcpu.vel), &flat(&pgpu.vel), 1e-3);
+        let moved = pcpu
+            .pos
+            .iter()
+            .zip(&parcels.pos)
+            .filter(|(a, b)| a != b)
+            .count();
+        println!("{moved} parcels moved");
+        assert!(moved > 0, "the correction must move parcels");
     }
 }
 

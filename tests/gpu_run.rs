@@ -127,6 +127,61 @@ fn two_hundred_steps_agree_on_both_backends() {
     );
 }
 
+/// The same 200 steps with the implicit packing correction (`numerics.packing = "implicit"`):
+/// its solve and parcel move run every step on both backends. The packing tolerance is
+/// tightened to 1e-7 so the stopping test is the solve's round-off floor (8 ε32 ‖D εp*‖, ~1e-5
+/// in norm), not the shipped 1e-5 of ‖εp‖ ≈ 10 (up to 1e-4 in a cell by itself). One pass
+/// agrees to 1e-6 in positions (tests/gpu_passes.rs); over 200 steps the floor's per-step
+/// difference in εp* (≲1e-6 a cell) feeds the next step's correction, whose flux divides a
+/// difference of εp* by h and multiplies it by D, so the fields drift further apart than
+/// without it (measured: max |Δεp| 1.4e-4 against 1.5e-5 explicit). εp is bounded at 5e-4 —
+/// still a thousandth of a parcel's share of a cell — and the pressure drop as above.
+#[test]
+fn two_hundred_steps_agree_with_implicit_packing() {
+    let case = common::reduced_bubbling_bed(&[
+        "numerics.packing=implicit",
+        "numerics.packing_tolerance=1e-7",
+    ]);
+    let params = Params::from_case(&case, &case_grid(&case));
+    assert_eq!(params.packing_implicit, 1);
+    let Some(ctx) = require_gpu_or_skip("two_hundred_steps_agree_with_implicit_packing") else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let (tg, pg, fg) = run(&case, gpu, 200);
+    let (tc, pc, fc) = run(&case, CpuBackend::new(params), 200);
+    let g = case_grid(&case);
+    assert!(
+        (tg - tc).abs() <= 1e-6 * tc,
+        "time reached: cpu {tc}, gpu {tg}"
+    );
+    assert_eq!(pc.alive_count(), pg.alive_count());
+    let worst = fc
+        .solids_fraction
+        .iter()
+        .zip(&fg.solids_fraction)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    let moved = fc
+        .packing_fraction
+        .iter()
+        .zip(&fc.packing_rhs)
+        .any(|(a, b)| a != b);
+    let (dpc, dpg) = (
+        probes::pressure_drop(&g, &fc),
+        probes::pressure_drop(&g, &fg),
+    );
+    println!(
+        "implicit packing: max |Δεp| = {worst:.3e}; pressure drop cpu {dpc:.3} Pa, gpu {dpg:.3} Pa"
+    );
+    assert!(moved, "the last step's packing solve changed nothing");
+    assert!(worst <= 5e-4, "solids fraction differs by {worst:e}");
+    assert!(
+        (dpc - dpg).abs() <= 1e-3 * dpc.abs(),
+        "pressure drop cpu {dpc} vs gpu {dpg}"
+    );
+}
+
 /// `fluidbed run --backend gpu` end to end: outputs written, summary names the GPU backend,
 /// parcels conserved.
 #[test]

@@ -171,6 +171,19 @@ pub enum Preconditioner {
     Multigrid,
 }
 
+/// How over-packing is prevented (the `[numerics] packing` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Packing {
+    /// The packing stress (the MP-PIC τ for `mppic`, the limiter for the KTGF models) enters
+    /// through an implicit grid solve for the solids fraction and a correction velocity (SPEC
+    /// §3.3, after OpenFOAM's `PackingModels::Implicit`); Δt is free of its stiffness.
+    Implicit,
+    /// The packing stress is differentiated explicitly like the rest of the stress, bounded by
+    /// the stress-wave and packing-approach limits on Δt and by `max_stress_acceleration`.
+    Explicit,
+}
+
 /// Solid stress model (the `[model] stress` key).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -215,6 +228,12 @@ pub struct Model {
     pub theta_max: f64,
     /// Cap of the radial distribution function g0.
     pub g0_max: f64,
+    /// Bound the mean free path dp/(6√2 εp) of the kinetic viscosity by the cell size: where
+    /// particles travel farther than a cell between collisions (εp below dp/(6√2 h), the
+    /// freeboard and bubble cores) the grid does not resolve a continuum viscosity, and the
+    /// unbounded 1/εp growth would set Δt from a few nearly empty cells. false: the paper's
+    /// closure as written.
+    pub free_path_limit: bool,
 }
 
 impl Default for Model {
@@ -228,6 +247,7 @@ impl Default for Model {
             theta_min: 1e-8,
             theta_max: 1.0,
             g0_max: 1000.0,
+            free_path_limit: true,
         }
     }
 }
@@ -265,7 +285,15 @@ pub struct Numerics {
     /// overshoots the packing limit, where the MP-PIC denominator makes the stress explode.
     /// The bound turns that spike into a steady push that relieves the overshoot over a few
     /// steps instead of launching parcels.
+    /// Only with `packing = "explicit"`: with the implicit correction the packing stress is
+    /// bounded by its solve, and a_int only by the parcel Courant number.
     pub max_stress_acceleration: f64,
+    /// "explicit" (default) or "implicit": see [`Packing`]. Implicit is not the default yet: on
+    /// the reduced bubbling bed the gas carries 7 % less than the bed weight with it (the
+    /// explicit scheme: 1 %), and strong jets still over-pack (docs/stability.md).
+    pub packing: Packing,
+    /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
+    pub packing_tolerance: f64,
 }
 
 impl Default for Numerics {
@@ -283,6 +311,8 @@ impl Default for Numerics {
             max_parcel_speed: 50.0,
             stress_min_solids_fraction: 1e-3,
             max_stress_acceleration: 500.0,
+            packing: Packing::Explicit,
+            packing_tolerance: 1e-5,
         }
     }
 }

@@ -94,9 +94,15 @@ impl Params {
             drag_decode: (1.0 / s.drag) as f32,
             drag_momentum_decode: (1.0 / s.drag_momentum) as f32,
             max_stress_accel: f32::MAX,
+            packing_implicit: (case.numerics.packing == crate::case::Packing::Implicit) as u32,
+            free_path_solids_fraction: if case.model.free_path_limit {
+                (case.particles.diameter
+                    / (6.0 * std::f64::consts::SQRT_2 * grid.dx.min(grid.dy) as f64))
+                    as f32
+            } else {
+                0.0
+            },
             _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
         }
     }
 }

@@ -138,6 +138,13 @@ impl Case {
         range("numerics.cfl_parcel", n.cfl_parcel, 0.0, 1.0, true)?;
         range("numerics.cfl_stress", n.cfl_stress, 0.0, 2.0, true)?;
         range("numerics.cg_tolerance", n.cg_tolerance, 0.0, 0.1, true)?;
+        range(
+            "numerics.packing_tolerance",
+            n.packing_tolerance,
+            0.0,
+            0.1,
+            true,
+        )?;
         if n.cg_max_iterations == 0 {
             return Err(CaseError(
                 "numerics.cg_max_iterations must be at least 1".into(),

@@ -6,6 +6,7 @@ pub mod gas_fraction;
 pub mod gas_predictor;
 pub mod gather_advect;
 pub mod multigrid;
+pub mod packing_correction;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
@@ -96,11 +97,12 @@ impl Backend for CpuBackend {
     }
     fn stress(&mut self) {
         self.timed("stress", |s| {
-            let (c, nu, rate) = stress::stress_cells(&s.params, &mut s.fields);
+            let m = stress::stress_cells(&s.params, &mut s.fields);
             stress::stress_faces(&s.params, &mut s.fields);
-            s.stats.max_stress_wave_speed = s.stats.max_stress_wave_speed.max(c);
-            s.stats.max_solids_viscosity = s.stats.max_solids_viscosity.max(nu);
-            s.stats.max_packing_rate = s.stats.max_packing_rate.max(rate);
+            let st = &mut s.stats;
+            st.max_stress_wave_speed = st.max_stress_wave_speed.max(m.wave_speed);
+            st.max_solids_viscosity = st.max_solids_viscosity.max(m.viscosity);
+            st.max_packing_rate = st.max_packing_rate.max(m.packing_rate);
         })
     }
     fn gas_predictor(&mut self) {
@@ -132,6 +134,41 @@ impl Backend for CpuBackend {
                 preconditioner,
             )
         }))
+    }
+    fn packing_correction(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: crate::case::Preconditioner,
+    ) -> Result<CgReport> {
+        Ok(self.timed("packing_correction", |s| {
+            let g = s.params.grid();
+            packing_correction::packing_assemble(&s.params, &mut s.fields);
+            let f = &mut s.fields;
+            let a = pressure_solve::System {
+                coef_x: &f.packing_coef_x,
+                coef_y: &f.packing_coef_y,
+                diag: &f.packing_diag,
+                rhs: &f.packing_rhs,
+            };
+            pressure_solve::system_solve(
+                &g,
+                &a,
+                &mut f.packing_fraction,
+                &mut s.cg,
+                tolerance,
+                max_iterations,
+                check_interval,
+                preconditioner,
+            )
+        }))
+    }
+    fn packing_move(&mut self) {
+        self.timed("packing_correction", |s| {
+            packing_correction::packing_velocity(&s.params, &mut s.fields);
+            packing_correction::packing_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+        })
     }
     fn correct(&mut self) {
         self.timed("correct", |s| {

@@ -8,25 +8,53 @@ use crate::grid::Grid;
 use crate::multigrid::MgLevel;
 use crate::state::{CgReport, Fields};
 
+/// A five-point SPD system in the pressure equation's form: (A x)_P = diag_P x_P − Σ_faces
+/// coef_f/h² x_nb (coefficients zero on boundary faces). The pressure and the packing
+/// correction (`super::packing_correction`) both solve one with this CG.
+#[derive(Clone, Copy)]
+pub struct System<'a> {
+    pub coef_x: &'a [f32],
+    pub coef_y: &'a [f32],
+    pub diag: &'a [f32],
+    pub rhs: &'a [f32],
+}
+
+impl<'a> System<'a> {
+    /// The pressure equation's system.
+    pub fn pressure(f: &'a Fields) -> System<'a> {
+        System {
+            coef_x: &f.pressure_coef_x,
+            coef_y: &f.pressure_coef_y,
+            diag: &f.pressure_diag,
+            rhs: &f.pressure_rhs,
+        }
+    }
+}
+
 /// y = A x for the pressure matrix (the CG operator; `apply_stencil` in shaders/pressure_solve.wgsl).
 pub fn pressure_apply(g: &Grid, f: &Fields, x: &[f32], y: &mut [f32]) {
+    system_apply(g, &System::pressure(f), x, y)
+}
+
+/// y = A x for any [`System`].
+pub fn system_apply(g: &Grid, a: &System, x: &[f32], y: &mut [f32]) {
     let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
     for j in 0..g.ny {
         for i in 0..g.nx {
             let c = g.cell(i, j);
             let xp = x[c];
-            let mut s = f.pressure_diag[c] * xp;
+            let mut s = a.diag[c] * xp;
             if i > 0 {
-                s -= f.pressure_coef_x[g.xface(i, j)] * ix2 * x[g.cell(i - 1, j)];
+                s -= a.coef_x[g.xface(i, j)] * ix2 * x[g.cell(i - 1, j)];
             }
             if i < g.last_column() {
-                s -= f.pressure_coef_x[g.xface(i + 1, j)] * ix2 * x[g.cell(i + 1, j)];
+                s -= a.coef_x[g.xface(i + 1, j)] * ix2 * x[g.cell(i + 1, j)];
             }
             if j > 0 {
-                s -= f.pressure_coef_y[g.yface(i, j)] * iy2 * x[g.cell(i, j - 1)];
+                s -= a.coef_y[g.yface(i, j)] * iy2 * x[g.cell(i, j - 1)];
             }
             if j < g.last_row() {
-                s -= f.pressure_coef_y[g.yface(i, j + 1)] * iy2 * x[g.cell(i, j + 1)];
+                s -= a.coef_y[g.yface(i, j + 1)] * iy2 * x[g.cell(i, j + 1)];
             }
             y[c] = s;
         }
@@ -49,9 +77,9 @@ pub struct CgWork {
 /// Level-0 conductances (west, east, south, north: K/h² of the face, zero where there is no
 /// neighbour), as the GPU's `conductances` computes them, and the diagonal; then the Galerkin
 /// operators of the coarse levels. Jacobi needs the diagonal only.
-fn mg_setup(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner) {
+fn mg_setup(g: &Grid, f: &System, w: &mut CgWork, preconditioner: Preconditioner) {
     if preconditioner == Preconditioner::Jacobi {
-        w.diagonal[..g.n_cells()].copy_from_slice(&f.pressure_diag);
+        w.diagonal[..g.n_cells()].copy_from_slice(f.diag);
         return;
     }
     let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
@@ -59,20 +87,20 @@ fn mg_setup(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner
         for i in 0..g.nx {
             let mut k = [0.0f32; 4];
             if i > 0 {
-                k[0] = f.pressure_coef_x[g.xface(i, j)] * ix2;
+                k[0] = f.coef_x[g.xface(i, j)] * ix2;
             }
             if i < g.last_column() {
-                k[1] = f.pressure_coef_x[g.xface(i + 1, j)] * ix2;
+                k[1] = f.coef_x[g.xface(i + 1, j)] * ix2;
             }
             if j > 0 {
-                k[2] = f.pressure_coef_y[g.yface(i, j)] * iy2;
+                k[2] = f.coef_y[g.yface(i, j)] * iy2;
             }
             if j < g.last_row() {
-                k[3] = f.pressure_coef_y[g.yface(i, j + 1)] * iy2;
+                k[3] = f.coef_y[g.yface(i, j + 1)] * iy2;
             }
             let c = g.cell(i, j);
             w.conductance[c] = k;
-            w.diagonal[c] = f.pressure_diag[c];
+            w.diagonal[c] = f.diag[c];
         }
     }
     for l in 1..w.levels.len() {
@@ -119,11 +147,17 @@ struct Scalars {
 
 /// `cg_start` (+ the V-cycle and `cg_start_scalars`): r = b − A p, d = z = M r; returns r·z,
 /// r·r.
-fn cg_start(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner) -> (f64, f64) {
+fn cg_start(
+    g: &Grid,
+    a: &System,
+    x: &[f32],
+    w: &mut CgWork,
+    preconditioner: Preconditioner,
+) -> (f64, f64) {
     let n = g.n_cells();
-    pressure_apply(g, f, &f.pressure, &mut w.ad);
+    system_apply(g, a, x, &mut w.ad);
     for c in 0..n {
-        w.r[c] = f.pressure_rhs[c] - w.ad[c];
+        w.r[c] = a.rhs[c] - w.ad[c];
     }
     precondition(w, preconditioner, n);
     w.d.copy_from_slice(&w.z[..n]);
@@ -131,16 +165,16 @@ fn cg_start(g: &Grid, f: &Fields, w: &mut CgWork, preconditioner: Preconditioner
 }
 
 /// `cg_apply`: Ad; returns d·Ad.
-fn cg_apply(g: &Grid, f: &Fields, w: &mut CgWork) -> f64 {
-    pressure_apply(g, f, &w.d, &mut w.ad);
+fn cg_apply(g: &Grid, a: &System, w: &mut CgWork) -> f64 {
+    system_apply(g, a, &w.d, &mut w.ad);
     dot(&w.d, &w.ad)
 }
 
 /// `cg_update`: p += α d, r −= α Ad; returns r·r.
-fn cg_update(f: &mut Fields, w: &mut CgWork, alpha: f32) -> f64 {
+fn cg_update(x: &mut [f32], w: &mut CgWork, alpha: f32) -> f64 {
     let n = w.d.len();
-    for c in 0..n {
-        f.pressure[c] += alpha * w.d[c];
+    for (c, xc) in x.iter_mut().enumerate().take(n) {
+        *xc += alpha * w.d[c];
         w.r[c] -= alpha * w.ad[c];
     }
     dot(&w.r[..n], &w.r[..n])
@@ -164,6 +198,36 @@ pub fn pressure_solve(
     w: &mut CgWork,
     tol: f32,
     max_iter: u32,
+    check_interval: u32,
+    preconditioner: Preconditioner,
+) -> CgReport {
+    let a = System {
+        coef_x: &f.pressure_coef_x,
+        coef_y: &f.pressure_coef_y,
+        diag: &f.pressure_diag,
+        rhs: &f.pressure_rhs,
+    };
+    system_solve(
+        g,
+        &a,
+        &mut f.pressure,
+        w,
+        tol,
+        max_iter,
+        check_interval,
+        preconditioner,
+    )
+}
+
+/// Solve A x = b in place on `x` (warm start): the CG of [`pressure_solve`] for any [`System`].
+#[allow(clippy::too_many_arguments)]
+pub fn system_solve(
+    g: &Grid,
+    a: &System,
+    x: &mut [f32],
+    w: &mut CgWork,
+    tol: f32,
+    max_iter: u32,
     _check_interval: u32,
     preconditioner: Preconditioner,
 ) -> CgReport {
@@ -179,9 +243,9 @@ pub fn pressure_solve(
     for v in [&mut w.d, &mut w.ad] {
         v.resize(n, 0.0);
     }
-    let b_norm = dot(&f.pressure_rhs, &f.pressure_rhs).sqrt();
+    let b_norm = dot(a.rhs, a.rhs).sqrt();
     if b_norm == 0.0 {
-        f.pressure.fill(0.0);
+        x.fill(0.0);
         return CgReport {
             iterations: 0,
             relative_residual: 0.0,
@@ -190,11 +254,11 @@ pub fn pressure_solve(
     }
     // cg_start_scalars: the stopping threshold from ‖b‖ and ‖D p₀‖.
     let diag_p: f64 = (0..n)
-        .map(|c| (f.pressure_diag[c] as f64 * f.pressure[c] as f64).powi(2))
+        .map(|c| (a.diag[c] as f64 * x[c] as f64).powi(2))
         .sum::<f64>()
         .sqrt();
-    mg_setup(g, f, w, preconditioner);
-    let (rz, rr) = cg_start(g, f, w, preconditioner);
+    mg_setup(g, a, w, preconditioner);
+    let (rz, rr) = cg_start(g, a, x, w, preconditioner);
     let mut s = Scalars {
         rz,
         rr,
@@ -202,12 +266,12 @@ pub fn pressure_solve(
     };
     let mut it = 0u32;
     while it < max_iter && s.rr.sqrt() > s.stop {
-        let dad = cg_apply(g, f, w);
+        let dad = cg_apply(g, a, w);
         // Breakdown (A not positive on d) or NaN: stop, as the device does.
         if dad.is_nan() || dad <= 0.0 {
             break;
         }
-        s.rr = cg_update(f, w, (s.rz / dad) as f32);
+        s.rr = cg_update(x, w, (s.rz / dad) as f32);
         it += 1;
         if s.rr.sqrt() <= s.stop {
             break;

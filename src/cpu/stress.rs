@@ -40,9 +40,19 @@ pub fn packing_rate(p: &Params, eps: f32, eps_prev: f32) -> f32 {
     (eps - eps_prev).max(0.0) / p.dt_prev / gap
 }
 
-/// Per-cell stress quantities. Returns (max stress wave speed m/s, max solids kinematic
-/// viscosity m²/s, max packing rate 1/s).
-pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
+/// The maxima `stress_cells` reports (they set Δt and say whether the packing correction runs).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StressMaxima {
+    /// Stress wave speed of the explicit stress (m/s).
+    pub wave_speed: f32,
+    /// Solids kinematic viscosity μp/ρp (m²/s).
+    pub viscosity: f32,
+    /// Rate of approach to packing (1/s).
+    pub packing_rate: f32,
+}
+
+/// Per-cell stress quantities and their maxima.
+pub fn stress_cells(p: &Params, f: &mut Fields) -> StressMaxima {
     let g = p.grid();
     let (rho, dp, e, emax) = (
         p.particle_density,
@@ -53,6 +63,7 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
     let mut max_c2 = 0.0f32;
     let mut max_nu = 0.0f32;
     let mut max_rate = 0.0f32;
+    let implicit = p.packing_implicit != 0;
     for j in 0..g.ny {
         for i in 0..g.nx {
             let c = g.cell(i, j);
@@ -60,7 +71,13 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
             max_rate = max_rate.max(packing_rate(p, eps, f.solids_fraction_prev[c]));
             let mut stiffness;
             let isotropic;
-            if p.stress_model == STRESS_MPPIC {
+            if p.stress_model == STRESS_MPPIC && implicit {
+                isotropic = 0.0;
+                stiffness = 0.0;
+                f.granular_temperature[c] = 0.0;
+                f.solids_shear_viscosity[c] = 0.0;
+                f.solids_bulk_viscosity[c] = 0.0;
+            } else if p.stress_model == STRESS_MPPIC {
                 isotropic = mppic_stress(
                     eps,
                     p.mppic_pressure,
@@ -93,19 +110,23 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
                     p.theta_max,
                 );
                 f.granular_temperature[c] = theta;
-                let limiter = packing_limiter_stress(
-                    eps,
-                    p.limiter_onset,
-                    p.mppic_pressure,
-                    p.mppic_exponent,
-                    emax,
-                    p.mppic_epsilon,
-                );
+                let limiter = if implicit {
+                    0.0
+                } else {
+                    packing_limiter_stress(
+                        eps,
+                        p.limiter_onset,
+                        p.mppic_pressure,
+                        p.mppic_exponent,
+                        emax,
+                        p.mppic_epsilon,
+                    )
+                };
                 isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
                 // ∂p_p/∂εp at fixed Θ (the g0' term is left out: it only matters where the limiter,
                 // whose stiffness is added below, already dominates).
                 stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
-                if eps > p.limiter_onset {
+                if eps > p.limiter_onset && !implicit {
                     stiffness += mppic_stiffness(
                         eps,
                         p.mppic_pressure,
@@ -115,7 +136,15 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
                     );
                 }
                 if p.stress_model == STRESS_KTGF_STRESS && eps > p.stress_min_solids_fraction {
-                    let mu = shear_viscosity(eps, rho, dp, theta, e, g0);
+                    let mu = shear_viscosity_free_path_limited(
+                        eps,
+                        rho,
+                        dp,
+                        theta,
+                        e,
+                        g0,
+                        p.free_path_solids_fraction,
+                    );
                     f.solids_shear_viscosity[c] = eps * mu;
                     f.solids_bulk_viscosity[c] = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
                     max_nu = max_nu.max(mu / rho);
@@ -131,7 +160,11 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> (f32, f32, f32) {
             max_c2 = max_c2.max(stiffness / rho);
         }
     }
-    (max_c2.sqrt(), max_nu, max_rate)
+    StressMaxima {
+        wave_speed: max_c2.sqrt(),
+        viscosity: max_nu,
+        packing_rate: max_rate,
+    }
 }
 
 /// Deviatoric-plus-bulk viscous stress at a cell: (σ'xx, σ'yy, σxy) in Pa.

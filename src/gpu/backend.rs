@@ -13,6 +13,7 @@ use super::correct::CorrectKernels;
 use super::gas_predictor::GasPredictorKernels;
 use super::gather_advect::GatherAdvectKernels;
 use super::interface::STAT_SLOTS;
+use super::packing_correction::PackingCorrectionKernels;
 use super::pressure_assemble::PressureAssembleKernels;
 use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
@@ -34,8 +35,25 @@ pub struct Kernels {
     pub pressure_assemble: PressureAssembleKernels,
     pub pressure_solve: PressureSolveKernels,
     pub correct: CorrectKernels,
+    pub packing_correction: PackingCorrectionKernels,
     pub gather_advect: GatherAdvectKernels,
     pub statistics: StatisticsKernels,
+}
+
+/// Which linear system a CG solve is on.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum CgSystem {
+    Pressure,
+    Packing,
+}
+
+impl Kernels {
+    fn cg(&self, system: CgSystem) -> &PressureSolveKernels {
+        match system {
+            CgSystem::Pressure => &self.pressure_solve,
+            CgSystem::Packing => &self.packing_correction.solve,
+        }
+    }
 }
 
 impl Kernels {
@@ -48,6 +66,7 @@ impl Kernels {
             pressure_assemble: PressureAssembleKernels::new(ctx, b)?,
             pressure_solve: PressureSolveKernels::new(ctx, b)?,
             correct: CorrectKernels::new(ctx, b)?,
+            packing_correction: PackingCorrectionKernels::new(ctx, b)?,
             gather_advect: GatherAdvectKernels::new(ctx, b)?,
             statistics: StatisticsKernels::new(ctx, b)?,
         })
@@ -82,6 +101,8 @@ pub struct GpuBackend {
     profiler: Option<Profiler>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
+    /// The same for the packing solve.
+    packing_last_iterations: u32,
 }
 
 impl GpuBackend {
@@ -108,6 +129,7 @@ impl GpuBackend {
             cg_staging,
             profiler: None,
             cg_last_iterations: 0,
+            packing_last_iterations: 0,
         })
     }
 
@@ -248,29 +270,76 @@ impl GpuBackend {
     /// `k` iterations until the device has stopped.
     fn pressure_solve_batches(
         &mut self,
+        system: CgSystem,
+        label: &'static str,
         max_iterations: u32,
         k: u32,
         preconditioner: crate::case::Preconditioner,
     ) -> Result<CgScalars> {
-        let first =
-            PressureSolveKernels::first_batch(self.cg_last_iterations, k).min(max_iterations);
-        self.pass("pressure_solve", |pass, ks, _| {
-            ks.pressure_solve.encode_start(pass, preconditioner);
-            ks.pressure_solve
-                .encode_iterations(pass, first, preconditioner);
+        let last = match system {
+            CgSystem::Pressure => self.cg_last_iterations,
+            CgSystem::Packing => self.packing_last_iterations,
+        };
+        let first = PressureSolveKernels::first_batch(last, k).min(max_iterations);
+        self.pass(label, |pass, ks, _| {
+            ks.cg(system).encode_start(pass, preconditioner);
+            ks.cg(system).encode_iterations(pass, first, preconditioner);
         });
         let mut recorded = first;
         let mut s = self.cg_scalars()?;
         while s.done == 0 && recorded < max_iterations {
             let batch = k.min(max_iterations - recorded);
-            self.pass("pressure_solve", |pass, ks, _| {
-                ks.pressure_solve
-                    .encode_iterations(pass, batch, preconditioner)
+            self.pass(label, |pass, ks, _| {
+                ks.cg(system).encode_iterations(pass, batch, preconditioner)
             });
             recorded += batch;
             s = self.cg_scalars()?;
         }
         Ok(s)
+    }
+
+    /// A whole solve on `system`: the starting scalars, the batches, the report; a zero
+    /// right-hand side gives the zero solution (`solution`), as on the CPU. (The system, its
+    /// names and the solve's four settings are the natural arguments.)
+    #[allow(clippy::too_many_arguments)]
+    fn cg_solve(
+        &mut self,
+        system: CgSystem,
+        label: &'static str,
+        solution: &'static str,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: crate::case::Preconditioner,
+    ) -> Result<CgReport> {
+        let k = check_interval.max(1);
+        self.kernels.cg(system).write_start(
+            &self.ctx,
+            &self.buffers,
+            tolerance,
+            max_iterations,
+            preconditioner,
+        );
+        let s = self.pressure_solve_batches(system, label, max_iterations, k, preconditioner)?;
+        match system {
+            CgSystem::Pressure => self.cg_last_iterations = s.iterations,
+            CgSystem::Packing => self.packing_last_iterations = s.iterations,
+        }
+        if s.bb == 0.0 {
+            let x = self.buffers.buffer(solution).clone();
+            self.encoder().clear_buffer(&x, 0, None);
+            return Ok(CgReport {
+                iterations: 0,
+                relative_residual: 0.0,
+                converged: true,
+            });
+        }
+        Ok(CgReport {
+            iterations: s.iterations,
+            // A NaN residual must reach the run's divergence check, so no clamping here.
+            relative_residual: (s.rr / s.bb).sqrt(),
+            converged: s.rr <= s.stop2,
+        })
     }
 
     fn cg_scalars(&mut self) -> Result<CgScalars> {
@@ -371,33 +440,48 @@ impl Backend for GpuBackend {
         check_interval: u32,
         preconditioner: crate::case::Preconditioner,
     ) -> Result<CgReport> {
-        let k = check_interval.max(1);
-        let ps = &self.kernels.pressure_solve;
-        ps.write_start(
-            &self.ctx,
-            &self.buffers,
+        self.cg_solve(
+            CgSystem::Pressure,
+            "pressure_solve",
+            "pressure",
             tolerance,
             max_iterations,
+            check_interval,
             preconditioner,
-        );
-        let s = self.pressure_solve_batches(max_iterations, k, preconditioner)?;
-        self.cg_last_iterations = s.iterations;
-        if s.bb == 0.0 {
-            // Zero right-hand side: the solution is p = 0 (the CPU does the same).
-            let p = self.buffers.buffer("pressure").clone();
-            self.encoder().clear_buffer(&p, 0, None);
-            return Ok(CgReport {
-                iterations: 0,
-                relative_residual: 0.0,
-                converged: true,
-            });
+        )
+    }
+    fn packing_correction(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: crate::case::Preconditioner,
+    ) -> Result<CgReport> {
+        self.pass("packing_correction", |pass, k, b| {
+            k.packing_correction.encode_assemble(pass, b)
+        });
+        self.cg_solve(
+            CgSystem::Packing,
+            "packing_correction",
+            "packing_fraction",
+            tolerance,
+            max_iterations,
+            check_interval,
+            preconditioner,
+        )
+    }
+    fn packing_move(&mut self) {
+        // The step's εp maxima are those of the scatter that follows (the CPU zeroes them too).
+        let stats = self.buffers.buffer("step_stats").clone();
+        for offset in [
+            std::mem::offset_of!(StepStats, max_solids_fraction),
+            std::mem::offset_of!(StepStats, max_gas_fraction),
+        ] {
+            self.encoder().clear_buffer(&stats, offset as u64, Some(4));
         }
-        Ok(CgReport {
-            iterations: s.iterations,
-            // A NaN residual must reach the run's divergence check, so no clamping here.
-            relative_residual: (s.rr / s.bb).sqrt(),
-            converged: s.rr <= s.stop2,
-        })
+        self.pass("packing_correction", |pass, k, b| {
+            k.packing_correction.encode_move(pass, b)
+        });
     }
     fn correct(&mut self) {
         self.pass("correct", |pass, k, b| k.correct.encode(pass, b));

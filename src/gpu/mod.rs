@@ -23,6 +23,7 @@ pub mod gas_predictor;
 pub mod gather_advect;
 pub mod interface;
 pub mod kernel_bench;
+pub mod packing_correction;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
@@ -39,6 +40,9 @@ pub const WORKGROUP_SIZE: u32 = 256;
 
 /// Source of `shaders/common.wgsl`.
 pub const COMMON_WGSL: &str = include_str!("../../shaders/common.wgsl");
+/// Buffer substitutions of a kernel: (name in the shader, name of the buffer bound to it).
+pub type Renames = &'static [(&'static str, &'static str)];
+
 /// Source of `shaders/closures.wgsl` (WGSL twins of `crate::closures`).
 pub const CLOSURES_WGSL: &str = include_str!("../../shaders/closures.wgsl");
 
@@ -71,6 +75,10 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
             pressure_solve::shader_source(wg, wg * groups),
         ),
         ("correct.wgsl", correct::shader_source()),
+        (
+            "packing_correction.wgsl",
+            packing_correction::shader_source(),
+        ),
         ("gather_advect.wgsl", gather_advect::shader_source()),
         ("statistics.wgsl", statistics::shader_source()),
     ]
@@ -253,9 +261,22 @@ impl Kernel {
         entry: &'static str,
         state: &GpuBuffers,
     ) -> Result<Kernel, String> {
+        Self::renamed(ctx, shader, entry, state, &[])
+    }
+
+    /// As [`Kernel::new`], binding each `(shader name, buffer name)` of `renames` to the buffer
+    /// of the second name: the same kernel on another system (the packing solve runs the
+    /// pressure's CG on the `packing_*` buffers).
+    pub fn renamed(
+        ctx: &GpuContext,
+        shader: &Shader,
+        entry: &'static str,
+        state: &GpuBuffers,
+        renames: Renames,
+    ) -> Result<Kernel, String> {
         let pipeline = compute_pipeline(ctx, &shader.module, entry)?;
         let bindings = shader.bindings(entry)?;
-        let bind_group = Self::bind_group(ctx, &pipeline, entry, &bindings, state, None)?;
+        let bind_group = Self::bind_group(ctx, &pipeline, entry, &bindings, state, None, renames)?;
         Ok(Kernel {
             entry,
             pipeline,
@@ -273,6 +294,17 @@ impl Kernel {
         entry: &'static str,
         state: &GpuBuffers,
     ) -> Result<Kernel, String> {
+        Self::per_level_renamed(ctx, shader, entry, state, &[])
+    }
+
+    /// [`Kernel::per_level`] with [`Kernel::renamed`]'s buffer substitutions.
+    pub fn per_level_renamed(
+        ctx: &GpuContext,
+        shader: &Shader,
+        entry: &'static str,
+        state: &GpuBuffers,
+        renames: Renames,
+    ) -> Result<Kernel, String> {
         let pipeline = compute_pipeline(ctx, &shader.module, entry)?;
         let bindings = shader.bindings(entry)?;
         let mut groups = Vec::new();
@@ -284,6 +316,7 @@ impl Kernel {
                 &bindings,
                 state,
                 Some(level),
+                renames,
             )?);
         }
         Ok(Kernel {
@@ -304,6 +337,7 @@ impl Kernel {
         bindings: &[Binding],
         state: &GpuBuffers,
         level: Option<usize>,
+        renames: Renames,
     ) -> Result<wgpu::BindGroup, String> {
         let layout = pipeline.get_bind_group_layout(0);
         // Texture views live until the bind group is created (it keeps what it needs).
@@ -334,7 +368,12 @@ impl Kernel {
                     })
                 }
                 (_, name) => state
-                    .by_name(name)
+                    .by_name(
+                        renames
+                            .iter()
+                            .find(|(from, _)| *from == name)
+                            .map_or(name, |(_, to)| to),
+                    )
                     .ok_or_else(|| {
                         format!("{entry} binds `{name}` (binding {}), which no GPU buffer is called (src/gpu/buffers.rs)", b.binding)
                     })?

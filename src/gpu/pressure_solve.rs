@@ -111,6 +111,17 @@ pub struct PressureSolveKernels {
 
 impl PressureSolveKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<PressureSolveKernels, String> {
+        Self::renamed(ctx, b, &[])
+    }
+
+    /// The same CG on the system whose buffers `renames` names in place of `pressure`,
+    /// `pressure_rhs`, `pressure_diag`, `pressure_coef_x` and `pressure_coef_y` (the scratch
+    /// vectors, scalars and multigrid levels are shared: the solves run one after the other).
+    pub fn renamed(
+        ctx: &GpuContext,
+        b: &GpuBuffers,
+        renames: super::Renames,
+    ) -> Result<PressureSolveKernels, String> {
         let (wg, groups) = cg_layout(
             ctx.adapter_info.device_type,
             b.host_params.nx,
@@ -128,8 +139,8 @@ impl PressureSolveKernels {
             "pressure_solve.wgsl + multigrid.wgsl",
             &shader_source(wg, parts),
         )?;
-        let k = |entry| Kernel::new(ctx, &shader, entry, b);
-        let mg = |entry| Kernel::per_level(ctx, &shader, entry, b);
+        let k = |entry| Kernel::renamed(ctx, &shader, entry, b, renames);
+        let mg = |entry| Kernel::per_level_renamed(ctx, &shader, entry, b, renames);
         Ok(PressureSolveKernels {
             cg_start: k("cg_start")?,
             cg_start_scalars: k("cg_start_scalars")?,

@@ -77,6 +77,11 @@ pub struct RunRecord {
     pub overpacking: Overpacking,
     /// The simulated time at which the run stopped on request (Ctrl-C), its checkpoint written.
     pub interrupted: Option<f64>,
+    /// Steps that ran the implicit packing correction, their CG iterations, and the solves
+    /// that stopped at `numerics.cg_max_iterations` unconverged.
+    pub packing_solves: u64,
+    pub packing_iterations: u64,
+    pub packing_unconverged: u64,
 }
 
 /// Set by [`request_stop`] (the CLI's Ctrl-C handler): the run loop writes a checkpoint at the
@@ -318,9 +323,19 @@ pub fn simulate_from<B: Backend>(
             lp.unconverged += 1;
         }
         let rec = &mut lp.record;
+        if r.packing.iterations > 0 {
+            rec.packing_solves += 1;
+            rec.packing_iterations += r.packing.iterations as u64;
+            if !r.packing.converged {
+                rec.packing_unconverged += 1;
+            }
+        }
         let eps_max = r.stats.max_solids_fraction as f64;
         rec.max_solids_fraction_seen = rec.max_solids_fraction_seen.max(eps_max);
-        let failure = if r.stats.non_finite != 0 || !r.cg.relative_residual.is_finite() {
+        let failure = if r.stats.non_finite != 0
+            || !r.cg.relative_residual.is_finite()
+            || !r.packing.relative_residual.is_finite()
+        {
             Some(format!(
                 "diverged at t = {:.6} s (step {}): non-finite value",
                 solver.time, solver.steps
@@ -412,6 +427,12 @@ pub fn simulate_from<B: Backend>(
         rec.warnings.push(format!(
             "{} pressure solves stopped at numerics.cg_max_iterations before converging",
             lp.unconverged
+        ));
+    }
+    if rec.packing_unconverged > 0 {
+        rec.warnings.push(format!(
+            "{} packing solves stopped at numerics.cg_max_iterations before converging",
+            rec.packing_unconverged
         ));
     }
     Ok(rec)

@@ -249,6 +249,11 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
         "bed_weight_pressure": case.bed_weight_pressure(),
         "statistics": statistics_summary(case, r),
         "dt_limits": dt_limit_histogram(r),
+        "packing_correction": {
+            "solves": r.packing_solves,
+            "iterations": r.packing_iterations,
+            "unconverged": r.packing_unconverged,
+        },
         "final": {
             "time": last.time,
             "pressure_drop": last.pressure_drop,

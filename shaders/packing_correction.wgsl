@@ -1,0 +1,187 @@
+// packing_correction.wgsl — pass 1b/1c (SPEC §3.3): the implicit packing correction, after the
+// scatter. packing_assemble builds εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) = εp with
+// D = Δt τ′(εp)/ρp (solved by the pressure's CG on the packing_* buffers,
+// src/gpu/packing_correction.rs); packing_velocity turns the solution into the face velocity
+// u_c = −D ∇εp* / εp*_f; packing_move moves every parcel by it. CPU twins:
+// src/cpu/packing_correction.rs.
+
+@group(0) @binding(1) var<storage, read_write> solids_fraction: array<f32>;
+@group(0) @binding(2) var<storage, read> solids_fraction_prev: array<f32>;
+@group(0) @binding(3) var<storage, read_write> packing_stiffness: array<f32>;
+@group(0) @binding(4) var<storage, read_write> packing_coef_x: array<f32>;
+@group(0) @binding(5) var<storage, read_write> packing_coef_y: array<f32>;
+@group(0) @binding(6) var<storage, read_write> packing_diag: array<f32>;
+@group(0) @binding(7) var<storage, read_write> packing_rhs: array<f32>;
+@group(0) @binding(8) var<storage, read_write> packing_fraction: array<f32>;
+@group(0) @binding(9) var<storage, read_write> packing_velocity_x: array<f32>;
+@group(0) @binding(10) var<storage, read_write> packing_velocity_y: array<f32>;
+@group(0) @binding(11) var<storage, read_write> parcel_pos: array<vec2<f32>>;
+@group(0) @binding(12) var<storage, read_write> parcel_vel: array<vec2<f32>>;
+@group(0) @binding(13) var<storage, read_write> parcel_alive: array<u32>;
+@group(0) @binding(14) var<storage, read_write> step_stats: array<atomic<u32>>;
+
+// τ′/ρp of a cell (m²/s²), zero where it exerts no stress (packing_stiffness_over_density).
+fn packing_stiffness_over_density(eps: f32) -> f32 {
+    if (eps <= params.stress_min_solids_fraction) {
+        return 0.0;
+    }
+    return packing_stress_stiffness(eps) / params.particle_density;
+}
+
+// Δt D_f = Δt² ½(s_a + s_b) (m²).
+fn packing_face_coefficient(s_a: f32, s_b: f32) -> f32 {
+    return params.dt * params.dt * (0.5 * (s_a + s_b));
+}
+
+fn stiffness_at(i: u32, j: u32) -> f32 {
+    return packing_stiffness_over_density(solids_fraction[cell(i, j)]);
+}
+
+// The coefficients of x-face (i, j) and y-face (i, j), zero on walls, distributor and outlet.
+fn coef_x_at(i: u32, j: u32) -> f32 {
+    if (xface_on_side_wall(i)) {
+        return 0.0;
+    }
+    return packing_face_coefficient(stiffness_at(i - 1u, j), stiffness_at(i, j));
+}
+
+fn coef_y_at(i: u32, j: u32) -> f32 {
+    if (j == 0u || yface_is_outlet(j)) {
+        return 0.0;
+    }
+    return packing_face_coefficient(stiffness_at(i, j - 1u), stiffness_at(i, j));
+}
+
+// One invocation per cell: τ′/ρp, its west and south face coefficients (the east and north ones
+// of the last column and row too), its diagonal (from the four coefficients, recomputed here so
+// no invocation reads another's writes), right-hand side and warm start.
+@compute @workgroup_size(WG)
+fn packing_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
+                    @builtin(num_workgroups) nwg: vec3<u32>) {
+    let c = linear_index(gid, nwg);
+    if (c >= n_cells()) {
+        return;
+    }
+    let ij = cell_ij(c);
+    let i = ij.x;
+    let j = ij.y;
+    let west = coef_x_at(i, j);
+    let east = coef_x_at(i + 1u, j);
+    let south = coef_y_at(i, j);
+    let north = coef_y_at(i, j + 1u);
+    packing_stiffness[c] = stiffness_at(i, j);
+    packing_coef_x[xface(i, j)] = west;
+    packing_coef_y[yface(i, j)] = south;
+    if (i == last_column()) {
+        packing_coef_x[xface(i + 1u, j)] = east;
+    }
+    if (j == last_row()) {
+        packing_coef_y[yface(i, j + 1u)] = north;
+    }
+    let kx = west + east;
+    let ky = south + north;
+    packing_diag[c] = 1.0 + kx * (1.0 / (params.dx * params.dx)) + ky * (1.0 / (params.dy * params.dy));
+    packing_rhs[c] = solids_fraction[c];
+    packing_fraction[c] = solids_fraction[c];
+}
+
+// u_c at one face from cell a to cell b (m/s; src/cpu/packing_correction.rs packing_face_velocity).
+fn packing_face_velocity(coef: f32, eps_a: f32, eps_b: f32, h: f32) -> f32 {
+    let eps_face = 0.5 * (eps_a + eps_b);
+    if (coef == 0.0 || eps_face <= params.stress_min_solids_fraction) {
+        return 0.0;
+    }
+    return -coef * ((eps_b - eps_a) / h) / (params.dt * eps_face);
+}
+
+// One invocation per face: x-faces first (n_xfaces), then y-faces; zero on the boundary. The
+// first n_cells invocations also put εp_prev back into εp, so the scatter after the move keeps
+// εp_prev at the last step's final εp (∂εg/∂t spans the whole step).
+@compute @workgroup_size(WG)
+fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
+                    @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    if (k < n_cells()) {
+        solids_fraction[k] = solids_fraction_prev[k];
+    }
+    let nxf = n_xfaces();
+    if (k < nxf) {
+        let ij = xface_ij(k);
+        var u = 0.0;
+        if (!xface_on_side_wall(ij.x)) {
+            u = packing_face_velocity(packing_coef_x[k], packing_fraction[cell(ij.x - 1u, ij.y)],
+                                      packing_fraction[cell(ij.x, ij.y)], params.dx);
+        }
+        packing_velocity_x[k] = u;
+        return;
+    }
+    let ky = k - nxf;
+    if (ky >= n_yfaces()) {
+        return;
+    }
+    let ij = yface_ij(ky);
+    var u = 0.0;
+    if (ij.y != 0u && !yface_is_outlet(ij.y)) {
+        u = packing_face_velocity(packing_coef_y[ky], packing_fraction[cell(ij.x, ij.y - 1u)],
+                                  packing_fraction[cell(ij.x, ij.y)], params.dy);
+    }
+    packing_velocity_y[ky] = u;
+}
+
+// One invocation per parcel: move by u_c Δt (interpolated like a_int, bounded to max_stress_accel
+// Δt), add u_c to the velocity, mirror at the walls and the distributor, remove at the outlet.
+@compute @workgroup_size(WG)
+fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    if (k >= params.n_parcels || parcel_alive[k] == 0u) {
+        return;
+    }
+    let nx = params.nx;
+    let ny = params.ny;
+    let w = params.dx * f32(nx);
+    let h = params.dy * f32(ny);
+    let dt = params.dt;
+    let pos = parcel_pos[k];
+    let x_face = cic_weights(pos.x, params.inv_dx_fixed, FACE_OFFSET, nx + 1u);
+    let x_centre = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, nx);
+    let y_face = cic_weights(pos.y, params.inv_dy_fixed, FACE_OFFSET, ny + 1u);
+    let y_centre = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, ny);
+    let lx = lattice(x_face, y_centre);
+    let ly = lattice(x_centre, y_face);
+    var ux = bilinear(lx, packing_velocity_x[xface(lx.i0, lx.j0)], packing_velocity_x[xface(lx.i1, lx.j0)],
+                      packing_velocity_x[xface(lx.i0, lx.j1)], packing_velocity_x[xface(lx.i1, lx.j1)]);
+    var uy = bilinear(ly, packing_velocity_y[yface(ly.i0, ly.j0)], packing_velocity_y[yface(ly.i1, ly.j0)],
+                      packing_velocity_y[yface(ly.i0, ly.j1)], packing_velocity_y[yface(ly.i1, ly.j1)]);
+    let cap = params.max_stress_accel * dt;
+    let u = sqrt(ux * ux + uy * uy);
+    if (u > cap) {
+        ux *= cap / u;
+        uy *= cap / u;
+    }
+    let vel = parcel_vel[k];
+    var nvx = vel.x + ux;
+    var nvy = vel.y + uy;
+    let speed = sqrt(nvx * nvx + nvy * nvy);
+    if (speed > params.max_parcel_speed) {
+        nvx *= params.max_parcel_speed / speed;
+        nvy *= params.max_parcel_speed / speed;
+        atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], 1u);
+    }
+    var px = pos.x + dt * ux;
+    var py = pos.y + dt * uy;
+    if (px < 0.0) {
+        px = min(-px, w);
+    } else if (px > w) {
+        px = max(2.0 * w - px, 0.0);
+    }
+    if (py < 0.0) {
+        py = min(-py, h);
+    }
+    parcel_pos[k] = vec2<f32>(px, py);
+    parcel_vel[k] = vec2<f32>(nvx, nvy);
+    if (py >= h) {
+        parcel_alive[k] = 0u;
+        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
+    }
+}

@@ -1,0 +1,173 @@
+//! Pass 1b, `packing_correction` (CPU twin of `shaders/packing_correction.wgsl`): the implicit
+//! packing correction of SPEC §3.3, after OpenFOAM's `PackingModels::Implicit`, in its order:
+//! the parcels have moved (the last step's `gather_advect`), the scatter has put their εp on the
+//! grid, and the correction now moves them out of the cells that move over-filled.
+//!
+//! With D = Δt τ′(εp)/ρp (τ′ = ∂τ/∂εp of the model's packing stress, `closures::packing_stress`),
+//! solve (εp* − εp)/Δt = ∇·(D ∇εp*) with no flux through any boundary, by the pressure's CG
+//! (`super::pressure_solve::system_solve`). The solve's flux −D∇εp* over the face εp* is the
+//! correction velocity u_c (`packing_velocity`); every parcel moves by u_c Δt and keeps u_c in its
+//! velocity (`packing_move`); the scatter then runs again. Implicit in εp*, the correction is
+//! stable at any Δt: the packing stress sets no bound on it. Δt is the last step's, the step whose
+//! motion packed the cells.
+
+use super::gather_advect::interpolate;
+use crate::closures::packing_stress_stiffness;
+use crate::grid::{CENTRE_OFFSET, FACE_OFFSET};
+use crate::params::Params;
+use crate::state::{Fields, Parcels, StepStats};
+
+/// τ′/ρp of a cell (m²/s²): zero where the cell exerts no stress.
+#[inline]
+pub fn packing_stiffness_over_density(p: &Params, eps: f32) -> f32 {
+    if eps <= p.stress_min_solids_fraction {
+        0.0
+    } else {
+        packing_stress_stiffness(p, eps) / p.particle_density
+    }
+}
+
+/// The face coefficient Δt D_f = Δt² ½(s_a + s_b) of the two cells' τ′/ρp (m²).
+#[inline]
+pub fn packing_face_coefficient(dt: f32, s_a: f32, s_b: f32) -> f32 {
+    dt * dt * (0.5 * (s_a + s_b))
+}
+
+/// `packing_assemble`: τ′/ρp per cell, and the system εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) =
+/// εp (face coefficients zero on walls, distributor and outlet) with the warm start εp* = εp.
+pub fn packing_assemble(p: &Params, f: &mut Fields) {
+    let g = p.grid();
+    let dt = p.dt;
+    for c in 0..g.n_cells() {
+        f.packing_stiffness[c] = packing_stiffness_over_density(p, f.solids_fraction[c]);
+    }
+    let s = &f.packing_stiffness;
+    for j in 0..g.ny {
+        for i in 0..=g.nx {
+            f.packing_coef_x[g.xface(i, j)] = if g.xface_on_side_wall(i) {
+                0.0
+            } else {
+                packing_face_coefficient(dt, s[g.cell(i - 1, j)], s[g.cell(i, j)])
+            };
+        }
+    }
+    for j in 0..=g.ny {
+        for i in 0..g.nx {
+            f.packing_coef_y[g.yface(i, j)] = if j == 0 || g.yface_is_outlet(j) {
+                0.0
+            } else {
+                packing_face_coefficient(dt, s[g.cell(i, j - 1)], s[g.cell(i, j)])
+            };
+        }
+    }
+    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            let kx = f.packing_coef_x[g.xface(i, j)] + f.packing_coef_x[g.xface(i + 1, j)];
+            let ky = f.packing_coef_y[g.yface(i, j)] + f.packing_coef_y[g.yface(i, j + 1)];
+            f.packing_diag[c] = 1.0 + kx * ix2 + ky * iy2;
+            f.packing_rhs[c] = f.solids_fraction[c];
+            f.packing_fraction[c] = f.solids_fraction[c];
+        }
+    }
+}
+
+/// The correction velocity at one face (m/s): u_c = −D (εp*_b − εp*_a)/h / εp*_f with
+/// D = coef/Δt, from cell a to cell b; zero where the face holds almost no solids.
+#[inline]
+pub fn packing_face_velocity(p: &Params, coef: f32, eps_a: f32, eps_b: f32, h: f32) -> f32 {
+    let eps_face = 0.5 * (eps_a + eps_b);
+    if coef == 0.0 || eps_face <= p.stress_min_solids_fraction {
+        return 0.0;
+    }
+    -coef * ((eps_b - eps_a) / h) / (p.dt * eps_face)
+}
+
+/// `packing_velocity`: u_c at every face (zero on the boundary). Also puts εp_prev back into εp,
+/// so the scatter that follows the move keeps εp_prev at the last step's final εp (∂εg/∂t
+/// spans the whole step, correction included).
+pub fn packing_velocity(p: &Params, f: &mut Fields) {
+    let g = p.grid();
+    let x = &f.packing_fraction;
+    for j in 0..g.ny {
+        for i in 0..=g.nx {
+            let k = g.xface(i, j);
+            f.packing_velocity_x[k] = if g.xface_on_side_wall(i) {
+                0.0
+            } else {
+                let (a, b) = (x[g.cell(i - 1, j)], x[g.cell(i, j)]);
+                packing_face_velocity(p, f.packing_coef_x[k], a, b, g.dx)
+            };
+        }
+    }
+    for j in 0..=g.ny {
+        for i in 0..g.nx {
+            let k = g.yface(i, j);
+            f.packing_velocity_y[k] = if j == 0 || g.yface_is_outlet(j) {
+                0.0
+            } else {
+                let (a, b) = (x[g.cell(i, j - 1)], x[g.cell(i, j)]);
+                packing_face_velocity(p, f.packing_coef_y[k], a, b, g.dy)
+            };
+        }
+    }
+    f.solids_fraction.copy_from_slice(&f.solids_fraction_prev);
+}
+
+/// `packing_move`: every live parcel moves by u_c Δt (u_c interpolated like a_int, the normal
+/// component linear between faces; the displacement bounded to `cfl_parcel` cells through
+/// `max_stress_accel` Δt) and adds u_c to its velocity; mirrored at the walls and the
+/// distributor; removed (and counted) if it crosses the outlet.
+pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
+    let g = p.grid();
+    let (nx, ny) = (g.nx, g.ny);
+    let (w, h) = (g.width(), g.height());
+    let dt = p.dt;
+    let cap = p.max_stress_accel * dt;
+    // The step's εp maxima are those of the scatter that follows (the state the step computes
+    // with), not of the over-filled field this pass corrects.
+    stats.max_solids_fraction = 0.0;
+    stats.max_gas_fraction = 0.0;
+    for k in 0..parcels.len() {
+        if parcels.alive[k] == 0 {
+            continue;
+        }
+        let [x, y] = parcels.pos[k];
+        let mut ux = interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, nx + 1, ny, |i, j| {
+            f.packing_velocity_x[g.xface(i, j)]
+        });
+        let mut uy = interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, nx, ny + 1, |i, j| {
+            f.packing_velocity_y[g.yface(i, j)]
+        });
+        let u = (ux * ux + uy * uy).sqrt();
+        if u > cap {
+            ux *= cap / u;
+            uy *= cap / u;
+        }
+        let [vx, vy] = parcels.vel[k];
+        let (mut nvx, mut nvy) = (vx + ux, vy + uy);
+        let speed = (nvx * nvx + nvy * nvy).sqrt();
+        if speed > p.max_parcel_speed {
+            nvx *= p.max_parcel_speed / speed;
+            nvy *= p.max_parcel_speed / speed;
+            stats.parcels_speed_capped += 1;
+        }
+        let mut px = x + dt * ux;
+        let mut py = y + dt * uy;
+        if px < 0.0 {
+            px = (-px).min(w);
+        } else if px > w {
+            px = (2.0 * w - px).max(0.0);
+        }
+        if py < 0.0 {
+            py = (-py).min(h);
+        }
+        parcels.pos[k] = [px, py];
+        parcels.vel[k] = [nvx, nvy];
+        if py >= h {
+            parcels.alive[k] = 0;
+            stats.parcels_removed += 1;
+        }
+    }
+}
