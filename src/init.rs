@@ -5,7 +5,11 @@
 //! from the bed mass: the total mass is right for any parcel count (paper Fig. 1).
 
 use crate::case::Case;
-use crate::state::Parcels;
+use crate::cpu::CpuBackend;
+use crate::params::Params;
+use crate::solver::{case_grid, Solver};
+use crate::state::{Fields, Parcels};
+use crate::{Error, Result};
 
 /// SplitMix64: tiny, seedable, deterministic across platforms.
 pub struct SplitMix64(pub u64);
@@ -51,4 +55,31 @@ pub fn seed_parcels(case: &Case) -> Parcels {
         drag: vec![0.0; n],
         alive: vec![1; n],
     }
+}
+
+/// A seeded bed whose largest cell solids fraction (after the start-up scatter) is past εmax is
+/// refused: the range checks allow `bed.solids_fraction` up to εmax, but the CIC deposit of a
+/// few parcels per cell overshoots it in some cells (e.g. one parcel per bed cell at εmax).
+pub fn refuse_overpacked_seed(max_solids_fraction: f64, packing_limit: f64) -> Result<()> {
+    if max_solids_fraction > packing_limit {
+        return Err(Error::Input(format!(
+            "the seeded bed overpacks a cell: solids fraction {max_solids_fraction:.4} above particles.packing_limit = {packing_limit}; lower bed.solids_fraction or use more parcels"
+        )));
+    }
+    Ok(())
+}
+
+/// What `run` refuses at its first output, found before any run: the bed seeded and started
+/// up (`Solver::new`: scatter, gather at Δt = 0, scatter) on the CPU backend, whose scatter
+/// sums the GPU's equal bit for bit, so the verdict holds for either backend.
+pub fn check_seeded_bed(case: &Case) -> Result<()> {
+    let grid = case_grid(case);
+    let backend = CpuBackend::new(Params::from_case(case, &grid));
+    let mut solver = Solver::new(case, backend, &seed_parcels(case))?;
+    let (mut parcels, mut fields) = (Parcels::default(), Fields::new(&grid));
+    solver.download(&mut parcels, &mut fields)?;
+    refuse_overpacked_seed(
+        crate::probes::max_solids_fraction(&fields),
+        case.particles.packing_limit,
+    )
 }

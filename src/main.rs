@@ -4,11 +4,38 @@
 //! usage errors keep clap's multi-line help and status 2.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use fluidbed::case::{load_case, one_line, Case};
+use fluidbed::case::{load_case, load_case_shown, one_line, Case};
+use fluidbed::run::memory::MemoryEstimate;
 use fluidbed::run::{run_case, BackendChoice, RunOptions};
 use fluidbed::{Error, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// `print!` to stdout through [`write_stdout`]: a closed stdout ends the process quietly.
+macro_rules! out {
+    ($($arg:tt)*) => { write_stdout(format_args!($($arg)*)) };
+}
+
+/// `println!` to stdout through [`write_stdout`].
+macro_rules! outln {
+    () => { write_stdout(format_args!("\n")) };
+    ($($arg:tt)*) => { write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
+/// Write to stdout and flush. A reader that stopped reading (`fluidbed check CASE | head -1`)
+/// closes the pipe: that asks for no more output, so the process ends at once with status 0,
+/// where `println!` would panic on EPIPE. Any other write failure is one `error:` line.
+fn write_stdout(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -232,7 +259,11 @@ fn main() -> ExitCode {
     if std::env::var_os("NODEVICE_SELECT").is_none() {
         std::env::set_var("NODEVICE_SELECT", "1");
     }
-    let cli = Cli::parse();
+    // clap prints --help and usage errors itself; a closed stdout must not panic there either.
+    let cli = Cli::try_parse().unwrap_or_else(|e| {
+        let _ = e.print();
+        std::process::exit(e.exit_code());
+    });
     // The first Ctrl-C asks the run to checkpoint and stop; a second one ends the process.
     let _ = ctrlc::set_handler(|| {
         static PRESSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
@@ -299,7 +330,7 @@ fn report(args: ReportArgs) -> Result<ExitCode> {
         progress: !args.quiet,
     };
     let path = fluidbed::report::report(&opts)?;
-    println!("report written to {}", path.display());
+    outln!("report written to {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -319,7 +350,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     };
     let measured = Profile::read_csv(&args.measured, coordinate, measured_column)?;
     let comparison = compare_profiles(&predicted, &measured)?;
-    println!(
+    outln!(
         "{}",
         comparison.summary(&predicted.source, &measured.source)
     );
@@ -345,14 +376,16 @@ fn bench_kernel(args: KernelArgs) -> Result<ExitCode> {
         args.rounds,
     )?;
     if times.is_empty() {
-        println!(
+        outln!(
             "{} on {} after {} steps: set up only (--reps 0)",
-            args.entry, case.name, args.warmup
+            args.entry,
+            case.name,
+            args.warmup
         );
         return Ok(ExitCode::SUCCESS);
     }
     times.sort_by(f64::total_cmp);
-    println!(
+    outln!(
         "{} on {} ({adapter}) after {} steps: median {:.4} ms, min {:.4} ms per dispatch ({} passes of {} dispatches)",
         args.entry,
         case.name,
@@ -381,7 +414,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
         }
     }
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
-    println!(
+    outln!(
         "case {} ({} parcels, {} x {} cells), {} warm-up + {} timed (in {} alternating rounds) + {} profiled steps",
         case.name,
         case.bed.parcels,
@@ -426,7 +459,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             bytes as f64 / (1 << 20) as f64
         ));
     }
-    print!("{tables}");
+    out!("{tables}");
     if let Some(path) = &args.report {
         let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
             .ok()
@@ -456,32 +489,61 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             if args.shuffle { "; parcels shuffled at the start" } else { "" },
         );
         fluidbed::output::write_atomic(path, doc.as_bytes())?;
-        println!("written to {}", path.display());
+        outln!("written to {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn load(args: &CaseArgs, extra: &[String]) -> Result<Case> {
-    let overrides: Vec<String> = args.set.iter().chain(extra).cloned().collect();
-    Ok(load_case(&args.case, &overrides)?)
+/// The case with its `--set` overrides, then `extra` (an override and how the user gave it).
+fn load(args: &CaseArgs, extra: &[(String, String)]) -> Result<Case> {
+    let overrides: Vec<(String, String)> = args
+        .set
+        .iter()
+        .map(|s| (s.clone(), s.clone()))
+        .chain(extra.iter().cloned())
+        .collect();
+    Ok(load_case_shown(&args.case, &overrides)?)
 }
 
 fn check(args: CaseArgs) -> Result<ExitCode> {
     let case = load(&args, &[])?;
-    println!("{}: valid", case.name);
-    print!("{}", case.derived_report());
+    // Every refusal `run` would make before its first output, cheapest first: the memory
+    // estimate before anything is allocated, then the seeded bed.
+    let memory = MemoryEstimate::of(&case);
+    memory.refuse_above_available(
+        &case,
+        memory.host_bytes_gpu,
+        "with the GPU backend, the least either backend needs",
+    )?;
+    fluidbed::init::check_seeded_bed(&case)?;
+    default_out_dir(&case)?;
+    outln!("{}: valid", case.name);
+    out!("{}", case.derived_report());
+    outln!("{:<38}{}", "memory (estimate):", memory.line());
+    if memory
+        .refuse_above_available(&case, memory.host_bytes_cpu, "with the CPU backend")
+        .is_err()
+    {
+        outln!("warning: the CPU backend would need more host memory than is available: run with --backend gpu");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
 fn run(args: RunArgs) -> Result<ExitCode> {
     // Resolve the backend before loading anything, so an unavailable backend fails fast.
     let backend = resolve_backend(args.backend)?;
-    // `--end-time` goes through the same override path, so it is validated like any case value.
-    let end_time: Vec<String> = args
-        .end_time
-        .map(|t| format!("output.end_time={t}"))
-        .into_iter()
-        .collect();
+    // `--end-time` goes through the same override path, so it is validated like any case value,
+    // and errors about it name the flag. `{t:?}` always reads back as a TOML float ("1.0"); a
+    // non-finite one has no TOML spelling clap would accept, so it is refused here.
+    let end_time: Vec<(String, String)> = match args.end_time {
+        Some(t) if !t.is_finite() => {
+            return Err(Error::Input(format!(
+                "--end-time {t}: must be a finite number of seconds"
+            )))
+        }
+        Some(t) => vec![(format!("output.end_time={t:?}"), format!("--end-time {t}"))],
+        None => Vec::new(),
+    };
     let case = load(&args.case, &end_time)?;
     let out_dir = match (args.out, &args.restart) {
         (Some(dir), _) => dir,
@@ -524,21 +586,19 @@ fn default_out_dir(case: &Case) -> Result<PathBuf> {
 }
 
 fn info() {
-    println!("fluidbed {}", env!("CARGO_PKG_VERSION"));
-    println!("backends:");
-    println!("  cpu   available (reference implementation of every pass)");
-    println!("  gpu   every pass in WGSL (wgpu); adapters, the preferred one marked:");
+    outln!("fluidbed {}", env!("CARGO_PKG_VERSION"));
+    outln!("backends:");
+    outln!("  cpu   available (reference implementation of every pass)");
+    outln!("  gpu   every pass in WGSL (wgpu); adapters, the preferred one marked:");
     let adapters = fluidbed::gpu::list_adapters();
     if adapters.is_empty() {
-        println!(
-            "        none found (install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)"
-        );
+        outln!("        none found (install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)");
     }
     for a in &adapters {
-        println!("        {a}");
+        outln!("        {a}");
     }
     match adapters.iter().find(|a| a.preferred) {
-        Some(a) => println!("auto would pick: gpu on {} ({})", a.name, a.backend),
-        None => println!("auto would pick: cpu (no compute-capable adapter)"),
+        Some(a) => outln!("auto would pick: gpu on {} ({})", a.name, a.backend),
+        None => outln!("auto would pick: cpu (no compute-capable adapter)"),
     }
 }

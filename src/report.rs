@@ -157,7 +157,7 @@ fn reusable(dir: &Path, case: &Case) -> bool {
     let ok = serde_json::from_str::<serde_json::Value>(&summary)
         .map(|s| s["status"] == "ok" || s["status"] == "overpacked")
         .unwrap_or(false);
-    ok && case_toml(case).map(|t| t == written).unwrap_or(false)
+    ok && case_toml(case).is_ok_and(|t| t == crate::run::without_run_id(&written))
 }
 
 /// Run (or reuse) every run of the matrix, `jobs` at a time, with one progress line per run.

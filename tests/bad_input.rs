@@ -316,3 +316,184 @@ fn auto_backend_falls_back_to_the_cpu_with_a_notice() {
     assert!(summary.contains("\"backend\": \"cpu"), "{summary}");
     std::fs::remove_dir_all(&out_dir).unwrap();
 }
+
+/// Every real of the case schema refuses NaN and ±inf by its name, whether it comes from `--set`
+/// or from the file. The keys are taken from the case as serialized (every default explicit, the
+/// optional reals set so they appear), so a new f64 field is covered without touching this test.
+#[test]
+fn every_real_key_refuses_non_finite_values_by_name() {
+    let base = fixture("base.toml");
+    let optional = [
+        "gas.jet_center=0.05".to_string(),
+        "statistics.bubble_threshold=0.3".to_string(),
+    ];
+    let case = fluidbed::case::load_case(base.as_ref(), &optional).expect("base case loads");
+    let value: toml::Value = toml::from_str(&fluidbed::run::case_toml(&case).unwrap()).unwrap();
+    fn reals(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    reals(&key, v, out);
+                }
+            }
+            toml::Value::Float(_) => out.push(prefix.to_string()),
+            _ => {}
+        }
+    }
+    let mut keys = Vec::new();
+    reals("", &value, &mut keys);
+    assert!(
+        keys.len() > 30 && keys.iter().any(|k| k == "gas.jet_center"),
+        "{keys:?}"
+    );
+    for key in &keys {
+        for bad in ["nan", "inf", "-inf"] {
+            let mut set = optional.to_vec();
+            set.push(format!("{key}={bad}"));
+            let e = fluidbed::case::load_case(base.as_ref(), &set)
+                .expect_err(&format!("{key}={bad} was accepted"))
+                .to_string();
+            assert!(
+                e.contains(&format!("{key} = ")) && e.contains("not a finite number"),
+                "{key}={bad}: {e}"
+            );
+        }
+    }
+    // The same from the file itself (TOML spells NaN `nan`).
+    let dir = common::temp_out_dir("non-finite");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("case.toml");
+    let text = std::fs::read_to_string(&base).unwrap();
+    std::fs::write(
+        &path,
+        text.replace(
+            "inlet_velocity = 0.3",
+            "inlet_velocity = 0.3\njet_center = nan",
+        ),
+    )
+    .unwrap();
+    assert_fails_with(
+        &["check", path.to_str().unwrap()],
+        &["gas.jet_center = NaN", "not a finite number"],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `--end-time nan` (and inf) is blamed on `--end-time`, the flag the user gave, not on a
+/// `--set` they never wrote; a bad finite value names both the flag and the case key.
+#[test]
+fn end_time_errors_name_the_flag() {
+    let out = common::temp_out_dir("end-time");
+    let out = out.display().to_string();
+    for bad in ["nan", "inf"] {
+        let line = assert_fails_with(
+            &[
+                "run",
+                &fixture("base.toml"),
+                "--end-time",
+                bad,
+                "--out",
+                &out,
+            ],
+            &["--end-time"],
+        );
+        assert!(!line.contains("--set"), "{line}");
+    }
+    let line = assert_fails_with(
+        &["run", &fixture("base.toml"), "--end-time=-1", "--out", &out],
+        &["output.end_time", "--end-time -1"],
+    );
+    assert!(!line.contains("--set"), "{line}");
+    assert!(!std::path::Path::new(&out).exists());
+}
+
+/// `fluidbed check CASE | head -1`: a closed stdout ends the command quietly (println! would
+/// panic on EPIPE). The read end is closed before the child prints anything, so every write
+/// meets the closed pipe.
+#[test]
+fn check_into_a_closed_pipe_exits_quietly() {
+    use std::process::Stdio;
+    for args in [vec!["check", &fixture("base.toml")[..]], vec!["--help"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("fluidbed starts");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !stderr.contains("panicked") && stderr.is_empty(),
+            "fluidbed {args:?} into a closed pipe: {stderr}"
+        );
+        assert!(out.status.success(), "fluidbed {args:?}: {:?}", out.status);
+    }
+}
+
+/// A bed seeded at εmax with one parcel per bed cell passes the range checks but its CIC solids
+/// fraction overshoots εmax in some cells: `run` refuses it at the first output, so `check`
+/// must refuse it too, with the same line (here 50 parcels on the 10 x 5 bed cells).
+#[test]
+fn check_refuses_what_run_refuses_at_seeding() {
+    let out = common::temp_out_dir("seeded");
+    let out = out.display().to_string();
+    let case = fixture("base.toml");
+    let set = [
+        "--set",
+        "bed.solids_fraction=0.6",
+        "--set",
+        "bed.parcels=50",
+    ];
+    let needles = [
+        "seeded bed",
+        "particles.packing_limit = 0.6",
+        "bed.solids_fraction",
+    ];
+    let checked = assert_fails_with(&[&["check", &case][..], &set].concat(), &needles);
+    let ran = assert_fails_with(
+        &[&["run", &case, "--backend", "cpu", "--out", &out][..], &set].concat(),
+        &needles,
+    );
+    assert_eq!(checked, ran);
+    assert!(
+        !std::path::Path::new(&out).exists(),
+        "a refused run created {out}"
+    );
+}
+
+/// A case too large for the memory there is fails in `check` and in `run` with one line naming
+/// the memory it needs, before anything is allocated (8192 x 8192 cells: tens of GiB).
+/// FLUIDBED_MEMORY_LIMIT stands in for MemAvailable so the test does not depend on the machine.
+#[test]
+fn too_large_a_case_is_refused_with_its_memory() {
+    let out = common::temp_out_dir("memory");
+    let out = out.display().to_string();
+    let case = fixture("base.toml");
+    let set = ["--set", "domain.nx=8192", "--set", "domain.ny=8192"];
+    let limit = [("FLUIDBED_MEMORY_LIMIT", "8000000000")];
+    let needles = ["8192 x 8192", "GiB of host memory", "FLUIDBED_MEMORY_LIMIT"];
+    // check refuses on the least either backend needs, run on the CPU backend's figure.
+    let checked = assert_fails_with_env(&[&["check", &case][..], &set].concat(), &limit, &needles);
+    assert!(checked.contains("with the GPU backend"), "{checked}");
+    let ran = assert_fails_with_env(
+        &[&["run", &case, "--backend", "cpu", "--out", &out][..], &set].concat(),
+        &limit,
+        &needles,
+    );
+    assert!(ran.contains("with the CPU backend"), "{ran}");
+    assert!(!std::path::Path::new(&out).exists());
+    // The estimate is printed by a check that passes.
+    let stdout = assert_check_ok(&["check", &case]);
+    assert!(
+        stdout.contains("memory (estimate):")
+            && stdout.contains("host")
+            && stdout.contains("device"),
+        "{stdout}"
+    );
+}

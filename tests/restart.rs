@@ -77,6 +77,16 @@ const FILES: [&str; 7] = [
     "fields.vtk",
 ];
 
+/// The run id a folder's summary.json names.
+fn run_id(dir: &Path) -> String {
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    s["run_id"]
+        .as_str()
+        .expect("summary.json names its run")
+        .to_string()
+}
+
 /// Stop at 0.05 s, restart to 0.1 s, against one run to 0.1 s; returns the two folders.
 fn interrupted_and_whole(backend: &str) -> (std::path::PathBuf, std::path::PathBuf) {
     let dir = common::temp_out_dir(&format!("restart-{backend}"));
@@ -93,21 +103,31 @@ fn interrupted_and_whole(backend: &str) -> (std::path::PathBuf, std::path::PathB
 #[test]
 fn cpu_restart_is_bit_for_bit_the_uninterrupted_run() {
     let (a, b) = interrupted_and_whole("cpu");
+    // The two folders are two runs: each file names its own run id (probes.csv's first line,
+    // fields.vtk's title), which is all that may differ; the restart kept the id of its run.
+    let (id_a, id_b) = (run_id(&a), run_id(&b));
+    assert_ne!(id_a, id_b);
     for f in FILES {
         let (x, y) = (
-            std::fs::read(a.join(f)).unwrap(),
-            std::fs::read(b.join(f)).unwrap(),
+            std::fs::read_to_string(a.join(f)).unwrap(),
+            std::fs::read_to_string(b.join(f)).unwrap(),
         );
-        assert!(x == y, "{f} differs after the restart");
+        assert!(
+            x.replace(&id_a, "ID") == y.replace(&id_b, "ID"),
+            "{f} differs after the restart"
+        );
     }
+    assert!(std::fs::read_to_string(a.join("probes.csv"))
+        .unwrap()
+        .contains(&id_a));
     let rows = std::fs::read_to_string(a.join("probes.csv"))
         .unwrap()
         .lines()
         .count();
     assert_eq!(
         rows,
-        1 + 11,
-        "probes.csv has one row per output, none twice"
+        2 + 11,
+        "probes.csv: the run id, the header, one row per output, none twice"
     );
 }
 

@@ -60,11 +60,12 @@ fn run(dir: &Path, case_text: &str) -> std::process::Output {
         .expect("fluidbed runs")
 }
 
+/// The header row (after a `# run_id` comment line, where there is one).
 fn header(path: &Path) -> String {
     std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .lines()
-        .next()
+        .find(|l| !l.starts_with('#'))
         .unwrap()
         .to_string()
 }
@@ -154,8 +155,11 @@ fn statistics_and_probe_files() {
         "{mid:?}"
     );
     assert!(mid[3] > 0.3 && mid[3] < 0.62, "{mid:?}");
-    // case.toml is the case as run, every default explicit, and loads back to the same case.
-    let written = std::fs::read_to_string(o.join("case.toml")).unwrap();
+    // case.toml is the case as run, every default explicit, and loads back to the same case;
+    // its first line (a comment) names the run.
+    let text = std::fs::read_to_string(o.join("case.toml")).unwrap();
+    assert!(fluidbed::run::run_id_of(&text).is_some(), "{text}");
+    let written = fluidbed::run::without_run_id(&text).to_string();
     let original = fluidbed::case::load_case(&dir.join("case.toml"), &[]).unwrap();
     assert_eq!(written, fluidbed::run::case_toml(&original).unwrap());
     let reloaded = fluidbed::case::load_case(&o.join("case.toml"), &[]).unwrap();

@@ -226,14 +226,15 @@ fn unknown_field_hint(
     ))
 }
 
-/// Name the override behind an error about one of the overridden keys.
-fn blame_override(msg: String, overrides: &[String]) -> String {
+/// Name the override behind an error about one of the overridden keys, as the user wrote it
+/// (`shown`: the `--set` text, or the flag that stands for it, e.g. `--end-time 2`).
+fn blame_override(msg: String, overrides: &[(String, String)]) -> String {
     match overrides
         .iter()
         .rev()
-        .find(|o| override_key(o).is_some_and(|k| !k.is_empty() && msg.contains(k)))
+        .find(|(o, _)| override_key(o).is_some_and(|k| !k.is_empty() && msg.contains(k)))
     {
-        Some(o) => format!("{msg} (set on the command line: {})", o.trim()),
+        Some((_, shown)) => format!("{msg} (set on the command line: {})", shown.trim()),
         None => msg,
     }
 }
@@ -243,6 +244,13 @@ fn blame_override(msg: String, overrides: &[String]) -> String {
 /// Every error is one line that names the file (or the override) and the key: a read failure
 /// gives the OS error, a TOML error its line and column, an unknown key the nearest valid key.
 pub fn load_case(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
+    let shown: Vec<(String, String)> = overrides.iter().map(|o| (o.clone(), o.clone())).collect();
+    load_case_shown(path, &shown)
+}
+
+/// [`load_case`] with each override paired with how the user gave it, so an error about a value
+/// that came from a flag (`--end-time`) names the flag, not a `--set` the user never wrote.
+pub fn load_case_shown(path: &Path, overrides: &[(String, String)]) -> Result<Case, CaseError> {
     let shown = path.display();
     let text = std::fs::read_to_string(path)
         .map_err(|e| CaseError(format!("cannot read case file {shown}: {e}")))?;
@@ -251,7 +259,7 @@ pub fn load_case(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
         .map_err(|e| CaseError(format!("{shown}: {}", toml_error_line(&text, &e))))?;
     let schema = schema();
     let mut merged = file.clone();
-    for spec in overrides {
+    for (spec, _) in overrides {
         apply_override(&mut merged, spec, &schema)?;
     }
     normalize_floats(&mut merged, &schema);

@@ -17,9 +17,43 @@ fn range(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), CaseE
     }
 }
 
+/// The first non-finite real under `v` as (dotted key, value); array entries are named
+/// `key[i]` (0-based, as `probe[0].at[1]`).
+fn first_non_finite(key: &str, v: &toml::Value) -> Option<(String, f64)> {
+    let join = |k: &str| {
+        if key.is_empty() {
+            k.to_string()
+        } else {
+            format!("{key}.{k}")
+        }
+    };
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => Some((key.to_string(), *f)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| first_non_finite(&join(k), v)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| first_non_finite(&format!("{key}[{i}]"), v)),
+        _ => None,
+    }
+}
+
 impl Case {
+    /// Every real of the case is finite. The case is walked as TOML, so a new f64 field (or an
+    /// optional one, like `gas.jet_center`) is covered without a line here: a NaN would pass
+    /// the comparisons below that are written as `v > lo` and poison the run.
+    fn check_finite(&self) -> Result<(), CaseError> {
+        let value = toml::Value::try_from(self)
+            .map_err(|e| CaseError(format!("the case does not serialize: {e}")))?;
+        match first_non_finite("", &value) {
+            Some((key, v)) => Err(CaseError(format!("{key} = {v} is not a finite number"))),
+            None => Ok(()),
+        }
+    }
+
     /// Check every value against its physical or numerical range.
     pub fn validate(&self) -> Result<(), CaseError> {
+        self.check_finite()?;
         let d = &self.domain;
         if self.name.trim().is_empty() {
             return Err(CaseError("name must not be empty".into()));

@@ -13,7 +13,7 @@ mod vtk;
 
 pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
 pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
-pub use self::vtk::write_vtk_cells;
+pub use self::vtk::{write_vtk_cells, write_vtk_cells_titled};
 
 /// Drop the rows of a CSV file whose first column (a time, s) is after `until` (a restart: what
 /// a killed run wrote after its checkpoint), atomically; the header stays. A missing file is
@@ -23,12 +23,16 @@ pub fn truncate_csv_after(path: &Path, until: f64) -> Result<()> {
         return Ok(());
     };
     let mut kept = String::with_capacity(text.len());
-    for (k, line) in text.lines().enumerate() {
+    let mut header_seen = false;
+    for line in text.lines() {
         let time = line
             .split(',')
             .next()
             .and_then(|t| t.trim().parse::<f64>().ok());
-        if k == 0 || time.is_some_and(|t| t <= until + 1e-12) {
+        // `#` lines (the run id) come before the header and stay with it.
+        let head = line.starts_with('#') || !header_seen;
+        if head || time.is_some_and(|t| t <= until + 1e-12) {
+            header_seen |= !line.starts_with('#');
             kept.push_str(line);
             kept.push('\n');
         }
@@ -97,32 +101,175 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Name of the snapshot subfolder inside the output folder.
 pub const SNAPSHOT_DIR: &str = "snapshots";
 
+/// Refuse an output folder a run cannot use, without touching it: a path that is not a folder,
+/// or a non-empty folder without `force` (SPEC §8: no silent overwrite).
+pub fn check_out_dir(dir: &Path, force: bool) -> Result<()> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        return Err(Error::Output(format!(
+            "output path '{}' exists and is not a folder",
+            dir.display()
+        )));
+    }
+    let mut entries = fs::read_dir(dir).map_err(|e| {
+        Error::Output(format!(
+            "cannot read output folder '{}': {e}",
+            dir.display()
+        ))
+    })?;
+    if entries.next().is_some() && !force {
+        return Err(Error::Output(format!(
+            "output folder '{}' exists and is not empty; pass --force to overwrite it",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Files a run writes at the top of its folder (besides `fields.*`, the final fields in any
+/// format, and hidden temporary files): what `--force` clears.
+pub const RUN_FILES: &[&str] = &["probes.csv", "summary.json", "case.toml", "checkpoint.bin"];
+
+/// Subfolders a run writes, with the extensions of the files it writes there.
+pub const RUN_FOLDERS: &[(&str, &[&str])] = &[
+    (SNAPSHOT_DIR, &["png", "csv"]),
+    ("probes", &["csv"]),
+    ("statistics", &["csv", "png"]),
+];
+
+/// Whether `name` is a temporary file of [`write_atomic`]: `.NAME.PID.N.tmp`.
+pub fn is_temp_file(name: &str) -> bool {
+    let Some(inner) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+        return false;
+    };
+    let mut parts = inner.rsplitn(3, '.');
+    let (n, pid, rest) = (parts.next(), parts.next(), parts.next());
+    let digits =
+        |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()));
+    digits(n) && digits(pid) && rest.is_some_and(|r| !r.is_empty())
+}
+
+/// Remove what an earlier run wrote in `dir` (a run owns its folder: a shorter rerun must not
+/// leave the old run's later snapshots, nor a killed one the old summary beside new probes).
+/// Only files a run writes go: [`RUN_FILES`], `fields.*`, the files of [`RUN_FOLDERS`] with
+/// their extensions (the folder too once empty) and temporary files; anything else the user
+/// keeps there stays. Returns how many files were removed.
+pub fn clear_run_outputs(dir: &Path) -> Result<usize> {
+    let mut removed = 0;
+    let fail = |p: &Path, e: std::io::Error| {
+        Error::Output(format!(
+            "cannot clear the earlier run's '{}': {e}",
+            p.display()
+        ))
+    };
+    let mut remove = |p: &Path| -> Result<()> {
+        match fs::remove_file(p) {
+            Ok(()) => {
+                removed += 1;
+                Ok(())
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(e) => Err(fail(p, e)),
+        }
+    };
+    for (name, path) in files_of(dir)? {
+        let ours = RUN_FILES.contains(&name.as_str())
+            || (name.starts_with("fields.") && path.is_file())
+            || is_temp_file(&name);
+        if ours {
+            remove(&path)?;
+        }
+    }
+    for (folder, extensions) in RUN_FOLDERS {
+        let sub = dir.join(folder);
+        if !sub.is_dir() {
+            continue;
+        }
+        for (name, path) in files_of(&sub)? {
+            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+            if is_temp_file(&name) || (path.is_file() && extensions.contains(&ext)) {
+                remove(&path)?;
+            }
+        }
+        // Kept where the user left something there.
+        let _ = fs::remove_dir(&sub);
+    }
+    Ok(removed)
+}
+
+/// Remove the temporary files of [`write_atomic`] that a killed run left in `dir` and its
+/// [`RUN_FOLDERS`] (a restart: the folder's own writer is gone, so none is in use). Files of
+/// this process are kept.
+pub fn remove_stale_temp_files(dir: &Path) -> Result<usize> {
+    let own = format!(".{}.", std::process::id());
+    let mut removed = 0;
+    let folders =
+        std::iter::once(dir.to_path_buf()).chain(RUN_FOLDERS.iter().map(|(f, _)| dir.join(f)));
+    for folder in folders.filter(|f| f.is_dir()) {
+        for (name, path) in files_of(&folder)? {
+            if is_temp_file(&name) && !name.contains(&own) && fs::remove_file(&path).is_ok() {
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
+/// The entries of a folder as (file name, path); names that are not UTF-8 are skipped (a run
+/// writes none).
+fn files_of(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let entries = fs::read_dir(dir)
+        .map_err(|e| Error::Output(format!("cannot read '{}': {e}", dir.display())))?;
+    Ok(entries
+        .filter_map(|e| e.ok())
+        .filter_map(|e| Some((e.file_name().into_string().ok()?, e.path())))
+        .collect())
+}
+
+/// A PNG with a `tEXt` chunk (`keyword`, `text`: Latin-1) after its header, where image
+/// viewers and `identify -verbose` show it.
+pub fn png_with_text(png: &[u8], keyword: &str, text: &str) -> Vec<u8> {
+    // Signature (8 bytes), then IHDR: length (4), type (4), 13 data bytes, CRC (4).
+    const AFTER_IHDR: usize = 8 + 4 + 4 + 13 + 4;
+    let mut data = Vec::with_capacity(4 + keyword.len() + 1 + text.len());
+    data.extend_from_slice(b"tEXt");
+    data.extend_from_slice(keyword.as_bytes());
+    data.push(0);
+    data.extend_from_slice(text.as_bytes());
+    let mut out = Vec::with_capacity(png.len() + data.len() + 8);
+    out.extend_from_slice(&png[..AFTER_IHDR.min(png.len())]);
+    out.extend_from_slice(&((data.len() - 4) as u32).to_be_bytes());
+    out.extend_from_slice(&data);
+    out.extend_from_slice(&crc32(&data).to_be_bytes());
+    out.extend_from_slice(&png[AFTER_IHDR.min(png.len())..]);
+    out
+}
+
+/// CRC-32 (ISO 3309, the PNG chunk checksum), bit by bit: a chunk of a few dozen bytes.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
 /// Create the output folder `dir` and its `snapshots/` subfolder.
 ///
 /// An existing non-empty folder is refused unless `force` is set (SPEC §8: no silent
-/// overwrite). With `force`, existing files are left in place; the files this run writes replace
-/// them one by one through atomic renames.
+/// overwrite). With `force`, existing files are left in place here: a new run clears what an
+/// earlier one wrote with [`clear_run_outputs`] once it is known to start; a restart appends.
 pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(Error::Output(format!(
-                "output path '{}' exists and is not a folder",
-                dir.display()
-            )));
-        }
-        let mut entries = fs::read_dir(dir).map_err(|e| {
-            Error::Output(format!(
-                "cannot read output folder '{}': {e}",
-                dir.display()
-            ))
-        })?;
-        if entries.next().is_some() && !force {
-            return Err(Error::Output(format!(
-                "output folder '{}' exists and is not empty; pass --force to overwrite it",
-                dir.display()
-            )));
-        }
-    }
+    check_out_dir(dir, force)?;
     let snapshots = dir.join(SNAPSHOT_DIR);
     fs::create_dir_all(&snapshots).map_err(|e| {
         Error::Output(format!(
@@ -220,6 +367,36 @@ mod tests {
         write_atomic(&dir.join("probes.csv"), b"old").unwrap();
         prepare_out_dir(&dir, true).expect("force accepts a non-empty folder");
         assert_eq!(fs::read(dir.join("probes.csv")).unwrap(), b"old");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn temp_files_are_told_from_outputs() {
+        assert!(is_temp_file(".summary.json.1234.0.tmp"));
+        assert!(is_temp_file(".solids_fraction_000003.png.7.12.tmp"));
+        for name in [
+            "summary.json",
+            ".summary.json.tmp",
+            ".x.a.0.tmp",
+            "..1.2.tmp",
+            "a.1.2.tmp",
+        ] {
+            assert!(!is_temp_file(name), "{name}");
+        }
+    }
+
+    /// A restart drops rows after its checkpoint; the `# run_id` line and the header stay.
+    #[test]
+    fn truncate_keeps_the_comment_and_the_header() {
+        let dir = temp_dir("truncate");
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("probes.csv");
+        fs::write(&p, "# run_id = x\ntime,a\n0,1\n0.5,2\n1,3\n").unwrap();
+        truncate_csv_after(&p, 0.5).unwrap();
+        assert_eq!(
+            fs::read_to_string(&p).unwrap(),
+            "# run_id = x\ntime,a\n0,1\n0.5,2\n"
+        );
         fs::remove_dir_all(&dir).unwrap();
     }
 

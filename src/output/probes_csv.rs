@@ -3,6 +3,7 @@
 
 use crate::{Error, Result};
 use std::fs::File;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -61,8 +62,19 @@ pub struct ProbeWriter {
 impl ProbeWriter {
     /// Create (or truncate) the CSV file at `path` and write the header line.
     pub fn create(path: &Path) -> Result<Self> {
-        let file = File::create(path)
+        Self::create_with_comment(path, None)
+    }
+
+    /// [`ProbeWriter::create`] with a first line `# <comment>` before the header (a run writes
+    /// its run id there; [`parse_probes_csv`] skips `#` lines).
+    pub fn create_with_comment(path: &Path, comment: Option<&str>) -> Result<Self> {
+        let mut file = File::create(path)
             .map_err(|e| Error::Output(format!("cannot create '{}': {e}", path.display())))?;
+        if let Some(c) = comment {
+            let line = format!("# {}\n", c.replace(['\n', '\r'], " "));
+            file.write_all(line.as_bytes())
+                .map_err(|e| Error::Output(format!("cannot write '{}': {e}", path.display())))?;
+        }
         // The header is written here rather than by serde on the first row, so a run killed
         // before its first output still leaves a file that names its columns.
         let csv = csv::WriterBuilder::new()
@@ -123,6 +135,7 @@ impl ProbeWriter {
 pub fn parse_probes_csv(text: &str) -> Result<Vec<ProbeRow>> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
+        .comment(Some(b'#'))
         .from_reader(text.as_bytes());
     let header = reader
         .headers()

@@ -23,6 +23,22 @@ pub fn write_vtk_cells(
     fields: &[(&str, &[f32])],
     vectors: &[(&str, &[[f32; 2]])],
 ) -> Result<()> {
+    write_vtk_cells_titled(path, "fluidbed cell data", nx, ny, dx, dy, fields, vectors)
+}
+
+/// [`write_vtk_cells`] with `title` as the header's title line (one line, at most 256
+/// characters in the format; a run puts its run id there).
+#[allow(clippy::too_many_arguments)]
+pub fn write_vtk_cells_titled(
+    path: &Path,
+    title: &str,
+    nx: usize,
+    ny: usize,
+    dx: f32,
+    dy: f32,
+    fields: &[(&str, &[f32])],
+    vectors: &[(&str, &[[f32; 2]])],
+) -> Result<()> {
     let err = |msg: String| format!("cannot write '{}': {msg}", path.display());
     if nx == 0 || ny == 0 || !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) {
         return Err(Error::Output(err(format!(
@@ -39,7 +55,7 @@ pub fn write_vtk_cells(
             ))));
         }
     }
-    let mut out = vtk_header(nx, ny, dx, dy);
+    let mut out = vtk_header(title, nx, ny, dx, dy);
     for (name, values) in fields {
         out.push_str(&format!(
             "SCALARS {} float 1\nLOOKUP_TABLE default\n",
@@ -60,10 +76,11 @@ pub fn write_vtk_cells(
 }
 
 /// Header through `CELL_DATA`: nx*ny cells need (nx+1) x (ny+1) points.
-fn vtk_header(nx: usize, ny: usize, dx: f32, dy: f32) -> String {
+fn vtk_header(title: &str, nx: usize, ny: usize, dx: f32, dy: f32) -> String {
+    let title: String = title.replace(['\n', '\r'], " ").chars().take(256).collect();
     format!(
         "# vtk DataFile Version 3.0\n\
-         fluidbed cell data\n\
+         {title}\n\
          ASCII\n\
          DATASET STRUCTURED_POINTS\n\
          DIMENSIONS {} {} 1\n\

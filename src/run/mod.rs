@@ -2,9 +2,11 @@
 //! bubble tracking, checkpoints, failure checks) and what it records; [`outputs`] gives a run
 //! its folder and files.
 
+pub mod memory;
 mod outputs;
 pub use outputs::{
-    checkpoint_path, load_checkpoint_for, run_case, write_bubbles, write_fields_vtk,
+    case_toml_with_run_id, checkpoint_path, load_checkpoint_for, new_run_id, run_case, run_id_of,
+    without_run_id, write_bubbles, write_fields_vtk, RUN_ID_KEYWORD,
 };
 
 use crate::backend::Backend;
@@ -197,6 +199,8 @@ pub struct Checkpointing {
     pub path: PathBuf,
     /// Simulated time between checkpoints (s); one is also written at the end.
     pub interval: f64,
+    /// The run's id, kept in the checkpoint (a comment atop its case) so a restart keeps it.
+    pub run_id: String,
 }
 
 /// [`simulate`], started from `resume` (a checkpoint of this case) or from the seeded bed, and
@@ -268,11 +272,8 @@ pub fn simulate_from<B: Backend>(
                 lp.cg_since,
             );
             lp.cg_since = 0;
-            if lp.out_index == 0 && row.max_solids_fraction > emax {
-                return Err(Error::Input(format!(
-                    "the seeded bed overpacks a cell: solids fraction {:.4} above particles.packing_limit = {emax}; lower bed.solids_fraction or use more parcels",
-                    row.max_solids_fraction
-                )));
+            if lp.out_index == 0 {
+                crate::init::refuse_overpacked_seed(row.max_solids_fraction, emax)?;
             }
             let statistics = solver.backend.statistics()?;
             lp.record.statistics = statistics;
@@ -429,7 +430,7 @@ fn write_checkpoint<B: Backend>(
 ) -> Result<(Parcels, Fields)> {
     let checkpoint = Checkpoint {
         header: checkpoint::Header {
-            case_toml: case_toml(case)?,
+            case_toml: case_toml_with_run_id(case, &c.run_id)?,
             solver: solver.state(),
             statistics,
             run: lp.clone(),

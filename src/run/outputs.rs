@@ -49,58 +49,191 @@ pub fn load_checkpoint_for(path: &Path, case: &Case) -> Result<Checkpoint> {
     Ok(c)
 }
 
+/// The name under which a run's id appears in its files: `run_id = "…"` in a `#` comment of
+/// case.toml (and of the checkpoint's case), `# run_id = …` atop probes.csv, `"run_id"` in
+/// summary.json, the title line of fields.vtk and a PNG `tEXt` keyword of each snapshot.
+pub const RUN_ID_KEYWORD: &str = "run_id";
+
+/// A fresh run id: the UTC start time and 32 random bits, `20250102T030405Z-1a2b3c4d`, so
+/// ids sort by start and two runs started in the same second still differ.
+pub fn new_run_id() -> String {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    let secs = now.as_secs();
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Days since 1970-01-01 to a civil date (H. Hinnant's `civil_from_days`).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    let seed = now.as_nanos() as u64 ^ ((std::process::id() as u64) << 32);
+    let random = crate::init::SplitMix64(seed).next_u64() as u32;
+    format!(
+        "{year:04}{month:02}{day:02}T{:02}{:02}{:02}Z-{random:08x}",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+/// The case as TOML, headed by a comment with the run id.
+pub fn case_toml_with_run_id(case: &Case, run_id: &str) -> Result<String> {
+    Ok(format!(
+        "# {RUN_ID_KEYWORD} = \"{run_id}\"\n{}",
+        case_toml(case)?
+    ))
+}
+
+/// The run id of a case.toml (or a checkpoint's case) written by [`case_toml_with_run_id`].
+pub fn run_id_of(case_toml: &str) -> Option<String> {
+    let first = case_toml.lines().next()?;
+    let id = first
+        .strip_prefix(&format!("# {RUN_ID_KEYWORD} = \""))?
+        .strip_suffix('"')?;
+    Some(id.to_string())
+}
+
+/// A written case.toml without its run-id comment: what [`case_toml`] gives for its case.
+pub fn without_run_id(case_toml: &str) -> &str {
+    match run_id_of(case_toml) {
+        Some(_) => case_toml.split_once('\n').map_or("", |(_, rest)| rest),
+        None => case_toml,
+    }
+}
+
+/// What a run's first files need: opens them for a new run ([`RunStart::begin`]) or a
+/// restart ([`RunStart::resume`]).
+struct RunStart<'a> {
+    out: &'a Path,
+    case: &'a Case,
+    run_id: &'a str,
+    backend: &'a str,
+    restarted_from: Option<&'a Path>,
+    probes: &'a [(String, crate::postprocess::Probe)],
+}
+
+impl RunStart<'_> {
+    /// A new run's folder, once the case is known to start: what an earlier run wrote there
+    /// is cleared first (only its files: `output::clear_run_outputs`), then case.toml, the
+    /// "running" summary and the probe files are written, before the first row.
+    fn begin(&self) -> Result<(ProbeWriter, ProbeFiles)> {
+        if self.out.is_dir() {
+            output::clear_run_outputs(self.out)?;
+        }
+        output::prepare_out_dir(self.out, true)?;
+        self.write_start_files()?;
+        let comment = format!("{RUN_ID_KEYWORD} = {}", self.run_id);
+        Ok((
+            ProbeWriter::create_with_comment(&self.out.join("probes.csv"), Some(&comment))?,
+            ProbeFiles::create(&self.out.join("probes"), self.probes)?,
+        ))
+    }
+
+    /// A restart's folder: temporary files a killed run left are removed and the rows it
+    /// wrote after its checkpoint (at `until`, s) dropped; the run appends from there (`rows`:
+    /// the checkpoint's record of the rows so far).
+    fn resume(&self, until: f64, rows: Vec<ProbeRow>) -> Result<(ProbeWriter, ProbeFiles)> {
+        output::prepare_out_dir(self.out, true)?;
+        output::remove_stale_temp_files(self.out)?;
+        self.write_start_files()?;
+        let path = self.out.join("probes.csv");
+        output::truncate_csv_after(&path, until)?;
+        Ok((
+            ProbeWriter::append(&path, rows)?,
+            ProbeFiles::resume(&self.out.join("probes"), self.probes, until)?,
+        ))
+    }
+
+    /// case.toml (the case as run, every default filled in: what produced these files, and
+    /// what `fluidbed report` compares to reuse a finished run) and a summary.json that says
+    /// "running" until the run ends, so a killed run is visible as one.
+    fn write_start_files(&self) -> Result<()> {
+        output::write_atomic(
+            &self.out.join("case.toml"),
+            case_toml_with_run_id(self.case, self.run_id)?.as_bytes(),
+        )?;
+        output::write_summary_json(
+            &self.out.join("summary.json"),
+            &serde_json::json!({
+                "case": self.case.name,
+                "run_id": self.run_id,
+                "backend": self.backend,
+                "status": "running",
+                "restarted_from": self.restarted_from.map(|p| p.display().to_string()),
+            }),
+        )
+    }
+}
+
 /// Run a validated case. Err is a one-line reason (the CLI prints it and exits non-zero).
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
+    // Memory before anything is allocated: the CPU backend holds the state on the host too.
+    let memory = super::memory::MemoryEstimate::of(case);
+    let (cpu, gpu) = (
+        (memory.host_bytes_cpu, "with the CPU backend"),
+        (
+            memory.host_bytes_gpu,
+            "with the GPU backend, the least either backend needs",
+        ),
+    );
+    let (needed, how) = if opts.backend == BackendChoice::Cpu {
+        cpu
+    } else {
+        gpu
+    };
+    memory.refuse_above_available(case, needed, how)?;
     let backend = create_backend(
         opts.backend,
         &Params::from_case(case, &case_grid(case)),
         opts.progress,
     )?;
+    if opts.backend == BackendChoice::Auto && backend.name().starts_with("cpu") {
+        memory.refuse_above_available(case, cpu.0, cpu.1)?;
+    }
     let backend_name = backend.name();
     let resume = match &opts.restart {
         Some(path) => Some(load_checkpoint_for(path, case)?),
         None => None,
     };
-    // A restart continues in its own folder; a new run needs an empty one (or --force).
-    output::prepare_out_dir(&opts.out_dir, opts.force || resume.is_some())?;
     let out = opts.out_dir.clone();
-    // The case as run, every default filled in: what produced these files, and what
-    // `fluidbed report` compares to reuse a finished run.
-    output::write_atomic(&out.join("case.toml"), case_toml(case)?.as_bytes())?;
-    // Until the run ends this says it has not: a killed run leaves "running" behind.
-    output::write_summary_json(
-        &out.join("summary.json"),
-        &serde_json::json!({
-            "case": case.name,
-            "backend": backend_name,
-            "status": "running",
-            "restarted_from": opts.restart.as_ref().map(|p| p.display().to_string()),
-        }),
-    )?;
+    // A restart keeps its run's id (kept in the checkpoint); a new run gets one.
+    let run_id = resume
+        .as_ref()
+        .and_then(|c| run_id_of(&c.header.case_toml))
+        .unwrap_or_else(new_run_id);
     let probes: Vec<_> = case
         .probes
         .iter()
         .map(|p| (p.name.clone(), p.sampler()))
         .collect();
-    let (mut writer, mut probe_files) = match &resume {
-        // Rows a killed run wrote after its checkpoint are dropped, then the run appends.
-        Some(c) => {
-            let until = c.header.solver.time;
-            let path = out.join("probes.csv");
-            output::truncate_csv_after(&path, until)?;
-            (
-                ProbeWriter::append(&path, c.header.run.record.probes.clone())?,
-                ProbeFiles::resume(&out.join("probes"), &probes, until)?,
-            )
+    let started = RunStart {
+        out: &out,
+        case,
+        run_id: &run_id,
+        backend: &backend_name,
+        restarted_from: opts.restart.as_deref(),
+        probes: &probes,
+    };
+    // A new run needs an empty folder or --force; nothing is touched until the case is known to
+    // start (its first output: validated, seeded, started up), so a rerun refused at seeding
+    // leaves the earlier run whole. A restart continues in its own folder at once.
+    let mut files = match &resume {
+        Some(c) => Some(started.resume(c.header.solver.time, c.header.run.record.probes.clone())?),
+        None => {
+            output::check_out_dir(&out, opts.force)?;
+            None
         }
-        None => (
-            ProbeWriter::create(&out.join("probes.csv"))?,
-            ProbeFiles::create(&out.join("probes"), &probes)?,
-        ),
     };
     let checkpointing = (case.output.checkpoint_interval > 0.0).then(|| Checkpointing {
         path: checkpoint_path(&out),
         interval: case.output.checkpoint_interval,
+        run_id: run_id.clone(),
     });
     let g = case_grid(case);
     let emax = case.particles.packing_limit as f32;
@@ -112,16 +245,23 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
         resume,
         checkpointing.as_ref(),
         |k, row, parcels, fields| {
+            if files.is_none() {
+                files = Some(started.begin()?);
+            }
+            let (writer, probe_files) = files.as_mut().expect("opened above");
             writer.write_row(row)?;
             probe_files.append(&g, fields, row.time)?;
             if case.output.snapshots {
-                output::write_solids_fraction_png(
-                    &output::snapshot_png_path(&out, k),
+                let png = output::solids_fraction_png(
                     g.nx,
                     g.ny,
                     &fields.solids_fraction,
                     emax,
                     row.time,
+                );
+                output::write_atomic(
+                    &output::snapshot_png_path(&out, k),
+                    &output::png_with_text(&png, RUN_ID_KEYWORD, &run_id),
                 )?;
             }
             if case.output.snapshot_csv {
@@ -137,8 +277,14 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
             Ok(())
         },
     )?;
+    let Some((_, probe_files)) = &files else {
+        // Stopped (Ctrl-C) before the first output: nothing was written, the folder untouched.
+        return Err(Error::Interrupted(
+            "interrupted before the first output; nothing written".into(),
+        ));
+    };
     if let Some((_, f, _)) = &last_good {
-        write_fields_vtk(&out.join("fields.vtk"), case, f)?;
+        write_fields_vtk(&out.join("fields.vtk"), case, f, &run_id)?;
         if let (Some(averages), Some(window)) = (
             TimeAverages::from_sums(f, &result.statistics),
             result.statistics_window,
@@ -150,7 +296,13 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
             write_bubbles(&out.join("statistics"), &result.bubbles)?;
         }
     }
-    let summary = summary_json(case, &backend_name, &result);
+    let mut summary = summary_json(case, &backend_name, &result);
+    summary["run_id"] = run_id.clone().into();
+    summary["restarted_from"] = opts
+        .restart
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .into();
     output::write_summary_json(&out.join("summary.json"), &summary)?;
     if opts.progress {
         eprintln!("backend: {backend_name}");
@@ -190,11 +342,12 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     }
 }
 
-/// The final fields for ParaView.
-pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields) -> Result<()> {
+/// The final fields for ParaView; the title line names the run.
+pub fn write_fields_vtk(path: &Path, case: &Case, f: &Fields, run_id: &str) -> Result<()> {
     let g = case_grid(case);
-    output::write_vtk_cells(
+    output::write_vtk_cells_titled(
         path,
+        &format!("fluidbed cell data, {RUN_ID_KEYWORD} {run_id}"),
         g.nx,
         g.ny,
         g.dx,

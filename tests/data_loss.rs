@@ -1,0 +1,241 @@
+//! No lost or mixed results (issue 14): a run owns its folder. `--force` clears what an earlier
+//! run wrote only once the new case is known to start, and only the files a run writes; every
+//! file names the run it belongs to (a restart keeps the id); a killed run is visible as one and
+//! its temporary files do not outlive the next run. CPU backend, the 10 x 20 base case.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod common;
+
+fn base() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/base.toml")
+        .display()
+        .to_string()
+}
+
+/// `fluidbed run base.toml --backend cpu --quiet --out OUT ARGS...`
+fn run(out: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args(["run", &base(), "--backend", "cpu", "--quiet", "--out"])
+        .arg(out)
+        .args(["--set", "output.snapshots=true"])
+        .args(args)
+        .output()
+        .expect("fluidbed runs")
+}
+
+fn ok(out: &Path, args: &[&str]) {
+    let o = run(out, args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&read(&out.join("summary.json"))).unwrap()
+}
+
+fn snapshots(out: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(out.join("snapshots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The run id of each file that carries one.
+fn run_ids(out: &Path) -> Vec<(String, String)> {
+    let mut ids = vec![(
+        "summary.json".to_string(),
+        summary(out)["run_id"]
+            .as_str()
+            .unwrap_or("none")
+            .to_string(),
+    )];
+    let first = |p: &str| read(&out.join(p)).lines().next().unwrap_or("").to_string();
+    let case = first("case.toml");
+    ids.push((
+        "case.toml".into(),
+        case.trim_start_matches("# run_id = ")
+            .trim_matches('"')
+            .into(),
+    ));
+    ids.push((
+        "probes.csv".into(),
+        first("probes.csv").trim_start_matches("# run_id = ").into(),
+    ));
+    let title = read(&out.join("fields.vtk"))
+        .lines()
+        .nth(1)
+        .unwrap_or("")
+        .to_string();
+    ids.push((
+        "fields.vtk".into(),
+        title.rsplit(' ').next().unwrap().into(),
+    ));
+    for name in snapshots(out) {
+        let file = std::fs::File::open(out.join("snapshots").join(&name)).unwrap();
+        let reader = png::Decoder::new(file).read_info().unwrap();
+        let text = reader.info().uncompressed_latin1_text.iter();
+        let id = text
+            .filter(|t| t.keyword == "run_id")
+            .map(|t| t.text.clone())
+            .next()
+            .unwrap_or_else(|| "none".into());
+        ids.push((format!("snapshots/{name}"), id));
+    }
+    ids
+}
+
+fn the_run_id(out: &Path) -> String {
+    let ids = run_ids(out);
+    let id = ids[0].1.clone();
+    assert!(id.len() > 16, "{ids:?}");
+    for (file, other) in &ids {
+        assert_eq!(other, &id, "{file} names another run: {ids:?}");
+    }
+    id
+}
+
+/// A rerun refused at seeding (50 parcels on 50 bed cells at εmax: `run` refuses it at its
+/// first output) leaves the earlier run byte for byte: today's code had emptied probes.csv to
+/// its header and left summary.json saying "running".
+#[test]
+fn a_rerun_refused_at_seeding_keeps_the_earlier_run() {
+    let out = common::temp_out_dir("data-loss-seeding");
+    ok(&out, &[]);
+    let files = ["probes.csv", "summary.json", "case.toml", "fields.vtk"];
+    let before: Vec<String> = files.iter().map(|f| read(&out.join(f))).collect();
+    let o = run(
+        &out,
+        &[
+            "--force",
+            "--set",
+            "bed.solids_fraction=0.6",
+            "--set",
+            "bed.parcels=50",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seeded bed"));
+    for (f, old) in files.iter().zip(&before) {
+        assert_eq!(&read(&out.join(f)), old, "{f} changed by a refused rerun");
+    }
+    assert_eq!(summary(&out)["status"], "ok");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A shorter rerun leaves none of the earlier run's later snapshots (3 outputs, then 2), and
+/// `--force` removes only files a run writes: the user's notes stay, in the folder and in
+/// snapshots/.
+#[test]
+fn a_shorter_rerun_clears_only_what_the_earlier_run_wrote() {
+    let out = common::temp_out_dir("data-loss-shorter");
+    ok(&out, &[]);
+    assert_eq!(snapshots(&out).len(), 3, "end 0.01 s, every 0.005 s");
+    let old_id = the_run_id(&out);
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::write(out.join("snapshots").join("README"), "mine too").unwrap();
+    ok(&out, &["--force", "--end-time", "0.005"]);
+    assert_eq!(
+        snapshots(&out),
+        [
+            "README",
+            "solids_fraction_000000.png",
+            "solids_fraction_000001.png"
+        ]
+    );
+    assert_eq!(read(&out.join("notes.txt")), "mine");
+    std::fs::remove_file(out.join("snapshots").join("README")).unwrap();
+    let new_id = the_run_id(&out);
+    assert_ne!(old_id, new_id);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Every file says which run wrote it, and a restart (`--restart`) continues under the same id.
+#[test]
+fn every_file_names_its_run_and_a_restart_keeps_it() {
+    let out = common::temp_out_dir("data-loss-id");
+    ok(&out, &[]);
+    let id = the_run_id(&out);
+    let checkpoint = out.join("checkpoint.bin").display().to_string();
+    ok(&out, &["--end-time", "0.02", "--restart", &checkpoint]);
+    assert_eq!(snapshots(&out).len(), 5, "0 to 0.02 s every 0.005 s");
+    assert_eq!(the_run_id(&out), id);
+    assert_eq!(summary(&out)["status"], "ok");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A killed rerun leaves a summary.json that says "running" under the new run's id (not the
+/// earlier run's "ok" beside the new probes), and the temporary files a killed writer leaves
+/// are gone after the next run (a `--force` rerun and a restart alike).
+#[test]
+fn a_killed_rerun_is_visible_and_leaves_no_temporary_files() {
+    let out = common::temp_out_dir("data-loss-killed");
+    ok(&out, &[]);
+    let old_id = the_run_id(&out);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args([
+            "run",
+            &base(),
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--force",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--end-time", "100", "--set", "output.interval=0.001"])
+        .spawn()
+        .unwrap();
+    let probes = out.join("probes.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&probes).map_or(0, |t| t.lines().count()) < 5
+        || std::fs::read_to_string(&probes).is_ok_and(|t| t.contains(&old_id))
+    {
+        assert!(started.elapsed().as_secs() < 60, "the rerun did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let s = summary(&out);
+    assert_eq!(s["status"], "running", "{s}");
+    let new_id = s["run_id"].as_str().unwrap().to_string();
+    assert_ne!(new_id, old_id);
+    assert_eq!(
+        read(&probes).lines().next().unwrap(),
+        format!("# run_id = {new_id}")
+    );
+    // What a writer killed between its write and its rename leaves behind.
+    let plant = |dir: &Path| -> Vec<PathBuf> {
+        let t = vec![
+            dir.join(".summary.json.999999.0.tmp"),
+            dir.join("snapshots")
+                .join(".solids_fraction_000007.png.999999.1.tmp"),
+        ];
+        for p in &t {
+            std::fs::write(p, "partial").unwrap();
+        }
+        t
+    };
+    for tmp in plant(&out) {
+        assert!(tmp.exists());
+    }
+    let planted = plant(&out);
+    ok(&out, &["--force"]);
+    for p in &planted {
+        assert!(!p.exists(), "{} survived a --force rerun", p.display());
+    }
+    let planted = plant(&out);
+    let checkpoint = out.join("checkpoint.bin").display().to_string();
+    ok(&out, &["--end-time", "0.015", "--restart", &checkpoint]);
+    for p in &planted {
+        assert!(!p.exists(), "{} survived a restart", p.display());
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
