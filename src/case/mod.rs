@@ -304,6 +304,15 @@ pub struct Output {
     /// time; one is also written at the end), from which `fluidbed run --restart` continues a
     /// stopped or killed run. 0 writes none.
     pub checkpoint_interval: f64,
+    /// Write the cell fields of each output as a ParaView time series (`vtk/fields_NNNNNN.vti`,
+    /// listed with their times in `fields.pvd`).
+    pub vtk_fields: bool,
+    /// Also write the alive parcels (position, velocity, diameter) of each output as
+    /// `vtk/parcels_NNNNNN.vtp`, listed in `parcels.pvd`: about 36 bytes a parcel a file.
+    pub vtk_parcels: bool,
+    /// Simulated time between ParaView files (s): the first output at or after each multiple
+    /// gets them. 0 writes them at every output.
+    pub vtk_interval: f64,
 }
 
 impl Default for Output {
@@ -314,6 +323,9 @@ impl Default for Output {
             snapshots: true,
             snapshot_csv: false,
             checkpoint_interval: 1.0,
+            vtk_fields: true,
+            vtk_parcels: false,
+            vtk_interval: 0.0,
         }
     }
 }

@@ -179,6 +179,7 @@ impl Case {
             1e6,
             false,
         )?;
+        range("output.vtk_interval", o.vtk_interval, 0.0, 1e6, false)?;
         let st = &self.statistics;
         range("statistics.start", st.start, 0.0, 1e6, false)?;
         range("statistics.interval", st.interval, 0.0, 1e6, true)?;

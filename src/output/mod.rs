@@ -1,6 +1,7 @@
 //! Output writers (SPEC §8): the output folder, atomic whole-file writes and `summary.json`
-//! here; the snapshot PNGs, the probes CSV and the legacy VTK files each in their own module,
-//! re-exported so callers name them as `output::...`.
+//! here; the snapshot PNGs, the probes CSV, the legacy VTK file and the ParaView time series
+//! (`vtk_xml` the `.vti`/`.vtp` bytes, `pvd` the collections, `vtk_series` what a run writes)
+//! each in their own module, re-exported so callers name them as `output::...`.
 //!
 //! Every whole-file write goes through [`write_atomic`] (temporary file in the same folder, then
 //! rename), so a run killed mid-write never leaves a truncated PNG, JSON or VTK file behind. The
@@ -9,11 +10,15 @@
 
 mod png;
 mod probes_csv;
+pub mod pvd;
 mod vtk;
+pub mod vtk_series;
+pub mod vtk_xml;
 
 pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
 pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
 pub use self::vtk::write_vtk_cells;
+pub use self::vtk_series::{VtkSeries, VtkSettings, VTK_DIR};
 
 /// Drop the rows of a CSV file whose first column (a time, s) is after `until` (a restart: what
 /// a killed run wrote after its checkpoint), atomically; the header stays. A missing file is

@@ -100,7 +100,7 @@ fn vtk_name(name: &str) -> String {
 /// Format a real number so it parses back to the same value (Rust's shortest round-trip
 /// representation), plain in the usual range and in exponent notation for very small or large
 /// magnitudes (plain notation would print hundreds of digits there).
-fn fmt_real<T: Display + LowerExp + Copy + Into<f64>>(x: T) -> String {
+pub(super) fn fmt_real<T: Display + LowerExp + Copy + Into<f64>>(x: T) -> String {
     let a = x.into().abs();
     if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
         format!("{x}")

@@ -1,6 +1,7 @@
 //! A run with its output folder (`fluidbed run`): the folder and `case.toml`, a restart from a
-//! checkpoint, the per-output files (probes.csv, probe series, snapshots), and at the end the
-//! time averages, probe profiles, bubble files, fields.vtk and summary.json.
+//! checkpoint, the per-output files (probes.csv, probe series, snapshots, the ParaView
+//! series), and at the end the time averages, probe profiles, bubble files, fields.vtk and
+//! summary.json.
 
 use super::*;
 use crate::postprocess::averages::TimeAverages;
@@ -98,6 +99,17 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
             ProbeFiles::create(&out.join("probes"), &probes)?,
         ),
     };
+    let vtk = output::VtkSettings {
+        fields: case.output.vtk_fields,
+        parcels: case.output.vtk_parcels,
+        interval: case.output.vtk_interval,
+        diameter: case.particles.diameter,
+    };
+    // A restart keeps the .pvd entries up to its checkpoint, like the probe rows.
+    let mut vtk_series = match &resume {
+        Some(c) => output::VtkSeries::resume(&out, vtk, c.header.solver.time)?,
+        None => output::VtkSeries::create(&out, vtk)?,
+    };
     let checkpointing = (case.output.checkpoint_interval > 0.0).then(|| Checkpointing {
         path: checkpoint_path(&out),
         interval: case.output.checkpoint_interval,
@@ -114,6 +126,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
         |k, row, parcels, fields| {
             writer.write_row(row)?;
             probe_files.append(&g, fields, row.time)?;
+            vtk_series.write(k, row.time, &g, fields, parcels)?;
             if case.output.snapshots {
                 output::write_solids_fraction_png(
                     &output::snapshot_png_path(&out, k),
