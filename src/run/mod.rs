@@ -3,6 +3,7 @@
 //! its folder and files.
 
 mod outputs;
+mod progress;
 pub use outputs::{
     checkpoint_path, load_checkpoint_for, run_case, write_bubbles, write_fields_vtk,
 };
@@ -239,8 +240,15 @@ pub fn simulate_from<B: Backend>(
     let emax = case.particles.packing_limit;
     let start = Instant::now();
     let wall_before = lp.wall_time;
-    let mut last_print = Instant::now();
     let end = case.output.end_time;
+    let first = progress::ProgressSample {
+        time: solver.time,
+        steps: solver.steps,
+        parcel_steps: lp.record.parcel_steps,
+        dt: lp.last_dt,
+        cg_iterations: 0,
+    };
+    let mut shown = progress::Progress::new(progress, end, first);
     // Ignore the packing tolerance while the bed first settles onto the limiter.
     let settle_time = 0.05f64.min(0.1 * end);
     loop {
@@ -373,25 +381,15 @@ pub fn simulate_from<B: Backend>(
             let k = ((solver.time - sampling.start) / sampling.interval).floor() + 1.0;
             lp.next_sample = sampling.start + k * sampling.interval;
         }
-        if progress && last_print.elapsed().as_secs_f64() > 2.0 {
-            last_print = Instant::now();
-            let w = wall_before + start.elapsed().as_secs_f64();
-            let eta = if solver.time > 0.0 {
-                w * (end - solver.time) / solver.time
-            } else {
-                0.0
-            };
-            eprintln!(
-                "t = {:.4} / {end} s ({:.0} %), step {}, dt {:.2e} s, wall {:.0} s, eta {:.0} s",
-                solver.time,
-                100.0 * solver.time / end,
-                solver.steps,
-                r.dt,
-                w,
-                eta
-            );
-        }
+        shown.update(progress::ProgressSample {
+            time: solver.time,
+            steps: solver.steps,
+            parcel_steps: rec.parcel_steps,
+            dt: r.dt as f64,
+            cg_iterations: r.cg.iterations,
+        });
     }
+    shown.finish();
     let mut rec = lp.record;
     if rec.overpacking.steps > LISTED_WARNINGS {
         rec.warnings.push(format!(

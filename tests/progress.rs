@@ -1,0 +1,103 @@
+//! What `fluidbed run` shows while it runs: a progress bar when stderr is a terminal (here a
+//! pseudo-terminal from util-linux `script`), plain lines without escape codes when it is not,
+//! nothing but the result with `--quiet`.
+
+use std::path::Path;
+use std::process::Command;
+
+mod common;
+
+/// Long enough (0.5 s simulated, thousands of steps) that the bar (every 0.2 s) and a plain
+/// line (every 2 s) are shown even on a machine several times faster than the CI's.
+const CASE: &str = r#"
+name = "progress"
+[domain]
+width = 0.1
+height = 0.2
+depth = 0.005
+nx = 10
+ny = 20
+[gas]
+inlet_velocity = 0.5
+[particles]
+diameter = 500e-6
+density = 2660.0
+[bed]
+height = 0.08
+solids_fraction = 0.55
+parcels = 2000
+[output]
+end_time = 0.5
+interval = 0.1
+snapshots = false
+checkpoint_interval = 0
+vtk_fields = false
+"#;
+
+fn args(dir: &Path) -> Vec<String> {
+    std::fs::create_dir_all(dir).unwrap();
+    let case = dir.join("case.toml");
+    std::fs::write(&case, CASE).unwrap();
+    let out = dir.join("out");
+    [
+        env!("CARGO_BIN_EXE_fluidbed"),
+        "run",
+        case.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--force",
+        "--out",
+        out.to_str().unwrap(),
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+#[test]
+fn plain_lines_when_stderr_is_not_a_terminal_and_nothing_when_quiet() {
+    let dir = common::temp_out_dir("progress-plain");
+    let a = args(&dir);
+    let o = Command::new(&a[0]).args(&a[1..]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains('\x1b'), "no escape codes in a log: {err:?}");
+    let line = err.lines().find(|l| l.starts_with("t = ")).expect(&err);
+    for part in [
+        " / 0.5 s (",
+        "eta ",
+        "steps/s, ",
+        "parcel-steps/s, ",
+        "Δt ",
+        ", CG ",
+    ] {
+        assert!(line.contains(part), "{line}");
+    }
+    let quiet = Command::new(&a[0])
+        .args(&a[1..])
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(quiet.status.success());
+    assert_eq!(String::from_utf8_lossy(&quiet.stderr), "");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bar_on_a_terminal() {
+    let dir = common::temp_out_dir("progress-bar");
+    let command = args(&dir).join(" ");
+    // `script -qec CMD /dev/null` runs CMD on a pseudo-terminal and copies what it shows.
+    let Ok(o) = Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .output()
+    else {
+        eprintln!("skipped: no `script` (util-linux) to give the run a terminal");
+        return;
+    };
+    let shown = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{shown}");
+    assert!(shown.contains('█'), "a bar: {shown:?}");
+    assert!(shown.contains("parcel-steps/s, Δt "), "{shown:?}");
+    assert!(shown.contains("done: "), "{shown:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
