@@ -1,4 +1,5 @@
-//! The `fluidbed` command line (SPEC §8): `run`, `check`, `info`, `bench`, `compare`.
+//! The `fluidbed` command line (SPEC §8): `run`, `check`, `new`, `info`, `bench`, `compare`,
+//! `report`.
 //!
 //! Every failure prints one line, `error: <reason>`, on stderr and exits with status 1; clap's own
 //! usage errors keep clap's multi-line help and status 2.
@@ -23,10 +24,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a case to its end time, writing probes.csv, snapshots and summary.json.
+    /// Run a case to its end time, writing probes.csv, snapshots, the ParaView series and
+    /// summary.json.
+    #[command(after_help = RUN_EXAMPLES)]
     Run(RunArgs),
     /// Validate a case and print its derived quantities.
+    #[command(after_help = CHECK_EXAMPLES)]
     Check(CaseArgs),
+    /// Write a commented case file with every section and key (a small bubbling bed) to edit.
+    #[command(after_help = NEW_EXAMPLES)]
+    New(NewArgs),
     /// List the backends, the GPU adapters with their limits, and what `--backend auto` picks.
     Info,
     /// Benchmarks.
@@ -84,6 +91,40 @@ struct ReportArgs {
     /// No progress lines.
     #[arg(long)]
     quiet: bool,
+}
+
+const RUN_EXAMPLES: &str = "\
+Examples:
+  fluidbed run cases/hernandez_bubbling.toml --end-time 2
+  fluidbed run my_bed.toml --backend cpu --set model.stress=mppic --out out/mppic
+  fluidbed run my_bed.toml --restart out/my_bed/checkpoint.bin --end-time 10
+
+Every case key: docs/cases.md. ParaView: open out/<name>/fields.pvd.";
+
+const CHECK_EXAMPLES: &str = "\
+Examples:
+  fluidbed check cases/hernandez_bubbling.toml
+  fluidbed check my_bed.toml --set domain.nx=60 --set bed.parcels=80000
+
+Prints `<name>: valid` and the derived quantities (Umf, terminal velocity, parcels per cell, ...),
+or one line naming the key, its value and the valid range.";
+
+const NEW_EXAMPLES: &str = "\
+Example:
+  fluidbed new my_bed.toml && fluidbed check my_bed.toml && fluidbed run my_bed.toml";
+
+/// The template `fluidbed new` writes (`tests/new_case.rs` checks it names every key and that
+/// `check` accepts it).
+const NEW_CASE: &str = include_str!("new_case.toml");
+
+#[derive(Args)]
+struct NewArgs {
+    /// The case file to write.
+    #[arg(value_name = "CASE.toml")]
+    path: PathBuf,
+    /// Replace an existing file.
+    #[arg(long)]
+    force: bool,
 }
 
 /// A case file and its overrides, shared by `run` and `check`.
@@ -256,6 +297,7 @@ fn dispatch(command: Command) -> Result<ExitCode> {
     match command {
         Command::Run(args) => run(args),
         Command::Check(args) => check(args),
+        Command::New(args) => new_case(args),
         Command::Info => {
             info();
             Ok(ExitCode::SUCCESS)
@@ -470,6 +512,24 @@ fn check(args: CaseArgs) -> Result<ExitCode> {
     let case = load(&args, &[])?;
     println!("{}: valid", case.name);
     print!("{}", case.derived_report());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn new_case(args: NewArgs) -> Result<ExitCode> {
+    let path = &args.path;
+    if path.exists() && !args.force {
+        return Err(Error::Input(format!(
+            "'{}' exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    fluidbed::output::write_atomic(path, NEW_CASE.as_bytes())?;
+    println!(
+        "wrote {}: edit it, then `fluidbed check {}` and `fluidbed run {}`",
+        path.display(),
+        path.display(),
+        path.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
