@@ -57,20 +57,30 @@ fn args(dir: &Path) -> Vec<String> {
 fn plain_lines_when_stderr_is_not_a_terminal_and_nothing_when_quiet() {
     let dir = common::temp_out_dir("progress-plain");
     let a = args(&dir);
+    let started = std::time::Instant::now();
     let o = Command::new(&a[0]).args(&a[1..]).output().unwrap();
+    let wall = started.elapsed().as_secs_f64();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains('\x1b'), "no escape codes in a log: {err:?}");
-    let line = err.lines().find(|l| l.starts_with("t = ")).expect(&err);
-    for part in [
-        " / 0.5 s (",
-        "eta ",
-        "steps/s, ",
-        "parcel-steps/s, ",
-        "Δt ",
-        ", CG ",
-    ] {
-        assert!(line.contains(part), "{line}");
+    // A line every 2 s: one is due if the run took longer than that (it takes about 6 s on the
+    // 2-core CI machine; a much faster machine may finish before the first line).
+    let line = err.lines().find(|l| l.starts_with("t = "));
+    assert!(
+        line.is_some() || wall < 2.5,
+        "no progress line in {wall:.1} s: {err}"
+    );
+    if let Some(line) = line {
+        for part in [
+            " / 0.5 s (",
+            "eta ",
+            "steps/s, ",
+            "parcel-steps/s, ",
+            "Δt ",
+            ", CG ",
+        ] {
+            assert!(line.contains(part), "{line}");
+        }
     }
     let quiet = Command::new(&a[0])
         .args(&a[1..])
