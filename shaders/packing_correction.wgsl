@@ -129,7 +129,8 @@ fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
 }
 
 // One invocation per parcel: move by u_c Δt (interpolated like a_int, bounded to max_stress_accel
-// Δt), add u_c to the velocity, mirror at the walls and the distributor, remove at the outlet.
+// Δt), add u_c to the velocity, bounce off the walls and the distributor as gather_advect does,
+// remove at the outlet.
 @compute @workgroup_size(WG)
 fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -172,11 +173,17 @@ fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
     var py = pos.y + dt * uy;
     if (px < 0.0) {
         px = min(-px, w);
+        nvx *= -params.wall_restitution;
+        nvy *= params.wall_tangential;
     } else if (px > w) {
         px = max(2.0 * w - px, 0.0);
+        nvx *= -params.wall_restitution;
+        nvy *= params.wall_tangential;
     }
     if (py < 0.0) {
         py = min(-py, h);
+        nvy *= -params.wall_restitution;
+        nvx *= params.wall_tangential;
     }
     parcel_pos[k] = vec2<f32>(px, py);
     parcel_vel[k] = vec2<f32>(nvx, nvy);

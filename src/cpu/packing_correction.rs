@@ -117,8 +117,8 @@ pub fn packing_velocity(p: &Params, f: &mut Fields) {
 
 /// `packing_move`: every live parcel moves by u_c Δt (u_c interpolated like a_int, the normal
 /// component linear between faces; the displacement bounded to `cfl_parcel` cells through
-/// `max_stress_accel` Δt) and adds u_c to its velocity; mirrored at the walls and the
-/// distributor; removed (and counted) if it crosses the outlet.
+/// `max_stress_accel` Δt) and adds u_c to its velocity; bounces off the walls and the
+/// distributor as in `gather_advect`; removed (and counted) if it crosses the outlet.
 pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
     let g = p.grid();
     let (nx, ny) = (g.nx, g.ny);
@@ -155,13 +155,20 @@ pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut S
         }
         let mut px = x + dt * ux;
         let mut py = y + dt * uy;
+        // Walls and distributor: the bounce of gather_advect.
         if px < 0.0 {
             px = (-px).min(w);
+            nvx *= -p.wall_restitution;
+            nvy *= p.wall_tangential;
         } else if px > w {
             px = (2.0 * w - px).max(0.0);
+            nvx *= -p.wall_restitution;
+            nvy *= p.wall_tangential;
         }
         if py < 0.0 {
             py = (-py).min(h);
+            nvy *= -p.wall_restitution;
+            nvx *= p.wall_tangential;
         }
         parcels.pos[k] = [px, py];
         parcels.vel[k] = [nvx, nvy];
