@@ -22,6 +22,7 @@ pub mod probes;
 pub mod report;
 pub mod run;
 pub mod solver;
+pub mod stability;
 pub mod state;
 pub mod wgsl;
 

@@ -199,6 +199,37 @@ enum BenchCommand {
     /// One GPU kernel dispatched over and over on the state a case reaches: device time per
     /// dispatch (see src/gpu/kernel_bench.rs for instruction counts under callgrind).
     Kernel(KernelArgs),
+    /// The stress suite (issue 12): every stress model through jets, elutriation, packed
+    /// seeds, extreme restitution, grids and particles; writes stability.csv and stability.md.
+    Stability(StabilityArgs),
+}
+
+#[derive(Args)]
+struct StabilityArgs {
+    /// Where stability.csv and stability.md go (replaced if present).
+    #[arg(long, default_value = "out/stability", value_name = "DIR")]
+    out: PathBuf,
+    /// The folder of the shipped case files.
+    #[arg(long, default_value = "cases", value_name = "DIR")]
+    cases: PathBuf,
+    /// Which backend computes the runs.
+    #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+    backend: Backend,
+    /// Simulated time of each run (s).
+    #[arg(long, default_value_t = 0.3, value_name = "SECONDS")]
+    end_time: f64,
+    /// Runs at a time.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Run only this scenario (repeatable; default: all).
+    #[arg(long, value_name = "NAME")]
+    scenario: Vec<String>,
+    /// Run only this stress model (repeatable; default: all three).
+    #[arg(long, value_name = "MODEL")]
+    model: Vec<String>,
+    /// No progress lines.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -266,6 +297,9 @@ fn dispatch(command: Command) -> Result<ExitCode> {
         Command::Bench {
             which: BenchCommand::Kernel(args),
         } => bench_kernel(args),
+        Command::Bench {
+            which: BenchCommand::Stability(args),
+        } => bench_stability(args),
         Command::Compare(args) => compare(args),
         Command::Report(args) => report(args),
     }
@@ -323,6 +357,63 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         "{}",
         comparison.summary(&predicted.source, &measured.source)
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_stability(args: StabilityArgs) -> Result<ExitCode> {
+    use fluidbed::stability::{run_suite, table, Outcome, SuiteOptions};
+    let opts = SuiteOptions {
+        cases_dir: args.cases,
+        backend: resolve_backend(args.backend)?,
+        end_time: args.end_time,
+        jobs: args.jobs.max(1),
+        scenarios: args.scenario,
+        models: args.model,
+        progress: !args.quiet,
+    };
+    // The machine's load moves every wall time: say what it was.
+    let load = || {
+        std::fs::read_to_string("/proc/loadavg")
+            .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+            .unwrap_or_else(|_| "unknown".into())
+    };
+    let load_before = load();
+    let start = std::time::Instant::now();
+    let results = run_suite(&opts)?;
+    let count = |label: &str| {
+        results
+            .iter()
+            .filter(|r| r.outcome.label() == label)
+            .count()
+    };
+    let overpacked = results
+        .iter()
+        .filter(|r| r.outcome == Outcome::Completed && r.overpacked())
+        .count();
+    let command: Vec<String> = std::env::args().collect();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let heading = format!(
+        "# fluidbed bench stability\n\n- command: `{}`\n- {} runs, {} s simulated each, {} jobs, {:.0} s wall: {} completed ({overpacked} of them with an output above εmax + 0.02), {} diverged, {} refused before start\n- machine: {cores} cores; load average (1, 5, 15 min) {load_before} at the start, {} at the end",
+        command.join(" "),
+        results.len(),
+        opts.end_time,
+        opts.jobs,
+        start.elapsed().as_secs_f64(),
+        count("completed"),
+        count("diverged"),
+        count("refused"),
+        load(),
+    );
+    table::write(&args.out, &results, &heading)?;
+    println!(
+        "{}",
+        heading
+            .lines()
+            .last()
+            .unwrap_or_default()
+            .trim_start_matches("- ")
+    );
+    println!("written to {}", args.out.join("stability.md").display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -181,7 +181,8 @@ pub fn probe_row(
 
 /// Run a case on a backend, calling `on_output` at every output interval (and at the end) with
 /// the downloaded state. Stops early, with `failure` set, on NaN/Inf, a packing bound violated
-/// or a collapsed time step. No files are written here.
+/// or a collapsed time step, and, with a last output, once every parcel has left through the
+/// outlet. No files are written here.
 pub fn simulate<B: Backend>(
     case: &Case,
     backend: B,
@@ -256,7 +257,9 @@ pub fn simulate_from<B: Backend>(
             lp.record.interrupted = Some(solver.time);
             break;
         }
-        if solver.time >= lp.next_out - 1e-12 || solver.time >= end {
+        // A bed blown out of the column has nothing left to compute: end with an output.
+        let empty = solver.parcels_removed >= case.bed.parcels as u64;
+        if solver.time >= lp.next_out - 1e-12 || solver.time >= end || empty {
             solver.download(&mut parcels, &mut fields)?;
             let row = probe_row(
                 case,
@@ -285,7 +288,13 @@ pub fn simulate_from<B: Backend>(
             lp.record.probes.push(row);
             lp.out_index += 1;
             lp.next_out += case.output.interval;
-            let finished = solver.time >= end;
+            let finished = solver.time >= end || empty;
+            if empty && solver.time < end {
+                lp.record.warnings.push(format!(
+                    "every parcel left through the outlet by t = {:.4} s: the run ended there",
+                    solver.time
+                ));
+            }
             if let Some(c) = checkpointing {
                 if finished || solver.time >= lp.next_checkpoint - 1e-12 {
                     while lp.next_checkpoint <= solver.time + 1e-12 {

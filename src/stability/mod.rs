@@ -1,0 +1,407 @@
+//! `fluidbed bench stability` (issue 12): every stress model through the stress scenarios of
+//! [`scenarios`], each run in-process with [`crate::run::simulate`], and what each run shows —
+//! its outcome, the peak cell solids fraction at the outputs, the mass checks, Δt and wall time.
+//! [`table`] writes the CSV and the Markdown table.
+
+mod recorder;
+pub mod scenarios;
+pub mod table;
+
+pub use recorder::{Recorded, Tally};
+pub use scenarios::{Base, Scenario, MODELS};
+
+use crate::case::{load_case, Case};
+use crate::run::{create_backend, simulate, BackendChoice, PACKING_TOLERANCE};
+use crate::state::{Fields, Parcels};
+use crate::{probes, Error, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Time between the outputs at which a run's fields are checked (s): 30 looks in the 0.3 s the
+/// suite runs by default, fine enough to catch a transient over-packing of a few 10 ms.
+pub const OUTPUT_INTERVAL: f64 = 0.01;
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Reached its end time, or the moment its last parcel left the column.
+    Completed,
+    /// Stopped midway: NaN, a cell past εmax + 0.1, a collapsed Δt or an error after the first
+    /// step (the reason).
+    Diverged(String),
+    /// Refused before its first step, with the one line it gave (a case value outside what the
+    /// code accepts): a valid outcome, distinct from a divergence.
+    Refused(String),
+}
+
+impl Outcome {
+    /// `completed`, `diverged` or `refused`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Diverged(_) => "diverged",
+            Outcome::Refused(_) => "refused",
+        }
+    }
+    /// The reason of a divergence or refusal ("" for a completed run).
+    pub fn reason(&self) -> &str {
+        match self {
+            Outcome::Completed => "",
+            Outcome::Diverged(r) | Outcome::Refused(r) => r,
+        }
+    }
+}
+
+/// What one run of one scenario with one model showed. Quantities NaN where the run gave none
+/// (a refused run; a mass error with no parcels left).
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub scenario: String,
+    pub model: String,
+    /// The case file the overrides apply to.
+    pub case_file: PathBuf,
+    /// Every `--set` of the run, in order (the reduction, the scenario, the model, the end time
+    /// and output interval).
+    pub overrides: Vec<String>,
+    pub outcome: Outcome,
+    /// εmax of the case.
+    pub packing_limit: f64,
+    /// The largest cell solids fraction at any output (the start included).
+    pub peak_solids_fraction: f64,
+    /// Outputs with a cell above εmax + [`PACKING_TOLERANCE`].
+    pub overpacked_outputs: usize,
+    /// The largest cell solids fraction after any step's scatter (the run loop's reduction).
+    pub peak_step_solids_fraction: f64,
+    /// The worst over the outputs of |Σ εp V ρp − parcels' mass| / parcels' mass (outputs with
+    /// parcels left).
+    pub grid_mass_error: f64,
+    /// The worst over the outputs of |parcels' mass + mass removed through the outlet − start
+    /// mass| / start mass.
+    pub parcel_mass_error: f64,
+    /// Smallest and median Δt over every step (s).
+    pub dt_min: f64,
+    pub dt_median: f64,
+    pub steps: u64,
+    /// Simulated time reached (s) and asked for.
+    pub simulated_time: f64,
+    pub end_time: f64,
+    /// Wall time of the run (s), set-up included.
+    pub wall_time: f64,
+    /// When the last parcel left through the outlet (s), if it did.
+    pub emptied_at: Option<f64>,
+    /// The largest and the median parcel speed at the last output (m/s).
+    pub max_parcel_speed: f64,
+    pub median_parcel_speed: f64,
+    /// Bed height (95 % of the solids below) at the last output minus at the start (m).
+    pub bed_height_change: f64,
+}
+
+impl RunResult {
+    /// Any output had a cell above εmax + [`PACKING_TOLERANCE`].
+    pub fn overpacked(&self) -> bool {
+        self.overpacked_outputs > 0
+    }
+    /// The command that repeats this run with `fluidbed run` on the CPU backend.
+    pub fn command(&self) -> String {
+        let sets: Vec<String> = self
+            .overrides
+            .iter()
+            .map(|s| format!("--set {s}"))
+            .collect();
+        format!(
+            "fluidbed run {} --backend cpu {}",
+            self.case_file.display(),
+            sets.join(" ")
+        )
+    }
+}
+
+/// What the suite runs and on what.
+#[derive(Clone, Debug)]
+pub struct SuiteOptions {
+    /// The folder of the shipped case files.
+    pub cases_dir: PathBuf,
+    pub backend: BackendChoice,
+    /// Simulated time of each run (s).
+    pub end_time: f64,
+    /// Runs at a time (each uses one thread on the CPU backend).
+    pub jobs: usize,
+    /// Scenario names to run (empty: all).
+    pub scenarios: Vec<String>,
+    /// Stress models to run (empty: all three).
+    pub models: Vec<String>,
+    /// One line per finished run on stderr.
+    pub progress: bool,
+}
+
+/// The (scenario, model) pairs `o` selects, in table order; an unknown name is an error naming
+/// the valid ones.
+pub fn selected_runs(o: &SuiteOptions) -> Result<Vec<(Scenario, &'static str)>> {
+    let all = scenarios::all();
+    for name in &o.scenarios {
+        if !all.iter().any(|s| s.name == name) {
+            let names: Vec<&str> = all.iter().map(|s| s.name).collect();
+            return Err(Error::Input(format!(
+                "--scenario {name}: unknown (valid: {})",
+                names.join(", ")
+            )));
+        }
+    }
+    for name in &o.models {
+        if !MODELS.contains(&name.as_str()) {
+            return Err(Error::Input(format!(
+                "--model {name}: unknown (valid: {})",
+                MODELS.join(", ")
+            )));
+        }
+    }
+    let keep = |list: &[String], name: &str| list.is_empty() || list.iter().any(|n| n == name);
+    Ok(all
+        .into_iter()
+        .filter(|s| keep(&o.scenarios, s.name))
+        .flat_map(|s| {
+            MODELS
+                .iter()
+                .filter(|m| keep(&o.models, m))
+                .map(move |m| (s.clone(), *m))
+        })
+        .collect())
+}
+
+/// Run every selected (scenario, model) pair, `jobs` at a time; results in table order.
+pub fn run_suite(o: &SuiteOptions) -> Result<Vec<RunResult>> {
+    if !(o.end_time.is_finite() && o.end_time > 0.0) {
+        return Err(Error::Input(format!(
+            "--end-time = {}: must be a positive number of seconds",
+            o.end_time
+        )));
+    }
+    for base in [Base::Bubbling, Base::Jet] {
+        let path = o.cases_dir.join(base.file());
+        if !path.is_file() {
+            return Err(Error::Input(format!(
+                "--cases {}: no {} there",
+                o.cases_dir.display(),
+                base.file()
+            )));
+        }
+    }
+    let runs = selected_runs(o)?;
+    let total = runs.len();
+    let next = std::sync::Mutex::new(0usize);
+    let results = std::sync::Mutex::new(vec![None; total]);
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..o.jobs.clamp(1, total.max(1)) {
+            scope.spawn(|| loop {
+                let k = {
+                    let mut n = next.lock().expect("queue");
+                    *n += 1;
+                    *n - 1
+                };
+                let Some((scenario, model)) = runs.get(k) else {
+                    return;
+                };
+                let r = run_scenario(&o.cases_dir, scenario, model, o.end_time, o.backend);
+                if o.progress {
+                    eprintln!(
+                        "stability: {} {model}: {} in {:.0} s (suite {:.0} s){}",
+                        scenario.name,
+                        r.outcome.label(),
+                        r.wall_time,
+                        start.elapsed().as_secs_f64(),
+                        match &r.outcome {
+                            Outcome::Completed => String::new(),
+                            o => format!(": {}", o.reason()),
+                        }
+                    );
+                }
+                results.lock().expect("results")[k] = Some(r);
+            });
+        }
+    });
+    Ok(results
+        .into_inner()
+        .expect("results")
+        .into_iter()
+        .flatten()
+        .collect())
+}
+
+/// One run of `scenario` with `model` for `end_time` seconds. Never fails: a case that does not
+/// load or start is a refusal, an error midway a divergence.
+pub fn run_scenario(
+    cases_dir: &Path,
+    scenario: &Scenario,
+    model: &str,
+    end_time: f64,
+    backend: BackendChoice,
+) -> RunResult {
+    let case_file = cases_dir.join(scenario.base.file());
+    let mut overrides = scenario.all_overrides(model);
+    overrides.push(format!("output.end_time={end_time}"));
+    overrides.push(format!("output.interval={OUTPUT_INTERVAL}"));
+    let mut r = RunResult {
+        scenario: scenario.name.to_string(),
+        model: model.to_string(),
+        case_file: case_file.clone(),
+        overrides,
+        outcome: Outcome::Completed,
+        packing_limit: f64::NAN,
+        peak_solids_fraction: f64::NAN,
+        overpacked_outputs: 0,
+        peak_step_solids_fraction: f64::NAN,
+        grid_mass_error: f64::NAN,
+        parcel_mass_error: f64::NAN,
+        dt_min: f64::NAN,
+        dt_median: f64::NAN,
+        steps: 0,
+        simulated_time: 0.0,
+        end_time,
+        wall_time: 0.0,
+        emptied_at: None,
+        max_parcel_speed: f64::NAN,
+        median_parcel_speed: f64::NAN,
+        bed_height_change: f64::NAN,
+    };
+    let start = Instant::now();
+    match load_case(&case_file, &r.overrides) {
+        Ok(case) => measure(&case, backend, &mut r),
+        Err(e) => r.outcome = Outcome::Refused(e.to_string()),
+    }
+    r.wall_time = start.elapsed().as_secs_f64();
+    r
+}
+
+/// Run a loaded case and fill `r` with what it showed.
+fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
+    let grid = crate::solver::case_grid(case);
+    let params = crate::params::Params::from_case(case, &grid);
+    let inner = match create_backend(backend, &params, false) {
+        Ok(b) => b,
+        Err(e) => {
+            r.outcome = Outcome::Refused(e.to_string());
+            return;
+        }
+    };
+    let (recorded, tally) = Recorded::new(inner);
+    let emax = case.particles.packing_limit;
+    r.packing_limit = emax;
+    let mut look = OutputChecks::new(case);
+    let result = simulate(case, recorded, false, |_, row, parcels, fields| {
+        look.output(row.bed_height, row.time, parcels, fields, &tally.borrow());
+        Ok(())
+    });
+    let tally = tally.borrow();
+    r.steps = tally.dts.len() as u64;
+    r.peak_solids_fraction = look.peak;
+    r.overpacked_outputs = look.overpacked;
+    r.grid_mass_error = look.grid_mass_error;
+    r.parcel_mass_error = look.parcel_mass_error;
+    (r.max_parcel_speed, r.median_parcel_speed) = look.last_speeds;
+    r.bed_height_change = look.last_bed_height - look.first_bed_height;
+    r.emptied_at = look.emptied_at;
+    let mut dts: Vec<f64> = tally.dts.iter().map(|&d| d as f64).collect();
+    dts.sort_by(f64::total_cmp);
+    if !dts.is_empty() {
+        r.dt_min = dts[0];
+        r.dt_median = dts[dts.len() / 2];
+    }
+    r.simulated_time = tally.dts.iter().map(|&d| d as f64).sum();
+    r.outcome = match result {
+        // An error before the first step (the seeded bed refused, a backend that cannot take
+        // the case) is a refusal; after it, a divergence.
+        Err(e) if tally.dts.is_empty() => Outcome::Refused(e.to_string()),
+        Err(e) => Outcome::Diverged(e.to_string()),
+        Ok(rec) => {
+            r.simulated_time = rec.simulated_time;
+            r.peak_step_solids_fraction = rec.max_solids_fraction_seen;
+            match rec.failure {
+                Some(f) => Outcome::Diverged(f),
+                None if look.non_finite => {
+                    Outcome::Diverged("a non-finite value at an output".into())
+                }
+                None => Outcome::Completed,
+            }
+        }
+    };
+}
+
+/// What the suite checks at each output of a run.
+struct OutputChecks {
+    emax: f64,
+    cell_volume: f64,
+    density: f64,
+    parcel_mass: f64,
+    start_mass: f64,
+    peak: f64,
+    overpacked: usize,
+    non_finite: bool,
+    grid_mass_error: f64,
+    parcel_mass_error: f64,
+    first_bed_height: f64,
+    last_bed_height: f64,
+    /// Largest and median parcel speed (m/s).
+    last_speeds: (f64, f64),
+    emptied_at: Option<f64>,
+    outputs: usize,
+}
+
+impl OutputChecks {
+    fn new(case: &Case) -> Self {
+        let d = &case.domain;
+        OutputChecks {
+            emax: case.particles.packing_limit,
+            cell_volume: d.width / d.nx as f64 * d.height / d.ny as f64 * d.depth,
+            density: case.particles.density,
+            parcel_mass: case.bed_mass() / case.bed.parcels as f64,
+            start_mass: case.bed_mass(),
+            peak: f64::NAN,
+            overpacked: 0,
+            non_finite: false,
+            grid_mass_error: f64::NAN,
+            parcel_mass_error: f64::NAN,
+            first_bed_height: f64::NAN,
+            last_bed_height: f64::NAN,
+            last_speeds: (f64::NAN, f64::NAN),
+            emptied_at: None,
+            outputs: 0,
+        }
+    }
+
+    fn output(&mut self, bed_height: f64, time: f64, p: &Parcels, f: &Fields, tally: &Tally) {
+        let eps = &f.solids_fraction;
+        self.non_finite |= eps.iter().any(|e| !e.is_finite())
+            || p.pos.iter().chain(&p.vel).flatten().any(|v| !v.is_finite());
+        let peak = probes::max_solids_fraction(f);
+        self.peak = self.peak.max(peak);
+        if peak > self.emax + PACKING_TOLERANCE {
+            self.overpacked += 1;
+        }
+        let alive = p.alive_count() as u64;
+        let parcels_mass = alive as f64 * self.parcel_mass;
+        if alive > 0 {
+            let grid: f64 = eps.iter().map(|&e| e as f64).sum::<f64>() * self.cell_volume;
+            let err = (grid * self.density - parcels_mass).abs() / parcels_mass;
+            self.grid_mass_error = self.grid_mass_error.max(err);
+        } else if self.emptied_at.is_none() {
+            self.emptied_at = Some(time);
+        }
+        let accounted = parcels_mass + tally.parcels_removed as f64 * self.parcel_mass;
+        let err = (accounted - self.start_mass).abs() / self.start_mass;
+        self.parcel_mass_error = self.parcel_mass_error.max(err);
+        let mut speeds: Vec<f64> = (0..p.len())
+            .filter(|&k| p.alive[k] != 0)
+            .map(|k| (p.vel[k][0] as f64).hypot(p.vel[k][1] as f64))
+            .collect();
+        speeds.sort_by(f64::total_cmp);
+        if let (Some(&max), Some(&median)) = (speeds.last(), speeds.get(speeds.len() / 2)) {
+            self.last_speeds = (max, median);
+        }
+        if self.outputs == 0 {
+            self.first_bed_height = bed_height;
+        }
+        self.last_bed_height = bed_height;
+        self.outputs += 1;
+    }
+}

@@ -1,0 +1,107 @@
+//! A backend wrapper that records what the run loop does not keep: every step's Δt and every
+//! parcel removed through the outlet. It changes nothing it passes on, so a recorded run is the
+//! plain run bit for bit.
+
+use crate::backend::Backend;
+use crate::case::Preconditioner;
+use crate::params::Params;
+use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
+use crate::Result;
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// What a [`Recorded`] backend saw.
+#[derive(Clone, Debug, Default)]
+pub struct Tally {
+    /// The Δt of every step (s), in order (from the per-step `set_params`; the start-up's
+    /// Δt = 0 priming is left out).
+    pub dts: Vec<f32>,
+    /// Parcels the gather removed through the outlet, summed over every step's reductions.
+    pub parcels_removed: u64,
+}
+
+/// `B`, with a [`Tally`] shared with whoever built it (the run takes the backend by value).
+pub struct Recorded<B> {
+    pub inner: B,
+    pub tally: Rc<RefCell<Tally>>,
+}
+
+impl<B: Backend> Recorded<B> {
+    pub fn new(inner: B) -> (Self, Rc<RefCell<Tally>>) {
+        let tally = Rc::new(RefCell::new(Tally::default()));
+        let me = Recorded {
+            inner,
+            tally: tally.clone(),
+        };
+        (me, tally)
+    }
+}
+
+impl<B: Backend> Backend for Recorded<B> {
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+    fn set_params(&mut self, params: &Params) -> Result<()> {
+        if params.dt > 0.0 {
+            self.tally.borrow_mut().dts.push(params.dt);
+        }
+        self.inner.set_params(params)
+    }
+    fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()> {
+        self.inner.upload(parcels, fields)
+    }
+    fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
+        self.inner.download(parcels, fields)
+    }
+    fn sort_parcels(&mut self) {
+        self.inner.sort_parcels()
+    }
+    fn scatter(&mut self) {
+        self.inner.scatter()
+    }
+    fn stress(&mut self) {
+        self.inner.stress()
+    }
+    fn stress_stats(&mut self) -> Result<StepStats> {
+        self.inner.stress_stats()
+    }
+    fn gas_predictor(&mut self) {
+        self.inner.gas_predictor()
+    }
+    fn pressure_assemble(&mut self) {
+        self.inner.pressure_assemble()
+    }
+    fn pressure_solve(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: Preconditioner,
+    ) -> Result<CgReport> {
+        self.inner
+            .pressure_solve(tolerance, max_iterations, check_interval, preconditioner)
+    }
+    fn correct(&mut self) {
+        self.inner.correct()
+    }
+    fn gather_advect(&mut self) {
+        self.inner.gather_advect()
+    }
+    fn step_stats(&mut self) -> Result<StepStats> {
+        let stats = self.inner.step_stats()?;
+        self.tally.borrow_mut().parcels_removed += stats.parcels_removed as u64;
+        Ok(stats)
+    }
+    fn sample_statistics(&mut self, threshold: f32) -> Result<()> {
+        self.inner.sample_statistics(threshold)
+    }
+    fn statistics(&mut self) -> Result<Statistics> {
+        self.inner.statistics()
+    }
+    fn set_statistics(&mut self, statistics: &Statistics) -> Result<()> {
+        self.inner.set_statistics(statistics)
+    }
+    fn solids_fraction(&mut self) -> Result<Vec<f32>> {
+        self.inner.solids_fraction()
+    }
+}

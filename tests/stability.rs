@@ -1,0 +1,248 @@
+//! The fast part of the stress suite (issue 12, `fluidbed bench stability`): a few scenarios,
+//! short end times, each held to what the issue asks of every case — it completes (no NaN, no
+//! cell past εmax + 0.1, no error midway), no cell above εmax + 0.02 at any output, parcels +
+//! elutriated within 1e-6 of the start mass and the grid's Σ εp V ρp within [`GRID_MASS_TOLERANCE`]
+//! of the parcels' mass. Where a case cannot run it must be refused before its first step.
+//!
+//! The tests marked `ignore` fail on the explicit packing treatment; the implicit packing
+//! correction of issue 12 is what should let them pass.
+
+use fluidbed::run::BackendChoice;
+use fluidbed::stability::{self, run_scenario, Outcome, RunResult, Scenario};
+use std::path::Path;
+
+/// Parcels + elutriated against the start (the issue's bound). Every parcel carries the same
+/// mass, so one parcel lost or counted twice in 20 000 is 5e-5: the bound detects any.
+const PARCEL_MASS_TOLERANCE: f64 = 1e-6;
+
+/// Σ εp V ρp over the grid against the alive parcels' mass. The scatter's sums are integers
+/// (CIC weights of 2^15 per node, folded back at walls), so mass leaves the grid only through the
+/// f32 decode of each cell's εp (relative rounding 2^-24 ≈ 6e-8, summed over ~1 000 filled
+/// cells: ~1e-7 measured on today's runs, `docs/stability.md`); 1e-5 is a hundred times that and
+/// still 200 times below the 0.2–1.2 % the issue saw in dilute elutriating runs.
+const GRID_MASS_TOLERANCE: f64 = 1e-5;
+
+fn scenario(name: &str) -> Scenario {
+    stability::scenarios::all()
+        .into_iter()
+        .find(|s| s.name == name)
+        .unwrap_or_else(|| panic!("no scenario {name}"))
+}
+
+fn run(name: &str, model: &str, end_time: f64) -> RunResult {
+    let cases = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    run_scenario(&cases, &scenario(name), model, end_time, BackendChoice::Cpu)
+}
+
+/// What the issue requires of every case of the suite.
+fn assert_stable(r: &RunResult) {
+    let what = format!("{} with {} ({})", r.scenario, r.model, r.command());
+    assert_eq!(r.outcome, Outcome::Completed, "{what}");
+    assert!(
+        (r.simulated_time - r.end_time).abs() < 1e-3 || r.emptied_at.is_some(),
+        "{what}: stopped at {} s of {} s",
+        r.simulated_time,
+        r.end_time
+    );
+    assert!(
+        r.peak_solids_fraction <= r.packing_limit + fluidbed::run::PACKING_TOLERANCE,
+        "{what}: peak cell solids fraction {} at an output, above {} + {}",
+        r.peak_solids_fraction,
+        r.packing_limit,
+        fluidbed::run::PACKING_TOLERANCE
+    );
+    assert_eq!(r.overpacked_outputs, 0, "{what}");
+    assert!(
+        r.parcel_mass_error <= PARCEL_MASS_TOLERANCE,
+        "{what}: parcels + elutriated off the start mass by {:e}",
+        r.parcel_mass_error
+    );
+    assert!(
+        r.grid_mass_error <= GRID_MASS_TOLERANCE,
+        "{what}: grid mass off the parcels' mass by {:e}",
+        r.grid_mass_error
+    );
+    assert!(
+        r.steps > 0 && r.dt_min > 0.0 && r.dt_min <= r.dt_median,
+        "{what}"
+    );
+}
+
+#[test]
+fn kinetic_theory_at_restitution_one_is_refused_before_start() {
+    for model in ["ktgf-pressure", "ktgf-stress"] {
+        let r = run("restitution-1.0", model, 0.05);
+        match &r.outcome {
+            Outcome::Refused(why) => assert!(
+                why.contains("particles.restitution = 1") && !why.contains('\n'),
+                "{model}: {why}"
+            ),
+            other => panic!("{model}: restitution 1.0 gave {other:?}, not a refusal"),
+        }
+        assert_eq!(r.steps, 0, "{model}: a refusal takes no step");
+    }
+    // MP-PIC has no granular temperature: e = 1 changes nothing it computes, so it runs.
+    assert_stable(&run("restitution-1.0", "mppic", 0.05));
+}
+
+#[test]
+fn reduced_bubbling_bed_with_mppic_holds_its_packing_limit() {
+    assert_stable(&run("restitution-0.9", "mppic", 0.3));
+}
+
+#[test]
+#[ignore = "fails before the implicit packing correction (issue 12)"]
+fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
+    assert_stable(&run("restitution-0.9", "ktgf-stress", 0.3));
+}
+
+#[test]
+#[ignore = "fails before the implicit packing correction (issue 12)"]
+fn bed_without_inflow_stays_still() {
+    let r = run("no-inflow", "mppic", 0.2);
+    assert_stable(&r);
+    // The bed starts at 0.58, just below εmax = 0.6: it may compact onto the limiter, no more.
+    // Compacting the 0.3 m bed from 0.58 to 0.6 lowers it by 0.3 (1 − 0.58/0.6) = 10 mm.
+    assert!(
+        r.bed_height_change.abs() < 0.01,
+        "bed height changed by {} m",
+        r.bed_height_change
+    );
+    // Still: no parcel fast enough to cross a cell (0.7 m / 42) in the whole run. Today the
+    // explicit stress keeps the packed bed jittering (median 0.04–0.07 m/s, a few parcels at
+    // 0.3–1.8 m/s, growing with time).
+    let cell_per_run = 0.7 / 42.0 / r.end_time;
+    assert!(
+        r.max_parcel_speed < cell_per_run,
+        "parcels still move at {} m/s (median {} m/s), above {cell_per_run} m/s",
+        r.max_parcel_speed,
+        r.median_parcel_speed
+    );
+}
+
+#[test]
+#[ignore = "fails before the implicit packing correction (issue 12)"]
+fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
+    // 8 m/s on 700 µm (terminal velocity 5.0 m/s): today every model diverges before 0.2 s.
+    let r = run("inflow-8", "mppic", 0.4);
+    assert_stable(&r);
+    if let Some(t) = r.emptied_at {
+        assert!(
+            (r.simulated_time - t).abs() < 1e-9,
+            "emptied at {t} s, ran to {} s",
+            r.simulated_time
+        );
+    }
+}
+
+#[test]
+#[ignore = "fails before the implicit packing correction (issue 12)"]
+fn strongest_jet_completes() {
+    // 50 m/s: today every model diverges at t = 0.15 s (cells past εmax + 0.1).
+    assert_stable(&run("jet-50", "mppic", 0.2));
+}
+
+/// The run loop ends a run whose every parcel has left through the outlet, with a last output
+/// and a warning that says when, instead of stepping an empty column to its end time.
+#[test]
+fn run_ends_when_the_last_parcel_has_left() {
+    use fluidbed::case::load_case;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/single_parcel.toml");
+    // One 500 µm particle near the top of a 12 m column, blown up at 8 m/s: twice its 3.8 m/s
+    // terminal velocity, so it leaves within a second of the 2.5 s end time.
+    let case = load_case(&path, &["gas.inlet_velocity=8".to_string()]).unwrap();
+    let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
+    let backend = fluidbed::cpu::CpuBackend::new(params);
+    let mut last_alive = u64::MAX;
+    let rec = fluidbed::run::simulate(&case, backend, false, |_, row, _, _| {
+        last_alive = row.parcels;
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(rec.failure, None);
+    assert_eq!(last_alive, 0, "the last output still holds a parcel");
+    let last = rec.probes.last().unwrap();
+    assert!(
+        last.time < case.output.end_time - 0.5 && (rec.simulated_time - last.time).abs() < 1e-12,
+        "ran to {} s (last output at {} s) of {} s",
+        rec.simulated_time,
+        last.time,
+        case.output.end_time
+    );
+    assert!(
+        (last.elutriated_mass - case.bed_mass()).abs() <= 1e-12 * case.bed_mass(),
+        "{last:?}"
+    );
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.starts_with("every parcel left through the outlet by t = ")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn the_suite_writes_its_csv_and_table() {
+    let cases = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let opts = stability::SuiteOptions {
+        cases_dir: cases,
+        backend: BackendChoice::Cpu,
+        end_time: 0.01,
+        jobs: 2,
+        scenarios: vec!["restitution-1.0".into(), "cells-50-diameters".into()],
+        models: vec!["mppic".into(), "ktgf-stress".into()],
+        progress: false,
+    };
+    let results = stability::run_suite(&opts).unwrap();
+    let names: Vec<(&str, &str)> = results
+        .iter()
+        .map(|r| (r.scenario.as_str(), r.model.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("restitution-1.0", "mppic"),
+            ("restitution-1.0", "ktgf-stress"),
+            ("cells-50-diameters", "mppic"),
+            ("cells-50-diameters", "ktgf-stress"),
+        ]
+    );
+    let dir = std::env::temp_dir().join(format!("fluidbed-stability-{}", std::process::id()));
+    stability::table::write(&dir, &results, "# test").unwrap();
+    let csv = std::fs::read_to_string(dir.join("stability.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        stability::table::CSV_COLUMNS.join(",")
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    assert!(
+        rows[1].starts_with("restitution-1.0,ktgf-stress,refused,"),
+        "{}",
+        rows[1]
+    );
+    assert!(
+        rows[2].starts_with("cells-50-diameters,mppic,completed,"),
+        "{}",
+        rows[2]
+    );
+    let md = std::fs::read_to_string(dir.join("stability.md")).unwrap();
+    assert!(md.contains("refused before start: "), "{md}");
+    assert!(
+        md.contains("| cells-50-diameters | `hernandez_bubbling.toml` | `domain.nx=30`"),
+        "{md}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    // An unknown name is refused naming the valid ones.
+    let bad = stability::SuiteOptions {
+        scenarios: vec!["jet-99".into()],
+        ..opts
+    };
+    let e = stability::run_suite(&bad).unwrap_err().to_string();
+    assert!(
+        e.starts_with("--scenario jet-99: unknown (valid: jet-10,"),
+        "{e}"
+    );
+}
