@@ -307,7 +307,8 @@ fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
         r.dt_min = dts[0];
         r.dt_median = dts[dts.len() / 2];
     }
-    r.simulated_time = tally.dts.iter().map(|&d| d as f64).sum();
+    // Folded from +0: an empty float sum is −0, which would print as "-0.000".
+    r.simulated_time = tally.dts.iter().fold(0.0, |t, &d| t + d as f64);
     r.outcome = match result {
         // An error before the first step (the seeded bed refused, a backend that cannot take
         // the case) is a refusal; after it, a divergence.
