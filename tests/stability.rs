@@ -1,8 +1,9 @@
 //! The fast part of the stress suite (issue 12, `fluidbed bench stability`): a few scenarios,
 //! short end times, each held to what the issue asks of every case — it completes (no NaN, no
 //! cell past εmax + 0.1, no error midway), no cell above εmax + 0.02 at any output, parcels +
-//! elutriated within 1e-6 of the start mass and the grid's Σ εp V ρp within [`GRID_MASS_TOLERANCE`]
-//! of the parcels' mass. Where a case cannot run it must be refused before its first step.
+//! elutriated within 1e-6 of the start mass and the grid's Σ εp V ρp within
+//! [`GRID_MASS_TOLERANCE`] of the mass of the parcels it was scattered from. Where a case cannot
+//! run it must be refused before its first step.
 //!
 //! The tests marked `ignore` fail on the explicit packing treatment; the implicit packing
 //! correction of issue 12 is what should let them pass.
@@ -15,11 +16,14 @@ use std::path::Path;
 /// mass, so one parcel lost or counted twice in 20 000 is 5e-5: the bound detects any.
 const PARCEL_MASS_TOLERANCE: f64 = 1e-6;
 
-/// Σ εp V ρp over the grid against the alive parcels' mass. The scatter's sums are integers
-/// (CIC weights of 2^15 per node, folded back at walls), so mass leaves the grid only through the
-/// f32 decode of each cell's εp (relative rounding 2^-24 ≈ 6e-8, summed over ~1 000 filled
-/// cells: ~1e-7 measured on today's runs, `docs/stability.md`); 1e-5 is a hundred times that and
-/// still 200 times below the 0.2–1.2 % the issue saw in dilute elutriating runs.
+/// Σ εp V ρp over the grid against the parcels it was scattered from (the alive ones and those
+/// the last step removed: the output's εp comes from the scatter at the start of that step, so
+/// against the alive parcels alone a bed losing parcels through the outlet differs by the last
+/// step's removals — 1.5e-4 for a bed filling the column, `docs/stability.md`). The scatter's
+/// sums are integers (CIC weights of 2^15 per node, indices clamped at the walls), so mass
+/// leaves the grid only through the f32 decode of each cell's εp (relative rounding
+/// 2^-24 ≈ 6e-8 a cell: at most 2.4e-7 measured over every run of the suite); 1e-5 is forty
+/// times that.
 const GRID_MASS_TOLERANCE: f64 = 1e-5;
 
 fn scenario(name: &str) -> Scenario {
@@ -58,9 +62,9 @@ fn assert_stable(r: &RunResult) {
         r.parcel_mass_error
     );
     assert!(
-        r.grid_mass_error <= GRID_MASS_TOLERANCE,
-        "{what}: grid mass off the parcels' mass by {:e}",
-        r.grid_mass_error
+        r.grid_mass_error_scattered <= GRID_MASS_TOLERANCE,
+        "{what}: grid mass off the scattered parcels' mass by {:e}",
+        r.grid_mass_error_scattered
     );
     assert!(
         r.steps > 0 && r.dt_min > 0.0 && r.dt_min <= r.dt_median,

@@ -72,9 +72,13 @@ pub struct RunResult {
     pub overpacked_outputs: usize,
     /// The largest cell solids fraction after any step's scatter (the run loop's reduction).
     pub peak_step_solids_fraction: f64,
-    /// The worst over the outputs of |Σ εp V ρp − parcels' mass| / parcels' mass (outputs with
-    /// parcels left).
+    /// The worst over the outputs of |Σ εp V ρp − alive parcels' mass| / alive parcels' mass
+    /// (outputs with parcels left). The grid's εp is one step behind: it also holds the parcels
+    /// the last step removed through the outlet.
     pub grid_mass_error: f64,
+    /// The same against the parcels the grid's εp was scattered from: the alive ones and those
+    /// the last step removed (the scatter's own conservation).
+    pub grid_mass_error_scattered: f64,
     /// The worst over the outputs of |parcels' mass + mass removed through the outlet − start
     /// mass| / start mass.
     pub parcel_mass_error: f64,
@@ -252,6 +256,7 @@ pub fn run_scenario(
         overpacked_outputs: 0,
         peak_step_solids_fraction: f64::NAN,
         grid_mass_error: f64::NAN,
+        grid_mass_error_scattered: f64::NAN,
         parcel_mass_error: f64::NAN,
         dt_min: f64::NAN,
         dt_median: f64::NAN,
@@ -297,6 +302,7 @@ fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
     r.peak_solids_fraction = look.peak;
     r.overpacked_outputs = look.overpacked;
     r.grid_mass_error = look.grid_mass_error;
+    r.grid_mass_error_scattered = look.grid_mass_error_scattered;
     r.parcel_mass_error = look.parcel_mass_error;
     (r.max_parcel_speed, r.median_parcel_speed) = look.last_speeds;
     r.bed_height_change = look.last_bed_height - look.first_bed_height;
@@ -339,6 +345,7 @@ struct OutputChecks {
     overpacked: usize,
     non_finite: bool,
     grid_mass_error: f64,
+    grid_mass_error_scattered: f64,
     parcel_mass_error: f64,
     first_bed_height: f64,
     last_bed_height: f64,
@@ -361,6 +368,7 @@ impl OutputChecks {
             overpacked: 0,
             non_finite: false,
             grid_mass_error: f64::NAN,
+            grid_mass_error_scattered: f64::NAN,
             parcel_mass_error: f64::NAN,
             first_bed_height: f64::NAN,
             last_bed_height: f64::NAN,
@@ -382,9 +390,12 @@ impl OutputChecks {
         let alive = p.alive_count() as u64;
         let parcels_mass = alive as f64 * self.parcel_mass;
         if alive > 0 {
-            let grid: f64 = eps.iter().map(|&e| e as f64).sum::<f64>() * self.cell_volume;
-            let err = (grid * self.density - parcels_mass).abs() / parcels_mass;
+            let grid = eps.iter().map(|&e| e as f64).sum::<f64>() * self.cell_volume * self.density;
+            let err = (grid - parcels_mass).abs() / parcels_mass;
             self.grid_mass_error = self.grid_mass_error.max(err);
+            let scattered = parcels_mass + tally.removed_by_last_step as f64 * self.parcel_mass;
+            let err = (grid - scattered).abs() / scattered;
+            self.grid_mass_error_scattered = self.grid_mass_error_scattered.max(err);
         } else if self.emptied_at.is_none() {
             self.emptied_at = Some(time);
         }

@@ -18,6 +18,9 @@ pub struct Tally {
     pub dts: Vec<f32>,
     /// Parcels the gather removed through the outlet, summed over every step's reductions.
     pub parcels_removed: u64,
+    /// Of those, the ones the last step removed: they are still in the grid's εp, which comes
+    /// from the scatter at the start of that step.
+    pub removed_by_last_step: u64,
 }
 
 /// `B`, with a [`Tally`] shared with whoever built it (the run takes the backend by value).
@@ -89,7 +92,10 @@ impl<B: Backend> Backend for Recorded<B> {
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         let stats = self.inner.step_stats()?;
-        self.tally.borrow_mut().parcels_removed += stats.parcels_removed as u64;
+        let mut tally = self.tally.borrow_mut();
+        tally.parcels_removed += stats.parcels_removed as u64;
+        tally.removed_by_last_step = stats.parcels_removed as u64;
+        drop(tally);
         Ok(stats)
     }
     fn sample_statistics(&mut self, threshold: f32) -> Result<()> {

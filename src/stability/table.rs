@@ -7,7 +7,7 @@ use crate::Result;
 use std::path::Path;
 
 /// The CSV's columns, in order.
-pub const CSV_COLUMNS: [&str; 22] = [
+pub const CSV_COLUMNS: [&str; 23] = [
     "scenario",
     "model",
     "outcome",
@@ -17,6 +17,7 @@ pub const CSV_COLUMNS: [&str; 22] = [
     "overpacked_outputs",
     "peak_step_solids_fraction",
     "grid_mass_error",
+    "grid_mass_error_scattered",
     "parcel_mass_error",
     "dt_min",
     "dt_median",
@@ -44,6 +45,7 @@ fn csv_row(r: &RunResult) -> Vec<String> {
         r.overpacked_outputs.to_string(),
         r.peak_step_solids_fraction.to_string(),
         r.grid_mass_error.to_string(),
+        r.grid_mass_error_scattered.to_string(),
         r.parcel_mass_error.to_string(),
         r.dt_min.to_string(),
         r.dt_median.to_string(),
@@ -84,7 +86,7 @@ fn fixed(x: f64, decimals: usize) -> String {
 pub fn markdown(results: &[RunResult], heading: &str) -> String {
     let mut md = format!("{heading}\n\n");
     md.push_str(
-        "| scenario | model | outcome | peak εp (outputs) | outputs > εmax+0.02 | grid mass err | parcel mass err | Δt min (s) | Δt median (s) | steps | t (s) | wall (s) | notes |\n",
+        "| scenario | model | outcome | peak εp (outputs) | outputs > εmax+0.02 | grid mass err: alive / scattered | parcel mass err | Δt min (s) | Δt median (s) | steps | t (s) | wall (s) | notes |\n",
     );
     md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in results {
@@ -105,6 +107,11 @@ pub fn markdown(results: &[RunResult], heading: &str) -> String {
                 fixed(r.bed_height_change * 1e3, 2)
             ));
         }
+        let grid = format!(
+            "{} / {}",
+            sci(r.grid_mass_error, 1),
+            sci(r.grid_mass_error_scattered, 1)
+        );
         md.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.scenario,
@@ -112,7 +119,7 @@ pub fn markdown(results: &[RunResult], heading: &str) -> String {
             outcome.replace('|', "\\|"),
             fixed(r.peak_solids_fraction, 4),
             r.overpacked_outputs,
-            sci(r.grid_mass_error, 1),
+            grid,
             sci(r.parcel_mass_error, 1),
             sci(r.dt_min, 2),
             sci(r.dt_median, 2),
