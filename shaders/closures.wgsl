@@ -176,6 +176,35 @@ fn packing_stress(eps_p: f32) -> f32 {
                                   params.mppic_epsilon);
 }
 
+// src/closures.rs implicit_packing_stress: the packing stress up to the ε_s branch point,
+// continued past it with its slope there.
+fn mppic_stiffness_unfloored(e: f32) -> f32 {
+    let gap = max(params.packing_limit - e, STIFFNESS_MIN_GAP * params.packing_limit);
+    return params.mppic_pressure * pow_nonneg(e, params.mppic_exponent) / gap
+        * (params.mppic_exponent / e + 1.0 / gap);
+}
+
+fn implicit_packing_tau(e: f32) -> f32 {
+    let branch = (params.packing_limit - params.mppic_epsilon) / (1.0 - params.mppic_epsilon);
+    if (e <= branch) {
+        return mppic_stress(e, params.mppic_pressure, params.mppic_exponent, params.packing_limit,
+                            params.mppic_epsilon);
+    }
+    return mppic_stress(branch, params.mppic_pressure, params.mppic_exponent, params.packing_limit,
+                        params.mppic_epsilon)
+        + mppic_stiffness_unfloored(branch) * (e - branch);
+}
+
+fn implicit_packing_stress(eps_p: f32) -> f32 {
+    if (params.stress_model == STRESS_MPPIC) {
+        return implicit_packing_tau(eps_p);
+    }
+    if (eps_p <= params.limiter_onset) {
+        return 0.0;
+    }
+    return implicit_packing_tau(eps_p) - implicit_packing_tau(params.limiter_onset);
+}
+
 fn packing_stress_stiffness(eps_p: f32) -> f32 {
     if (params.stress_model != STRESS_MPPIC && eps_p <= params.limiter_onset) {
         return 0.0;

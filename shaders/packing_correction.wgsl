@@ -28,9 +28,20 @@ fn packing_stiffness_over_density(eps: f32) -> f32 {
     return packing_stress_stiffness(eps) / params.particle_density;
 }
 
-// Δt D_f = Δt² ½(s_a + s_b) (m²).
-fn packing_face_coefficient(s_a: f32, s_b: f32) -> f32 {
-    return params.dt * params.dt * (0.5 * (s_a + s_b));
+// Δt D_f = Δt²/ρp times the secant of the packing stress between the two cells, the tangent at
+// the mean where they differ by less than SECANT_MIN_DIFFERENCE (src/cpu/packing_correction.rs).
+fn packing_face_coefficient(eps_a: f32, eps_b: f32) -> f32 {
+    if (max(eps_a, eps_b) <= params.stress_min_solids_fraction) {
+        return 0.0;
+    }
+    let d = eps_b - eps_a;
+    var slope: f32;
+    if (abs(d) > SECANT_MIN_DIFFERENCE) {
+        slope = (implicit_packing_stress(eps_b) - implicit_packing_stress(eps_a)) / d;
+    } else {
+        slope = packing_stress_stiffness(0.5 * (eps_a + eps_b));
+    }
+    return params.dt * params.dt * max(slope, 0.0) / params.particle_density;
 }
 
 fn stiffness_at(i: u32, j: u32) -> f32 {
@@ -42,14 +53,14 @@ fn coef_x_at(i: u32, j: u32) -> f32 {
     if (xface_on_side_wall(i)) {
         return 0.0;
     }
-    return packing_face_coefficient(stiffness_at(i - 1u, j), stiffness_at(i, j));
+    return packing_face_coefficient(solids_fraction[cell(i - 1u, j)], solids_fraction[cell(i, j)]);
 }
 
 fn coef_y_at(i: u32, j: u32) -> f32 {
     if (j == 0u || yface_is_outlet(j)) {
         return 0.0;
     }
-    return packing_face_coefficient(stiffness_at(i, j - 1u), stiffness_at(i, j));
+    return packing_face_coefficient(solids_fraction[cell(i, j - 1u)], solids_fraction[cell(i, j)]);
 }
 
 // One invocation per cell: τ′/ρp, its west and south face coefficients (the east and north ones

@@ -264,6 +264,40 @@ pub fn packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
     }
 }
 
+/// The packing stress the implicit correction carries (Pa): the model's [`packing_stress`] up to
+/// the ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), continued past it with its slope there
+/// ([`packing_stress_stiffness`]) — C¹, and as stiff past ε_b as just below it, where the floored
+/// τ would soften ~50× (ε_s = 0.01) and let a strong jet pack cells past εmax + 0.1.
+#[inline]
+pub fn implicit_packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
+    let branch = (p.packing_limit - p.mppic_epsilon) / (1.0 - p.mppic_epsilon);
+    let tau = |e: f32| {
+        let m = |e| {
+            mppic_stress(
+                e,
+                p.mppic_pressure,
+                p.mppic_exponent,
+                p.packing_limit,
+                p.mppic_epsilon,
+            )
+        };
+        if e <= branch {
+            m(e)
+        } else {
+            let mut q = *p;
+            q.stress_model = crate::params::STRESS_MPPIC;
+            m(branch) + packing_stress_stiffness(&q, branch) * (e - branch)
+        }
+    };
+    if p.stress_model == crate::params::STRESS_MPPIC {
+        tau(eps_p)
+    } else if eps_p <= p.limiter_onset {
+        0.0
+    } else {
+        tau(eps_p) - tau(p.limiter_onset)
+    }
+}
+
 /// The stiffness the implicit packing correction uses for [`packing_stress`] (Pa): ∂τ/∂εp of
 /// the MP-PIC τ below its ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), and its value at ε_b
 /// above it; zero below the limiter's onset for the KTGF models. On the floor branch the

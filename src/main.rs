@@ -295,6 +295,10 @@ struct StabilityArgs {
     /// Run only this stress model (repeatable; default: all three).
     #[arg(long, value_name = "MODEL")]
     model: Vec<String>,
+    /// Override a case value in every run, after the scenario's own (repeatable), e.g.
+    /// `--set numerics.packing=implicit`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// No progress lines.
     #[arg(long)]
     quiet: bool,
@@ -443,6 +447,7 @@ fn bench_stability(args: StabilityArgs) -> Result<ExitCode> {
         scenarios: args.scenario,
         models: args.model,
         progress: !args.quiet,
+        extra: args.set,
     };
     // The machine's load moves every wall time: say what it was.
     let load = || {

@@ -54,7 +54,8 @@ fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fiel
 
 #[test]
 fn two_hundred_steps_agree_on_both_backends() {
-    let case = common::reduced_bubbling_bed(&[]);
+    // The explicit packing treatment (the shipped case's implicit one is the next test).
+    let case = common::reduced_bubbling_bed(&["numerics.packing=explicit"]);
     let params = Params::from_case(&case, &case_grid(&case));
     let Some(ctx) = require_gpu_or_skip("two_hundred_steps_agree_on_both_backends") else {
         return;

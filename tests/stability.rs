@@ -35,7 +35,14 @@ fn scenario(name: &str) -> Scenario {
 
 fn run(name: &str, model: &str, end_time: f64) -> RunResult {
     let cases = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
-    run_scenario(&cases, &scenario(name), model, end_time, BackendChoice::Cpu)
+    run_scenario(
+        &cases,
+        &scenario(name),
+        model,
+        end_time,
+        BackendChoice::Cpu,
+        &[],
+    )
 }
 
 /// What the issue requires of every case of the suite.
@@ -95,13 +102,12 @@ fn reduced_bubbling_bed_with_mppic_holds_its_packing_limit() {
 }
 
 #[test]
-#[ignore = "fails before the implicit packing correction (issue 12)"]
 fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
     assert_stable(&run("restitution-0.9", "ktgf-stress", 0.3));
 }
 
 #[test]
-#[ignore = "fails before the implicit packing correction (issue 12)"]
+#[ignore = "fails with the implicit packing correction too: parcels at 0.21 m/s at 0.2 s (issue 12)"]
 fn bed_without_inflow_stays_still() {
     let r = run("no-inflow", "mppic", 0.2);
     assert_stable(&r);
@@ -125,7 +131,7 @@ fn bed_without_inflow_stays_still() {
 }
 
 #[test]
-#[ignore = "fails before the implicit packing correction (issue 12)"]
+#[ignore = "fails with the implicit packing correction too: mppic diverges at 0.19 s (issue 12)"]
 fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
     // 8 m/s on 700 µm (terminal velocity 5.0 m/s): today every model diverges before 0.2 s.
     let r = run("inflow-8", "mppic", 0.4);
@@ -140,7 +146,7 @@ fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
 }
 
 #[test]
-#[ignore = "fails before the implicit packing correction (issue 12)"]
+#[ignore = "fails with the implicit packing correction too: mppic peaks at 0.624 (issue 12)"]
 fn strongest_jet_completes() {
     // 50 m/s: today every model diverges at t = 0.15 s (cells past εmax + 0.1).
     assert_stable(&run("jet-50", "mppic", 0.2));
@@ -197,6 +203,7 @@ fn the_suite_writes_its_csv_and_table() {
         scenarios: vec!["restitution-1.0".into(), "cells-50-diameters".into()],
         models: vec!["mppic".into(), "ktgf-stress".into()],
         progress: false,
+        extra: Vec::new(),
     };
     let results = stability::run_suite(&opts).unwrap();
     let names: Vec<(&str, &str)> = results

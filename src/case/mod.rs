@@ -288,9 +288,12 @@ pub struct Numerics {
     /// Only with `packing = "explicit"`: with the implicit correction the packing stress is
     /// bounded by its solve, and a_int only by the parcel Courant number.
     pub max_stress_acceleration: f64,
-    /// "explicit" (default) or "implicit": see [`Packing`]. Implicit is not the default yet: on
-    /// the reduced bubbling bed the gas carries 7 % less than the bed weight with it (the
-    /// explicit scheme: 1 %), and strong jets still over-pack (docs/stability.md).
+    /// "explicit" (default) or "implicit": see [`Packing`]. The shipped bubbling and jet beds
+    /// choose implicit; it is not the default because with the SPEC's default packing constants
+    /// (ε_s = 1e-7: a stiffness without bound at εmax) and a few tens of parcels per cell the
+    /// correction of one parcel's share of εp kicks parcels hard enough to diverge (a 10 × 20
+    /// bed of 2000 parcels, 0.18 s); with ε_s = 0.01 it holds every case of the stress suite
+    /// better than the explicit scheme (docs/stability.md).
     pub packing: Packing,
     /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
     pub packing_tolerance: f64,

@@ -3,7 +3,8 @@
 //! the parcels have moved (the last step's `gather_advect`), the scatter has put their εp on the
 //! grid, and the correction now moves them out of the cells that move over-filled.
 //!
-//! With D = Δt τ′(εp)/ρp (τ′ = ∂τ/∂εp of the model's packing stress, `closures::packing_stress`),
+//! With D = Δt τ′(εp)/ρp (τ′ = ∂τ/∂εp of the model's packing stress, `closures::packing_stress`,
+//! as the secant between the two cells of each face),
 //! solve (εp* − εp)/Δt = ∇·(D ∇εp*) with no flux through any boundary, by the pressure's CG
 //! (`super::pressure_solve::system_solve`). The solve's flux −D∇εp* over the face εp* is the
 //! correction velocity u_c (`packing_velocity`); every parcel moves by u_c Δt and keeps u_c in its
@@ -12,7 +13,7 @@
 //! motion packed the cells.
 
 use super::gather_advect::interpolate;
-use crate::closures::packing_stress_stiffness;
+use crate::closures::{implicit_packing_stress, packing_stress_stiffness};
 use crate::grid::{CENTRE_OFFSET, FACE_OFFSET};
 use crate::params::Params;
 use crate::state::{Fields, Parcels, StepStats};
@@ -27,27 +28,44 @@ pub fn packing_stiffness_over_density(p: &Params, eps: f32) -> f32 {
     }
 }
 
-/// The face coefficient Δt D_f = Δt² ½(s_a + s_b) of the two cells' τ′/ρp (m²).
+/// Below this difference of the two cells' εp a face uses the tangent stiffness; above it the
+/// secant (a difference of two f32 stresses over so small a Δεp would be mostly rounding).
+pub const SECANT_MIN_DIFFERENCE: f32 = 1e-3;
+
+/// The face coefficient Δt D_f (m²) between cells of solids fraction a and b: Δt²/ρp times the
+/// secant (τ(b) − τ(a))/(b − a) of the implicit packing stress (`closures::implicit_packing_stress`), so D_f (b − a) = Δt² (τ(b) − τ(a))/ρp and
+/// the correction's force sums, face by face, to the stress's values at the boundary, as
+/// ∇τ does (an averaged tangent stiffness does not telescope: a dense spot would push the bed
+/// off the distributor); the tangent at the mean where b ≈ a.
 #[inline]
-pub fn packing_face_coefficient(dt: f32, s_a: f32, s_b: f32) -> f32 {
-    dt * dt * (0.5 * (s_a + s_b))
+pub fn packing_face_coefficient(p: &Params, eps_a: f32, eps_b: f32) -> f32 {
+    if eps_a.max(eps_b) <= p.stress_min_solids_fraction {
+        return 0.0;
+    }
+    let dt2 = p.dt * p.dt;
+    let d = eps_b - eps_a;
+    let slope = if d.abs() > SECANT_MIN_DIFFERENCE {
+        (implicit_packing_stress(p, eps_b) - implicit_packing_stress(p, eps_a)) / d
+    } else {
+        packing_stress_stiffness(p, 0.5 * (eps_a + eps_b))
+    };
+    dt2 * slope.max(0.0) / p.particle_density
 }
 
 /// `packing_assemble`: τ′/ρp per cell, and the system εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) =
 /// εp (face coefficients zero on walls, distributor and outlet) with the warm start εp* = εp.
 pub fn packing_assemble(p: &Params, f: &mut Fields) {
     let g = p.grid();
-    let dt = p.dt;
     for c in 0..g.n_cells() {
         f.packing_stiffness[c] = packing_stiffness_over_density(p, f.solids_fraction[c]);
     }
-    let s = &f.packing_stiffness;
+    let e = &f.solids_fraction;
     for j in 0..g.ny {
         for i in 0..=g.nx {
             f.packing_coef_x[g.xface(i, j)] = if g.xface_on_side_wall(i) {
                 0.0
             } else {
-                packing_face_coefficient(dt, s[g.cell(i - 1, j)], s[g.cell(i, j)])
+                packing_face_coefficient(p, e[g.cell(i - 1, j)], e[g.cell(i, j)])
             };
         }
     }
@@ -56,7 +74,7 @@ pub fn packing_assemble(p: &Params, f: &mut Fields) {
             f.packing_coef_y[g.yface(i, j)] = if j == 0 || g.yface_is_outlet(j) {
                 0.0
             } else {
-                packing_face_coefficient(dt, s[g.cell(i, j - 1)], s[g.cell(i, j)])
+                packing_face_coefficient(p, e[g.cell(i, j - 1)], e[g.cell(i, j)])
             };
         }
     }

@@ -70,6 +70,7 @@ pub fn prelude() -> String {
         MG_OMEGA = SMOOTHING_WEIGHT,
         MG_COARSEST_SWEEPS = COARSEST_SWEEPS,
         MG_COARSE_SCALE = COARSE_CORRECTION_SCALE,
+        SECANT_MIN_DIFFERENCE = crate::cpu::packing_correction::SECANT_MIN_DIFFERENCE,
     ]);
     s.push_str(&step_stat_slots());
     s.push_str("// ---- end of the generated part ----\n");

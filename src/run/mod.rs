@@ -403,7 +403,9 @@ pub fn simulate_from<B: Backend>(
             let first = rec.statistics_window.map_or(solver.time, |w| w.0);
             rec.statistics_window = Some((first, solver.time));
             // The next sample time after now (a step longer than the interval skips samples).
-            let k = ((solver.time - sampling.start) / sampling.interval).floor() + 1.0;
+            // The same 1e-9 s slack as the test above, or a step that lands 1e-9 s short of a
+            // sample time would take that sample again at the next step.
+            let k = ((solver.time - sampling.start + 1e-9) / sampling.interval).floor() + 1.0;
             lp.next_sample = sampling.start + k * sampling.interval;
         }
         shown.update(progress::ProgressSample {

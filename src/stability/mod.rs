@@ -136,6 +136,9 @@ pub struct SuiteOptions {
     pub models: Vec<String>,
     /// One line per finished run on stderr.
     pub progress: bool,
+    /// `--set` overrides applied to every run after the scenario's own (e.g.
+    /// `numerics.packing=implicit`, to compare treatments side by side).
+    pub extra: Vec<String>,
 }
 
 /// The (scenario, model) pairs `o` selects, in table order; an unknown name is an error naming
@@ -206,7 +209,14 @@ pub fn run_suite(o: &SuiteOptions) -> Result<Vec<RunResult>> {
                 let Some((scenario, model)) = runs.get(k) else {
                     return;
                 };
-                let r = run_scenario(&o.cases_dir, scenario, model, o.end_time, o.backend);
+                let r = run_scenario(
+                    &o.cases_dir,
+                    scenario,
+                    model,
+                    o.end_time,
+                    o.backend,
+                    &o.extra,
+                );
                 if o.progress {
                     eprintln!(
                         "stability: {} {model}: {} in {:.0} s (suite {:.0} s){}",
@@ -240,9 +250,11 @@ pub fn run_scenario(
     model: &str,
     end_time: f64,
     backend: BackendChoice,
+    extra: &[String],
 ) -> RunResult {
     let case_file = cases_dir.join(scenario.base.file());
     let mut overrides = scenario.all_overrides(model);
+    overrides.extend(extra.iter().cloned());
     overrides.push(format!("output.end_time={end_time}"));
     overrides.push(format!("output.interval={OUTPUT_INTERVAL}"));
     let mut r = RunResult {

@@ -87,6 +87,19 @@ impl<B: Backend> Backend for Recorded<B> {
     fn correct(&mut self) {
         self.inner.correct()
     }
+    fn packing_correction(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: crate::case::Preconditioner,
+    ) -> Result<CgReport> {
+        self.inner
+            .packing_correction(tolerance, max_iterations, check_interval, preconditioner)
+    }
+    fn packing_move(&mut self) {
+        self.inner.packing_move()
+    }
     fn gather_advect(&mut self) {
         self.inner.gather_advect()
     }
