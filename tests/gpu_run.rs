@@ -52,39 +52,45 @@ fn run<B: Backend>(case: &Case, backend: B, steps: usize) -> (f64, Parcels, Fiel
     (s.time, p, f)
 }
 
-#[test]
-fn two_hundred_steps_agree_on_both_backends() {
-    // The explicit packing treatment (the shipped case's implicit one is the next test).
-    let case = common::reduced_bubbling_bed(&["numerics.packing=explicit"]);
-    let params = Params::from_case(&case, &case_grid(&case));
-    let Some(ctx) = require_gpu_or_skip("two_hundred_steps_agree_on_both_backends") else {
-        return;
-    };
+/// The same 200 steps on both backends: (CPU fields, GPU fields), after checking that both
+/// reached the same time with the same parcels; None (printed) without an adapter.
+fn both_backends(case: &Case, name: &str) -> Option<(Fields, Fields)> {
+    let params = Params::from_case(case, &case_grid(case));
+    let ctx = require_gpu_or_skip(name)?;
     let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
-    let (tg, pg, fg) = run(&case, gpu, 200);
-    let (tc, pc, fc) = run(&case, CpuBackend::new(params), 200);
-    let g = case_grid(&case);
+    let (tg, pg, fg) = run(case, gpu, 200);
+    let (tc, pc, fc) = run(case, CpuBackend::new(params), 200);
     println!("time: cpu {tc} s, gpu {tg} s");
     assert!(
         (tg - tc).abs() <= 1e-6 * tc,
         "time reached: cpu {tc}, gpu {tg}"
     );
     assert_eq!(pc.alive_count(), pg.alive_count());
-    let worst = fc
-        .solids_fraction
-        .iter()
-        .zip(&fg.solids_fraction)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    Some((fc, fg))
+}
+
+/// max |a − b| over two fields.
+fn max_difference(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f32, f32::max)
+}
+
+#[test]
+fn two_hundred_steps_agree_on_both_backends() {
+    // The explicit packing treatment (the shipped case's implicit one is the next test).
+    let case = common::reduced_bubbling_bed(&["numerics.packing=explicit"]);
+    let params = Params::from_case(&case, &case_grid(&case));
+    let Some((fc, fg)) = both_backends(&case, "two_hundred_steps_agree_on_both_backends") else {
+        return;
+    };
+    let g = case_grid(&case);
+    let worst = max_difference(&fc.solids_fraction, &fg.solids_fraction);
     // How far the bed evolved: parcels are reordered by the sort, so compare fields, not
     // parcels: the largest change of εp since the start must dwarf the backend difference.
     let (_, _, f0) = run(&case, CpuBackend::new(params), 0);
-    let evolved = fc
-        .solids_fraction
-        .iter()
-        .zip(&f0.solids_fraction)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let evolved = max_difference(&fc.solids_fraction, &f0.solids_fraction);
     let (dpc, dpg) = (
         probes::pressure_drop(&g, &fc),
         probes::pressure_drop(&g, &fg),
@@ -104,12 +110,7 @@ fn two_hundred_steps_agree_on_both_backends() {
     // The statistics of the same run: 10 samples. Each sample's εp agrees to the run's 1e-4, so
     // the sums to 10 × 1e-4; the indicator can only flip in a cell whose εp was within that of
     // the threshold in some sample, so at most a few cells' counts differ.
-    let worst_sum = fc
-        .solids_fraction_sum
-        .iter()
-        .zip(&fg.solids_fraction_sum)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let worst_sum = max_difference(&fc.solids_fraction_sum, &fg.solids_fraction_sum);
     let flipped = fc
         .bubble_count
         .iter()
@@ -143,26 +144,16 @@ fn two_hundred_steps_agree_with_implicit_packing() {
         "numerics.packing=implicit",
         "numerics.packing_tolerance=1e-7",
     ]);
-    let params = Params::from_case(&case, &case_grid(&case));
-    assert_eq!(params.packing_implicit, 1);
-    let Some(ctx) = require_gpu_or_skip("two_hundred_steps_agree_with_implicit_packing") else {
+    assert_eq!(
+        Params::from_case(&case, &case_grid(&case)).packing_implicit,
+        1
+    );
+    let Some((fc, fg)) = both_backends(&case, "two_hundred_steps_agree_with_implicit_packing")
+    else {
         return;
     };
-    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
-    let (tg, pg, fg) = run(&case, gpu, 200);
-    let (tc, pc, fc) = run(&case, CpuBackend::new(params), 200);
     let g = case_grid(&case);
-    assert!(
-        (tg - tc).abs() <= 1e-6 * tc,
-        "time reached: cpu {tc}, gpu {tg}"
-    );
-    assert_eq!(pc.alive_count(), pg.alive_count());
-    let worst = fc
-        .solids_fraction
-        .iter()
-        .zip(&fg.solids_fraction)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
+    let worst = max_difference(&fc.solids_fraction, &fg.solids_fraction);
     let moved = fc
         .packing_fraction
         .iter()
