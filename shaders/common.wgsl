@@ -217,3 +217,29 @@ fn lattice(cx: Cic, cy: Cic) -> Lattice {
 fn bilinear(l: Lattice, a00: f32, a10: f32, a01: f32, a11: f32) -> f32 {
     return l.fy0 * (l.fx0 * a00 + l.fx1 * a10) + l.fy1 * (l.fx0 * a01 + l.fx1 * a11);
 }
+
+// Side walls and distributor: a parcel that crossed one is mirrored back and bounces (normal
+// restitution, tangential retention); returns (x, y, vx, vy). The outlet is the caller's.
+fn wall_bounce(x: f32, y: f32, vx: f32, vy: f32) -> vec4<f32> {
+    let w = params.dx * f32(params.nx);
+    let h = params.dy * f32(params.ny);
+    var px = x;
+    var py = y;
+    var nvx = vx;
+    var nvy = vy;
+    if (px < 0.0) {
+        px = min(-px, w);
+        nvx *= -params.wall_restitution;
+        nvy *= params.wall_tangential;
+    } else if (px > w) {
+        px = max(2.0 * w - px, 0.0);
+        nvx *= -params.wall_restitution;
+        nvy *= params.wall_tangential;
+    }
+    if (py < 0.0) {
+        py = min(-py, h);
+        nvy *= -params.wall_restitution;
+        nvx *= params.wall_tangential;
+    }
+    return vec4<f32>(px, py, nvx, nvy);
+}

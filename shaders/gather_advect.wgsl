@@ -139,7 +139,6 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
 fn advect_parcel(k: u32, stats: ptr<function, RunStats>) {
     let nx = params.nx;
     let ny = params.ny;
-    let w = params.dx * f32(nx);
     let h = params.dy * f32(ny);
     let dt = params.dt;
     let rho = params.particle_density;
@@ -202,26 +201,13 @@ fn advect_parcel(k: u32, stats: ptr<function, RunStats>) {
         nvy *= s;
         (*stats).speed_capped += 1u;
     }
-    var px = x + dt * nvx;
-    var py = y + dt * nvy;
-    if (px < 0.0) {
-        px = min(-px, w);
-        nvx *= -params.wall_restitution;
-        nvy *= params.wall_tangential;
-    } else if (px > w) {
-        px = max(2.0 * w - px, 0.0);
-        nvx *= -params.wall_restitution;
-        nvy *= params.wall_tangential;
-    }
-    if (py < 0.0) {
-        py = min(-py, h);
-        nvy *= -params.wall_restitution;
-        nvx *= params.wall_tangential;
-    }
-    parcel_pos[k] = vec2<f32>(px, py);
-    parcel_vel[k] = vec2<f32>(nvx, nvy);
+    let b = wall_bounce(x + dt * nvx, y + dt * nvy, nvx, nvy);
+    nvx = b.z;
+    nvy = b.w;
+    parcel_pos[k] = b.xy;
+    parcel_vel[k] = b.zw;
     parcel_drag[k] = drag;
-    if (py >= h) {
+    if (b.y >= h) {
         parcel_alive[k] = 0u;
         (*stats).removed += 1u;
         return;

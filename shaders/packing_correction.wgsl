@@ -151,7 +151,6 @@ fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let nx = params.nx;
     let ny = params.ny;
-    let w = params.dx * f32(nx);
     let h = params.dy * f32(ny);
     let dt = params.dt;
     let pos = parcel_pos[k];
@@ -180,25 +179,10 @@ fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
         nvy *= params.max_parcel_speed / speed;
         atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], 1u);
     }
-    var px = pos.x + dt * ux;
-    var py = pos.y + dt * uy;
-    if (px < 0.0) {
-        px = min(-px, w);
-        nvx *= -params.wall_restitution;
-        nvy *= params.wall_tangential;
-    } else if (px > w) {
-        px = max(2.0 * w - px, 0.0);
-        nvx *= -params.wall_restitution;
-        nvy *= params.wall_tangential;
-    }
-    if (py < 0.0) {
-        py = min(-py, h);
-        nvy *= -params.wall_restitution;
-        nvx *= params.wall_tangential;
-    }
-    parcel_pos[k] = vec2<f32>(px, py);
-    parcel_vel[k] = vec2<f32>(nvx, nvy);
-    if (py >= h) {
+    let b = wall_bounce(pos.x + dt * ux, pos.y + dt * uy, nvx, nvy);
+    parcel_pos[k] = b.xy;
+    parcel_vel[k] = b.zw;
+    if (b.y >= h) {
         parcel_alive[k] = 0u;
         atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
     }

@@ -32,6 +32,29 @@ pub fn interpolate(
     fy0 * (fx0 * at(i0, j0) + fx1 * at(i1, j0)) + fy1 * (fx0 * at(i0, j1) + fx1 * at(i1, j1))
 }
 
+/// Side walls and distributor: a parcel that crossed one is mirrored back and bounces (normal
+/// restitution, tangential retention); the outlet is the caller's. `wall_bounce` in common.wgsl.
+#[inline]
+pub fn wall_bounce(p: &Params, pos: [f32; 2], vel: [f32; 2]) -> ([f32; 2], [f32; 2]) {
+    let (w, h) = (p.dx * p.nx as f32, p.dy * p.ny as f32);
+    let ([mut x, mut y], [mut vx, mut vy]) = (pos, vel);
+    if x < 0.0 {
+        x = (-x).min(w);
+        vx *= -p.wall_restitution;
+        vy *= p.wall_tangential;
+    } else if x > w {
+        x = (2.0 * w - x).max(0.0);
+        vx *= -p.wall_restitution;
+        vy *= p.wall_tangential;
+    }
+    if y < 0.0 {
+        y = (-y).min(h);
+        vy *= -p.wall_restitution;
+        vx *= p.wall_tangential;
+    }
+    ([x, y], [vx, vy])
+}
+
 /// ∂p/∂x at x-face (i, j); zero on the walls (no flow through them).
 #[inline]
 pub fn pressure_gradient_x(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
@@ -64,7 +87,7 @@ pub fn pressure_gradient_y(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
 pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
     let g = p.grid();
     let (nx, ny) = (g.nx, g.ny);
-    let (w, h) = (g.width(), g.height());
+    let h = g.height();
     let dt = p.dt;
     let rho = p.particle_density;
     for k in 0..parcels.len() {
@@ -123,23 +146,7 @@ pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut 
             nvy *= s;
             stats.parcels_speed_capped += 1;
         }
-        let mut nx_ = x + dt * nvx;
-        let mut ny_ = y + dt * nvy;
-        // Side walls and distributor: specular bounce with normal restitution and tangential retention.
-        if nx_ < 0.0 {
-            nx_ = (-nx_).min(w);
-            nvx *= -p.wall_restitution;
-            nvy *= p.wall_tangential;
-        } else if nx_ > w {
-            nx_ = (2.0 * w - nx_).max(0.0);
-            nvx *= -p.wall_restitution;
-            nvy *= p.wall_tangential;
-        }
-        if ny_ < 0.0 {
-            ny_ = (-ny_).min(h);
-            nvy *= -p.wall_restitution;
-            nvx *= p.wall_tangential;
-        }
+        let ([nx_, ny_], [nvx, nvy]) = wall_bounce(p, [x + dt * nvx, y + dt * nvy], [nvx, nvy]);
         parcels.pos[k] = [nx_, ny_];
         parcels.vel[k] = [nvx, nvy];
         parcels.drag[k] = drag;

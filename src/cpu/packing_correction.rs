@@ -12,7 +12,7 @@
 //! stable at any Δt: the packing stress sets no bound on it. Δt is the last step's, the step whose
 //! motion packed the cells.
 
-use super::gather_advect::interpolate;
+use super::gather_advect::{interpolate, wall_bounce};
 use crate::closures::{implicit_packing_stress, packing_stress_stiffness};
 use crate::grid::{CENTRE_OFFSET, FACE_OFFSET};
 use crate::params::Params;
@@ -140,7 +140,7 @@ pub fn packing_velocity(p: &Params, f: &mut Fields) {
 pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
     let g = p.grid();
     let (nx, ny) = (g.nx, g.ny);
-    let (w, h) = (g.width(), g.height());
+    let h = g.height();
     let dt = p.dt;
     let cap = p.max_stress_accel * dt;
     // The step's εp maxima are those of the scatter that follows (the state the step computes
@@ -171,25 +171,9 @@ pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut S
             nvy *= p.max_parcel_speed / speed;
             stats.parcels_speed_capped += 1;
         }
-        let mut px = x + dt * ux;
-        let mut py = y + dt * uy;
-        // Walls and distributor: the bounce of gather_advect.
-        if px < 0.0 {
-            px = (-px).min(w);
-            nvx *= -p.wall_restitution;
-            nvy *= p.wall_tangential;
-        } else if px > w {
-            px = (2.0 * w - px).max(0.0);
-            nvx *= -p.wall_restitution;
-            nvy *= p.wall_tangential;
-        }
-        if py < 0.0 {
-            py = (-py).min(h);
-            nvy *= -p.wall_restitution;
-            nvx *= p.wall_tangential;
-        }
+        let ([px, py], vel) = wall_bounce(p, [x + dt * ux, y + dt * uy], [nvx, nvy]);
         parcels.pos[k] = [px, py];
-        parcels.vel[k] = [nvx, nvy];
+        parcels.vel[k] = vel;
         if py >= h {
             parcels.alive[k] = 0;
             stats.parcels_removed += 1;
