@@ -165,19 +165,12 @@ fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packin
         - mppic_stress(onset, ps, exponent, packing_limit, eps_small);
 }
 
-// The model's packing stress and the implicit correction's ∂τ/∂εp (src/closures.rs).
-fn packing_stress(eps_p: f32) -> f32 {
-    if (params.stress_model == STRESS_MPPIC) {
-        return mppic_stress(eps_p, params.mppic_pressure, params.mppic_exponent,
-                            params.packing_limit, params.mppic_epsilon);
-    }
-    return packing_limiter_stress(eps_p, params.limiter_onset, params.mppic_pressure,
-                                  params.mppic_exponent, params.packing_limit,
-                                  params.mppic_epsilon);
-}
-
 // src/closures.rs implicit_packing_stress: the packing stress up to the ε_s branch point,
 // continued past it with its slope there.
+fn implicit_packing_branch() -> f32 {
+    return (params.packing_limit - params.mppic_epsilon) / (1.0 - params.mppic_epsilon);
+}
+
 fn mppic_stiffness_unfloored(e: f32) -> f32 {
     let gap = max(params.packing_limit - e, STIFFNESS_MIN_GAP * params.packing_limit);
     return params.mppic_pressure * pow_nonneg(e, params.mppic_exponent) / gap
@@ -185,7 +178,7 @@ fn mppic_stiffness_unfloored(e: f32) -> f32 {
 }
 
 fn implicit_packing_tau(e: f32) -> f32 {
-    let branch = (params.packing_limit - params.mppic_epsilon) / (1.0 - params.mppic_epsilon);
+    let branch = implicit_packing_branch();
     if (e <= branch) {
         return mppic_stress(e, params.mppic_pressure, params.mppic_exponent, params.packing_limit,
                             params.mppic_epsilon);
@@ -209,11 +202,7 @@ fn packing_stress_stiffness(eps_p: f32) -> f32 {
     if (params.stress_model != STRESS_MPPIC && eps_p <= params.limiter_onset) {
         return 0.0;
     }
-    let branch = (params.packing_limit - params.mppic_epsilon) / (1.0 - params.mppic_epsilon);
-    let e = clamp(eps_p, 1e-6, branch);
-    let gap = max(params.packing_limit - e, STIFFNESS_MIN_GAP * params.packing_limit);
-    return params.mppic_pressure * pow_nonneg(e, params.mppic_exponent) / gap
-        * (params.mppic_exponent / e + 1.0 / gap);
+    return mppic_stiffness_unfloored(clamp(eps_p, 1e-6, implicit_packing_branch()));
 }
 
 // dτ/dεp of the MP-PIC stress (Pa), for the stress-wave time-step limit.

@@ -240,37 +240,14 @@ pub fn packing_limiter_stress(
     }
 }
 
-/// The packing stress of a model (Pa): the MP-PIC τ for `mppic`, the shared limiter for the
-/// KTGF models. With implicit packing this is the part the packing correction carries.
-#[inline]
-pub fn packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
-    if p.stress_model == crate::params::STRESS_MPPIC {
-        mppic_stress(
-            eps_p,
-            p.mppic_pressure,
-            p.mppic_exponent,
-            p.packing_limit,
-            p.mppic_epsilon,
-        )
-    } else {
-        packing_limiter_stress(
-            eps_p,
-            p.limiter_onset,
-            p.mppic_pressure,
-            p.mppic_exponent,
-            p.packing_limit,
-            p.mppic_epsilon,
-        )
-    }
-}
-
-/// The packing stress the implicit correction carries (Pa): the model's [`packing_stress`] up to
+/// The packing stress the implicit correction carries (Pa): the model's packing stress (the
+/// MP-PIC τ for `mppic`, the shared limiter for the KTGF models) up to
 /// the ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), continued past it with its slope there
 /// ([`packing_stress_stiffness`]) — C¹, and as stiff past ε_b as just below it, where the floored
 /// τ would soften ~50× (ε_s = 0.01) and let a strong jet pack cells past εmax + 0.1.
 #[inline]
 pub fn implicit_packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
-    let branch = (p.packing_limit - p.mppic_epsilon) / (1.0 - p.mppic_epsilon);
+    let branch = implicit_packing_branch(p);
     let tau = |e: f32| {
         let m = |e| {
             mppic_stress(
@@ -284,9 +261,7 @@ pub fn implicit_packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
         if e <= branch {
             m(e)
         } else {
-            let mut q = *p;
-            q.stress_model = crate::params::STRESS_MPPIC;
-            m(branch) + packing_stress_stiffness(&q, branch) * (e - branch)
+            m(branch) + mppic_stiffness_unfloored(p, branch) * (e - branch)
         }
     };
     if p.stress_model == crate::params::STRESS_MPPIC {
@@ -298,7 +273,21 @@ pub fn implicit_packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
     }
 }
 
-/// The stiffness the implicit packing correction uses for [`packing_stress`] (Pa): ∂τ/∂εp of
+/// The ε_s floor's branch point ε_b = (εmax − ε_s)/(1 − ε_s) of the MP-PIC denominator.
+#[inline]
+pub fn implicit_packing_branch(p: &crate::params::Params) -> f32 {
+    (p.packing_limit - p.mppic_epsilon) / (1.0 - p.mppic_epsilon)
+}
+
+/// ∂τ/∂εp of the MP-PIC τ without its ε_s floor (Pa), the gap to εmax bounded below by
+/// [`STIFFNESS_MIN_GAP`] εmax.
+#[inline]
+pub fn mppic_stiffness_unfloored(p: &crate::params::Params, e: f32) -> f32 {
+    let gap = (p.packing_limit - e).max(STIFFNESS_MIN_GAP * p.packing_limit);
+    p.mppic_pressure * e.powf(p.mppic_exponent) / gap * (p.mppic_exponent / e + 1.0 / gap)
+}
+
+/// The stiffness the implicit packing correction uses (Pa): ∂τ/∂εp of
 /// the MP-PIC τ below its ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), and its value at ε_b
 /// above it; zero below the limiter's onset for the KTGF models. On the floor branch the
 /// stress's own derivative falls ~50× (ε_s = 0.01), which would make an over-filled cell among
@@ -311,10 +300,7 @@ pub fn packing_stress_stiffness(p: &crate::params::Params, eps_p: f32) -> f32 {
     if p.stress_model != crate::params::STRESS_MPPIC && eps_p <= p.limiter_onset {
         return 0.0;
     }
-    let branch = (p.packing_limit - p.mppic_epsilon) / (1.0 - p.mppic_epsilon);
-    let e = eps_p.clamp(1e-6, branch);
-    let gap = (p.packing_limit - e).max(STIFFNESS_MIN_GAP * p.packing_limit);
-    p.mppic_pressure * e.powf(p.mppic_exponent) / gap * (p.mppic_exponent / e + 1.0 / gap)
+    mppic_stiffness_unfloored(p, eps_p.clamp(1e-6, implicit_packing_branch(p)))
 }
 
 /// Smallest distance to the packing limit, relative to εmax, at which the stiffness is evaluated:

@@ -168,7 +168,7 @@ soa! {
         pub granular_temperature: Vec<f32> @ Cell,
         /// Isotropic solid stress the face stage differentiates (Pa): KTGF p_p, plus the packing
         /// limiter, or the MP-PIC τ, where packing is explicit; with implicit packing the
-        /// packing stress is left out (it is a function of εp alone, `closures::packing_stress`).
+        /// packing stress is left out (it is a function of εp alone, `closures::implicit_packing_stress`).
         pub isotropic_solid_stress: Vec<f32> @ Cell,
         /// ∂τ/∂εp of the packing stress over ρp (m²/s²), written by `packing_correction`: the
         /// correction's diffusivity is Δt times it.

@@ -3,7 +3,7 @@
 //! the parcels have moved (the last step's `gather_advect`), the scatter has put their εp on the
 //! grid, and the correction now moves them out of the cells that move over-filled.
 //!
-//! With D = Δt τ′(εp)/ρp (τ′ = ∂τ/∂εp of the model's packing stress, `closures::packing_stress`,
+//! With D = Δt τ′(εp)/ρp (τ′ = ∂τ/∂εp of the model's packing stress, `closures::implicit_packing_stress`,
 //! as the secant between the two cells of each face),
 //! solve (εp* − εp)/Δt = ∇·(D ∇εp*) with no flux through any boundary, by the pressure's CG
 //! (`super::pressure_solve::system_solve`). The solve's flux −D∇εp* over the face εp* is the
