@@ -3,6 +3,7 @@
 //!
 //! See `docs/architecture.md` for the passes, the modules and the data layout.
 
+pub mod accuracy;
 pub mod backend;
 pub mod bench;
 pub mod case;

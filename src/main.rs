@@ -270,6 +270,57 @@ enum BenchCommand {
     /// The stress suite (issue 12): every stress model through jets, elutriation, packed
     /// seeds, extreme restitution, grids and particles; writes stability.csv and stability.md.
     Stability(StabilityArgs),
+    /// Run time against error (issue 13): each bed swept one setting at a time (grid, parcels
+    /// per cell, time step, CG tolerance, stress model, convection, backend) against a
+    /// reference run; writes accuracy.csv, accuracy.md (the 10 % and 3 % settings),
+    /// accuracy.json and a plot per bed.
+    Accuracy(AccuracyArgs),
+}
+
+#[derive(Args)]
+#[command(after_help = "Example (the committed reduced sweep, docs/bench/):\n  \
+    fluidbed bench accuracy --scale 0.25 --bubbling-end-time 1.5 --jet-end-time 0.4 --out docs/bench --runs out/accuracy-runs --jobs 2 --force")]
+struct AccuracyArgs {
+    /// Where accuracy.csv, accuracy.md, accuracy.json and the plots go.
+    #[arg(long, default_value = "out/accuracy", value_name = "DIR")]
+    out: PathBuf,
+    /// Where the runs go (default <OUT>/runs); a finished run of the same case is reused.
+    #[arg(long, value_name = "DIR")]
+    runs: Option<PathBuf>,
+    /// The folder of the shipped case files.
+    #[arg(long, default_value = "cases", value_name = "DIR")]
+    cases: PathBuf,
+    /// Which beds: bubbling, jet or both.
+    #[arg(long, value_enum, default_value_t = AccuracyBeds::Both)]
+    bed: AccuracyBeds,
+    /// Factor on the cases' nx and ny (parcels × its square: the parcels per cell stay the case's).
+    #[arg(long, default_value_t = 1.0, value_name = "FACTOR")]
+    scale: f64,
+    /// Simulated time of the bubbling bed's runs (s; averaged from a third of it).
+    #[arg(long, default_value_t = 6.0, value_name = "SECONDS")]
+    bubbling_end_time: f64,
+    /// Simulated time of the jet bed's runs (s).
+    #[arg(long, default_value_t = 0.5, value_name = "SECONDS")]
+    jet_end_time: f64,
+    /// CPU runs at a time (GPU runs go one at a time after them).
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Leave out the GPU run of the baseline (the backend dimension).
+    #[arg(long)]
+    no_gpu: bool,
+    /// Replace an existing accuracy.md.
+    #[arg(long)]
+    force: bool,
+    /// No progress lines.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum AccuracyBeds {
+    Bubbling,
+    Jet,
+    Both,
 }
 
 #[derive(Args)]
@@ -377,6 +428,9 @@ fn dispatch(command: Command) -> Result<ExitCode> {
         Command::Bench {
             which: BenchCommand::Stability(args),
         } => bench_stability(args),
+        Command::Bench {
+            which: BenchCommand::Accuracy(args),
+        } => bench_accuracy(args),
         Command::Compare(args) => compare(args),
         Command::Report(args) => report(args),
     }
@@ -434,6 +488,46 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         "{}",
         comparison.summary(&predicted.source, &measured.source)
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_accuracy(args: AccuracyArgs) -> Result<ExitCode> {
+    use fluidbed::accuracy::{bench_accuracy, AccuracyOptions};
+    use fluidbed::report::Bed;
+    if !(args.scale.is_finite() && args.scale > 0.0 && args.scale <= 4.0) {
+        return Err(Error::Input(format!(
+            "--scale {}: must be in (0, 4]",
+            args.scale
+        )));
+    }
+    for (flag, t) in [
+        ("--bubbling-end-time", args.bubbling_end_time),
+        ("--jet-end-time", args.jet_end_time),
+    ] {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::Input(format!("{flag} {t}: must be above 0 s")));
+        }
+    }
+    let beds = match args.bed {
+        AccuracyBeds::Bubbling => vec![Bed::Bubbling],
+        AccuracyBeds::Jet => vec![Bed::Jet],
+        AccuracyBeds::Both => vec![Bed::Bubbling, Bed::Jet],
+    };
+    let opts = AccuracyOptions {
+        runs_dir: args.runs.unwrap_or_else(|| args.out.join("runs")),
+        out_dir: args.out,
+        cases_dir: args.cases,
+        beds,
+        scale: args.scale,
+        bubbling_end_time: args.bubbling_end_time,
+        jet_end_time: args.jet_end_time,
+        jobs: args.jobs.max(1),
+        gpu: !args.no_gpu,
+        force: args.force,
+        progress: !args.quiet,
+    };
+    let md = bench_accuracy(&opts)?;
+    println!("wrote {}", md.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -663,6 +757,11 @@ fn check(args: CaseArgs) -> Result<ExitCode> {
         .is_err()
     {
         outln!("warning: the CPU backend would need more host memory than is available: run with --backend gpu");
+    }
+    for line in
+        fluidbed::accuracy::guide::placement(&case, fluidbed::accuracy::guide::COMMITTED_SWEEP)
+    {
+        outln!("{line}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -13,7 +13,8 @@ use crate::grid::Grid;
 use crate::output::write_atomic;
 use crate::plot::{field_maps, line_plot, FieldMap, LinePlot, Series, SeriesStyle};
 use crate::postprocess::{compare_profiles, Profile, ValueColumn};
-use crate::run::{case_toml, run_case, BackendChoice, RunOptions};
+use crate::run::batch::{run_batch, BatchRun};
+use crate::run::BackendChoice;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,6 +26,11 @@ pub enum Bed {
     Jet,
     /// Hernández-Jiménez's freely bubbling bed (`cases/hernandez_bubbling.toml`).
     Bubbling,
+}
+
+/// The shipped case file of a bed.
+pub fn case_file(bed: Bed) -> &'static str {
+    bed.case_file()
 }
 
 impl Bed {
@@ -144,82 +150,6 @@ pub fn combo_case(combo: &Combo, o: &ReportOptions) -> Result<Case> {
         set.push(format!("statistics.start={}", averaging_start(end)));
     }
     Ok(load_case(&path, &set)?)
-}
-
-/// Whether `dir` holds a finished, successful run of exactly `case`.
-fn reusable(dir: &Path, case: &Case) -> bool {
-    let Ok(written) = std::fs::read_to_string(dir.join("case.toml")) else {
-        return false;
-    };
-    let Ok(summary) = std::fs::read_to_string(dir.join("summary.json")) else {
-        return false;
-    };
-    let ok = serde_json::from_str::<serde_json::Value>(&summary)
-        .map(|s| s["status"] == "ok" || s["status"] == "overpacked")
-        .unwrap_or(false);
-    ok && case_toml(case).is_ok_and(|t| t == crate::run::without_run_id(&written))
-}
-
-/// Run (or reuse) every run of the matrix, `jobs` at a time, with one progress line per run.
-fn run_matrix(o: &ReportOptions, cases: &[(Combo, Case)]) -> Result<()> {
-    let start = Instant::now();
-    let total = cases.len();
-    let next = std::sync::Mutex::new(0usize);
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let failure: std::sync::Mutex<Option<Error>> = std::sync::Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..o.jobs.max(1) {
-            scope.spawn(|| loop {
-                let k = {
-                    let mut n = next.lock().expect("queue");
-                    if *n >= total || failure.lock().expect("failure").is_some() {
-                        return;
-                    }
-                    *n += 1;
-                    *n - 1
-                };
-                let (combo, case) = &cases[k];
-                let dir = o.runs_dir.join(combo.name());
-                let t = Instant::now();
-                let how = if reusable(&dir, case) {
-                    Ok("reused")
-                } else {
-                    let opts = RunOptions {
-                        backend: o.backend,
-                        out_dir: dir.clone(),
-                        force: true,
-                        progress: false,
-                        restart: None,
-                    };
-                    run_case(case, &opts).map(|()| "ran")
-                };
-                match how {
-                    Ok(how) => {
-                        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                        if o.progress {
-                            let elapsed = start.elapsed().as_secs_f64();
-                            eprintln!(
-                                "report: {n}/{total} {} {how} in {:.0} s (matrix {:.0} s, eta {:.0} s)",
-                                combo.name(),
-                                t.elapsed().as_secs_f64(),
-                                elapsed,
-                                elapsed / n as f64 * (total - n) as f64
-                            );
-                        }
-                    }
-                    Err(e) => {
-                        *failure.lock().expect("failure") =
-                            Some(Error::Input(format!("report run {}: {e}", combo.name())));
-                        return;
-                    }
-                }
-            });
-        }
-    });
-    match failure.into_inner().expect("failure") {
-        Some(e) => Err(e),
-        None => Ok(()),
-    }
 }
 
 /// A CSV of numbers as columns by header name.
@@ -660,7 +590,16 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
     std::fs::create_dir_all(o.out_dir.join("figures"))
         .map_err(|e| Error::Output(format!("cannot create '{}': {e}", o.out_dir.display())))?;
     let start = Instant::now();
-    run_matrix(o, &cases)?;
+    let batch: Vec<BatchRun> = cases
+        .iter()
+        .map(|(combo, case)| BatchRun {
+            name: combo.name(),
+            dir: o.runs_dir.join(combo.name()),
+            case: case.clone(),
+            backend: o.backend,
+        })
+        .collect();
+    run_batch(&batch, o.jobs, o.progress, "report")?;
     let runs: Vec<RunData> = cases
         .into_iter()
         .map(|(combo, case)| {

@@ -2,6 +2,7 @@
 //! bubble tracking, checkpoints, failure checks) and what it records; [`outputs`] gives a run
 //! its folder and files.
 
+pub mod batch;
 pub mod memory;
 mod outputs;
 mod progress;

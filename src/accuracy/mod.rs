@@ -1,0 +1,1083 @@
+//! `fluidbed bench accuracy`: run time against error. Each bed is swept one setting at a time
+//! around a baseline (the shipped case, scaled by `--scale`): grid, parcels per cell, time-step
+//! control, CG tolerance, stress model, gas convection scheme and backend. Every run is compared
+//! with a reference run of the same bed (finest grid, most parcels, smallest step, tightest
+//! tolerances); a second reference with another seed gives the error floor, the statistical
+//! noise below which a difference is not an error. Writes `accuracy.csv` (every run), one
+//! `accuracy_<bed>.png` (wall time against error, the Pareto front marked), `accuracy.md` (the
+//! recommendations for 10 % and 3 %) and `accuracy.json`, which `fluidbed check` reads
+//! (`guide.rs`).
+
+pub mod guide;
+pub mod metrics;
+
+use crate::case::{load_case, Case};
+use crate::output::write_atomic;
+use crate::plot::{line_plot, LinePlot, Series, SeriesStyle};
+use crate::report::Bed;
+use crate::run::batch::{run_batch_each, BatchRun};
+use crate::run::BackendChoice;
+use crate::{Error, Result};
+use metrics::CellField;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What `fluidbed bench accuracy` is asked for.
+#[derive(Clone, Debug)]
+pub struct AccuracyOptions {
+    /// Where accuracy.csv, .md, .json and the plots go.
+    pub out_dir: PathBuf,
+    /// Where the runs live (reused when a folder holds a finished run of the same case).
+    pub runs_dir: PathBuf,
+    pub cases_dir: PathBuf,
+    pub beds: Vec<Bed>,
+    /// Factor on the cases' nx and ny; parcels scale with its square, so the parcels per cell
+    /// stay the case's.
+    pub scale: f64,
+    /// Simulated end times (s). The bubbling bed averages from a third of its end time.
+    pub bubbling_end_time: f64,
+    pub jet_end_time: f64,
+    /// CPU runs at a time (each uses one thread); GPU runs go one at a time after them.
+    pub jobs: usize,
+    /// Include the GPU run of the baseline (the backend dimension).
+    pub gpu: bool,
+    pub force: bool,
+    pub progress: bool,
+}
+
+/// The settings of one run, as factors on the bed's baseline where a factor is natural.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Factor on the baseline's cells across and up.
+    pub grid: f64,
+    /// Factor on the baseline's parcels per cell.
+    pub parcels_per_cell: f64,
+    /// Factor on the case's `dt_max`.
+    pub dt_max: f64,
+    pub cfl_gas: f64,
+    pub cfl_parcel: f64,
+    /// Pressure CG tolerance.
+    pub cg_tolerance: f64,
+    /// Packing CG tolerance (implicit packing); `None`: the case's.
+    pub packing_tolerance: Option<f64>,
+    pub stress: String,
+    pub convection: Option<String>,
+    pub backend: String,
+    pub seed: u64,
+}
+
+/// One run of a bed's sweep: which setting it varies ("baseline", "reference", ...).
+#[derive(Clone, Debug)]
+pub struct SweepRun {
+    pub name: String,
+    pub varied: &'static str,
+    pub settings: Settings,
+}
+
+/// The gas convection schemes the schema accepts (first: the default).
+fn convection_schemes(base: &Path) -> Vec<String> {
+    ["upwind", "van-leer"]
+        .iter()
+        .filter(|s| load_case(base, &[format!("numerics.convection={s}")]).is_ok())
+        .map(|s| s.to_string())
+        .collect()
+}
+
+/// The sweep of one bed: one setting at a time around the baseline, and two references.
+pub fn sweep(case: &Case, schemes: &[String], gpu: bool) -> Vec<SweepRun> {
+    let base = Settings {
+        grid: 1.0,
+        parcels_per_cell: 1.0,
+        dt_max: 1.0,
+        cfl_gas: case.numerics.cfl_gas,
+        cfl_parcel: case.numerics.cfl_parcel,
+        cg_tolerance: case.numerics.cg_tolerance,
+        packing_tolerance: None,
+        stress: case.model.stress.as_str().to_string(),
+        convection: None,
+        backend: "cpu".into(),
+        seed: case.bed.seed,
+    };
+    let reference = Settings {
+        grid: 1.5,
+        parcels_per_cell: 2.0,
+        dt_max: 0.5,
+        cg_tolerance: 1e-8,
+        packing_tolerance: Some(1e-7),
+        // The most accurate scheme the build has: the second-order one where present.
+        convection: schemes.last().cloned(),
+        ..base.clone()
+    };
+    let mut runs: Vec<(String, &'static str, Settings)> = vec![
+        ("reference".into(), "reference", reference.clone()),
+        (
+            "reference_seed2".into(),
+            "reference",
+            Settings {
+                seed: base.seed + 1,
+                ..reference
+            },
+        ),
+        ("baseline".into(), "baseline", base.clone()),
+    ];
+    let with = |f: &dyn Fn(&mut Settings)| {
+        let mut s = base.clone();
+        f(&mut s);
+        s
+    };
+    runs.push(("grid_0.67".into(), "grid", with(&|s| s.grid = 2.0 / 3.0)));
+    runs.push(("grid_1.5".into(), "grid", with(&|s| s.grid = 1.5)));
+    runs.push((
+        "parcels_0.5".into(),
+        "parcels per cell",
+        with(&|s| s.parcels_per_cell = 0.5),
+    ));
+    runs.push((
+        "parcels_2".into(),
+        "parcels per cell",
+        with(&|s| s.parcels_per_cell = 2.0),
+    ));
+    runs.push(("dt_0.5".into(), "time step", with(&|s| s.dt_max = 0.5)));
+    runs.push(("dt_2".into(), "time step", with(&|s| s.dt_max = 2.0)));
+    runs.push((
+        "dt_5_cfl".into(),
+        "time step",
+        with(&|s| {
+            s.dt_max = 5.0;
+            s.cfl_gas = 0.8;
+            s.cfl_parcel = 0.5;
+        }),
+    ));
+    runs.push((
+        "cg_1e-4".into(),
+        "cg tolerance",
+        with(&|s| s.cg_tolerance = 1e-4),
+    ));
+    for model in crate::report::MODELS {
+        if model.as_str() != base.stress {
+            let m = model.as_str().to_string();
+            runs.push((
+                format!("stress_{m}"),
+                "stress model",
+                with(&|s| s.stress = m.clone()),
+            ));
+        }
+    }
+    for scheme in schemes.iter().skip(1) {
+        runs.push((
+            format!("convection_{scheme}"),
+            "convection",
+            with(&|s| s.convection = Some(scheme.clone())),
+        ));
+    }
+    if gpu {
+        runs.push((
+            "backend_gpu".into(),
+            "backend",
+            with(&|s| s.backend = "gpu".into()),
+        ));
+    }
+    runs.into_iter()
+        .map(|(name, varied, settings)| SweepRun {
+            name,
+            varied,
+            settings,
+        })
+        .collect()
+}
+
+/// The baseline's cells across and up, and parcels, for a bed at `scale`.
+fn baseline_size(case: &Case, scale: f64) -> (f64, f64, f64) {
+    (
+        case.domain.nx as f64 * scale,
+        case.domain.ny as f64 * scale,
+        case.bed.parcels as f64 * scale * scale,
+    )
+}
+
+/// Heights and times the errors are measured at, per bed.
+struct BedMeasures {
+    /// Height of the lateral bubble-probability profile (m).
+    profile_height: f64,
+    /// Times of the tracked bubble diameter (s), the jet bed only.
+    bubble_times: Vec<f64>,
+    /// First statistics sample (s) and the interval (s).
+    statistics_start: f64,
+    statistics_interval: f64,
+    output_interval: f64,
+}
+
+fn measures(bed: Bed, case: &Case, end: f64) -> BedMeasures {
+    match bed {
+        // The paper's Fig. 4 line; samples every 0.02 s from a third of the run.
+        Bed::Bubbling => BedMeasures {
+            profile_height: 0.25,
+            bubble_times: vec![],
+            statistics_start: crate::report::averaging_start(end),
+            statistics_interval: 0.02,
+            output_interval: 0.02,
+        },
+        // The single bubble: its size every 0.1 s, the profile at half the bed height.
+        Bed::Jet => BedMeasures {
+            profile_height: 0.5 * case.bed.height,
+            bubble_times: (1..)
+                .map(|k| 0.1 * k as f64)
+                .take_while(|&t| t <= end + 1e-9)
+                .collect(),
+            statistics_start: 0.0,
+            statistics_interval: case.statistics.interval,
+            output_interval: 0.01,
+        },
+    }
+}
+
+/// The case of one run.
+fn run_case_of(
+    path: &Path,
+    base: &Case,
+    s: &Settings,
+    scale: f64,
+    m: &BedMeasures,
+    end: f64,
+) -> Result<Case> {
+    let (nx, ny, parcels) = baseline_size(base, scale);
+    let n = |x: f64| (x.round() as usize).max(2);
+    let mut set = vec![
+        format!("domain.nx={}", n(nx * s.grid)),
+        format!("domain.ny={}", n(ny * s.grid)),
+        format!(
+            "bed.parcels={}",
+            n(parcels * s.grid * s.grid * s.parcels_per_cell)
+        ),
+        format!("bed.seed={}", s.seed),
+        format!("numerics.dt_max={}", base.numerics.dt_max * s.dt_max),
+        format!("numerics.cfl_gas={}", s.cfl_gas),
+        format!("numerics.cfl_parcel={}", s.cfl_parcel),
+        format!("numerics.cg_tolerance={}", s.cg_tolerance),
+        format!("model.stress={}", s.stress),
+        format!("output.end_time={end}"),
+        format!("output.interval={}", m.output_interval),
+        "output.snapshots=false".into(),
+        "output.vtk_fields=false".into(),
+        "output.checkpoint_interval=0".into(),
+        format!("statistics.start={}", m.statistics_start),
+        format!("statistics.interval={}", m.statistics_interval),
+    ];
+    if let Some(t) = s.packing_tolerance {
+        set.push(format!("numerics.packing_tolerance={t}"));
+    }
+    if let Some(c) = &s.convection {
+        set.push(format!("numerics.convection={c}"));
+    }
+    Ok(load_case(path, &set)?)
+}
+
+/// What a finished run measured, read back from its folder.
+#[derive(Clone, Debug)]
+pub struct RunMeasurement {
+    pub solids_fraction: CellField,
+    pub bubble_probability: CellField,
+    pub pressure_drop_mean: f64,
+    pub pressure_drop_std: f64,
+    pub bed_height_mean: f64,
+    /// (time, largest bubble's equivalent diameter in m) at each statistics sample.
+    pub largest_bubble: Vec<(f64, f64)>,
+    pub wall_time: f64,
+    pub simulated_time: f64,
+    pub steps: f64,
+    pub parcel_steps_per_second: f64,
+    pub status: String,
+    pub nx: usize,
+    pub ny: usize,
+    pub parcels: usize,
+    pub parcels_per_bed_cell: f64,
+    pub dx: f64,
+    pub dt_max: f64,
+    pub cg_tolerance: f64,
+}
+
+impl RunMeasurement {
+    /// A run that was refused, failed or left no readable files: its status says why.
+    fn failed(case: &Case, why: &str) -> RunMeasurement {
+        let (nx, ny) = (case.domain.nx, case.domain.ny);
+        let dy = case.domain.height / ny as f64;
+        // The status is one CSV cell: no commas, no line breaks.
+        let why: String = why.replace([',', '\n'], ";");
+        RunMeasurement {
+            solids_fraction: CellField::new(0, 0, vec![]),
+            bubble_probability: CellField::new(0, 0, vec![]),
+            pressure_drop_mean: f64::NAN,
+            pressure_drop_std: f64::NAN,
+            bed_height_mean: f64::NAN,
+            largest_bubble: vec![],
+            wall_time: f64::NAN,
+            simulated_time: f64::NAN,
+            steps: f64::NAN,
+            parcel_steps_per_second: f64::NAN,
+            status: format!("failed: {why}"),
+            nx,
+            ny,
+            parcels: case.bed.parcels,
+            parcels_per_bed_cell: case.bed.parcels as f64 / (nx as f64 * case.bed.height / dy),
+            dx: case.domain.width / nx as f64,
+            dt_max: case.numerics.dt_max,
+            cg_tolerance: case.numerics.cg_tolerance,
+        }
+    }
+}
+
+/// Columns of a CSV (comment lines starting with `#` skipped) by header name.
+pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let fail =
+        |e: &dyn std::fmt::Display| Error::Input(format!("reading '{}': {e}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| fail(&e))?;
+    let mut lines = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| fail(&"empty"))?
+        .split(',')
+        .collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            header
+                .iter()
+                .position(|h| h.trim() == *n)
+                .ok_or_else(|| fail(&format!("no column {n}")))
+        })
+        .collect::<Result<_>>()?;
+    let mut cols = vec![Vec::new(); names.len()];
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        for (c, &k) in cols.iter_mut().zip(&idx) {
+            c.push(
+                cells
+                    .get(k)
+                    .and_then(|v| v.trim().parse().ok())
+                    .unwrap_or(f64::NAN),
+            );
+        }
+    }
+    Ok(cols)
+}
+
+fn measure(dir: &Path, case: &Case, start: f64) -> Result<RunMeasurement> {
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+    let s: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let (nx, ny) = (case.domain.nx, case.domain.ny);
+    let avg = read_columns(
+        &dir.join("statistics/time_averages.csv"),
+        &["solids_fraction", "bubble_probability"],
+    )?;
+    let field = |v: &Vec<f64>| -> Result<CellField> {
+        if v.len() != nx * ny {
+            return Err(Error::Input(format!(
+                "{}: time averages of {} cells, expected {}",
+                dir.display(),
+                v.len(),
+                nx * ny
+            )));
+        }
+        Ok(CellField::new(nx, ny, v.clone()))
+    };
+    let probes = read_columns(&dir.join("probes.csv"), &["time", "bed_height"])?;
+    let heights: Vec<f64> = probes[0]
+        .iter()
+        .zip(&probes[1])
+        .filter(|(t, _)| **t >= start - 1e-9)
+        .map(|(_, h)| *h)
+        .collect();
+    let bubbles = read_columns(
+        &dir.join("statistics/bubble_counts.csv"),
+        &["time", "largest_diameter"],
+    )?;
+    let dy = case.domain.height / ny as f64;
+    Ok(RunMeasurement {
+        solids_fraction: field(&avg[0])?,
+        bubble_probability: field(&avg[1])?,
+        pressure_drop_mean: num(&s["statistics"]["pressure_drop_mean"]),
+        pressure_drop_std: num(&s["statistics"]["pressure_drop_std"]),
+        bed_height_mean: heights.iter().sum::<f64>() / heights.len().max(1) as f64,
+        largest_bubble: bubbles[0]
+            .iter()
+            .copied()
+            .zip(bubbles[1].iter().copied())
+            .collect(),
+        wall_time: num(&s["wall_time"]),
+        simulated_time: num(&s["simulated_time"]),
+        steps: num(&s["steps"]),
+        parcel_steps_per_second: num(&s["parcel_steps_per_second"]),
+        status: s["status"].as_str().unwrap_or("?").to_string(),
+        nx,
+        ny,
+        parcels: case.bed.parcels,
+        parcels_per_bed_cell: case.bed.parcels as f64 / (nx as f64 * case.bed.height / dy),
+        dx: case.domain.width / nx as f64,
+        dt_max: case.numerics.dt_max,
+        cg_tolerance: case.numerics.cg_tolerance,
+    })
+}
+
+/// The errors of a run against the reference (fractions, not %).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Errors {
+    /// RMSD of the time-averaged εp field on the coarser grid, over the reference bed's mean εp.
+    pub solids_fraction: f64,
+    /// RMSD of the lateral bubble-probability profile, over the reference profile's mean.
+    pub bubble_profile: f64,
+    pub pressure_drop: f64,
+    pub pressure_drop_std: f64,
+    /// Relative error of the time-averaged bed height (the bed expansion).
+    pub bed_height: f64,
+    /// Mean relative error of the largest bubble's diameter at fixed times (jet bed; NaN else).
+    pub bubble_diameter: f64,
+    /// The largest of the above, the standard deviation left out (its own sampling error over
+    /// the window is the floor's size; it is reported, not ranked on).
+    pub combined: f64,
+}
+
+fn errors(
+    run: &RunMeasurement,
+    reference: &RunMeasurement,
+    m: &BedMeasures,
+    height: f64,
+) -> Errors {
+    if run.solids_fraction.values.is_empty() {
+        let nan = f64::NAN;
+        return Errors {
+            solids_fraction: nan,
+            bubble_profile: nan,
+            pressure_drop: nan,
+            pressure_drop_std: nan,
+            bed_height: nan,
+            bubble_diameter: nan,
+            combined: nan,
+        };
+    }
+    let y = m.profile_height / height;
+    let ref_profile = metrics::lateral_profile(&reference.bubble_probability, y);
+    // No bubbles at that height in the reference: nothing to scale the profile's error by.
+    let profile_mean = match ref_profile.iter().sum::<f64>() / ref_profile.len() as f64 {
+        mean if mean > 0.0 => mean,
+        _ => f64::NAN,
+    };
+    let bubble_diameter = if m.bubble_times.is_empty() {
+        f64::NAN
+    } else {
+        let at = |series: &[(f64, f64)]| -> Vec<(f64, f64)> {
+            m.bubble_times
+                .iter()
+                .filter_map(|&t| series.iter().find(|(s, _)| (s - t).abs() < 1e-3).copied())
+                .collect()
+        };
+        metrics::series_relative_error(
+            &at(&run.largest_bubble),
+            &at(&reference.largest_bubble),
+            1e-3,
+        )
+        .unwrap_or(f64::NAN)
+    };
+    let mut e = Errors {
+        solids_fraction: metrics::field_rmsd(&run.solids_fraction, &reference.solids_fraction)
+            / metrics::mean_where_above(&reference.solids_fraction, 0.1),
+        bubble_profile: metrics::profile_rmsd(
+            &run.bubble_probability,
+            &reference.bubble_probability,
+            y,
+        ) / profile_mean,
+        pressure_drop: metrics::relative_error(
+            run.pressure_drop_mean,
+            reference.pressure_drop_mean,
+        ),
+        pressure_drop_std: metrics::relative_error(
+            run.pressure_drop_std,
+            reference.pressure_drop_std,
+        ),
+        bed_height: metrics::relative_error(run.bed_height_mean, reference.bed_height_mean),
+        bubble_diameter,
+        combined: 0.0,
+    };
+    e.combined = [
+        e.solids_fraction,
+        e.bubble_profile,
+        e.pressure_drop,
+        e.bed_height,
+        e.bubble_diameter,
+    ]
+    .into_iter()
+    .filter(|v| !v.is_nan())
+    .fold(0.0, f64::max);
+    if run.status != "ok" && run.status != "overpacked" {
+        e.combined = f64::NAN;
+    }
+    e
+}
+
+/// One row of accuracy.csv.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Row {
+    pub bed: String,
+    pub run: String,
+    pub varied: String,
+    pub settings: Settings,
+    pub nx: usize,
+    pub ny: usize,
+    pub parcels: usize,
+    pub parcels_per_bed_cell: f64,
+    pub cell_size: f64,
+    pub dt_max: f64,
+    pub status: String,
+    pub wall_time: f64,
+    pub simulated_time: f64,
+    pub wall_per_simulated_second: f64,
+    pub steps: f64,
+    pub parcel_steps_per_second: f64,
+    pub errors: Errors,
+}
+
+/// A bed's result: its rows, the floor (the second reference against the first) and the
+/// recommendations.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BedResult {
+    pub bed: String,
+    pub case: String,
+    pub scale: f64,
+    pub end_time: f64,
+    pub averaging: String,
+    pub rows: Vec<Row>,
+    pub floor: Errors,
+    /// Names of the runs on the Pareto front of (wall per simulated second, combined error).
+    pub pareto: Vec<String>,
+    /// The cheapest run within 10 % and within 3 % (None: no run is).
+    pub within_10: Option<String>,
+    pub within_3: Option<String>,
+}
+
+fn bed_name(bed: Bed) -> &'static str {
+    match bed {
+        Bed::Jet => "jet",
+        Bed::Bubbling => "bubbling",
+    }
+}
+
+fn backend_of(s: &Settings) -> BackendChoice {
+    if s.backend == "gpu" {
+        BackendChoice::Gpu
+    } else {
+        BackendChoice::Cpu
+    }
+}
+
+/// Run (or reuse) one bed's sweep and measure it.
+fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
+    let path = o.cases_dir.join(crate::report::case_file(bed));
+    let base = load_case(&path, &[])?;
+    let end = match bed {
+        Bed::Jet => o.jet_end_time,
+        Bed::Bubbling => o.bubbling_end_time,
+    };
+    let m = measures(bed, &base, end);
+    let schemes = convection_schemes(&path);
+    let plan = sweep(&base, &schemes, o.gpu);
+    let mut batch = Vec::new();
+    for r in &plan {
+        batch.push(BatchRun {
+            name: format!("{}_{}", bed_name(bed), r.name),
+            dir: o.runs_dir.join(format!("{}_{}", bed_name(bed), r.name)),
+            case: run_case_of(&path, &base, &r.settings, o.scale, &m, end)?,
+            backend: backend_of(&r.settings),
+        });
+    }
+    let (gpu, cpu): (Vec<BatchRun>, Vec<BatchRun>) = batch
+        .iter()
+        .cloned()
+        .partition(|b| b.backend == BackendChoice::Gpu);
+    let mut failed: Vec<(String, Error)> = Vec::new();
+    for (runs, jobs) in [(&cpu, o.jobs), (&gpu, 1)] {
+        // The GPU backend uses every core (lavapipe) or the device: alone, so its time is
+        // its own. A refused or failed run is a row of the table, not the end of the sweep.
+        for (b, e) in runs
+            .iter()
+            .zip(run_batch_each(runs, jobs, o.progress, "accuracy", false))
+        {
+            if let Some(e) = e {
+                failed.push((b.name.clone(), e));
+            }
+        }
+    }
+    let measured: Vec<RunMeasurement> = batch
+        .iter()
+        .map(|b| match failed.iter().find(|(n, _)| n == &b.name) {
+            Some((_, e)) => Ok(RunMeasurement::failed(&b.case, &format!("{e}"))),
+            None => measure(&b.dir, &b.case, m.statistics_start)
+                .or_else(|e| Ok(RunMeasurement::failed(&b.case, &format!("{e}")))),
+        })
+        .collect::<Result<_>>()?;
+    let reference = &measured[0];
+    if reference.solids_fraction.values.is_empty() {
+        return Err(Error::Input(format!(
+            "accuracy: the {} bed's reference run gave no result ({})",
+            bed_name(bed),
+            reference.status
+        )));
+    }
+    let height = base.domain.height;
+    let floor = errors(&measured[1], reference, &m, height);
+    let rows: Vec<Row> = plan
+        .iter()
+        .zip(&measured)
+        .map(|(r, me)| Row {
+            bed: bed_name(bed).into(),
+            run: r.name.clone(),
+            varied: r.varied.into(),
+            settings: r.settings.clone(),
+            nx: me.nx,
+            ny: me.ny,
+            parcels: me.parcels,
+            parcels_per_bed_cell: me.parcels_per_bed_cell,
+            cell_size: me.dx,
+            dt_max: me.dt_max,
+            status: me.status.clone(),
+            wall_time: me.wall_time,
+            simulated_time: me.simulated_time,
+            wall_per_simulated_second: me.wall_time / me.simulated_time,
+            steps: me.steps,
+            parcel_steps_per_second: me.parcel_steps_per_second,
+            errors: errors(me, reference, &m, height),
+        })
+        .collect();
+    // Ranked: every run but the references and the other stress models (another model is
+    // another physics, its difference from the reference is no numerical error).
+    let ranked: Vec<usize> = (0..rows.len())
+        .filter(|&k| rows[k].varied != "reference" && rows[k].varied != "stress model")
+        .collect();
+    let points: Vec<(f64, f64)> = ranked
+        .iter()
+        .map(|&k| (rows[k].wall_per_simulated_second, rows[k].errors.combined))
+        .collect();
+    let name = |k: usize| rows[ranked[k]].run.clone();
+    Ok(BedResult {
+        bed: bed_name(bed).into(),
+        case: base.name.clone(),
+        scale: o.scale,
+        end_time: end,
+        averaging: format!(
+            "samples every {} s from {:.3} s to {} s",
+            m.statistics_interval, m.statistics_start, end
+        ),
+        pareto: metrics::pareto_front(&points)
+            .into_iter()
+            .map(name)
+            .collect(),
+        within_10: metrics::cheapest_within(&points, 0.10).map(name),
+        within_3: metrics::cheapest_within(&points, 0.03).map(name),
+        rows,
+        floor,
+    })
+}
+
+fn pct(v: f64) -> String {
+    if v.is_nan() {
+        "–".into()
+    } else {
+        format!("{:.1}", 100.0 * v)
+    }
+}
+
+/// A status short enough for a table cell (the CSV has it whole).
+fn short_status(status: &str) -> String {
+    let s: String = status.chars().take(90).collect();
+    let s = s.replace('|', "/");
+    if status.chars().count() > 90 {
+        format!("{s}…")
+    } else {
+        s
+    }
+}
+
+fn csv(results: &[BedResult]) -> String {
+    let mut s = String::from(
+        "bed,run,varied,nx,ny,parcels,parcels_per_bed_cell,cell_size_m,dt_max_s,cfl_gas,cfl_parcel,cg_tolerance,stress,convection,backend,seed,status,wall_s,simulated_s,wall_per_simulated_s,steps,parcel_steps_per_s,err_solids_fraction,err_bubble_profile,err_pressure_drop,err_pressure_drop_std,err_bed_height,err_bubble_diameter,err_combined\n",
+    );
+    for b in results {
+        for r in &b.rows {
+            let st = &r.settings;
+            let e = &r.errors;
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{:.2},{:.5},{:e},{},{},{:e},{},{},{},{},{},{:.2},{:.4},{:.2},{},{:.0},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
+                r.bed,
+                r.run,
+                r.varied,
+                r.nx,
+                r.ny,
+                r.parcels,
+                r.parcels_per_bed_cell,
+                r.cell_size,
+                r.dt_max,
+                st.cfl_gas,
+                st.cfl_parcel,
+                st.cg_tolerance,
+                st.stress,
+                st.convection.as_deref().unwrap_or("default"),
+                st.backend,
+                st.seed,
+                r.status,
+                r.wall_time,
+                r.simulated_time,
+                r.wall_per_simulated_second,
+                r.steps,
+                r.parcel_steps_per_second,
+                e.solids_fraction,
+                e.bubble_profile,
+                e.pressure_drop,
+                e.pressure_drop_std,
+                e.bed_height,
+                e.bubble_diameter,
+                e.combined
+            );
+        }
+    }
+    s
+}
+
+fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
+    let file = o.out_dir.join(format!("accuracy_{}.png", b.bed));
+    let mut series: Vec<Series> = Vec::new();
+    let mut dims: Vec<&str> = Vec::new();
+    for r in &b.rows {
+        if r.varied != "reference" && !dims.contains(&r.varied.as_str()) {
+            dims.push(&r.varied);
+        }
+    }
+    for d in dims {
+        series.push(Series {
+            name: d.to_string(),
+            points: b
+                .rows
+                .iter()
+                .filter(|r| r.varied == d)
+                .map(|r| (r.wall_per_simulated_second, 100.0 * r.errors.combined))
+                .collect(),
+            style: SeriesStyle::Points,
+        });
+    }
+    series.push(Series {
+        name: "Pareto front".into(),
+        points: b
+            .pareto
+            .iter()
+            .filter_map(|n| b.rows.iter().find(|r| &r.run == n))
+            .map(|r| (r.wall_per_simulated_second, 100.0 * r.errors.combined))
+            .collect(),
+        style: SeriesStyle::Line,
+    });
+    let xs: Vec<f64> = b
+        .rows
+        .iter()
+        .map(|r| r.wall_per_simulated_second)
+        .filter(|v| v.is_finite())
+        .collect();
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    series.push(Series {
+        name: format!("noise floor (seed 2 vs 1): {} %", pct(b.floor.combined)),
+        points: vec![
+            (lo, 100.0 * b.floor.combined),
+            (hi, 100.0 * b.floor.combined),
+        ],
+        style: SeriesStyle::Line,
+    });
+    let reference = &b.rows[0];
+    series.push(Series {
+        name: "reference (0 by definition)".into(),
+        points: vec![(reference.wall_per_simulated_second, 0.0)],
+        style: SeriesStyle::Points,
+    });
+    line_plot(
+        &file,
+        &LinePlot {
+            title: format!("{} bed: wall time against error", b.bed),
+            x_label: "wall s per simulated s".into(),
+            y_label: "combined error against the reference (%)".into(),
+            series,
+            x_range: None,
+            y_range: None,
+        },
+    )?;
+    Ok(file)
+}
+
+fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
+    let mut md = String::from("# fluidbed bench accuracy: run time against error\n\n");
+    let _ = writeln!(
+        md,
+        "Made by `{}` in {:.0} s of wall time ({} runs). Every setting is varied alone around the \
+         baseline (the shipped case with nx, ny × {} and the parcels × {:.4}, so the parcels per \
+         cell are the case's); each run is compared with the bed's reference (grid × 1.5, parcels \
+         per cell × 2, dt_max × 0.5, CG tolerance 1e-8, the second-order convection where \
+         built); a second reference with another seed gives the noise floor.\n",
+        std::env::args().collect::<Vec<_>>().join(" "),
+        wall,
+        results.iter().map(|b| b.rows.len()).sum::<usize>(),
+        o.scale,
+        o.scale * o.scale
+    );
+    md.push_str(
+        "Errors (%): εp = RMSD of the time-averaged solids fraction after restriction to the \
+         coarser grid, over the reference bed's mean εp; bubbles = RMSD of the lateral bubble-\
+         probability profile, over its mean; Δp and σ(Δp) = the pressure drop's time mean and \
+         standard deviation; H = the time-averaged bed height; d_b = the largest bubble's \
+         diameter every 0.1 s (jet bed). Combined = the largest of εp, bubbles, Δp, H and d_b \
+         (σ(Δp) is shown but not ranked: over the window its own sampling error is of the \
+         floor's size). Other stress models are another physics: shown, not ranked. Wall \
+         times are the runs' own (`summary.json`), CPU runs two at a time on the 2-core \
+         machine, the GPU run alone.\n\n",
+    );
+    for b in results {
+        let _ = writeln!(
+            md,
+            "## {} bed (`{}`, {} s simulated, {})\n",
+            b.bed, b.case, b.end_time, b.averaging
+        );
+        let _ = writeln!(md, "![wall time against error](accuracy_{}.png)\n", b.bed);
+        md.push_str("| run | varied | grid | parcels (per bed cell) | dt_max (s) | wall s / sim s | εp | bubbles | Δp | σ(Δp) | H | d_b | combined | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for r in &b.rows {
+            let e = &r.errors;
+            let front = if b.pareto.contains(&r.run) {
+                " ★"
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                md,
+                "| {}{front} | {} | {} × {} | {} ({:.0}) | {:.1e} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                r.run,
+                r.varied,
+                r.nx,
+                r.ny,
+                r.parcels,
+                r.parcels_per_bed_cell,
+                r.dt_max,
+                r.wall_per_simulated_second,
+                pct(e.solids_fraction),
+                pct(e.bubble_profile),
+                pct(e.pressure_drop),
+                pct(e.pressure_drop_std),
+                pct(e.bed_height),
+                pct(e.bubble_diameter),
+                pct(e.combined),
+                short_status(&r.status)
+            );
+        }
+        let f = &b.floor;
+        let _ = writeln!(
+            md,
+            "\nNoise floor (reference_seed2 against reference): εp {} %, bubbles {} %, Δp {} %, \
+             σ(Δp) {} %, H {} %, d_b {} %, combined {} %. ★ marks the Pareto front.\n",
+            pct(f.solids_fraction),
+            pct(f.bubble_profile),
+            pct(f.pressure_drop),
+            pct(f.pressure_drop_std),
+            pct(f.bed_height),
+            pct(f.bubble_diameter),
+            pct(f.combined)
+        );
+        let reference = &b.rows[0];
+        for (target, pick) in [(10.0, &b.within_10), (3.0, &b.within_3)] {
+            let floor_note = if 100.0 * b.floor.combined > target {
+                format!(
+                    " (below the noise floor of {} %: the sweep cannot tell errors this small; \
+                     average longer)",
+                    pct(b.floor.combined)
+                )
+            } else {
+                String::new()
+            };
+            match pick
+                .as_ref()
+                .and_then(|n| b.rows.iter().find(|r| &r.run == n))
+            {
+                Some(r) => {
+                    let _ = writeln!(
+                        md,
+                        "- **{target:.0} % target:** `{}` ({} varied; {} × {} cells, {} parcels, \
+                         dt_max {:.1e} s, CG {:.0e}, {}, {}): {:.1} wall s per simulated s, \
+                         combined error {} %; the reference takes {:.1} ({:.1}× as long){floor_note}.",
+                        r.run,
+                        r.varied,
+                        r.nx,
+                        r.ny,
+                        r.parcels,
+                        r.dt_max,
+                        r.settings.cg_tolerance,
+                        r.settings.stress,
+                        r.settings.backend,
+                        r.wall_per_simulated_second,
+                        pct(r.errors.combined),
+                        reference.wall_per_simulated_second,
+                        reference.wall_per_simulated_second / r.wall_per_simulated_second
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        md,
+                        "- **{target:.0} % target:** no run of the sweep is within it{floor_note}."
+                    );
+                }
+            }
+        }
+        md.push('\n');
+    }
+    md
+}
+
+/// Run the sweep and write its files. Returns the path of accuracy.md.
+pub fn bench_accuracy(o: &AccuracyOptions) -> Result<PathBuf> {
+    let md_path = o.out_dir.join("accuracy.md");
+    if md_path.exists() && !o.force {
+        return Err(Error::Output(format!(
+            "{} exists; pass --force to replace it",
+            md_path.display()
+        )));
+    }
+    std::fs::create_dir_all(&o.out_dir)
+        .map_err(|e| Error::Output(format!("cannot create '{}': {e}", o.out_dir.display())))?;
+    let start = std::time::Instant::now();
+    let results: Vec<BedResult> = o
+        .beds
+        .iter()
+        .map(|&bed| bed_result(o, bed))
+        .collect::<Result<_>>()?;
+    for b in &results {
+        plot(o, b)?;
+    }
+    write_atomic(&o.out_dir.join("accuracy.csv"), csv(&results).as_bytes())?;
+    let json = serde_json::to_string_pretty(&results)
+        .map_err(|e| Error::Output(format!("accuracy.json: {e}")))?;
+    write_atomic(&o.out_dir.join("accuracy.json"), json.as_bytes())?;
+    write_atomic(
+        &md_path,
+        markdown(o, &results, start.elapsed().as_secs_f64()).as_bytes(),
+    )?;
+    Ok(md_path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bubbling() -> (PathBuf, Case) {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml");
+        let case = load_case(&path, &[]).unwrap();
+        (path, case)
+    }
+
+    #[test]
+    fn the_sweep_varies_one_setting_at_a_time() {
+        let (_, case) = bubbling();
+        let plan = sweep(&case, &["upwind".into()], true);
+        let base = &plan.iter().find(|r| r.name == "baseline").unwrap().settings;
+        let fields = |s: &Settings| {
+            [
+                (s.grid != base.grid) as usize,
+                (s.parcels_per_cell != base.parcels_per_cell) as usize,
+                (s.dt_max != base.dt_max || s.cfl_gas != base.cfl_gas) as usize,
+                (s.cg_tolerance != base.cg_tolerance) as usize,
+                (s.stress != base.stress) as usize,
+                (s.convection != base.convection) as usize,
+                (s.backend != base.backend) as usize,
+            ]
+            .iter()
+            .sum::<usize>()
+        };
+        for r in plan
+            .iter()
+            .filter(|r| r.varied != "reference" && r.varied != "baseline")
+        {
+            assert_eq!(
+                fields(&r.settings),
+                1,
+                "{} changes more than one setting",
+                r.name
+            );
+        }
+        // At least the issue's levels: 3 grids, 3 parcel counts, 3 time-step controls, 2 CG
+        // tolerances, 3 models, 2 backends (the baseline counted in each).
+        let count = |d: &str| plan.iter().filter(|r| r.varied == d).count() + 1;
+        assert!(count("grid") >= 3 && count("parcels per cell") >= 3 && count("time step") >= 3);
+        assert!(count("cg tolerance") >= 2 && count("stress model") >= 3 && count("backend") >= 2);
+        // The reference is the finest in every setting the sweep varies.
+        let r = &plan[0].settings;
+        for s in plan.iter().map(|r| &r.settings) {
+            assert!(r.grid >= s.grid && r.parcels_per_cell >= s.parcels_per_cell);
+            assert!(r.dt_max <= s.dt_max && r.cg_tolerance <= s.cg_tolerance);
+        }
+    }
+
+    #[test]
+    fn a_run_case_scales_grid_and_parcels() {
+        let (path, case) = bubbling();
+        let plan = sweep(&case, &["upwind".into()], false);
+        let m = measures(Bed::Bubbling, &case, 1.5);
+        let r = plan.iter().find(|r| r.name == "grid_1.5").unwrap();
+        let c = run_case_of(&path, &case, &r.settings, 0.25, &m, 1.5).unwrap();
+        // 90 × 140 × 0.25 × 1.5 and 250 000 × 0.25² × 1.5² parcels.
+        assert_eq!((c.domain.nx, c.domain.ny), (34, 53));
+        assert_eq!(c.bed.parcels, 35156);
+        assert_eq!(c.statistics.start, 0.5);
+        assert!(!c.output.snapshots && c.output.checkpoint_interval == 0.0);
+    }
+
+    #[test]
+    fn errors_of_a_run_against_itself_are_zero_and_an_offset_is_seen() {
+        let f = CellField::new(2, 2, vec![0.5, 0.5, 0.0, 0.0]);
+        let bp = CellField::new(2, 2, vec![0.2, 0.4, 0.0, 0.0]);
+        let me = RunMeasurement {
+            solids_fraction: f.clone(),
+            bubble_probability: bp,
+            pressure_drop_mean: 4000.0,
+            pressure_drop_std: 400.0,
+            bed_height_mean: 0.3,
+            largest_bubble: vec![(0.1, 0.05), (0.2, 0.08)],
+            wall_time: 10.0,
+            simulated_time: 1.0,
+            steps: 100.0,
+            parcel_steps_per_second: 1.0,
+            status: "ok".into(),
+            nx: 2,
+            ny: 2,
+            parcels: 10,
+            parcels_per_bed_cell: 5.0,
+            dx: 0.1,
+            dt_max: 1e-4,
+            cg_tolerance: 1e-6,
+        };
+        let m = BedMeasures {
+            profile_height: 0.25,
+            bubble_times: vec![0.1, 0.2],
+            statistics_start: 0.0,
+            statistics_interval: 0.1,
+            output_interval: 0.1,
+        };
+        let e = errors(&me, &me, &m, 1.0);
+        assert_eq!(e.combined, 0.0);
+        let mut other = me.clone();
+        other.pressure_drop_mean = 4400.0;
+        other.largest_bubble = vec![(0.1, 0.06), (0.2, 0.08)];
+        let e = errors(&other, &me, &m, 1.0);
+        assert!((e.pressure_drop - 0.1).abs() < 1e-12);
+        // (0.2 + 0) / 2 at the two times.
+        assert!((e.bubble_diameter - 0.1).abs() < 1e-12);
+        assert!((e.combined - 0.1).abs() < 1e-12);
+        other.status = "diverged".into();
+        assert!(errors(&other, &me, &m, 1.0).combined.is_nan());
+    }
+}

@@ -1,0 +1,119 @@
+//! Many runs, `jobs` at a time, each in its own folder, reusing a folder that already holds a
+//! finished run of exactly the same case (`fluidbed report`, `fluidbed bench accuracy`).
+
+use super::{case_toml, run_case, without_run_id, BackendChoice, RunOptions};
+use crate::case::Case;
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// One run of a batch.
+#[derive(Clone, Debug)]
+pub struct BatchRun {
+    /// Shown in progress lines and errors.
+    pub name: String,
+    pub dir: PathBuf,
+    pub case: Case,
+    pub backend: BackendChoice,
+}
+
+/// Whether `dir` holds a finished, successful run of exactly `case`.
+pub fn reusable(dir: &Path, case: &Case) -> bool {
+    let Ok(written) = std::fs::read_to_string(dir.join("case.toml")) else {
+        return false;
+    };
+    let Ok(summary) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return false;
+    };
+    let ok = serde_json::from_str::<serde_json::Value>(&summary)
+        .map(|s| s["status"] == "ok" || s["status"] == "overpacked")
+        .unwrap_or(false);
+    ok && case_toml(case).is_ok_and(|t| t == without_run_id(&written))
+}
+
+/// Run (or reuse) every run, `jobs` at a time, with one progress line per run (prefixed by
+/// `label`) when `progress`. The first failure stops the batch and is returned, named.
+pub fn run_batch(runs: &[BatchRun], jobs: usize, progress: bool, label: &str) -> Result<()> {
+    match run_batch_each(runs, jobs, progress, label, true)
+        .into_iter()
+        .flatten()
+        .next()
+    {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// Like [`run_batch`], but every run is tried (unless `stop_on_failure`): each run's error,
+/// named, or `None`; a run not tried after a stop is `None` too.
+pub fn run_batch_each(
+    runs: &[BatchRun],
+    jobs: usize,
+    progress: bool,
+    label: &str,
+    stop_on_failure: bool,
+) -> Vec<Option<Error>> {
+    let start = Instant::now();
+    let total = runs.len();
+    let next = Mutex::new(0usize);
+    let done = AtomicUsize::new(0);
+    let failures: Mutex<Vec<Option<Error>>> = Mutex::new((0..total).map(|_| None).collect());
+    let stopped = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|| loop {
+                let k = {
+                    let mut n = next.lock().expect("queue");
+                    if *n >= total || stopped.load(Ordering::Relaxed) {
+                        return;
+                    }
+                    *n += 1;
+                    *n - 1
+                };
+                let run = &runs[k];
+                let t = Instant::now();
+                let how = if reusable(&run.dir, &run.case) {
+                    Ok("reused")
+                } else {
+                    let opts = RunOptions {
+                        backend: run.backend,
+                        out_dir: run.dir.clone(),
+                        force: true,
+                        progress: false,
+                        restart: None,
+                    };
+                    run_case(&run.case, &opts).map(|()| "ran")
+                };
+                match how {
+                    Ok(how) => {
+                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        if progress {
+                            let elapsed = start.elapsed().as_secs_f64();
+                            eprintln!(
+                                "{label}: {n}/{total} {} {how} in {:.0} s ({:.0} s so far, eta {:.0} s)",
+                                run.name,
+                                t.elapsed().as_secs_f64(),
+                                elapsed,
+                                elapsed / n as f64 * (total - n) as f64
+                            );
+                        }
+                    }
+                    Err(e) => {
+                        let e = Error::Input(format!("{label} run {}: {e}", run.name));
+                        if progress && !stop_on_failure {
+                            eprintln!("{e}");
+                        }
+                        failures.lock().expect("failures")[k] = Some(e);
+                        if stop_on_failure {
+                            stopped.store(true, Ordering::Relaxed);
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    failures.into_inner().expect("failures")
+}
