@@ -12,12 +12,44 @@
 @group(0) @binding(8) var<storage, read_write> pressure_coef_x: array<f32>;
 @group(0) @binding(9) var<storage, read_write> pressure_coef_y: array<f32>;
 
-// First-order upwind derivative along a direction with advecting velocity a.
+// First-order upwind convective derivative a dq/dx along a direction with advecting velocity a.
 fn upwind(a: f32, q_minus: f32, q: f32, q_plus: f32, h: f32) -> f32 {
     if (a > 0.0) {
         return a * (q - q_minus) / h;
     }
     return a * (q_plus - q) / h;
+}
+
+// The van Leer limited increment psi(r) d_down, r = d_up / d_down, without forming r.
+fn van_leer_slope(d_up: f32, d_down: f32) -> f32 {
+    let denominator = abs(d_up) + abs(d_down);
+    if (denominator > 0.0) {
+        return (d_up * abs(d_down) + abs(d_up) * d_down) / denominator;
+    }
+    return 0.0;
+}
+
+// Second-order TVD (MUSCL, van Leer) convective derivative; a missing second neighbour is
+// passed as the first one (first order at that half-node).
+fn van_leer(a: f32, q_minus2: f32, q_minus: f32, q: f32, q_plus: f32, q_plus2: f32,
+            h: f32) -> f32 {
+    if (a > 0.0) {
+        let q_face_plus = q + 0.5 * van_leer_slope(q - q_minus, q_plus - q);
+        let q_face_minus = q_minus + 0.5 * van_leer_slope(q_minus - q_minus2, q - q_minus);
+        return a * (q_face_plus - q_face_minus) / h;
+    }
+    let q_face_plus = q_plus - 0.5 * van_leer_slope(q_plus2 - q_plus, q_plus - q);
+    let q_face_minus = q - 0.5 * van_leer_slope(q_plus - q, q - q_minus);
+    return a * (q_face_plus - q_face_minus) / h;
+}
+
+// The convective derivative of the case's scheme (params.gas_convection).
+fn convective_derivative(scheme: u32, a: f32, q_minus2: f32, q_minus: f32, q: f32,
+                         q_plus: f32, q_plus2: f32, h: f32) -> f32 {
+    if (scheme == CONVECTION_VAN_LEER) {
+        return van_leer(a, q_minus2, q_minus, q, q_plus, q_plus2, h);
+    }
+    return upwind(a, q_minus, q, q_plus, h);
 }
 
 // u at x-face (i, j) with ghosts: no-slip at the distributor, zero gradient at the outlet.
@@ -81,7 +113,21 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
         let ue = gas_velocity_x[xface(i + 1u, j)];
         let us = u_at(i, i32(j) - 1);
         let un = u_at(i, i32(j) + 1);
-        let conv = upwind(uc, uw, uc, ue, dx) + upwind(vc, us, uc, un, dy);
+        // Second neighbours (van Leer): none beyond a side wall (the first stands in); in y,
+        // u_at's ghosts (CPU twin's comment).
+        var uww = uw;
+        if (i >= 2u) {
+            uww = gas_velocity_x[xface(i - 2u, j)];
+        }
+        var uee = ue;
+        if (i + 2u <= params.nx) {
+            uee = gas_velocity_x[xface(i + 2u, j)];
+        }
+        let uss = u_at(i, i32(j) - 2);
+        let unn = u_at(i, i32(j) + 2);
+        let scheme = params.gas_convection;
+        let conv = convective_derivative(scheme, uc, uww, uw, uc, ue, uee, dx)
+            + convective_derivative(scheme, vc, uss, us, uc, un, unn, dy);
         let lap = (ue - 2.0 * uc + uw) / (dx * dx) + (un - 2.0 * uc + us) / (dy * dy);
         let inertia = eg * rho / dt;
         let dt_eff = 1.0 / (inertia + drag.x);
@@ -127,7 +173,21 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let vw = v_at(i32(i) - 1, j);
     let ve = v_at(i32(i) + 1, j);
-    let conv = upwind(uc, vw, vc, ve, dx) + upwind(vc, vs, vc, vn, dy);
+    // Second neighbours (van Leer): v_at's ghosts in x; none below the inlet face (the first
+    // stands in); zero gradient above the outlet (CPU twin's comment).
+    let vww = v_at(i32(i) - 2, j);
+    let vee = v_at(i32(i) + 2, j);
+    var vss = vs;
+    if (j >= 2u) {
+        vss = gas_velocity_y[yface(i, j - 2u)];
+    }
+    var vnn = vn;
+    if (j + 2u <= params.ny) {
+        vnn = gas_velocity_y[yface(i, j + 2u)];
+    }
+    let scheme = params.gas_convection;
+    let conv = convective_derivative(scheme, uc, vww, vw, vc, ve, vee, dx)
+        + convective_derivative(scheme, vc, vss, vs, vc, vn, vnn, dy);
     let lap = (ve - 2.0 * vc + vw) / (dx * dx) + (vn - 2.0 * vc + vs) / (dy * dy);
     let inertia = eg * rho / dt;
     let dt_eff = 1.0 / (inertia + drag.x);

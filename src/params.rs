@@ -19,6 +19,10 @@ pub const STRESS_MPPIC: u32 = 0;
 pub const STRESS_KTGF_PRESSURE: u32 = 1;
 pub const STRESS_KTGF_STRESS: u32 = 2;
 
+/// Gas momentum convection schemes as stored in [`Params::gas_convection`].
+pub const CONVECTION_UPWIND: u32 = 0;
+pub const CONVECTION_VAN_LEER: u32 = 1;
+
 crate::shared_struct! {
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Params {
@@ -101,7 +105,10 @@ pub struct Params {
     /// Solids fraction below which the kinetic viscosity's mean free path would exceed the
     /// cell, dp / (6√2 min(dx, dy)); 0 leaves the viscosity unbounded.
     pub free_path_solids_fraction: f32,
-    pub _pad0: u32,
+    /// Scheme of the gas momentum convection in `gas_predictor`: [`CONVECTION_UPWIND`] or
+    /// [`CONVECTION_VAN_LEER`]. Checkpoints written before it existed read as upwind.
+    #[serde(default)]
+    pub gas_convection: u32,
 }
 }
 

@@ -79,6 +79,8 @@ fn base_case_is_valid() {
         "mean parcels per bed cell:",
         "Umf (Wen-Yu):",
         "stress model:",
+        "gas convection:",
+        "first-order upwind",
     ] {
         assert!(stdout.contains(label), "{label} missing from:\n{stdout}");
     }
@@ -170,6 +172,10 @@ fn set_bad_value_names_key_and_range() {
         &["numerics.cg_preconditioner", "ilu", "multigrid"],
     );
     assert_fails_with(
+        &["check", &base, "--set", "numerics.convection=quick"],
+        &["numerics.convection", "quick", "van-leer"],
+    );
+    assert_fails_with(
         &["check", &base, "--set", "domain.nx=ten"],
         &["domain.nx", "integer"],
     );
@@ -190,8 +196,11 @@ fn set_good_values() {
         "particles.wall_restitution=1",
         "--set",
         "model.stress=ktgf-pressure",
+        "--set",
+        "numerics.convection=van-leer",
     ]);
     assert!(stdout.contains("ktgf-pressure"), "{stdout}");
+    assert!(stdout.contains("van Leer"), "{stdout}");
 }
 
 /// e = 1 removes the KTGF granular-temperature balance's dissipation: refused with the reason,

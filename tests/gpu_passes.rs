@@ -18,7 +18,9 @@ use fluidbed::case::{Case, Preconditioner};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
-use fluidbed::params::{Params, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC};
+use fluidbed::params::{
+    Params, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC,
+};
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels, StepStats};
 
@@ -643,6 +645,64 @@ fn gas_predictor_matches_cpu_with_a_jet() {
         "gas_predicted_y (jet)",
         &fc.gas_predicted_y,
         &fg.gas_predicted_y,
+        1e-5,
+    );
+}
+
+/// The van Leer convection (`numerics.convection = "van-leer"`) on the mid-run state. It adds
+/// to the upwind path only abs, products and one division per half-node (2.5 ulp in WGSL),
+/// whose error enters u* as the convective term a Δt_eff (q₊½ − q₋½)/h: a few ulp of the face
+/// values times the Courant number (≤ 0.5), so u* keeps the upwind test's 1e-5 of its largest
+/// magnitude. The two schemes must differ by over ten times that on this state (measured: 80×
+/// in v*, 185× in u*), or the test could not tell a GPU that ignored the code.
+#[test]
+fn gas_predictor_matches_cpu_with_van_leer() {
+    let (_, mut params, parcels, fields) = mid_run_state(150);
+    let mut upwind = CpuBackend::new(params);
+    upwind.upload(&parcels, &fields).unwrap();
+    upwind.set_params(&params).unwrap();
+    upwind.gas_predictor();
+    let (_, fu) = download(&mut upwind);
+    params.gas_convection = CONVECTION_VAN_LEER;
+    let Some((mut cpu, mut gpu)) = both("gas_predictor_van_leer", &params, &parcels, &fields)
+    else {
+        return;
+    };
+    cpu.gas_predictor();
+    gpu.gas_predictor();
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    for (what, vl, up) in [
+        ("gas_predicted_x", &fc.gas_predicted_x, &fu.gas_predicted_x),
+        ("gas_predicted_y", &fc.gas_predicted_y, &fu.gas_predicted_y),
+    ] {
+        let scale = vl.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        let change = vl
+            .iter()
+            .zip(up)
+            .fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));
+        println!("{what}: van Leer − upwind up to {change:.3e} (field max {scale:.3e})");
+        assert!(
+            change > 10.0 * 1e-5 * scale,
+            "{what}: van Leer changed u* by only {change:e}"
+        );
+    }
+    assert_close(
+        "gas_predicted_x (van Leer)",
+        &fc.gas_predicted_x,
+        &fg.gas_predicted_x,
+        1e-5,
+    );
+    assert_close(
+        "gas_predicted_y (van Leer)",
+        &fc.gas_predicted_y,
+        &fg.gas_predicted_y,
+        1e-5,
+    );
+    assert_close(
+        "pressure_coef_x (van Leer)",
+        &fc.pressure_coef_x,
+        &fg.pressure_coef_x,
         1e-5,
     );
 }

@@ -2,7 +2,7 @@
 //! terminal velocity) and the report that sets them beside the case's inflow and grid, so a
 //! case can be judged before it runs.
 
-use super::{Case, Preconditioner};
+use super::{Case, Convection, Preconditioner};
 use crate::params::GRAVITY_F64;
 
 /// Minimum-fluidization velocity (m/s) from the Wen–Yu correlation:
@@ -179,6 +179,13 @@ impl Case {
                 sig4(self.particles.packing_limit),
                 sig4(self.model.limiter_threshold * self.particles.packing_limit)
             ),
+        ));
+        lines.push((
+            "gas convection".into(),
+            match self.numerics.convection {
+                Convection::Upwind => "first-order upwind".into(),
+                Convection::VanLeer => "second-order TVD (van Leer limiter)".into(),
+            },
         ));
         let levels = crate::multigrid::levels(self.domain.nx as u32, self.domain.ny as u32);
         lines.push((

@@ -184,6 +184,17 @@ pub enum Packing {
     Explicit,
 }
 
+/// Scheme of the gas momentum convection (the `[numerics] convection` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Convection {
+    /// First-order upwind: numerical viscosity ~|u| h / 2 (0.025 m²/s at 10 m/s on 5 mm cells).
+    Upwind,
+    /// Second-order TVD (MUSCL with the van Leer limiter), upwind-biased; first order only at
+    /// extrema and next to the boundaries where the second upwind neighbour is missing.
+    VanLeer,
+}
+
 /// Solid stress model (the `[model] stress` key).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -297,6 +308,8 @@ pub struct Numerics {
     pub packing: Packing,
     /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
     pub packing_tolerance: f64,
+    /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
+    pub convection: Convection,
 }
 
 impl Default for Numerics {
@@ -316,6 +329,7 @@ impl Default for Numerics {
             max_stress_acceleration: 500.0,
             packing: Packing::Explicit,
             packing_tolerance: 1e-5,
+            convection: Convection::Upwind,
         }
     }
 }

@@ -2,11 +2,11 @@
 //! of the scatter sums. It lives with the case, not in `params`, so the parameter block does not
 //! depend on the case schema: the dependency runs one way, case -> params.
 
-use super::{Case, StressModel};
+use super::{Case, Convection, StressModel};
 use crate::grid::{Grid, CIC_ONE};
 use crate::params::{
-    FixedPointScales, Params, ACCUMULATOR_LIMIT, GRAVITY, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS,
-    STRESS_MPPIC,
+    FixedPointScales, Params, ACCUMULATOR_LIMIT, CONVECTION_UPWIND, CONVECTION_VAN_LEER, GRAVITY,
+    STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC,
 };
 
 impl FixedPointScales {
@@ -102,7 +102,10 @@ impl Params {
             } else {
                 0.0
             },
-            _pad0: 0,
+            gas_convection: match case.numerics.convection {
+                Convection::Upwind => CONVECTION_UPWIND,
+                Convection::VanLeer => CONVECTION_VAN_LEER,
+            },
         }
     }
 }

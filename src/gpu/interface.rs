@@ -12,7 +12,10 @@ use super::scatter::SCATTER_RUN;
 use super::WORKGROUP_SIZE;
 use crate::grid::{CENTRE_OFFSET, CIC_BITS, CIC_ONE, FACE_OFFSET};
 use crate::multigrid::{MgLevel, COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
-use crate::params::{Params, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC};
+use crate::params::{
+    Params, CONVECTION_UPWIND, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS,
+    STRESS_MPPIC,
+};
 use crate::state::*;
 use crate::wgsl::{declaration, SharedStruct};
 use crate::wgsl_consts;
@@ -53,6 +56,8 @@ pub fn prelude() -> String {
         STRESS_MPPIC,
         STRESS_KTGF_PRESSURE,
         STRESS_KTGF_STRESS,
+        CONVECTION_UPWIND,
+        CONVECTION_VAN_LEER,
         CIC_BITS,
         CIC_ONE,
         CENTRE_OFFSET,
