@@ -174,6 +174,72 @@ fn two_hundred_steps_agree_with_implicit_packing() {
     );
 }
 
+/// The same 200 steps with the van Leer gas convection (`numerics.convection = "van-leer"`)
+/// and explicit packing, so the bounds of the explicit test hold: one predictor pass agrees to
+/// 1e-5 of max |u*| (bit for bit on lavapipe, tests/gpu_passes.rs), and the limiter's switches
+/// (opposite-sign or flat neighbour pairs) leave the half-node value continuous, so a rounding
+/// difference near one stays a rounding difference. The inflow ramps over 0.01 s (as in
+/// tests/gpu_passes.rs): inside the shipped 0.2 s ramp the gas is still too slow at 0.04 s for
+/// the scheme to matter (measured: van Leer − upwind max |Δv| 8.2e-4 m/s, the backends 8.6e-4),
+/// and the run must differ from the upwind run by ten times what the backends differ by, or it
+/// would not show the scheme ran (measured: 24× in v, 45× in u).
+#[test]
+fn two_hundred_steps_agree_with_van_leer_convection() {
+    let ramp = "gas.inflow_ramp_time=0.01";
+    let case = common::reduced_bubbling_bed(&[
+        "numerics.packing=explicit",
+        "numerics.convection=van-leer",
+        ramp,
+    ]);
+    let g = case_grid(&case);
+    assert_eq!(
+        Params::from_case(&case, &g).gas_convection,
+        fluidbed::params::CONVECTION_VAN_LEER
+    );
+    let Some((fc, fg)) = both_backends(&case, "two_hundred_steps_agree_with_van_leer_convection")
+    else {
+        return;
+    };
+    let upwind = common::reduced_bubbling_bed(&["numerics.packing=explicit", ramp]);
+    let (_, _, fu) = run(
+        &upwind,
+        CpuBackend::new(Params::from_case(&upwind, &g)),
+        200,
+    );
+    let worst = max_difference(&fc.solids_fraction, &fg.solids_fraction);
+    let (dpc, dpg) = (
+        probes::pressure_drop(&g, &fc),
+        probes::pressure_drop(&g, &fg),
+    );
+    println!("van Leer: max |Δεp| = {worst:.3e}; pressure drop cpu {dpc:.3} Pa, gpu {dpg:.3} Pa");
+    for (what, c, gp, up) in [
+        (
+            "u",
+            &fc.gas_velocity_x,
+            &fg.gas_velocity_x,
+            &fu.gas_velocity_x,
+        ),
+        (
+            "v",
+            &fc.gas_velocity_y,
+            &fg.gas_velocity_y,
+            &fu.gas_velocity_y,
+        ),
+    ] {
+        let (backends, scheme) = (max_difference(c, gp), max_difference(c, up));
+        println!("{what}: max |cpu − gpu| {backends:.3e} m/s, van Leer − upwind {scheme:.3e} m/s");
+        assert!(
+            scheme > 10.0 * backends,
+            "{what}: van Leer and upwind differ by {scheme:e}, the backends by {backends:e}"
+        );
+    }
+    assert!(worst <= 1e-4, "solids fraction differs by {worst:e}");
+    assert!(
+        (dpc - dpg).abs() <= 1e-3 * dpc.abs(),
+        "pressure drop cpu {dpc} vs gpu {dpg}"
+    );
+}
+
 /// `fluidbed run --backend gpu` end to end: outputs written, summary names the GPU backend,
 /// parcels conserved.
 #[test]
