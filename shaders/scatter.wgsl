@@ -24,6 +24,9 @@
 @group(0) @binding(9) var<storage, read_write> drag_coefficient: array<f32>;
 @group(0) @binding(10) var<storage, read_write> drag_velocity: array<vec2<f32>>;
 @group(0) @binding(11) var<storage, read_write> step_stats: array<atomic<u32>>;
+// Row bounds of the stress pass (stress.wgsl); scatter_decode folds the occupied rows into
+// ROWS_OCCUPIED, which the host zeroes before each scatter.
+@group(0) @binding(12) var<storage, read_write> stress_rows: array<atomic<u32>>;
 
 // Zero all sums. One invocation per atomic slot.
 @compute @workgroup_size(WG)
@@ -154,6 +157,13 @@ fn scatter_decode(@builtin(global_invocation_id) gid: vec3<u32>,
     solids_velocity[c] = vs;
     let beta = acc(ACC_DRAG, c) * params.drag_decode;
     drag_coefficient[c] = beta;
+    // src/cpu/stress.rs occupied_rows: rows up to the highest cell with εp or β nonzero.
+    if (eps != 0.0 || beta != 0.0) {
+        let rows = cell_ij(c).y + 1u;
+        if (rows > atomicLoad(&stress_rows[ROWS_OCCUPIED])) {
+            atomicMax(&stress_rows[ROWS_OCCUPIED], rows);
+        }
+    }
     if (beta > 0.0) {
         let m = params.drag_momentum_decode / beta;
         drag_velocity[c] = vec2<f32>(acc(ACC_DRAG_MOMENTUM_X, c) * m, acc(ACC_DRAG_MOMENTUM_Y, c) * m);

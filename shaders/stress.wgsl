@@ -22,6 +22,41 @@
 // it already holds (GPU scratch): stress_shear and stress_faces read it instead of recomputing
 // the velocity gradient nine times per cell as the CPU's viscous_stress does (same values).
 @group(0) @binding(13) var<storage, read_write> solids_viscous_stress: array<vec4<f32>>;
+// Row bounds of the pass (GPU scratch, words ROWS_*; the CPU keeps them in CpuBackend):
+// the occupied rows the last scatter_decode found, the rows the last pass needed, and the rows
+// this pass covers; and the workgroup counts of its indirect dispatches (DISPATCH_*).
+@group(0) @binding(14) var<storage, read_write> stress_rows: array<atomic<u32>>;
+@group(0) @binding(15) var<storage, read_write> stress_dispatch: array<u32>;
+
+// Workgroups for n invocations, as the host's workgroups_1d (src/gpu/mod.rs) with the
+// per-dimension limit every WebGPU device has.
+fn write_workgroups(at: u32, n: u32) {
+    let groups = max((n + WG - 1u) / WG, 1u);
+    var x = groups;
+    var y = 1u;
+    if (groups > MAX_WORKGROUPS_PER_DIMENSION) {
+        y = (groups + MAX_WORKGROUPS_PER_DIMENSION - 1u) / MAX_WORKGROUPS_PER_DIMENSION;
+        x = (groups + y - 1u) / y;
+    }
+    stress_dispatch[at] = x;
+    stress_dispatch[at + 1u] = y;
+    stress_dispatch[at + 2u] = 1u;
+}
+
+// One invocation, before the pass (src/cpu/mod.rs CpuBackend::stress): the rows to compute are
+// those the solids need (occupied + 1, stress_rows_needed) and those the last pass needed (so a
+// row the bed has left is reset to the empty-cell values); the cells, shear and faces of those
+// rows become the indirect dispatches.
+@compute @workgroup_size(1)
+fn stress_rows_bound() {
+    let needed = min(atomicLoad(&stress_rows[ROWS_OCCUPIED]) + 1u, params.ny);
+    let rows = max(needed, atomicLoad(&stress_rows[ROWS_NEEDED_LAST]));
+    atomicStore(&stress_rows[ROWS_NEEDED_LAST], needed);
+    atomicStore(&stress_rows[ROWS_STRESS], rows);
+    write_workgroups(DISPATCH_CELLS, rows * params.nx);
+    write_workgroups(DISPATCH_FACES,
+                     (params.nx + 1u) * rows + params.nx * min(rows + 1u, params.ny + 1u));
+}
 
 // Central differences inside, one-sided at the boundary (src/cpu/stress.rs solids_velocity_gradient).
 fn solids_velocity_gradient(i: u32, j: u32) -> VelocityGradient {
@@ -194,13 +229,15 @@ fn stress_shear(@builtin(global_invocation_id) gid: vec3<u32>,
     shear_divergence[c] = vec2<f32>(d_dy, (east - west) / params.dx);
 }
 
-// One invocation per face: x-faces first (n_xfaces), then y-faces. Wall, inlet and outlet faces
-// get zero.
+// One invocation per face: the x-faces of the ROWS_STRESS rows first, then their y-faces and
+// the one row above (all of them when the host dispatches the whole grid, with ROWS_STRESS = ny).
+// Wall, inlet and outlet faces get zero.
 @compute @workgroup_size(WG)
 fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = linear_index(gid, nwg);
-    let nxf = n_xfaces();
+    let rows = atomicLoad(&stress_rows[ROWS_STRESS]);
+    let nxf = (params.nx + 1u) * rows;
     let viscous = params.stress_model == STRESS_KTGF_STRESS;
     let rho = params.particle_density;
     if (k < nxf) {
@@ -225,7 +262,7 @@ fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let ky = k - nxf;
-    if (ky >= n_yfaces()) {
+    if (ky >= params.nx * min(rows + 1u, params.ny + 1u)) {
         return;
     }
     let ij = yface_ij(ky);

@@ -72,6 +72,11 @@ pub trait Backend {
     /// The cell solids fraction alone (a small readback, for bubble tracking).
     fn solids_fraction(&mut self) -> Result<Vec<f32>>;
 
+    /// Skip work whose result is known to change nothing (default on): the stress pass above
+    /// the highest row holding solids. Off only to measure what skipping saves (`fluidbed
+    /// bench throughput --no-skip`) and to test that it changes no bit (`tests/skips.rs`).
+    fn set_skip_empty(&mut self, _skip: bool) {}
+
     /// Start measuring the time of every pass (benchmarks). `Err` says why it cannot.
     fn enable_profiling(&mut self) -> Result<()> {
         Err(crate::Error::Input(format!(
@@ -158,6 +163,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         (**self).solids_fraction()
+    }
+    fn set_skip_empty(&mut self, skip: bool) {
+        (**self).set_skip_empty(skip)
     }
     fn enable_profiling(&mut self) -> Result<()> {
         (**self).enable_profiling()

@@ -13,9 +13,10 @@ use crate::Result;
 use std::time::Instant;
 
 /// The passes of SPEC §3.3 in step order (the names backends report).
-pub const PASSES: [&str; 8] = [
+pub const PASSES: [&str; 9] = [
     "sort_parcels",
     "scatter",
+    "packing_correction",
     "stress",
     "gas_predictor",
     "pressure_assemble",

@@ -250,6 +250,10 @@ struct BenchArgs {
     /// numerics.sort_interval.
     #[arg(long)]
     shuffle: bool,
+    /// Do all the work, skipping none (`Backend::set_skip_empty(false)`): to measure what the
+    /// skips save (docs/benchmarks.md).
+    #[arg(long, hide = true)]
+    no_skip: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -570,14 +574,16 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             fluidbed::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
         let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
         gpu_buffers = Some(gpu.buffers.total_bytes);
-        let gpu: Box<dyn Backend> = Box::new(gpu);
+        let mut gpu: Box<dyn Backend> = Box::new(gpu);
+        gpu.set_skip_empty(!args.no_skip);
         timers.push((
             Timer::new(&case, gpu, args.warmup, args.shuffle)?,
             "GPU timestamp queries",
         ));
     }
     if args.backend != BenchBackend::Gpu {
-        let cpu: Box<dyn Backend> = Box::new(fluidbed::cpu::CpuBackend::new(params));
+        let mut cpu: Box<dyn Backend> = Box::new(fluidbed::cpu::CpuBackend::new(params));
+        cpu.set_skip_empty(!args.no_skip);
         timers.push((
             Timer::new(&case, cpu, args.warmup, args.shuffle)?,
             "host timers",
@@ -613,7 +619,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             .unwrap_or(1);
         let command: Vec<String> = std::env::args().collect();
         let doc = format!(
-            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians; taken in {} rounds alternating between the backends, so both see the same machine load), then {} profiled steps for the split{}\n\n{tables}",
+            "# fluidbed bench throughput\n\n- case: `{}` ({} parcels, {} × {} cells, stress model {})\n- machine: {cpu_model}, {cores} cores available\n- command: `{}`\n- {} warm-up steps, then {} timed steps (medians; taken in {} rounds alternating between the backends, so both see the same machine load), then {} profiled steps for the split{}{}\n\n{tables}",
             args.case.display(),
             case.bed.parcels,
             case.domain.nx,
@@ -625,6 +631,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             args.rounds.clamp(1, args.steps),
             args.steps,
             if args.shuffle { "; parcels shuffled at the start" } else { "" },
+            if args.no_skip { "; no work skipped (--no-skip)" } else { "" },
         );
         fluidbed::output::write_atomic(path, doc.as_bytes())?;
         outln!("written to {}", path.display());

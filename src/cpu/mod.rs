@@ -29,6 +29,11 @@ pub struct CpuBackend {
     statistics: Statistics,
     /// Seconds per pass since the last `take_pass_times`, when profiling.
     timers: Option<Vec<(&'static str, f64)>>,
+    /// Skip the work that changes nothing (`Backend::set_skip_empty`).
+    skip_empty: bool,
+    /// Rows the last stress pass needed (`stress::stress_rows_needed`); the whole grid after an
+    /// upload, whose fields no pass has seen.
+    stress_rows_last: usize,
 }
 
 impl CpuBackend {
@@ -60,6 +65,8 @@ impl CpuBackend {
             stats: Default::default(),
             statistics: Default::default(),
             timers: None,
+            skip_empty: true,
+            stress_rows_last: grid.ny,
         }
     }
 }
@@ -75,6 +82,7 @@ impl Backend for CpuBackend {
     fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()> {
         self.parcels = parcels.clone();
         self.fields = fields.clone();
+        self.stress_rows_last = self.params.ny as usize;
         Ok(())
     }
     fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
@@ -97,8 +105,19 @@ impl Backend for CpuBackend {
     }
     fn stress(&mut self) {
         self.timed("stress", |s| {
-            let m = stress::stress_cells(&s.params, &mut s.fields);
-            stress::stress_faces(&s.params, &mut s.fields);
+            let g = s.params.grid();
+            // Rows above the solids give the empty-cell values; the rows the last pass needed
+            // are redone too, so a row the bed has just left is reset to them.
+            let rows = if s.skip_empty {
+                let needed = stress::stress_rows_needed(&g, stress::occupied_rows(&g, &s.fields));
+                let rows = needed.max(s.stress_rows_last);
+                s.stress_rows_last = needed;
+                rows
+            } else {
+                g.ny
+            };
+            let m = stress::stress_cells(&s.params, &mut s.fields, rows);
+            stress::stress_faces(&s.params, &mut s.fields, rows);
             let st = &mut s.stats;
             st.max_stress_wave_speed = st.max_stress_wave_speed.max(m.wave_speed);
             st.max_solids_viscosity = st.max_solids_viscosity.max(m.viscosity);
@@ -180,6 +199,10 @@ impl Backend for CpuBackend {
         self.timed("gather_advect", |s| {
             gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
         })
+    }
+    fn set_skip_empty(&mut self, skip: bool) {
+        self.skip_empty = skip;
+        self.stress_rows_last = self.params.ny as usize;
     }
     fn enable_profiling(&mut self) -> Result<()> {
         self.timers.get_or_insert_with(Vec::new);

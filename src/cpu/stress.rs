@@ -51,8 +51,33 @@ pub struct StressMaxima {
     pub packing_rate: f32,
 }
 
-/// Per-cell stress quantities and their maxima.
-pub fn stress_cells(p: &Params, f: &mut Fields) -> StressMaxima {
+/// Rows from the distributor up to the highest one holding solids: the number of rows (from
+/// j = 0) with a cell of nonzero εp or β, 0 for an empty grid. Above them `stress_cells` and
+/// `stress_faces` give every cell and face the same empty-cell values (Θ = θmin, all else zero),
+/// so the stress pass may stop there (`stress_rows_needed`).
+pub fn occupied_rows(g: &Grid, f: &Fields) -> usize {
+    (0..g.ny)
+        .rev()
+        .find(|&j| {
+            (0..g.nx).any(|i| {
+                let c = g.cell(i, j);
+                f.solids_fraction[c] != 0.0 || f.drag_coefficient[c] != 0.0
+            })
+        })
+        .map_or(0, |j| j + 1)
+}
+
+/// Rows the stress pass computes for `occupied` occupied rows (the `stress_rows_bound` kernel's
+/// rule). A cell with εp = 0 gets the empty values whatever its neighbours hold (Θ = θmin before
+/// the velocity gradient is used), and the faces of the rows passed cover the south face of the
+/// first empty row; the one row more is a margin against a stencil that reads one row further.
+pub fn stress_rows_needed(g: &Grid, occupied: usize) -> usize {
+    (occupied + 1).min(g.ny)
+}
+
+/// Per-cell stress quantities and their maxima, in rows 0..`rows` (the rest keep their values:
+/// the caller passes every row a full pass would change, see [`occupied_rows`]).
+pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
     let g = p.grid();
     let (rho, dp, e, emax) = (
         p.particle_density,
@@ -64,7 +89,7 @@ pub fn stress_cells(p: &Params, f: &mut Fields) -> StressMaxima {
     let mut max_nu = 0.0f32;
     let mut max_rate = 0.0f32;
     let implicit = p.packing_implicit != 0;
-    for j in 0..g.ny {
+    for j in 0..rows.min(g.ny) {
         for i in 0..g.nx {
             let c = g.cell(i, j);
             let eps = f.solids_fraction[c];
@@ -225,13 +250,17 @@ pub fn stress_shear(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f3
 }
 
 /// a_int at faces (m/s²). Wall, inlet and outlet faces get zero (parcels bounce off walls; the
-/// outlet removes them).
-pub fn stress_faces(p: &Params, f: &mut Fields) {
+/// outlet removes them). Only the x-faces of rows 0..`rows` and the y-faces of rows 0..=`rows`
+/// (the south faces of those rows and the one above) are written, as `stress_cells`.
+pub fn stress_faces(p: &Params, f: &mut Fields, rows: usize) {
     let g = p.grid();
     let rho = p.particle_density;
     let viscous = p.stress_model == STRESS_KTGF_STRESS;
+    let (x_rows, y_rows) = (rows.min(g.ny), (rows + 1).min(g.ny + 1));
+    // The y-faces of row y_rows − 1 read the shear of the cells above them.
+    let shear_cells = y_rows.min(g.ny) * g.nx;
     let cell_shear: Vec<(f32, f32)> = if viscous {
-        (0..g.n_cells())
+        (0..shear_cells)
             .map(|c| {
                 let (i, j) = g.cell_ij(c);
                 stress_shear(p, &g, f, i, j)
@@ -240,7 +269,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
     } else {
         Vec::new()
     };
-    for j in 0..g.ny {
+    for j in 0..x_rows {
         for i in 0..=g.nx {
             let k = g.xface(i, j);
             f.stress_accel_x[k] = 0.0;
@@ -260,7 +289,7 @@ pub fn stress_faces(p: &Params, f: &mut Fields) {
             f.stress_accel_x[k] = div / (eps * rho);
         }
     }
-    for j in 0..=g.ny {
+    for j in 0..y_rows {
         for i in 0..g.nx {
             let k = g.yface(i, j);
             f.stress_accel_y[k] = 0.0;

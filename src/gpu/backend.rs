@@ -103,6 +103,8 @@ pub struct GpuBackend {
     cg_last_iterations: u32,
     /// The same for the packing solve.
     packing_last_iterations: u32,
+    /// Skip the work that changes nothing (`Backend::set_skip_empty`).
+    skip_empty: bool,
 }
 
 impl GpuBackend {
@@ -130,7 +132,21 @@ impl GpuBackend {
             profiler: None,
             cg_last_iterations: 0,
             packing_last_iterations: 0,
+            skip_empty: true,
         })
+    }
+
+    /// Every row unknown (an upload, or skipping switched): the next stress pass covers the
+    /// whole grid, and a pass without skipping reads ROWS_STRESS = ny.
+    fn reset_stress_rows(&mut self) {
+        self.flush();
+        let ny = self.buffers.host_params.ny;
+        let words = [ny; super::stress::ROWS_WORDS as usize];
+        self.ctx.queue.write_buffer(
+            self.buffers.buffer("stress_rows"),
+            0,
+            bytemuck::cast_slice(&words),
+        );
     }
 
     /// Time every pass with timestamp queries from now on. `Err` if the adapter has none.
@@ -402,7 +418,9 @@ impl Backend for GpuBackend {
         self.flush();
         self.buffers
             .upload(&self.ctx, parcels, fields)
-            .map_err(Error::Gpu)
+            .map_err(Error::Gpu)?;
+        self.reset_stress_rows();
+        Ok(())
     }
     fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
         self.flush();
@@ -414,10 +432,19 @@ impl Backend for GpuBackend {
         self.pass("sort_parcels", |pass, k, b| k.sort.encode(pass, b));
     }
     fn scatter(&mut self) {
+        // The occupied rows are those of the latest scatter (the stress pass reads them).
+        let rows = self.buffers.buffer("stress_rows").clone();
+        let at = super::stress::ROWS_OCCUPIED as u64 * 4;
+        self.encoder().clear_buffer(&rows, at, Some(4));
         self.pass("scatter", |pass, k, b| k.scatter.encode(pass, b));
     }
     fn stress(&mut self) {
-        self.pass("stress", |pass, k, b| k.stress.encode(pass, b));
+        let skip = self.skip_empty;
+        self.pass("stress", |pass, k, b| k.stress.encode(pass, b, skip));
+    }
+    fn set_skip_empty(&mut self, skip: bool) {
+        self.skip_empty = skip;
+        self.reset_stress_rows();
     }
     fn stress_stats(&mut self) -> Result<StepStats> {
         let bytes = self.stats_words()?;

@@ -65,6 +65,9 @@ fn scratch_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         // per-cell shear divergence and viscous stress of the stress pass
         ("shear_divergence", cells * v2),
         ("solids_viscous_stress", cells * 16),
+        // the stress pass's row bounds and its indirect workgroup counts
+        ("stress_rows", super::stress::ROWS_WORDS as u64 * u),
+        ("stress_dispatch", super::stress::DISPATCH_WORDS as u64 * u),
         // CG vectors (level 0, blocks of four) and the level-concatenated multigrid data
         ("cg_residual", blocks * f),
         ("cg_direction", blocks * f),
@@ -237,7 +240,12 @@ impl GpuBuffers {
                     size: bytes.max(MIN_BUFFER_BYTES),
                     usage: wgpu::BufferUsages::STORAGE
                         | wgpu::BufferUsages::COPY_SRC
-                        | wgpu::BufferUsages::COPY_DST,
+                        | wgpu::BufferUsages::COPY_DST
+                        | if name == "stress_dispatch" {
+                            wgpu::BufferUsages::INDIRECT
+                        } else {
+                            wgpu::BufferUsages::empty()
+                        },
                     mapped_at_creation: false,
                 });
                 (name, buffer)

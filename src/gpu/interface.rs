@@ -9,6 +9,10 @@ use super::buffers::CONDUCTANCE_TEXTURE_WIDTH;
 use super::gather_advect::GATHER_RUN;
 use super::pressure_solve::CgScalars;
 use super::scatter::SCATTER_RUN;
+use super::stress::{
+    DISPATCH_CELLS, DISPATCH_FACES, MAX_WORKGROUPS_PER_DIMENSION, ROWS_NEEDED_LAST, ROWS_OCCUPIED,
+    ROWS_STRESS,
+};
 use super::WORKGROUP_SIZE;
 use crate::grid::{CENTRE_OFFSET, CIC_BITS, CIC_ONE, FACE_OFFSET};
 use crate::multigrid::{MgLevel, COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
@@ -71,6 +75,12 @@ pub fn prelude() -> String {
         MG_COARSEST_SWEEPS = COARSEST_SWEEPS,
         MG_COARSE_SCALE = COARSE_CORRECTION_SCALE,
         SECANT_MIN_DIFFERENCE = crate::cpu::packing_correction::SECANT_MIN_DIFFERENCE,
+        ROWS_OCCUPIED,
+        ROWS_NEEDED_LAST,
+        ROWS_STRESS,
+        DISPATCH_CELLS,
+        DISPATCH_FACES,
+        MAX_WORKGROUPS_PER_DIMENSION,
     ]);
     s.push_str(&step_stat_slots());
     s.push_str("// ---- end of the generated part ----\n");

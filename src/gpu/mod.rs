@@ -413,6 +413,19 @@ impl Kernel {
         self.dispatch_groups(pass, x, y);
     }
 
+    /// Record a dispatch whose workgroup counts (x, y, z: three u32) the device wrote into
+    /// `args` at byte `offset`.
+    pub fn dispatch_indirect(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        args: &wgpu::Buffer,
+        offset: u64,
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.dispatch_workgroups_indirect(args, offset);
+    }
+
     /// Record a dispatch of x × y workgroups.
     pub fn dispatch_groups(&self, pass: &mut wgpu::ComputePass<'_>, x: u32, y: u32) {
         pass.set_pipeline(&self.pipeline);

@@ -123,4 +123,7 @@ impl<B: Backend> Backend for Recorded<B> {
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         self.inner.solids_fraction()
     }
+    fn set_skip_empty(&mut self, skip: bool) {
+        self.inner.set_skip_empty(skip)
+    }
 }
