@@ -13,13 +13,18 @@
 //! of the grid to the bed in one step (the rows it leaves must be reset to the empty values),
 //! and a few falling through the freeboard (the bound moves down row by row).
 //!
+//! On the GPU the test also reads back the rows each stress pass covered (the device computes
+//! them), so a bound that did not skip would fail too.
+//!
 //! The GPU half skips (with a printed line) when no adapter exists, unless
 //! FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::backend::Backend;
 use fluidbed::case::Case;
-use fluidbed::cpu::stress::occupied_rows;
+use fluidbed::cpu::stress::{occupied_rows, stress_rows_needed};
 use fluidbed::cpu::CpuBackend;
+use fluidbed::gpu::buffers::read_vec;
+use fluidbed::gpu::stress::{ROWS_STRESS, ROWS_WORDS};
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::Params;
@@ -47,18 +52,40 @@ fn scene(case: &Case) -> Parcels {
     p
 }
 
-/// Step a solver, recording after each step the occupied rows and the whole state.
-fn run<B: Backend>(case: &Case, mut backend: B, skip: bool) -> Vec<(usize, Parcels, Fields)> {
+/// Step a solver, recording after each step the occupied rows and the whole state; `covered`
+/// says how many rows the step's stress pass covered, where the backend can tell.
+fn run<B: Backend>(
+    case: &Case,
+    mut backend: B,
+    skip: bool,
+    covered: impl Fn(&B) -> Option<usize>,
+) -> Vec<(usize, Parcels, Fields)> {
     backend.set_skip_empty(skip);
     let g = case_grid(case);
     let mut s = Solver::new(case, backend, &scene(case)).unwrap();
+    let mut needed_last = g.ny;
     (0..STEPS)
         .map(|_| {
             s.step().unwrap();
             let (p, f) = common::download(&mut s.backend);
-            (occupied_rows(&g, &f), p, f)
+            // The fields' εp is the one the stress pass saw (the gather moves only parcels).
+            let occupied = occupied_rows(&g, &f);
+            let needed = stress_rows_needed(&g, occupied);
+            if let Some(rows) = covered(&s.backend) {
+                let want = if skip { needed.max(needed_last) } else { g.ny };
+                assert_eq!(rows, want, "rows the stress pass covered, step {}", s.steps);
+            }
+            needed_last = needed;
+            (occupied, p, f)
         })
         .collect()
+}
+
+/// The GPU's `ROWS_STRESS` word: the rows its last stress pass covered.
+fn gpu_rows_covered(b: &GpuBackend) -> Option<usize> {
+    let words: Vec<u32> =
+        read_vec(&b.ctx, b.buffers.buffer("stress_rows"), ROWS_WORDS as usize).unwrap();
+    Some(words[ROWS_STRESS as usize] as usize)
 }
 
 /// The parcels in a canonical order (by the bits of every member): the GPU sort orders the
@@ -132,8 +159,8 @@ fn models() -> Vec<(&'static str, Case)> {
 fn skipping_changes_no_bit_on_the_cpu() {
     for (label, case) in models() {
         let params = Params::from_case(&case, &case_grid(&case));
-        let skipped = run(&case, CpuBackend::new(params), true);
-        let full = run(&case, CpuBackend::new(params), false);
+        let skipped = run(&case, CpuBackend::new(params), true, |_| None);
+        let full = run(&case, CpuBackend::new(params), false, |_| None);
         check(&format!("cpu, {label}"), case.domain.ny, &skipped, &full);
     }
 }
@@ -149,8 +176,8 @@ fn skipping_changes_no_bit_on_the_gpu() {
         let (Some(a), Some(b)) = (gpu(), gpu()) else {
             return;
         };
-        let skipped = run(&case, a, true);
-        let full = run(&case, b, false);
+        let skipped = run(&case, a, true, gpu_rows_covered);
+        let full = run(&case, b, false, gpu_rows_covered);
         check(&format!("gpu, {label}"), case.domain.ny, &skipped, &full);
     }
 }
