@@ -108,6 +108,16 @@ impl<B: Backend> Timer<B> {
         })
     }
 
+    /// The name it reports under.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Report under this name instead of the backend's (e.g. two settings of one backend).
+    pub fn rename(&mut self, name: String) {
+        self.name = name;
+    }
+
     /// Time `steps` more steps one by one.
     pub fn time(&mut self, steps: usize) -> Result<()> {
         for _ in 0..steps {

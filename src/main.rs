@@ -254,6 +254,10 @@ struct BenchArgs {
     /// skips save (docs/benchmarks.md).
     #[arg(long, hide = true)]
     no_skip: bool,
+    /// Time each backend twice side by side, skipping and not skipping (in the same
+    /// alternating rounds, so both see the same machine load).
+    #[arg(long, hide = true, conflicts_with = "no_skip")]
+    skip_both: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -569,25 +573,47 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
     );
     let mut timers: Vec<(Timer<Box<dyn Backend>>, &'static str)> = Vec::new();
     let mut gpu_buffers = None;
+    // Skipping settings to time: the default, --no-skip, or both side by side.
+    let skips: &[bool] = match (args.skip_both, args.no_skip) {
+        (true, _) => &[true, false],
+        (false, true) => &[false],
+        (false, false) => &[true],
+    };
+    let mut add = |mut backend: Box<dyn Backend>, skip: bool, source| -> Result<()> {
+        backend.set_skip_empty(skip);
+        let mut timer = Timer::new(&case, backend, args.warmup, args.shuffle)?;
+        if args.skip_both {
+            let name = timer_name(&timer, skip);
+            timer.rename(name);
+        }
+        timers.push((timer, source));
+        Ok(())
+    };
+    fn timer_name(t: &Timer<Box<dyn Backend>>, skip: bool) -> String {
+        let base = t.name();
+        if skip {
+            format!("{base}, skipping")
+        } else {
+            format!("{base}, no skip")
+        }
+    }
     if args.backend != BenchBackend::Cpu {
-        let ctx =
-            fluidbed::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
-        let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
-        gpu_buffers = Some(gpu.buffers.total_bytes);
-        let mut gpu: Box<dyn Backend> = Box::new(gpu);
-        gpu.set_skip_empty(!args.no_skip);
-        timers.push((
-            Timer::new(&case, gpu, args.warmup, args.shuffle)?,
-            "GPU timestamp queries",
-        ));
+        for &skip in skips {
+            let ctx = fluidbed::gpu::gpu_context()
+                .map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
+            let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
+            gpu_buffers = Some(gpu.buffers.total_bytes);
+            add(Box::new(gpu), skip, "GPU timestamp queries")?;
+        }
     }
     if args.backend != BenchBackend::Gpu {
-        let mut cpu: Box<dyn Backend> = Box::new(fluidbed::cpu::CpuBackend::new(params));
-        cpu.set_skip_empty(!args.no_skip);
-        timers.push((
-            Timer::new(&case, cpu, args.warmup, args.shuffle)?,
-            "host timers",
-        ));
+        for &skip in skips {
+            add(
+                Box::new(fluidbed::cpu::CpuBackend::new(params)),
+                skip,
+                "host timers",
+            )?;
+        }
     }
     let results = throughput_interleaved(timers, args.steps, args.rounds)?;
     let mut tables = report_tables(&results);
@@ -631,7 +657,11 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             args.rounds.clamp(1, args.steps),
             args.steps,
             if args.shuffle { "; parcels shuffled at the start" } else { "" },
-            if args.no_skip { "; no work skipped (--no-skip)" } else { "" },
+            match (args.skip_both, args.no_skip) {
+                (true, _) => "; each backend with and without skipping (--skip-both)",
+                (false, true) => "; no work skipped (--no-skip)",
+                _ => "",
+            },
         );
         fluidbed::output::write_atomic(path, doc.as_bytes())?;
         outln!("written to {}", path.display());
