@@ -13,9 +13,10 @@ use crate::Result;
 use std::time::Instant;
 
 /// The passes of SPEC §3.3 in step order (the names backends report).
-pub const PASSES: [&str; 8] = [
+pub const PASSES: [&str; 9] = [
     "sort_parcels",
     "scatter",
+    "packing_correction",
     "stress",
     "gas_predictor",
     "pressure_assemble",
@@ -105,6 +106,16 @@ impl<B: Backend> Timer<B> {
             times: Vec::new(),
             cg: Vec::new(),
         })
+    }
+
+    /// The name it reports under.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Report under this name instead of the backend's (e.g. two settings of one backend).
+    pub fn rename(&mut self, name: String) {
+        self.name = name;
     }
 
     /// Time `steps` more steps one by one.
