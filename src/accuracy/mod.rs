@@ -102,7 +102,7 @@ pub fn sweep(case: &Case, schemes: &[String], gpu: bool) -> Vec<SweepRun> {
     let reference = Settings {
         grid: 1.5,
         parcels_per_cell: 2.0,
-        dt_max: 0.5,
+        dt_max: 0.25,
         cg_tolerance: 1e-8,
         packing_tolerance: Some(1e-7),
         // The most accurate scheme the build has: the second-order one where present.
@@ -138,6 +138,7 @@ pub fn sweep(case: &Case, schemes: &[String], gpu: bool) -> Vec<SweepRun> {
         "parcels per cell",
         with(&|s| s.parcels_per_cell = 2.0),
     ));
+    runs.push(("dt_0.25".into(), "time step", with(&|s| s.dt_max = 0.25)));
     runs.push(("dt_0.5".into(), "time step", with(&|s| s.dt_max = 0.5)));
     runs.push(("dt_2".into(), "time step", with(&|s| s.dt_max = 2.0)));
     runs.push((
@@ -284,6 +285,8 @@ pub struct RunMeasurement {
     /// (time, largest bubble's equivalent diameter in m) at each statistics sample.
     pub largest_bubble: Vec<(f64, f64)>,
     pub wall_time: f64,
+    /// The run's thread CPU seconds (CPU backend; NaN when unknown or on the GPU).
+    pub thread_cpu_time: f64,
     pub simulated_time: f64,
     pub steps: f64,
     pub parcel_steps_per_second: f64,
@@ -312,6 +315,7 @@ impl RunMeasurement {
             bed_height_mean: f64::NAN,
             largest_bubble: vec![],
             wall_time: f64::NAN,
+            thread_cpu_time: f64::NAN,
             simulated_time: f64::NAN,
             steps: f64::NAN,
             parcel_steps_per_second: f64::NAN,
@@ -364,7 +368,7 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     Ok(cols)
 }
 
-fn measure(dir: &Path, case: &Case, start: f64) -> Result<RunMeasurement> {
+fn measure(dir: &Path, case: &Case, start: f64, gpu: bool) -> Result<RunMeasurement> {
     let text = std::fs::read_to_string(dir.join("summary.json"))
         .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
     let s: serde_json::Value =
@@ -398,7 +402,14 @@ fn measure(dir: &Path, case: &Case, start: f64) -> Result<RunMeasurement> {
         &["time", "largest_diameter"],
     )?;
     let dy = case.domain.height / ny as f64;
+    let thread_cpu_time = match std::fs::read_to_string(crate::run::batch::timing_path(dir)) {
+        Ok(t) if !gpu => serde_json::from_str::<serde_json::Value>(&t)
+            .map(|v| num(&v["thread_cpu_seconds"]))
+            .unwrap_or(f64::NAN),
+        _ => f64::NAN,
+    };
     Ok(RunMeasurement {
+        thread_cpu_time,
         solids_fraction: field(&avg[0])?,
         bubble_probability: field(&avg[1])?,
         pressure_drop_mean: num(&s["statistics"]["pressure_drop_mean"]),
@@ -534,8 +545,12 @@ pub struct Row {
     pub dt_max: f64,
     pub status: String,
     pub wall_time: f64,
+    pub thread_cpu_time: f64,
     pub simulated_time: f64,
     pub wall_per_simulated_second: f64,
+    /// What the sweep ranks on: thread CPU seconds per simulated second for CPU runs (their
+    /// compute, unmoved by other load), wall seconds for GPU runs (which run alone).
+    pub cost_per_simulated_second: f64,
     pub steps: f64,
     pub parcel_steps_per_second: f64,
     pub errors: Errors,
@@ -552,7 +567,10 @@ pub struct BedResult {
     pub averaging: String,
     pub rows: Vec<Row>,
     pub floor: Errors,
-    /// Names of the runs on the Pareto front of (wall per simulated second, combined error).
+    /// The baseline against the run at a quarter of its `dt_max` (issue 12: the larger step
+    /// costs no accuracy), with the floor to read it against.
+    pub quarter_step: Option<Errors>,
+    /// Names of the runs on the Pareto front of (cost per simulated second, combined error).
     pub pareto: Vec<String>,
     /// The cheapest run within 10 % and within 3 % (None: no run is).
     pub within_10: Option<String>,
@@ -615,7 +633,7 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
         .iter()
         .map(|b| match failed.iter().find(|(n, _)| n == &b.name) {
             Some((_, e)) => Ok(RunMeasurement::failed(&b.case, &format!("{e}"))),
-            None => measure(&b.dir, &b.case, m.statistics_start)
+            None => measure(&b.dir, &b.case, m.statistics_start, b.backend == BackendChoice::Gpu)
                 .or_else(|e| Ok(RunMeasurement::failed(&b.case, &format!("{e}")))),
         })
         .collect::<Result<_>>()?;
@@ -629,6 +647,13 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
     }
     let height = base.domain.height;
     let floor = errors(&measured[1], reference, &m, height);
+    let find = |name: &str| plan.iter().position(|r| r.name == name);
+    let quarter_step = match (find("baseline"), find("dt_0.25")) {
+        (Some(b), Some(q)) if !measured[q].solids_fraction.values.is_empty() => {
+            Some(errors(&measured[b], &measured[q], &m, height))
+        }
+        _ => None,
+    };
     let rows: Vec<Row> = plan
         .iter()
         .zip(&measured)
@@ -645,8 +670,14 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
             dt_max: me.dt_max,
             status: me.status.clone(),
             wall_time: me.wall_time,
+            thread_cpu_time: me.thread_cpu_time,
             simulated_time: me.simulated_time,
             wall_per_simulated_second: me.wall_time / me.simulated_time,
+            cost_per_simulated_second: if me.thread_cpu_time.is_finite() {
+                me.thread_cpu_time / me.simulated_time
+            } else {
+                me.wall_time / me.simulated_time
+            },
             steps: me.steps,
             parcel_steps_per_second: me.parcel_steps_per_second,
             errors: errors(me, reference, &m, height),
@@ -659,7 +690,7 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
         .collect();
     let points: Vec<(f64, f64)> = ranked
         .iter()
-        .map(|&k| (rows[k].wall_per_simulated_second, rows[k].errors.combined))
+        .map(|&k| (rows[k].cost_per_simulated_second, rows[k].errors.combined))
         .collect();
     let name = |k: usize| rows[ranked[k]].run.clone();
     Ok(BedResult {
@@ -679,6 +710,7 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
         within_3: metrics::cheapest_within(&points, 0.03).map(name),
         rows,
         floor,
+        quarter_step,
     })
 }
 
@@ -703,7 +735,7 @@ fn short_status(status: &str) -> String {
 
 fn csv(results: &[BedResult]) -> String {
     let mut s = String::from(
-        "bed,run,varied,nx,ny,parcels,parcels_per_bed_cell,cell_size_m,dt_max_s,cfl_gas,cfl_parcel,cg_tolerance,stress,convection,backend,seed,status,wall_s,simulated_s,wall_per_simulated_s,steps,parcel_steps_per_s,err_solids_fraction,err_bubble_profile,err_pressure_drop,err_pressure_drop_std,err_bed_height,err_bubble_diameter,err_combined\n",
+        "bed,run,varied,nx,ny,parcels,parcels_per_bed_cell,cell_size_m,dt_max_s,cfl_gas,cfl_parcel,cg_tolerance,stress,convection,backend,seed,status,wall_s,thread_cpu_s,simulated_s,wall_per_simulated_s,cost_per_simulated_s,steps,parcel_steps_per_s,err_solids_fraction,err_bubble_profile,err_pressure_drop,err_pressure_drop_std,err_bed_height,err_bubble_diameter,err_combined\n",
     );
     for b in results {
         for r in &b.rows {
@@ -711,7 +743,7 @@ fn csv(results: &[BedResult]) -> String {
             let e = &r.errors;
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{:.2},{:.5},{:e},{},{},{:e},{},{},{},{},{},{:.2},{:.4},{:.2},{},{:.0},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
+                "{},{},{},{},{},{},{:.2},{:.5},{:e},{},{},{:e},{},{},{},{},{},{:.2},{:.2},{:.4},{:.2},{:.2},{},{:.0},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
                 r.bed,
                 r.run,
                 r.varied,
@@ -730,8 +762,10 @@ fn csv(results: &[BedResult]) -> String {
                 st.seed,
                 r.status,
                 r.wall_time,
+                r.thread_cpu_time,
                 r.simulated_time,
                 r.wall_per_simulated_second,
+                r.cost_per_simulated_second,
                 r.steps,
                 r.parcel_steps_per_second,
                 e.solids_fraction,
@@ -763,7 +797,7 @@ fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
                 .rows
                 .iter()
                 .filter(|r| r.varied == d)
-                .map(|r| (r.wall_per_simulated_second, 100.0 * r.errors.combined))
+                .map(|r| (r.cost_per_simulated_second, 100.0 * r.errors.combined))
                 .collect(),
             style: SeriesStyle::Points,
         });
@@ -774,14 +808,14 @@ fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
             .pareto
             .iter()
             .filter_map(|n| b.rows.iter().find(|r| &r.run == n))
-            .map(|r| (r.wall_per_simulated_second, 100.0 * r.errors.combined))
+            .map(|r| (r.cost_per_simulated_second, 100.0 * r.errors.combined))
             .collect(),
         style: SeriesStyle::Line,
     });
     let xs: Vec<f64> = b
         .rows
         .iter()
-        .map(|r| r.wall_per_simulated_second)
+        .map(|r| r.cost_per_simulated_second)
         .filter(|v| v.is_finite())
         .collect();
     let (lo, hi) = xs
@@ -798,14 +832,14 @@ fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
     let reference = &b.rows[0];
     series.push(Series {
         name: "reference (0 by definition)".into(),
-        points: vec![(reference.wall_per_simulated_second, 0.0)],
+        points: vec![(reference.cost_per_simulated_second, 0.0)],
         style: SeriesStyle::Points,
     });
     line_plot(
         &file,
         &LinePlot {
-            title: format!("{} bed: wall time against error", b.bed),
-            x_label: "wall s per simulated s".into(),
+            title: format!("{} bed: run time against error", b.bed),
+            x_label: "compute s per simulated s (CPU runs: thread CPU time; GPU: wall)".into(),
             y_label: "combined error against the reference (%)".into(),
             series,
             x_range: None,
@@ -822,7 +856,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
         "Made by `{}` in {:.0} s of wall time ({} runs). Every setting is varied alone around the \
          baseline (the shipped case with nx, ny × {} and the parcels × {:.4}, so the parcels per \
          cell are the case's); each run is compared with the bed's reference (grid × 1.5, parcels \
-         per cell × 2, dt_max × 0.5, CG tolerance 1e-8, the second-order convection where \
+         per cell × 2, dt_max × 0.25, CG tolerance 1e-8, packing CG 1e-7, the second-order convection where \
          built); a second reference with another seed gives the noise floor.\n",
         std::env::args().collect::<Vec<_>>().join(" "),
         wall,
@@ -837,9 +871,11 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
          standard deviation; H = the time-averaged bed height; d_b = the largest bubble's \
          diameter every 0.1 s (jet bed). Combined = the largest of εp, bubbles, Δp, H and d_b \
          (σ(Δp) is shown but not ranked: over the window its own sampling error is of the \
-         floor's size). Other stress models are another physics: shown, not ranked. Wall \
-         times are the runs' own (`summary.json`), CPU runs two at a time on the 2-core \
-         machine, the GPU run alone.\n\n",
+         floor's size). Other stress models are another physics: shown, not ranked. The cost \
+         ranked on is compute seconds per simulated second: a CPU run's thread CPU time (its \
+         one thread's compute, unmoved by other load on the machine; on an idle core it is \
+         the wall time) and a GPU run's wall time (run alone, after the CPU runs); the wall \
+         times are in the table and the CSV too.\n\n",
     );
     for b in results {
         let _ = writeln!(
@@ -848,7 +884,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
             b.bed, b.case, b.end_time, b.averaging
         );
         let _ = writeln!(md, "![wall time against error](accuracy_{}.png)\n", b.bed);
-        md.push_str("| run | varied | grid | parcels (per bed cell) | dt_max (s) | wall s / sim s | εp | bubbles | Δp | σ(Δp) | H | d_b | combined | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        md.push_str("| run | varied | grid | parcels (per bed cell) | dt_max (s) | cost s / sim s | wall s / sim s | εp | bubbles | Δp | σ(Δp) | H | d_b | combined | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &b.rows {
             let e = &r.errors;
             let front = if b.pareto.contains(&r.run) {
@@ -858,7 +894,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
             };
             let _ = writeln!(
                 md,
-                "| {}{front} | {} | {} × {} | {} ({:.0}) | {:.1e} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {}{front} | {} | {} × {} | {} ({:.0}) | {:.1e} | {:.1} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 r.run,
                 r.varied,
                 r.nx,
@@ -866,6 +902,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
                 r.parcels,
                 r.parcels_per_bed_cell,
                 r.dt_max,
+                r.cost_per_simulated_second,
                 r.wall_per_simulated_second,
                 pct(e.solids_fraction),
                 pct(e.bubble_profile),
@@ -890,6 +927,21 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
             pct(f.bubble_diameter),
             pct(f.combined)
         );
+        if let Some(q) = &b.quarter_step {
+            let _ = writeln!(
+                md,
+                "The baseline against `dt_0.25` (a quarter of its dt_max, as the reference): εp {} %, \
+                 bubbles {} %, Δp {} %, σ(Δp) {} %, H {} %, d_b {} %, combined {} % (floor {} %).\n",
+                pct(q.solids_fraction),
+                pct(q.bubble_profile),
+                pct(q.pressure_drop),
+                pct(q.pressure_drop_std),
+                pct(q.bed_height),
+                pct(q.bubble_diameter),
+                pct(q.combined),
+                pct(b.floor.combined)
+            );
+        }
         let reference = &b.rows[0];
         for (target, pick) in [(10.0, &b.within_10), (3.0, &b.within_3)] {
             let floor_note = if 100.0 * b.floor.combined > target {
@@ -909,7 +961,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
                     let _ = writeln!(
                         md,
                         "- **{target:.0} % target:** `{}` ({} varied; {} × {} cells, {} parcels, \
-                         dt_max {:.1e} s, CG {:.0e}, {}, {}): {:.1} wall s per simulated s, \
+                         dt_max {:.1e} s, CG {:.0e}, {}, {}): {:.1} compute s per simulated s, \
                          combined error {} %; the reference takes {:.1} ({:.1}× as long){floor_note}.",
                         r.run,
                         r.varied,
@@ -920,10 +972,10 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
                         r.settings.cg_tolerance,
                         r.settings.stress,
                         r.settings.backend,
-                        r.wall_per_simulated_second,
+                        r.cost_per_simulated_second,
                         pct(r.errors.combined),
-                        reference.wall_per_simulated_second,
-                        reference.wall_per_simulated_second / r.wall_per_simulated_second
+                        reference.cost_per_simulated_second,
+                        reference.cost_per_simulated_second / r.cost_per_simulated_second
                     );
                 }
                 None => {
@@ -1048,6 +1100,7 @@ mod tests {
             bed_height_mean: 0.3,
             largest_bubble: vec![(0.1, 0.05), (0.2, 0.08)],
             wall_time: 10.0,
+            thread_cpu_time: 9.0,
             simulated_time: 1.0,
             steps: 100.0,
             parcel_steps_per_second: 1.0,

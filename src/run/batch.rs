@@ -19,6 +19,32 @@ pub struct BatchRun {
     pub backend: BackendChoice,
 }
 
+/// CPU time (s) this thread has used, user and system (Linux: /proc/thread-self/stat, in
+/// clock ticks of 1/100 s); NaN elsewhere. A CPU-backend run computes on its calling thread
+/// only, so this is its compute time whatever else loads the machine.
+pub fn thread_cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/thread-self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    match (f.get(11).and_then(|v| v.parse::<f64>().ok()), f.get(12).and_then(|v| v.parse::<f64>().ok())) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
+/// Where a batch keeps a run's timing beside its folder: `<dir>.timing.json`, with the wall
+/// and thread CPU seconds of the invocation that ran it (kept when the run is reused).
+pub fn timing_path(dir: &Path) -> PathBuf {
+    let mut name = dir.file_name().unwrap_or_default().to_os_string();
+    name.push(".timing.json");
+    dir.with_file_name(name)
+}
+
 /// Whether `dir` holds a finished, successful run of exactly `case`.
 pub fn reusable(dir: &Path, case: &Case) -> bool {
     let Ok(written) = std::fs::read_to_string(dir.join("case.toml")) else {
@@ -84,7 +110,18 @@ pub fn run_batch_each(
                         progress: false,
                         restart: None,
                     };
-                    run_case(&run.case, &opts).map(|()| "ran")
+                    let cpu = thread_cpu_seconds();
+                    let ran = run_case(&run.case, &opts).map(|()| "ran");
+                    let timing = serde_json::json!({
+                        "wall_seconds": t.elapsed().as_secs_f64(),
+                        "thread_cpu_seconds": thread_cpu_seconds() - cpu,
+                    });
+                    // Timing is a convenience for benchmarks: a run without it is still a run.
+                    let _ = crate::output::write_atomic(
+                        &timing_path(&run.dir),
+                        timing.to_string().as_bytes(),
+                    );
+                    ran
                 };
                 match how {
                     Ok(how) => {
