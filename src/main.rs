@@ -57,7 +57,7 @@ enum Command {
     Run(RunArgs),
     /// Validate a case and print its derived quantities.
     #[command(after_help = CHECK_EXAMPLES)]
-    Check(CaseArgs),
+    Check(CheckArgs),
     /// Write a commented case file with every section and key (a small bubbling bed) to edit.
     #[command(after_help = NEW_EXAMPLES)]
     New(NewArgs),
@@ -131,10 +131,13 @@ Every case key: docs/cases.md. ParaView: open out/<name>/fields.pvd.";
 const CHECK_EXAMPLES: &str = "\
 Examples:
   fluidbed check cases/hernandez_bubbling.toml
-  fluidbed check my_bed.toml --set domain.nx=60 --set bed.parcels=80000
+  fluidbed check my_bed.toml --set domain.nx=60 --set bed.parcels=80000 --backend cpu --end-time 5
+  fluidbed check my_bed.toml --no-estimate
 
-Prints `<name>: valid` and the derived quantities (Umf, terminal velocity, parcels per cell, ...),
-or one line naming the key, its value and the valid range.";
+Prints `<name>: valid`, the derived quantities (Umf, terminal velocity, parcels per cell, ...), the
+memory estimate, a wall-time estimate from a few timed steps on the chosen backend, and a warning
+for each setting outside what the tests cover; or one line naming the key, its value and the
+valid range.";
 
 const NEW_EXAMPLES: &str = "\
 Example:
@@ -162,6 +165,24 @@ struct CaseArgs {
     /// Override a case value, e.g. `--set model.stress=ktgf-pressure` (repeatable, applied in order).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    #[command(flatten)]
+    case: CaseArgs,
+    /// The backend whose wall time is estimated (as `run --backend`).
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    backend: Backend,
+    /// Simulated end time in seconds (as `run --end-time`).
+    #[arg(long, value_name = "SECONDS")]
+    end_time: Option<f64>,
+    /// Timed steps of the wall-time estimate, after 3 untimed ones (0: no estimate).
+    #[arg(long, default_value_t = fluidbed::run::estimate::TIMED_STEPS, value_name = "N")]
+    estimate_steps: usize,
+    /// No wall-time estimate (the same as --estimate-steps 0): check without starting a backend.
+    #[arg(long)]
+    no_estimate: bool,
 }
 
 #[derive(Args)]
@@ -643,8 +664,25 @@ fn load(args: &CaseArgs, extra: &[(String, String)]) -> Result<Case> {
     Ok(load_case_shown(&args.case, &overrides)?)
 }
 
-fn check(args: CaseArgs) -> Result<ExitCode> {
-    let case = load(&args, &[])?;
+/// `--end-time` as an override: it goes through the same path as `--set`, so it is validated
+/// like any case value and errors about it name the flag. `{t:?}` always reads back as a TOML
+/// float ("1.0"); a non-finite one has no TOML spelling clap would accept, so it is refused
+/// here.
+fn end_time_override(end_time: Option<f64>) -> Result<Vec<(String, String)>> {
+    Ok(match end_time {
+        Some(t) if !t.is_finite() => {
+            return Err(Error::Input(format!(
+                "--end-time {t}: must be a finite number of seconds"
+            )))
+        }
+        Some(t) => vec![(format!("output.end_time={t:?}"), format!("--end-time {t}"))],
+        None => Vec::new(),
+    })
+}
+
+fn check(args: CheckArgs) -> Result<ExitCode> {
+    let backend = resolve_backend(args.backend)?;
+    let case = load(&args.case, &end_time_override(args.end_time)?)?;
     // Every refusal `run` would make before its first output, cheapest first: the memory
     // estimate before anything is allocated, then the seeded bed.
     let memory = MemoryEstimate::of(&case);
@@ -663,6 +701,18 @@ fn check(args: CaseArgs) -> Result<ExitCode> {
         .is_err()
     {
         outln!("warning: the CPU backend would need more host memory than is available: run with --backend gpu");
+    }
+    for warning in case.untested_settings() {
+        outln!("warning: {warning}");
+    }
+    let steps = if args.no_estimate {
+        0
+    } else {
+        args.estimate_steps
+    };
+    let warmup = fluidbed::run::estimate::WARMUP_STEPS;
+    if let Some(e) = fluidbed::run::estimate::estimate_wall_time(&case, backend, warmup, steps)? {
+        outln!("{:<38}{}", "wall time (estimate):", e.line());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -688,19 +738,7 @@ fn new_case(args: NewArgs) -> Result<ExitCode> {
 fn run(args: RunArgs) -> Result<ExitCode> {
     // Resolve the backend before loading anything, so an unavailable backend fails fast.
     let backend = resolve_backend(args.backend)?;
-    // `--end-time` goes through the same override path, so it is validated like any case value,
-    // and errors about it name the flag. `{t:?}` always reads back as a TOML float ("1.0"); a
-    // non-finite one has no TOML spelling clap would accept, so it is refused here.
-    let end_time: Vec<(String, String)> = match args.end_time {
-        Some(t) if !t.is_finite() => {
-            return Err(Error::Input(format!(
-                "--end-time {t}: must be a finite number of seconds"
-            )))
-        }
-        Some(t) => vec![(format!("output.end_time={t:?}"), format!("--end-time {t}"))],
-        None => Vec::new(),
-    };
-    let case = load(&args.case, &end_time)?;
+    let case = load(&args.case, &end_time_override(args.end_time)?)?;
     let out_dir = match (args.out, &args.restart) {
         (Some(dir), _) => dir,
         (None, Some(checkpoint)) => checkpoint

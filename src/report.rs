@@ -232,7 +232,11 @@ impl Table {
     fn read(path: &Path) -> Result<Table> {
         let fail =
             |e: &dyn std::fmt::Display| Error::Input(format!("reading '{}': {e}", path.display()));
-        let mut r = csv::Reader::from_path(path).map_err(|e| fail(&e))?;
+        // `#` lines (a run's id atop each CSV it writes) are comments.
+        let mut r = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .from_path(path)
+            .map_err(|e| fail(&e))?;
         let header = r
             .headers()
             .map_err(|e| fail(&e))?

@@ -497,3 +497,54 @@ fn too_large_a_case_is_refused_with_its_memory() {
         "{stdout}"
     );
 }
+
+/// `check` times a few steps on the chosen backend and prints the run's wall time, labelled
+/// as an estimate; `--no-estimate` and `--estimate-steps 0` skip it (and start no backend).
+#[test]
+fn check_estimates_the_wall_time_unless_told_not_to() {
+    let base = fixture("base.toml");
+    let stdout = assert_check_ok(&["check", &base, "--backend", "cpu", "--end-time", "0.5"]);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("wall time (estimate):"))
+        .unwrap_or_else(|| panic!("no estimate in\n{stdout}"));
+    // 0.5 s at the base case's dt_max 2e-4 s (Δt sits there in its first steps): 2500 steps.
+    for needle in [
+        " on cpu",
+        "the median of 10 timed steps after 3 warm-up",
+        "2500 steps at their mean dt 2.000e-4 s to end_time 0.5 s",
+        "an estimate: dt changes as the bed bubbles",
+    ] {
+        assert!(line.contains(needle), "`{needle}` missing from: {line}");
+    }
+    let few = assert_check_ok(&["check", &base, "--backend", "cpu", "--estimate-steps", "2"]);
+    assert!(few.contains("the median of 2 timed steps"), "{few}");
+    for skip in [&["--no-estimate"][..], &["--estimate-steps", "0"]] {
+        let stdout = assert_check_ok(&[&["check", &base][..], skip].concat());
+        assert!(!stdout.contains("wall time"), "{skip:?}:\n{stdout}");
+    }
+}
+
+/// A setting outside what the tests cover is a warning line on stdout (the check still
+/// passes); the shipped bubbling bed has none.
+#[test]
+fn check_warns_where_the_tests_do_not_reach() {
+    let stdout = assert_check_ok(&[
+        "check",
+        &fixture("base.toml"),
+        "--no-estimate",
+        "--set",
+        "bed.parcels=500",
+    ]);
+    let warnings: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("warning:"))
+        .collect();
+    assert_eq!(
+        warnings,
+        ["warning: bed.parcels = 500 is 10.00 parcels per bed cell, outside the tested 25-200"]
+    );
+    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml");
+    let stdout = assert_check_ok(&["check", shipped.to_str().unwrap(), "--no-estimate"]);
+    assert!(!stdout.contains("warning"), "{stdout}");
+}

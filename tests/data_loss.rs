@@ -239,3 +239,161 @@ fn a_killed_rerun_is_visible_and_leaves_no_temporary_files() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Every file of every kind a run writes: the base case with snapshots (PNG and CSV), the
+/// ParaView series with parcels, a point and a line probe and statistics samples.
+const EVERY_OUTPUT: &[&str] = &[
+    "--set",
+    "output.snapshot_csv=true",
+    "--set",
+    "output.vtk_parcels=true",
+    "--set",
+    "output.checkpoint_interval=0.005",
+    "--set",
+    "statistics.start=0.0",
+    "--set",
+    "statistics.interval=0.002",
+];
+
+/// The run id a file names, by its kind: the `# run_id = …` first line of a CSV file (and the
+/// `run_id = "…"` one of case.toml), the `run_id` text chunk of a PNG, the
+/// `<!-- run_id = … -->` comment atop a VTK XML file, summary.json's `run_id`, fields.vtk's
+/// title and the checkpoint's case. None for a file that names no run.
+fn run_id_in(path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let text = || std::fs::read(path).unwrap();
+    let after = |bytes: &[u8], prefix: &str, end: &str| -> Option<String> {
+        let s = String::from_utf8_lossy(bytes);
+        let at = s.find(prefix)? + prefix.len();
+        Some(s[at..at + s[at..].find(end)?].to_string())
+    };
+    match ext {
+        _ if name == "summary.json" => summary(path.parent()?)["run_id"]
+            .as_str()
+            .map(str::to_string),
+        _ if name == "checkpoint.bin" => {
+            let c = fluidbed::checkpoint::Checkpoint::read(path).ok()?;
+            fluidbed::run::run_id_of(&c.header.case_toml)
+        }
+        "toml" => fluidbed::run::run_id_of(&read(path)),
+        "csv" => read(path)
+            .lines()
+            .next()?
+            .strip_prefix("# run_id = ")
+            .map(str::to_string),
+        "png" => {
+            let file = std::fs::File::open(path).unwrap();
+            let reader = png::Decoder::new(file).read_info().unwrap();
+            let texts = &reader.info().uncompressed_latin1_text;
+            let id = texts.iter().find(|t| t.keyword == "run_id");
+            id.map(|t| t.text.clone())
+        }
+        "vti" | "vtp" | "pvd" => {
+            // Right after the XML declaration, before any binary data.
+            let bytes = text();
+            let head = &bytes[..bytes.len().min(200)];
+            assert!(head.starts_with(b"<?xml version=\"1.0\"?>\n<!-- run_id = "));
+            after(head, "<!-- run_id = ", " -->")
+        }
+        "vtk" => after(&text(), "fluidbed cell data, run_id ", "\n"),
+        _ => None,
+    }
+}
+
+/// Every file below `dir`, recursively.
+fn all_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files.extend(all_files(&p));
+        } else {
+            files.push(p);
+        }
+    }
+    files.sort();
+    files
+}
+
+/// Every file a short run writes names the run (issue 14: "every file of a run says which run
+/// it belongs to"), a restart's files too; the repo's readers still read them (probes.csv,
+/// the probe and statistics CSVs through `compare`, the VTK files through tests/vtk_series.rs).
+#[test]
+fn every_file_of_every_kind_names_the_run() {
+    let dir = common::temp_out_dir("data-loss-every-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    // The base case with a line probe and a point probe (probes/<name>.csv, <name>_profile.csv).
+    let case = dir.join("probed.toml");
+    let text = read(Path::new(&base()))
+        + "\n[[probe]]\nname = \"line\"\nfrom = [0.0, 0.02]\nto = [0.1, 0.02]\npoints = 5\n\
+           [[probe]]\nname = \"spot\"\nat = [0.05, 0.01]\n";
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("out");
+    let go = |extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+            .args(["run", case.to_str().unwrap(), "--backend", "cpu", "--quiet"])
+            .args(["--set", "output.snapshots=true", "--out"])
+            .arg(&out)
+            .args(EVERY_OUTPUT)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    go(&[]);
+    let checkpoint = out.join("checkpoint.bin").display().to_string();
+    go(&["--end-time", "0.015", "--restart", &checkpoint]);
+    let id = summary(&out)["run_id"].as_str().unwrap().to_string();
+    let files = all_files(&out);
+    let kinds: std::collections::BTreeSet<String> = files
+        .iter()
+        .map(|p| {
+            let folder = p.parent().unwrap().strip_prefix(&out).unwrap();
+            let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+            format!("{}/*.{ext}", folder.display())
+        })
+        .collect();
+    // What the run wrote, by folder and kind: a new writer without a run id fails below.
+    let expected = [
+        "/*.bin",
+        "/*.csv",
+        "/*.json",
+        "/*.pvd",
+        "/*.toml",
+        "/*.vtk",
+        "probes/*.csv",
+        "snapshots/*.csv",
+        "snapshots/*.png",
+        "statistics/*.csv",
+        "statistics/*.png",
+        "vtk/*.vti",
+        "vtk/*.vtp",
+    ];
+    assert_eq!(
+        kinds.iter().map(String::as_str).collect::<Vec<_>>(),
+        expected
+    );
+    for p in &files {
+        assert_eq!(
+            run_id_in(p).as_deref(),
+            Some(id.as_str()),
+            "{}",
+            p.display()
+        );
+    }
+    // The readers skip the comment: compare reads a probe profile, the series' CSVs parse.
+    let profile = out.join("probes").join("line_profile.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args([
+            "compare",
+            profile.to_str().unwrap(),
+            profile.to_str().unwrap(),
+        ])
+        .args(["--coordinate", "x", "--column", "solids_fraction"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("RMSD"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -70,8 +70,10 @@ fn header(path: &Path) -> String {
         .to_string()
 }
 
+/// Data rows: the lines after the header, `#` comment lines (the run id) not counted.
 fn rows(path: &Path) -> usize {
-    std::fs::read_to_string(path).unwrap().lines().count() - 1
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().filter(|l| !l.starts_with('#')).count() - 1
 }
 
 #[test]
@@ -145,6 +147,7 @@ fn statistics_and_probe_files() {
     let text = std::fs::read_to_string(p.join("lateral_profile.csv")).unwrap();
     let mid: Vec<f64> = text
         .lines()
+        .filter(|l| !l.starts_with('#'))
         .nth(6)
         .unwrap()
         .split(',')

@@ -273,6 +273,21 @@ fn restart_continues_the_collections_without_duplicates() {
         &["--restart", a.join("checkpoint.bin").to_str().unwrap()],
     );
     run(&case, "0.1", &b, &[]);
+    // Two runs: each file names its own run (an XML comment), which is all that may differ.
+    let id = |dir: &Path| -> String {
+        let s = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        v["run_id"].as_str().unwrap().to_string()
+    };
+    let (id_a, id_b) = (id(&a), id(&b));
+    assert_ne!(id_a, id_b);
+    let without_id = |bytes: Vec<u8>, id: &str| -> Vec<u8> {
+        let at = bytes
+            .windows(id.len())
+            .position(|w| w == id.as_bytes())
+            .expect("the file names its run");
+        [&bytes[..at], &bytes[at + id.len()..]].concat()
+    };
     for pvd in ["fields.pvd", "parcels.pvd"] {
         let (x, y) = (read_pvd(&a.join(pvd)), read_pvd(&b.join(pvd)));
         assert_eq!(
@@ -282,7 +297,8 @@ fn restart_continues_the_collections_without_duplicates() {
         );
         assert_eq!(x, y, "{pvd}");
         for (_, file) in &x {
-            let same = std::fs::read(a.join(file)).unwrap() == std::fs::read(b.join(file)).unwrap();
+            let same = without_id(std::fs::read(a.join(file)).unwrap(), &id_a)
+                == without_id(std::fs::read(b.join(file)).unwrap(), &id_b);
             assert!(
                 same,
                 "{file} differs after the restart (CPU runs are bit for bit)"
@@ -327,12 +343,20 @@ fn full_size_output_size_and_write_time() {
     };
     time("fields .vti", &|| {
         let path = dir.join("f.vti");
-        write_atomic(&path, &vtk_series::fields_vti(&g, &f, 0.0)).unwrap();
+        write_atomic(
+            &path,
+            &vtk_series::fields_vti(Some("run_id = bench"), &g, &f, 0.0),
+        )
+        .unwrap();
         path
     });
     time("parcels .vtp", &|| {
         let path = dir.join("p.vtp");
-        write_atomic(&path, &vtk_series::parcels_vtp(&p, d, 0.0)).unwrap();
+        write_atomic(
+            &path,
+            &vtk_series::parcels_vtp(Some("run_id = bench"), &p, d, 0.0),
+        )
+        .unwrap();
         path
     });
     time("legacy ASCII fields.vtk", &|| {

@@ -86,7 +86,77 @@ fn sig4(x: f64) -> String {
     }
 }
 
+/// Beds seeded at least this dense are what [`Case::untested_settings`] judges: a lone
+/// particle or a dilute suspension (the terminal-velocity, elutriation and settling tests) is
+/// tested at other parcel counts, cell sizes and Δt, where no packing or solid stress acts.
+pub const DENSE_BED_SOLIDS_FRACTION: f64 = 0.3;
+
+/// Mean parcels per bed cell the dense beds of the tests cover: tests/ and cases/ seed 25
+/// (tests/progress.rs, restart.rs, run_outputs.rs) to 100 (`fixed_bed.toml`, Ergun), and the
+/// stress suite's `parcels-200-per-cell` completes with every stress model (docs/stability.md).
+pub const TESTED_PARCELS_PER_BED_CELL: (f64, f64) = (25.0, 200.0);
+
+/// Cell size over particle diameter the tests cover: the stress suite's `cells-2-diameters`
+/// and `cells-50-diameters` (docs/stability.md; at 2 `ktgf-pressure` diverges), the
+/// verification cases and shipped beds 7.1 (`hernandez_bubbling.toml`'s dy) to 24 (the reduced
+/// bubbling bed).
+pub const TESTED_CELL_TO_DIAMETER: (f64, f64) = (2.0, 50.0);
+
+/// The largest `numerics.dt_max` the verification of dense beds runs (s): the schema's default,
+/// which every bed test and shipped bed uses or undercuts (the stress suite's `dt-max-1e-3`
+/// completes 0.3 s, no longer).
+pub const TESTED_DT_MAX: f64 = 2e-4;
+
 impl Case {
+    /// Mean parcels per cell of the initial bed (fractional rows count): the statistical-weight
+    /// check of SPEC §9.
+    pub fn parcels_per_bed_cell(&self) -> f64 {
+        let d = &self.domain;
+        let bed_cells = d.nx as f64 * self.bed.height / (d.height / d.ny as f64);
+        self.bed.parcels as f64 / bed_cells
+    }
+
+    /// One line for each setting outside what the tests cover (the setting, its value, the
+    /// tested range): `check` prints them as warnings. Only dense beds are judged
+    /// ([`DENSE_BED_SOLIDS_FRACTION`]).
+    pub fn untested_settings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.bed.solids_fraction < DENSE_BED_SOLIDS_FRACTION {
+            return out;
+        }
+        let ppc = self.parcels_per_bed_cell();
+        let (lo, hi) = TESTED_PARCELS_PER_BED_CELL;
+        if !(lo..=hi).contains(&ppc) {
+            out.push(format!(
+                "bed.parcels = {} is {} parcels per bed cell, outside the tested {lo}-{hi}",
+                self.bed.parcels,
+                sig4(ppc)
+            ));
+        }
+        let d = &self.domain;
+        let (dx, dy) = (d.width / d.nx as f64, d.height / d.ny as f64);
+        let dp = self.particles.diameter;
+        let (small, large) = (dx.min(dy) / dp, dx.max(dy) / dp);
+        let (lo, hi) = TESTED_CELL_TO_DIAMETER;
+        if small < lo || large > hi {
+            let ratio = if small < lo { small } else { large };
+            out.push(format!(
+                "cell size / particles.diameter = {} (dx {} m, dy {} m, diameter {} m), outside the tested {lo}-{hi}",
+                sig4(ratio),
+                sig4(dx),
+                sig4(dy),
+                sig4(dp)
+            ));
+        }
+        if self.numerics.dt_max > TESTED_DT_MAX {
+            out.push(format!(
+                "numerics.dt_max = {:e} s, above the tested {TESTED_DT_MAX:e} s",
+                self.numerics.dt_max
+            ));
+        }
+        out
+    }
+
     /// Wen–Yu minimum-fluidization velocity of the case's particles and gas (m/s).
     pub fn minimum_fluidization_velocity(&self) -> f64 {
         let (p, g) = (&self.particles, &self.gas);
@@ -105,10 +175,7 @@ impl Case {
         let d = &self.domain;
         let (dx, dy) = (d.width / d.nx as f64, d.height / d.ny as f64);
         let cell_volume = dx * dy * d.depth;
-        // Cells the initial bed covers (fractional rows count): parcels per cell is the
-        // statistical-weight check of SPEC §9.
-        let bed_cells = d.nx as f64 * self.bed.height / dy;
-        let parcels_per_bed_cell = self.bed.parcels as f64 / bed_cells;
+        let parcels_per_bed_cell = self.parcels_per_bed_cell();
         let parcel_volume_fraction =
             self.real_particles_per_parcel() * self.particle_volume() / cell_volume;
         let umf = self.minimum_fluidization_velocity();
@@ -312,5 +379,43 @@ mod tests {
             "{r}"
         );
         assert!(r.contains("ktgf-stress"), "{r}");
+    }
+
+    /// The base case (40 parcels per bed cell, cells of 20 diameters, dt_max 2e-4 s) is inside
+    /// every tested range; each setting moved outside gives its one line, and a dilute
+    /// suspension is not judged.
+    #[test]
+    fn settings_outside_the_tested_ranges_are_named() {
+        assert_eq!(
+            load(base_text(), &[]).unwrap().untested_settings(),
+            Vec::<String>::new()
+        );
+        let one = |set: &[&str]| {
+            let w = load(base_text(), set).unwrap().untested_settings();
+            assert_eq!(w.len(), 1, "{set:?}: {w:?}");
+            w[0].clone()
+        };
+        // 500 parcels on the 10 x 5 bed cells: 10 per cell.
+        assert_eq!(
+            one(&["bed.parcels=500"]),
+            "bed.parcels = 500 is 10.00 parcels per bed cell, outside the tested 25-200"
+        );
+        // 10 mm cells of 0.1 mm particles: 100 diameters.
+        let w = one(&["particles.diameter=1e-4", "bed.parcels=2000"]);
+        assert!(
+            w.starts_with("cell size / particles.diameter = 100.0 (dx 0.01000 m"),
+            "{w}"
+        );
+        assert!(w.ends_with("outside the tested 2-50"), "{w}");
+        assert_eq!(
+            one(&["numerics.dt_max=5e-4"]),
+            "numerics.dt_max = 5e-4 s, above the tested 2e-4 s"
+        );
+        let dilute = load(
+            base_text(),
+            &["bed.solids_fraction=0.01", "bed.parcels=100"],
+        )
+        .unwrap();
+        assert!(dilute.untested_settings().is_empty());
     }
 }

@@ -45,10 +45,23 @@ pub fn truncate_csv_after(path: &Path, until: f64) -> Result<()> {
     write_atomic(path, kept.as_bytes())
 }
 
-/// A cell field as CSV, atomically: `x,y,<name>` with one row per cell centre (m), in cell
-/// order.
+/// The name under which a run's id appears in its files: `run_id = "…"` in a `#` comment of
+/// case.toml (and of the checkpoint's case), a `# run_id = …` first line of every CSV file,
+/// `"run_id"` in summary.json, a `<!-- run_id = … -->` comment of every VTK XML file (`.vti`,
+/// `.vtp`, `.pvd`), the title line of fields.vtk and a PNG `tEXt` keyword of each PNG.
+pub const RUN_ID_KEYWORD: &str = "run_id";
+
+/// The text of a run-id comment line: `run_id = <id>` (a CSV writes it after `# `, a VTK XML
+/// file inside `<!-- -->`).
+pub fn run_id_comment(run_id: &str) -> String {
+    format!("{RUN_ID_KEYWORD} = {run_id}")
+}
+
+/// A cell field as CSV, atomically: an optional `# <comment>` line (a run's id), then
+/// `x,y,<name>` with one row per cell centre (m), in cell order.
 pub fn write_cell_field_csv(
     path: &Path,
+    comment: Option<&str>,
     g: &crate::grid::Grid,
     name: &str,
     values: &[f32],
@@ -58,7 +71,7 @@ pub fn write_cell_field_csv(
         let (x, y) = g.cell_centre(i, j);
         (x, y, values[c])
     });
-    write_csv(path, &["x", "y", name], rows)
+    write_csv_with_comment(path, comment, &["x", "y", name], rows)
 }
 
 /// A CSV read error as one line: a row of the wrong width names its line and both widths.
@@ -83,12 +96,27 @@ pub fn write_csv<R: serde::Serialize>(
     header: &[&str],
     rows: impl IntoIterator<Item = R>,
 ) -> Result<()> {
+    write_csv_with_comment(path, None, header, rows)
+}
+
+/// [`write_csv`] with a first line `# <comment>` before the header (a run writes its run id
+/// there; the crate's CSV readers, `fluidbed compare` and pandas with `comment="#"` skip it).
+pub fn write_csv_with_comment<R: serde::Serialize>(
+    path: &Path,
+    comment: Option<&str>,
+    header: &[&str],
+    rows: impl IntoIterator<Item = R>,
+) -> Result<()> {
     let fail = |e: &dyn std::fmt::Display| {
         Error::Output(format!("cannot write '{}': {e}", path.display()))
     };
+    let mut bytes = Vec::new();
+    if let Some(c) = comment {
+        bytes.extend_from_slice(format!("# {}\n", c.replace(['\n', '\r'], " ")).as_bytes());
+    }
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)
-        .from_writer(Vec::new());
+        .from_writer(bytes);
     w.write_record(header).map_err(|e| fail(&e))?;
     for row in rows {
         w.serialize(row).map_err(|e| fail(&e))?;

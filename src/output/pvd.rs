@@ -12,17 +12,21 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug)]
 pub struct Collection {
     path: PathBuf,
+    /// An XML comment atop the file (a run's id).
+    comment: Option<String>,
     /// (simulated time (s), file path relative to the `.pvd`'s folder).
     entries: Vec<(f64, String)>,
 }
 
 impl Collection {
-    /// A new, empty collection at `path` (nothing is written until the first [`push`]).
+    /// A new, empty collection at `path` (nothing is written until the first [`push`]),
+    /// headed by the XML comment `comment` (a run's id).
     ///
     /// [`push`]: Collection::push
-    pub fn create(path: &Path) -> Collection {
+    pub fn create(path: &Path, comment: Option<&str>) -> Collection {
         Collection {
             path: path.to_path_buf(),
+            comment: comment.map(str::to_string),
             entries: Vec::new(),
         }
     }
@@ -30,8 +34,8 @@ impl Collection {
     /// The collection at `path` as a restart finds it: entries after `until` (s; what a killed
     /// run wrote after its checkpoint) are dropped, so the continued run adds each time once.
     /// A missing file is an empty collection (the earlier run wrote none).
-    pub fn resume(path: &Path, until: f64) -> Result<Collection> {
-        let mut c = Collection::create(path);
+    pub fn resume(path: &Path, comment: Option<&str>, until: f64) -> Result<Collection> {
+        let mut c = Collection::create(path, comment);
         let Ok(text) = std::fs::read_to_string(path) else {
             return Ok(c);
         };
@@ -59,9 +63,10 @@ impl Collection {
     }
 
     fn text(&self) -> String {
-        let mut s = String::from(
-            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" \
+        let mut s = format!(
+            "<?xml version=\"1.0\"?>\n{}<VTKFile type=\"Collection\" version=\"0.1\" \
              byte_order=\"LittleEndian\">\n  <Collection>\n",
+            super::vtk_xml::xml_comment(self.comment.as_deref())
         );
         for (t, file) in &self.entries {
             s.push_str(&format!(
@@ -111,19 +116,23 @@ mod tests {
         let dir = temp_dir("pvd");
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("fields.pvd");
-        let mut c = Collection::create(&path);
+        let mut c = Collection::create(&path, Some("run_id = x"));
         for (k, t) in [0.0, 0.1, 0.1 + 0.2, 0.4].iter().enumerate() {
             c.push(*t, &format!("vtk/fields_{k:06}.vti")).unwrap();
         }
-        let back = parse_pvd(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\n<!-- run_id = x -->\n<VTKFile"), "{text}");
+        let back = parse_pvd(&text).unwrap();
         assert_eq!(back, c.entries(), "times round-trip exactly");
-        let r = Collection::resume(&path, 0.1 + 0.2).unwrap();
+        let r = Collection::resume(&path, None, 0.1 + 0.2).unwrap();
         assert_eq!(r.entries(), &c.entries()[..3]);
         assert_eq!(r.last_time(), Some(0.1 + 0.2));
-        let missing = Collection::resume(&dir.join("none.pvd"), 1.0).unwrap();
+        let missing = Collection::resume(&dir.join("none.pvd"), None, 1.0).unwrap();
         assert!(missing.entries().is_empty());
         std::fs::write(&path, "<DataSet timestep=\"x\" file=\"a\"/>\n").unwrap();
-        let e = Collection::resume(&path, 1.0).unwrap_err().to_string();
+        let e = Collection::resume(&path, None, 1.0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("fields.pvd") && e.contains("line 1"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -31,27 +31,41 @@ pub struct VtkSeries {
     fields: Option<Collection>,
     parcels: Option<Collection>,
     last: Option<f64>,
+    /// The run id comment of every file (`output::run_id_comment`).
+    comment: Option<String>,
 }
 
 impl VtkSeries {
-    /// A new series in the output folder `out` (creates `vtk/` if anything is written).
-    pub fn create(out: &Path, settings: VtkSettings) -> Result<VtkSeries> {
-        Self::open(out, settings, None)
+    /// A new series in the output folder `out` (creates `vtk/` if anything is written); every
+    /// file names the run `run_id`.
+    pub fn create(out: &Path, settings: VtkSettings, run_id: &str) -> Result<VtkSeries> {
+        Self::open(out, settings, run_id, None)
     }
 
     /// The series of a restarted run: the collections keep their entries up to `until` (the
     /// checkpoint's time, s) and the continued run adds the rest, none twice.
-    pub fn resume(out: &Path, settings: VtkSettings, until: f64) -> Result<VtkSeries> {
-        Self::open(out, settings, Some(until))
+    pub fn resume(
+        out: &Path,
+        settings: VtkSettings,
+        run_id: &str,
+        until: f64,
+    ) -> Result<VtkSeries> {
+        Self::open(out, settings, run_id, Some(until))
     }
 
-    fn open(out: &Path, settings: VtkSettings, until: Option<f64>) -> Result<VtkSeries> {
+    fn open(
+        out: &Path,
+        settings: VtkSettings,
+        run_id: &str,
+        until: Option<f64>,
+    ) -> Result<VtkSeries> {
+        let comment = super::run_id_comment(run_id);
         let collection = |on: bool, name: &str| -> Result<Option<Collection>> {
             let path = out.join(name);
             Ok(match (on, until) {
                 (false, _) => None,
-                (true, None) => Some(Collection::create(&path)),
-                (true, Some(t)) => Some(Collection::resume(&path, t)?),
+                (true, None) => Some(Collection::create(&path, Some(&comment))),
+                (true, Some(t)) => Some(Collection::resume(&path, Some(&comment), t)?),
             })
         };
         let fields = collection(settings.fields, "fields.pvd")?;
@@ -66,6 +80,7 @@ impl VtkSeries {
             fields,
             parcels,
             last,
+            comment: Some(comment),
         })
     }
 
@@ -94,12 +109,16 @@ impl VtkSeries {
             .map_err(|e| Error::Output(format!("cannot create '{}': {e}", dir.display())))?;
         if let Some(c) = &mut self.fields {
             let file = format!("{VTK_DIR}/fields_{k:06}.vti");
-            write_atomic(&self.out.join(&file), &fields_vti(g, f, time))?;
+            write_atomic(
+                &self.out.join(&file),
+                &fields_vti(self.comment.as_deref(), g, f, time),
+            )?;
             c.push(time, &file)?;
         }
         if let Some(c) = &mut self.parcels {
             let file = format!("{VTK_DIR}/parcels_{k:06}.vtp");
-            let bytes = parcels_vtp(p, self.settings.diameter as f32, time);
+            let d = self.settings.diameter as f32;
+            let bytes = parcels_vtp(self.comment.as_deref(), p, d, time);
             write_atomic(&self.out.join(&file), &bytes)?;
             c.push(time, &file)?;
         }
@@ -108,9 +127,10 @@ impl VtkSeries {
     }
 }
 
-/// The cell fields of one output as `.vti` bytes.
-pub fn fields_vti(g: &Grid, f: &Fields, time: f64) -> Vec<u8> {
+/// The cell fields of one output as `.vti` bytes, headed by the XML comment `comment`.
+pub fn fields_vti(comment: Option<&str>, g: &Grid, f: &Fields, time: f64) -> Vec<u8> {
     vtk_xml::image_data(
+        comment,
         g.nx,
         g.ny,
         [g.dx, g.dy],
@@ -132,12 +152,18 @@ pub fn fields_vti(g: &Grid, f: &Fields, time: f64) -> Vec<u8> {
 }
 
 /// The alive parcels of one output as `.vtp` bytes: position (m), velocity (m/s), diameter (m).
-pub fn parcels_vtp(p: &Parcels, diameter: f32, time: f64) -> Vec<u8> {
+pub fn parcels_vtp(comment: Option<&str>, p: &Parcels, diameter: f32, time: f64) -> Vec<u8> {
     let alive = |k: &usize| p.alive[*k] != 0;
     let pos: Vec<[f32; 2]> = (0..p.len()).filter(alive).map(|k| p.pos[k]).collect();
     let vel: Vec<[f32; 2]> = (0..p.len()).filter(alive).map(|k| p.vel[k]).collect();
     let d = vec![diameter; pos.len()];
-    vtk_xml::poly_data(time, &pos, &[("diameter", &d)], &[("velocity", &vel)])
+    vtk_xml::poly_data(
+        comment,
+        time,
+        &pos,
+        &[("diameter", &d)],
+        &[("velocity", &vel)],
+    )
 }
 
 /// The gas velocity at cell centres (m/s): the mean of the two faces normal to each component
@@ -166,11 +192,11 @@ mod tests {
             diameter: 1e-3,
         };
         let dir = super::super::temp_dir("vtk_series");
-        let mut every = VtkSeries::create(&dir, s(0.0)).unwrap();
+        let mut every = VtkSeries::create(&dir, s(0.0), "id").unwrap();
         assert!(every.due(0.0));
         every.last = Some(0.0);
         assert!(every.due(0.05));
-        let mut tenth = VtkSeries::create(&dir, s(0.1)).unwrap();
+        let mut tenth = VtkSeries::create(&dir, s(0.1), "id").unwrap();
         tenth.last = Some(0.0);
         // Outputs every 0.05 s land a little past their times; files at 0.1003 and 0.2001.
         assert!(!tenth.due(0.0502));

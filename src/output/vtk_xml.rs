@@ -9,6 +9,9 @@
 //! (`docs/paraview.md`). The format is the one of VTK's "VTK XML file formats" document;
 //! `tests/vtk_series.rs` reads it back with its own parser and, where installed, VTK's.
 //!
+//! A run names itself in a comment after the XML declaration (`<!-- run_id = … -->`), which
+//! every XML reader, VTK's included, skips.
+//!
 //! These functions only build bytes (no I/O), so the caller writes them atomically.
 
 use super::vtk::fmt_real;
@@ -27,11 +30,12 @@ struct Appended {
 }
 
 impl Appended {
-    fn new(kind: &str) -> Appended {
+    fn new(kind: &str, comment: Option<&str>) -> Appended {
         Appended {
             xml: format!(
-                "<?xml version=\"1.0\"?>\n<VTKFile type=\"{kind}\" version=\"1.0\" \
-                 byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+                "<?xml version=\"1.0\"?>\n{}<VTKFile type=\"{kind}\" version=\"1.0\" \
+                 byte_order=\"LittleEndian\" header_type=\"UInt64\">\n",
+                xml_comment(comment)
             ),
             data: Vec::new(),
         }
@@ -80,6 +84,18 @@ impl Appended {
     }
 }
 
+/// `<!-- comment -->` and a line break, or nothing; `--` (which may not appear inside an XML
+/// comment) becomes `- -`.
+pub fn xml_comment(comment: Option<&str>) -> String {
+    comment.map_or(String::new(), |c| {
+        let mut c = c.replace(['\n', '\r'], " ");
+        while c.contains("--") {
+            c = c.replace("--", "- -");
+        }
+        format!("<!-- {c} -->\n")
+    })
+}
+
 fn f32_bytes(values: impl Iterator<Item = f32>) -> Vec<u8> {
     values.flat_map(f32::to_le_bytes).collect()
 }
@@ -104,7 +120,9 @@ fn xml_name(name: &str) -> String {
 /// A `.vti` file of cell data on the uniform `nx` × `ny` grid with cell size `dx` × `dy` (m),
 /// its lower-left corner at the origin, one layer in z; every array has `nx*ny` entries in cell
 /// order `i + j*nx` (VTK's order). The first scalar and vector arrays are the active ones.
+/// `comment` (a run's id) goes in an XML comment atop the file.
 pub fn image_data(
+    comment: Option<&str>,
     nx: usize,
     ny: usize,
     [dx, dy]: [f32; 2],
@@ -112,7 +130,7 @@ pub fn image_data(
     scalars: &[Scalars],
     vectors: &[Vectors],
 ) -> Vec<u8> {
-    let mut a = Appended::new("ImageData");
+    let mut a = Appended::new("ImageData", comment);
     let extent = format!("0 {nx} 0 {ny} 0 0");
     a.xml.push_str(&format!(
         "  <ImageData WholeExtent=\"{extent}\" Origin=\"0 0 0\" Spacing=\"{} {} {}\">\n",
@@ -134,15 +152,16 @@ pub fn image_data(
 }
 
 /// A `.vtp` file of points (m, z = 0) with point data, each point also a vertex cell so that
-/// ParaView's default Surface representation draws it.
+/// ParaView's default Surface representation draws it. `comment` as for [`image_data`].
 pub fn poly_data(
+    comment: Option<&str>,
     time: f64,
     points: &[[f32; 2]],
     scalars: &[Scalars],
     vectors: &[Vectors],
 ) -> Vec<u8> {
     let n = points.len();
-    let mut a = Appended::new("PolyData");
+    let mut a = Appended::new("PolyData", comment);
     a.xml.push_str("  <PolyData>\n");
     a.time(time);
     a.xml.push_str(&format!(
@@ -193,7 +212,15 @@ mod tests {
     fn offsets_point_at_length_words() {
         let eps = [0.1f32, 0.2, 0.3, 0.4, 0.5, 0.6];
         let vel = [[1.0f32, -2.0]; 6];
-        let bytes = image_data(3, 2, [0.01, 0.02], 0.5, &[("eps", &eps)], &[("v", &vel)]);
+        let bytes = image_data(
+            None,
+            3,
+            2,
+            [0.01, 0.02],
+            0.5,
+            &[("eps", &eps)],
+            &[("v", &vel)],
+        );
         let marker = b"encoding=\"raw\">\n   _";
         let start = bytes
             .windows(marker.len())
@@ -216,8 +243,15 @@ mod tests {
     #[test]
     fn poly_data_counts_points_and_verts() {
         let pos = [[0.1f32, 0.2], [0.3, 0.4]];
-        let bytes = poly_data(1.0, &pos, &[("diameter", &[5e-4, 5e-4])], &[]);
+        let bytes = poly_data(
+            Some("run_id = a--b"),
+            1.0,
+            &pos,
+            &[("diameter", &[5e-4, 5e-4])],
+            &[],
+        );
         let text = String::from_utf8_lossy(&bytes);
+        assert!(text.starts_with("<?xml version=\"1.0\"?>\n<!-- run_id = a- -b -->\n<VTKFile"));
         assert!(text.contains("NumberOfPoints=\"2\" NumberOfVerts=\"2\""));
         assert!(text.contains("<PointData Scalars=\"diameter\">"));
         assert!(text.ends_with("</AppendedData>\n</VTKFile>\n"));

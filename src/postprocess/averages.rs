@@ -3,7 +3,7 @@
 //! cell (centre x, y and the averages) and a PNG map with a colour bar per quantity.
 
 use crate::grid::Grid;
-use crate::output::{field_png, write_atomic, write_csv};
+use crate::output::{field_png, png_with_text, write_atomic, write_csv_with_comment};
 use crate::state::{Fields, Statistics};
 use crate::{Error, Result};
 use std::path::Path;
@@ -70,9 +70,11 @@ impl TimeAverages {
 
     /// `time_averages.csv` (x, y of each cell centre, then [`Self::columns`]) and one PNG map per
     /// quantity into `dir`, atomically. `packing_limit` tops the solids-fraction colour scale.
+    /// Each file names the run `run_id` (the CSV's `#` line, the PNGs' text chunk).
     pub fn write(
         &self,
         dir: &Path,
+        run_id: &str,
         g: &Grid,
         packing_limit: f32,
         window: (f64, f64),
@@ -88,7 +90,13 @@ impl TimeAverages {
             row.extend(self.columns().iter().map(|col| col.2[c]));
             row
         });
-        write_csv(&dir.join("time_averages.csv"), &header, rows)?;
+        let comment = crate::output::run_id_comment(run_id);
+        write_csv_with_comment(
+            &dir.join("time_averages.csv"),
+            Some(&comment),
+            &header,
+            rows,
+        )?;
         let title = format!(
             "{} samples, t = {:.2} to {:.2} s",
             self.samples, window.0, window.1
@@ -117,6 +125,7 @@ impl TimeAverages {
                 format!("{} ({unit})", name.replace('_', " "))
             };
             let png = field_png(g.nx, g.ny, values, lo, hi, &caption, &title);
+            let png = png_with_text(&png, crate::output::RUN_ID_KEYWORD, run_id);
             write_atomic(&dir.join(format!("{name}.png")), &png)?;
         }
         Ok(())

@@ -8,7 +8,7 @@
 use super::averages::TimeAverages;
 use super::lines::Probe;
 use crate::grid::Grid;
-use crate::output::write_csv;
+use crate::output::write_csv_with_comment;
 use crate::state::Fields;
 use crate::{Error, Result};
 use std::fs::File;
@@ -37,6 +37,8 @@ struct Series {
 pub struct ProbeFiles {
     dir: PathBuf,
     series: Vec<Series>,
+    /// The first line of every file, after `# ` (a run's id).
+    comment: Option<String>,
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -44,15 +46,24 @@ fn io(path: &Path, e: impl std::fmt::Display) -> Error {
 }
 
 impl ProbeFiles {
-    /// Create `dir` and one time-series file per probe (header only), replacing old ones.
-    pub fn create(dir: &Path, probes: &[(String, Probe)]) -> Result<ProbeFiles> {
+    /// Create `dir` and one time-series file per probe (a `# <comment>` line, the header),
+    /// replacing old ones.
+    pub fn create(
+        dir: &Path,
+        probes: &[(String, Probe)],
+        comment: Option<&str>,
+    ) -> Result<ProbeFiles> {
         if !probes.is_empty() {
             std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         }
         let mut series = Vec::new();
         for (name, probe) in probes {
             let path = dir.join(format!("{name}.csv"));
-            let file = File::create(&path).map_err(|e| io(&path, e))?;
+            let mut file = File::create(&path).map_err(|e| io(&path, e))?;
+            if let Some(c) = comment {
+                use std::io::Write;
+                writeln!(file, "# {}", c.replace(['\n', '\r'], " ")).map_err(|e| io(&path, e))?;
+            }
             let mut csv = csv::Writer::from_writer(file);
             csv.write_record(SERIES_COLUMNS).map_err(|e| io(&path, e))?;
             csv.flush().map_err(|e| io(&path, e))?;
@@ -66,12 +77,18 @@ impl ProbeFiles {
         Ok(ProbeFiles {
             dir: dir.to_path_buf(),
             series,
+            comment: comment.map(str::to_string),
         })
     }
 
     /// Continue the existing files of a run (a restart): rows after `until` (s) are dropped,
-    /// then new rows are appended.
-    pub fn resume(dir: &Path, probes: &[(String, Probe)], until: f64) -> Result<ProbeFiles> {
+    /// then new rows are appended; profiles written later carry `comment`.
+    pub fn resume(
+        dir: &Path,
+        probes: &[(String, Probe)],
+        comment: Option<&str>,
+        until: f64,
+    ) -> Result<ProbeFiles> {
         let mut series = Vec::new();
         for (name, probe) in probes {
             let path = dir.join(format!("{name}.csv"));
@@ -92,6 +109,7 @@ impl ProbeFiles {
         Ok(ProbeFiles {
             dir: dir.to_path_buf(),
             series,
+            comment: comment.map(str::to_string),
         })
     }
 
@@ -130,7 +148,7 @@ impl ProbeFiles {
                 row.extend(sampled.iter().map(|q| q[k].value));
                 row
             });
-            write_csv(&path, &header, rows)?;
+            write_csv_with_comment(&path, self.comment.as_deref(), &header, rows)?;
         }
         Ok(())
     }

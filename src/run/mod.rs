@@ -2,6 +2,7 @@
 //! bubble tracking, checkpoints, failure checks) and what it records; [`outputs`] gives a run
 //! its folder and files.
 
+pub mod estimate;
 pub mod memory;
 mod outputs;
 mod progress;
@@ -85,6 +86,17 @@ pub struct RunRecord {
     pub packing_solves: u64,
     pub packing_iterations: u64,
     pub packing_unconverged: u64,
+    /// Wall time spent writing outputs (everything a run writes at an output: probe rows,
+    /// snapshots, the ParaView files; the download from the backend not included) and how
+    /// many there were; the same for checkpoints (s). Across a restart, the whole run's.
+    #[serde(default)]
+    pub output_write_seconds: f64,
+    #[serde(default)]
+    pub outputs_written: u64,
+    #[serde(default)]
+    pub checkpoint_write_seconds: f64,
+    #[serde(default)]
+    pub checkpoints_written: u64,
 }
 
 /// Set by [`request_stop`] (the CLI's Ctrl-C handler): the run loop writes a checkpoint at the
@@ -269,7 +281,10 @@ pub fn simulate_from<B: Backend>(
                 solver.download(&mut parcels, &mut fields)?;
                 lp.wall_time = wall_before + start.elapsed().as_secs_f64();
                 let statistics = solver.backend.statistics()?;
+                let writing = Instant::now();
+                lp.record.checkpoints_written += 1;
                 write_checkpoint(c, case, &solver, statistics, &lp, parcels, fields)?;
+                lp.record.checkpoint_write_seconds += writing.elapsed().as_secs_f64();
             }
             lp.record.interrupted = Some(solver.time);
             break;
@@ -298,7 +313,10 @@ pub fn simulate_from<B: Backend>(
                     .overpacking
                     .note_output(&grid, &fields, emax, solver.time);
             }
+            let writing = Instant::now();
             on_output(lp.out_index, &row, &parcels, &fields)?;
+            lp.record.output_write_seconds += writing.elapsed().as_secs_f64();
+            lp.record.outputs_written += 1;
             lp.record.probes.push(row);
             lp.out_index += 1;
             lp.next_out += case.output.interval;
@@ -319,7 +337,12 @@ pub fn simulate_from<B: Backend>(
                         std::mem::take(&mut parcels),
                         std::mem::replace(&mut fields, Fields::new(&grid)),
                     );
+                    // Counted before the write: the checkpoint holds the record, so a restart
+                    // from it has this write in its totals too (its duration is the last one's).
+                    let writing = Instant::now();
+                    lp.record.checkpoints_written += 1;
                     (parcels, fields) = write_checkpoint(c, case, &solver, statistics, &lp, p, f)?;
+                    lp.record.checkpoint_write_seconds += writing.elapsed().as_secs_f64();
                 }
             }
             if finished {

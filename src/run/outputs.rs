@@ -50,10 +50,7 @@ pub fn load_checkpoint_for(path: &Path, case: &Case) -> Result<Checkpoint> {
     Ok(c)
 }
 
-/// The name under which a run's id appears in its files: `run_id = "…"` in a `#` comment of
-/// case.toml (and of the checkpoint's case), `# run_id = …` atop probes.csv, `"run_id"` in
-/// summary.json, the title line of fields.vtk and a PNG `tEXt` keyword of each snapshot.
-pub const RUN_ID_KEYWORD: &str = "run_id";
+pub use crate::output::RUN_ID_KEYWORD;
 
 /// A fresh run id: the UTC start time and 32 random bits, `20250102T030405Z-1a2b3c4d`, so
 /// ids sort by start and two runs started in the same second still differ.
@@ -129,10 +126,10 @@ impl RunStart<'_> {
         }
         output::prepare_out_dir(self.out, true)?;
         self.write_start_files()?;
-        let comment = format!("{RUN_ID_KEYWORD} = {}", self.run_id);
+        let comment = output::run_id_comment(self.run_id);
         Ok((
             ProbeWriter::create_with_comment(&self.out.join("probes.csv"), Some(&comment))?,
-            ProbeFiles::create(&self.out.join("probes"), self.probes)?,
+            ProbeFiles::create(&self.out.join("probes"), self.probes, Some(&comment))?,
         ))
     }
 
@@ -147,7 +144,12 @@ impl RunStart<'_> {
         output::truncate_csv_after(&path, until)?;
         Ok((
             ProbeWriter::append(&path, rows)?,
-            ProbeFiles::resume(&self.out.join("probes"), self.probes, until)?,
+            ProbeFiles::resume(
+                &self.out.join("probes"),
+                self.probes,
+                Some(&output::run_id_comment(self.run_id)),
+                until,
+            )?,
         ))
     }
 
@@ -239,8 +241,8 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     };
     // A restart keeps the .pvd entries up to its checkpoint, like the probe rows.
     let mut vtk_series = match &resume {
-        Some(c) => output::VtkSeries::resume(&out, vtk, c.header.solver.time)?,
-        None => output::VtkSeries::create(&out, vtk)?,
+        Some(c) => output::VtkSeries::resume(&out, vtk, &run_id, c.header.solver.time)?,
+        None => output::VtkSeries::create(&out, vtk, &run_id)?,
     };
     let checkpointing = (case.output.checkpoint_interval > 0.0).then(|| Checkpointing {
         path: checkpoint_path(&out),
@@ -281,6 +283,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
                 let path = output::snapshot_png_path(&out, k).with_extension("csv");
                 output::write_cell_field_csv(
                     &path,
+                    Some(&output::run_id_comment(&run_id)),
                     &g,
                     "solids_fraction",
                     &fields.solids_fraction,
@@ -302,11 +305,11 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
             TimeAverages::from_sums(f, &result.statistics),
             result.statistics_window,
         ) {
-            averages.write(&out.join("statistics"), &g, emax, window)?;
+            averages.write(&out.join("statistics"), &run_id, &g, emax, window)?;
             probe_files.write_profiles(&g, &averages)?;
         }
         if !result.bubbles.is_empty() {
-            write_bubbles(&out.join("statistics"), &result.bubbles)?;
+            write_bubbles(&out.join("statistics"), &run_id, &result.bubbles)?;
         }
     }
     let mut summary = summary_json(case, &backend_name, &result);
@@ -399,6 +402,12 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
         "simulated_time": r.simulated_time,
         "wall_time": r.wall_time,
         "parcel_steps_per_second": r.parcel_steps / r.wall_time.max(1e-9),
+        // Totals over the run (restarts included): outputs (probe rows, snapshots, ParaView
+        // files) and checkpoints, each with its count.
+        "output_write_seconds": r.output_write_seconds,
+        "outputs_written": r.outputs_written,
+        "checkpoint_write_seconds": r.checkpoint_write_seconds,
+        "checkpoints_written": r.checkpoints_written,
         // "overpacked": finished, but a cell went past εmax + PACKING_TOLERANCE after the start-up.
         "status": if r.failure.is_some() {
             "failed"
@@ -474,8 +483,9 @@ fn statistics_summary(case: &Case, r: &RunRecord) -> serde_json::Value {
 }
 
 /// `statistics/bubbles.csv` (one row per bubble per sample) and `statistics/bubble_counts.csv`
-/// (one row per sample), atomically.
-pub fn write_bubbles(dir: &Path, samples: &[BubbleSample]) -> Result<()> {
+/// (one row per sample), atomically, each headed by the run id `# run_id = …`.
+pub fn write_bubbles(dir: &Path, run_id: &str, samples: &[BubbleSample]) -> Result<()> {
+    let comment = output::run_id_comment(run_id);
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::Output(format!("cannot create '{}': {e}", dir.display())))?;
     let bubbles = samples.iter().flat_map(|s| {
@@ -494,8 +504,9 @@ pub fn write_bubbles(dir: &Path, samples: &[BubbleSample]) -> Result<()> {
             )
         })
     });
-    output::write_csv(
+    output::write_csv_with_comment(
         &dir.join("bubbles.csv"),
+        Some(&comment),
         &[
             "time",
             "bubble",
@@ -523,8 +534,9 @@ pub fn write_bubbles(dir: &Path, samples: &[BubbleSample]) -> Result<()> {
             solids_fraction_in_bubbles(&s.summary),
         )
     });
-    output::write_csv(
+    output::write_csv_with_comment(
         &dir.join("bubble_counts.csv"),
+        Some(&comment),
         &[
             "time",
             "threshold",
