@@ -199,7 +199,7 @@ fn series_parse_back_with_dimensions_times_and_values() {
 
 /// VTK's own readers (python3-vtk9, where installed) open every file of the series: the check
 /// that ParaView, which uses the same readers, will. Skipped with a note where the module is
-/// missing (it is a Debian package, not a Rust dependency).
+/// missing (it is a Debian package, not a Rust dependency), unless FLUIDBED_REQUIRE_VTK=1.
 #[test]
 fn vtk_readers_accept_the_series() {
     let python = "/usr/bin/python3";
@@ -208,6 +208,13 @@ fn vtk_readers_accept_the_series() {
         .output()
         .is_ok_and(|o| o.status.success());
     if !has_vtk {
+        // CI installs the module and sets FLUIDBED_REQUIRE_VTK=1 (.ci/run): there a missing
+        // module is a failure, not a skip.
+        let required = std::env::var("FLUIDBED_REQUIRE_VTK").is_ok_and(|v| v == "1");
+        assert!(
+            !required,
+            "FLUIDBED_REQUIRE_VTK=1 but {python} cannot import vtkmodules and numpy"
+        );
         eprintln!("skipped: no python3-vtk9 (apt-get install python3-vtk9 python3-numpy)");
         return;
     }
