@@ -284,27 +284,53 @@ pub struct RunMeasurement {
     pub bed_height_mean: f64,
     /// (time, largest bubble's equivalent diameter in m) at each statistics sample.
     pub largest_bubble: Vec<(f64, f64)>,
+    pub facts: RunFacts,
+}
+
+/// What a run was and how it went: its size, its status and its times.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunFacts {
+    pub nx: usize,
+    pub ny: usize,
+    pub parcels: usize,
+    pub parcels_per_bed_cell: f64,
+    /// Cell width (m).
+    pub cell_size: f64,
+    pub dt_max: f64,
+    pub status: String,
     pub wall_time: f64,
     /// The run's thread CPU seconds (CPU backend; NaN when unknown or on the GPU).
     pub thread_cpu_time: f64,
     pub simulated_time: f64,
     pub steps: f64,
     pub parcel_steps_per_second: f64,
-    pub status: String,
-    pub nx: usize,
-    pub ny: usize,
-    pub parcels: usize,
-    pub parcels_per_bed_cell: f64,
-    pub dx: f64,
-    pub dt_max: f64,
-    pub cg_tolerance: f64,
+}
+
+impl RunFacts {
+    /// A run of `case` with `status`, its times unknown.
+    fn of(case: &Case, status: String) -> RunFacts {
+        let (nx, ny) = (case.domain.nx, case.domain.ny);
+        let dy = case.domain.height / ny as f64;
+        RunFacts {
+            nx,
+            ny,
+            parcels: case.bed.parcels,
+            parcels_per_bed_cell: case.bed.parcels as f64 / (nx as f64 * case.bed.height / dy),
+            cell_size: case.domain.width / nx as f64,
+            dt_max: case.numerics.dt_max,
+            status,
+            wall_time: f64::NAN,
+            thread_cpu_time: f64::NAN,
+            simulated_time: f64::NAN,
+            steps: f64::NAN,
+            parcel_steps_per_second: f64::NAN,
+        }
+    }
 }
 
 impl RunMeasurement {
     /// A run that was refused, failed or left no readable files: its status says why.
     fn failed(case: &Case, why: &str) -> RunMeasurement {
-        let (nx, ny) = (case.domain.nx, case.domain.ny);
-        let dy = case.domain.height / ny as f64;
         // The status is one CSV cell: no commas, no line breaks.
         let why: String = why.replace([',', '\n'], ";");
         RunMeasurement {
@@ -314,19 +340,7 @@ impl RunMeasurement {
             pressure_drop_std: f64::NAN,
             bed_height_mean: f64::NAN,
             largest_bubble: vec![],
-            wall_time: f64::NAN,
-            thread_cpu_time: f64::NAN,
-            simulated_time: f64::NAN,
-            steps: f64::NAN,
-            parcel_steps_per_second: f64::NAN,
-            status: format!("failed: {why}"),
-            nx,
-            ny,
-            parcels: case.bed.parcels,
-            parcels_per_bed_cell: case.bed.parcels as f64 / (nx as f64 * case.bed.height / dy),
-            dx: case.domain.width / nx as f64,
-            dt_max: case.numerics.dt_max,
-            cg_tolerance: case.numerics.cg_tolerance,
+            facts: RunFacts::of(case, format!("failed: {why}")),
         }
     }
 }
@@ -401,15 +415,21 @@ fn measure(dir: &Path, case: &Case, start: f64, gpu: bool) -> Result<RunMeasurem
         &dir.join("statistics/bubble_counts.csv"),
         &["time", "largest_diameter"],
     )?;
-    let dy = case.domain.height / ny as f64;
     let thread_cpu_time = match std::fs::read_to_string(crate::run::batch::timing_path(dir)) {
         Ok(t) if !gpu => serde_json::from_str::<serde_json::Value>(&t)
             .map(|v| num(&v["thread_cpu_seconds"]))
             .unwrap_or(f64::NAN),
         _ => f64::NAN,
     };
-    Ok(RunMeasurement {
+    let facts = RunFacts {
+        wall_time: num(&s["wall_time"]),
         thread_cpu_time,
+        simulated_time: num(&s["simulated_time"]),
+        steps: num(&s["steps"]),
+        parcel_steps_per_second: num(&s["parcel_steps_per_second"]),
+        ..RunFacts::of(case, s["status"].as_str().unwrap_or("?").to_string())
+    };
+    Ok(RunMeasurement {
         solids_fraction: field(&avg[0])?,
         bubble_probability: field(&avg[1])?,
         pressure_drop_mean: num(&s["statistics"]["pressure_drop_mean"]),
@@ -420,18 +440,7 @@ fn measure(dir: &Path, case: &Case, start: f64, gpu: bool) -> Result<RunMeasurem
             .copied()
             .zip(bubbles[1].iter().copied())
             .collect(),
-        wall_time: num(&s["wall_time"]),
-        simulated_time: num(&s["simulated_time"]),
-        steps: num(&s["steps"]),
-        parcel_steps_per_second: num(&s["parcel_steps_per_second"]),
-        status: s["status"].as_str().unwrap_or("?").to_string(),
-        nx,
-        ny,
-        parcels: case.bed.parcels,
-        parcels_per_bed_cell: case.bed.parcels as f64 / (nx as f64 * case.bed.height / dy),
-        dx: case.domain.width / nx as f64,
-        dt_max: case.numerics.dt_max,
-        cg_tolerance: case.numerics.cg_tolerance,
+        facts,
     })
 }
 
@@ -524,7 +533,7 @@ fn errors(
     .into_iter()
     .filter(|v| !v.is_nan())
     .fold(0.0, f64::max);
-    if run.status != "ok" && run.status != "overpacked" {
+    if run.facts.status != "ok" && run.facts.status != "overpacked" {
         e.combined = f64::NAN;
     }
     e
@@ -537,22 +546,12 @@ pub struct Row {
     pub run: String,
     pub varied: String,
     pub settings: Settings,
-    pub nx: usize,
-    pub ny: usize,
-    pub parcels: usize,
-    pub parcels_per_bed_cell: f64,
-    pub cell_size: f64,
-    pub dt_max: f64,
-    pub status: String,
-    pub wall_time: f64,
-    pub thread_cpu_time: f64,
-    pub simulated_time: f64,
+    #[serde(flatten)]
+    pub facts: RunFacts,
     pub wall_per_simulated_second: f64,
     /// What the sweep ranks on: thread CPU seconds per simulated second for CPU runs (their
     /// compute, unmoved by other load), wall seconds for GPU runs (which run alone).
     pub cost_per_simulated_second: f64,
-    pub steps: f64,
-    pub parcel_steps_per_second: f64,
     pub errors: Errors,
 }
 
@@ -633,8 +632,13 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
         .iter()
         .map(|b| match failed.iter().find(|(n, _)| n == &b.name) {
             Some((_, e)) => Ok(RunMeasurement::failed(&b.case, &format!("{e}"))),
-            None => measure(&b.dir, &b.case, m.statistics_start, b.backend == BackendChoice::Gpu)
-                .or_else(|e| Ok(RunMeasurement::failed(&b.case, &format!("{e}")))),
+            None => measure(
+                &b.dir,
+                &b.case,
+                m.statistics_start,
+                b.backend == BackendChoice::Gpu,
+            )
+            .or_else(|e| Ok(RunMeasurement::failed(&b.case, &format!("{e}")))),
         })
         .collect::<Result<_>>()?;
     let reference = &measured[0];
@@ -642,7 +646,7 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
         return Err(Error::Input(format!(
             "accuracy: the {} bed's reference run gave no result ({})",
             bed_name(bed),
-            reference.status
+            reference.facts.status
         )));
     }
     let height = base.domain.height;
@@ -662,24 +666,13 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
             run: r.name.clone(),
             varied: r.varied.into(),
             settings: r.settings.clone(),
-            nx: me.nx,
-            ny: me.ny,
-            parcels: me.parcels,
-            parcels_per_bed_cell: me.parcels_per_bed_cell,
-            cell_size: me.dx,
-            dt_max: me.dt_max,
-            status: me.status.clone(),
-            wall_time: me.wall_time,
-            thread_cpu_time: me.thread_cpu_time,
-            simulated_time: me.simulated_time,
-            wall_per_simulated_second: me.wall_time / me.simulated_time,
-            cost_per_simulated_second: if me.thread_cpu_time.is_finite() {
-                me.thread_cpu_time / me.simulated_time
+            facts: me.facts.clone(),
+            wall_per_simulated_second: me.facts.wall_time / me.facts.simulated_time,
+            cost_per_simulated_second: if me.facts.thread_cpu_time.is_finite() {
+                me.facts.thread_cpu_time / me.facts.simulated_time
             } else {
-                me.wall_time / me.simulated_time
+                me.facts.wall_time / me.facts.simulated_time
             },
-            steps: me.steps,
-            parcel_steps_per_second: me.parcel_steps_per_second,
             errors: errors(me, reference, &m, height),
         })
         .collect();
@@ -747,12 +740,12 @@ fn csv(results: &[BedResult]) -> String {
                 r.bed,
                 r.run,
                 r.varied,
-                r.nx,
-                r.ny,
-                r.parcels,
-                r.parcels_per_bed_cell,
-                r.cell_size,
-                r.dt_max,
+                r.facts.nx,
+                r.facts.ny,
+                r.facts.parcels,
+                r.facts.parcels_per_bed_cell,
+                r.facts.cell_size,
+                r.facts.dt_max,
                 st.cfl_gas,
                 st.cfl_parcel,
                 st.cg_tolerance,
@@ -760,14 +753,14 @@ fn csv(results: &[BedResult]) -> String {
                 st.convection.as_deref().unwrap_or("default"),
                 st.backend,
                 st.seed,
-                r.status,
-                r.wall_time,
-                r.thread_cpu_time,
-                r.simulated_time,
+                r.facts.status,
+                r.facts.wall_time,
+                r.facts.thread_cpu_time,
+                r.facts.simulated_time,
                 r.wall_per_simulated_second,
                 r.cost_per_simulated_second,
-                r.steps,
-                r.parcel_steps_per_second,
+                r.facts.steps,
+                r.facts.parcel_steps_per_second,
                 e.solids_fraction,
                 e.bubble_profile,
                 e.pressure_drop,
@@ -853,14 +846,31 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
     let mut md = String::from("# fluidbed bench accuracy: run time against error\n\n");
     let _ = writeln!(
         md,
-        "Made by `{}` in {:.0} s of wall time ({} runs). Every setting is varied alone around the \
+        "Made by `{}` ({} runs; their own wall times add up to {:.0} s, their CPU-backend \
+         thread CPU times to {:.0} s; this command took {:.0} s, finished runs reused). Every setting is varied alone around the \
          baseline (the shipped case with nx, ny × {} and the parcels × {:.4}, so the parcels per \
          cell are the case's); each run is compared with the bed's reference (grid × 1.5, parcels \
          per cell × 2, dt_max × 0.25, CG tolerance 1e-8, packing CG 1e-7, the second-order convection where \
          built); a second reference with another seed gives the noise floor.\n",
-        std::env::args().collect::<Vec<_>>().join(" "),
-        wall,
+        std::env::args()
+            .enumerate()
+            .map(|(k, a)| if k == 0 { "fluidbed".to_string() } else { a })
+            .collect::<Vec<_>>()
+            .join(" "),
         results.iter().map(|b| b.rows.len()).sum::<usize>(),
+        results
+            .iter()
+            .flat_map(|b| &b.rows)
+            .map(|r| r.facts.wall_time)
+            .filter(|v| v.is_finite())
+            .sum::<f64>(),
+        results
+            .iter()
+            .flat_map(|b| &b.rows)
+            .map(|r| r.facts.thread_cpu_time)
+            .filter(|v| v.is_finite())
+            .sum::<f64>(),
+        wall,
         o.scale,
         o.scale * o.scale
     );
@@ -897,11 +907,11 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
                 "| {}{front} | {} | {} × {} | {} ({:.0}) | {:.1e} | {:.1} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 r.run,
                 r.varied,
-                r.nx,
-                r.ny,
-                r.parcels,
-                r.parcels_per_bed_cell,
-                r.dt_max,
+                r.facts.nx,
+                r.facts.ny,
+                r.facts.parcels,
+                r.facts.parcels_per_bed_cell,
+                r.facts.dt_max,
                 r.cost_per_simulated_second,
                 r.wall_per_simulated_second,
                 pct(e.solids_fraction),
@@ -911,7 +921,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
                 pct(e.bed_height),
                 pct(e.bubble_diameter),
                 pct(e.combined),
-                short_status(&r.status)
+                short_status(&r.facts.status)
             );
         }
         let f = &b.floor;
@@ -965,10 +975,10 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
                          combined error {} %; the reference takes {:.1} ({:.1}× as long){floor_note}.",
                         r.run,
                         r.varied,
-                        r.nx,
-                        r.ny,
-                        r.parcels,
-                        r.dt_max,
+                        r.facts.nx,
+                        r.facts.ny,
+                        r.facts.parcels,
+                        r.facts.dt_max,
                         r.settings.cg_tolerance,
                         r.settings.stress,
                         r.settings.backend,
@@ -1099,19 +1109,15 @@ mod tests {
             pressure_drop_std: 400.0,
             bed_height_mean: 0.3,
             largest_bubble: vec![(0.1, 0.05), (0.2, 0.08)],
-            wall_time: 10.0,
-            thread_cpu_time: 9.0,
-            simulated_time: 1.0,
-            steps: 100.0,
-            parcel_steps_per_second: 1.0,
-            status: "ok".into(),
-            nx: 2,
-            ny: 2,
-            parcels: 10,
-            parcels_per_bed_cell: 5.0,
-            dx: 0.1,
-            dt_max: 1e-4,
-            cg_tolerance: 1e-6,
+            facts: RunFacts::of(
+                &load_case(
+                    &PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                        .join("cases/hernandez_bubbling.toml"),
+                    &[],
+                )
+                .unwrap(),
+                "ok".into(),
+            ),
         };
         let m = BedMeasures {
             profile_height: 0.25,
@@ -1130,7 +1136,7 @@ mod tests {
         // (0.2 + 0) / 2 at the two times.
         assert!((e.bubble_diameter - 0.1).abs() < 1e-12);
         assert!((e.combined - 0.1).abs() < 1e-12);
-        other.status = "diverged".into();
+        other.facts.status = "diverged".into();
         assert!(errors(&other, &me, &m, 1.0).combined.is_nan());
     }
 }
