@@ -166,7 +166,7 @@ fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packin
 }
 
 // src/closures.rs implicit_packing_stress: the packing stress up to the ε_s branch point,
-// continued past it with its slope there.
+// continued past it with its slope there, past εmax with overpacked_stiffness.
 fn implicit_packing_branch() -> f32 {
     return (params.packing_limit - params.mppic_epsilon) / (1.0 - params.mppic_epsilon);
 }
@@ -177,15 +177,31 @@ fn mppic_stiffness_unfloored(e: f32) -> f32 {
         * (params.mppic_exponent / e + 1.0 / gap);
 }
 
+// src/closures.rs overpacked_stiffness: past εmax the slope at the branch or ρp (h/Δt)²,
+// whichever is larger (the correction's stress wave crosses a cell per step).
+fn overpacked_stiffness() -> f32 {
+    let slope = mppic_stiffness_unfloored(implicit_packing_branch());
+    if (params.dt <= 0.0) {
+        return slope;
+    }
+    let h = min(params.dx, params.dy);
+    return max(slope, params.particle_density * (h / params.dt) * (h / params.dt));
+}
+
 fn implicit_packing_tau(e: f32) -> f32 {
     let branch = implicit_packing_branch();
     if (e <= branch) {
         return mppic_stress(e, params.mppic_pressure, params.mppic_exponent, params.packing_limit,
                             params.mppic_epsilon);
     }
-    return mppic_stress(branch, params.mppic_pressure, params.mppic_exponent, params.packing_limit,
-                        params.mppic_epsilon)
-        + mppic_stiffness_unfloored(branch) * (e - branch);
+    let slope = mppic_stiffness_unfloored(branch);
+    let at_branch = mppic_stress(branch, params.mppic_pressure, params.mppic_exponent,
+                                 params.packing_limit, params.mppic_epsilon);
+    if (e <= params.packing_limit) {
+        return at_branch + slope * (e - branch);
+    }
+    return at_branch + slope * (params.packing_limit - branch)
+        + overpacked_stiffness() * (e - params.packing_limit);
 }
 
 fn implicit_packing_stress(eps_p: f32) -> f32 {
@@ -201,6 +217,9 @@ fn implicit_packing_stress(eps_p: f32) -> f32 {
 fn packing_stress_stiffness(eps_p: f32) -> f32 {
     if (params.stress_model != STRESS_MPPIC && eps_p <= params.limiter_onset) {
         return 0.0;
+    }
+    if (eps_p > params.packing_limit) {
+        return overpacked_stiffness();
     }
     return mppic_stiffness_unfloored(clamp(eps_p, 1e-6, implicit_packing_branch()));
 }

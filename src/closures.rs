@@ -244,7 +244,8 @@ pub fn packing_limiter_stress(
 /// MP-PIC τ for `mppic`, the shared limiter for the KTGF models) up to
 /// the ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), continued past it with its slope there
 /// ([`packing_stress_stiffness`]) — C¹, and as stiff past ε_b as just below it, where the floored
-/// τ would soften ~50× (ε_s = 0.01) and let a strong jet pack cells past εmax + 0.1.
+/// τ would soften ~50× (ε_s = 0.01) and let a strong jet pack cells past εmax + 0.1 — and past
+/// εmax with at least [`overpacked_stiffness`].
 #[inline]
 pub fn implicit_packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
     let branch = implicit_packing_branch(p);
@@ -258,10 +259,15 @@ pub fn implicit_packing_stress(p: &crate::params::Params, eps_p: f32) -> f32 {
                 p.mppic_epsilon,
             )
         };
+        let slope = mppic_stiffness_unfloored(p, branch);
         if e <= branch {
             m(e)
+        } else if e <= p.packing_limit {
+            m(branch) + slope * (e - branch)
         } else {
-            m(branch) + mppic_stiffness_unfloored(p, branch) * (e - branch)
+            m(branch)
+                + slope * (p.packing_limit - branch)
+                + overpacked_stiffness(p) * (e - p.packing_limit)
         }
     };
     if p.stress_model == crate::params::STRESS_MPPIC {
@@ -288,19 +294,42 @@ pub fn mppic_stiffness_unfloored(p: &crate::params::Params, e: f32) -> f32 {
 }
 
 /// The stiffness the implicit packing correction uses (Pa): ∂τ/∂εp of
-/// the MP-PIC τ below its ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), and its value at ε_b
-/// above it; zero below the limiter's onset for the KTGF models. On the floor branch the
+/// the MP-PIC τ below its ε_s branch point ε_b = (εmax − ε_s)/(1 − ε_s), its value at ε_b
+/// from there to εmax, and [`overpacked_stiffness`] past εmax; zero below the limiter's onset
+/// for the KTGF models. On the floor branch the
 /// stress's own derivative falls ~50× (ε_s = 0.01), which would make an over-filled cell among
 /// the softest, so the correction could not empty it; held at its largest value it stays the
-/// stiffest. Not steeper: ε_s is what keeps the stiffness at the scale of one parcel's share of
-/// a cell's εp (a few 10⁻³ at ~40 parcels per cell) finite, and a correction that stiff would
-/// turn parcel noise into velocity kicks.
+/// stiffest. Not steeper below εmax: ε_s is what keeps the stiffness at the scale of one
+/// parcel's share of a cell's εp (a few 10⁻³ at ~40 parcels per cell) finite, and a correction
+/// that stiff would turn parcel noise into velocity kicks; past εmax the flow, not noise, packed
+/// the cell.
 #[inline]
 pub fn packing_stress_stiffness(p: &crate::params::Params, eps_p: f32) -> f32 {
     if p.stress_model != crate::params::STRESS_MPPIC && eps_p <= p.limiter_onset {
         return 0.0;
     }
+    if eps_p > p.packing_limit {
+        return overpacked_stiffness(p);
+    }
     mppic_stiffness_unfloored(p, eps_p.clamp(1e-6, implicit_packing_branch(p)))
+}
+
+/// ∂τ/∂εp of the implicit packing stress past εmax (Pa): the slope at the branch point or
+/// ρp (h/Δt)² (h the smaller cell side, Δt `p.dt`, the step the correction uses), whichever is
+/// larger. At ρp (h/Δt)² the correction's stress wave crosses a cell per step, its diffusion
+/// number Δt²τ′/(ρp h²) is 1, and a cell packed past εmax is emptied to about εmax in one solve.
+/// The branch slope alone is far softer where the flow is fast (1.3 MPa, a 23 m/s wave, 0.28
+/// cells a step on the reduced bubbling bed at Δt = 2·10⁻⁴ s): a stream meeting packed solids
+/// at Δv packs them by about εp Δv/c, 0.06–0.1 past εmax for the 2–4 m/s of a bed blown out at
+/// 6–8 m/s. Only cells past εmax see it, so a bed that stays below εmax is unchanged.
+#[inline]
+pub fn overpacked_stiffness(p: &crate::params::Params) -> f32 {
+    let slope = mppic_stiffness_unfloored(p, implicit_packing_branch(p));
+    if p.dt <= 0.0 {
+        return slope;
+    }
+    let h = p.dx.min(p.dy);
+    slope.max(p.particle_density * (h / p.dt) * (h / p.dt))
 }
 
 /// Smallest distance to the packing limit, relative to εmax, at which the stiffness is evaluated:

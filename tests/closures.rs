@@ -967,3 +967,53 @@ fn mppic_stiffness_matches_finite_difference() {
         );
     }
 }
+
+/// The implicit packing stress past εmax (`overpacked_stiffness`), on the reduced bubbling bed
+/// (`mppic`, Ps = 100 Pa, β = 3, ε_s = 0.01, εmax = 0.6, ρp = 2500, 30 × 42 cells of
+/// h = 0.5/30 m). python3, f64: ε_b = 0.59/0.99 = 0.595959596, τ(ε_b) = Ps ε_b³/(εmax − ε_b)
+/// = 5238.72564 Pa, slope τ(ε_b)(β/ε_b + 1/(εmax − ε_b)) = 1.32295581e6 Pa; ρp (h/Δt)² =
+/// 1.73611111e7 Pa at Δt = 2e-4 s and 6.94444444e5 Pa at Δt = 1e-3 s (below the slope, which
+/// then holds). The slope comes from the 0.004 gap εmax − ε_b of two f32 values (relative
+/// rounding ~6e-8 × 0.6/0.004 ≈ 1e-5), hence 1e-4.
+#[test]
+fn overpacked_stiffness_is_a_cell_per_step() {
+    let case = fluidbed::case::load_case(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
+        &[
+            "domain.nx=30".into(),
+            "domain.ny=42".into(),
+            "model.stress=mppic".into(),
+        ],
+    )
+    .unwrap();
+    let mut p = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
+    p.dt = 2e-4;
+    assert_rel(overpacked_stiffness(&p), 1.73611111e7, 1e-4, "ρp (h/Δt)²");
+    assert_rel(
+        packing_stress_stiffness(&p, 0.61),
+        1.73611111e7,
+        1e-4,
+        "τ′(0.61)",
+    );
+    // Below εmax nothing changes: the branch slope.
+    assert_rel(
+        packing_stress_stiffness(&p, 0.598),
+        1.32295581e6,
+        1e-4,
+        "τ′(0.598)",
+    );
+    // τ(0.61) = τ(ε_b) + slope (εmax − ε_b) + 1.736e7 × 0.01 = 184195.113 Pa.
+    assert_rel(
+        implicit_packing_stress(&p, 0.61),
+        184195.113,
+        1e-4,
+        "τ(0.61)",
+    );
+    p.dt = 1e-3;
+    assert_rel(
+        overpacked_stiffness(&p),
+        1.32295581e6,
+        1e-4,
+        "the slope at Δt = 1e-3 s",
+    );
+}

@@ -439,11 +439,24 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
 }
 
 /// The packing correction (assemble, the CG on the packing system, the face velocity, the
-/// parcel move) on both backends from the same mid-run state, for each model's packing stress.
+/// parcel move) on both backends from the same mid-run state, for each model's packing stress,
+/// as it is and with its densest cells packed past εmax (`closures::overpacked_stiffness`).
 #[test]
 fn packing_correction_matches_cpu() {
-    let (_, params, parcels, fields) = mid_run_state(150);
-    for model in [STRESS_MPPIC, STRESS_KTGF_STRESS] {
+    let (_, params, parcels, plain) = mid_run_state(150);
+    let mut packed = plain.clone();
+    let mut densest: Vec<usize> = (0..packed.solids_fraction.len()).collect();
+    densest.sort_by(|&a, &b| plain.solids_fraction[b].total_cmp(&plain.solids_fraction[a]));
+    for (k, &c) in densest.iter().take(12).enumerate() {
+        packed.solids_fraction[c] = params.packing_limit + 0.005 * (k + 1) as f32;
+    }
+    for (model, fields) in [
+        (STRESS_MPPIC, &plain),
+        (STRESS_KTGF_STRESS, &plain),
+        (STRESS_MPPIC, &packed),
+        (STRESS_KTGF_STRESS, &packed),
+    ] {
+        let fields = fields.clone();
         let mut p = params;
         p.stress_model = model;
         let Some((mut cpu, mut gpu)) = both("packing_correction", &p, &parcels, &fields) else {

@@ -131,9 +131,9 @@ fn bed_without_inflow_stays_still() {
 }
 
 #[test]
-#[ignore = "fails with the implicit packing correction too: mppic diverges at 0.19 s (issue 12)"]
 fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
-    // 8 m/s on 700 µm (terminal velocity 5.0 m/s): today every model diverges before 0.2 s.
+    // 8 m/s on 700 µm (terminal velocity 5.0 m/s): every model diverged before 0.2 s until the
+    // implicit correction was stiff past εmax (`closures::overpacked_stiffness`).
     let r = run("inflow-8", "mppic", 0.4);
     assert_stable(&r);
     if let Some(t) = r.emptied_at {
@@ -146,9 +146,9 @@ fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
 }
 
 #[test]
-#[ignore = "fails with the implicit packing correction too: mppic peaks at 0.624 (issue 12)"]
 fn strongest_jet_completes() {
-    // 50 m/s: today every model diverges at t = 0.15 s (cells past εmax + 0.1).
+    // 50 m/s: every model diverged at t = 0.15 s with explicit packing (cells past εmax + 0.1);
+    // `mppic` peaked at 0.624 before the correction was stiff past εmax.
     assert_stable(&run("jet-50", "mppic", 0.2));
 }
 
