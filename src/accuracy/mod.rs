@@ -449,7 +449,8 @@ fn measure(dir: &Path, case: &Case, start: f64, gpu: bool) -> Result<RunMeasurem
 pub struct Errors {
     /// RMSD of the time-averaged εp field on the coarser grid, over the reference bed's mean εp.
     pub solids_fraction: f64,
-    /// RMSD of the lateral bubble-probability profile, over the reference profile's mean.
+    /// RMSD of the lateral bubble-probability profile (probability itself, 0–1: a fraction of
+    /// the time, not relative to the profile, whose mean is near zero where bubbles are rare).
     pub bubble_profile: f64,
     pub pressure_drop: f64,
     pub pressure_drop_std: f64,
@@ -481,12 +482,6 @@ fn errors(
         };
     }
     let y = m.profile_height / height;
-    let ref_profile = metrics::lateral_profile(&reference.bubble_probability, y);
-    // No bubbles at that height in the reference: nothing to scale the profile's error by.
-    let profile_mean = match ref_profile.iter().sum::<f64>() / ref_profile.len() as f64 {
-        mean if mean > 0.0 => mean,
-        _ => f64::NAN,
-    };
     let bubble_diameter = if m.bubble_times.is_empty() {
         f64::NAN
     } else {
@@ -510,7 +505,7 @@ fn errors(
             &run.bubble_probability,
             &reference.bubble_probability,
             y,
-        ) / profile_mean,
+        ),
         pressure_drop: metrics::relative_error(
             run.pressure_drop_mean,
             reference.pressure_drop_mean,
@@ -877,7 +872,8 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
     md.push_str(
         "Errors (%): εp = RMSD of the time-averaged solids fraction after restriction to the \
          coarser grid, over the reference bed's mean εp; bubbles = RMSD of the lateral bubble-\
-         probability profile, over its mean; Δp and σ(Δp) = the pressure drop's time mean and \
+         probability profile at its height, in probability (0.05 = 5 % of the time; relative \
+         to the profile's mean it would be ~100 % where bubbles are rare); Δp and σ(Δp) = the pressure drop's time mean and \
          standard deviation; H = the time-averaged bed height; d_b = the largest bubble's \
          diameter every 0.1 s (jet bed). Combined = the largest of εp, bubbles, Δp, H and d_b \
          (σ(Δp) is shown but not ranked: over the window its own sampling error is of the \
