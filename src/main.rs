@@ -308,7 +308,7 @@ enum BenchCommand {
 
 #[derive(Args)]
 #[command(after_help = "Example (the committed reduced sweep, docs/bench/):\n  \
-    fluidbed bench accuracy --scale 0.25 --bubbling-end-time 1.5 --jet-end-time 0.4 --out docs/bench --runs out/accuracy-runs --jobs 2 --force")]
+    fluidbed bench accuracy --scale 0.15 --bubbling-end-time 2.5 --jet-end-time 0.3 --out docs/bench --runs out/accuracy-runs --jobs 2 --force")]
 struct AccuracyArgs {
     /// Where accuracy.csv, accuracy.md, accuracy.json and the plots go.
     #[arg(long, default_value = "out/accuracy", value_name = "DIR")]

@@ -75,17 +75,21 @@ pub struct SweepRun {
     pub settings: Settings,
 }
 
-/// The gas convection schemes the schema accepts (first: the default).
-fn convection_schemes(base: &Path) -> Vec<String> {
-    ["upwind", "van-leer"]
-        .iter()
-        .filter(|s| load_case(base, &[format!("numerics.convection={s}")]).is_ok())
-        .map(|s| s.to_string())
-        .collect()
+/// The gas convection schemes, lowest order first.
+const SCHEMES: [crate::case::Convection; 2] = [
+    crate::case::Convection::Upwind,
+    crate::case::Convection::VanLeer,
+];
+
+fn scheme_name(c: crate::case::Convection) -> String {
+    serde_json::to_value(c)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
 /// The sweep of one bed: one setting at a time around the baseline, and two references.
-pub fn sweep(case: &Case, schemes: &[String], gpu: bool) -> Vec<SweepRun> {
+pub fn sweep(case: &Case, gpu: bool) -> Vec<SweepRun> {
     let base = Settings {
         grid: 1.0,
         parcels_per_cell: 1.0,
@@ -105,8 +109,8 @@ pub fn sweep(case: &Case, schemes: &[String], gpu: bool) -> Vec<SweepRun> {
         dt_max: 0.25,
         cg_tolerance: 1e-8,
         packing_tolerance: Some(1e-7),
-        // The most accurate scheme the build has: the second-order one where present.
-        convection: schemes.last().cloned(),
+        // The second-order scheme: the most accurate.
+        convection: Some(scheme_name(SCHEMES[SCHEMES.len() - 1])),
         ..base.clone()
     };
     let mut runs: Vec<(String, &'static str, Settings)> = vec![
@@ -165,7 +169,11 @@ pub fn sweep(case: &Case, schemes: &[String], gpu: bool) -> Vec<SweepRun> {
             ));
         }
     }
-    for scheme in schemes.iter().skip(1) {
+    let others = SCHEMES
+        .iter()
+        .filter(|&&c| c != case.numerics.convection)
+        .map(|&c| scheme_name(c));
+    for scheme in others {
         runs.push((
             format!("convection_{scheme}"),
             "convection",
@@ -297,6 +305,8 @@ pub struct RunFacts {
     /// Cell width (m).
     pub cell_size: f64,
     pub dt_max: f64,
+    /// The gas convection scheme the run used.
+    pub convection: String,
     pub status: String,
     pub wall_time: f64,
     /// The run's thread CPU seconds (CPU backend; NaN when unknown or on the GPU).
@@ -318,6 +328,7 @@ impl RunFacts {
             parcels_per_bed_cell: case.bed.parcels as f64 / (nx as f64 * case.bed.height / dy),
             cell_size: case.domain.width / nx as f64,
             dt_max: case.numerics.dt_max,
+            convection: scheme_name(case.numerics.convection),
             status,
             wall_time: f64::NAN,
             thread_cpu_time: f64::NAN,
@@ -595,8 +606,7 @@ fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
         Bed::Bubbling => o.bubbling_end_time,
     };
     let m = measures(bed, &base, end);
-    let schemes = convection_schemes(&path);
-    let plan = sweep(&base, &schemes, o.gpu);
+    let plan = sweep(&base, o.gpu);
     let mut batch = Vec::new();
     for r in &plan {
         batch.push(BatchRun {
@@ -745,7 +755,7 @@ fn csv(results: &[BedResult]) -> String {
                 st.cfl_parcel,
                 st.cg_tolerance,
                 st.stress,
-                st.convection.as_deref().unwrap_or("default"),
+                r.facts.convection,
                 st.backend,
                 st.seed,
                 r.facts.status,
@@ -800,9 +810,12 @@ fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
             .collect(),
         style: SeriesStyle::Line,
     });
+    // The references cost tens of times the rest: named in the title, not drawn, so the
+    // settings users choose between are not squeezed against the axis.
     let xs: Vec<f64> = b
         .rows
         .iter()
+        .filter(|r| r.varied != "reference")
         .map(|r| r.cost_per_simulated_second)
         .filter(|v| v.is_finite())
         .collect();
@@ -818,15 +831,13 @@ fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
         style: SeriesStyle::Line,
     });
     let reference = &b.rows[0];
-    series.push(Series {
-        name: "reference (0 by definition)".into(),
-        points: vec![(reference.cost_per_simulated_second, 0.0)],
-        style: SeriesStyle::Points,
-    });
     line_plot(
         &file,
         &LinePlot {
-            title: format!("{} bed: run time against error", b.bed),
+            title: format!(
+                "{} bed: run time against error (reference: {:.0} s per s, error 0)",
+                b.bed, reference.cost_per_simulated_second
+            ),
             x_label: "compute s per simulated s (CPU runs: thread CPU time; GPU: wall)".into(),
             y_label: "combined error against the reference (%)".into(),
             series,
@@ -845,8 +856,7 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
          thread CPU times to {:.0} s; this command took {:.0} s, finished runs reused). Every setting is varied alone around the \
          baseline (the shipped case with nx, ny × {} and the parcels × {:.4}, so the parcels per \
          cell are the case's); each run is compared with the bed's reference (grid × 1.5, parcels \
-         per cell × 2, dt_max × 0.25, CG tolerance 1e-8, packing CG 1e-7, the second-order convection where \
-         built); a second reference with another seed gives the noise floor.\n",
+         per cell × 2, dt_max × 0.25, CG tolerance 1e-8, packing CG 1e-7, the second-order convection); a second reference with another seed gives the noise floor.\n",
         std::env::args()
             .enumerate()
             .map(|(k, a)| if k == 0 { "fluidbed".to_string() } else { a })
@@ -1041,7 +1051,7 @@ mod tests {
     #[test]
     fn the_sweep_varies_one_setting_at_a_time() {
         let (_, case) = bubbling();
-        let plan = sweep(&case, &["upwind".into()], true);
+        let plan = sweep(&case, true);
         let base = &plan.iter().find(|r| r.name == "baseline").unwrap().settings;
         let fields = |s: &Settings| {
             [
@@ -1083,7 +1093,7 @@ mod tests {
     #[test]
     fn a_run_case_scales_grid_and_parcels() {
         let (path, case) = bubbling();
-        let plan = sweep(&case, &["upwind".into()], false);
+        let plan = sweep(&case, false);
         let m = measures(Bed::Bubbling, &case, 1.5);
         let r = plan.iter().find(|r| r.name == "grid_1.5").unwrap();
         let c = run_case_of(&path, &case, &r.settings, 0.25, &m, 1.5).unwrap();
