@@ -2,7 +2,8 @@
 // scatter. packing_assemble builds εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) = εp with
 // D = Δt τ′(εp)/ρp (solved by the pressure's CG on the packing_* buffers,
 // src/gpu/packing_correction.rs); packing_velocity turns the solution into the face velocity
-// u_c = −D ∇εp* / εp*_f; packing_move moves every parcel by it. CPU twins:
+// u_c = −D ∇εp* / εp*_f (carried onto the distributor where it supports); packing_move moves
+// every parcel by it. CPU twins:
 // src/cpu/packing_correction.rs.
 
 @group(0) @binding(1) var<storage, read_write> solids_fraction: array<f32>;
@@ -105,9 +106,33 @@ fn packing_face_velocity(coef: f32, eps_a: f32, eps_b: f32, h: f32) -> f32 {
     return -coef * ((eps_b - eps_a) / h) / (params.dt * eps_face);
 }
 
-// One invocation per face: x-faces first (n_xfaces), then y-faces; zero on the boundary. The
-// first n_cells invocations also put εp_prev back into εp, so the scatter after the move keeps
-// εp_prev at the last step's final εp (∂εg/∂t spans the whole step).
+// What parcels see on a distributor face: the first interior face's u_c where it points away
+// from it (away = +1), zero where it points into it (packing_wall_velocity).
+fn packing_wall_velocity(u_interior: f32, away: f32) -> f32 {
+    if (u_interior * away > 0.0) {
+        return u_interior;
+    }
+    return 0.0;
+}
+
+// u_c of interior x-face (i, j) (0 < i < nx) and interior y-face (i, j) (0 < j < ny).
+fn interior_velocity_x(i: u32, j: u32) -> f32 {
+    let a = cell(i - 1u, j);
+    let b = cell(i, j);
+    return packing_face_velocity(packing_coef_x[xface(i, j)], packing_fraction[a], packing_fraction[b],
+                                 params.dx);
+}
+
+fn interior_velocity_y(i: u32, j: u32) -> f32 {
+    let a = cell(i, j - 1u);
+    let b = cell(i, j);
+    return packing_face_velocity(packing_coef_y[yface(i, j)], packing_fraction[a], packing_fraction[b],
+                                 params.dy);
+}
+
+// One invocation per face: x-faces first (n_xfaces), then y-faces; a distributor face recomputes
+// the face above it (no invocation reads another's writes), side walls and the outlet get zero. The first n_cells invocations also put εp_prev back into εp, so the scatter after
+// the move keeps εp_prev at the last step's final εp (∂εg/∂t spans the whole step).
 @compute @workgroup_size(WG)
 fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
                     @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -120,8 +145,7 @@ fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
         let ij = xface_ij(k);
         var u = 0.0;
         if (!xface_on_side_wall(ij.x)) {
-            u = packing_face_velocity(packing_coef_x[k], packing_fraction[cell(ij.x - 1u, ij.y)],
-                                      packing_fraction[cell(ij.x, ij.y)], params.dx);
+            u = interior_velocity_x(ij.x, ij.y);
         }
         packing_velocity_x[k] = u;
         return;
@@ -133,8 +157,9 @@ fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
     let ij = yface_ij(ky);
     var u = 0.0;
     if (ij.y != 0u && !yface_is_outlet(ij.y)) {
-        u = packing_face_velocity(packing_coef_y[ky], packing_fraction[cell(ij.x, ij.y - 1u)],
-                                  packing_fraction[cell(ij.x, ij.y)], params.dy);
+        u = interior_velocity_y(ij.x, ij.y);
+    } else if (ij.y == 0u && params.ny > 1u) {
+        u = packing_wall_velocity(interior_velocity_y(ij.x, 1u), 1.0);
     }
     packing_velocity_y[ky] = u;
 }

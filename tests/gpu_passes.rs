@@ -514,6 +514,19 @@ fn packing_correction_matches_cpu() {
             &fg.packing_velocity_y,
             1e-3,
         );
+        // The distributor faces carry the first interior faces' support, never a pull into it
+        // (on both backends: bit for bit, a copy of the face above or zero).
+        let nx = p.nx as usize;
+        for f in [&fc, &fg] {
+            for i in 0..nx {
+                let above = f.packing_velocity_y[nx + i];
+                assert_eq!(
+                    f.packing_velocity_y[i],
+                    above.max(0.0),
+                    "distributor face {i}"
+                );
+            }
+        }
         // εp is restored to εp_prev for the scatter that follows (bit for bit: a copy).
         assert_eq!(fc.solids_fraction, fields.solids_fraction_prev);
         assert_eq!(fg.solids_fraction, fields.solids_fraction_prev);

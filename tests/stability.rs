@@ -107,7 +107,7 @@ fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
 }
 
 #[test]
-#[ignore = "fails with the implicit packing correction too: parcels at 0.21 m/s at 0.2 s (issue 12)"]
+#[ignore = "top-surface parcels still slide through the packed bed at ~0.1 m/s (no damping of a parcel's velocity relative to its neighbours; issue 12)"]
 fn bed_without_inflow_stays_still() {
     let r = run("no-inflow", "mppic", 0.2);
     assert_stable(&r);

@@ -6,9 +6,10 @@
 //! With D = Δt τ′(εp)/ρp (τ′ = ∂τ/∂εp of the model's packing stress, `closures::implicit_packing_stress`,
 //! as the secant between the two cells of each face),
 //! solve (εp* − εp)/Δt = ∇·(D ∇εp*) with no flux through any boundary, by the pressure's CG
-//! (`super::pressure_solve::system_solve`). The solve's flux −D∇εp* over the face εp* is the
-//! correction velocity u_c (`packing_velocity`); every parcel moves by u_c Δt and keeps u_c in its
-//! velocity (`packing_move`); the scatter then runs again. Implicit in εp*, the correction is
+//! (`super::pressure_solve::system_solve`). The solve's flux −D∇εp* over the face εp*, carried
+//! onto the distributor where it supports (`packing_wall_velocity`), is the
+//! correction velocity u_c (`packing_velocity`); every parcel moves by u_c Δt and keeps u_c in
+//! its velocity (`packing_move`); the scatter then runs again. Implicit in εp*, the correction is
 //! stable at any Δt: the packing stress sets no bound on it. Δt is the last step's, the step whose
 //! motion packed the cells.
 
@@ -102,7 +103,25 @@ pub fn packing_face_velocity(p: &Params, coef: f32, eps_a: f32, eps_b: f32, h: f
     -coef * ((eps_b - eps_a) / h) / (p.dt * eps_face)
 }
 
-/// `packing_velocity`: u_c at every face (zero on the boundary). Also puts εp_prev back into εp,
+/// The correction velocity parcels see on a distributor face (m/s): the first interior face's
+/// u_c where it points away from the wall (`away` = +1 along the face normal), zero where it
+/// points into it. The solve's flux through the distributor is zero, but it carries the bed's
+/// stress: zero there, the parcels in the half cell above it felt no support, fell onto it and
+/// bounced at up to √(g h) (0.3–0.4 m/s in a bed at rest). A wall pushes, never pulls, and a
+/// push into it would come back as a bounce, so only the supporting part is kept. Side walls
+/// keep zero: gravity does not load them, and their push moves the parcels beside a wall into
+/// the next cell, a flux the solve does not hold (the 8 m/s blown-out bed packed to 0.627).
+#[inline]
+pub fn packing_wall_velocity(u_interior: f32, away: f32) -> f32 {
+    if u_interior * away > 0.0 {
+        u_interior
+    } else {
+        0.0
+    }
+}
+
+/// `packing_velocity`: u_c at every interior face, [`packing_wall_velocity`] on the
+/// distributor, zero on the side walls and the outlet. Also puts εp_prev back into εp,
 /// so the scatter that follows the move keeps εp_prev at the last step's final εp (∂εg/∂t
 /// spans the whole step, correction included).
 pub fn packing_velocity(p: &Params, f: &mut Fields) {
@@ -128,6 +147,12 @@ pub fn packing_velocity(p: &Params, f: &mut Fields) {
                 let (a, b) = (x[g.cell(i, j - 1)], x[g.cell(i, j)]);
                 packing_face_velocity(p, f.packing_coef_y[k], a, b, g.dy)
             };
+        }
+    }
+    if g.ny > 1 {
+        for i in 0..g.nx {
+            f.packing_velocity_y[g.yface(i, 0)] =
+                packing_wall_velocity(f.packing_velocity_y[g.yface(i, 1)], 1.0);
         }
     }
     f.solids_fraction.copy_from_slice(&f.solids_fraction_prev);
@@ -178,5 +203,19 @@ pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut S
             parcels.alive[k] = 0;
             stats.parcels_removed += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wall_pushes_and_never_pulls() {
+        // Away = +1 (the distributor, or a west wall) and −1 (an east wall).
+        assert_eq!(packing_wall_velocity(0.003, 1.0), 0.003);
+        assert_eq!(packing_wall_velocity(-0.003, 1.0), 0.0);
+        assert_eq!(packing_wall_velocity(-0.003, -1.0), -0.003);
+        assert_eq!(packing_wall_velocity(0.003, -1.0), 0.0);
     }
 }
