@@ -19,7 +19,8 @@ use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::{
-    Params, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC,
+    Params, CONVECTION_UPWIND, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS,
+    STRESS_MPPIC,
 };
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels, StepStats};
@@ -684,6 +685,8 @@ fn gas_predictor_matches_cpu_with_a_jet() {
 #[test]
 fn gas_predictor_matches_cpu_with_van_leer() {
     let (_, mut params, parcels, fields) = mid_run_state(150);
+    // The shipped bed selects van Leer: the comparison is against upwind by name.
+    params.gas_convection = CONVECTION_UPWIND;
     let mut upwind = CpuBackend::new(params);
     upwind.upload(&parcels, &fields).unwrap();
     upwind.set_params(&params).unwrap();

@@ -80,7 +80,9 @@ fn max_difference(a: &[f32], b: &[f32]) -> f32 {
 #[test]
 fn two_hundred_steps_agree_on_both_backends() {
     // The explicit packing treatment (the shipped case's implicit one is the next test).
-    let case = common::reduced_bubbling_bed(&["numerics.packing=explicit"]);
+    // Upwind by name: the shipped bed selects van Leer, which has its own test below.
+    let case =
+        common::reduced_bubbling_bed(&["numerics.packing=explicit", "numerics.convection=upwind"]);
     let params = Params::from_case(&case, &case_grid(&case));
     let Some((fc, fg)) = both_backends(&case, "two_hundred_steps_agree_on_both_backends") else {
         return;
@@ -200,7 +202,11 @@ fn two_hundred_steps_agree_with_van_leer_convection() {
     else {
         return;
     };
-    let upwind = common::reduced_bubbling_bed(&["numerics.packing=explicit", ramp]);
+    let upwind = common::reduced_bubbling_bed(&[
+        "numerics.packing=explicit",
+        "numerics.convection=upwind",
+        ramp,
+    ]);
     let (_, _, fu) = run(
         &upwind,
         CpuBackend::new(Params::from_case(&upwind, &g)),
