@@ -25,6 +25,7 @@ pub mod run;
 pub mod solver;
 pub mod stability;
 pub mod state;
+pub mod timestep_bench;
 pub mod wgsl;
 
 pub use error::{Error, Result};

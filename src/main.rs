@@ -304,6 +304,44 @@ enum BenchCommand {
     /// reference run; writes accuracy.csv, accuracy.md (the 10 % and 3 % settings),
     /// accuracy.json and a plot per bed.
     Accuracy(AccuracyArgs),
+    /// What settings do to the time step: median and smallest Δt, which bound set it, steps and
+    /// wall seconds per simulated second, for each variant on each backend, side by side.
+    Timestep(TimestepArgs),
+}
+
+#[derive(Args)]
+#[command(
+    after_help = "Example (docs/benchmarks.md, issue 12: explicit packing against the shipped implicit one):\n  \
+    fluidbed bench timestep --variant before=numerics.packing=explicit,model.free_path_limit=false --variant after --warmup-time 0.3 --time 0.1"
+)]
+struct TimestepArgs {
+    /// The case.
+    #[arg(default_value = "cases/hernandez_bubbling.toml")]
+    case: PathBuf,
+    /// Override a case value for every variant (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// A variant: NAME, or NAME=KEY=VALUE[,KEY=VALUE...] (repeatable; default: the case as it is).
+    #[arg(long = "variant", value_name = "NAME[=KEY=VALUE,...]")]
+    variants: Vec<String>,
+    /// Simulated time every run reaches untimed first (s).
+    #[arg(long, default_value_t = 0.3, value_name = "SECONDS")]
+    warmup_time: f64,
+    /// Simulated time of the timed window (s).
+    #[arg(long, default_value_t = 0.1, value_name = "SECONDS")]
+    time: f64,
+    /// The window is taken in this many rounds alternating between the runs.
+    #[arg(long, default_value_t = 5)]
+    rounds: usize,
+    /// Which backends.
+    #[arg(long, value_enum, default_value_t = BenchBackend::Both)]
+    backend: BenchBackend,
+    /// Also write the table (with machine and command) to this Markdown file.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    /// Replace an existing --report file.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
@@ -460,6 +498,9 @@ fn dispatch(command: Command) -> Result<ExitCode> {
         Command::Bench {
             which: BenchCommand::Accuracy(args),
         } => bench_accuracy(args),
+        Command::Bench {
+            which: BenchCommand::Timestep(args),
+        } => bench_timestep(args),
         Command::Compare(args) => compare(args),
         Command::Report(args) => report(args),
     }
@@ -777,6 +818,75 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
                 (false, true) => "; no work skipped (--no-skip)",
                 _ => "",
             },
+        );
+        fluidbed::output::write_atomic(path, doc.as_bytes())?;
+        outln!("written to {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_timestep(args: TimestepArgs) -> Result<ExitCode> {
+    use fluidbed::timestep_bench::{timestep_bench, timestep_table, TimestepBench, Variant};
+    for (flag, v) in [("--warmup-time", args.warmup_time), ("--time", args.time)] {
+        if !(v.is_finite() && v >= 0.0) || (flag == "--time" && v == 0.0) {
+            return Err(Error::Input(format!(
+                "{flag} = {v}: must be a positive number"
+            )));
+        }
+    }
+    if let Some(path) = &args.report {
+        if path.exists() && !args.force {
+            return Err(Error::Input(format!(
+                "--report {} exists; pass --force to replace it",
+                path.display()
+            )));
+        }
+    }
+    let variants = if args.variants.is_empty() {
+        vec![Variant::parse("case")?]
+    } else {
+        args.variants
+            .iter()
+            .map(|v| Variant::parse(v))
+            .collect::<Result<Vec<_>>>()?
+    };
+    let backends: &[&str] = match args.backend {
+        BenchBackend::Cpu => &["cpu"],
+        BenchBackend::Gpu => &["gpu"],
+        BenchBackend::Both => &["gpu", "cpu"],
+    };
+    let make = |b: &str,
+                params: &fluidbed::params::Params|
+     -> Result<Box<dyn fluidbed::backend::Backend>> {
+        Ok(if b == "gpu" {
+            let ctx = fluidbed::gpu::gpu_context()
+                .map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
+            Box::new(fluidbed::gpu::GpuBackend::new(ctx, params)?)
+        } else {
+            Box::new(fluidbed::cpu::CpuBackend::new(*params))
+        })
+    };
+    let bench = TimestepBench {
+        case: &args.case,
+        sets: &args.set,
+        variants: &variants,
+        backends,
+        warmup_time: args.warmup_time,
+        time: args.time,
+        rounds: args.rounds,
+    };
+    let results = timestep_bench(&bench, &make, &|line| eprintln!("{line}"))?;
+    let table = timestep_table(&results);
+    out!("{table}");
+    if let Some(path) = &args.report {
+        let command: Vec<String> = std::env::args().collect();
+        let doc = format!(
+            "# fluidbed bench timestep\n\n- case: `{}`\n- command: `{}`\n- every run from the seeded bed, untimed to t = {} s, then {} s timed in {} rounds alternating between the runs\n\n{table}",
+            args.case.display(),
+            command.join(" "),
+            args.warmup_time,
+            args.time,
+            args.rounds.max(1),
         );
         fluidbed::output::write_atomic(path, doc.as_bytes())?;
         outln!("written to {}", path.display());
