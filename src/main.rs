@@ -372,6 +372,13 @@ struct AccuracyArgs {
     /// CPU runs at a time (GPU runs go one at a time after them).
     #[arg(long, default_value_t = 1)]
     jobs: usize,
+    /// Instead of a sweep: the sweep's errors of this finished run folder against --against's
+    /// (same bed, same statistics window; --bed says which bed).
+    #[arg(long, value_name = "RUN_DIR", requires = "against")]
+    compare: Option<PathBuf>,
+    /// The reference run folder of --compare.
+    #[arg(long, value_name = "RUN_DIR", requires = "compare")]
+    against: Option<PathBuf>,
     /// Leave out the GPU run of the baseline (the backend dimension).
     #[arg(long)]
     no_gpu: bool,
@@ -577,6 +584,39 @@ fn bench_accuracy(args: AccuracyArgs) -> Result<ExitCode> {
         if !(t.is_finite() && t > 0.0) {
             return Err(Error::Input(format!("{flag} {t}: must be above 0 s")));
         }
+    }
+    if let (Some(run), Some(reference)) = (&args.compare, &args.against) {
+        let bed = match args.bed {
+            AccuracyBeds::Jet => Bed::Jet,
+            AccuracyBeds::Bubbling => Bed::Bubbling,
+            AccuracyBeds::Both => {
+                return Err(Error::Input(
+                    "--compare: name the bed the runs are of with --bed bubbling or --bed jet"
+                        .into(),
+                ))
+            }
+        };
+        let e = fluidbed::accuracy::compare_runs(run, reference, bed)?;
+        let pct = |v: f64| format!("{:.2} %", 100.0 * v);
+        outln!("{} against {}:", run.display(), reference.display());
+        for (name, v) in [
+            (
+                "time-averaged solids fraction (RMSD / mean bed εp)",
+                e.solids_fraction,
+            ),
+            (
+                "bubble-probability profile (RMSD, probability)",
+                e.bubble_profile,
+            ),
+            ("mean pressure drop", e.pressure_drop),
+            ("pressure-drop standard deviation", e.pressure_drop_std),
+            ("mean bed height", e.bed_height),
+            ("largest bubble's diameter", e.bubble_diameter),
+            ("combined (the largest, σ(Δp) left out)", e.combined),
+        ] {
+            outln!("  {name}: {}", pct(v));
+        }
+        return Ok(ExitCode::SUCCESS);
     }
     let beds = match args.bed {
         AccuracyBeds::Bubbling => vec![Bed::Bubbling],

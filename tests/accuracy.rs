@@ -92,5 +92,28 @@ fn a_tiny_sweep_writes_every_file_and_reuses_its_runs() {
         "not reused: {:?}",
         t.elapsed()
     );
+
+    // --compare of two of the sweep's run folders gives the sweep's own numbers for that row.
+    let runs = dir.join("runs");
+    let compare = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
+        .args(["bench", "accuracy", "--bed", "bubbling", "--compare"])
+        .arg(runs.join("bubbling_baseline"))
+        .arg("--against")
+        .arg(runs.join("bubbling_reference"))
+        .output()
+        .unwrap();
+    assert!(
+        compare.status.success(),
+        "{}",
+        String::from_utf8_lossy(&compare.stderr)
+    );
+    let text = String::from_utf8_lossy(&compare.stdout);
+    let combined = format!("{:.2} %", 100.0 * e);
+    assert!(
+        text.contains(&format!(
+            "combined (the largest, σ(Δp) left out): {combined}"
+        )),
+        "expected {combined} in {text}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -545,6 +545,25 @@ fn errors(
     e
 }
 
+/// The sweep's errors of one finished run against another (`fluidbed bench accuracy --compare
+/// RUN --against REFERENCE`): each folder's `case.toml`, `summary.json`, `probes.csv` and
+/// `statistics/`; both runs need the same statistics window for the numbers to mean anything.
+pub fn compare_runs(run: &Path, reference: &Path, bed: Bed) -> Result<Errors> {
+    let case_of = |dir: &Path| load_case(&dir.join("case.toml"), &[]);
+    let (run_case, reference_case) = (case_of(run)?, case_of(reference)?);
+    let start = reference_case.statistics.start;
+    let mut m = measures(bed, &reference_case, reference_case.output.end_time);
+    m.statistics_start = start;
+    let run_m = measure(run, &run_case, start, false)?;
+    let reference_m = measure(reference, &reference_case, start, false)?;
+    Ok(errors(
+        &run_m,
+        &reference_m,
+        &m,
+        reference_case.domain.height,
+    ))
+}
+
 /// One row of accuracy.csv.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
