@@ -67,6 +67,19 @@ fn linear_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
     return gid.x + gid.y * (nwg.x * WG);
 }
 
+// Workgroups (x, y, z) for n invocations of a device-written indirect dispatch, as the host's
+// workgroups_1d with the per-dimension limit every WebGPU device has (at least one group).
+fn workgroups_for(n: u32) -> vec3<u32> {
+    let groups = max((n + WG - 1u) / WG, 1u);
+    var x = groups;
+    var y = 1u;
+    if (groups > MAX_WORKGROUPS_PER_DIMENSION) {
+        y = (groups + MAX_WORKGROUPS_PER_DIMENSION - 1u) / MAX_WORKGROUPS_PER_DIMENSION;
+        x = (groups + y - 1u) / y;
+    }
+    return vec3<u32>(x, y, 1u);
+}
+
 // ---- exact conversions (bit-identical to the CPU backend) ----
 
 // NaN and infinity tests on the bits: WGSL lets a compiler assume floats are finite, so a

@@ -58,13 +58,37 @@ fn pressure_gradient_y(i: u32, j: u32) -> f32 {
     return (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
 }
 
-// One invocation per face, x-faces first, then one per cell: pack the face values and the εp
-// pairs the parcels interpolate.
+// Row bounds (src/gpu/stress.rs ROWS_*, DISPATCH_*; the stress pass's scratch): the occupied
+// rows of the last scatter, and the rows gather_prepare covers with its indirect workgroups.
+@group(0) @binding(18) var<storage, read_write> stress_rows: array<u32>;
+@group(0) @binding(19) var<storage, read_write> stress_dispatch: array<u32>;
+
+// One invocation, before gather_prepare: the rows a parcel's CIC stencil can touch. Every live
+// parcel adds nonzero εp to its own row (its weight there is at least one half), so it sits in
+// the occupied rows 0..o; its stencil reads cell-centre rows up to one above its own and the
+// y-faces up to its north face: cell (and x-face) rows 0..min(o + 1, ny), y-face rows
+// 0..min(o + 1, ny + 1). The parcels have not moved since that scatter.
+@compute @workgroup_size(1)
+fn gather_rows_bound() {
+    let rows = min(stress_rows[ROWS_OCCUPIED] + 1u, params.ny + 1u);
+    stress_rows[ROWS_GATHER] = rows;
+    let cell_rows = min(rows, params.ny);
+    let w = workgroups_for((2u * params.nx + 1u) * cell_rows + params.nx * rows);
+    stress_dispatch[DISPATCH_GATHER] = w.x;
+    stress_dispatch[DISPATCH_GATHER + 1u] = w.y;
+    stress_dispatch[DISPATCH_GATHER + 2u] = w.z;
+}
+
+// One invocation per face, x-faces first, then one per cell, in the ROWS_GATHER y-face rows and
+// the cell rows below them (the whole grid when ROWS_GATHER = ny + 1): pack the face values and
+// the εp pairs the parcels interpolate.
 @compute @workgroup_size(WG)
 fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
                   @builtin(num_workgroups) nwg: vec3<u32>) {
     let k = linear_index(gid, nwg);
-    let nxf = n_xfaces();
+    let y_rows = stress_rows[ROWS_GATHER];
+    let rows = min(y_rows, params.ny);
+    let nxf = (params.nx + 1u) * rows;
     if (k < nxf) {
         let ij = xface_ij(k);
         textureStore(gather_face_x_out, ij,
@@ -72,14 +96,15 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let ky = k - nxf;
-    if (ky < n_yfaces()) {
+    let nyf = params.nx * y_rows;
+    if (ky < nyf) {
         let ij = yface_ij(ky);
         textureStore(gather_face_y_out, ij,
                      vec4<f32>(gas_velocity_y[ky], pressure_gradient_y(ij.x, ij.y), stress_accel_y[ky], 0.0));
         return;
     }
-    let c = ky - n_yfaces();
-    if (c >= n_cells()) {
+    let c = ky - nyf;
+    if (c >= params.nx * rows) {
         return;
     }
     let ij = cell_ij(c);

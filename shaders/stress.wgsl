@@ -28,19 +28,12 @@
 @group(0) @binding(14) var<storage, read_write> stress_rows: array<atomic<u32>>;
 @group(0) @binding(15) var<storage, read_write> stress_dispatch: array<u32>;
 
-// Workgroups for n invocations, as the host's workgroups_1d (src/gpu/mod.rs) with the
-// per-dimension limit every WebGPU device has.
+// The indirect workgroup counts for n invocations at word `at` (common.wgsl workgroups_for).
 fn write_workgroups(at: u32, n: u32) {
-    let groups = max((n + WG - 1u) / WG, 1u);
-    var x = groups;
-    var y = 1u;
-    if (groups > MAX_WORKGROUPS_PER_DIMENSION) {
-        y = (groups + MAX_WORKGROUPS_PER_DIMENSION - 1u) / MAX_WORKGROUPS_PER_DIMENSION;
-        x = (groups + y - 1u) / y;
-    }
-    stress_dispatch[at] = x;
-    stress_dispatch[at + 1u] = y;
-    stress_dispatch[at + 2u] = 1u;
+    let w = workgroups_for(n);
+    stress_dispatch[at] = w.x;
+    stress_dispatch[at + 1u] = w.y;
+    stress_dispatch[at + 2u] = w.z;
 }
 
 // One invocation, before the pass (src/cpu/mod.rs CpuBackend::stress): the rows to compute are
@@ -122,10 +115,12 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     var emu = 0.0;
     var elam = 0.0;
     let implicit = params.packing_implicit != 0u;
-    if (params.stress_model == STRESS_MPPIC && implicit) {
+    let mppic = params.stress_model == STRESS_MPPIC;
+    let viscous = params.stress_model == STRESS_KTGF_STRESS;
+    if (mppic && implicit && !ALL_MODEL_TERMS) {
         isotropic = 0.0;
         stiffness = 0.0;
-    } else if (params.stress_model == STRESS_MPPIC) {
+    } else if (mppic && !ALL_MODEL_TERMS) {
         isotropic = mppic_stress(eps, params.mppic_pressure, params.mppic_exponent, emax,
                                  params.mppic_epsilon);
         stiffness = mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
@@ -146,15 +141,32 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
             stiffness += mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
                                          params.mppic_epsilon);
         }
-        if (params.stress_model == STRESS_KTGF_STRESS && eps > params.stress_min_solids_fraction) {
+        if ((viscous || ALL_MODEL_TERMS) && eps > params.stress_min_solids_fraction) {
             let mu = shear_viscosity_free_path_limited(eps, rho, dp, theta, e, g0,
                                                        params.free_path_solids_fraction);
             emu = eps * mu;
             elam = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
-            stat_max(STAT_MAX_SOLIDS_VISCOSITY, mu / rho);
+            // Only a model with viscous stress has the explicit viscosity Δt limit.
+            if (viscous) {
+                stat_max(STAT_MAX_SOLIDS_VISCOSITY, mu / rho);
+            }
         }
-        if (params.stress_model == STRESS_KTGF_STRESS) {
+        if (viscous || ALL_MODEL_TERMS) {
             solids_viscous_stress[c] = vec4<f32>(viscous_stress_of(emu, elam, grad), 0.0);
+        }
+        if (mppic) {
+            // All terms computed (ALL_MODEL_TERMS), the model's own used: the KTGF pressure
+            // and stiffness are written where nothing reads them.
+            discard_term(n_xfaces() + n_yfaces() + c, isotropic + stiffness);
+            if (implicit) {
+                isotropic = 0.0;
+                stiffness = 0.0;
+            } else {
+                isotropic = mppic_stress(eps, params.mppic_pressure, params.mppic_exponent, emax,
+                                         params.mppic_epsilon);
+                stiffness = mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent,
+                                            emax, params.mppic_epsilon);
+            }
         }
     }
     if (eps <= params.stress_min_solids_fraction) {
@@ -254,6 +266,9 @@ fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
                 if (viscous) {
                     div += (viscous_stress(i, j).x - viscous_stress(i - 1u, j).x) / params.dx;
                     div += 0.5 * (shear_divergence[w].x + shear_divergence[e].x);
+                } else if (ALL_MODEL_TERMS) {
+                    discard_term(k, (viscous_stress(i, j).x - viscous_stress(i - 1u, j).x) / params.dx
+                                    + 0.5 * (shear_divergence[w].x + shear_divergence[e].x));
                 }
                 a = div / (eps * rho);
             }
@@ -278,6 +293,9 @@ fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
             if (viscous) {
                 div += (viscous_stress(i, j).y - viscous_stress(i, j - 1u).y) / params.dy;
                 div += 0.5 * (shear_divergence[s].y + shear_divergence[n].y);
+            } else if (ALL_MODEL_TERMS) {
+                discard_term(n_xfaces() + ky, (viscous_stress(i, j).y - viscous_stress(i, j - 1u).y) / params.dy
+                                              + 0.5 * (shear_divergence[s].y + shear_divergence[n].y));
             }
             a = div / (eps * rho);
         }

@@ -8,6 +8,63 @@ use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 
+/// Work a step may leave out because it is known to change nothing the model uses (issue 13;
+/// docs/architecture.md "What is skipped"). Each is on by default; off means the full work is
+/// done, so a benchmark can time each one with and without.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Skips {
+    /// The stress pass only in the rows up to the solids (`stress_rows_bound`).
+    pub stress_rows: bool,
+    /// No Θ, closures or viscosities a model does not use (`mppic`), no viscous terms
+    /// (`ktgf-pressure`). Off: every model computes what `ktgf-stress` does, and keeps only its
+    /// own terms (the rest goes to fields it does not read, or nowhere on the CPU).
+    pub model_terms: bool,
+    /// No packing move and second scatter when the packing solve took no iteration.
+    pub second_scatter: bool,
+    /// GPU: `gather_prepare` only in the rows a parcel's CIC stencil can touch.
+    pub interpolation_rows: bool,
+}
+
+impl Skips {
+    pub const ALL: Skips = Skips {
+        stress_rows: true,
+        model_terms: true,
+        second_scatter: true,
+        interpolation_rows: true,
+    };
+    pub const NONE: Skips = Skips {
+        stress_rows: false,
+        model_terms: false,
+        second_scatter: false,
+        interpolation_rows: false,
+    };
+    /// The names `--skip-both` takes, each with the skips that leave only it off.
+    pub const NAMES: [&'static str; 4] = [
+        "stress-rows",
+        "model-terms",
+        "second-scatter",
+        "interpolation-rows",
+    ];
+    /// All on but the named one (`None` for an unknown name).
+    pub fn all_but(name: &str) -> Option<Skips> {
+        let mut s = Skips::ALL;
+        match name {
+            "stress-rows" => s.stress_rows = false,
+            "model-terms" => s.model_terms = false,
+            "second-scatter" => s.second_scatter = false,
+            "interpolation-rows" => s.interpolation_rows = false,
+            _ => return None,
+        }
+        Some(s)
+    }
+}
+
+impl Default for Skips {
+    fn default() -> Self {
+        Skips::ALL
+    }
+}
+
 pub trait Backend {
     /// Human-readable backend and adapter name.
     fn name(&self) -> String;
@@ -72,10 +129,19 @@ pub trait Backend {
     /// The cell solids fraction alone (a small readback, for bubble tracking).
     fn solids_fraction(&mut self) -> Result<Vec<f32>>;
 
-    /// Skip work whose result is known to change nothing (default on): the stress pass above
-    /// the highest row holding solids. Off only to measure what skipping saves (`fluidbed
-    /// bench throughput --no-skip`) and to test that it changes no bit (`tests/skips.rs`).
-    fn set_skip_empty(&mut self, _skip: bool) {}
+    /// Which work that is known to change nothing to skip (all by default, [`Skips`]). Turned
+    /// off only to measure what a skip saves (`fluidbed bench throughput --skip-both NAME`) and
+    /// to test what it changes (`tests/skips.rs`).
+    fn set_skips(&mut self, _skips: Skips) {}
+    /// The skips in force (the solver reads [`Skips::second_scatter`]).
+    fn skips(&self) -> Skips {
+        Skips::ALL
+    }
+    /// Every skip on (`true`) or off: [`Backend::set_skips`] with [`Skips::ALL`] or
+    /// [`Skips::NONE`].
+    fn set_skip_empty(&mut self, skip: bool) {
+        self.set_skips(if skip { Skips::ALL } else { Skips::NONE })
+    }
 
     /// Start measuring the time of every pass (benchmarks). `Err` says why it cannot.
     fn enable_profiling(&mut self) -> Result<()> {
@@ -163,6 +229,12 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         (**self).solids_fraction()
+    }
+    fn set_skips(&mut self, skips: Skips) {
+        (**self).set_skips(skips)
+    }
+    fn skips(&self) -> Skips {
+        (**self).skips()
     }
     fn set_skip_empty(&mut self, skip: bool) {
         (**self).set_skip_empty(skip)

@@ -271,14 +271,17 @@ struct BenchArgs {
     /// numerics.sort_interval.
     #[arg(long)]
     shuffle: bool,
-    /// Do all the work, skipping none (`Backend::set_skip_empty(false)`): to measure what the
+    /// Do all the work, skipping none (`Backend::set_skips(Skips::NONE)`): to measure what the
     /// skips save (docs/benchmarks.md).
     #[arg(long, hide = true)]
     no_skip: bool,
-    /// Time each backend twice side by side, skipping and not skipping (in the same
-    /// alternating rounds, so both see the same machine load).
-    #[arg(long, hide = true, conflicts_with = "no_skip")]
-    skip_both: bool,
+    /// Time each backend twice side by side, with every skip and without SKIP (all of them
+    /// when none is named; stress-rows, model-terms, second-scatter, interpolation-rows), in
+    /// the same alternating rounds, so both see the same machine load.
+    #[arg(long, hide = true, conflicts_with = "no_skip", value_name = "SKIP",
+          num_args = 0..=1, default_missing_value = "all",
+          value_parser = ["all", "stress-rows", "model-terms", "second-scatter", "interpolation-rows"])]
+    skip_both: Option<String>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -688,32 +691,36 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
     );
     let mut timers: Vec<(Timer<Box<dyn Backend>>, &'static str)> = Vec::new();
     let mut gpu_buffers = None;
-    // Skipping settings to time: the default, --no-skip, or both side by side.
-    let skips: &[bool] = match (args.skip_both, args.no_skip) {
-        (true, _) => &[true, false],
-        (false, true) => &[false],
-        (false, false) => &[true],
+    // Skipping settings to time: the default, --no-skip, or the default and one skip (or all)
+    // off side by side.
+    use fluidbed::backend::Skips;
+    let without = match args.skip_both.as_deref() {
+        Some("all") => Some(Skips::NONE),
+        Some(name) => Some(Skips::all_but(name).expect("clap checks the name")),
+        None => None,
     };
-    let mut add = |mut backend: Box<dyn Backend>, skip: bool, source| -> Result<()> {
-        backend.set_skip_empty(skip);
+    let skips: Vec<Skips> = match (without, args.no_skip) {
+        (Some(off), _) => vec![Skips::ALL, off],
+        (None, true) => vec![Skips::NONE],
+        (None, false) => vec![Skips::ALL],
+    };
+    let skip_name = args.skip_both.clone();
+    let mut add = |mut backend: Box<dyn Backend>, skips: Skips, source| -> Result<()> {
+        backend.set_skips(skips);
         let mut timer = Timer::new(&case, backend, args.warmup, args.shuffle)?;
-        if args.skip_both {
-            let name = timer_name(&timer, skip);
-            timer.rename(name);
+        if let Some(name) = &skip_name {
+            let base = timer.name().to_string();
+            timer.rename(match (skips == Skips::ALL, name.as_str()) {
+                (true, _) => format!("{base}, skipping"),
+                (false, "all") => format!("{base}, no skip"),
+                (false, name) => format!("{base}, no {name} skip"),
+            });
         }
         timers.push((timer, source));
         Ok(())
     };
-    fn timer_name(t: &Timer<Box<dyn Backend>>, skip: bool) -> String {
-        let base = t.name();
-        if skip {
-            format!("{base}, skipping")
-        } else {
-            format!("{base}, no skip")
-        }
-    }
     if args.backend != BenchBackend::Cpu {
-        for &skip in skips {
+        for &skip in &skips {
             let ctx = fluidbed::gpu::gpu_context()
                 .map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
             let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
@@ -722,7 +729,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
         }
     }
     if args.backend != BenchBackend::Gpu {
-        for &skip in skips {
+        for &skip in &skips {
             add(
                 Box::new(fluidbed::cpu::CpuBackend::new(params)),
                 skip,
@@ -772,10 +779,12 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             args.rounds.clamp(1, args.steps),
             args.steps,
             if args.shuffle { "; parcels shuffled at the start" } else { "" },
-            match (args.skip_both, args.no_skip) {
-                (true, _) => "; each backend with and without skipping (--skip-both)",
-                (false, true) => "; no work skipped (--no-skip)",
-                _ => "",
+            match (args.skip_both.as_deref(), args.no_skip) {
+                (Some("all"), _) => "; each backend with and without skipping (--skip-both)".into(),
+                (Some(name), _) =>
+                    format!("; each backend with every skip and without the {name} skip (--skip-both {name})"),
+                (None, true) => "; no work skipped (--no-skip)".to_string(),
+                _ => String::new(),
             },
         );
         fluidbed::output::write_atomic(path, doc.as_bytes())?;

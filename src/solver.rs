@@ -197,7 +197,7 @@ impl<B: Backend> Solver<B> {
             )?;
             // Zero iterations: εp already solves the system to the tolerance (no cell stiff
             // enough to need a correction), so nothing moves.
-            if r.iterations > 0 {
+            if r.iterations > 0 || !self.backend.skips().second_scatter {
                 self.backend.packing_move();
                 self.backend.scatter();
             }

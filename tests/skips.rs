@@ -1,30 +1,42 @@
-//! Skipping what a scene does not need (issue 13) changes no bit: the same steps with
-//! `Backend::set_skip_empty(true)` (the default) and `false`, on the CPU and on the GPU, give
-//! identical parcels, fields and step reports.
+//! Skipping what a scene does not need (issue 13) changes nothing the model uses: the same
+//! steps with every skip on (`Skips::ALL`, the default) and with one skip off
+//! (`Skips::all_but`), on the CPU and on the GPU, give identical parcels, fields and step
+//! reports, bit for bit, except for the fields named per skip, which the model does not read.
 //!
-//! What is skipped: the stress pass above the highest row holding solids (plus one row, and the
-//! rows the previous pass needed). Those cells and faces have εp = 0, and the full pass gives
-//! them values that do not depend on anything else (Θ = θmin, zero stress and a_int), so the
-//! values they keep are the full pass's bit for bit; no tolerance is needed.
+//! - stress rows: the stress pass above the highest row holding solids (plus one row, and the
+//!   rows the previous pass needed). Those cells and faces have εp = 0, and the full pass gives
+//!   them values that do not depend on anything else (Θ = θmin, zero stress and a_int), so the
+//!   values they keep are the full pass's. No field excluded.
+//! - model terms: off, every model computes what `ktgf-stress` does. Excluded, by name, where
+//!   the model leaves them at zero and the full work stores values: `granular_temperature`,
+//!   `solids_shear_viscosity`, `solids_bulk_viscosity` (`mppic`), the two viscosities
+//!   (`ktgf-pressure`); the test also checks that they do differ (the work was done).
+//! - second scatter: off, the packing move and the second scatter run even when the packing
+//!   solve took no iteration. Excluded: `packing_velocity_x`, `packing_velocity_y` (the skipped
+//!   move leaves the last correction's face velocities there; nothing reads them before the
+//!   next move rewrites them). The test checks that such a step happened.
+//! - interpolation rows (GPU only; the CPU gathers from the fields with no preparation): the
+//!   textures `gather_prepare` fills are not part of the state, so no field is excluded; the
+//!   test reads back the rows it covered.
 //!
-//! The scene exercises both directions of the bound: the reduced bubbling bed (its freeboard
-//! above 0.3 m is more than half the grid), plus a few parcels thrown up near the outlet,
-//! which leave the domain within a few steps, so the highest occupied row drops from the top
-//! of the grid to the bed in one step (the rows it leaves must be reset to the empty values),
-//! and a few falling through the freeboard (the bound moves down row by row).
+//! The scene exercises both directions of the row bounds: the reduced bubbling bed (its
+//! freeboard above 0.3 m is more than half the grid), plus a few parcels thrown up near the
+//! outlet, which leave the domain within a few steps, so the highest occupied row drops from
+//! the top of the grid to the bed in one step (the rows it leaves must be reset to the empty
+//! values), and a few falling through the freeboard (the bound moves down row by row).
 //!
-//! On the GPU the test also reads back the rows each stress pass covered (the device computes
-//! them), so a bound that did not skip would fail too.
+//! On the GPU the test also reads back the rows each stress pass and each `gather_prepare`
+//! covered (the device computes them), so a bound that did not skip would fail too.
 //!
 //! The GPU half skips (with a printed line) when no adapter exists, unless
 //! FLUIDBED_REQUIRE_GPU=1.
 
-use fluidbed::backend::Backend;
+use fluidbed::backend::{Backend, Skips};
 use fluidbed::case::Case;
 use fluidbed::cpu::stress::{occupied_rows, stress_rows_needed};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::buffers::read_vec;
-use fluidbed::gpu::stress::{ROWS_STRESS, ROWS_WORDS};
+use fluidbed::gpu::stress::{ROWS_GATHER, ROWS_STRESS, ROWS_WORDS};
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::Params;
@@ -52,40 +64,78 @@ fn scene(case: &Case) -> Parcels {
     p
 }
 
-/// Step a solver, recording after each step the occupied rows and the whole state; `covered`
-/// says how many rows the step's stress pass covered, where the backend can tell.
+/// The state after one step: the occupied rows, the packing solve's iterations, the whole
+/// state.
+struct Step {
+    occupied: usize,
+    packing_iterations: u32,
+    parcels: Parcels,
+    fields: Fields,
+}
+
+/// The rows a step's passes covered, where the backend can tell: the stress pass's cell rows
+/// and `gather_prepare`'s y-face rows.
+#[derive(Debug, PartialEq, Eq)]
+struct Covered {
+    stress: usize,
+    gather: usize,
+}
+
+/// Step a solver with these skips, recording the state after each step and checking the
+/// rows the passes covered against the bounds' rules where the backend reports them.
 fn run<B: Backend>(
     case: &Case,
     mut backend: B,
-    skip: bool,
-    covered: impl Fn(&B) -> Option<usize>,
-) -> Vec<(usize, Parcels, Fields)> {
-    backend.set_skip_empty(skip);
+    skips: Skips,
+    covered: impl Fn(&B) -> Option<Covered>,
+) -> Vec<Step> {
+    backend.set_skips(skips);
     let g = case_grid(case);
     let mut s = Solver::new(case, backend, &scene(case)).unwrap();
     let mut needed_last = g.ny;
     (0..STEPS)
         .map(|_| {
-            s.step().unwrap();
-            let (p, f) = common::download(&mut s.backend);
-            // The fields' εp is the one the stress pass saw (the gather moves only parcels).
-            let occupied = occupied_rows(&g, &f);
+            let report = s.step().unwrap();
+            let (parcels, fields) = common::download(&mut s.backend);
+            // The fields' εp is the one the stress pass and the gather saw (the gather moves
+            // only parcels).
+            let occupied = occupied_rows(&g, &fields);
             let needed = stress_rows_needed(&g, occupied);
             if let Some(rows) = covered(&s.backend) {
-                let want = if skip { needed.max(needed_last) } else { g.ny };
-                assert_eq!(rows, want, "rows the stress pass covered, step {}", s.steps);
+                let want = Covered {
+                    stress: if skips.stress_rows {
+                        needed.max(needed_last)
+                    } else {
+                        g.ny
+                    },
+                    gather: if skips.interpolation_rows {
+                        (occupied + 1).min(g.ny + 1)
+                    } else {
+                        g.ny + 1
+                    },
+                };
+                assert_eq!(rows, want, "rows the passes covered, step {}", s.steps);
             }
             needed_last = needed;
-            (occupied, p, f)
+            Step {
+                occupied,
+                packing_iterations: report.packing.iterations,
+                parcels,
+                fields,
+            }
         })
         .collect()
 }
 
-/// The GPU's `ROWS_STRESS` word: the rows its last stress pass covered.
-fn gpu_rows_covered(b: &GpuBackend) -> Option<usize> {
+/// The GPU's `ROWS_STRESS` and `ROWS_GATHER` words: the rows its last stress pass and
+/// `gather_prepare` covered.
+fn gpu_rows_covered(b: &GpuBackend) -> Option<Covered> {
     let words: Vec<u32> =
         read_vec(&b.ctx, b.buffers.buffer("stress_rows"), ROWS_WORDS as usize).unwrap();
-    Some(words[ROWS_STRESS as usize] as usize)
+    Some(Covered {
+        stress: words[ROWS_STRESS as usize] as usize,
+        gather: words[ROWS_GATHER as usize] as usize,
+    })
 }
 
 /// The parcels in a canonical order (by the bits of every member): the GPU sort orders the
@@ -102,33 +152,62 @@ fn canonical(p: &Parcels) -> Vec<[u32; 6]> {
     v
 }
 
-/// The first member of either state whose bytes differ, by name.
-fn first_difference(a: &(usize, Parcels, Fields), b: &(usize, Parcels, Fields)) -> Option<String> {
-    if canonical(&a.1) != canonical(&b.1) {
-        return Some("parcels".into());
-    }
+/// The names of the field members whose bytes differ.
+fn differing_fields(a: &Fields, b: &Fields) -> Vec<&'static str> {
     Fields::MEMBERS
         .iter()
-        .zip(a.2.member_bytes().into_iter().zip(b.2.member_bytes()))
-        .find(|(_, (x, y))| x != y)
-        .map(|(m, _)| m.name.to_string())
+        .zip(a.member_bytes().into_iter().zip(b.member_bytes()))
+        .filter(|(_, (x, y))| x != y)
+        .map(|(m, _)| m.name)
+        .collect()
 }
 
-/// The skipped and the full run agree bit for bit at every step, and the scene moved the bound
-/// both ways: it starts at the top of the grid, drops by more than one row in a step, and
-/// stays well below the top (so rows were skipped).
-fn check(
+/// One skip's check: with and without it, the runs agree bit for bit at every step but in
+/// the `excluded` fields; those that `must_differ` names differed at some step (the full
+/// work stored values there, so it was done).
+fn check_equal(
     label: &str,
-    ny: usize,
-    skipped: &[(usize, Parcels, Fields)],
-    full: &[(usize, Parcels, Fields)],
+    skipped: &[Step],
+    full: &[Step],
+    excluded: &[&str],
+    must_differ: &[&str],
 ) {
+    let mut differed: Vec<&str> = Vec::new();
     for (step, (a, b)) in skipped.iter().zip(full).enumerate() {
-        if let Some(name) = first_difference(a, b) {
-            panic!("{label}: step {}: {name} differs with skipping", step + 1);
+        assert!(
+            canonical(&a.parcels) == canonical(&b.parcels),
+            "{label}: step {}: parcels differ with skipping",
+            step + 1
+        );
+        assert_eq!(
+            a.packing_iterations,
+            b.packing_iterations,
+            "{label}: step {}: packing iterations",
+            step + 1
+        );
+        for name in differing_fields(&a.fields, &b.fields) {
+            assert!(
+                excluded.contains(&name),
+                "{label}: step {}: {name} differs with skipping",
+                step + 1
+            );
+            if !differed.contains(&name) {
+                differed.push(name);
+            }
         }
     }
-    let rows: Vec<usize> = skipped.iter().map(|s| s.0).collect();
+    for name in must_differ {
+        assert!(
+            differed.contains(name),
+            "{label}: {name} never differed: was the full work done? (differed: {differed:?})"
+        );
+    }
+}
+
+/// The scene moved the row bound both ways: it starts at the top of the grid, drops by more
+/// than one row in a step, and stays well below the top (so rows were skipped).
+fn check_bound_moved(label: &str, ny: usize, skipped: &[Step]) {
+    let rows: Vec<usize> = skipped.iter().map(|s| s.occupied).collect();
     assert_eq!(
         rows[0], ny,
         "{label}: the thrown parcels start in the top row: {rows:?}"
@@ -155,29 +234,97 @@ fn models() -> Vec<(&'static str, Case)> {
         .collect()
 }
 
-#[test]
-fn skipping_changes_no_bit_on_the_cpu() {
+/// The fields the model-terms skip leaves at zero and the full work fills, per model.
+fn model_terms_fields(label: &str) -> &'static [&'static str] {
+    if label.starts_with("mppic") {
+        &[
+            "granular_temperature",
+            "solids_shear_viscosity",
+            "solids_bulk_viscosity",
+        ]
+    } else if label == "ktgf-pressure" {
+        &["solids_shear_viscosity", "solids_bulk_viscosity"]
+    } else {
+        &[]
+    }
+}
+
+/// The packing face velocities: the skipped move leaves the last one's.
+const PACKING_VELOCITIES: [&str; 2] = ["packing_velocity_x", "packing_velocity_y"];
+
+/// Every skip with every model it concerns, on one backend: `make` builds a fresh backend,
+/// `covered` reads the rows its passes covered.
+fn check_every_skip<B: Backend>(
+    backend_label: &str,
+    make: impl Fn(&Params) -> Option<B>,
+    covered: impl Fn(&B) -> Option<Covered> + Copy,
+    skip_names: &[&str],
+) {
     for (label, case) in models() {
         let params = Params::from_case(&case, &case_grid(&case));
-        let skipped = run(&case, CpuBackend::new(params), true, |_| None);
-        let full = run(&case, CpuBackend::new(params), false, |_| None);
-        check(&format!("cpu, {label}"), case.domain.ny, &skipped, &full);
+        let Some(b) = make(&params) else {
+            return;
+        };
+        let all = run(&case, b, Skips::ALL, covered);
+        check_bound_moved(&format!("{backend_label}, {label}"), case.domain.ny, &all);
+        for &name in skip_names {
+            let implicit = case.numerics.packing == fluidbed::case::Packing::Implicit;
+            if name == "second-scatter" && !implicit {
+                continue;
+            }
+            let skips = Skips::all_but(name).unwrap();
+            let full = run(&case, make(&params).unwrap(), skips, covered);
+            let tag = format!("{backend_label}, {label}, without the {name} skip");
+            let (excluded, must_differ): (&[&str], &[&str]) = match name {
+                "model-terms" => (model_terms_fields(label), model_terms_fields(label)),
+                "second-scatter" => (&PACKING_VELOCITIES, &[]),
+                _ => (&[], &[]),
+            };
+            check_equal(&tag, &all, &full, excluded, must_differ);
+            if name == "second-scatter" {
+                assert!(
+                    all.iter().any(|s| s.packing_iterations == 0),
+                    "{tag}: no step had a packing solve without iterations (nothing skipped)"
+                );
+                // Why the move changes no bit: where the solve took no iteration, the full
+                // run's correction velocity u_c is exactly zero at every face.
+                for (k, s) in full.iter().enumerate() {
+                    let f = &s.fields;
+                    if s.packing_iterations == 0 {
+                        let moved = f.packing_velocity_x.iter().chain(&f.packing_velocity_y);
+                        let largest = moved.fold(0.0f32, |m, u| m.max(u.abs()));
+                        assert_eq!(
+                            largest,
+                            0.0,
+                            "{tag}: step {}: u_c without iterations",
+                            k + 1
+                        );
+                    }
+                }
+            }
+        }
     }
 }
 
 #[test]
-fn skipping_changes_no_bit_on_the_gpu() {
-    for (label, case) in models() {
-        let params = Params::from_case(&case, &case_grid(&case));
-        let gpu = || {
-            let ctx = require_gpu_or_skip("skipping_changes_no_bit_on_the_gpu")?;
-            Some(GpuBackend::new(ctx, &params).expect("GPU backend builds"))
-        };
-        let (Some(a), Some(b)) = (gpu(), gpu()) else {
-            return;
-        };
-        let skipped = run(&case, a, true, gpu_rows_covered);
-        let full = run(&case, b, false, gpu_rows_covered);
-        check(&format!("gpu, {label}"), case.domain.ny, &skipped, &full);
-    }
+fn each_skip_changes_nothing_the_model_uses_on_the_cpu() {
+    check_every_skip(
+        "cpu",
+        |p| Some(CpuBackend::new(*p)),
+        |_| None,
+        &["stress-rows", "model-terms", "second-scatter"],
+    );
+}
+
+#[test]
+fn each_skip_changes_nothing_the_model_uses_on_the_gpu() {
+    check_every_skip(
+        "gpu",
+        |p| {
+            let ctx = require_gpu_or_skip("each_skip_changes_nothing_the_model_uses_on_the_gpu")?;
+            Some(GpuBackend::new(ctx, p).expect("GPU backend builds"))
+        },
+        gpu_rows_covered,
+        &Skips::NAMES,
+    );
 }

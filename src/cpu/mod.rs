@@ -14,7 +14,7 @@ pub mod sort;
 pub mod statistics;
 pub mod stress;
 
-use crate::backend::Backend;
+use crate::backend::{Backend, Skips};
 use crate::params::Params;
 use crate::state::*;
 use crate::Result;
@@ -29,8 +29,8 @@ pub struct CpuBackend {
     statistics: Statistics,
     /// Seconds per pass since the last `take_pass_times`, when profiling.
     timers: Option<Vec<(&'static str, f64)>>,
-    /// Skip the work that changes nothing (`Backend::set_skip_empty`).
-    skip_empty: bool,
+    /// The work that changes nothing, skipped (`Backend::set_skips`).
+    skips: Skips,
     /// Rows the last stress pass needed (`stress::stress_rows_needed`); the whole grid after an
     /// upload, whose fields no pass has seen.
     stress_rows_last: usize,
@@ -65,7 +65,7 @@ impl CpuBackend {
             stats: Default::default(),
             statistics: Default::default(),
             timers: None,
-            skip_empty: true,
+            skips: Skips::ALL,
             stress_rows_last: grid.ny,
         }
     }
@@ -108,7 +108,7 @@ impl Backend for CpuBackend {
             let g = s.params.grid();
             // Rows above the solids give the empty-cell values; the rows the last pass needed
             // are redone too, so a row the bed has just left is reset to them.
-            let rows = if s.skip_empty {
+            let rows = if s.skips.stress_rows {
                 let needed = stress::stress_rows_needed(&g, stress::occupied_rows(&g, &s.fields));
                 let rows = needed.max(s.stress_rows_last);
                 s.stress_rows_last = needed;
@@ -116,8 +116,9 @@ impl Backend for CpuBackend {
             } else {
                 g.ny
             };
-            let m = stress::stress_cells(&s.params, &mut s.fields, rows);
-            stress::stress_faces(&s.params, &mut s.fields, rows);
+            let all_terms = !s.skips.model_terms;
+            let m = stress::stress_cells(&s.params, &mut s.fields, rows, all_terms);
+            stress::stress_faces(&s.params, &mut s.fields, rows, all_terms);
             let st = &mut s.stats;
             st.max_stress_wave_speed = st.max_stress_wave_speed.max(m.wave_speed);
             st.max_solids_viscosity = st.max_solids_viscosity.max(m.viscosity);
@@ -200,9 +201,12 @@ impl Backend for CpuBackend {
             gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
         })
     }
-    fn set_skip_empty(&mut self, skip: bool) {
-        self.skip_empty = skip;
+    fn set_skips(&mut self, skips: Skips) {
+        self.skips = skips;
         self.stress_rows_last = self.params.ny as usize;
+    }
+    fn skips(&self) -> Skips {
+        self.skips
     }
     fn enable_profiling(&mut self) -> Result<()> {
         self.timers.get_or_insert_with(Vec::new);

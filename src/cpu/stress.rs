@@ -76,8 +76,12 @@ pub fn stress_rows_needed(g: &Grid, occupied: usize) -> usize {
 }
 
 /// Per-cell stress quantities and their maxima, in rows 0..`rows` (the rest keep their values:
-/// the caller passes every row a full pass would change, see [`occupied_rows`]).
-pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
+/// the caller passes every row a full pass would change, see [`occupied_rows`]). With
+/// `all_terms` (`Skips::model_terms` off) every model computes what `ktgf-stress` does (Θ, p_p,
+/// εpμp, εpλp) and keeps only its own terms: `mppic` stores Θ and the viscosities in fields it
+/// does not read, `ktgf-pressure` the viscosities; what has no field is discarded through
+/// `black_box`, so the work is done and its cost measured.
+pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize, all_terms: bool) -> StressMaxima {
     let g = p.grid();
     let (rho, dp, e, emax) = (
         p.particle_density,
@@ -89,6 +93,8 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
     let mut max_nu = 0.0f32;
     let mut max_rate = 0.0f32;
     let implicit = p.packing_implicit != 0;
+    let mppic = p.stress_model == STRESS_MPPIC;
+    let viscous = p.stress_model == STRESS_KTGF_STRESS;
     for j in 0..rows.min(g.ny) {
         for i in 0..g.nx {
             let c = g.cell(i, j);
@@ -96,13 +102,13 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
             max_rate = max_rate.max(packing_rate(p, eps, f.solids_fraction_prev[c]));
             let mut stiffness;
             let isotropic;
-            if p.stress_model == STRESS_MPPIC && implicit {
+            if mppic && implicit && !all_terms {
                 isotropic = 0.0;
                 stiffness = 0.0;
                 f.granular_temperature[c] = 0.0;
                 f.solids_shear_viscosity[c] = 0.0;
                 f.solids_bulk_viscosity[c] = 0.0;
-            } else if p.stress_model == STRESS_MPPIC {
+            } else if mppic && !all_terms {
                 isotropic = mppic_stress(
                     eps,
                     p.mppic_pressure,
@@ -147,12 +153,12 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
                         p.mppic_epsilon,
                     )
                 };
-                isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
+                let mut ktgf_isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
                 // ∂p_p/∂εp at fixed Θ (the g0' term is left out: it only matters where the limiter,
                 // whose stiffness is added below, already dominates).
-                stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
+                let mut ktgf_stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
                 if eps > p.limiter_onset && !implicit {
-                    stiffness += mppic_stiffness(
+                    ktgf_stiffness += mppic_stiffness(
                         eps,
                         p.mppic_pressure,
                         p.mppic_exponent,
@@ -160,7 +166,7 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
                         p.mppic_epsilon,
                     );
                 }
-                if p.stress_model == STRESS_KTGF_STRESS && eps > p.stress_min_solids_fraction {
+                if (viscous || all_terms) && eps > p.stress_min_solids_fraction {
                     let mu = shear_viscosity_free_path_limited(
                         eps,
                         rho,
@@ -172,11 +178,40 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize) -> StressMaxima {
                     );
                     f.solids_shear_viscosity[c] = eps * mu;
                     f.solids_bulk_viscosity[c] = eps * bulk_viscosity(eps, rho, dp, theta, e, g0);
-                    max_nu = max_nu.max(mu / rho);
+                    // Only a model with viscous stress has the explicit viscosity Δt limit.
+                    if viscous {
+                        max_nu = max_nu.max(mu / rho);
+                    }
                 } else {
                     f.solids_shear_viscosity[c] = 0.0;
                     f.solids_bulk_viscosity[c] = 0.0;
                 }
+                if mppic {
+                    // All terms computed, the model's own used: the KTGF pressure is discarded.
+                    std::hint::black_box((ktgf_isotropic, ktgf_stiffness));
+                    (ktgf_isotropic, ktgf_stiffness) = if implicit {
+                        (0.0, 0.0)
+                    } else {
+                        (
+                            mppic_stress(
+                                eps,
+                                p.mppic_pressure,
+                                p.mppic_exponent,
+                                emax,
+                                p.mppic_epsilon,
+                            ),
+                            mppic_stiffness(
+                                eps,
+                                p.mppic_pressure,
+                                p.mppic_exponent,
+                                emax,
+                                p.mppic_epsilon,
+                            ),
+                        )
+                    };
+                }
+                isotropic = ktgf_isotropic;
+                stiffness = ktgf_stiffness;
             }
             if eps <= p.stress_min_solids_fraction {
                 stiffness = 0.0;
@@ -251,15 +286,18 @@ pub fn stress_shear(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize) -> (f3
 
 /// a_int at faces (m/s²). Wall, inlet and outlet faces get zero (parcels bounce off walls; the
 /// outlet removes them). Only the x-faces of rows 0..`rows` and the y-faces of rows 0..=`rows`
-/// (the south faces of those rows and the one above) are written, as `stress_cells`.
-pub fn stress_faces(p: &Params, f: &mut Fields, rows: usize) {
+/// (the south faces of those rows and the one above) are written, as `stress_cells`. With
+/// `all_terms` the viscous terms are computed for every model and discarded (`black_box`)
+/// where the model has none.
+pub fn stress_faces(p: &Params, f: &mut Fields, rows: usize, all_terms: bool) {
     let g = p.grid();
     let rho = p.particle_density;
     let viscous = p.stress_model == STRESS_KTGF_STRESS;
+    let discarded = all_terms && !viscous;
     let (x_rows, y_rows) = (rows.min(g.ny), (rows + 1).min(g.ny + 1));
     // The y-faces of row y_rows − 1 read the shear of the cells above them.
     let shear_cells = y_rows.min(g.ny) * g.nx;
-    let cell_shear: Vec<(f32, f32)> = if viscous {
+    let cell_shear: Vec<(f32, f32)> = if viscous || discarded {
         (0..shear_cells)
             .map(|c| {
                 let (i, j) = g.cell_ij(c);
@@ -285,6 +323,12 @@ pub fn stress_faces(p: &Params, f: &mut Fields, rows: usize) {
             if viscous {
                 div += (viscous_stress(&g, f, i, j).0 - viscous_stress(&g, f, i - 1, j).0) / g.dx;
                 div += 0.5 * (cell_shear[w].0 + cell_shear[e].0);
+            } else if discarded {
+                // The viscous terms of a model without them: computed, then discarded.
+                std::hint::black_box(
+                    (viscous_stress(&g, f, i, j).0 - viscous_stress(&g, f, i - 1, j).0) / g.dx
+                        + 0.5 * (cell_shear[w].0 + cell_shear[e].0),
+                );
             }
             f.stress_accel_x[k] = div / (eps * rho);
         }
@@ -305,6 +349,12 @@ pub fn stress_faces(p: &Params, f: &mut Fields, rows: usize) {
             if viscous {
                 div += (viscous_stress(&g, f, i, j).1 - viscous_stress(&g, f, i, j - 1).1) / g.dy;
                 div += 0.5 * (cell_shear[s].1 + cell_shear[n].1);
+            } else if discarded {
+                // The viscous terms of a model without them: computed, then discarded.
+                std::hint::black_box(
+                    (viscous_stress(&g, f, i, j).1 - viscous_stress(&g, f, i, j - 1).1) / g.dy
+                        + 0.5 * (cell_shear[s].1 + cell_shear[n].1),
+                );
             }
             f.stress_accel_y[k] = div / (eps * rho);
         }

@@ -21,7 +21,7 @@ use super::sort::SortKernels;
 use super::statistics::StatisticsKernels;
 use super::stress::StressKernels;
 use super::GpuContext;
-use crate::backend::Backend;
+use crate::backend::{Backend, Skips};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::{Error, Result};
@@ -31,6 +31,9 @@ pub struct Kernels {
     pub sort: SortKernels,
     pub scatter: ScatterKernels,
     pub stress: StressKernels,
+    /// The stress pass's all-model-terms variant, built when `Skips::model_terms` is first
+    /// turned off.
+    pub stress_all_terms: Option<StressKernels>,
     pub gas_predictor: GasPredictorKernels,
     pub pressure_assemble: PressureAssembleKernels,
     pub pressure_solve: PressureSolveKernels,
@@ -61,7 +64,8 @@ impl Kernels {
         Ok(Kernels {
             sort: SortKernels::new(ctx, b)?,
             scatter: ScatterKernels::new(ctx, b)?,
-            stress: StressKernels::new(ctx, b)?,
+            stress: StressKernels::new(ctx, b, false)?,
+            stress_all_terms: None,
             gas_predictor: GasPredictorKernels::new(ctx, b)?,
             pressure_assemble: PressureAssembleKernels::new(ctx, b)?,
             pressure_solve: PressureSolveKernels::new(ctx, b)?,
@@ -103,8 +107,8 @@ pub struct GpuBackend {
     cg_last_iterations: u32,
     /// The same for the packing solve.
     packing_last_iterations: u32,
-    /// Skip the work that changes nothing (`Backend::set_skip_empty`).
-    skip_empty: bool,
+    /// The work that changes nothing, skipped (`Backend::set_skips`).
+    skips: Skips,
 }
 
 impl GpuBackend {
@@ -132,16 +136,18 @@ impl GpuBackend {
             profiler: None,
             cg_last_iterations: 0,
             packing_last_iterations: 0,
-            skip_empty: true,
+            skips: Skips::ALL,
         })
     }
 
-    /// Every row unknown (an upload, or skipping switched): the next stress pass covers the
-    /// whole grid, and a pass without skipping reads ROWS_STRESS = ny.
+    /// Every row unknown (an upload, or skipping switched): the next stress pass and
+    /// `gather_prepare` cover the whole grid, and passes without skipping read ROWS_STRESS = ny
+    /// and ROWS_GATHER = ny + 1 (every y-face row).
     fn reset_stress_rows(&mut self) {
         self.flush();
         let ny = self.buffers.host_params.ny;
-        let words = [ny; super::stress::ROWS_WORDS as usize];
+        let mut words = [ny; super::stress::ROWS_WORDS as usize];
+        words[super::stress::ROWS_GATHER as usize] = ny + 1;
         self.ctx.queue.write_buffer(
             self.buffers.buffer("stress_rows"),
             0,
@@ -439,12 +445,28 @@ impl Backend for GpuBackend {
         self.pass("scatter", |pass, k, b| k.scatter.encode(pass, b));
     }
     fn stress(&mut self) {
-        let skip = self.skip_empty;
-        self.pass("stress", |pass, k, b| k.stress.encode(pass, b, skip));
+        let skip = self.skips.stress_rows;
+        let all_terms = !self.skips.model_terms;
+        self.pass("stress", |pass, k, b| {
+            let kernels = match (&k.stress_all_terms, all_terms) {
+                (Some(all), true) => all,
+                _ => &k.stress,
+            };
+            kernels.encode(pass, b, skip)
+        });
     }
-    fn set_skip_empty(&mut self, skip: bool) {
-        self.skip_empty = skip;
+    fn set_skips(&mut self, skips: Skips) {
+        if !skips.model_terms && self.kernels.stress_all_terms.is_none() {
+            // A shader that validates (tests/shader_interface.rs) builds; failing here is a bug.
+            let all = StressKernels::new(&self.ctx, &self.buffers, true)
+                .expect("the all-model-terms stress kernels build");
+            self.kernels.stress_all_terms = Some(all);
+        }
+        self.skips = skips;
         self.reset_stress_rows();
+    }
+    fn skips(&self) -> Skips {
+        self.skips
     }
     fn stress_stats(&mut self) -> Result<StepStats> {
         let bytes = self.stats_words()?;
@@ -514,8 +536,9 @@ impl Backend for GpuBackend {
         self.pass("correct", |pass, k, b| k.correct.encode(pass, b));
     }
     fn gather_advect(&mut self) {
+        let skip = self.skips.interpolation_rows;
         self.pass("gather_advect", |pass, k, b| {
-            k.gather_advect.encode(pass, b)
+            k.gather_advect.encode(pass, b, skip)
         });
     }
     fn step_stats(&mut self) -> Result<StepStats> {

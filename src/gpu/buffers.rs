@@ -68,6 +68,11 @@ fn scratch_sizes(p: &Params) -> Vec<(&'static str, u64)> {
         // the stress pass's row bounds and its indirect workgroup counts
         ("stress_rows", super::stress::ROWS_WORDS as u64 * u),
         ("stress_dispatch", super::stress::DISPATCH_WORDS as u64 * u),
+        // what a model computes but does not use, with `Skips::model_terms` off (stress.wgsl)
+        (
+            "discarded_terms",
+            ((nx + 1) * ny + nx * (ny + 1) + cells) * f,
+        ),
         // CG vectors (level 0, blocks of four) and the level-concatenated multigrid data
         ("cg_residual", blocks * f),
         ("cg_direction", blocks * f),

@@ -2,6 +2,7 @@
 //! `crate::cpu::gather_advect::gather_advect`): `gather_prepare` packs the face values, then one
 //! invocation per [`GATHER_RUN`] parcels.
 
+use super::stress::DISPATCH_GATHER;
 use super::{compose, GpuBuffers, GpuContext, Kernel, Shader, CLOSURES_WGSL};
 
 pub const GATHER_ADVECT_WGSL: &str = include_str!("../../shaders/gather_advect.wgsl");
@@ -14,6 +15,7 @@ pub fn shader_source() -> String {
 }
 
 pub struct GatherAdvectKernels {
+    pub gather_rows_bound: Kernel,
     pub gather_prepare: Kernel,
     pub gather_advect: Kernel,
 }
@@ -22,15 +24,29 @@ impl GatherAdvectKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<GatherAdvectKernels, String> {
         let shader = Shader::new(ctx, "gather_advect.wgsl", &shader_source())?;
         Ok(GatherAdvectKernels {
+            gather_rows_bound: Kernel::new(ctx, &shader, "gather_rows_bound", b)?,
             gather_prepare: Kernel::new(ctx, &shader, "gather_prepare", b)?,
             gather_advect: Kernel::new(ctx, &shader, "gather_advect", b)?,
         })
     }
 
-    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+    /// `gather_prepare`, then the parcels. With `skip_rows`, `gather_prepare` covers only the
+    /// rows `gather_rows_bound` finds (those a parcel's stencil can touch), through an indirect
+    /// dispatch; without, the whole grid (and `ROWS_GATHER` must hold ny + 1, see
+    /// `GpuBackend::set_skips`).
+    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers, skip_rows: bool) {
         let p = &b.host_params;
-        self.gather_prepare
-            .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1) + p.nx * p.ny);
+        if skip_rows {
+            self.gather_rows_bound.dispatch_groups(pass, 1, 1);
+            self.gather_prepare.dispatch_indirect(
+                pass,
+                b.buffer("stress_dispatch"),
+                DISPATCH_GATHER as u64 * 4,
+            );
+        } else {
+            self.gather_prepare
+                .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1) + p.nx * p.ny);
+        }
         // Workgroup w owns parcels [w WG RUN, (w+1) WG RUN): ceil(n/RUN) invocations cover all.
         self.gather_advect
             .dispatch(pass, b.n_parcels().div_ceil(GATHER_RUN));

@@ -10,8 +10,8 @@ use super::gather_advect::GATHER_RUN;
 use super::pressure_solve::CgScalars;
 use super::scatter::SCATTER_RUN;
 use super::stress::{
-    DISPATCH_CELLS, DISPATCH_FACES, MAX_WORKGROUPS_PER_DIMENSION, ROWS_NEEDED_LAST, ROWS_OCCUPIED,
-    ROWS_STRESS,
+    DISPATCH_CELLS, DISPATCH_FACES, DISPATCH_GATHER, MAX_WORKGROUPS_PER_DIMENSION, ROWS_GATHER,
+    ROWS_NEEDED_LAST, ROWS_OCCUPIED, ROWS_STRESS,
 };
 use super::WORKGROUP_SIZE;
 use crate::grid::{CENTRE_OFFSET, CIC_BITS, CIC_ONE, FACE_OFFSET};
@@ -83,8 +83,10 @@ pub fn prelude() -> String {
         ROWS_OCCUPIED,
         ROWS_NEEDED_LAST,
         ROWS_STRESS,
+        ROWS_GATHER,
         DISPATCH_CELLS,
         DISPATCH_FACES,
+        DISPATCH_GATHER,
         MAX_WORKGROUPS_PER_DIMENSION,
     ]);
     s.push_str(&step_stat_slots());

@@ -100,7 +100,7 @@ pub fn time_kernel(
     }
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
         "scatter" => k.scatter.encode_accumulate(pass, b),
-        "gather_advect" => k.gather_advect.encode(pass, b),
+        "gather_advect" => k.gather_advect.encode(pass, b, true),
         "statistics" => k.statistics.encode(pass, b),
         "cg_apply" => ps.cg_apply.dispatch_groups(pass, ps.groups(), 1),
         "cg_update" => ps.cg_update.dispatch_groups(pass, ps.groups(), 1),

@@ -67,7 +67,8 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
         ("sort.wgsl", sort::shader_source()),
         ("scatter.wgsl (i32 sums)", scatter::shader_source(false)),
         ("scatter.wgsl (i64 pairs)", scatter::shader_source(true)),
-        ("stress.wgsl", stress::shader_source()),
+        ("stress.wgsl", stress::shader_source(false)),
+        ("stress.wgsl (all model terms)", stress::shader_source(true)),
         ("gas_predictor.wgsl", gas_predictor::shader_source()),
         ("pressure_assemble.wgsl", pressure_assemble::shader_source()),
         (
