@@ -45,6 +45,28 @@ fn packing_face_coefficient(eps_a: f32, eps_b: f32) -> f32 {
     return params.dt * params.dt * max(slope, 0.0) / params.particle_density;
 }
 
+// The free surface of a packed layer: dense past εmax, empty below FREE_SURFACE_EMPTY of it, the
+// cell beyond the dense one at least LAYER_FRACTION of it (packed_layer_free_surface).
+fn packed_layer_free_surface(dense: f32, empty: f32, beyond: f32) -> bool {
+    return dense > params.packing_limit && empty < FREE_SURFACE_EMPTY * dense
+        && beyond >= LAYER_FRACTION * dense;
+}
+
+// packing_face_coefficient_between: a_beyond / b_beyond are the cells across a and b from the
+// face (the dense value itself at a wall); zero on the free surface of a packed layer.
+fn packing_face_coefficient_between(a_beyond: f32, eps_a: f32, eps_b: f32, b_beyond: f32) -> f32 {
+    var free: bool;
+    if (eps_a > eps_b) {
+        free = packed_layer_free_surface(eps_a, eps_b, a_beyond);
+    } else {
+        free = packed_layer_free_surface(eps_b, eps_a, b_beyond);
+    }
+    if (free) {
+        return 0.0;
+    }
+    return packing_face_coefficient(eps_a, eps_b);
+}
+
 fn stiffness_at(i: u32, j: u32) -> f32 {
     return packing_stiffness_over_density(solids_fraction[cell(i, j)]);
 }
@@ -54,14 +76,34 @@ fn coef_x_at(i: u32, j: u32) -> f32 {
     if (xface_on_side_wall(i)) {
         return 0.0;
     }
-    return packing_face_coefficient(solids_fraction[cell(i - 1u, j)], solids_fraction[cell(i, j)]);
+    let a = solids_fraction[cell(i - 1u, j)];
+    let b = solids_fraction[cell(i, j)];
+    var a_beyond = a;
+    if (i >= 2u) {
+        a_beyond = solids_fraction[cell(i - 2u, j)];
+    }
+    var b_beyond = b;
+    if (i + 1u < params.nx) {
+        b_beyond = solids_fraction[cell(i + 1u, j)];
+    }
+    return packing_face_coefficient_between(a_beyond, a, b, b_beyond);
 }
 
 fn coef_y_at(i: u32, j: u32) -> f32 {
     if (j == 0u || yface_is_outlet(j)) {
         return 0.0;
     }
-    return packing_face_coefficient(solids_fraction[cell(i, j - 1u)], solids_fraction[cell(i, j)]);
+    let a = solids_fraction[cell(i, j - 1u)];
+    let b = solids_fraction[cell(i, j)];
+    var a_beyond = a;
+    if (j >= 2u) {
+        a_beyond = solids_fraction[cell(i, j - 2u)];
+    }
+    var b_beyond = b;
+    if (j + 1u < params.ny) {
+        b_beyond = solids_fraction[cell(i, j + 1u)];
+    }
+    return packing_face_coefficient_between(a_beyond, a, b, b_beyond);
 }
 
 // One invocation per cell: τ′/ρp, its west and south face coefficients (the east and north ones

@@ -7,6 +7,7 @@
 use crate::case::Case;
 use crate::cpu::CpuBackend;
 use crate::params::Params;
+use crate::run::PACKING_TOLERANCE;
 use crate::solver::{case_grid, Solver};
 use crate::state::{Fields, Parcels};
 use crate::{Error, Result};
@@ -57,13 +58,17 @@ pub fn seed_parcels(case: &Case) -> Parcels {
     }
 }
 
-/// A seeded bed whose largest cell solids fraction (after the start-up scatter) is past εmax is
-/// refused: the range checks allow `bed.solids_fraction` up to εmax, but the CIC deposit of a
-/// few parcels per cell overshoots it in some cells (e.g. one parcel per bed cell at εmax).
+/// A seeded bed with a cell past εmax + [`PACKING_TOLERANCE`] (the bound every output is held
+/// to) after the start-up scatter is refused. A bed asked for at εmax (`bed.solids_fraction =
+/// particles.packing_limit`, which the range checks allow) starts a little above it in some cells
+/// — the lattice's partial top row and its aliasing with the grid put the reduced bubbling bed's
+/// cells at 0.6037–0.6071 for 0.6 — and runs: the packing correction removes that excess like
+/// any other. What is refused is sampling noise beyond the bound: about one parcel per bed cell,
+/// where each parcel's jitter moves a tenth of a cell's εp (0.638 for 0.58).
 pub fn refuse_overpacked_seed(max_solids_fraction: f64, packing_limit: f64) -> Result<()> {
-    if max_solids_fraction > packing_limit {
+    if max_solids_fraction > packing_limit + PACKING_TOLERANCE {
         return Err(Error::Input(format!(
-            "the seeded bed overpacks a cell: solids fraction {max_solids_fraction:.4} above particles.packing_limit = {packing_limit}; lower bed.solids_fraction or use more parcels"
+            "the seeded bed overpacks a cell: solids fraction {max_solids_fraction:.4} above particles.packing_limit = {packing_limit} + {PACKING_TOLERANCE} (too few parcels per bed cell for the grid to see a uniform bed); lower bed.solids_fraction or use more parcels"
         )));
     }
     Ok(())

@@ -363,9 +363,10 @@ struct StabilityArgs {
     /// Which backend computes the runs.
     #[arg(long, value_enum, default_value_t = Backend::Cpu)]
     backend: Backend,
-    /// Simulated time of each run (s).
-    #[arg(long, default_value_t = 0.3, value_name = "SECONDS")]
-    end_time: f64,
+    /// Simulated time of every run (s) [default: each scenario's own: 0.3 s, 1.5 s for the
+    /// blown-out beds inflow-6 and inflow-8]
+    #[arg(long, value_name = "SECONDS")]
+    end_time: Option<f64>,
     /// Runs at a time.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -560,6 +561,31 @@ fn bench_accuracy(args: AccuracyArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// "0.3 s", or "0.3 s (1.5 s: inflow-6, inflow-8)" where scenarios ran for different times.
+fn simulated_each(results: &[fluidbed::stability::RunResult]) -> String {
+    let mut times: Vec<(f64, Vec<&str>)> = Vec::new();
+    for r in results {
+        match times.iter_mut().find(|(t, _)| *t == r.end_time) {
+            Some((_, names)) if names.contains(&r.scenario.as_str()) => {}
+            Some((_, names)) => names.push(&r.scenario),
+            None => times.push((r.end_time, vec![&r.scenario])),
+        }
+    }
+    times.sort_by_key(|t| std::cmp::Reverse(t.1.len()));
+    let mut it = times.iter();
+    let Some((t0, _)) = it.next() else {
+        return "0 s".into();
+    };
+    let rest: Vec<String> = it
+        .map(|(t, n)| format!("{t} s: {}", n.join(", ")))
+        .collect();
+    if rest.is_empty() {
+        format!("{t0} s")
+    } else {
+        format!("{t0} s ({})", rest.join("; "))
+    }
+}
+
 fn bench_stability(args: StabilityArgs) -> Result<ExitCode> {
     use fluidbed::stability::{run_suite, table, Outcome, SuiteOptions};
     let opts = SuiteOptions {
@@ -594,10 +620,10 @@ fn bench_stability(args: StabilityArgs) -> Result<ExitCode> {
     let command: Vec<String> = std::env::args().collect();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let heading = format!(
-        "# fluidbed bench stability\n\n- command: `{}`\n- {} runs, {} s simulated each, {} jobs, {:.0} s wall: {} completed ({overpacked} of them with an output above εmax + 0.02), {} diverged, {} refused before start\n- machine: {cores} cores; load average (1, 5, 15 min) {load_before} at the start, {} at the end",
+        "# fluidbed bench stability\n\n- command: `{}`\n- {} runs, {} simulated each, {} jobs, {:.0} s wall: {} completed ({overpacked} of them with an output above εmax + 0.02), {} diverged, {} refused before start\n- machine: {cores} cores; load average (1, 5, 15 min) {load_before} at the start, {} at the end",
         command.join(" "),
         results.len(),
-        opts.end_time,
+        simulated_each(&results),
         opts.jobs,
         start.elapsed().as_secs_f64(),
         count("completed"),

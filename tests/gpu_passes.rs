@@ -451,12 +451,28 @@ fn packing_correction_matches_cpu() {
     for (k, &c) in densest.iter().take(12).enumerate() {
         packed.solids_fraction[c] = params.packing_limit + 0.005 * (k + 1) as f32;
     }
+    // Each column's top bed cell packed past εmax under an emptied cell: the free surface of a
+    // packed layer, where the face carries no flux (`packed_layer_free_surface`).
+    let mut surface = plain.clone();
+    let (nx, ny) = (params.nx as usize, params.ny as usize);
+    for i in 0..nx {
+        if let Some(j) = (1..ny - 1)
+            .rev()
+            .find(|&j| plain.solids_fraction[i + j * nx] > 0.3)
+        {
+            surface.solids_fraction[i + j * nx] = params.packing_limit + 0.04;
+            surface.solids_fraction[i + (j + 1) * nx] = 0.0;
+        }
+    }
     for (model, fields) in [
         (STRESS_MPPIC, &plain),
         (STRESS_KTGF_STRESS, &plain),
         (STRESS_MPPIC, &packed),
         (STRESS_KTGF_STRESS, &packed),
+        (STRESS_MPPIC, &surface),
+        (STRESS_KTGF_STRESS, &surface),
     ] {
+        let fields_in = fields;
         let fields = fields.clone();
         let mut p = params;
         p.stress_model = model;
@@ -494,6 +510,23 @@ fn packing_correction_matches_cpu() {
             1e-5,
         );
         assert_close("packing_diag", &fc.packing_diag, &fg.packing_diag, 1e-5);
+        if std::ptr::eq(fields_in, &surface) {
+            // The surface faces are closed on both backends (zero, not a few ulp).
+            let closed = |f: &Fields| {
+                (nx..nx * ny)
+                    .filter(|&k| {
+                        let (a, b) = (fields.solids_fraction[k - nx], fields.solids_fraction[k]);
+                        a > params.packing_limit && b == 0.0 && f.packing_coef_y[k] == 0.0
+                    })
+                    .count()
+            };
+            assert!(
+                closed(&fc) >= nx / 2,
+                "{} of {nx} surfaces closed",
+                closed(&fc)
+            );
+            assert_eq!(closed(&fc), closed(&fg));
+        }
         // Both solutions satisfy ‖r‖ ≤ 1e-6 ‖b‖ (b = εp ≲ 0.62): εp* agrees to ~κ·1e-6 of it.
         assert_close(
             "packing_fraction",

@@ -198,7 +198,7 @@ fn the_suite_writes_its_csv_and_table() {
     let opts = stability::SuiteOptions {
         cases_dir: cases,
         backend: BackendChoice::Cpu,
-        end_time: 0.01,
+        end_time: Some(0.01),
         jobs: 2,
         scenarios: vec!["restitution-1.0".into(), "cells-50-diameters".into()],
         models: vec!["mppic".into(), "ktgf-stress".into()],

@@ -37,7 +37,8 @@ pub const SECANT_MIN_DIFFERENCE: f32 = 1e-3;
 /// secant (τ(b) − τ(a))/(b − a) of the implicit packing stress (`closures::implicit_packing_stress`), so D_f (b − a) = Δt² (τ(b) − τ(a))/ρp and
 /// the correction's force sums, face by face, to the stress's values at the boundary, as
 /// ∇τ does (an averaged tangent stiffness does not telescope: a dense spot would push the bed
-/// off the distributor); the tangent at the mean where b ≈ a.
+/// off the distributor); the tangent at the mean where b ≈ a. Zero on the free surface of a
+/// packed layer: [`packing_face_coefficient_between`].
 #[inline]
 pub fn packing_face_coefficient(p: &Params, eps_a: f32, eps_b: f32) -> f32 {
     if eps_a.max(eps_b) <= p.stress_min_solids_fraction {
@@ -53,6 +54,54 @@ pub fn packing_face_coefficient(p: &Params, eps_a: f32, eps_b: f32) -> f32 {
     dt2 * slope.max(0.0) / p.particle_density
 }
 
+/// A free surface's empty side holds less than this fraction of the dense side's εp.
+pub const FREE_SURFACE_EMPTY: f32 = 0.05;
+/// A dense cell is part of a layer when the cell beyond it (across it from the free surface)
+/// holds at least this fraction of its εp; a wall beyond counts as a layer.
+pub const LAYER_FRACTION: f32 = 0.5;
+
+/// Whether the correction carries no flux through a face: `dense` is past εmax, `empty` holds
+/// less than [`FREE_SURFACE_EMPTY`] of it, and `beyond` (the cell across the dense one from
+/// the face; the dense value itself at a wall) at least [`LAYER_FRACTION`] of it, so the face is
+/// the free surface of a packed layer, whose excess then leaves through the layer's other
+/// faces. The parcels cannot realize a flux into the empty cell: `packing_move` interpolates
+/// u_c linearly between a cell's faces, so the large u_c of the free face (the secant τ(εp)/εp
+/// over the face-mean εp: 2–3 m/s at Δt = 10⁻³ s) also moves the parcels near the cell's far
+/// face toward its centre, which the CIC grid reads as compaction: the top row of a lifting bed
+/// went from 0.613 to 0.622 in a move whose solve asked 0.578, and to 0.65 over steps
+/// (docs/stability.md). An isolated clump (no layer beyond) keeps every face: closed on all
+/// sides it could not be emptied (a blown-out bed packed one to 0.78). Only cells past εmax
+/// see it, so a bed below εmax is unchanged.
+#[inline]
+pub fn packed_layer_free_surface(p: &Params, dense: f32, empty: f32, beyond: f32) -> bool {
+    dense > p.packing_limit
+        && empty < FREE_SURFACE_EMPTY * dense
+        && beyond >= LAYER_FRACTION * dense
+}
+
+/// The face coefficient between cells a and b (`a_beyond`, `b_beyond`: the cells across a and
+/// b from the face, `None` at a wall): [`packing_face_coefficient`], zero on the free surface of
+/// a packed layer ([`packed_layer_free_surface`]).
+#[inline]
+pub fn packing_face_coefficient_between(
+    p: &Params,
+    a_beyond: Option<f32>,
+    eps_a: f32,
+    eps_b: f32,
+    b_beyond: Option<f32>,
+) -> f32 {
+    let free = if eps_a > eps_b {
+        packed_layer_free_surface(p, eps_a, eps_b, a_beyond.unwrap_or(eps_a))
+    } else {
+        packed_layer_free_surface(p, eps_b, eps_a, b_beyond.unwrap_or(eps_b))
+    };
+    if free {
+        0.0
+    } else {
+        packing_face_coefficient(p, eps_a, eps_b)
+    }
+}
+
 /// `packing_assemble`: τ′/ρp per cell, and the system εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) =
 /// εp (face coefficients zero on walls, distributor and outlet) with the warm start εp* = εp.
 pub fn packing_assemble(p: &Params, f: &mut Fields) {
@@ -66,7 +115,15 @@ pub fn packing_assemble(p: &Params, f: &mut Fields) {
             f.packing_coef_x[g.xface(i, j)] = if g.xface_on_side_wall(i) {
                 0.0
             } else {
-                packing_face_coefficient(p, e[g.cell(i - 1, j)], e[g.cell(i, j)])
+                let west = (i >= 2).then(|| e[g.cell(i - 2, j)]);
+                let east = (i + 1 < g.nx).then(|| e[g.cell(i + 1, j)]);
+                packing_face_coefficient_between(
+                    p,
+                    west,
+                    e[g.cell(i - 1, j)],
+                    e[g.cell(i, j)],
+                    east,
+                )
             };
         }
     }
@@ -75,7 +132,15 @@ pub fn packing_assemble(p: &Params, f: &mut Fields) {
             f.packing_coef_y[g.yface(i, j)] = if j == 0 || g.yface_is_outlet(j) {
                 0.0
             } else {
-                packing_face_coefficient(p, e[g.cell(i, j - 1)], e[g.cell(i, j)])
+                let south = (j >= 2).then(|| e[g.cell(i, j - 2)]);
+                let north = (j + 1 < g.ny).then(|| e[g.cell(i, j + 1)]);
+                packing_face_coefficient_between(
+                    p,
+                    south,
+                    e[g.cell(i, j - 1)],
+                    e[g.cell(i, j)],
+                    north,
+                )
             };
         }
     }
@@ -209,6 +274,45 @@ pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut S
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_correction_flux_through_the_free_surface_of_a_packed_layer() {
+        let mut p = Params {
+            packing_limit: 0.6,
+            stress_min_solids_fraction: 1e-6,
+            particle_density: 2500.0,
+            mppic_pressure: 100.0,
+            mppic_exponent: 3.0,
+            mppic_epsilon: 0.01,
+            limiter_onset: 0.57,
+            stress_model: crate::params::STRESS_KTGF_STRESS,
+            dt: 1e-3,
+            dx: 0.5 / 30.0,
+            dy: 0.7 / 42.0,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let coef = |p: &Params, ab, a, b, bb| packing_face_coefficient_between(p, ab, a, b, bb);
+        // A layer's top row past εmax (0.54 below it, 0.01 above), either way round, and one
+        // against a wall: no flux.
+        assert_eq!(coef(&p, Some(0.54), 0.64, 0.01, Some(0.0)), 0.0);
+        assert_eq!(coef(&p, Some(0.0), 0.01, 0.64, Some(0.54)), 0.0);
+        assert_eq!(coef(&p, None, 0.64, 0.01, Some(0.0)), 0.0);
+        let secant = packing_face_coefficient(&p, 0.64, 0.01);
+        assert!(secant > 0.0);
+        // An isolated clump (0.2 beyond it), a neighbour that is not empty (0.04 > 0.05 × 0.64)
+        // and a surface below εmax keep the secant.
+        assert_eq!(coef(&p, Some(0.2), 0.64, 0.01, Some(0.0)), secant);
+        assert_eq!(
+            coef(&p, Some(0.54), 0.64, 0.04, Some(0.0)),
+            packing_face_coefficient(&p, 0.64, 0.04)
+        );
+        p.stress_model = crate::params::STRESS_MPPIC;
+        assert!(!packed_layer_free_surface(&p, 0.59, 0.0, 0.59));
+        assert_eq!(
+            coef(&p, Some(0.59), 0.59, 0.0, None),
+            packing_face_coefficient(&p, 0.59, 0.0)
+        );
+    }
 
     #[test]
     fn a_wall_pushes_and_never_pulls() {

@@ -80,6 +80,8 @@ pub fn prelude() -> String {
         MG_COARSEST_SWEEPS = COARSEST_SWEEPS,
         MG_COARSE_SCALE = COARSE_CORRECTION_SCALE,
         SECANT_MIN_DIFFERENCE = crate::cpu::packing_correction::SECANT_MIN_DIFFERENCE,
+        FREE_SURFACE_EMPTY = crate::cpu::packing_correction::FREE_SURFACE_EMPTY,
+        LAYER_FRACTION = crate::cpu::packing_correction::LAYER_FRACTION,
         ROWS_OCCUPIED,
         ROWS_NEEDED_LAST,
         ROWS_STRESS,

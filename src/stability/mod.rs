@@ -126,8 +126,8 @@ pub struct SuiteOptions {
     /// The folder of the shipped case files.
     pub cases_dir: PathBuf,
     pub backend: BackendChoice,
-    /// Simulated time of each run (s).
-    pub end_time: f64,
+    /// Simulated time of every run (s); `None`: each scenario's own ([`Scenario::end_time`]).
+    pub end_time: Option<f64>,
     /// Runs at a time (each uses one thread on the CPU backend).
     pub jobs: usize,
     /// Scenario names to run (empty: all).
@@ -177,11 +177,12 @@ pub fn selected_runs(o: &SuiteOptions) -> Result<Vec<(Scenario, &'static str)>> 
 
 /// Run every selected (scenario, model) pair, `jobs` at a time; results in table order.
 pub fn run_suite(o: &SuiteOptions) -> Result<Vec<RunResult>> {
-    if !(o.end_time.is_finite() && o.end_time > 0.0) {
-        return Err(Error::Input(format!(
-            "--end-time = {}: must be a positive number of seconds",
-            o.end_time
-        )));
+    if let Some(t) = o.end_time {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::Input(format!(
+                "--end-time = {t}: must be a positive number of seconds"
+            )));
+        }
     }
     for base in [Base::Bubbling, Base::Jet] {
         let path = o.cases_dir.join(base.file());
@@ -213,7 +214,7 @@ pub fn run_suite(o: &SuiteOptions) -> Result<Vec<RunResult>> {
                     &o.cases_dir,
                     scenario,
                     model,
-                    o.end_time,
+                    o.end_time.unwrap_or(scenario.end_time),
                     o.backend,
                     &o.extra,
                 );

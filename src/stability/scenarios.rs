@@ -36,7 +36,17 @@ pub struct Scenario {
     pub base: Base,
     /// `key=value` overrides on top of the base's reduction (the stress model is added per run).
     pub overrides: &'static [&'static str],
+    /// Simulated time of its runs (s) unless the suite is given one for all.
+    pub end_time: f64,
 }
+
+/// Simulated time of a scenario's runs (s): the issue's own trials ran 0.3 s.
+pub const DEFAULT_END_TIME: f64 = 0.3;
+
+/// Simulated time of the blown-out beds (s): long enough for the column to empty through the
+/// outlet (the run ends when the last parcel has left); at 0.3 s 1 400–5 500 of the 20 000
+/// parcels were still in it.
+pub const ELUTRIATION_END_TIME: f64 = 1.5;
 
 impl Scenario {
     /// Every override of a run of this scenario with `model`, in the order applied.
@@ -70,14 +80,19 @@ pub fn all() -> Vec<Scenario> {
         name,
         base,
         overrides,
+        end_time: DEFAULT_END_TIME,
+    };
+    let elutriation = |name, overrides| Scenario {
+        end_time: ELUTRIATION_END_TIME,
+        ..s(name, Bubbling, overrides)
     };
     vec![
         s("jet-10", Jet, &["gas.jet_velocity=10"]),
         s("jet-30", Jet, &["gas.jet_velocity=30"]),
         s("jet-50", Jet, &["gas.jet_velocity=50"]),
         // Above the 700 µm terminal velocity (5.0 m/s): the bed is blown out of the column.
-        s("inflow-6", Bubbling, &["gas.inlet_velocity=6"]),
-        s("inflow-8", Bubbling, &["gas.inlet_velocity=8"]),
+        elutriation("inflow-6", &["gas.inlet_velocity=6"]),
+        elutriation("inflow-8", &["gas.inlet_velocity=8"]),
         s("seeded-at-emax", Bubbling, &["bed.solids_fraction=0.6"]),
         s("restitution-0.5", Bubbling, &["particles.restitution=0.5"]),
         // The shipped value: this is also the plain reduced bubbling bed.
