@@ -107,7 +107,7 @@ fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
 }
 
 #[test]
-#[ignore = "top-surface parcels still slide through the packed bed at ~0.1 m/s (no damping of a parcel's velocity relative to its neighbours; issue 12)"]
+#[ignore = "the packed bed rings: cell-mean solids velocity up to 0.26 m/s in its loosened top rows at 0.4 s with mppic, damped only by the drag (no dense-regime dissipation; docs/stability.md, issue 12)"]
 fn bed_without_inflow_stays_still() {
     let r = run("no-inflow", "mppic", 0.2);
     assert_stable(&r);

@@ -45,8 +45,8 @@ pub const DEFAULT_END_TIME: f64 = 0.3;
 
 /// Simulated time of the blown-out beds (s): long enough for the column to empty through the
 /// outlet (the run ends when the last parcel has left); at 0.3 s 1 400–5 500 of the 20 000
-/// parcels were still in it.
-pub const ELUTRIATION_END_TIME: f64 = 1.5;
+/// parcels were still in it, at 1.5 s up to 1 539 (wall clusters in slower gas).
+pub const ELUTRIATION_END_TIME: f64 = 3.0;
 
 impl Scenario {
     /// Every override of a run of this scenario with `model`, in the order applied.
