@@ -13,10 +13,11 @@ use crate::Result;
 use std::time::Instant;
 
 /// The passes of SPEC §3.3 in step order (the names backends report).
-pub const PASSES: [&str; 9] = [
+pub const PASSES: [&str; 10] = [
     "sort_parcels",
     "scatter",
     "packing_correction",
+    "packing_move",
     "stress",
     "gas_predictor",
     "pressure_assemble",

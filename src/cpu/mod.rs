@@ -185,7 +185,7 @@ impl Backend for CpuBackend {
         }))
     }
     fn packing_move(&mut self) {
-        self.timed("packing_correction", |s| {
+        self.timed("packing_move", |s| {
             packing_correction::packing_velocity(&s.params, &mut s.fields);
             packing_correction::packing_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
         })

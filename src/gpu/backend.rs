@@ -528,7 +528,7 @@ impl Backend for GpuBackend {
         ] {
             self.encoder().clear_buffer(&stats, offset as u64, Some(4));
         }
-        self.pass("packing_correction", |pass, k, b| {
+        self.pass("packing_move", |pass, k, b| {
             k.packing_correction.encode_move(pass, b)
         });
     }
