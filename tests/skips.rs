@@ -69,6 +69,9 @@ fn scene(case: &Case) -> Parcels {
 struct Step {
     occupied: usize,
     packing_iterations: u32,
+    /// Whether the step ran `packing_move` (and so the second scatter), from the backend's
+    /// pass timers (None where the backend has none).
+    moved: Option<bool>,
     parcels: Parcels,
     fields: Fields,
 }
@@ -92,10 +95,22 @@ fn run<B: Backend>(
     backend.set_skips(skips);
     let g = case_grid(case);
     let mut s = Solver::new(case, backend, &scene(case)).unwrap();
+    // Pass timers name the passes each step ran (timing changes no result).
+    let timed = s.backend.enable_profiling().is_ok();
+    if timed {
+        s.backend.take_pass_times().unwrap();
+    }
     let mut needed_last = g.ny;
     (0..STEPS)
         .map(|_| {
             let report = s.step().unwrap();
+            let moved = timed.then(|| {
+                s.backend
+                    .take_pass_times()
+                    .unwrap()
+                    .iter()
+                    .any(|(pass, _)| *pass == "packing_move")
+            });
             let (parcels, fields) = common::download(&mut s.backend);
             // The fields' εp is the one the stress pass and the gather saw (the gather moves
             // only parcels).
@@ -120,6 +135,7 @@ fn run<B: Backend>(
             Step {
                 occupied,
                 packing_iterations: report.packing.iterations,
+                moved,
                 parcels,
                 fields,
             }
@@ -286,6 +302,14 @@ fn check_every_skip<B: Backend>(
                     all.iter().any(|s| s.packing_iterations == 0),
                     "{tag}: no step had a packing solve without iterations (nothing skipped)"
                 );
+                // The switch does its work: with the skip every step moves exactly when its
+                // solve iterated; without it every step moves.
+                for (k, (a, f)) in all.iter().zip(&full).enumerate() {
+                    if let (Some(a_moved), Some(f_moved)) = (a.moved, f.moved) {
+                        assert_eq!(a_moved, a.packing_iterations > 0, "{tag}: step {}", k + 1);
+                        assert!(f_moved, "{tag}: step {} skipped the move", k + 1);
+                    }
+                }
                 // Why the move changes no bit: where the solve took no iteration, the full
                 // run's correction velocity u_c is exactly zero at every face.
                 for (k, s) in full.iter().enumerate() {
