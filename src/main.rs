@@ -258,15 +258,8 @@ struct BenchArgs {
     /// see the same machine load
     #[arg(long, default_value_t = 5)]
     rounds: usize,
-    /// Which backends to time.
-    #[arg(long, value_enum, default_value_t = BenchBackend::Both)]
-    backend: BenchBackend,
-    /// Also write the tables (with machine, adapter and command) to this Markdown file.
-    #[arg(long, value_name = "FILE")]
-    report: Option<PathBuf>,
-    /// Replace an existing --report file.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    out: BenchOutput,
     /// Start from a randomly ordered parcel array (a long-mixed bed), to measure the effect of
     /// numerics.sort_interval.
     #[arg(long)]
@@ -282,6 +275,33 @@ struct BenchArgs {
           num_args = 0..=1, default_missing_value = "all",
           value_parser = ["all", "stress-rows", "model-terms", "second-scatter", "interpolation-rows"])]
     skip_both: Option<String>,
+}
+
+/// Which backends a benchmark times and where its Markdown report goes.
+#[derive(Args)]
+struct BenchOutput {
+    /// Which backends to time.
+    #[arg(long, value_enum, default_value_t = BenchBackend::Both)]
+    backend: BenchBackend,
+    /// Also write the tables (with machine and command) to this Markdown file.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    /// Replace an existing --report file.
+    #[arg(long)]
+    force: bool,
+}
+
+impl BenchOutput {
+    /// Refuse before any work to replace a report without --force.
+    fn check_report(&self) -> Result<()> {
+        match &self.report {
+            Some(path) if path.exists() && !self.force => Err(Error::Input(format!(
+                "--report {} exists; pass --force to replace it",
+                path.display()
+            ))),
+            _ => Ok(()),
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -336,15 +356,8 @@ struct TimestepArgs {
     /// The window is taken in this many rounds alternating between the runs.
     #[arg(long, default_value_t = 5)]
     rounds: usize,
-    /// Which backends.
-    #[arg(long, value_enum, default_value_t = BenchBackend::Both)]
-    backend: BenchBackend,
-    /// Also write the table (with machine and command) to this Markdown file.
-    #[arg(long, value_name = "FILE")]
-    report: Option<PathBuf>,
-    /// Replace an existing --report file.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    out: BenchOutput,
 }
 
 #[derive(Args)]
@@ -776,14 +789,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
     if args.steps == 0 {
         return Err(Error::Input("--steps must be at least 1".into()));
     }
-    if let Some(path) = &args.report {
-        if path.exists() && !args.force {
-            return Err(Error::Input(format!(
-                "--report {} exists; pass --force to replace it",
-                path.display()
-            )));
-        }
-    }
+    args.out.check_report()?;
     let params = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
     outln!(
         "case {} ({} parcels, {} x {} cells), {} warm-up + {} timed (in {} alternating rounds) + {} profiled steps",
@@ -826,7 +832,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
         timers.push((timer, source));
         Ok(())
     };
-    if args.backend != BenchBackend::Cpu {
+    if args.out.backend != BenchBackend::Cpu {
         for &skip in &skips {
             let ctx = fluidbed::gpu::gpu_context()
                 .map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
@@ -835,7 +841,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
             add(Box::new(gpu), skip, "GPU timestamp queries")?;
         }
     }
-    if args.backend != BenchBackend::Gpu {
+    if args.out.backend != BenchBackend::Gpu {
         for &skip in &skips {
             add(
                 Box::new(fluidbed::cpu::CpuBackend::new(params)),
@@ -859,7 +865,7 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
         ));
     }
     out!("{tables}");
-    if let Some(path) = &args.report {
+    if let Some(path) = &args.out.report {
         let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
             .ok()
             .and_then(|s| {
@@ -909,14 +915,7 @@ fn bench_timestep(args: TimestepArgs) -> Result<ExitCode> {
             )));
         }
     }
-    if let Some(path) = &args.report {
-        if path.exists() && !args.force {
-            return Err(Error::Input(format!(
-                "--report {} exists; pass --force to replace it",
-                path.display()
-            )));
-        }
-    }
+    args.out.check_report()?;
     let variants = if args.variants.is_empty() {
         vec![Variant::parse("case")?]
     } else {
@@ -925,7 +924,7 @@ fn bench_timestep(args: TimestepArgs) -> Result<ExitCode> {
             .map(|v| Variant::parse(v))
             .collect::<Result<Vec<_>>>()?
     };
-    let backends: &[&str] = match args.backend {
+    let backends: &[&str] = match args.out.backend {
         BenchBackend::Cpu => &["cpu"],
         BenchBackend::Gpu => &["gpu"],
         BenchBackend::Both => &["gpu", "cpu"],
@@ -953,7 +952,7 @@ fn bench_timestep(args: TimestepArgs) -> Result<ExitCode> {
     let results = timestep_bench(&bench, &make, &|line| eprintln!("{line}"))?;
     let table = timestep_table(&results);
     out!("{table}");
-    if let Some(path) = &args.report {
+    if let Some(path) = &args.out.report {
         let command: Vec<String> = std::env::args().collect();
         let doc = format!(
             "# fluidbed bench timestep\n\n- case: `{}`\n- command: `{}`\n- every run from the seeded bed, untimed to t = {} s, then {} s timed in {} rounds alternating between the runs\n\n{table}",
