@@ -335,7 +335,7 @@ enum BenchCommand {
 #[derive(Args)]
 #[command(
     after_help = "Example (docs/benchmarks.md, issue 12: explicit packing against the shipped implicit one):\n  \
-    fluidbed bench timestep --variant before=numerics.packing=explicit,model.free_path_limit=false --variant after --warmup-time 0.3 --time 0.1"
+    fluidbed bench timestep --variant before=numerics.packing=explicit,model.free_path_limit=false --variant after --warmup-time 0.25 --time 0.1 --rounds 5"
 )]
 struct TimestepArgs {
     /// The case.
