@@ -869,6 +869,15 @@ fn plot(o: &AccuracyOptions, b: &BedResult) -> Result<PathBuf> {
 
 fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
     let mut md = String::from("# fluidbed bench accuracy: run time against error\n\n");
+    // A time summed over every run that has it (a failed run has none).
+    let total = |time: &dyn Fn(&RunFacts) -> f64| -> f64 {
+        results
+            .iter()
+            .flat_map(|b| &b.rows)
+            .map(|r| time(&r.facts))
+            .filter(|v| v.is_finite())
+            .sum()
+    };
     let _ = writeln!(
         md,
         "Made by `{}` ({} runs; their own wall times add up to {:.0} s, their CPU-backend \
@@ -882,18 +891,8 @@ fn markdown(o: &AccuracyOptions, results: &[BedResult], wall: f64) -> String {
             .collect::<Vec<_>>()
             .join(" "),
         results.iter().map(|b| b.rows.len()).sum::<usize>(),
-        results
-            .iter()
-            .flat_map(|b| &b.rows)
-            .map(|r| r.facts.wall_time)
-            .filter(|v| v.is_finite())
-            .sum::<f64>(),
-        results
-            .iter()
-            .flat_map(|b| &b.rows)
-            .map(|r| r.facts.thread_cpu_time)
-            .filter(|v| v.is_finite())
-            .sum::<f64>(),
+        total(&|f| f.wall_time),
+        total(&|f| f.thread_cpu_time),
         wall,
         o.scale,
         o.scale * o.scale
