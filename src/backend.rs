@@ -137,11 +137,6 @@ pub trait Backend {
     fn skips(&self) -> Skips {
         Skips::ALL
     }
-    /// Every skip on (`true`) or off: [`Backend::set_skips`] with [`Skips::ALL`] or
-    /// [`Skips::NONE`].
-    fn set_skip_empty(&mut self, skip: bool) {
-        self.set_skips(if skip { Skips::ALL } else { Skips::NONE })
-    }
 
     /// Start measuring the time of every pass (benchmarks). `Err` says why it cannot.
     fn enable_profiling(&mut self) -> Result<()> {
@@ -235,9 +230,6 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn skips(&self) -> Skips {
         (**self).skips()
-    }
-    fn set_skip_empty(&mut self, skip: bool) {
-        (**self).set_skip_empty(skip)
     }
     fn enable_profiling(&mut self) -> Result<()> {
         (**self).enable_profiling()

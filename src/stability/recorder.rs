@@ -123,7 +123,10 @@ impl<B: Backend> Backend for Recorded<B> {
     fn solids_fraction(&mut self) -> Result<Vec<f32>> {
         self.inner.solids_fraction()
     }
-    fn set_skip_empty(&mut self, skip: bool) {
-        self.inner.set_skip_empty(skip)
+    fn set_skips(&mut self, skips: crate::backend::Skips) {
+        self.inner.set_skips(skips)
+    }
+    fn skips(&self) -> crate::backend::Skips {
+        self.inner.skips()
     }
 }
