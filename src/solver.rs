@@ -7,6 +7,11 @@ use crate::params::Params;
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 
+/// How far past εmax the parcels may leave a cell after the packing correction before it is
+/// repeated within the step: a quarter of the bound every output is held to
+/// (`run::PACKING_TOLERANCE`).
+pub const PACKING_OVERSHOOT: f32 = 0.005;
+
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StepReport {
@@ -16,6 +21,8 @@ pub struct StepReport {
     pub cg: CgReport,
     /// The packing solve (zero iterations where it did not run).
     pub packing: CgReport,
+    /// Packing corrections repeated in this step (`PACKING_OVERSHOOT`).
+    pub packing_repeats: u32,
     pub stats: StepStats,
 }
 
@@ -206,7 +213,37 @@ impl<B: Backend> Solver<B> {
             CgReport::default()
         };
         self.backend.stress();
-        let stress = self.backend.stress_stats()?;
+        let mut stress = self.backend.stress_stats()?;
+        // One correction is a linearised solve: where the re-scattered parcels still leave a
+        // cell more than PACKING_OVERSHOOT past εmax, correct again from that state with the
+        // same Δt (a fixed-point iteration on the nonlinear εp of the moved parcels).
+        let mut packing = packing;
+        let mut packing_repeats = 0;
+        for _ in 0..self.numerics.packing_repeats {
+            if self.params.packing_implicit == 0
+                || stress.max_solids_fraction <= self.params.packing_limit + PACKING_OVERSHOOT
+            {
+                break;
+            }
+            let n = &self.numerics;
+            let r = self.backend.packing_correction(
+                n.packing_tolerance as f32,
+                n.cg_max_iterations as u32,
+                n.cg_check_interval as u32,
+                n.cg_preconditioner,
+            )?;
+            if r.iterations == 0 {
+                break;
+            }
+            self.backend.packing_move();
+            self.backend.scatter();
+            self.backend.stress();
+            stress = self.backend.stress_stats()?;
+            packing.iterations += r.iterations;
+            packing.relative_residual = r.relative_residual;
+            packing.converged &= r.converged;
+            packing_repeats += 1;
+        }
         let (dt, dt_limit) = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;
@@ -248,6 +285,7 @@ impl<B: Backend> Solver<B> {
             dt_limit,
             cg,
             packing,
+            packing_repeats,
             stats,
         })
     }

@@ -176,6 +176,10 @@ fn set_bad_value_names_key_and_range() {
         &["numerics.convection", "quick", "van-leer"],
     );
     assert_fails_with(
+        &["check", &base, "--set", "numerics.packing_repeats=101"],
+        &["numerics.packing_repeats = 101", "above 100"],
+    );
+    assert_fails_with(
         &["check", &base, "--set", "domain.nx=ten"],
         &["domain.nx", "integer"],
     );

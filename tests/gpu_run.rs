@@ -80,9 +80,14 @@ fn max_difference(a: &[f32], b: &[f32]) -> f32 {
 #[test]
 fn two_hundred_steps_agree_on_both_backends() {
     // The explicit packing treatment (the shipped case's implicit one is the next test).
-    // Upwind by name: the shipped bed selects van Leer, which has its own test below.
-    let case =
-        common::reduced_bubbling_bed(&["numerics.packing=explicit", "numerics.convection=upwind"]);
+    // Upwind by name: the shipped bed selects van Leer, which has its own test below. The
+    // explicit scheme's own dt_max (the schema default): at the shipped 4e-4 s its stress bounds
+    // set Δt from reductions that differ between the backends beyond their last bits.
+    let case = common::reduced_bubbling_bed(&[
+        "numerics.packing=explicit",
+        "numerics.dt_max=2e-4",
+        "numerics.convection=upwind",
+    ]);
     let params = Params::from_case(&case, &case_grid(&case));
     let Some((fc, fg)) = both_backends(&case, "two_hundred_steps_agree_on_both_backends") else {
         return;
@@ -190,6 +195,7 @@ fn two_hundred_steps_agree_with_van_leer_convection() {
     let ramp = "gas.inflow_ramp_time=0.01";
     let case = common::reduced_bubbling_bed(&[
         "numerics.packing=explicit",
+        "numerics.dt_max=2e-4",
         "numerics.convection=van-leer",
         ramp,
     ]);
@@ -204,6 +210,7 @@ fn two_hundred_steps_agree_with_van_leer_convection() {
     };
     let upwind = common::reduced_bubbling_bed(&[
         "numerics.packing=explicit",
+        "numerics.dt_max=2e-4",
         "numerics.convection=upwind",
         ramp,
     ]);
@@ -281,4 +288,43 @@ fn cli_run_on_the_gpu_backend_writes_its_outputs() {
     assert!(probes.lines().count() >= 2, "{probes}");
     assert!(out.join("fields.vtk").exists());
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Steps that repeat the packing correction (`numerics.packing_repeats`) agree on both
+/// backends. The seeded bed squeezed to 0.9 of its height (εp ≈ 0.64 throughout, past
+/// εmax + PACKING_OVERSHOOT everywhere) cannot be relieved by one correction, whose flux
+/// must carry the excess of the whole bed up through it: the steps after the first repeat. Both backends
+/// run the same repeats (the count is set by the step reductions, which agree to a few ulp;
+/// a count differing would mean one backend's second correction started from a wrong
+/// state), and the fields agree within the implicit-packing bound above (5e-4 in εp) after
+/// three steps of up to nine corrections each.
+#[test]
+fn steps_that_repeat_the_packing_correction_agree_on_both_backends() {
+    let case = common::reduced_bubbling_bed(&["numerics.packing_tolerance=1e-7"]);
+    let params = Params::from_case(&case, &case_grid(&case));
+    let mut parcels = seed_parcels(&case);
+    for p in parcels.pos.iter_mut() {
+        p[1] *= 0.9;
+    }
+    fn steps<B: Backend>(case: &Case, backend: B, parcels: &Parcels) -> (Vec<u32>, Fields) {
+        let mut s = Solver::new(case, backend, parcels).unwrap();
+        let repeats = (0..3).map(|_| s.step().unwrap().packing_repeats).collect();
+        (repeats, common::download(&mut s.backend).1)
+    }
+    let (rc, fc) = steps(&case, CpuBackend::new(params), &parcels);
+    println!("cpu: repeats per step {rc:?}");
+    // The first step corrects with the start-up's Δt = 0, so nothing: the next ones repeat.
+    assert!(rc[1] > 0, "the squeezed bed did not repeat its correction");
+    let Some(ctx) =
+        require_gpu_or_skip("steps_that_repeat_the_packing_correction_agree_on_both_backends")
+    else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let (rg, fg) = steps(&case, gpu, &parcels);
+    println!("gpu: repeats per step {rg:?}");
+    assert_eq!(rc, rg, "repeats per step");
+    let worst = max_difference(&fc.solids_fraction, &fg.solids_fraction);
+    println!("max |Δεp| = {worst:.3e}");
+    assert!(worst <= 5e-4, "solids fraction differs by {worst:e}");
 }

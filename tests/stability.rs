@@ -145,6 +145,45 @@ fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
     }
 }
 
+/// A correction is one linearised solve: at the shipped `dt_max` (4e-4 s) the blown-out bed's
+/// parcels, re-scattered after the move, still over-pack cells, and only repeating the
+/// correction in those steps (`numerics.packing_repeats`) holds the bound.
+#[test]
+fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
+    let cases = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let at = |repeats: &str| {
+        run_scenario(
+            &cases,
+            &scenario("inflow-8"),
+            "mppic",
+            0.4,
+            BackendChoice::Cpu,
+            &[
+                "numerics.dt_max=4e-4".to_string(),
+                format!("numerics.packing_repeats={repeats}"),
+            ],
+        )
+    };
+    let once = at("0");
+    assert_eq!(once.outcome, Outcome::Completed);
+    // Without repeats a step leaves a cell at 0.68 (docs/stability.md): past the output bound,
+    // so this bed tells the repeats' work apart from a bed that never over-packs.
+    assert!(
+        once.peak_step_solids_fraction > once.packing_limit + fluidbed::run::PACKING_TOLERANCE,
+        "one correction a step already holds the bed: {}",
+        once.peak_step_solids_fraction
+    );
+    let repeated = at("8");
+    assert_stable(&repeated);
+    // Every step, not only the outputs, within the bound (measured: 0.6067).
+    assert!(
+        repeated.peak_step_solids_fraction
+            <= repeated.packing_limit + fluidbed::run::PACKING_TOLERANCE,
+        "a step left a cell at {}",
+        repeated.peak_step_solids_fraction
+    );
+}
+
 #[test]
 fn strongest_jet_completes() {
     // 50 m/s: every model diverged at t = 0.15 s with explicit packing (cells past εmax + 0.1);

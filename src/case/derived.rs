@@ -102,10 +102,11 @@ pub const TESTED_PARCELS_PER_BED_CELL: (f64, f64) = (25.0, 200.0);
 /// bubbling bed).
 pub const TESTED_CELL_TO_DIAMETER: (f64, f64) = (2.0, 50.0);
 
-/// The largest `numerics.dt_max` the verification of dense beds runs (s): the schema's default,
-/// which every bed test and shipped bed uses or undercuts (the stress suite's `dt-max-1e-3`
-/// completes 0.3 s, no longer).
-pub const TESTED_DT_MAX: f64 = 2e-4;
+/// The largest `numerics.dt_max` the verification of dense beds runs (s): the shipped bubbling
+/// bed's, with implicit packing, which the tests on the reduced shipped bed and the whole
+/// stress suite run with every model (the suite's `dt-max-1e-3` completes 0.3 s, no longer);
+/// the schema's default (explicit packing) is 2e-4 s.
+pub const TESTED_DT_MAX: f64 = 4e-4;
 
 impl Case {
     /// Mean parcels per cell of the initial bed (fractional rows count): the statistical-weight
@@ -416,7 +417,7 @@ mod tests {
         assert!(w.ends_with("outside the tested 2-50"), "{w}");
         assert_eq!(
             one(&["numerics.dt_max=5e-4"]),
-            "numerics.dt_max = 5e-4 s, above the tested 2e-4 s"
+            "numerics.dt_max = 5e-4 s, above the tested 4e-4 s"
         );
         let dilute = load(
             base_text(),

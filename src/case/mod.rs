@@ -308,6 +308,9 @@ pub struct Numerics {
     pub packing: Packing,
     /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
     pub packing_tolerance: f64,
+    /// Implicit packing: at most this many further corrections in a step whose correction left
+    /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step).
+    pub packing_repeats: usize,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,
 }
@@ -329,6 +332,7 @@ impl Default for Numerics {
             max_stress_acceleration: 500.0,
             packing: Packing::Explicit,
             packing_tolerance: 1e-5,
+            packing_repeats: 8,
             convection: Convection::Upwind,
         }
     }

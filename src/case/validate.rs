@@ -4,6 +4,9 @@
 
 use super::{Case, CaseError, Probe};
 
+/// The most `numerics.packing_repeats` accepted.
+pub const MAX_PACKING_REPEATS: usize = 100;
+
 /// `v` must be finite and in `[lo, hi]`, or `(lo, hi]` with `lo_open`; the error names `key`.
 fn range(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), CaseError> {
     let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
@@ -179,6 +182,12 @@ impl Case {
             0.1,
             true,
         )?;
+        if n.packing_repeats > MAX_PACKING_REPEATS {
+            return Err(CaseError(format!(
+                "numerics.packing_repeats = {} is above {MAX_PACKING_REPEATS} (each repeat is a packing solve and a scatter in the step that needs it)",
+                n.packing_repeats
+            )));
+        }
         if n.cg_max_iterations == 0 {
             return Err(CaseError(
                 "numerics.cg_max_iterations must be at least 1".into(),

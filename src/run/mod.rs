@@ -87,6 +87,10 @@ pub struct RunRecord {
     pub packing_solves: u64,
     pub packing_iterations: u64,
     pub packing_unconverged: u64,
+    /// Corrections repeated within a step because the first left a cell more than
+    /// `solver::PACKING_OVERSHOOT` past εmax, and the steps that repeated one.
+    pub packing_repeats: u64,
+    pub packing_repeat_steps: u64,
     /// Wall time spent writing outputs (everything a run writes at an output: probe rows,
     /// snapshots, the ParaView files; the download from the backend not included) and how
     /// many there were; the same for checkpoints (s). Across a restart, the whole run's.
@@ -371,6 +375,10 @@ pub fn simulate_from<B: Backend>(
             if !r.packing.converged {
                 rec.packing_unconverged += 1;
             }
+        }
+        if r.packing_repeats > 0 {
+            rec.packing_repeats += r.packing_repeats as u64;
+            rec.packing_repeat_steps += 1;
         }
         let eps_max = r.stats.max_solids_fraction as f64;
         rec.max_solids_fraction_seen = rec.max_solids_fraction_seen.max(eps_max);

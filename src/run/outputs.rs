@@ -428,6 +428,8 @@ fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value 
             "solves": r.packing_solves,
             "iterations": r.packing_iterations,
             "unconverged": r.packing_unconverged,
+            "repeated": r.packing_repeats,
+            "steps_repeating": r.packing_repeat_steps,
         },
         "final": {
             "time": last.time,

@@ -44,9 +44,10 @@ pub struct Scenario {
 pub const DEFAULT_END_TIME: f64 = 0.3;
 
 /// Simulated time of the blown-out beds (s): long enough for the column to empty through the
-/// outlet (the run ends when the last parcel has left); at 0.3 s 1 400–5 500 of the 20 000
-/// parcels were still in it, at 1.5 s up to 1 539 (wall clusters in slower gas).
-pub const ELUTRIATION_END_TIME: f64 = 3.0;
+/// outlet (the run ends when the last parcel has left). At 6 m/s (1.2 × the terminal
+/// velocity) the last parcels leave slowly from wall clusters in slower gas: 840 of the
+/// 20 000 are still in the column at 1 s, 56 at 10 s, none at 13.1 s with `ktgf-pressure`.
+pub const ELUTRIATION_END_TIME: f64 = 20.0;
 
 impl Scenario {
     /// Every override of a run of this scenario with `model`, in the order applied.
