@@ -5,8 +5,8 @@
 //! [`GRID_MASS_TOLERANCE`] of the mass of the parcels it was scattered from. Where a case cannot
 //! run it must be refused before its first step.
 //!
-//! The tests marked `ignore` fail on the explicit packing treatment; the implicit packing
-//! correction of issue 12 is what should let them pass.
+//! The one test marked `ignore` (the no-inflow bed must stay still) fails on this code; its
+//! attribute says why (docs/stability.md).
 
 use fluidbed::run::BackendChoice;
 use fluidbed::stability::{self, run_scenario, Outcome, RunResult, Scenario};
@@ -107,7 +107,7 @@ fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
 }
 
 #[test]
-#[ignore = "the packed bed rings: cell-mean solids velocity up to 0.26 m/s in its loosened top rows at 0.4 s with mppic, damped only by the drag (no dense-regime dissipation; docs/stability.md, issue 12)"]
+#[ignore = "parcels keep their velocity relative to their neighbours: in the bed's partly filled top cell they sink through the packed bed, held only by the drag (0.14 m/s at 0.2 s against the 0.083 m/s bound; by 0.8 s 1 % of the parcels have moved more than a cell; docs/stability.md, issue 12)"]
 fn bed_without_inflow_stays_still() {
     let r = run("no-inflow", "mppic", 0.2);
     assert_stable(&r);
@@ -118,10 +118,15 @@ fn bed_without_inflow_stays_still() {
         "bed height changed by {} m",
         r.bed_height_change
     );
-    // Still: no parcel fast enough to cross a cell (0.7 m / 42) in the whole run. Today the
-    // explicit stress keeps the packed bed jittering (median 0.04–0.07 m/s, a few parcels at
-    // 0.3–1.8 m/s, growing with time).
-    let cell_per_run = 0.7 / 42.0 / r.end_time;
+    // Still: no parcel crosses a cell (0.7 m / 42) in the run, nor moves fast enough to.
+    let cell = 0.7 / 42.0;
+    assert!(
+        r.max_parcel_displacement < cell,
+        "parcels moved up to {} m (99 % within {} m), a cell is {cell} m",
+        r.max_parcel_displacement,
+        r.p99_parcel_displacement
+    );
+    let cell_per_run = cell / r.end_time;
     assert!(
         r.max_parcel_speed < cell_per_run,
         "parcels still move at {} m/s (median {} m/s), above {cell_per_run} m/s",

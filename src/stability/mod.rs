@@ -98,6 +98,11 @@ pub struct RunResult {
     pub median_parcel_speed: f64,
     /// Bed height (95 % of the solids below) at the last output minus at the start (m).
     pub bed_height_change: f64,
+    /// How far the parcels moved from the start to the last output (m): the largest and the
+    /// 99th percentile of |x − x₀| over the parcels alive at both. Only where the run keeps each
+    /// parcel at its index (`numerics.sort_interval = 0`, the `no-inflow` scenario); NaN else.
+    pub max_parcel_displacement: f64,
+    pub p99_parcel_displacement: f64,
 }
 
 impl RunResult {
@@ -280,6 +285,8 @@ pub fn run_scenario(
         emptied_at: None,
         max_parcel_speed: f64::NAN,
         median_parcel_speed: f64::NAN,
+        max_parcel_displacement: f64::NAN,
+        p99_parcel_displacement: f64::NAN,
         bed_height_change: f64::NAN,
     };
     let start = Instant::now();
@@ -318,6 +325,7 @@ fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
     r.grid_mass_error_scattered = look.grid_mass_error_scattered;
     r.parcel_mass_error = look.parcel_mass_error;
     (r.max_parcel_speed, r.median_parcel_speed) = look.last_speeds;
+    (r.max_parcel_displacement, r.p99_parcel_displacement) = look.last_displacements;
     r.bed_height_change = look.last_bed_height - look.first_bed_height;
     r.emptied_at = look.emptied_at;
     let mut dts: Vec<f64> = tally.dts.iter().map(|&d| d as f64).collect();
@@ -364,6 +372,11 @@ struct OutputChecks {
     last_bed_height: f64,
     /// Largest and median parcel speed (m/s).
     last_speeds: (f64, f64),
+    /// The parcels' start positions, where the run keeps their order (no sort).
+    start_positions: Option<Vec<[f32; 2]>>,
+    track_displacements: bool,
+    /// Largest and 99th-percentile displacement from the start (m).
+    last_displacements: (f64, f64),
     emptied_at: Option<f64>,
     outputs: usize,
 }
@@ -386,6 +399,9 @@ impl OutputChecks {
             first_bed_height: f64::NAN,
             last_bed_height: f64::NAN,
             last_speeds: (f64::NAN, f64::NAN),
+            start_positions: None,
+            track_displacements: case.numerics.sort_interval == 0,
+            last_displacements: (f64::NAN, f64::NAN),
             emptied_at: None,
             outputs: 0,
         }
@@ -422,6 +438,20 @@ impl OutputChecks {
         speeds.sort_by(f64::total_cmp);
         if let (Some(&max), Some(&median)) = (speeds.last(), speeds.get(speeds.len() / 2)) {
             self.last_speeds = (max, median);
+        }
+        if self.track_displacements {
+            let start = self.start_positions.get_or_insert_with(|| p.pos.clone());
+            let mut moved: Vec<f64> = (0..p.len().min(start.len()))
+                .filter(|&k| p.alive[k] != 0)
+                .map(|k| {
+                    let ([x, y], [x0, y0]) = (p.pos[k], start[k]);
+                    ((x - x0) as f64).hypot((y - y0) as f64)
+                })
+                .collect();
+            moved.sort_by(f64::total_cmp);
+            if let Some(&max) = moved.last() {
+                self.last_displacements = (max, moved[moved.len() * 99 / 100]);
+            }
         }
         if self.outputs == 0 {
             self.first_bed_height = bed_height;

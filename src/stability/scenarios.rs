@@ -140,8 +140,13 @@ pub fn all() -> Vec<Scenario> {
             &["particles.density=7800", "gas.inlet_velocity=1.52"],
         ),
         s("bed-fills-column", Bubbling, &["bed.height=0.7"]),
-        // The bed must stay where it was seeded.
-        s("no-inflow", Bubbling, &["gas.inlet_velocity=0"]),
+        // The bed must stay where it was seeded. No sort (it changes no result): each parcel
+        // keeps its index, so the suite measures how far it moved.
+        s(
+            "no-inflow",
+            Bubbling,
+            &["gas.inlet_velocity=0", "numerics.sort_interval=0"],
+        ),
         s("dt-max-1e-3", Bubbling, &["numerics.dt_max=1e-3"]),
     ]
 }

@@ -7,7 +7,7 @@ use crate::Result;
 use std::path::Path;
 
 /// The CSV's columns, in order.
-pub const CSV_COLUMNS: [&str; 23] = [
+pub const CSV_COLUMNS: [&str; 25] = [
     "scenario",
     "model",
     "outcome",
@@ -29,6 +29,8 @@ pub const CSV_COLUMNS: [&str; 23] = [
     "max_parcel_speed",
     "median_parcel_speed",
     "bed_height_change",
+    "max_parcel_displacement",
+    "p99_parcel_displacement",
     "case",
     "overrides",
 ];
@@ -57,6 +59,8 @@ fn csv_row(r: &RunResult) -> Vec<String> {
         r.max_parcel_speed.to_string(),
         r.median_parcel_speed.to_string(),
         r.bed_height_change.to_string(),
+        r.max_parcel_displacement.to_string(),
+        r.p99_parcel_displacement.to_string(),
         r.case_file.display().to_string(),
         r.overrides.join(" "),
     ]
@@ -101,10 +105,12 @@ pub fn markdown(results: &[RunResult], heading: &str) -> String {
         }
         if r.scenario == "no-inflow" {
             notes.push(format!(
-                "parcel speed max {} m/s, median {} m/s; bed height change {} mm",
+                "parcel speed max {} m/s, median {} m/s; bed height change {} mm; parcels moved up to {} mm (99 % within {} mm)",
                 sci(r.max_parcel_speed, 2),
                 sci(r.median_parcel_speed, 2),
-                fixed(r.bed_height_change * 1e3, 2)
+                fixed(r.bed_height_change * 1e3, 2),
+                fixed(r.max_parcel_displacement * 1e3, 1),
+                fixed(r.p99_parcel_displacement * 1e3, 1)
             ));
         }
         let grid = format!(
