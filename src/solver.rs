@@ -187,6 +187,17 @@ impl<B: Backend> Solver<B> {
         (dt as f32, limit)
     }
 
+    /// The packing correction's solve (pass 1b) with the case's tolerances.
+    fn packing_solve(&mut self) -> Result<CgReport> {
+        let n = &self.numerics;
+        self.backend.packing_correction(
+            n.packing_tolerance as f32,
+            n.cg_max_iterations as u32,
+            n.cg_check_interval as u32,
+            n.cg_preconditioner,
+        )
+    }
+
     /// One step n → n+1.
     pub fn step(&mut self) -> Result<StepReport> {
         let every = self.numerics.sort_interval as u64;
@@ -195,13 +206,7 @@ impl<B: Backend> Solver<B> {
         }
         self.backend.scatter();
         let packing = if self.params.packing_implicit != 0 {
-            let n = &self.numerics;
-            let r = self.backend.packing_correction(
-                n.packing_tolerance as f32,
-                n.cg_max_iterations as u32,
-                n.cg_check_interval as u32,
-                n.cg_preconditioner,
-            )?;
+            let r = self.packing_solve()?;
             // Zero iterations: εp already solves the system to the tolerance (no cell stiff
             // enough to need a correction), so nothing moves.
             if r.iterations > 0 || !self.backend.skips().second_scatter {
@@ -225,13 +230,7 @@ impl<B: Backend> Solver<B> {
             {
                 break;
             }
-            let n = &self.numerics;
-            let r = self.backend.packing_correction(
-                n.packing_tolerance as f32,
-                n.cg_max_iterations as u32,
-                n.cg_check_interval as u32,
-                n.cg_preconditioner,
-            )?;
+            let r = self.packing_solve()?;
             if r.iterations == 0 {
                 break;
             }

@@ -46,7 +46,8 @@ pub const DEFAULT_END_TIME: f64 = 0.3;
 /// Simulated time of the blown-out beds (s): long enough for the column to empty through the
 /// outlet (the run ends when the last parcel has left). At 6 m/s (1.2 × the terminal
 /// velocity) the last parcels leave slowly from wall clusters in slower gas: 840 of the
-/// 20 000 are still in the column at 1 s, 56 at 10 s, none at 13.1 s with `ktgf-pressure`.
+/// 20 000 are still in the column at 1 s, 56 at 10 s, none at 13.1 s with `ktgf-pressure`
+/// (`dt_max` 2e-4 s); the suite's longest, 6 m/s with `ktgf-stress`, empties at 16.9 s.
 pub const ELUTRIATION_END_TIME: f64 = 20.0;
 
 impl Scenario {
