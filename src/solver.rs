@@ -19,7 +19,8 @@ pub struct StepReport {
     /// The bound that set `dt`.
     pub dt_limit: DtLimit,
     pub cg: CgReport,
-    /// The packing solve (zero iterations where it did not run).
+    /// The packing solve (zero iterations where it did not run); with repeats, the iterations
+    /// of every solve of the step and the last one's residual.
     pub packing: CgReport,
     /// Packing corrections repeated in this step (`PACKING_OVERSHOOT`).
     pub packing_repeats: u32,
@@ -224,10 +225,13 @@ impl<B: Backend> Solver<B> {
         // same Δt (a fixed-point iteration on the nonlinear εp of the moved parcels).
         let mut packing = packing;
         let mut packing_repeats = 0;
-        for _ in 0..self.numerics.packing_repeats {
-            if self.params.packing_implicit == 0
-                || stress.max_solids_fraction <= self.params.packing_limit + PACKING_OVERSHOOT
-            {
+        let repeats = if self.params.packing_implicit != 0 {
+            self.numerics.packing_repeats
+        } else {
+            0
+        };
+        for _ in 0..repeats {
+            if stress.max_solids_fraction <= self.params.packing_limit + PACKING_OVERSHOOT {
                 break;
             }
             let r = self.packing_solve()?;
