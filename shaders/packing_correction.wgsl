@@ -2,8 +2,8 @@
 // scatter. packing_assemble builds εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) = εp with
 // D = Δt τ′(εp)/ρp (solved by the pressure's CG on the packing_* buffers,
 // src/gpu/packing_correction.rs); packing_velocity turns the solution into the face velocity
-// u_c = −D ∇εp* / εp*_f (carried onto the distributor where it supports); packing_move moves
-// every parcel by it. CPU twins:
+// u_c = −D ∇εp* / εp*_f (carried onto the distributor where it supports); packing_move
+// (packing_move.wgsl) moves every parcel by it and scatters it again. CPU twins:
 // src/cpu/packing_correction.rs.
 
 @group(0) @binding(1) var<storage, read_write> solids_fraction: array<f32>;
@@ -16,10 +16,10 @@
 @group(0) @binding(8) var<storage, read_write> packing_fraction: array<f32>;
 @group(0) @binding(9) var<storage, read_write> packing_velocity_x: array<f32>;
 @group(0) @binding(10) var<storage, read_write> packing_velocity_y: array<f32>;
-@group(0) @binding(11) var<storage, read_write> parcel_pos: array<vec2<f32>>;
-@group(0) @binding(12) var<storage, read_write> parcel_vel: array<vec2<f32>>;
-@group(0) @binding(13) var<storage, read_write> parcel_alive: array<u32>;
-@group(0) @binding(14) var<storage, read_write> step_stats: array<atomic<u32>>;
+// u_c per face again, as the textures packing_move.wgsl fetches (it says why); the buffers are
+// what the CPU twin and the downloads compare.
+@group(0) @binding(11) var packing_face_x_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(12) var packing_face_y_out: texture_storage_2d<rgba32float, write>;
 
 // τ′/ρp of a cell (m²/s²), zero where it exerts no stress (packing_stiffness_over_density).
 fn packing_stiffness_over_density(eps: f32) -> f32 {
@@ -190,6 +190,7 @@ fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
             u = interior_velocity_x(ij.x, ij.y);
         }
         packing_velocity_x[k] = u;
+        textureStore(packing_face_x_out, ij, vec4<f32>(u, 0.0, 0.0, 0.0));
         return;
     }
     let ky = k - nxf;
@@ -204,53 +205,5 @@ fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
         u = packing_wall_velocity(interior_velocity_y(ij.x, 1u), 1.0);
     }
     packing_velocity_y[ky] = u;
-}
-
-// One invocation per parcel: move by u_c Δt (interpolated like a_int, bounded to max_stress_accel
-// Δt), add u_c to the velocity, bounce off the walls and the distributor as gather_advect does,
-// remove at the outlet.
-@compute @workgroup_size(WG)
-fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
-                @builtin(num_workgroups) nwg: vec3<u32>) {
-    let k = linear_index(gid, nwg);
-    if (k >= params.n_parcels || parcel_alive[k] == 0u) {
-        return;
-    }
-    let nx = params.nx;
-    let ny = params.ny;
-    let h = params.dy * f32(ny);
-    let dt = params.dt;
-    let pos = parcel_pos[k];
-    let x_face = cic_weights(pos.x, params.inv_dx_fixed, FACE_OFFSET, nx + 1u);
-    let x_centre = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, nx);
-    let y_face = cic_weights(pos.y, params.inv_dy_fixed, FACE_OFFSET, ny + 1u);
-    let y_centre = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, ny);
-    let lx = lattice(x_face, y_centre);
-    let ly = lattice(x_centre, y_face);
-    var ux = bilinear(lx, packing_velocity_x[xface(lx.i0, lx.j0)], packing_velocity_x[xface(lx.i1, lx.j0)],
-                      packing_velocity_x[xface(lx.i0, lx.j1)], packing_velocity_x[xface(lx.i1, lx.j1)]);
-    var uy = bilinear(ly, packing_velocity_y[yface(ly.i0, ly.j0)], packing_velocity_y[yface(ly.i1, ly.j0)],
-                      packing_velocity_y[yface(ly.i0, ly.j1)], packing_velocity_y[yface(ly.i1, ly.j1)]);
-    let cap = params.max_stress_accel * dt;
-    let u = sqrt(ux * ux + uy * uy);
-    if (u > cap) {
-        ux *= cap / u;
-        uy *= cap / u;
-    }
-    let vel = parcel_vel[k];
-    var nvx = vel.x + ux;
-    var nvy = vel.y + uy;
-    let speed = sqrt(nvx * nvx + nvy * nvy);
-    if (speed > params.max_parcel_speed) {
-        nvx *= params.max_parcel_speed / speed;
-        nvy *= params.max_parcel_speed / speed;
-        atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], 1u);
-    }
-    let b = wall_bounce(pos.x + dt * ux, pos.y + dt * uy, nvx, nvy);
-    parcel_pos[k] = b.xy;
-    parcel_vel[k] = b.zw;
-    if (b.y >= h) {
-        parcel_alive[k] = 0u;
-        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], 1u);
-    }
+    textureStore(packing_face_y_out, ij, vec4<f32>(u, 0.0, 0.0, 0.0));
 }

@@ -11,10 +11,11 @@
 // The grouping only saves atomics: with the parcels sorted by cell (sort.wgsl) a run of ~20
 // parcels costs 24 atomics (12 with the i64 pairs) instead of that many per parcel.
 
-@group(0) @binding(1) var<storage, read> parcel_pos: array<vec2<f32>>;
-@group(0) @binding(2) var<storage, read> parcel_vel: array<vec2<f32>>;
+// read_write: packing_move.wgsl, composed after this file, moves the parcels it scatters.
+@group(0) @binding(1) var<storage, read_write> parcel_pos: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> parcel_drag: array<f32>;
-@group(0) @binding(4) var<storage, read> parcel_alive: array<u32>;
+@group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
 // Binding 5, `accumulators`, and how counts are added to it and read back (acc_slots, acc_zero,
 // flush, acc_count) come from scatter_sums_i32.wgsl or scatter_sums_i64.wgsl, composed before
 // this file by src/gpu/scatter.rs.
@@ -72,6 +73,19 @@ fn counts2(unit: f32, w: vec4<f32>, q: f32, r: f32) -> vec4<i32> {
                      to_count(unit * w.z * q * r), to_count(unit * w.w * q * r));
 }
 
+// Add one parcel's counts (weights cx, cy; velocity v; drag β/εp) to the run.
+fn add_parcel(run: ptr<function, Run>, cx: Cic, cy: Cic, v: vec2<f32>, drag: f32) {
+    let w = vec4<f32>(weight_product(cx.wa, cy.wa), weight_product(cx.wb, cy.wa),
+                      weight_product(cx.wa, cy.wb), weight_product(cx.wb, cy.wb));
+    (*run).solids += vec4<i32>(to_count(params.solids_unit * w.x), to_count(params.solids_unit * w.y),
+                               to_count(params.solids_unit * w.z), to_count(params.solids_unit * w.w));
+    (*run).momentum_x += counts(params.momentum_unit, w, v.x);
+    (*run).momentum_y += counts(params.momentum_unit, w, v.y);
+    (*run).drag += counts(params.drag_unit, w, drag);
+    (*run).drag_momentum_x += counts2(params.drag_momentum_unit, w, drag, v.x);
+    (*run).drag_momentum_y += counts2(params.drag_momentum_unit, w, drag, v.y);
+}
+
 // One invocation per SCATTER_RUN consecutive parcels; dead parcels add nothing. Each parcel's
 // counts are rounded exactly as on the CPU; consecutive parcels with the same four target cells
 // are summed privately and added to the accumulators once (integer sums: the same totals in any
@@ -108,15 +122,7 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
                       vec4<i32>(0));
             open = true;
         }
-        let w = vec4<f32>(weight_product(cx.wa, cy.wa), weight_product(cx.wb, cy.wa),
-                          weight_product(cx.wa, cy.wb), weight_product(cx.wb, cy.wb));
-        run.solids += vec4<i32>(to_count(params.solids_unit * w.x), to_count(params.solids_unit * w.y),
-                                to_count(params.solids_unit * w.z), to_count(params.solids_unit * w.w));
-        run.momentum_x += counts(params.momentum_unit, w, v.x);
-        run.momentum_y += counts(params.momentum_unit, w, v.y);
-        run.drag += counts(params.drag_unit, w, drag);
-        run.drag_momentum_x += counts2(params.drag_momentum_unit, w, drag, v.x);
-        run.drag_momentum_y += counts2(params.drag_momentum_unit, w, drag, v.y);
+        add_parcel(&run, cx, cy, v, drag);
     }
     if (open) {
         flush(cells, run);

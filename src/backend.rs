@@ -110,8 +110,8 @@ pub trait Backend {
         check_interval: u32,
         preconditioner: Preconditioner,
     ) -> Result<CgReport>;
-    /// 1c. The correction velocity at faces from the solve, and every parcel moved by it (the
-    /// scatter runs again after this).
+    /// 1c. The correction velocity at faces from the solve, every parcel moved by it, and the
+    /// moved parcels scattered again (pass 1; one pass over the parcels on the GPU).
     fn packing_move(&mut self);
     /// 6. Gather ug, ∇p, a_int to parcels; implicit drag; move; walls; outlet.
     fn gather_advect(&mut self);

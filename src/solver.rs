@@ -212,7 +212,6 @@ impl<B: Backend> Solver<B> {
             // enough to need a correction), so nothing moves.
             if r.iterations > 0 || !self.backend.skips().second_scatter {
                 self.backend.packing_move();
-                self.backend.scatter();
             }
             r
         } else {
@@ -239,7 +238,6 @@ impl<B: Backend> Solver<B> {
                 break;
             }
             self.backend.packing_move();
-            self.backend.scatter();
             self.backend.stress();
             stress = self.backend.stress_stats()?;
             packing.iterations += r.iterations;

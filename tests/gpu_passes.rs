@@ -561,9 +561,22 @@ fn packing_correction_matches_cpu() {
                 );
             }
         }
-        // εp is restored to εp_prev for the scatter that follows (bit for bit: a copy).
-        assert_eq!(fc.solids_fraction, fields.solids_fraction_prev);
-        assert_eq!(fg.solids_fraction, fields.solids_fraction_prev);
+        // εp is restored to εp_prev before the moved parcels are scattered again, so that
+        // scatter keeps εp_prev at the last step's final εp (bit for bit: copies).
+        assert_eq!(fc.solids_fraction_prev, fields.solids_fraction_prev);
+        assert_eq!(fg.solids_fraction_prev, fields.solids_fraction_prev);
+        // The scatter of the moved parcels: the positions below agree to 1e-6 of the domain,
+        // which moves a parcel's fixed-point CIC weight (2^-15 of a cell) by at most one count.
+        assert_close(
+            "solids_fraction after the move",
+            &fc.solids_fraction,
+            &fg.solids_fraction,
+            1e-4,
+        );
+        assert_ne!(
+            fc.solids_fraction, fields.solids_fraction,
+            "the move re-scatters"
+        );
         // The parcels moved by u_c Δt ≲ 1e-5 m: positions to 1e-6 of the domain (f32 rounding of
         // x + Δt u with the velocity's 1e-3 above), velocities to 1e-3 of the largest.
         assert_close("parcel_pos", &flat(&pcpu.pos), &flat(&pgpu.pos), 1e-6);

@@ -187,7 +187,12 @@ impl Backend for CpuBackend {
     fn packing_move(&mut self) {
         self.timed("packing_move", |s| {
             packing_correction::packing_velocity(&s.params, &mut s.fields);
-            packing_correction::packing_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+            packing_correction::packing_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats);
+            // Pass 1 on the moved parcels (the GPU does both in one pass over them).
+            scatter::scatter(&s.params, &s.parcels, &mut s.fields.accumulators);
+            let (m, gas) = scatter::scatter_decode(&s.params, &mut s.fields);
+            s.stats.max_solids_fraction = s.stats.max_solids_fraction.max(m);
+            s.stats.max_gas_fraction = s.stats.max_gas_fraction.max(gas);
         })
     }
     fn correct(&mut self) {

@@ -14,6 +14,7 @@ use super::gas_predictor::GasPredictorKernels;
 use super::gather_advect::GatherAdvectKernels;
 use super::interface::STAT_SLOTS;
 use super::packing_correction::PackingCorrectionKernels;
+use super::packing_move::PackingMoveKernels;
 use super::pressure_assemble::PressureAssembleKernels;
 use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
@@ -39,6 +40,7 @@ pub struct Kernels {
     pub pressure_solve: PressureSolveKernels,
     pub correct: CorrectKernels,
     pub packing_correction: PackingCorrectionKernels,
+    pub packing_move: PackingMoveKernels,
     pub gather_advect: GatherAdvectKernels,
     pub statistics: StatisticsKernels,
 }
@@ -71,6 +73,7 @@ impl Kernels {
             pressure_solve: PressureSolveKernels::new(ctx, b)?,
             correct: CorrectKernels::new(ctx, b)?,
             packing_correction: PackingCorrectionKernels::new(ctx, b)?,
+            packing_move: PackingMoveKernels::new(ctx, b)?,
             gather_advect: GatherAdvectKernels::new(ctx, b)?,
             statistics: StatisticsKernels::new(ctx, b)?,
         })
@@ -528,8 +531,13 @@ impl Backend for GpuBackend {
         ] {
             self.encoder().clear_buffer(&stats, offset as u64, Some(4));
         }
+        // The parcels are scattered again in the same pass: the occupied rows are theirs.
+        let rows = self.buffers.buffer("stress_rows").clone();
+        let at = super::stress::ROWS_OCCUPIED as u64 * 4;
+        self.encoder().clear_buffer(&rows, at, Some(4));
         self.pass("packing_move", |pass, k, b| {
-            k.packing_correction.encode_move(pass, b)
+            k.packing_correction.encode_velocity(pass, b);
+            k.packing_move.encode(pass, b, &k.scatter);
         });
     }
     fn correct(&mut self) {

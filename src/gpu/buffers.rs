@@ -110,9 +110,10 @@ pub fn buffer_sizes(p: &Params) -> Vec<(&'static str, u64)> {
 /// The GPU-only textures (`gather_advect.wgsl` says why textures): name, width, height, format.
 /// Per face what `gather_advect` interpolates (velocity, ∂p/∂n, a_int, 0); per cell εp of the
 /// cell and of its east neighbour (itself on the east wall).
+/// Per face the packing correction velocity u_c (packing_correction.wgsl, packing_move).
 /// And level 0 of the CG's conductances (pressure_solve.wgsl `cg_conductance_fine`), cell c at
 /// texel (c mod [`CONDUCTANCE_TEXTURE_WIDTH`], c / width).
-pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureFormat); 4] {
+pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureFormat); 6] {
     use wgpu::TextureFormat::Rgba32Float;
     let w = CONDUCTANCE_TEXTURE_WIDTH;
     [
@@ -120,6 +121,9 @@ pub fn texture_sizes(p: &Params) -> [(&'static str, u32, u32, wgpu::TextureForma
         ("gather_face_y", p.nx, p.ny + 1, Rgba32Float),
         // rgba, not rg: rg32float has no storage-image format on GL/GLES backends.
         ("gather_solids_pair", p.nx, p.ny, Rgba32Float),
+        // The packing correction's u_c per face (in .x), for packing_move's fetches.
+        ("packing_face_x", p.nx + 1, p.ny, Rgba32Float),
+        ("packing_face_y", p.nx, p.ny + 1, Rgba32Float),
         (
             "cg_conductance_fine",
             w,

@@ -24,8 +24,10 @@ use crate::{Error, Result};
 /// passes record them (with `scatter_clear`, with `gather_prepare`), the multigrid kernels on
 /// level 0, the coarse cycle from its first level, and one statistics sample (`statistics_sample`
 /// and `statistics_pressure_drop`).
-pub const KERNELS: [&str; 10] = [
+pub const KERNELS: [&str; 12] = [
     "scatter",
+    "packing_velocity",
+    "packing_move",
     "gather_advect",
     "cg_apply",
     "cg_update",
@@ -101,6 +103,11 @@ pub fn time_kernel(
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
         "scatter" => k.scatter.encode_accumulate(pass, b),
         "gather_advect" => k.gather_advect.encode(pass, b, true),
+        "packing_velocity" => k.packing_correction.encode_velocity(pass, b),
+        "packing_move" => {
+            k.scatter.encode_clear(pass, b);
+            k.packing_move.encode_move(pass, b)
+        }
         "statistics" => k.statistics.encode(pass, b),
         "cg_apply" => ps.cg_apply.dispatch_groups(pass, ps.groups(), 1),
         "cg_update" => ps.cg_update.dispatch_groups(pass, ps.groups(), 1),

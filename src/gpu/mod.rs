@@ -24,6 +24,7 @@ pub mod gather_advect;
 pub mod interface;
 pub mod kernel_bench;
 pub mod packing_correction;
+pub mod packing_move;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
@@ -79,6 +80,14 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
         (
             "packing_correction.wgsl",
             packing_correction::shader_source(),
+        ),
+        (
+            "scatter.wgsl + packing_move.wgsl (i32 sums)",
+            packing_move::shader_source(false),
+        ),
+        (
+            "scatter.wgsl + packing_move.wgsl (i64 pairs)",
+            packing_move::shader_source(true),
         ),
         ("gather_advect.wgsl", gather_advect::shader_source()),
         ("statistics.wgsl", statistics::shader_source()),

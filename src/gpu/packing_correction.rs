@@ -1,7 +1,7 @@
 //! Pass 1b/1c, `packing_correction` — the Rust half of `shaders/packing_correction.wgsl` (CPU
 //! twins `crate::cpu::packing_correction`): `packing_assemble` (the system, per cell), the solve
-//! (the pressure's CG kernels bound to the `packing_*` buffers), `packing_velocity` (u_c per
-//! face) and `packing_move` (per parcel).
+//! (the pressure's CG kernels bound to the `packing_*` buffers) and `packing_velocity` (u_c per
+//! face); the parcels' move is `super::packing_move`.
 
 use super::pressure_solve::PressureSolveKernels;
 use super::{compose, GpuBuffers, GpuContext, Kernel, Renames, Shader, CLOSURES_WGSL};
@@ -24,7 +24,6 @@ pub fn shader_source() -> String {
 pub struct PackingCorrectionKernels {
     pub packing_assemble: Kernel,
     pub packing_velocity: Kernel,
-    pub packing_move: Kernel,
     /// The CG on the packing system.
     pub solve: PressureSolveKernels,
 }
@@ -35,7 +34,6 @@ impl PackingCorrectionKernels {
         Ok(PackingCorrectionKernels {
             packing_assemble: Kernel::new(ctx, &shader, "packing_assemble", b)?,
             packing_velocity: Kernel::new(ctx, &shader, "packing_velocity", b)?,
-            packing_move: Kernel::new(ctx, &shader, "packing_move", b)?,
             solve: PressureSolveKernels::renamed(ctx, b, PACKING_SYSTEM)?,
         })
     }
@@ -45,12 +43,10 @@ impl PackingCorrectionKernels {
         self.packing_assemble.dispatch(pass, b.n_cells());
     }
 
-    /// `packing_velocity` (one invocation per face, x-faces then y-faces), then `packing_move`
-    /// (one per parcel).
-    pub fn encode_move(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+    /// `packing_velocity`: one invocation per face.
+    pub fn encode_velocity(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
         let p = &b.host_params;
         self.packing_velocity
             .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1));
-        self.packing_move.dispatch(pass, p.n_parcels);
     }
 }

@@ -102,14 +102,19 @@ impl ScatterKernels {
         })
     }
 
-    /// Zero the accumulators and add every live parcel into them.
-    pub fn encode_accumulate(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+    /// Zero the accumulators.
+    pub fn encode_clear(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
         let slots = if b.paired_accumulators {
             ACC_PLANES as u32 / 2
         } else {
             ACC_PLANES as u32
         };
         self.scatter_clear.dispatch(pass, slots * b.n_cells());
+    }
+
+    /// Zero the accumulators and add every live parcel into them.
+    pub fn encode_accumulate(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+        self.encode_clear(pass, b);
         self.scatter
             .dispatch(pass, b.n_parcels().div_ceil(SCATTER_RUN));
     }

@@ -1,0 +1,120 @@
+// packing_move.wgsl — pass 1c (SPEC §3.3): every parcel moved by the packing correction's u_c,
+// then scattered again (pass 1 on the moved parcels) in the same invocation, so the parcels are
+// read once: on lavapipe each parcel value loaded costs a loop over the lanes (gather_advect.wgsl),
+// and a separate scatter would load position, velocity and the alive flag again.
+// Composed after scatter_sums_*.wgsl and scatter.wgsl (the Run sums, flush, and the scatter's
+// bindings) by src/gpu/packing_move.rs; the host clears the sums before and decodes after
+// (scatter_clear, scatter_decode). packing_velocity (packing_correction.wgsl) wrote u_c.
+// CPU twins: src/cpu/packing_correction.rs packing_move, then src/cpu/scatter.rs.
+
+// u_c per face (in .x): x-faces at texel (i, j) of (nx + 1) × ny, y-faces of nx × (ny + 1).
+// Textures, not the packing_velocity_* buffers: a texel fetch gathers every lane in vector code.
+@group(0) @binding(13) var packing_face_x: texture_2d<f32>;
+@group(0) @binding(14) var packing_face_y: texture_2d<f32>;
+
+// What moving one parcel did: its new position and velocity, and the rare statistics.
+struct Moved {
+    pos: vec2<f32>,
+    vel: vec2<f32>,
+    speed_capped: u32,
+    removed: u32,
+}
+
+// One invocation per SCATTER_RUN consecutive parcels, as `scatter`: each live parcel is moved
+// (move_parcel), then its counts added to the run's sums exactly as `scatter` adds them, so the
+// sums are those a scatter of the moved parcels gives, bit for bit.
+@compute @workgroup_size(WG)
+fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let first = linear_index(gid, nwg) * SCATTER_RUN;
+    if (first >= params.n_parcels) {
+        return;
+    }
+    let last = min(first + SCATTER_RUN, params.n_parcels);
+    var cells = vec4<u32>(0u);
+    var run: Run;
+    var open = false;
+    var moved = Moved(vec2<f32>(0.0), vec2<f32>(0.0), 0u, 0u);
+    for (var k = first; k < last; k++) {
+        if (parcel_alive[k] == 0u || !move_parcel(k, &moved)) {
+            continue;
+        }
+        let pos = moved.pos;
+        let v = moved.vel;
+        let drag = parcel_drag[k];
+        let cx = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, params.nx);
+        let cy = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, params.ny);
+        let here = vec4<u32>(cell(cx.a, cy.a), cell(cx.b, cy.a), cell(cx.a, cy.b), cell(cx.b, cy.b));
+        if (open && any(here != cells)) {
+            flush(cells, run);
+            open = false;
+        }
+        if (!open) {
+            cells = here;
+            run = Run(vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0),
+                      vec4<i32>(0));
+            open = true;
+        }
+        add_parcel(&run, cx, cy, v, drag);
+    }
+    if (open) {
+        flush(cells, run);
+    }
+    if (moved.speed_capped != 0u) {
+        atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], moved.speed_capped);
+    }
+    if (moved.removed != 0u) {
+        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], moved.removed);
+    }
+}
+
+// Parcel k: move by u_c Δt (interpolated like a_int, bounded to max_stress_accel Δt), add u_c to
+// the velocity, bounce off the walls and the distributor as gather_advect does; false (and
+// removed) if it left through the outlet.
+fn move_parcel(k: u32, moved: ptr<function, Moved>) -> bool {
+    let nx = params.nx;
+    let ny = params.ny;
+    let h = params.dy * f32(ny);
+    let dt = params.dt;
+    let pos = parcel_pos[k];
+    let x_face = cic_weights(pos.x, params.inv_dx_fixed, FACE_OFFSET, nx + 1u);
+    let x_centre = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, nx);
+    let y_face = cic_weights(pos.y, params.inv_dy_fixed, FACE_OFFSET, ny + 1u);
+    let y_centre = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, ny);
+    let lx = lattice(x_face, y_centre);
+    let ly = lattice(x_centre, y_face);
+    var ux = bilinear(lx, textureLoad(packing_face_x, vec2<u32>(lx.i0, lx.j0), 0).x,
+                      textureLoad(packing_face_x, vec2<u32>(lx.i1, lx.j0), 0).x,
+                      textureLoad(packing_face_x, vec2<u32>(lx.i0, lx.j1), 0).x,
+                      textureLoad(packing_face_x, vec2<u32>(lx.i1, lx.j1), 0).x);
+    var uy = bilinear(ly, textureLoad(packing_face_y, vec2<u32>(ly.i0, ly.j0), 0).x,
+                      textureLoad(packing_face_y, vec2<u32>(ly.i1, ly.j0), 0).x,
+                      textureLoad(packing_face_y, vec2<u32>(ly.i0, ly.j1), 0).x,
+                      textureLoad(packing_face_y, vec2<u32>(ly.i1, ly.j1), 0).x);
+    let cap = params.max_stress_accel * dt;
+    let u = sqrt(ux * ux + uy * uy);
+    if (u > cap) {
+        ux *= cap / u;
+        uy *= cap / u;
+    }
+    let vel = parcel_vel[k];
+    var nvx = vel.x + ux;
+    var nvy = vel.y + uy;
+    let speed = sqrt(nvx * nvx + nvy * nvy);
+    if (speed > params.max_parcel_speed) {
+        nvx *= params.max_parcel_speed / speed;
+        nvy *= params.max_parcel_speed / speed;
+        (*moved).speed_capped += 1u;
+    }
+    let b = wall_bounce(pos.x + dt * ux, pos.y + dt * uy, nvx, nvy);
+    parcel_pos[k] = b.xy;
+    parcel_vel[k] = b.zw;
+    if (b.y >= h) {
+        parcel_alive[k] = 0u;
+        (*moved).removed += 1u;
+        return false;
+    }
+    (*moved).pos = b.xy;
+    (*moved).vel = b.zw;
+    return true;
+}
