@@ -1,8 +1,9 @@
 // gather_advect.wgsl — pass 6 (SPEC §3.3): interpolate gas velocity, pressure gradient, a_int and
 // εp to each parcel with the scatter's CIC kernel, update the velocity with implicit drag, move,
-// bounce off the side walls and the distributor, remove at the outlet.
-// Rust side: src/gpu/gather_advect.rs. CPU twin: src/cpu/gather_advect.rs `gather_advect`.
-// Composed as common.wgsl + closures.wgsl + this file.
+// bounce off the side walls and the distributor, remove at the outlet; the moved parcels are
+// added to the next step's scatter sums. Rust side: src/gpu/gather_advect.rs. CPU twin:
+// src/cpu/gather_advect.rs `gather_advect` (the CPU scatters at the next step's start).
+// Composed as common.wgsl + closures.wgsl + scatter_sums_*.wgsl + scatter_run.wgsl + this file.
 
 @group(0) @binding(1) var<storage, read_write> parcel_pos: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
@@ -113,13 +114,13 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
                  vec4<f32>(solids_fraction[c], solids_fraction[east], 0.0, 0.0));
 }
 
-// Parcels per invocation. Each workgroup owns GATHER_RUN × WG consecutive parcels and its lanes
-// step through them WG at a time (neighbouring lanes, neighbouring parcels), so an invocation
-// folds GATHER_RUN speeds into one atomicMax: one atomic on the shared maximum per parcel
-// serialised the cores on one cache line. The rare statistics (non-finite, speed-capped,
-// removed) are folded the same way: on lavapipe an atomic under a branch costs a loop over the
-// lanes wherever any lane of the SIMD vector takes the branch, so once per invocation instead
-// of once per parcel. GATHER_RUN is generated from src/gpu/gather_advect.rs.
+// One invocation per SCATTER_RUN consecutive parcels. Each live parcel is advected and, unless it
+// left through the outlet, added to the scatter's sums with scatter_run.wgsl's run_add: the next
+// step's scatter then only decodes them (GpuBackend::scatter), so the parcels are read once per
+// step here instead of once more there (on lavapipe every parcel value loaded costs a loop over
+// the lanes). The statistics are folded per invocation: one atomic on the shared maximum per
+// parcel serialised the cores on one cache line, and on lavapipe an atomic under a branch costs a
+// loop over the lanes wherever any lane of the SIMD vector takes the branch.
 
 // What one invocation's parcels add to step_stats.
 struct RunStats {
@@ -132,19 +133,23 @@ struct RunStats {
 @compute @workgroup_size(WG)
 fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
                  @builtin(num_workgroups) nwg: vec3<u32>) {
-    let t = linear_index(gid, nwg);
-    let lane = t % WG;
-    let first = (t - lane) * GATHER_RUN + lane;
+    let first = linear_index(gid, nwg) * SCATTER_RUN;
+    if (first >= params.n_parcels) {
+        return;
+    }
+    let last = min(first + SCATTER_RUN, params.n_parcels);
     var stats = RunStats(0u, 0u, 0u, 0u);
-    for (var m = 0u; m < GATHER_RUN; m++) {
-        let k = first + m * WG;
-        if (k >= params.n_parcels) {
-            break;
+    var state = run_start();
+    for (var k = first; k < last; k++) {
+        if (parcel_alive[k] == 0u) {
+            continue;
         }
-        if (parcel_alive[k] != 0u) {
-            advect_parcel(k, &stats);
+        let a = advect_parcel(k, &stats);
+        if (a.alive) {
+            run_add(&state, a.pos, a.vel, a.drag);
         }
     }
+    run_finish(&state);
     if (stats.max_speed_bits != 0u) {
         atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], stats.max_speed_bits);
     }
@@ -159,9 +164,17 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
+// A parcel after advect_parcel: where it went, and whether it is still in the column.
+struct Advected {
+    pos: vec2<f32>,
+    vel: vec2<f32>,
+    drag: f32,
+    alive: bool,
+}
+
 // One live parcel: gather, implicit drag, move, walls, outlet; folds its statistics into
 // `stats` (its new speed into the maximum unless it left through the outlet).
-fn advect_parcel(k: u32, stats: ptr<function, RunStats>) {
+fn advect_parcel(k: u32, stats: ptr<function, RunStats>) -> Advected {
     let nx = params.nx;
     let ny = params.ny;
     let h = params.dy * f32(ny);
@@ -235,7 +248,8 @@ fn advect_parcel(k: u32, stats: ptr<function, RunStats>) {
     if (b.y >= h) {
         parcel_alive[k] = 0u;
         (*stats).removed += 1u;
-        return;
+        return Advected(b.xy, b.zw, drag, false);
     }
     (*stats).max_speed_bits = max((*stats).max_speed_bits, stat_max_bits(sqrt(nvx * nvx + nvy * nvy)));
+    return Advected(b.xy, b.zw, drag, true);
 }

@@ -2,8 +2,8 @@
 // then scattered again (pass 1 on the moved parcels) in the same invocation, so the parcels are
 // read once: on lavapipe each parcel value loaded costs a loop over the lanes (gather_advect.wgsl),
 // and a separate scatter would load position, velocity and the alive flag again.
-// Composed after scatter_sums_*.wgsl and scatter.wgsl (the Run sums, flush, and the scatter's
-// bindings) by src/gpu/packing_move.rs; the host clears the sums before and decodes after
+// Composed after scatter_sums_*.wgsl, scatter_run.wgsl (run_add) and scatter.wgsl (the
+// scatter's bindings) by src/gpu/packing_move.rs; the host clears the sums before and decodes after
 // (scatter_clear, scatter_decode). packing_velocity (packing_correction.wgsl) wrote u_c.
 // CPU twins: src/cpu/packing_correction.rs packing_move, then src/cpu/scatter.rs.
 
@@ -21,8 +21,8 @@ struct Moved {
 }
 
 // One invocation per SCATTER_RUN consecutive parcels, as `scatter`: each live parcel is moved
-// (move_parcel), then its counts added to the run's sums exactly as `scatter` adds them, so the
-// sums are those a scatter of the moved parcels gives, bit for bit.
+// (move_parcel), then added with `scatter`'s own run_add, so the sums are those a scatter of the
+// moved parcels gives, bit for bit.
 @compute @workgroup_size(WG)
 fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -31,35 +31,15 @@ fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let last = min(first + SCATTER_RUN, params.n_parcels);
-    var cells = vec4<u32>(0u);
-    var run: Run;
-    var open = false;
+    var state = run_start();
     var moved = Moved(vec2<f32>(0.0), vec2<f32>(0.0), 0u, 0u);
     for (var k = first; k < last; k++) {
         if (parcel_alive[k] == 0u || !move_parcel(k, &moved)) {
             continue;
         }
-        let pos = moved.pos;
-        let v = moved.vel;
-        let drag = parcel_drag[k];
-        let cx = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, params.nx);
-        let cy = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, params.ny);
-        let here = vec4<u32>(cell(cx.a, cy.a), cell(cx.b, cy.a), cell(cx.a, cy.b), cell(cx.b, cy.b));
-        if (open && any(here != cells)) {
-            flush(cells, run);
-            open = false;
-        }
-        if (!open) {
-            cells = here;
-            run = Run(vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0),
-                      vec4<i32>(0));
-            open = true;
-        }
-        add_parcel(&run, cx, cy, v, drag);
+        run_add(&state, moved.pos, moved.vel, parcel_drag[k]);
     }
-    if (open) {
-        flush(cells, run);
-    }
+    run_finish(&state);
     if (moved.speed_capped != 0u) {
         atomicAdd(&step_stats[STAT_PARCELS_SPEED_CAPPED], moved.speed_capped);
     }

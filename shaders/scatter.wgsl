@@ -16,9 +16,9 @@
 @group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> parcel_drag: array<f32>;
 @group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
-// Binding 5, `accumulators`, and how counts are added to it and read back (acc_slots, acc_zero,
-// flush, acc_count) come from scatter_sums_i32.wgsl or scatter_sums_i64.wgsl, composed before
-// this file by src/gpu/scatter.rs.
+// Binding 20, `accumulators`, and how counts are added to it and read back (acc_slots, acc_zero,
+// flush, acc_count) come from scatter_sums_i32.wgsl or scatter_sums_i64.wgsl, and the runs
+// (run_add) from scatter_run.wgsl, composed before this file by src/gpu/scatter.rs.
 @group(0) @binding(6) var<storage, read_write> solids_fraction: array<f32>;
 @group(0) @binding(7) var<storage, read_write> solids_fraction_prev: array<f32>;
 @group(0) @binding(8) var<storage, read_write> solids_velocity: array<vec2<f32>>;
@@ -40,52 +40,6 @@ fn scatter_clear(@builtin(global_invocation_id) gid: vec3<u32>,
     acc_zero(k);
 }
 
-// f32 of the product of two CIC weights. The CPU converts the i32 product (up to 2^30, more
-// than 24 significant bits) with `as f32`, which rounds to nearest even. WGSL leaves the rounding
-// of an int → float conversion to the implementation, but f32 multiplication is correctly
-// rounded, and each weight (≤ 2^15) is exact in f32: f32(a) * f32(b) is the correctly rounded
-// product, i.e. the CPU's value, on every conforming backend.
-fn weight_product(a: i32, b: i32) -> f32 {
-    return f32(a) * f32(b);
-}
-
-// SCATTER_RUN, parcels per invocation of `scatter`, is generated from src/gpu/scatter.rs.
-
-// Running sums of consecutive parcels that deposit into the same four cells; component t is
-// target t: (a, a), (b, a), (a, b), (b, b) in (x, y).
-struct Run {
-    solids: vec4<i32>,
-    momentum_x: vec4<i32>,
-    momentum_y: vec4<i32>,
-    drag: vec4<i32>,
-    drag_momentum_x: vec4<i32>,
-    drag_momentum_y: vec4<i32>,
-}
-
-fn counts(unit: f32, w: vec4<f32>, q: f32) -> vec4<i32> {
-    // Same operation order as src/cpu/scatter.rs: (unit · wf) · q, one count per target.
-    return vec4<i32>(to_count(unit * w.x * q), to_count(unit * w.y * q),
-                     to_count(unit * w.z * q), to_count(unit * w.w * q));
-}
-
-fn counts2(unit: f32, w: vec4<f32>, q: f32, r: f32) -> vec4<i32> {
-    return vec4<i32>(to_count(unit * w.x * q * r), to_count(unit * w.y * q * r),
-                     to_count(unit * w.z * q * r), to_count(unit * w.w * q * r));
-}
-
-// Add one parcel's counts (weights cx, cy; velocity v; drag β/εp) to the run.
-fn add_parcel(run: ptr<function, Run>, cx: Cic, cy: Cic, v: vec2<f32>, drag: f32) {
-    let w = vec4<f32>(weight_product(cx.wa, cy.wa), weight_product(cx.wb, cy.wa),
-                      weight_product(cx.wa, cy.wb), weight_product(cx.wb, cy.wb));
-    (*run).solids += vec4<i32>(to_count(params.solids_unit * w.x), to_count(params.solids_unit * w.y),
-                               to_count(params.solids_unit * w.z), to_count(params.solids_unit * w.w));
-    (*run).momentum_x += counts(params.momentum_unit, w, v.x);
-    (*run).momentum_y += counts(params.momentum_unit, w, v.y);
-    (*run).drag += counts(params.drag_unit, w, drag);
-    (*run).drag_momentum_x += counts2(params.drag_momentum_unit, w, drag, v.x);
-    (*run).drag_momentum_y += counts2(params.drag_momentum_unit, w, drag, v.y);
-}
-
 // One invocation per SCATTER_RUN consecutive parcels; dead parcels add nothing. Each parcel's
 // counts are rounded exactly as on the CPU; consecutive parcels with the same four target cells
 // are summed privately and added to the accumulators once (integer sums: the same totals in any
@@ -99,34 +53,14 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
         return;
     }
     let last = min(first + SCATTER_RUN, params.n_parcels);
-    var cells = vec4<u32>(0u);
-    var run: Run;
-    var open = false;
+    var state = run_start();
     for (var k = first; k < last; k++) {
         if (parcel_alive[k] == 0u) {
             continue;
         }
-        let pos = parcel_pos[k];
-        let v = parcel_vel[k];
-        let drag = parcel_drag[k];
-        let cx = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, params.nx);
-        let cy = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, params.ny);
-        let here = vec4<u32>(cell(cx.a, cy.a), cell(cx.b, cy.a), cell(cx.a, cy.b), cell(cx.b, cy.b));
-        if (open && any(here != cells)) {
-            flush(cells, run);
-            open = false;
-        }
-        if (!open) {
-            cells = here;
-            run = Run(vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0),
-                      vec4<i32>(0));
-            open = true;
-        }
-        add_parcel(&run, cx, cy, v, drag);
+        run_add(&state, parcel_pos[k], parcel_vel[k], parcel_drag[k]);
     }
-    if (open) {
-        flush(cells, run);
-    }
+    run_finish(&state);
 }
 
 fn acc(plane: u32, c: u32) -> f32 {

@@ -239,7 +239,20 @@ fn gather_advect_matches_cpu() {
     gpu.gather_advect();
     let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
     let (pc, _) = download(&mut cpu);
-    let (pg, _) = download(&mut gpu);
+    let (pg, fg) = download(&mut gpu);
+    // The GPU gather also adds the moved parcels to the next step's scatter sums: they must be
+    // a scatter of the parcels it left, bit for bit (integer sums, same counts per parcel).
+    let mut sums = vec![0i32; fg.accumulators.len()];
+    fluidbed::cpu::scatter::scatter(&params, &pg, &mut sums);
+    assert!(
+        sums == fg.accumulators,
+        "the gather's sums differ from a scatter of its parcels in {} of {} counts",
+        sums.iter()
+            .zip(&fg.accumulators)
+            .filter(|(a, b)| a != b)
+            .count(),
+        sums.len()
+    );
     assert_eq!(
         pc.alive, pg.alive,
         "the same parcels must leave through the outlet"

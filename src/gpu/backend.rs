@@ -112,6 +112,10 @@ pub struct GpuBackend {
     packing_last_iterations: u32,
     /// The work that changes nothing, skipped (`Backend::set_skips`).
     skips: Skips,
+    /// Whether the accumulators hold the sums of the parcels as they are: `gather_advect` and
+    /// `packing_move` add the parcels they move, so the next `scatter` only decodes. Sorting
+    /// keeps them (integer sums do not depend on the order); an upload does not.
+    sums_current: bool,
 }
 
 impl GpuBackend {
@@ -140,6 +144,7 @@ impl GpuBackend {
             cg_last_iterations: 0,
             packing_last_iterations: 0,
             skips: Skips::ALL,
+            sums_current: false,
         })
     }
 
@@ -428,6 +433,7 @@ impl Backend for GpuBackend {
         self.buffers
             .upload(&self.ctx, parcels, fields)
             .map_err(Error::Gpu)?;
+        self.sums_current = false;
         self.reset_stress_rows();
         Ok(())
     }
@@ -445,7 +451,15 @@ impl Backend for GpuBackend {
         let rows = self.buffers.buffer("stress_rows").clone();
         let at = super::stress::ROWS_OCCUPIED as u64 * 4;
         self.encoder().clear_buffer(&rows, at, Some(4));
-        self.pass("scatter", |pass, k, b| k.scatter.encode(pass, b));
+        let decode_only = self.sums_current;
+        self.pass("scatter", |pass, k, b| {
+            if decode_only {
+                k.scatter.scatter_decode.dispatch(pass, b.n_cells());
+            } else {
+                k.scatter.encode(pass, b);
+            }
+        });
+        self.sums_current = true;
     }
     fn stress(&mut self) {
         let skip = self.skips.stress_rows;
@@ -539,6 +553,7 @@ impl Backend for GpuBackend {
             k.packing_correction.encode_velocity(pass, b);
             k.packing_move.encode(pass, b, &k.scatter);
         });
+        self.sums_current = true;
     }
     fn correct(&mut self) {
         self.pass("correct", |pass, k, b| k.correct.encode(pass, b));
@@ -546,8 +561,9 @@ impl Backend for GpuBackend {
     fn gather_advect(&mut self) {
         let skip = self.skips.interpolation_rows;
         self.pass("gather_advect", |pass, k, b| {
-            k.gather_advect.encode(pass, b, skip)
+            k.gather_advect.encode(pass, b, skip, &k.scatter)
         });
+        self.sums_current = true;
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         let bytes = self.stats_words()?;

@@ -1,17 +1,18 @@
 //! Pass 6, `gather_advect` — the Rust half of `shaders/gather_advect.wgsl` (CPU twin
 //! `crate::cpu::gather_advect::gather_advect`): `gather_prepare` packs the face values, then one
-//! invocation per [`GATHER_RUN`] parcels.
+//! invocation per [`SCATTER_RUN`] parcels, which also adds the moved parcels to the scatter's
+//! sums for the next step (cleared first with `scatter_clear`).
 
+use super::scatter::{ScatterKernels, SCATTER_RUN};
 use super::stress::DISPATCH_GATHER;
 use super::{compose, GpuBuffers, GpuContext, Kernel, Shader, CLOSURES_WGSL};
 
 pub const GATHER_ADVECT_WGSL: &str = include_str!("../../shaders/gather_advect.wgsl");
 
-/// Parcels per `gather_advect` invocation (`GATHER_RUN` in the shader).
-pub const GATHER_RUN: u32 = 16;
-
-pub fn shader_source() -> String {
-    compose(&[CLOSURES_WGSL, GATHER_ADVECT_WGSL])
+/// gather_advect.wgsl after the sums (i64 pairs where `paired`) and scatter_run.wgsl.
+pub fn shader_source(paired: bool) -> String {
+    let [sums, run] = super::scatter::sums_sources(paired);
+    compose(&[CLOSURES_WGSL, sums, run, GATHER_ADVECT_WGSL])
 }
 
 pub struct GatherAdvectKernels {
@@ -22,7 +23,11 @@ pub struct GatherAdvectKernels {
 
 impl GatherAdvectKernels {
     pub fn new(ctx: &GpuContext, b: &GpuBuffers) -> Result<GatherAdvectKernels, String> {
-        let shader = Shader::new(ctx, "gather_advect.wgsl", &shader_source())?;
+        let shader = Shader::new(
+            ctx,
+            "gather_advect.wgsl",
+            &shader_source(b.paired_accumulators),
+        )?;
         Ok(GatherAdvectKernels {
             gather_rows_bound: Kernel::new(ctx, &shader, "gather_rows_bound", b)?,
             gather_prepare: Kernel::new(ctx, &shader, "gather_prepare", b)?,
@@ -34,8 +39,15 @@ impl GatherAdvectKernels {
     /// rows `gather_rows_bound` finds (those a parcel's stencil can touch), through an indirect
     /// dispatch; without, the whole grid (and `ROWS_GATHER` must hold ny + 1, see
     /// `GpuBackend::set_skips`).
-    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers, skip_rows: bool) {
+    pub fn encode(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        b: &GpuBuffers,
+        skip_rows: bool,
+        scatter: &ScatterKernels,
+    ) {
         let p = &b.host_params;
+        scatter.encode_clear(pass, b);
         if skip_rows {
             self.gather_rows_bound.dispatch_groups(pass, 1, 1);
             self.gather_prepare.dispatch_indirect(
@@ -47,8 +59,7 @@ impl GatherAdvectKernels {
             self.gather_prepare
                 .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1) + p.nx * p.ny);
         }
-        // Workgroup w owns parcels [w WG RUN, (w+1) WG RUN): ceil(n/RUN) invocations cover all.
         self.gather_advect
-            .dispatch(pass, b.n_parcels().div_ceil(GATHER_RUN));
+            .dispatch(pass, b.n_parcels().div_ceil(SCATTER_RUN));
     }
 }

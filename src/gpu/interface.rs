@@ -6,7 +6,6 @@
 //! validates every composed shader with naga, no adapter needed).
 
 use super::buffers::CONDUCTANCE_TEXTURE_WIDTH;
-use super::gather_advect::GATHER_RUN;
 use super::pressure_solve::CgScalars;
 use super::scatter::SCATTER_RUN;
 use super::stress::{
@@ -74,7 +73,6 @@ pub fn prelude() -> String {
         ACC_DRAG_MOMENTUM_Y = ACC_DRAG_MOMENTUM_Y as u32,
         ACC_PLANES = ACC_PLANES as u32,
         SCATTER_RUN,
-        GATHER_RUN,
         CONDUCTANCE_TEXTURE_WIDTH,
         MG_OMEGA = SMOOTHING_WEIGHT,
         MG_COARSEST_SWEEPS = COARSEST_SWEEPS,

@@ -20,8 +20,10 @@ use crate::init::seed_parcels;
 use crate::solver::Solver;
 use crate::{Error, Result};
 
-/// The entry points `time_kernel` knows, in step order: `scatter` and `gather_advect` as their
-/// passes record them (with `scatter_clear`, with `gather_prepare`), the multigrid kernels on
+/// The entry points `time_kernel` knows, in step order: `scatter` as its pass records it on an
+/// upload (with `scatter_clear`), `packing_velocity`, `packing_move` (with `scatter_clear`: it adds
+/// the moved parcels to the sums), `gather_advect` as its pass records it (`scatter_clear`,
+/// `gather_prepare`, the parcels and their sums for the next step), the multigrid kernels on
 /// level 0, the coarse cycle from its first level, and one statistics sample (`statistics_sample`
 /// and `statistics_pressure_drop`).
 pub const KERNELS: [&str; 12] = [
@@ -102,7 +104,7 @@ pub fn time_kernel(
     }
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
         "scatter" => k.scatter.encode_accumulate(pass, b),
-        "gather_advect" => k.gather_advect.encode(pass, b, true),
+        "gather_advect" => k.gather_advect.encode(pass, b, true, &k.scatter),
         "packing_velocity" => k.packing_correction.encode_velocity(pass, b),
         "packing_move" => {
             k.scatter.encode_clear(pass, b);

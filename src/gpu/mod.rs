@@ -89,7 +89,14 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
             "scatter.wgsl + packing_move.wgsl (i64 pairs)",
             packing_move::shader_source(true),
         ),
-        ("gather_advect.wgsl", gather_advect::shader_source()),
+        (
+            "gather_advect.wgsl (i32 sums)",
+            gather_advect::shader_source(false),
+        ),
+        (
+            "gather_advect.wgsl (i64 pairs)",
+            gather_advect::shader_source(true),
+        ),
         ("statistics.wgsl", statistics::shader_source()),
     ]
 }

@@ -3,19 +3,15 @@
 //! moved by the packing correction's u_c and scattered again in one pass over the parcels, with
 //! the scatter's own clear and decode around it.
 
-use super::scatter::{ScatterKernels, SCATTER_RUN, SCATTER_SUMS_I32_WGSL, SCATTER_SUMS_I64_WGSL};
+use super::scatter::{ScatterKernels, SCATTER_RUN};
 use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 
 pub const PACKING_MOVE_WGSL: &str = include_str!("../../shaders/packing_move.wgsl");
 
 /// scatter.wgsl (with the i64-pair or the i32 sums) and packing_move.wgsl.
 pub fn shader_source(paired: bool) -> String {
-    let sums = if paired {
-        SCATTER_SUMS_I64_WGSL
-    } else {
-        SCATTER_SUMS_I32_WGSL
-    };
-    compose(&[sums, super::scatter::SCATTER_WGSL, PACKING_MOVE_WGSL])
+    let [sums, run] = super::scatter::sums_sources(paired);
+    compose(&[sums, run, super::scatter::SCATTER_WGSL, PACKING_MOVE_WGSL])
 }
 
 pub struct PackingMoveKernels {

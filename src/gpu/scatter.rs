@@ -70,14 +70,24 @@ pub fn unpack_accumulators(words: &[i32], n_cells: usize) -> Vec<i32> {
 /// Parcels per `scatter` invocation (`SCATTER_RUN` in the shader).
 pub const SCATTER_RUN: u32 = 32;
 
-/// scatter.wgsl with the i64-pair (`paired`) or the i32 way of storing the sums.
-pub fn shader_source(paired: bool) -> String {
+/// How a pass adds parcels to the sums (`run_add`; scatter, packing_move and gather_advect).
+pub const SCATTER_RUN_WGSL: &str = include_str!("../../shaders/scatter_run.wgsl");
+
+/// The i64-pair (`paired`) or the i32 way of storing the sums, then scatter_run.wgsl: what a
+/// pass file that adds parcels to the sums is composed after.
+pub fn sums_sources(paired: bool) -> [&'static str; 2] {
     let sums = if paired {
         SCATTER_SUMS_I64_WGSL
     } else {
         SCATTER_SUMS_I32_WGSL
     };
-    compose(&[sums, SCATTER_WGSL])
+    [sums, SCATTER_RUN_WGSL]
+}
+
+/// scatter.wgsl with the i64-pair (`paired`) or the i32 way of storing the sums.
+pub fn shader_source(paired: bool) -> String {
+    let [sums, run] = sums_sources(paired);
+    compose(&[sums, run, SCATTER_WGSL])
 }
 
 pub struct ScatterKernels {
