@@ -836,9 +836,16 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
         for &skip in &skips {
             let ctx = fluidbed::gpu::gpu_context()
                 .map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
+            // lavapipe writes a pass's end timestamp before its last dispatch has run: that time
+            // lands in the host row (docs/benchmarks.md).
+            let source = if ctx.adapter_info.device_type == wgpu::DeviceType::Cpu {
+                "GPU timestamp queries; on this CPU adapter each pass's last dispatch ends after                  its end timestamp and falls in the host row: `fluidbed bench kernel` times a kernel"
+            } else {
+                "GPU timestamp queries"
+            };
             let gpu = fluidbed::gpu::GpuBackend::new(ctx, &params)?;
             gpu_buffers = Some(gpu.buffers.total_bytes);
-            add(Box::new(gpu), skip, "GPU timestamp queries")?;
+            add(Box::new(gpu), skip, source)?;
         }
     }
     if args.out.backend != BenchBackend::Gpu {

@@ -20,16 +20,24 @@ use crate::init::seed_parcels;
 use crate::solver::Solver;
 use crate::{Error, Result};
 
-/// The entry points `time_kernel` knows, in step order: `scatter` as its pass records it on an
+/// The entry points `time_kernel` knows, in step order (a pass's several entry points as the
+/// pass records them): `sort`, `scatter` as its pass records it on an
 /// upload (with `scatter_clear`), `packing_velocity`, `packing_move` (with `scatter_clear`: it adds
 /// the moved parcels to the sums), `gather_advect` as its pass records it (`scatter_clear`,
 /// `gather_prepare`, the parcels and their sums for the next step), the multigrid kernels on
 /// level 0, the coarse cycle from its first level, and one statistics sample (`statistics_sample`
 /// and `statistics_pressure_drop`).
-pub const KERNELS: [&str; 12] = [
+pub const KERNELS: [&str; 19] = [
+    "sort",
     "scatter",
+    "scatter_decode",
+    "packing_assemble",
     "packing_velocity",
     "packing_move",
+    "stress",
+    "gas_predictor",
+    "pressure_assemble",
+    "correct",
     "gather_advect",
     "cg_apply",
     "cg_update",
@@ -103,7 +111,14 @@ pub fn time_kernel(
         }
     }
     let record = |pass: &mut wgpu::ComputePass<'_>| match entry {
+        "sort" => k.sort.encode(pass, b),
         "scatter" => k.scatter.encode_accumulate(pass, b),
+        "scatter_decode" => k.scatter.scatter_decode.dispatch(pass, b.n_cells()),
+        "packing_assemble" => k.packing_correction.encode_assemble(pass, b),
+        "stress" => k.stress.encode(pass, b, true),
+        "gas_predictor" => k.gas_predictor.encode(pass, b),
+        "pressure_assemble" => k.pressure_assemble.encode(pass, b),
+        "correct" => k.correct.encode(pass, b),
         "gather_advect" => k.gather_advect.encode(pass, b, true, &k.scatter),
         "packing_velocity" => k.packing_correction.encode_velocity(pass, b),
         "packing_move" => {
