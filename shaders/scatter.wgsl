@@ -48,13 +48,9 @@ fn scatter_clear(@builtin(global_invocation_id) gid: vec3<u32>,
 @compute @workgroup_size(WG)
 fn scatter(@builtin(global_invocation_id) gid: vec3<u32>,
            @builtin(num_workgroups) nwg: vec3<u32>) {
-    let first = linear_index(gid, nwg) * SCATTER_RUN;
-    if (first >= params.n_parcels) {
-        return;
-    }
-    let last = min(first + SCATTER_RUN, params.n_parcels);
+    let parcels = run_parcels(linear_index(gid, nwg));
     var state = run_start();
-    for (var k = first; k < last; k++) {
+    for (var k = parcels.x; k < parcels.y; k++) {
         if (parcel_alive[k] == 0u) {
             continue;
         }

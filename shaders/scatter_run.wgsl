@@ -36,6 +36,12 @@ fn counts2(unit: f32, w: vec4<f32>, q: f32, r: f32) -> vec4<i32> {
                      to_count(unit * w.z * q * r), to_count(unit * w.w * q * r));
 }
 
+// The parcels [x, y) of invocation t: SCATTER_RUN consecutive ones (none past the last parcel).
+fn run_parcels(t: u32) -> vec2<u32> {
+    let first = t * SCATTER_RUN;
+    return vec2<u32>(first, min(first + SCATTER_RUN, params.n_parcels));
+}
+
 // An open run: its four target cells and sums, and whether it holds a parcel yet.
 struct RunState {
     cells: vec4<u32>,
