@@ -836,10 +836,10 @@ fn bench_throughput(args: BenchArgs) -> Result<ExitCode> {
         for &skip in &skips {
             let ctx = fluidbed::gpu::gpu_context()
                 .map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
-            // lavapipe writes a pass's end timestamp before its last dispatch has run: that time
-            // lands in the host row (docs/benchmarks.md).
+            // On lavapipe the timestamps miss part of some passes' work (docs/benchmarks.md).
             let source = if ctx.adapter_info.device_type == wgpu::DeviceType::Cpu {
-                "GPU timestamp queries; on this CPU adapter each pass's last dispatch ends after                  its end timestamp and falls in the host row: `fluidbed bench kernel` times a kernel"
+                "GPU timestamp queries; on this CPU adapter they miss part of some passes' work, \
+                 which falls in the host row: `fluidbed bench kernel` times one kernel"
             } else {
                 "GPU timestamp queries"
             };
