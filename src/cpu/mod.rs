@@ -38,6 +38,14 @@ pub struct CpuBackend {
 
 impl CpuBackend {
     /// Run `f` and, when profiling, add its wall time to `pass`.
+    /// Pass 1: the sums of every live parcel, decoded, with the εp maxima folded into the stats.
+    fn scatter_parcels(&mut self) {
+        scatter::scatter(&self.params, &self.parcels, &mut self.fields.accumulators);
+        let (m, gas) = scatter::scatter_decode(&self.params, &mut self.fields);
+        self.stats.max_solids_fraction = self.stats.max_solids_fraction.max(m);
+        self.stats.max_gas_fraction = self.stats.max_gas_fraction.max(gas);
+    }
+
     fn timed<R>(&mut self, pass: &'static str, f: impl FnOnce(&mut Self) -> R) -> R {
         if self.timers.is_none() {
             return f(self);
@@ -96,12 +104,7 @@ impl Backend for CpuBackend {
         })
     }
     fn scatter(&mut self) {
-        self.timed("scatter", |s| {
-            scatter::scatter(&s.params, &s.parcels, &mut s.fields.accumulators);
-            let (m, gas) = scatter::scatter_decode(&s.params, &mut s.fields);
-            s.stats.max_solids_fraction = s.stats.max_solids_fraction.max(m);
-            s.stats.max_gas_fraction = s.stats.max_gas_fraction.max(gas);
-        })
+        self.timed("scatter", Self::scatter_parcels)
     }
     fn stress(&mut self) {
         self.timed("stress", |s| {
@@ -189,10 +192,7 @@ impl Backend for CpuBackend {
             packing_correction::packing_velocity(&s.params, &mut s.fields);
             packing_correction::packing_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats);
             // Pass 1 on the moved parcels (the GPU does both in one pass over them).
-            scatter::scatter(&s.params, &s.parcels, &mut s.fields.accumulators);
-            let (m, gas) = scatter::scatter_decode(&s.params, &mut s.fields);
-            s.stats.max_solids_fraction = s.stats.max_solids_fraction.max(m);
-            s.stats.max_gas_fraction = s.stats.max_gas_fraction.max(gas);
+            s.scatter_parcels();
         })
     }
     fn correct(&mut self) {

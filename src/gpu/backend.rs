@@ -148,6 +148,14 @@ impl GpuBackend {
         })
     }
 
+    /// Zero ROWS_OCCUPIED before a decode: the occupied rows are those of the latest scatter
+    /// (`scatter_decode` folds them in; the stress pass reads them).
+    fn clear_occupied_rows(&mut self) {
+        let rows = self.buffers.buffer("stress_rows").clone();
+        let at = super::stress::ROWS_OCCUPIED as u64 * 4;
+        self.encoder().clear_buffer(&rows, at, Some(4));
+    }
+
     /// Every row unknown (an upload, or skipping switched): the next stress pass and
     /// `gather_prepare` cover the whole grid, and passes without skipping read ROWS_STRESS = ny
     /// and ROWS_GATHER = ny + 1 (every y-face row).
@@ -447,10 +455,7 @@ impl Backend for GpuBackend {
         self.pass("sort_parcels", |pass, k, b| k.sort.encode(pass, b));
     }
     fn scatter(&mut self) {
-        // The occupied rows are those of the latest scatter (the stress pass reads them).
-        let rows = self.buffers.buffer("stress_rows").clone();
-        let at = super::stress::ROWS_OCCUPIED as u64 * 4;
-        self.encoder().clear_buffer(&rows, at, Some(4));
+        self.clear_occupied_rows();
         let decode_only = self.sums_current;
         self.pass("scatter", |pass, k, b| {
             if decode_only {
@@ -545,10 +550,8 @@ impl Backend for GpuBackend {
         ] {
             self.encoder().clear_buffer(&stats, offset as u64, Some(4));
         }
-        // The parcels are scattered again in the same pass: the occupied rows are theirs.
-        let rows = self.buffers.buffer("stress_rows").clone();
-        let at = super::stress::ROWS_OCCUPIED as u64 * 4;
-        self.encoder().clear_buffer(&rows, at, Some(4));
+        // The parcels are scattered again in the same pass.
+        self.clear_occupied_rows();
         self.pass("packing_move", |pass, k, b| {
             k.packing_correction.encode_velocity(pass, b);
             k.packing_move.encode(pass, b, &k.scatter);
