@@ -5,8 +5,8 @@
 //! [`GRID_MASS_TOLERANCE`] of the mass of the parcels it was scattered from. Where a case cannot
 //! run it must be refused before its first step.
 //!
-//! The one test marked `ignore` (the no-inflow bed must stay still) fails on this code; its
-//! attribute says why (docs/stability.md).
+//! The one test marked `ignore` (the no-inflow MP-PIC bed must stay still) fails on this code;
+//! its attribute says why (docs/stability.md).
 
 use fluidbed::run::BackendChoice;
 use fluidbed::stability::{self, run_scenario, Outcome, RunResult, Scenario};
@@ -106,33 +106,52 @@ fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
     assert_stable(&run("restitution-0.9", "ktgf-stress", 0.3));
 }
 
-#[test]
-#[ignore = "parcels keep their velocity relative to their neighbours: in the bed's partly filled top cell they sink through the packed bed, held only by the drag (0.14 m/s at 0.2 s against the 0.083 m/s bound; by 0.8 s 1 % of the parcels have moved more than a cell; docs/stability.md, issue 12)"]
-fn bed_without_inflow_stays_still() {
-    let r = run("no-inflow", "mppic", 0.2);
+/// The no-inflow bed, run for its scenario's time: it settles from the seeded uniform 0.58
+/// (no model's equilibrium) and must then be still over the last `STILL_WINDOW` seconds.
+fn assert_settles_and_stays_still(model: &str) {
+    let s = scenario("no-inflow");
+    let r = run(s.name, model, s.end_time);
     assert_stable(&r);
-    // The bed starts at 0.58, just below εmax = 0.6: it may compact onto the limiter, no more.
-    // Compacting the 0.3 m bed from 0.58 to 0.6 lowers it by 0.3 (1 − 0.58/0.6) = 10 mm.
+    // Settling may compact the bed onto the limiter, no more: compacting the 0.3 m bed from
+    // 0.58 to 0.6 lowers it by 0.3 (1 − 0.58/0.6) = 10 mm.
     assert!(
         r.bed_height_change.abs() < 0.01,
-        "bed height changed by {} m",
+        "{model}: bed height changed by {} m",
         r.bed_height_change
     );
-    // Still: no parcel crosses a cell (0.7 m / 42) in the run, nor moves fast enough to.
+    // Still once settled: no parcel crosses a cell (0.7 m / 42) in the window, nor moves at the
+    // end fast enough to cross one in the window's time.
     let cell = 0.7 / 42.0;
+    let window = stability::scenarios::STILL_WINDOW;
     assert!(
-        r.max_parcel_displacement < cell,
-        "parcels moved up to {} m (99 % within {} m), a cell is {cell} m",
-        r.max_parcel_displacement,
-        r.p99_parcel_displacement
+        r.max_window_displacement < cell,
+        "{model}: parcels moved up to {} m in the last {window} s (99 % within {} m), a cell is {cell} m",
+        r.max_window_displacement,
+        r.p99_window_displacement
     );
-    let cell_per_run = cell / r.end_time;
+    let cell_per_window = cell / window;
     assert!(
-        r.max_parcel_speed < cell_per_run,
-        "parcels still move at {} m/s (median {} m/s), above {cell_per_run} m/s",
+        r.max_parcel_speed < cell_per_window,
+        "{model}: parcels still move at {} m/s (median {} m/s), above {cell_per_window} m/s",
         r.max_parcel_speed,
         r.median_parcel_speed
     );
+}
+
+#[test]
+fn bed_without_inflow_settles_and_stays_still_with_ktgf_stress() {
+    assert_settles_and_stays_still("ktgf-stress");
+}
+
+#[test]
+fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure() {
+    assert_settles_and_stays_still("ktgf-pressure");
+}
+
+#[test]
+#[ignore = "the MP-PIC bed settles by 1.4 s (cell-mean solids speed 0.006 m/s), then an oscillation in its rows at εp 0.57–0.585 grows, solids against gas, to 0.1 m/s by 1.8 s; it stays still with mppic_pressure = 300 Pa or 150 parcels per bed cell (here 37), never settles at 30 Pa (docs/stability.md, issue 12)"]
+fn bed_without_inflow_settles_and_stays_still_with_mppic() {
+    assert_settles_and_stays_still("mppic");
 }
 
 #[test]

@@ -103,6 +103,11 @@ pub struct RunResult {
     /// parcel at its index (`numerics.sort_interval = 0`, the `no-inflow` scenario); NaN else.
     pub max_parcel_displacement: f64,
     pub p99_parcel_displacement: f64,
+    /// The same over the run's last [`scenarios::STILL_WINDOW`] seconds (from the first output
+    /// at or after `end_time − STILL_WINDOW` to the last): how still the bed is once it has
+    /// settled. NaN where displacements are not tracked or the run is shorter than the window.
+    pub max_window_displacement: f64,
+    pub p99_window_displacement: f64,
 }
 
 impl RunResult {
@@ -287,6 +292,8 @@ pub fn run_scenario(
         median_parcel_speed: f64::NAN,
         max_parcel_displacement: f64::NAN,
         p99_parcel_displacement: f64::NAN,
+        max_window_displacement: f64::NAN,
+        p99_window_displacement: f64::NAN,
         bed_height_change: f64::NAN,
     };
     let start = Instant::now();
@@ -326,6 +333,7 @@ fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
     r.parcel_mass_error = look.parcel_mass_error;
     (r.max_parcel_speed, r.median_parcel_speed) = look.last_speeds;
     (r.max_parcel_displacement, r.p99_parcel_displacement) = look.last_displacements;
+    (r.max_window_displacement, r.p99_window_displacement) = look.last_window_displacements;
     r.bed_height_change = look.last_bed_height - look.first_bed_height;
     r.emptied_at = look.emptied_at;
     let mut dts: Vec<f64> = tally.dts.iter().map(|&d| d as f64).collect();
@@ -355,6 +363,23 @@ fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
     };
 }
 
+/// The largest and the 99th-percentile |x − x₀| (m) over the parcels alive in `p`, x₀ from
+/// `start` (same indices: the run does not sort); NaN if none is alive.
+fn displacements(p: &Parcels, start: &[[f32; 2]]) -> (f64, f64) {
+    let mut moved: Vec<f64> = (0..p.len().min(start.len()))
+        .filter(|&k| p.alive[k] != 0)
+        .map(|k| {
+            let ([x, y], [x0, y0]) = (p.pos[k], start[k]);
+            ((x - x0) as f64).hypot((y - y0) as f64)
+        })
+        .collect();
+    moved.sort_by(f64::total_cmp);
+    match moved.last() {
+        Some(&max) => (max, moved[moved.len() * 99 / 100]),
+        None => (f64::NAN, f64::NAN),
+    }
+}
+
 /// What the suite checks at each output of a run.
 struct OutputChecks {
     emax: f64,
@@ -377,6 +402,11 @@ struct OutputChecks {
     track_displacements: bool,
     /// Largest and 99th-percentile displacement from the start (m).
     last_displacements: (f64, f64),
+    /// The time from which the still window runs (s), and the positions at its first output.
+    window_from: f64,
+    window_positions: Option<Vec<[f32; 2]>>,
+    /// Largest and 99th-percentile displacement over the window (m).
+    last_window_displacements: (f64, f64),
     emptied_at: Option<f64>,
     outputs: usize,
 }
@@ -402,6 +432,9 @@ impl OutputChecks {
             start_positions: None,
             track_displacements: case.numerics.sort_interval == 0,
             last_displacements: (f64::NAN, f64::NAN),
+            window_from: case.output.end_time - scenarios::STILL_WINDOW,
+            window_positions: None,
+            last_window_displacements: (f64::NAN, f64::NAN),
             emptied_at: None,
             outputs: 0,
         }
@@ -441,16 +474,11 @@ impl OutputChecks {
         }
         if self.track_displacements {
             let start = self.start_positions.get_or_insert_with(|| p.pos.clone());
-            let mut moved: Vec<f64> = (0..p.len().min(start.len()))
-                .filter(|&k| p.alive[k] != 0)
-                .map(|k| {
-                    let ([x, y], [x0, y0]) = (p.pos[k], start[k]);
-                    ((x - x0) as f64).hypot((y - y0) as f64)
-                })
-                .collect();
-            moved.sort_by(f64::total_cmp);
-            if let Some(&max) = moved.last() {
-                self.last_displacements = (max, moved[moved.len() * 99 / 100]);
+            self.last_displacements = displacements(p, start);
+            // Half an output interval early: the output times are sums of f32 steps.
+            if self.window_from > 0.0 && time >= self.window_from - 0.5 * OUTPUT_INTERVAL {
+                let from = self.window_positions.get_or_insert_with(|| p.pos.clone());
+                self.last_window_displacements = displacements(p, from);
             }
         }
         if self.outputs == 0 {

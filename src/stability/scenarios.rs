@@ -50,6 +50,16 @@ pub const DEFAULT_END_TIME: f64 = 0.3;
 /// (`dt_max` 2e-4 s); the suite's longest, 6 m/s with `ktgf-stress`, empties at 16.9 s.
 pub const ELUTRIATION_END_TIME: f64 = 20.0;
 
+/// Simulated time of the no-inflow bed (s): the seeded bed (a uniform 0.58) is no model's
+/// equilibrium, so it settles first (the KTGF models' fastest cell-mean solids speed falls from
+/// 0.05 m/s at 0.1 s to 0.001 m/s by 2 s; docs/stability.md), and is held still over the last
+/// [`STILL_WINDOW`] of the run.
+pub const NO_INFLOW_END_TIME: f64 = 2.0;
+
+/// The span at the end of a run over which the parcels' displacement is also measured (s):
+/// the no-inflow bed must be still over it once settled.
+pub const STILL_WINDOW: f64 = 0.4;
+
 impl Scenario {
     /// Every override of a run of this scenario with `model`, in the order applied.
     pub fn all_overrides(&self, model: &str) -> Vec<String> {
@@ -141,13 +151,16 @@ pub fn all() -> Vec<Scenario> {
             &["particles.density=7800", "gas.inlet_velocity=1.52"],
         ),
         s("bed-fills-column", Bubbling, &["bed.height=0.7"]),
-        // The bed must stay where it was seeded. No sort (it changes no result): each parcel
-        // keeps its index, so the suite measures how far it moved.
-        s(
-            "no-inflow",
-            Bubbling,
-            &["gas.inlet_velocity=0", "numerics.sort_interval=0"],
-        ),
+        // The bed must settle and then stay where it settled. No sort (it changes no result):
+        // each parcel keeps its index, so the suite measures how far it moved.
+        Scenario {
+            end_time: NO_INFLOW_END_TIME,
+            ..s(
+                "no-inflow",
+                Bubbling,
+                &["gas.inlet_velocity=0", "numerics.sort_interval=0"],
+            )
+        },
         s("dt-max-1e-3", Bubbling, &["numerics.dt_max=1e-3"]),
     ]
 }

@@ -7,7 +7,7 @@ use crate::Result;
 use std::path::Path;
 
 /// The CSV's columns, in order.
-pub const CSV_COLUMNS: [&str; 25] = [
+pub const CSV_COLUMNS: [&str; 27] = [
     "scenario",
     "model",
     "outcome",
@@ -31,6 +31,8 @@ pub const CSV_COLUMNS: [&str; 25] = [
     "bed_height_change",
     "max_parcel_displacement",
     "p99_parcel_displacement",
+    "max_window_displacement",
+    "p99_window_displacement",
     "case",
     "overrides",
 ];
@@ -61,6 +63,8 @@ fn csv_row(r: &RunResult) -> Vec<String> {
         r.bed_height_change.to_string(),
         r.max_parcel_displacement.to_string(),
         r.p99_parcel_displacement.to_string(),
+        r.max_window_displacement.to_string(),
+        r.p99_window_displacement.to_string(),
         r.case_file.display().to_string(),
         r.overrides.join(" "),
     ]
@@ -105,12 +109,15 @@ pub fn markdown(results: &[RunResult], heading: &str) -> String {
         }
         if r.scenario == "no-inflow" {
             notes.push(format!(
-                "parcel speed max {} m/s, median {} m/s; bed height change {} mm; parcels moved up to {} mm (99 % within {} mm)",
+                "at the end: parcel speed max {} m/s, median {} m/s; bed height change {} mm; parcels moved up to {} mm from the start (99 % within {} mm), up to {} mm in the last {} s (99 % within {} mm)",
                 sci(r.max_parcel_speed, 2),
                 sci(r.median_parcel_speed, 2),
                 fixed(r.bed_height_change * 1e3, 2),
                 fixed(r.max_parcel_displacement * 1e3, 1),
-                fixed(r.p99_parcel_displacement * 1e3, 1)
+                fixed(r.p99_parcel_displacement * 1e3, 1),
+                fixed(r.max_window_displacement * 1e3, 1),
+                scenarios::STILL_WINDOW,
+                fixed(r.p99_window_displacement * 1e3, 1)
             ));
         }
         let grid = format!(
