@@ -5,8 +5,8 @@
 //! [`GRID_MASS_TOLERANCE`] of the mass of the parcels it was scattered from. Where a case cannot
 //! run it must be refused before its first step.
 //!
-//! The one test marked `ignore` (the no-inflow MP-PIC bed must stay still) fails on this code;
-//! its attribute says why (docs/stability.md).
+//! The no-inflow bed runs 5 s (`scenarios::NO_INFLOW_END_TIME`), the longest of these tests:
+//! the MP-PIC bed needs 3–4 s to settle.
 
 use fluidbed::run::BackendChoice;
 use fluidbed::stability::{self, run_scenario, Outcome, RunResult, Scenario};
@@ -149,7 +149,6 @@ fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure() {
 }
 
 #[test]
-#[ignore = "the MP-PIC bed settles by 1.4 s (cell-mean solids speed 0.006 m/s), then an oscillation in its rows at εp 0.57–0.585 grows, solids against gas, to 0.1 m/s by 1.8 s; it stays still with mppic_pressure = 300 Pa or 150 parcels per bed cell (here 37), never settles at 30 Pa (docs/stability.md, issue 12)"]
 fn bed_without_inflow_settles_and_stays_still_with_mppic() {
     assert_settles_and_stays_still("mppic");
 }
