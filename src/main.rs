@@ -424,8 +424,9 @@ struct StabilityArgs {
     /// Which backend computes the runs.
     #[arg(long, value_enum, default_value_t = Backend::Cpu)]
     backend: Backend,
-    /// Simulated time of every run (s) [default: each scenario's own: 0.3 s, 20 s for the
-    /// blown-out beds inflow-6 and inflow-8, which end when the column is empty]
+    /// Simulated time of every run (s) [default: each scenario's own: 0.3 s, 5 s for no-inflow
+    /// (it settles, then must be still), 20 s for the blown-out beds inflow-6 and inflow-8,
+    /// which end when the column is empty]
     #[arg(long, value_name = "SECONDS")]
     end_time: Option<f64>,
     /// Runs at a time.
