@@ -44,9 +44,9 @@ fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
-// Parcel k: move by u_c Δt (interpolated like a_int, bounded to max_stress_accel Δt), add u_c to
-// the velocity, bounce off the walls and the distributor as gather_advect does; false (and
-// removed) if it left through the outlet.
+// Parcel k: move by u_c Δt (interpolated like a_int, bounded to max_stress_accel Δt), add
+// packing_velocity_weight · u_c to the velocity, bounce off the walls and the distributor as
+// gather_advect does; false (and removed) if it left through the outlet.
 fn move_parcel(k: u32, moved: ptr<function, Moved>) -> bool {
     let nx = params.nx;
     let ny = params.ny;
@@ -74,8 +74,9 @@ fn move_parcel(k: u32, moved: ptr<function, Moved>) -> bool {
         uy *= cap / u;
     }
     let vel = parcel_vel[k];
-    var nvx = vel.x + ux;
-    var nvy = vel.y + uy;
+    // A repeated correction may add only part of u_c (Params::packing_velocity_weight).
+    var nvx = vel.x + params.packing_velocity_weight * ux;
+    var nvy = vel.y + params.packing_velocity_weight * uy;
     let speed = sqrt(nvx * nvx + nvy * nvy);
     if (speed > params.max_parcel_speed) {
         nvx *= params.max_parcel_speed / speed;

@@ -109,7 +109,23 @@ pub struct Params {
     /// [`CONVECTION_VAN_LEER`]. Checkpoints written before it existed read as upwind.
     #[serde(default)]
     pub gas_convection: u32,
+    /// Share of its u_c that `packing_move` adds to the parcels' velocity: 1 in a step's first
+    /// correction, `numerics.packing_repeat_velocity` in its repeats (set by `Solver::step`).
+    #[serde(default = "one")]
+    pub packing_velocity_weight: f32,
+    /// Padding to a multiple of 16 bytes (the uniform block's size).
+    #[serde(default)]
+    pub padding_0: u32,
+    #[serde(default)]
+    pub padding_1: u32,
+    #[serde(default)]
+    pub padding_2: u32,
 }
+}
+
+/// Serde default of [`Params::packing_velocity_weight`] (checkpoints written before it).
+fn one() -> f32 {
+    1.0
 }
 
 /// Fixed-point scales, chosen so that no accumulator can overflow an i32 for any state of the case:

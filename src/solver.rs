@@ -237,7 +237,18 @@ impl<B: Backend> Solver<B> {
             if r.iterations == 0 {
                 break;
             }
+            // A repeat refines where the parcels go; how much of its u_c they keep as velocity
+            // is the case's (each added in full can kick a parcel past the Courant speed).
+            let weight = self.numerics.packing_repeat_velocity as f32;
+            if weight != 1.0 {
+                self.params.packing_velocity_weight = weight;
+                self.backend.set_params(&self.params)?;
+            }
             self.backend.packing_move();
+            if weight != 1.0 {
+                self.params.packing_velocity_weight = 1.0;
+                self.backend.set_params(&self.params)?;
+            }
             self.backend.stress();
             stress = self.backend.stress_stats()?;
             packing.iterations += r.iterations;

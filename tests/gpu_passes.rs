@@ -605,6 +605,58 @@ fn packing_correction_matches_cpu() {
     }
 }
 
+/// A repeated correction that keeps only part of its u_c as velocity
+/// (`numerics.packing_repeat_velocity`, `Params::packing_velocity_weight`): the parcels go
+/// where a full correction takes them, their velocity changes by the weight times as much,
+/// and both backends agree.
+#[test]
+fn packing_move_keeps_the_weighted_share_of_u_c_on_both_backends() {
+    let (_, params, parcels, mut fields) = mid_run_state(150);
+    let mut densest: Vec<usize> = (0..fields.solids_fraction.len()).collect();
+    densest.sort_by(|&a, &b| fields.solids_fraction[b].total_cmp(&fields.solids_fraction[a]));
+    for &c in densest.iter().take(12) {
+        fields.solids_fraction[c] = params.packing_limit + 0.03;
+    }
+    let moved = |b: &mut dyn Backend, weight: f32| {
+        let mut p = params;
+        p.packing_velocity_weight = weight;
+        b.upload(&parcels, &fields).unwrap();
+        b.set_params(&p).unwrap();
+        let r = b
+            .packing_correction(1e-6, 1000, 4, Preconditioner::Multigrid)
+            .unwrap();
+        assert!(r.converged && r.iterations > 0);
+        b.packing_move();
+        download(b).0
+    };
+    let mut cpu = CpuBackend::new(params);
+    let full = moved(&mut cpu, 1.0);
+    let half = moved(&mut cpu, 0.5);
+    // Positions do not depend on the weight: the same f32 operations, bit for bit.
+    assert_eq!(full.pos, half.pos);
+    // v0 + 0.5 u against v0 + u: f32 rounding of the two sums, ~1e-7 of the speed.
+    let mut changed = 0;
+    for k in 0..parcels.len() {
+        for d in 0..2 {
+            let (v0, vf, vh) = (parcels.vel[k][d], full.vel[k][d], half.vel[k][d]);
+            assert!(
+                ((vh - v0) - 0.5 * (vf - v0)).abs() <= 1e-6 * (1.0 + v0.abs()),
+                "parcel {k}: {v0} -> {vf} (full), {vh} (half)"
+            );
+            changed += (vf != v0) as usize;
+        }
+    }
+    assert!(changed > 0, "the correction must change velocities");
+    let Some(ctx) = require_gpu_or_skip("packing_move_keeps_the_weighted_share_of_u_c") else {
+        return;
+    };
+    let mut gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let half_gpu = moved(&mut gpu, 0.5);
+    // As in packing_correction_matches_cpu: positions to 1e-6, velocities to 1e-3.
+    assert_close("parcel_pos", &flat(&half.pos), &flat(&half_gpu.pos), 1e-6);
+    assert_close("parcel_vel", &flat(&half.vel), &flat(&half_gpu.vel), 1e-3);
+}
+
 /// The device counting sort orders the parcels by the cell of their CIC base node (dead ones
 /// last), keeps every parcel exactly, and changes no scatter sum; the CPU sort gives the same
 /// key sequence.

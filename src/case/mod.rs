@@ -311,6 +311,11 @@ pub struct Numerics {
     /// Implicit packing: at most this many further corrections in a step whose correction left
     /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step).
     pub packing_repeats: usize,
+    /// Share (0 to 1) of a repeated correction's u_c added to the parcels' velocity; the repeat
+    /// moves them by all of it. 1 (default) treats a repeat as the first correction; 0 makes
+    /// the repeats a correction of positions only (docs/benchmarks.md: the repeats' velocity is
+    /// what sets the short steps of the bubbling bed's start-up).
+    pub packing_repeat_velocity: f64,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,
 }
@@ -333,6 +338,7 @@ impl Default for Numerics {
             packing: Packing::Explicit,
             packing_tolerance: 1e-5,
             packing_repeats: 8,
+            packing_repeat_velocity: 1.0,
             convection: Convection::Upwind,
         }
     }

@@ -106,6 +106,10 @@ impl Params {
                 Convection::Upwind => CONVECTION_UPWIND,
                 Convection::VanLeer => CONVECTION_VAN_LEER,
             },
+            packing_velocity_weight: 1.0,
+            padding_0: 0,
+            padding_1: 0,
+            padding_2: 0,
         }
     }
 }

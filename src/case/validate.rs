@@ -182,6 +182,13 @@ impl Case {
             0.1,
             true,
         )?;
+        range(
+            "numerics.packing_repeat_velocity",
+            n.packing_repeat_velocity,
+            0.0,
+            1.0,
+            false,
+        )?;
         if n.packing_repeats > MAX_PACKING_REPEATS {
             return Err(CaseError(format!(
                 "numerics.packing_repeats = {} is above {MAX_PACKING_REPEATS} (each repeat is a packing solve and a scatter in the step that needs it)",

@@ -254,7 +254,8 @@ pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut S
             uy *= cap / u;
         }
         let [vx, vy] = parcels.vel[k];
-        let (mut nvx, mut nvy) = (vx + ux, vy + uy);
+        let w = p.packing_velocity_weight;
+        let (mut nvx, mut nvy) = (vx + w * ux, vy + w * uy);
         let speed = (nvx * nvx + nvy * nvy).sqrt();
         if speed > p.max_parcel_speed {
             nvx *= p.max_parcel_speed / speed;
