@@ -180,6 +180,15 @@ fn set_bad_value_names_key_and_range() {
         &["numerics.packing_repeats = 101", "above 100"],
     );
     assert_fails_with(
+        &[
+            "check",
+            &base,
+            "--set",
+            "numerics.packing_repeat_velocity=1.5",
+        ],
+        &["numerics.packing_repeat_velocity = 1.5", "[0, 1]"],
+    );
+    assert_fails_with(
         &["check", &base, "--set", "domain.nx=ten"],
         &["domain.nx", "integer"],
     );
