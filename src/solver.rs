@@ -240,15 +240,11 @@ impl<B: Backend> Solver<B> {
             // A repeat refines where the parcels go; how much of its u_c they keep as velocity
             // is the case's (each added in full can kick a parcel past the Courant speed).
             let weight = self.numerics.packing_repeat_velocity as f32;
-            if weight != 1.0 {
+            if self.params.packing_velocity_weight != weight {
                 self.params.packing_velocity_weight = weight;
                 self.backend.set_params(&self.params)?;
             }
             self.backend.packing_move();
-            if weight != 1.0 {
-                self.params.packing_velocity_weight = 1.0;
-                self.backend.set_params(&self.params)?;
-            }
             self.backend.stress();
             stress = self.backend.stress_stats()?;
             packing.iterations += r.iterations;
@@ -256,6 +252,8 @@ impl<B: Backend> Solver<B> {
             packing.converged &= r.converged;
             packing_repeats += 1;
         }
+        // The next step's first correction keeps all of its u_c; the upload below carries it.
+        self.params.packing_velocity_weight = 1.0;
         let (dt, dt_limit) = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;

@@ -647,7 +647,9 @@ fn packing_move_keeps_the_weighted_share_of_u_c_on_both_backends() {
         }
     }
     assert!(changed > 0, "the correction must change velocities");
-    let Some(ctx) = require_gpu_or_skip("packing_move_keeps_the_weighted_share_of_u_c") else {
+    let Some(ctx) =
+        require_gpu_or_skip("packing_move_keeps_the_weighted_share_of_u_c_on_both_backends")
+    else {
         return;
     };
     let mut gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
