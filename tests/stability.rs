@@ -196,9 +196,10 @@ fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
         "one correction a step already holds the bed: {}",
         once.peak_step_solids_fraction
     );
-    let repeated = at("8");
+    // The shipped count (16, with repeats that keep none of their velocity).
+    let repeated = at("16");
     assert_stable(&repeated);
-    // Every step, not only the outputs, within the bound (measured: 0.6067).
+    // Every step, not only the outputs, within the bound (measured to emptying: 0.6050).
     assert!(
         repeated.peak_step_solids_fraction
             <= repeated.packing_limit + fluidbed::run::PACKING_TOLERANCE,

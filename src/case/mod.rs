@@ -309,12 +309,15 @@ pub struct Numerics {
     /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
     pub packing_tolerance: f64,
     /// Implicit packing: at most this many further corrections in a step whose correction left
-    /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step).
+    /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step). 16:
+    /// repeats that keep no velocity relieve less per step, and 8 left blown-out beds' steps at
+    /// 0.615–0.620 (docs/stability.md).
     pub packing_repeats: usize,
     /// Share (0 to 1) of a repeated correction's u_c added to the parcels' velocity; the repeat
-    /// moves them by all of it. 1 (default) treats a repeat as the first correction; 0 makes
-    /// the repeats a correction of positions only (docs/benchmarks.md: the repeats' velocity is
-    /// what sets the short steps of the bubbling bed's start-up).
+    /// moves them by all of it. 0 (default) makes the repeats a correction of positions only:
+    /// the step's first correction already gave the parcels its velocity, and each repeat's
+    /// added in full kicks parcels up to the Courant speed (docs/benchmarks.md, "What sets the
+    /// steps that are not at `dt_max`"); 1 treats a repeat as the first correction.
     pub packing_repeat_velocity: f64,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,
@@ -337,8 +340,8 @@ impl Default for Numerics {
             max_stress_acceleration: 500.0,
             packing: Packing::Explicit,
             packing_tolerance: 1e-5,
-            packing_repeats: 8,
-            packing_repeat_velocity: 1.0,
+            packing_repeats: 16,
+            packing_repeat_velocity: 0.0,
             convection: Convection::Upwind,
         }
     }
