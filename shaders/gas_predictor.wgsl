@@ -74,6 +74,12 @@ fn v_at(i: i32, j: u32) -> f32 {
     return gas_velocity_y[yface(u32(i), j)];
 }
 
+// v at y-face (i, j) as lateral convection sees it: zero gradient beyond the side walls (no gas
+// comes through a wall; the CPU twin `v_convected_at` says why).
+fn v_convected_at(i: i32, j: u32) -> f32 {
+    return gas_velocity_y[yface(u32(clamp(i, 0, i32(last_column()))), j)];
+}
+
 // Drag coefficient and drag-weighted parcel velocity (component `comp`) averaged on a face.
 fn face_drag(a: u32, b: u32, comp: u32) -> vec2<f32> {
     let beta = 0.5 * (drag_coefficient[a] + drag_coefficient[b]);
@@ -173,10 +179,8 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let vw = v_at(i32(i) - 1, j);
     let ve = v_at(i32(i) + 1, j);
-    // Second neighbours (van Leer): v_at's ghosts in x; none below the inlet face (the first
-    // stands in); zero gradient above the outlet (CPU twin's comment).
-    let vww = v_at(i32(i) - 2, j);
-    let vee = v_at(i32(i) + 2, j);
+    // Second neighbours in y (van Leer): none below the inlet face (the first stands in); zero
+    // gradient above the outlet (CPU twin's comment). Lateral convection: v_convected_at.
     var vss = vs;
     if (j >= 2u) {
         vss = gas_velocity_y[yface(i, j - 2u)];
@@ -186,7 +190,9 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
         vnn = gas_velocity_y[yface(i, j + 2u)];
     }
     let scheme = params.gas_convection;
-    let conv = convective_derivative(scheme, uc, vww, vw, vc, ve, vee, dx)
+    let conv = convective_derivative(scheme, uc, v_convected_at(i32(i) - 2, j),
+        v_convected_at(i32(i) - 1, j), vc, v_convected_at(i32(i) + 1, j),
+        v_convected_at(i32(i) + 2, j), dx)
         + convective_derivative(scheme, vc, vss, vs, vc, vn, vnn, dy);
     let lap = (ve - 2.0 * vc + vw) / (dx * dx) + (vn - 2.0 * vc + vs) / (dy * dy);
     let inertia = eg * rho / dt;

@@ -1049,3 +1049,56 @@ fn statistics_sampling_matches_cpu() {
         1e-5,
     );
 }
+
+/// Gas that leaves a side-wall column sideways carries that column's own v: no gas comes
+/// through the wall, so lateral convection reads zero gradient there, not the no-slip ghost
+/// (which decelerated such a column by u·2v/h and held a stalled streak by the wall of a
+/// blown-out bed: docs/stability.md). A gas-only state with uniform v and both wall columns
+/// shedding gas inwards has no convective change anywhere: v* = v at every interior face, on
+/// both backends. With the ghost, the wall columns' v* fell by Δt·u·v/h (here 0.5 % of v),
+/// far outside the tolerance of a few ulp of v (the predictor's f32 sums of terms of size v).
+#[test]
+fn gas_leaving_a_side_wall_column_keeps_its_velocity_on_both_backends() {
+    let (_, mut params, parcels, mut fields) = mid_run_state(20);
+    params.gas_viscosity = 0.0;
+    params.gravity_y = 0.0;
+    let g = params.grid();
+    let (v0, u0) = (8.0f32, 0.2f32);
+    fields.solids_fraction.iter_mut().for_each(|e| *e = 0.0);
+    fields.drag_coefficient.iter_mut().for_each(|b| *b = 0.0);
+    fields
+        .drag_velocity
+        .iter_mut()
+        .for_each(|w| *w = [0.0, 0.0]);
+    fields.gas_velocity_y.iter_mut().for_each(|v| *v = v0);
+    fields.gas_velocity_x.iter_mut().for_each(|u| *u = 0.0);
+    for j in 0..g.ny {
+        fields.gas_velocity_x[g.xface(1, j)] = u0;
+        fields.gas_velocity_x[g.xface(g.nx - 1, j)] = -u0;
+    }
+    let Some((mut cpu, mut gpu)) = both("gas_leaving_a_side_wall", &params, &parcels, &fields)
+    else {
+        return;
+    };
+    cpu.gas_predictor();
+    gpu.gas_predictor();
+    let (_, fc) = download(&mut cpu);
+    let (_, fg) = download(&mut gpu);
+    let drop = params.dt * u0 * v0 / g.dx;
+    println!("the ghost's deceleration would be {drop:.3e} m/s of {v0}");
+    assert!(
+        drop > 1e-3 * v0,
+        "the state cannot tell the two wall treatments apart"
+    );
+    for (backend, f) in [("cpu", &fc), ("gpu", &fg)] {
+        for j in 1..g.ny {
+            for i in 0..g.nx {
+                let v = f.gas_predicted_y[g.yface(i, j)];
+                assert!(
+                    (v - v0).abs() <= 4.0 * f32::EPSILON * v0,
+                    "{backend}: v* at y-face ({i}, {j}) = {v}, not {v0}"
+                );
+            }
+        }
+    }
+}

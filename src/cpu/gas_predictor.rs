@@ -129,6 +129,14 @@ fn v_at(g: &Grid, v: &[f32], i: i64, j: usize) -> f32 {
     }
 }
 
+/// y-velocity at y-face (i, j) as lateral convection sees it: zero gradient beyond the side
+/// walls. No gas comes through a wall, so gas moving away from it carries the wall column's own
+/// v; the no-slip ghost −v there would be a momentum sink of u·2v/h that stalls the wall column
+/// (docs/stability.md, "the slow gas streak").
+fn v_convected_at(g: &Grid, v: &[f32], i: i64, j: usize) -> f32 {
+    v[g.yface(i.clamp(0, g.last_column() as i64) as usize, j)]
+}
+
 /// Pass 3: predicted face velocities u*, v* and the pressure coefficients K = εg² Δt_eff.
 pub fn gas_predictor(p: &Params, f: &mut Fields) {
     let g = p.grid();
@@ -207,10 +215,8 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
             let vs = v[g.yface(i, j - 1)];
             let vn = if top { vc } else { v[g.yface(i, j + 1)] };
             let (vw, ve) = (v_at(&g, v, i as i64 - 1, j), v_at(&g, v, i as i64 + 1, j));
-            // Second neighbours (van Leer): v_at's no-slip ghosts beyond the side walls (they
-            // repeat the first neighbour two columns out: first order there); below the inlet
-            // face none (the first stands in); above the outlet zero gradient.
-            let (vww, vee) = (v_at(&g, v, i as i64 - 2, j), v_at(&g, v, i as i64 + 2, j));
+            // Second neighbours in y (van Leer): below the inlet face none (the first stands
+            // in); above the outlet zero gradient.
             let vss = if j >= 2 { v[g.yface(i, j - 2)] } else { vs };
             let vnn = if j + 2 <= g.ny {
                 v[g.yface(i, j + 2)]
@@ -218,8 +224,19 @@ pub fn gas_predictor(p: &Params, f: &mut Fields) {
                 vn
             };
             let scheme = p.gas_convection;
-            let conv = convective_derivative(scheme, uc, vww, vw, vc, ve, vee, g.dx)
-                + convective_derivative(scheme, vc, vss, vs, vc, vn, vnn, g.dy);
+            // Lateral convection reads v_convected_at: no gas crosses a side wall, so the
+            // no-slip ghost (kept for the viscous term) must not be carried into the column.
+            let vc_at = |di: i64| v_convected_at(&g, v, i as i64 + di, j);
+            let conv = convective_derivative(
+                scheme,
+                uc,
+                vc_at(-2),
+                vc_at(-1),
+                vc,
+                vc_at(1),
+                vc_at(2),
+                g.dx,
+            ) + convective_derivative(scheme, vc, vss, vs, vc, vn, vnn, g.dy);
             let lap = (ve - 2.0 * vc + vw) / (g.dx * g.dx) + (vn - 2.0 * vc + vs) / (g.dy * g.dy);
             let inertia = eg * rho / dt;
             let dt_eff = 1.0 / (inertia + beta);
