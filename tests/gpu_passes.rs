@@ -65,6 +65,20 @@ fn both(
     Some((cpu, gpu))
 }
 
+/// The gas predictor run on both backends from one state: the CPU's fields, then the GPU's
+/// (None where no adapter exists: `both` printed why).
+fn gas_predicted_on_both(
+    name: &str,
+    params: &Params,
+    parcels: &Parcels,
+    fields: &Fields,
+) -> Option<(Fields, Fields)> {
+    let (mut cpu, mut gpu) = both(name, params, parcels, fields)?;
+    cpu.gas_predictor();
+    gpu.gas_predictor();
+    Some((download(&mut cpu).1, download(&mut gpu).1))
+}
+
 #[test]
 fn stress_matches_cpu_for_all_three_models() {
     let (_, params, parcels, fields) = mid_run_state(150);
@@ -771,13 +785,10 @@ fn gas_predictor_matches_cpu_with_a_jet() {
     params.jet_velocity = 10.0;
     params.jet_left = 4.7 * params.dx;
     params.jet_right = 5.4 * params.dx;
-    let Some((mut cpu, mut gpu)) = both("gas_predictor_jet", &params, &parcels, &fields) else {
+    let Some((fc, fg)) = gas_predicted_on_both("gas_predictor_jet", &params, &parcels, &fields)
+    else {
         return;
     };
-    cpu.gas_predictor();
-    gpu.gas_predictor();
-    let (_, fc) = download(&mut cpu);
-    let (_, fg) = download(&mut gpu);
     // The jet faces carry a larger prescribed flux than the background inflow.
     let g = params.grid();
     assert!(fc.gas_predicted_y[g.yface(5, 0)] > fc.gas_predicted_y[g.yface(0, 0)]);
@@ -806,14 +817,11 @@ fn gas_predictor_matches_cpu_with_van_leer() {
     upwind.gas_predictor();
     let (_, fu) = download(&mut upwind);
     params.gas_convection = CONVECTION_VAN_LEER;
-    let Some((mut cpu, mut gpu)) = both("gas_predictor_van_leer", &params, &parcels, &fields)
+    let Some((fc, fg)) =
+        gas_predicted_on_both("gas_predictor_van_leer", &params, &parcels, &fields)
     else {
         return;
     };
-    cpu.gas_predictor();
-    gpu.gas_predictor();
-    let (_, fc) = download(&mut cpu);
-    let (_, fg) = download(&mut gpu);
     for (what, vl, up) in [
         ("gas_predicted_x", &fc.gas_predicted_x, &fu.gas_predicted_x),
         ("gas_predicted_y", &fc.gas_predicted_y, &fu.gas_predicted_y),
@@ -1076,14 +1084,11 @@ fn gas_leaving_a_side_wall_column_keeps_its_velocity_on_both_backends() {
         fields.gas_velocity_x[g.xface(1, j)] = u0;
         fields.gas_velocity_x[g.xface(g.nx - 1, j)] = -u0;
     }
-    let Some((mut cpu, mut gpu)) = both("gas_leaving_a_side_wall", &params, &parcels, &fields)
+    let Some((fc, fg)) =
+        gas_predicted_on_both("gas_leaving_a_side_wall", &params, &parcels, &fields)
     else {
         return;
     };
-    cpu.gas_predictor();
-    gpu.gas_predictor();
-    let (_, fc) = download(&mut cpu);
-    let (_, fg) = download(&mut gpu);
     let drop = params.dt * u0 * v0 / g.dx;
     println!("the ghost's deceleration would be {drop:.3e} m/s of {v0}");
     assert!(
