@@ -56,6 +56,12 @@ pub struct TimestepResult {
     pub limits: [usize; 7],
     /// The largest cell solids fraction the steps reported.
     pub peak_solids_fraction: f32,
+    /// Pressure CG iterations over the window's steps.
+    pub pressure_iterations: u64,
+    /// Packing-correction CG iterations (first solves and repeats) over the window's steps.
+    pub packing_iterations: u64,
+    /// Repeated packing corrections (each one more solve and parcel move).
+    pub packing_repeats: u64,
 }
 
 impl TimestepResult {
@@ -64,6 +70,10 @@ impl TimestepResult {
     }
     pub fn steps_per_simulated_second(&self) -> f64 {
         self.steps as f64 / self.simulated
+    }
+    /// Mean of `n` over the window's steps.
+    fn per_step(&self, n: u64) -> f64 {
+        n as f64 / self.steps.max(1) as f64
     }
 }
 
@@ -76,6 +86,9 @@ struct Runner {
     wall: f64,
     limits: [usize; 7],
     peak: f32,
+    pressure_iterations: u64,
+    packing_iterations: u64,
+    packing_repeats: u64,
 }
 
 impl Runner {
@@ -90,6 +103,9 @@ impl Runner {
                 let k = DtLimit::ALL.iter().position(|l| *l == r.dt_limit).unwrap();
                 self.limits[k] += 1;
                 self.peak = self.peak.max(r.stats.max_solids_fraction);
+                self.pressure_iterations += r.cg.iterations as u64;
+                self.packing_iterations += r.packing.iterations as u64;
+                self.packing_repeats += r.packing_repeats as u64;
             }
             if self.solver.steps > 10_000_000 {
                 return Err(Error::Input("bench timestep: over 10⁷ steps".into()));
@@ -140,6 +156,9 @@ pub fn timestep_bench(
                 wall: 0.0,
                 limits: [0; 7],
                 peak: 0.0,
+                pressure_iterations: 0,
+                packing_iterations: 0,
+                packing_repeats: 0,
             });
         }
     }
@@ -173,6 +192,9 @@ pub fn timestep_bench(
                 min_dt,
                 limits: r.limits,
                 peak_solids_fraction: r.peak,
+                pressure_iterations: r.pressure_iterations,
+                packing_iterations: r.packing_iterations,
+                packing_repeats: r.packing_repeats,
             }
         })
         .collect())
@@ -182,7 +204,7 @@ pub fn timestep_bench(
 /// variant's on the same backend.
 pub fn timestep_table(results: &[TimestepResult]) -> String {
     let mut s = String::from(
-        "| variant | backend | steps | median Δt (s) | min Δt (s) | steps per simulated s | wall s per simulated s | vs first variant | peak εp | Δt set by (steps) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| variant | backend | steps | median Δt (s) | min Δt (s) | steps per simulated s | wall s per simulated s | vs first variant | peak εp | Δt set by (steps) | pressure CG iterations per step | packing CG iterations per step | packing repeats |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
         let first = results
@@ -197,7 +219,7 @@ pub fn timestep_table(results: &[TimestepResult]) -> String {
             .map(|(l, n)| format!("{} {n}", l.as_str()))
             .collect();
         s.push_str(&format!(
-            "| {} | {} | {} | {:.3e} | {:.3e} | {:.0} | {:.1} | {:.2} | {:.4} | {} |\n",
+            "| {} | {} | {} | {:.3e} | {:.3e} | {:.0} | {:.1} | {:.2} | {:.4} | {} | {:.2} | {:.2} | {} |\n",
             r.variant,
             r.backend,
             r.steps,
@@ -207,7 +229,10 @@ pub fn timestep_table(results: &[TimestepResult]) -> String {
             r.wall_per_simulated_second(),
             r.wall_per_simulated_second() / first,
             r.peak_solids_fraction,
-            limits.join(", ")
+            limits.join(", "),
+            r.per_step(r.pressure_iterations),
+            r.per_step(r.packing_iterations),
+            r.packing_repeats,
         ));
     }
     s

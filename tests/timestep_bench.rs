@@ -59,7 +59,18 @@ fn each_variant_steps_at_its_own_dt_max_and_every_step_is_attributed() {
             r.variant
         );
         assert!(r.wall > 0.0 && r.simulated >= 0.004 - 1e-9);
+        // The inflow ramps up over the window (0.2 s ramp), so every step's pressure differs
+        // from the last and its solve iterates; a bed at 0.58 < εmax needs no repeat.
+        assert!(
+            r.pressure_iterations >= r.steps as u64,
+            "{}: {} pressure CG iterations in {} steps",
+            r.variant,
+            r.pressure_iterations,
+            r.steps
+        );
+        assert_eq!(r.packing_repeats, 0, "{}", r.variant);
     }
     let table = timestep_table(&results);
     assert!(table.contains("| coarse |") && table.contains("| fine |"));
+    assert!(table.contains("| pressure CG iterations per step |"));
 }
