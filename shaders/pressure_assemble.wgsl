@@ -1,6 +1,7 @@
 // pressure_assemble.wgsl — pass 4a (SPEC §3.3): right-hand side b = −(∇·(εg u*) + ∂εg/∂t) and
 // the diagonal of the pressure matrix, (A p)_P = Σ_faces K_f (p_P − p_nb)/h², the outlet face
-// (p = 0 half a cell above the top centres) contributing 2 K p_P / dy².
+// (p = 0 half a cell above the top centres) contributing 2 K p_P / dy². Then the CG's start:
+// p extrapolated in time, p + (Δt/Δt_prev)(p − p_prev), with pressure_previous keeping p.
 // Rust side: src/gpu/pressure_assemble.rs. CPU twin: src/cpu/pressure_assemble.rs `pressure_assemble`.
 
 @group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
@@ -11,6 +12,8 @@
 @group(0) @binding(6) var<storage, read> pressure_coef_y: array<f32>;
 @group(0) @binding(7) var<storage, read_write> pressure_rhs: array<f32>;
 @group(0) @binding(8) var<storage, read_write> pressure_diag: array<f32>;
+@group(0) @binding(9) var<storage, read_write> pressure: array<f32>;
+@group(0) @binding(10) var<storage, read_write> pressure_previous: array<f32>;
 
 // Gas flux εg u* through x-face (ii, j); walls carry none.
 fn flux_x(ii: u32, j: u32) -> f32 {
@@ -57,4 +60,12 @@ fn pressure_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let ky = pressure_coef_y[yface(i, j)] + top * pressure_coef_y[yface(i, j + 1u)];
     pressure_diag[c] = kx / (params.dx * params.dx) + ky / (params.dy * params.dy);
+    // src/cpu/pressure_assemble.rs extrapolation_ratio, extrapolated_pressure.
+    var ratio = 0.0;
+    if (params.dt_prev > 0.0) {
+        ratio = params.dt / params.dt_prev;
+    }
+    let now = pressure[c];
+    pressure[c] = now + ratio * (now - pressure_previous[c]);
+    pressure_previous[c] = now;
 }

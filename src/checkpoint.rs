@@ -4,7 +4,7 @@
 //! continue (`fluidbed run CASE --restart CHECKPOINT`). A restarted CPU run is bit for bit the
 //! uninterrupted one.
 //!
-//! Layout: the line `FLUIDBED CHECKPOINT 1`, a little-endian u64 byte count and that many bytes
+//! Layout: the line `FLUIDBED CHECKPOINT 2` (format 2: `Fields::pressure_previous` added), a little-endian u64 byte count and that many bytes
 //! of JSON (everything but the arrays), then per `Parcels` and `Fields` member (their `MEMBERS`
 //! order) a u64 byte count and the raw little-endian bytes, then an FNV-1a 64 checksum of all
 //! that precedes it. Written with `output::write_atomic`, so a killed write leaves the previous
@@ -18,7 +18,9 @@ use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8] = b"FLUIDBED CHECKPOINT 1\n";
+const MAGIC: &[u8] = b"FLUIDBED CHECKPOINT 2\n";
+/// The first line of the format before `Fields::pressure_previous`: refused by name.
+const MAGIC_1: &[u8] = b"FLUIDBED CHECKPOINT 1\n";
 
 /// The solver's own state (`solver::Solver` fields that are not the backend's buffers).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -100,8 +102,14 @@ impl Checkpoint {
     /// Parse a checkpoint file's bytes; `source` names it in errors.
     pub fn from_bytes(bytes: &[u8], source: &str) -> Result<Checkpoint> {
         let bad = |why: &str| Error::Input(format!("{source} is not a usable checkpoint: {why}"));
+        if bytes.starts_with(MAGIC_1) {
+            return Err(bad(
+                "it is in format 1, from an older fluidbed, which lacks the previous pressure \
+                 the solver now starts each pressure solve from; rerun the case from the start",
+            ));
+        }
         if !bytes.starts_with(MAGIC) {
-            return Err(bad("it does not start with `FLUIDBED CHECKPOINT 1`"));
+            return Err(bad("it does not start with `FLUIDBED CHECKPOINT 2`"));
         }
         if bytes.len() < MAGIC.len() + 16 {
             return Err(bad("it is truncated"));
@@ -232,5 +240,8 @@ mod tests {
         altered[MAGIC.len() + 20] ^= 1;
         assert!(one_line(Checkpoint::from_bytes(&altered, "t")).contains("checksum"));
         assert!(one_line(Checkpoint::from_bytes(b"name = 1\n", "t")).contains("FLUIDBED"));
+        let mut format_1 = MAGIC_1.to_vec();
+        format_1.extend_from_slice(&bytes[MAGIC.len()..]);
+        assert!(one_line(Checkpoint::from_bytes(&format_1, "t")).contains("format 1"));
     }
 }

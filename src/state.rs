@@ -179,6 +179,9 @@ soa! {
         pub solids_bulk_viscosity: Vec<f32> @ Cell,
         /// Gas pressure p (Pa), outlet at 0.
         pub pressure: Vec<f32> @ Cell,
+        /// The pressure one step before (Pa): the solve starts from p extrapolated in time
+        /// (`pressure_assemble`).
+        pub pressure_previous: Vec<f32> @ Cell,
         /// Right-hand side of the pressure equation.
         pub pressure_rhs: Vec<f32> @ Cell,
         /// Diagonal of the pressure matrix.

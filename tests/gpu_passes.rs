@@ -197,6 +197,7 @@ fn gas_predictor_and_pressure_assemble_match_cpu() {
         1e-5,
     );
     // Assemble from the same predictor output on both (the CPU's), so only the assembly differs.
+    let fields_cpu_pressure = fc.pressure.clone();
     cpu.upload(&parcels, &fc).unwrap();
     gpu.upload(&parcels, &fc).unwrap();
     cpu.pressure_assemble();
@@ -207,6 +208,31 @@ fn gas_predictor_and_pressure_assemble_match_cpu() {
     // error is relative to the flux scale, not to max|b|; 1e-4 of max|b| covers it here.
     assert_close("pressure_rhs", &fc.pressure_rhs, &fg.pressure_rhs, 1e-4);
     assert_close("pressure_diag", &fc.pressure_diag, &fg.pressure_diag, 1e-5);
+    // The CG's start, p extrapolated in time: pressure_previous keeps the uploaded p exactly,
+    // and the extrapolation's increment p_start − p agrees to 1e-3 of its largest value (one
+    // f32 ulp of a ~1 kPa pressure, a fused multiply-add or not, is ~1e-4 Pa against an
+    // increment of up to 7 Pa a step here, mid-run; the test prints both).
+    assert_eq!(
+        fg.pressure_previous, fields_cpu_pressure,
+        "pressure_previous"
+    );
+    assert_eq!(
+        fc.pressure_previous, fields_cpu_pressure,
+        "pressure_previous"
+    );
+    let increment = |f: &Fields| -> Vec<f32> {
+        f.pressure
+            .iter()
+            .zip(&f.pressure_previous)
+            .map(|(a, b)| a - b)
+            .collect()
+    };
+    let (ic, ig) = (increment(&fc), increment(&fg));
+    assert!(
+        ic.iter().any(|d| d.abs() > 0.0),
+        "mid-run the pressure changes from step to step, so the start must move"
+    );
+    assert_close("pressure start − p", &ic, &ig, 1e-3);
 }
 
 #[test]

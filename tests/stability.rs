@@ -168,7 +168,7 @@ fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
     }
 }
 
-/// A correction is one linearised solve: at the shipped `dt_max` (4e-4 s) the blown-out bed's
+/// A correction is one linearised solve: at the shipped `dt_max` (5e-4 s) the blown-out bed's
 /// parcels, re-scattered after the move, still over-pack cells, and only repeating the
 /// correction in those steps (`numerics.packing_repeats`) holds the bound.
 #[test]
@@ -182,7 +182,7 @@ fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
             0.4,
             BackendChoice::Cpu,
             &[
-                "numerics.dt_max=4e-4".to_string(),
+                "numerics.dt_max=5e-4".to_string(),
                 format!("numerics.packing_repeats={repeats}"),
             ],
         )
@@ -196,8 +196,8 @@ fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
         "one correction a step already holds the bed: {}",
         once.peak_step_solids_fraction
     );
-    // The shipped count (16, with repeats that keep none of their velocity).
-    let repeated = at("16");
+    // The shipped count (32, with repeats that keep none of their velocity).
+    let repeated = at("32");
     assert_stable(&repeated);
     // Every step, not only the outputs, within the bound (measured to emptying: 0.6050).
     assert!(

@@ -309,9 +309,10 @@ pub struct Numerics {
     /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
     pub packing_tolerance: f64,
     /// Implicit packing: at most this many further corrections in a step whose correction left
-    /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step). 16:
-    /// repeats that keep no velocity relieve less per step, and 8 left blown-out beds' steps at
-    /// 0.615–0.620 (docs/stability.md).
+    /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step). 32:
+    /// repeats that keep no velocity relieve less per step (8 left blown-out beds' steps at
+    /// 0.615–0.620), and at `dt_max` 5e-4 s the full bubbling bed's surface needed more than 16
+    /// in one step of its first second (docs/stability.md).
     pub packing_repeats: usize,
     /// Share (0 to 1) of a repeated correction's u_c added to the parcels' velocity; the repeat
     /// moves them by all of it. 0 (default) makes the repeats a correction of positions only:
@@ -340,7 +341,7 @@ impl Default for Numerics {
             max_stress_acceleration: 500.0,
             packing: Packing::Explicit,
             packing_tolerance: 1e-5,
-            packing_repeats: 16,
+            packing_repeats: 32,
             packing_repeat_velocity: 0.0,
             convection: Convection::Upwind,
         }
