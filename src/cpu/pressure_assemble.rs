@@ -6,8 +6,8 @@ use super::gas_fraction::{xface_gas_fraction, yface_gas_fraction};
 use crate::params::Params;
 use crate::state::Fields;
 
-/// Δt/Δt_prev, the ratio the pressure is extrapolated by; zero before any step has a previous
-/// one (`dt_prev` is set from the first step on).
+/// Δt/Δt_prev, the ratio the pressure is extrapolated by; zero where Δt_prev is unset (0). A
+/// run's first step extrapolates from p = p_prev = 0, so it starts from 0 either way.
 #[inline]
 pub fn extrapolation_ratio(p: &Params) -> f32 {
     if p.dt_prev > 0.0 {
