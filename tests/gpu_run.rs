@@ -143,7 +143,8 @@ fn two_hundred_steps_agree_on_both_backends() {
 /// agrees to 1e-6 in positions (tests/gpu_passes.rs); over 200 steps the floor's per-step
 /// difference in εp* (≲1e-6 a cell) feeds the next step's correction, whose flux divides a
 /// difference of εp* by h and multiplies it by D, so the fields drift further apart than
-/// without it (measured: max |Δεp| 1.4e-4 against 1.5e-5 explicit). εp is bounded at 5e-4 —
+/// without it (measured: max |Δεp| up to 1.4e-4 on earlier code, 1.6e-5 at the shipped
+/// `dt_max` of 7e-4 s, against 1.5e-5 explicit). εp is bounded at 5e-4 —
 /// still a thousandth of a parcel's share of a cell — and the pressure drop as above.
 #[test]
 fn two_hundred_steps_agree_with_implicit_packing() {

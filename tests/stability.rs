@@ -22,8 +22,11 @@ const PARCEL_MASS_TOLERANCE: f64 = 1e-6;
 /// step's removals — 1.5e-4 for a bed filling the column, `docs/stability.md`). The scatter's
 /// sums are integers (CIC weights of 2^15 per node, indices clamped at the walls), so mass
 /// leaves the grid only through the f32 decode of each cell's εp (relative rounding
-/// 2^-24 ≈ 6e-8 a cell: at most 2.4e-7 measured over every run of the suite); 1e-5 is forty
-/// times that.
+/// 2^-24 ≈ 6e-8 a cell: at most 2.5e-7 measured over every run of the suite that keeps its
+/// parcels); 1e-5 is forty times that. A bed down to its last few parcels sees each one's own
+/// rounding instead (four counts of ~1e5, up to half a count each: 1.9e-5; the suite's blown-out
+/// beds reach 1.5e-5 at their last outputs). The 8 m/s bed below measured 5.3e-6 in the suite
+/// up to its emptying at 0.41 s.
 const GRID_MASS_TOLERANCE: f64 = 1e-5;
 
 fn scenario(name: &str) -> Scenario {
@@ -168,7 +171,7 @@ fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
     }
 }
 
-/// A correction is one linearised solve: at the shipped `dt_max` (5e-4 s) the blown-out bed's
+/// A correction is one linearised solve: at the shipped `dt_max` (7e-4 s) the blown-out bed's
 /// parcels, re-scattered after the move, still over-pack cells, and only repeating the
 /// correction in those steps (`numerics.packing_repeats`) holds the bound.
 #[test]
@@ -182,7 +185,7 @@ fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
             0.4,
             BackendChoice::Cpu,
             &[
-                "numerics.dt_max=5e-4".to_string(),
+                "numerics.dt_max=7e-4".to_string(),
                 format!("numerics.packing_repeats={repeats}"),
             ],
         )

@@ -106,7 +106,7 @@ pub const TESTED_CELL_TO_DIAMETER: (f64, f64) = (2.0, 50.0);
 /// bed's, with implicit packing, which the tests on the reduced shipped bed and the whole
 /// stress suite run with every model (the suite's `dt-max-1e-3` completes 0.3 s, no longer);
 /// the schema's default (explicit packing) is 2e-4 s.
-pub const TESTED_DT_MAX: f64 = 5e-4;
+pub const TESTED_DT_MAX: f64 = 7e-4;
 
 impl Case {
     /// Mean parcels per cell of the initial bed (fractional rows count): the statistical-weight
@@ -416,8 +416,8 @@ mod tests {
         );
         assert!(w.ends_with("outside the tested 2-50"), "{w}");
         assert_eq!(
-            one(&["numerics.dt_max=6e-4"]),
-            "numerics.dt_max = 6e-4 s, above the tested 5e-4 s"
+            one(&["numerics.dt_max=8e-4"]),
+            "numerics.dt_max = 8e-4 s, above the tested 7e-4 s"
         );
         let dilute = load(
             base_text(),
