@@ -7,8 +7,9 @@
 //! Layout: the line `FLUIDBED CHECKPOINT 2` (format 2 added `Fields::pressure_previous`), a
 //! little-endian u64 byte count and that many bytes of JSON (everything but the arrays), then
 //! per `Parcels` and `Fields` member (their `MEMBERS` order) a u64 byte count and the raw
-//! little-endian bytes, then an FNV-1a 64 checksum of all that precedes it. Written with `output::write_atomic`, so a killed write leaves the previous
-//! checkpoint whole; a truncated or altered file fails the checksum and is refused.
+//! little-endian bytes, then an FNV-1a 64 checksum of all that precedes it. Written with
+//! `output::write_atomic`, so a killed write leaves the previous checkpoint whole; a truncated
+//! or altered file fails the checksum and is refused.
 
 use crate::output::write_atomic;
 use crate::params::Params;
