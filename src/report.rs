@@ -130,14 +130,11 @@ pub struct ReportOptions {
     pub progress: bool,
 }
 
-/// The first statistics sample of the bubbling bed: the paper averages the last 10 s of 30 s;
-/// a shorter run averages its last two thirds (the first third is the start-up).
-pub fn averaging_start(end_time: f64) -> f64 {
-    if end_time >= 20.0 {
-        end_time - 10.0
-    } else {
-        end_time / 3.0
-    }
+/// The first statistics sample of the bubbling bed (s): the paper averages the last 10 s of
+/// 30 s, so a run averages its last 10 s, but none of its start-up (the case's
+/// `statistics.start`, `start_up`); a run too short for both averages from a third of its time.
+pub fn averaging_start(end_time: f64, start_up: f64) -> f64 {
+    (end_time - 10.0).max(start_up.min(end_time / 3.0))
 }
 
 /// The case of one run of the matrix.
@@ -160,7 +157,10 @@ pub fn combo_case(combo: &Combo, o: &ReportOptions) -> Result<Case> {
         "output.snapshots=true".into(),
     ];
     match combo.bed {
-        Bed::Bubbling => set.push(format!("statistics.start={}", averaging_start(end))),
+        Bed::Bubbling => set.push(format!(
+            "statistics.start={}",
+            averaging_start(end, base.statistics.start)
+        )),
         // The single bubble is sampled from the jet's opening: that is its t = 0.
         Bed::Jet => set.push(format!("statistics.start={}", base.gas.jet_start_time)),
     }
@@ -753,7 +753,10 @@ mod tests {
 
     #[test]
     fn averaging_window_follows_the_paper_for_long_runs() {
-        assert_eq!(averaging_start(30.0), 20.0);
-        assert_eq!(averaging_start(3.0), 1.0);
+        // The paper's window; 10 s after a 1 s start-up; a run too short for both.
+        assert_eq!(averaging_start(30.0, 1.0), 20.0);
+        assert_eq!(averaging_start(11.5, 1.0), 1.5);
+        assert_eq!(averaging_start(4.0, 1.0), 1.0);
+        assert_eq!(averaging_start(1.5, 1.0), 0.5);
     }
 }

@@ -221,11 +221,11 @@ struct BedMeasures {
 
 fn measures(bed: Bed, case: &Case, end: f64) -> BedMeasures {
     match bed {
-        // The paper's Fig. 4 line; samples every 0.02 s from a third of the run.
+        // The paper's Fig. 4 line; samples every 0.02 s after the start-up (`report::averaging_start`).
         Bed::Bubbling => BedMeasures {
             profile_height: 0.25,
             bubble_times: vec![],
-            statistics_start: crate::report::averaging_start(end),
+            statistics_start: crate::report::averaging_start(end, case.statistics.start),
             statistics_interval: 0.02,
             output_interval: 0.02,
         },
