@@ -139,6 +139,32 @@ pub fn line_plot(path: &Path, plot: &LinePlot) -> Result<()> {
     })
 }
 
+/// Write `plots` as panels of one PNG to `path`, stacked top to bottom, each
+/// [`LINE_PLOT_SIZE`] and drawn as by [`line_plot`] (for quantities of different units against
+/// one time axis: give the panels the same `x_range`).
+pub fn line_plots(path: &Path, plots: &[LinePlot]) -> Result<()> {
+    if plots.is_empty() {
+        return Err(plot_error(path, "no plot to draw"));
+    }
+    let ranges = plots
+        .iter()
+        .map(line_plot_ranges)
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(|e| plot_error(path, e))?;
+    let size = (LINE_PLOT_SIZE.0, plots.len() as u32 * LINE_PLOT_SIZE.1);
+    render_png(path, size, |root| {
+        for ((panel, plot), range) in root
+            .split_evenly((plots.len(), 1))
+            .iter()
+            .zip(plots)
+            .zip(ranges)
+        {
+            draw_line_plot(panel, plot, range)?;
+        }
+        Ok(())
+    })
+}
+
 /// Write `map` as a PNG of [`FIELD_MAP_PANEL_SIZE`] to `path`: the field as a viridis heat map
 /// with x and y in metres and a colour bar with ticks and its label.
 pub fn field_map(path: &Path, map: &FieldMap) -> Result<()> {
@@ -1219,6 +1245,32 @@ mod tests {
             ) > 30,
             "y label"
         );
+    }
+
+    #[test]
+    fn stacked_panels_each_hold_their_plot() {
+        let dir = temp_dir("stacked");
+        let path = dir.join("stacked.png");
+        let top = sample_plot("Top");
+        let mut bottom = sample_plot("Bottom");
+        bottom.series.truncate(1);
+        line_plots(&path, &[top, bottom]).unwrap();
+        let img = Image::read(&path);
+        assert_eq!((img.w, img.h), (LINE_PLOT_SIZE.0, 2 * LINE_PLOT_SIZE.1));
+        let (w, half) = (img.w as i32, LINE_PLOT_SIZE.1 as i32);
+        // The second series is the top panel's only: its colour is drawn above the middle and
+        // not below; the first is in both, and both panels have a title.
+        let second = PALETTE[1];
+        assert!(img.count((0, w), (0, half), |p| p == second) > 30);
+        assert_eq!(img.count((0, w), (half, 2 * half), |p| p == second), 0);
+        assert!(img.count((0, w), (half, 2 * half), |p| p == PALETTE[0]) > 30);
+        for y0 in [0, half] {
+            assert!(
+                img.ink((0, w), (y0, y0 + LINE_TITLE_H as i32)) > 50,
+                "title"
+            );
+        }
+        assert!(line_plots(&dir.join("none.png"), &[]).is_err());
     }
 
     #[test]

@@ -21,6 +21,8 @@ use std::time::Instant;
 
 /// The "Which stress carries the solids" section (issue 27).
 mod budget;
+/// The "The paper's four findings" section (issue 27).
+mod findings;
 
 /// The two beds of the paper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -705,6 +707,7 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
     figure_2(o, &jet_runs, &mut md)?;
     bubbling_figures(o, &bubbling, &mut md)?;
     figure_6(o, &runs, &mut md)?;
+    findings::findings_section(o, &jet_runs, &bubbling, &mut md)?;
     budget::stress_budget_section(o, &runs, &mut md)?;
     md.push_str("## Runs\n\n| run | steps | wall time (s) | max εp seen | pressure drop mean ± std (Pa) | bubbles per sample |\n|---|---|---|---|---|---|\n");
     for r in &runs {

@@ -96,6 +96,9 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
         "## Fig. 5",
         "## Table 2",
         "## Fig. 6",
+        "## The paper's four findings",
+        "### 1. Single-bubble size and breakage",
+        "### 4. Bubble probability at 0.25 m",
         "## Which stress carries the solids",
         "## Runs",
     ] {
