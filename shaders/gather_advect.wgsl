@@ -26,7 +26,7 @@
 // Textures, not storage buffers, because lavapipe loads a storage-buffer value at a per-lane
 // address one lane and one component at a time (a loop with a bounds test per lane), while a
 // texel fetch gathers the whole texel of every lane in straight-line vector code (the counts are
-// in docs/benchmarks_notes.md). The values are the stored f32s either way (textureLoad does not filter;
+// in docs/benchmarks.md). The values are the stored f32s either way (textureLoad does not filter;
 // bit for bit on lavapipe, tests/gpu_passes.rs compares with the CPU within a few ulp).
 // gather_prepare writes them through the `_out` storage views of the same textures.
 @group(0) @binding(12) var gather_face_x: texture_2d<f32>;

@@ -6,7 +6,7 @@
 // (per cell (b, ω b / D, D, 0): the rhs of the level, its one-sweep pre-smoothed value and the
 // diagonal in one load; level 0 holds b = r, written by cg_start / cg_update) and
 // cg_preconditioned (the solution of every level; level 0 is z). Packing matters on lavapipe,
-// where every load instruction costs a per-lane loop (docs/benchmarks_notes.md). The level a
+// where every load instruction costs a per-lane loop (docs/benchmarks.md). The level a
 // dispatch works on is `mg_level.level` (one bind group per level); `mg_levels` holds every
 // level's nx, ny, offset and cell count.
 // Rust side: src/gpu/pressure_solve.rs. CPU twins: src/cpu/multigrid.rs, same names.

@@ -16,7 +16,7 @@
 // the V-cycle runs between the last two and writes the r·z partials.
 //
 // Why this shape: on lavapipe a dispatch and a workgroup with barriers each cost more than this
-// arithmetic (docs/benchmarks_notes.md), so the usual per-workgroup tree reductions plus scalar
+// arithmetic (docs/benchmarks.md), so the usual per-workgroup tree reductions plus scalar
 // kernels lose; a few wide invocations per CPU thread keep every core busy with the fewest
 // dispatches.
 //

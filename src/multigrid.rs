@@ -8,7 +8,7 @@
 //! aggregation (2 × 2 cells per coarse cell, Galerkin coarse operators, one damped-Jacobi sweep
 //! before and after, symmetric Gauss–Seidel on the coarsest level, the coarse correction scaled
 //! by [`COARSE_CORRECTION_SCALE`]) costs about three fine-grid sweeps and cuts the count to
-//! about eight (docs/benchmarks_jacobi.md against docs/benchmarks.md).
+//! about eight (docs/decisions/0016).
 //!
 //! Coarse operators are Galerkin, A_c = Pᵀ A P with P piecewise constant on the 2 × 2 blocks:
 //! still a five-point stencil, whose conductance between two coarse cells is the sum of the
@@ -52,7 +52,7 @@ pub const COARSEST_SWEEPS: u32 = 16;
 /// too stiff for smooth modes), so the correction is over-relaxed, as is usual for unsmoothed
 /// aggregation. Any s > 0 keeps M symmetric positive definite (with a convergent smoother,
 /// I − M A = E*(I − s P M_c Pᵀ A)E and the middle factor is ≤ I; tested); below 2 the two-level
-/// cycle is also a convergent iteration on its own; docs/benchmarks_notes.md has the iteration
+/// cycle is also a convergent iteration on its own; docs/decisions/0016 has the iteration
 /// counts that chose 1.7.
 pub const COARSE_CORRECTION_SCALE: f32 = 1.7;
 /// Damping ω of the Jacobi smoother (x += ω D⁻¹ r): below 1 so the smoother damps the

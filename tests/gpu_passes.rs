@@ -1212,7 +1212,7 @@ fn statistics_sampling_matches_cpu() {
 /// Gas that leaves a side-wall column sideways carries that column's own v: no gas comes
 /// through the wall, so lateral convection reads zero gradient there, not the no-slip ghost
 /// (which decelerated such a column by u·2v/h and held a stalled streak by the wall of a
-/// blown-out bed: docs/stability.md). A gas-only state with uniform v and both wall columns
+/// blown-out bed: docs/decisions/0011). A gas-only state with uniform v and both wall columns
 /// shedding gas inwards has no convective change anywhere: v* = v at every interior face, on
 /// both backends. With the ghost, the wall columns' v* fell by Δt·u·v/h (here 0.5 % of v),
 /// far outside the tolerance of a few ulp of v (the predictor's f32 sums of terms of size v).

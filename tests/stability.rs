@@ -19,7 +19,7 @@ const PARCEL_MASS_TOLERANCE: f64 = 1e-6;
 /// Σ εp V ρp over the grid against the parcels it was scattered from (the alive ones and those
 /// the last step removed: the output's εp comes from the scatter at the start of that step, so
 /// against the alive parcels alone a bed losing parcels through the outlet differs by the last
-/// step's removals — 1.5e-4 for a bed filling the column, `docs/stability.md`). The scatter's
+/// step's removals — up to 6.6e-4 for a bed filling the column, `docs/stability.md`). The scatter's
 /// sums are integers (CIC weights of 2^15 per node, indices clamped at the walls), so mass
 /// leaves the grid only through the f32 decode of each cell's εp (relative rounding
 /// 2^-24 ≈ 6e-8 a cell: at most 2.5e-7 measured over every run of the suite that keeps its
@@ -192,7 +192,7 @@ fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
     };
     let once = at("0");
     assert_eq!(once.outcome, Outcome::Completed);
-    // Without repeats a step leaves a cell at 0.68 (docs/stability.md): past the output bound,
+    // Without repeats a step leaves a cell at 0.68 (docs/decisions/0009): past the output bound,
     // so this bed tells the repeats' work apart from a bed that never over-packs.
     assert!(
         once.peak_step_solids_fraction > once.packing_limit + fluidbed::run::PACKING_TOLERANCE,

@@ -97,7 +97,7 @@ pub const DENSE_BED_SOLIDS_FRACTION: f64 = 0.3;
 pub const TESTED_PARCELS_PER_BED_CELL: (f64, f64) = (25.0, 200.0);
 
 /// Cell size over particle diameter the tests cover: the stress suite's `cells-2-diameters`
-/// and `cells-50-diameters` (docs/stability.md; at 2 `ktgf-pressure` diverges), the
+/// and `cells-50-diameters` (docs/stability.md; at 2 `ktgf-pressure` steps at ~5e-5 s), the
 /// verification cases and shipped beds 7.1 (`hernandez_bubbling.toml`'s dy) to 24 (the reduced
 /// bubbling bed).
 pub const TESTED_CELL_TO_DIAMETER: (f64, f64) = (2.0, 50.0);

@@ -322,7 +322,7 @@ pub struct Numerics {
     /// (ε_s = 1e-7: a stiffness without bound at εmax) and a few tens of parcels per cell the
     /// correction of one parcel's share of εp kicks parcels hard enough to diverge (a 10 × 20
     /// bed of 2000 parcels, 0.18 s); with ε_s = 0.01 it holds every case of the stress suite
-    /// better than the explicit scheme (docs/stability.md).
+    /// better than the explicit scheme (docs/decisions/0003).
     pub packing: Packing,
     /// Relative residual tolerance of the packing solve (the same CG as the pressure's).
     pub packing_tolerance: f64,
@@ -330,13 +330,13 @@ pub struct Numerics {
     /// a cell more than `solver::PACKING_OVERSHOOT` past εmax (0: one correction a step). 32:
     /// repeats that keep no velocity relieve less per step (8 left blown-out beds' steps at
     /// 0.615–0.620), and at `dt_max` 5e-4 s the full bubbling bed's surface needed more than 16
-    /// in one step of its first second (docs/stability.md).
+    /// in one step of its first second (docs/decisions/0010).
     pub packing_repeats: usize,
     /// Share (0 to 1) of a repeated correction's u_c added to the parcels' velocity; the repeat
     /// moves them by all of it. 0 (default) makes the repeats a correction of positions only:
     /// the step's first correction already gave the parcels its velocity, and each repeat's
-    /// added in full kicks parcels up to the Courant speed (docs/benchmarks.md, "What sets the
-    /// steps that are not at `dt_max`"); 1 treats a repeat as the first correction.
+    /// added in full kicks parcels up to the Courant speed (docs/decisions/0010); 1 treats a
+    /// repeat as the first correction.
     pub packing_repeat_velocity: f64,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,

@@ -132,7 +132,7 @@ fn v_at(g: &Grid, v: &[f32], i: i64, j: usize) -> f32 {
 /// y-velocity at y-face (i, j) as lateral convection sees it: zero gradient beyond the side
 /// walls. No gas comes through a wall, so gas moving away from it carries the wall column's own
 /// v; the no-slip ghost −v there would be a momentum sink of u·2v/h that stalls the wall column
-/// (docs/stability.md, "the slow gas streak").
+/// (docs/decisions/0011).
 fn v_convected_at(g: &Grid, v: &[f32], i: i64, j: usize) -> f32 {
     v[g.yface(i.clamp(0, g.last_column() as i64) as usize, j)]
 }

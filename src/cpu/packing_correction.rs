@@ -69,7 +69,7 @@ pub const LAYER_FRACTION: f32 = 0.5;
 /// over the face-mean εp: 2–3 m/s at Δt = 10⁻³ s) also moves the parcels near the cell's far
 /// face toward its centre, which the CIC grid reads as compaction: the top row of a lifting bed
 /// went from 0.613 to 0.622 in a move whose solve asked 0.578, and to 0.65 over steps
-/// (docs/stability.md). An isolated clump (no layer beyond) keeps every face: closed on all
+/// (docs/decisions/0007). An isolated clump (no layer beyond) keeps every face: closed on all
 /// sides it could not be emptied (a blown-out bed packed one to 0.78). Only cells past εmax
 /// see it, so a bed below εmax is unchanged.
 #[inline]

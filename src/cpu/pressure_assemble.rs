@@ -20,7 +20,7 @@ pub fn extrapolation_ratio(p: &Params) -> f32 {
 /// The CG's starting pressure (Pa): the last two solutions extrapolated linearly to this step,
 /// p + (Δt/Δt_prev)(p − p_prev). Consecutive pressures change smoothly, so this starts nearer
 /// the answer than p itself: about one pressure iteration in four fewer on the bubbling bed
-/// (docs/benchmarks.md). The answer is the solve's, to its tolerance, from either start.
+/// (docs/decisions/0012). The answer is the solve's, to its tolerance, from either start.
 #[inline]
 pub fn extrapolated_pressure(now: f32, previous: f32, ratio: f32) -> f32 {
     now + ratio * (now - previous)

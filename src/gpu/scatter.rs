@@ -15,7 +15,7 @@ use crate::state::ACC_PLANES;
 pub const SCATTER_WGSL: &str = include_str!("../../shaders/scatter.wgsl");
 /// How the sums are stored and added: one i32 atomic per plane and cell, or (where the adapter
 /// has 64-bit atomics) one i64 atomic per pair of planes and cell: half the atomics per run
-/// (the atomics are about half of the scatter's time on lavapipe, docs/benchmarks.md).
+/// (the atomics are about half of the scatter's time on lavapipe, docs/decisions/0018).
 pub const SCATTER_SUMS_I32_WGSL: &str = include_str!("../../shaders/scatter_sums_i32.wgsl");
 pub const SCATTER_SUMS_I64_WGSL: &str = include_str!("../../shaders/scatter_sums_i64.wgsl");
 

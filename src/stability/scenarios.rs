@@ -62,7 +62,7 @@ pub const ELUTRIATION_END_TIME: f64 = 20.0;
 /// equilibrium, so it settles first, and is held still over the last [`STILL_WINDOW`] of the run.
 /// The KTGF models are at rest by 2 s; the MP-PIC bed rearranges in bursts first (cell-mean
 /// solids speed to 0.1–0.16 m/s), over 1.6–2.2 s, 1.4–2.2 s and 2.4–3.8 s for seeds 1, 3 and 2,
-/// and every seed measured is still over 4.6–5.0 s (docs/stability.md).
+/// and every seed measured is still over 4.6–5.0 s (docs/decisions/0014).
 pub const NO_INFLOW_END_TIME: f64 = 5.0;
 
 /// The span at the end of a run over which the parcels' displacement is also measured (s):
