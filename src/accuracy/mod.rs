@@ -221,11 +221,12 @@ struct BedMeasures {
 
 fn measures(bed: Bed, case: &Case, end: f64) -> BedMeasures {
     match bed {
-        // The paper's Fig. 4 line; samples every 0.02 s after the start-up (`report::averaging_start`).
+        // The paper's Fig. 4 line; samples every 0.02 s over the last 10 s of a run of 20 s or
+        // more, else from a third of it (the sweep's runs are a few seconds: docs/bench/accuracy.md).
         Bed::Bubbling => BedMeasures {
             profile_height: 0.25,
             bubble_times: vec![],
-            statistics_start: crate::report::averaging_start(end, case.statistics.start),
+            statistics_start: if end >= 20.0 { end - 10.0 } else { end / 3.0 },
             statistics_interval: 0.02,
             output_interval: 0.02,
         },
