@@ -12,11 +12,11 @@ use crate::case::{Case, StressModel};
 use crate::grid::Grid;
 use crate::output::write_atomic;
 use crate::plot::{field_maps, line_plot, FieldMap, LinePlot, Series, SeriesStyle};
-use crate::postprocess::{compare_profiles, Profile, ValueColumn};
+use crate::postprocess::{compare_profiles, Profile, Table, ValueColumn};
 use crate::run::batch::{run_batch, BatchRun};
 use crate::run::BackendChoice;
 use crate::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The "Which stress carries the solids" section (issue 27).
@@ -167,47 +167,6 @@ pub fn combo_case(combo: &Combo, o: &ReportOptions) -> Result<Case> {
         Bed::Jet => set.push(format!("statistics.start={}", base.gas.jet_start_time)),
     }
     Ok(o.cases.load(file, &set)?)
-}
-
-/// A CSV of numbers as columns by header name.
-struct Table {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Table {
-    fn read(path: &Path) -> Result<Table> {
-        let fail =
-            |e: &dyn std::fmt::Display| Error::Input(format!("reading '{}': {e}", path.display()));
-        // `#` lines (a run's id atop each CSV it writes) are comments.
-        let mut r = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .from_path(path)
-            .map_err(|e| fail(&e))?;
-        let header = r
-            .headers()
-            .map_err(|e| fail(&e))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut rows = Vec::new();
-        for rec in r.records() {
-            let rec = rec.map_err(|e| fail(&e))?;
-            rows.push(
-                rec.iter()
-                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
-                    .collect(),
-            );
-        }
-        Ok(Table { header, rows })
-    }
-    fn column(&self, name: &str) -> Result<Vec<f64>> {
-        let k =
-            self.header.iter().position(|h| h == name).ok_or_else(|| {
-                Error::Input(format!("no column {name} (have {:?})", self.header))
-            })?;
-        Ok(self.rows.iter().map(|r| r[k]).collect())
-    }
 }
 
 /// One finished run as the report reads it.

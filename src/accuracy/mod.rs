@@ -359,41 +359,10 @@ impl RunMeasurement {
     }
 }
 
-/// Columns of a CSV (comment lines starting with `#` skipped) by header name.
-pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let fail =
-        |e: &dyn std::fmt::Display| Error::Input(format!("reading '{}': {e}", path.display()));
-    let text = std::fs::read_to_string(path).map_err(|e| fail(&e))?;
-    let mut lines = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| fail(&"empty"))?
-        .split(',')
-        .collect();
-    let idx: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            header
-                .iter()
-                .position(|h| h.trim() == *n)
-                .ok_or_else(|| fail(&format!("no column {n}")))
-        })
-        .collect::<Result<_>>()?;
-    let mut cols = vec![Vec::new(); names.len()];
-    for line in lines {
-        let cells: Vec<&str> = line.split(',').collect();
-        for (c, &k) in cols.iter_mut().zip(&idx) {
-            c.push(
-                cells
-                    .get(k)
-                    .and_then(|v| v.trim().parse().ok())
-                    .unwrap_or(f64::NAN),
-            );
-        }
-    }
-    Ok(cols)
+/// Columns of a CSV a run wrote, by header name (`#` lines are comments).
+fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let t = crate::postprocess::Table::read(path)?;
+    names.iter().map(|n| t.column(n)).collect()
 }
 
 fn measure(dir: &Path, case: &Case, start: f64, gpu: bool) -> Result<RunMeasurement> {

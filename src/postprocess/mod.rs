@@ -14,6 +14,7 @@
 //! - [`probe_files`]: the case's `[[probe]]` time series and time-averaged profiles as CSV.
 //! - [`stress_budget`]: which stress carries the solids: each term's acceleration magnitude
 //!   over the bed's cells at the statistics samples, and its `stress_budget.csv`.
+//! - [`table`]: a numeric CSV a run wrote, read as columns by header name.
 
 pub mod averages;
 pub mod bubbles;
@@ -21,6 +22,7 @@ pub mod compare;
 pub mod lines;
 pub mod probe_files;
 pub mod stress_budget;
+pub mod table;
 
 pub use bubbles::{
     detect_bubbles, detect_bubbles_with_cells, emulsion_indicator, find_voids,
@@ -28,6 +30,7 @@ pub use bubbles::{
 };
 pub use compare::{compare_profiles, cv, rmsd, Comparison, Profile, ValueColumn};
 pub use lines::{sample_cell_field, Probe, Sample};
+pub use table::Table;
 
 use crate::grid::Grid;
 use crate::{Error, Result};
