@@ -85,6 +85,18 @@ impl Combo {
     fn label(&self) -> String {
         format!("{}, e = {:.2}", self.model.as_str(), self.restitution)
     }
+    /// The run whose files this combination reads: itself, except that `mppic` has no
+    /// restitution coefficient (no term of its stress or its step reads e), so its runs at
+    /// every e are the run at the first.
+    pub fn computed_by(&self) -> Combo {
+        match self.model {
+            StressModel::Mppic => Combo {
+                restitution: RESTITUTIONS[0],
+                ..*self
+            },
+            _ => *self,
+        }
+    }
 }
 
 /// Every run of the report: both beds × three models × two restitution coefficients.
@@ -598,6 +610,7 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
     let start = Instant::now();
     let batch: Vec<BatchRun> = cases
         .iter()
+        .filter(|(combo, _)| combo.computed_by() == *combo)
         .map(|(combo, case)| BatchRun {
             name: combo.name(),
             dir: o.runs_dir.join(combo.name()),
@@ -609,7 +622,7 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
     let runs: Vec<RunData> = cases
         .into_iter()
         .map(|(combo, case)| {
-            let dir = o.runs_dir.join(combo.name());
+            let dir = o.runs_dir.join(combo.computed_by().name());
             let text = std::fs::read_to_string(dir.join("summary.json"))
                 .map_err(|e| Error::Input(format!("{}: {e}", dir.display())))?;
             let summary = serde_json::from_str(&text)
@@ -634,11 +647,12 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
         .expect("bubbling runs")
         .case;
     md.push_str(&format!(
-        "Three solid-stress models × e = 0.90, 0.99 on both beds ({} runs, `{}`), made by `{}` in {:.0} s of wall time for the matrix.\n\n\
+        "Three solid-stress models × e = 0.90, 0.99 on both beds ({} combinations in {} runs, `{}`: `mppic` has no restitution coefficient, so its e = 0.99 rows read its e = 0.90 run), made by `{}` in {:.0} s of wall time for the matrix.\n\n\
          - jet bed: {} × {} cells, {} parcels, {} s simulated, the jet opened at {} s (the background alone fluidizing the bed before), statistics every {} s from {:.2} s;\n\
          - bubbling bed: {} × {} cells, {} parcels, {} s simulated, statistics every {} s from {:.2} s.\n\n\
          Each run's own files (probes.csv, statistics/, probes/, snapshots/, summary.json, case.toml) are in `{}`.\n\n",
         runs.len(),
+        batch.len(),
         o.backend_label(),
         std::env::args().collect::<Vec<_>>().join(" "),
         start.elapsed().as_secs_f64(),
@@ -711,6 +725,16 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), 12);
         assert!(names.contains(&"hernandez_bubbling_ktgf-stress_e0.99".to_string()));
+        // Ten are computed: mppic's second e reads its first.
+        let computed: Vec<Combo> = m
+            .iter()
+            .filter(|c| c.computed_by() == **c)
+            .copied()
+            .collect();
+        assert_eq!(computed.len(), 10);
+        assert!(computed
+            .iter()
+            .all(|c| c.model != StressModel::Mppic || c.restitution == RESTITUTIONS[0]));
     }
 
     #[test]

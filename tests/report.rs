@@ -86,7 +86,8 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     let first = report(&out, &reference);
     let err = String::from_utf8_lossy(&first.stderr);
     assert!(first.status.success(), "{err}");
-    assert_eq!(err.matches(" ran in ").count(), 12, "{err}");
+    // Ten runs for twelve combinations: mppic has no e, so its second e reads its first.
+    assert_eq!(err.matches(" ran in ").count(), 10, "{err}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     for section in [
         "## Fig. 1",
@@ -127,10 +128,14 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     assert_eq!(table.len(), 6, "{md}");
     for row in table {
         let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
-        let run = format!(
+        let mut run = format!(
             "hernandez_bubbling_{}",
             cells[0].replace(", e = ", "_e").replace(' ', "")
         );
+        // mppic has no e: both of its rows read the run at e = 0.90.
+        if run.contains("_mppic_") {
+            run = "hernandez_bubbling_mppic_e0.90".into();
+        }
         let profile = run_profile(
             &out.join("runs")
                 .join(&run)
@@ -153,7 +158,7 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     let second = report(&out, &reference);
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(second.status.success(), "{err}");
-    assert_eq!(err.matches(" reused in ").count(), 12, "{err}");
+    assert_eq!(err.matches(" reused in ").count(), 10, "{err}");
     std::fs::remove_dir_all(&out).ok();
     std::fs::remove_dir_all(out.with_extension("cwd")).ok();
     std::fs::remove_file(&reference).ok();
