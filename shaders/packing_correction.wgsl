@@ -4,7 +4,7 @@
 // src/gpu/packing_correction.rs); packing_velocity turns the solution into the face velocity
 // u_c = −D ∇εp* / εp*_f (carried onto the distributor where it supports); packing_move
 // (packing_move.wgsl) moves every parcel by it and scatters it again. CPU twins:
-// src/cpu/packing_correction.rs.
+// src/cpu/packing_correction.rs (the passes) and src/packing.rs (the rules and their constants).
 
 @group(0) @binding(1) var<storage, read_write> solids_fraction: array<f32>;
 @group(0) @binding(2) var<storage, read> solids_fraction_prev: array<f32>;
@@ -30,7 +30,7 @@ fn packing_stiffness_over_density(eps: f32) -> f32 {
 }
 
 // Δt D_f = Δt²/ρp times the secant of the packing stress between the two cells, the tangent at
-// the mean where they differ by less than SECANT_MIN_DIFFERENCE (src/cpu/packing_correction.rs).
+// the mean where they differ by less than SECANT_MIN_DIFFERENCE (src/packing.rs).
 fn packing_face_coefficient(eps_a: f32, eps_b: f32) -> f32 {
     if (max(eps_a, eps_b) <= params.stress_min_solids_fraction) {
         return 0.0;
@@ -139,7 +139,7 @@ fn packing_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
     packing_fraction[c] = solids_fraction[c];
 }
 
-// u_c at one face from cell a to cell b (m/s; src/cpu/packing_correction.rs packing_face_velocity).
+// u_c at one face from cell a to cell b (m/s; src/packing.rs packing_face_velocity).
 fn packing_face_velocity(coef: f32, eps_a: f32, eps_b: f32, h: f32) -> f32 {
     let eps_face = 0.5 * (eps_a + eps_b);
     if (coef == 0.0 || eps_face <= params.stress_min_solids_fraction) {

@@ -17,6 +17,7 @@ pub mod grid;
 pub mod init;
 pub mod multigrid;
 pub mod output;
+pub mod packing;
 pub mod params;
 pub mod plot;
 pub mod postprocess;

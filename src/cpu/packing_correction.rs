@@ -12,95 +12,18 @@
 //! its velocity (`packing_move`); the scatter then runs again. Implicit in εp*, the correction is
 //! stable at any Δt: the packing stress sets no bound on it. Δt is the last step's, the step whose
 //! motion packed the cells.
+//!
+//! The per-cell and per-face rules (τ′/ρp, D_f, the packed layer's free surface, u_c) and their
+//! constants are `crate::packing`'s, shared with the GPU backend.
 
 use super::gather_advect::{interpolate, wall_bounce};
-use crate::closures::{implicit_packing_stress, packing_stress_stiffness};
 use crate::grid::{CENTRE_OFFSET, FACE_OFFSET};
+use crate::packing::{
+    packing_face_coefficient_between, packing_face_velocity, packing_stiffness_over_density,
+    packing_wall_velocity,
+};
 use crate::params::Params;
 use crate::state::{Fields, Parcels, StepStats};
-
-/// τ′/ρp of a cell (m²/s²): zero where the cell exerts no stress.
-#[inline]
-pub fn packing_stiffness_over_density(p: &Params, eps: f32) -> f32 {
-    if eps <= p.stress_min_solids_fraction {
-        0.0
-    } else {
-        packing_stress_stiffness(p, eps) / p.particle_density
-    }
-}
-
-/// Below this difference of the two cells' εp a face uses the tangent stiffness; above it the
-/// secant (a difference of two f32 stresses over so small a Δεp would be mostly rounding).
-pub const SECANT_MIN_DIFFERENCE: f32 = 1e-3;
-
-/// The face coefficient Δt D_f (m²) between cells of solids fraction a and b: Δt²/ρp times the
-/// secant (τ(b) − τ(a))/(b − a) of the implicit packing stress (`closures::implicit_packing_stress`), so D_f (b − a) = Δt² (τ(b) − τ(a))/ρp and
-/// the correction's force sums, face by face, to the stress's values at the boundary, as
-/// ∇τ does (an averaged tangent stiffness does not telescope: a dense spot would push the bed
-/// off the distributor); the tangent at the mean where b ≈ a. Zero on the free surface of a
-/// packed layer: [`packing_face_coefficient_between`].
-#[inline]
-pub fn packing_face_coefficient(p: &Params, eps_a: f32, eps_b: f32) -> f32 {
-    if eps_a.max(eps_b) <= p.stress_min_solids_fraction {
-        return 0.0;
-    }
-    let dt2 = p.dt * p.dt;
-    let d = eps_b - eps_a;
-    let slope = if d.abs() > SECANT_MIN_DIFFERENCE {
-        (implicit_packing_stress(p, eps_b) - implicit_packing_stress(p, eps_a)) / d
-    } else {
-        packing_stress_stiffness(p, 0.5 * (eps_a + eps_b))
-    };
-    dt2 * slope.max(0.0) / p.particle_density
-}
-
-/// A free surface's empty side holds less than this fraction of the dense side's εp.
-pub const FREE_SURFACE_EMPTY: f32 = 0.05;
-/// A dense cell is part of a layer when the cell beyond it (across it from the free surface)
-/// holds at least this fraction of its εp; a wall beyond counts as a layer.
-pub const LAYER_FRACTION: f32 = 0.5;
-
-/// Whether the correction carries no flux through a face: `dense` is past εmax, `empty` holds
-/// less than [`FREE_SURFACE_EMPTY`] of it, and `beyond` (the cell across the dense one from
-/// the face; the dense value itself at a wall) at least [`LAYER_FRACTION`] of it, so the face is
-/// the free surface of a packed layer, whose excess then leaves through the layer's other
-/// faces. The parcels cannot realize a flux into the empty cell: `packing_move` interpolates
-/// u_c linearly between a cell's faces, so the large u_c of the free face (the secant τ(εp)/εp
-/// over the face-mean εp: 2–3 m/s at Δt = 10⁻³ s) also moves the parcels near the cell's far
-/// face toward its centre, which the CIC grid reads as compaction: the top row of a lifting bed
-/// went from 0.613 to 0.622 in a move whose solve asked 0.578, and to 0.65 over steps
-/// (docs/stability.md). An isolated clump (no layer beyond) keeps every face: closed on all
-/// sides it could not be emptied (a blown-out bed packed one to 0.78). Only cells past εmax
-/// see it, so a bed below εmax is unchanged.
-#[inline]
-pub fn packed_layer_free_surface(p: &Params, dense: f32, empty: f32, beyond: f32) -> bool {
-    dense > p.packing_limit
-        && empty < FREE_SURFACE_EMPTY * dense
-        && beyond >= LAYER_FRACTION * dense
-}
-
-/// The face coefficient between cells a and b (`a_beyond`, `b_beyond`: the cells across a and
-/// b from the face, `None` at a wall): [`packing_face_coefficient`], zero on the free surface of
-/// a packed layer ([`packed_layer_free_surface`]).
-#[inline]
-pub fn packing_face_coefficient_between(
-    p: &Params,
-    a_beyond: Option<f32>,
-    eps_a: f32,
-    eps_b: f32,
-    b_beyond: Option<f32>,
-) -> f32 {
-    let free = if eps_a > eps_b {
-        packed_layer_free_surface(p, eps_a, eps_b, a_beyond.unwrap_or(eps_a))
-    } else {
-        packed_layer_free_surface(p, eps_b, eps_a, b_beyond.unwrap_or(eps_b))
-    };
-    if free {
-        0.0
-    } else {
-        packing_face_coefficient(p, eps_a, eps_b)
-    }
-}
 
 /// `packing_assemble`: τ′/ρp per cell, and the system εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) =
 /// εp (face coefficients zero on walls, distributor and outlet) with the warm start εp* = εp.
@@ -154,34 +77,6 @@ pub fn packing_assemble(p: &Params, f: &mut Fields) {
             f.packing_rhs[c] = f.solids_fraction[c];
             f.packing_fraction[c] = f.solids_fraction[c];
         }
-    }
-}
-
-/// The correction velocity at one face (m/s): u_c = −D (εp*_b − εp*_a)/h / εp*_f with
-/// D = coef/Δt, from cell a to cell b; zero where the face holds almost no solids.
-#[inline]
-pub fn packing_face_velocity(p: &Params, coef: f32, eps_a: f32, eps_b: f32, h: f32) -> f32 {
-    let eps_face = 0.5 * (eps_a + eps_b);
-    if coef == 0.0 || eps_face <= p.stress_min_solids_fraction {
-        return 0.0;
-    }
-    -coef * ((eps_b - eps_a) / h) / (p.dt * eps_face)
-}
-
-/// The correction velocity parcels see on a distributor face (m/s): the first interior face's
-/// u_c where it points away from the wall (`away` = +1 along the face normal), zero where it
-/// points into it. The solve's flux through the distributor is zero, but it carries the bed's
-/// stress: zero there, the parcels in the half cell above it felt no support, fell onto it and
-/// bounced at up to √(g h) (0.3–0.4 m/s in a bed at rest). A wall pushes, never pulls, and a
-/// push into it would come back as a bounce, so only the supporting part is kept. Side walls
-/// keep zero: gravity does not load them, and their push moves the parcels beside a wall into
-/// the next cell, a flux the solve does not hold (the 8 m/s blown-out bed packed to 0.627).
-#[inline]
-pub fn packing_wall_velocity(u_interior: f32, away: f32) -> f32 {
-    if u_interior * away > 0.0 {
-        u_interior
-    } else {
-        0.0
     }
 }
 
@@ -269,58 +164,5 @@ pub fn packing_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut S
             parcels.alive[k] = 0;
             stats.parcels_removed += 1;
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn no_correction_flux_through_the_free_surface_of_a_packed_layer() {
-        let mut p = Params {
-            packing_limit: 0.6,
-            stress_min_solids_fraction: 1e-6,
-            particle_density: 2500.0,
-            mppic_pressure: 100.0,
-            mppic_exponent: 3.0,
-            mppic_epsilon: 0.01,
-            limiter_onset: 0.57,
-            stress_model: crate::params::STRESS_KTGF_STRESS,
-            dt: 1e-3,
-            dx: 0.5 / 30.0,
-            dy: 0.7 / 42.0,
-            ..bytemuck::Zeroable::zeroed()
-        };
-        let coef = |p: &Params, ab, a, b, bb| packing_face_coefficient_between(p, ab, a, b, bb);
-        // A layer's top row past εmax (0.54 below it, 0.01 above), either way round, and one
-        // against a wall: no flux.
-        assert_eq!(coef(&p, Some(0.54), 0.64, 0.01, Some(0.0)), 0.0);
-        assert_eq!(coef(&p, Some(0.0), 0.01, 0.64, Some(0.54)), 0.0);
-        assert_eq!(coef(&p, None, 0.64, 0.01, Some(0.0)), 0.0);
-        let secant = packing_face_coefficient(&p, 0.64, 0.01);
-        assert!(secant > 0.0);
-        // An isolated clump (0.2 beyond it), a neighbour that is not empty (0.04 > 0.05 × 0.64)
-        // and a surface below εmax keep the secant.
-        assert_eq!(coef(&p, Some(0.2), 0.64, 0.01, Some(0.0)), secant);
-        assert_eq!(
-            coef(&p, Some(0.54), 0.64, 0.04, Some(0.0)),
-            packing_face_coefficient(&p, 0.64, 0.04)
-        );
-        p.stress_model = crate::params::STRESS_MPPIC;
-        assert!(!packed_layer_free_surface(&p, 0.59, 0.0, 0.59));
-        assert_eq!(
-            coef(&p, Some(0.59), 0.59, 0.0, None),
-            packing_face_coefficient(&p, 0.59, 0.0)
-        );
-    }
-
-    #[test]
-    fn a_wall_pushes_and_never_pulls() {
-        // Away = +1 (the distributor, or a west wall) and −1 (an east wall).
-        assert_eq!(packing_wall_velocity(0.003, 1.0), 0.003);
-        assert_eq!(packing_wall_velocity(-0.003, 1.0), 0.0);
-        assert_eq!(packing_wall_velocity(-0.003, -1.0), -0.003);
-        assert_eq!(packing_wall_velocity(0.003, -1.0), 0.0);
     }
 }

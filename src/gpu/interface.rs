@@ -15,6 +15,7 @@ use super::stress::{
 use super::WORKGROUP_SIZE;
 use crate::grid::{CENTRE_OFFSET, CIC_BITS, CIC_ONE, FACE_OFFSET};
 use crate::multigrid::{MgLevel, COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
+use crate::packing::{FREE_SURFACE_EMPTY, LAYER_FRACTION, SECANT_MIN_DIFFERENCE};
 use crate::params::{
     Params, CONVECTION_UPWIND, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS,
     STRESS_MPPIC,
@@ -77,9 +78,9 @@ pub fn prelude() -> String {
         MG_OMEGA = SMOOTHING_WEIGHT,
         MG_COARSEST_SWEEPS = COARSEST_SWEEPS,
         MG_COARSE_SCALE = COARSE_CORRECTION_SCALE,
-        SECANT_MIN_DIFFERENCE = crate::cpu::packing_correction::SECANT_MIN_DIFFERENCE,
-        FREE_SURFACE_EMPTY = crate::cpu::packing_correction::FREE_SURFACE_EMPTY,
-        LAYER_FRACTION = crate::cpu::packing_correction::LAYER_FRACTION,
+        SECANT_MIN_DIFFERENCE,
+        FREE_SURFACE_EMPTY,
+        LAYER_FRACTION,
         ROWS_OCCUPIED,
         ROWS_NEEDED_LAST,
         ROWS_STRESS,
