@@ -7,9 +7,8 @@
 
 const PI: f32 = 3.14159265358979;
 
-// Smallest distance to the packing limit, relative to εmax, at which the stiffness is evaluated
-// (src/closures.rs STIFFNESS_MIN_GAP).
-const STIFFNESS_MIN_GAP: f32 = 1e-4;
+// STIFFNESS_MIN_GAP, the smallest distance to the packing limit (relative to εmax) at which the
+// stiffness is evaluated, comes from src/closures.rs in the generated prelude.
 
 fn pow_nonneg(x: f32, y: f32) -> f32 {
     if (x <= 0.0) {

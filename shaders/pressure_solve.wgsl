@@ -23,9 +23,9 @@
 // CPU twin: src/cpu/pressure_solve.rs `pressure_solve` (and `pressure_apply` for A·x).
 
 // struct CgScalars (src/gpu/pressure_solve.rs, generated in front of this file): one per
-// invocation, all equal; `preconditioner` is PRECONDITIONER_JACOBI or PRECONDITIONER_MULTIGRID.
-const PRECONDITIONER_JACOBI: u32 = 0u;
-const PRECONDITIONER_MULTIGRID: u32 = 1u;
+// invocation, all equal; `preconditioner` is PRECONDITIONER_JACOBI or PRECONDITIONER_MULTIGRID
+// (generated from src/gpu/pressure_solve.rs, as the planes PLANE_* of cg_partials and the
+// stopping test's ROUNDOFF_FLOOR_EPS, src/cg.rs ROUNDOFF_FLOOR × f32 ε).
 
 @group(0) @binding(1) var<storage, read> pressure_coef_x: array<f32>;
 @group(0) @binding(2) var<storage, read> pressure_coef_y: array<f32>;
@@ -55,15 +55,6 @@ const PRECONDITIONER_MULTIGRID: u32 = 1u;
 // (gather_advect.wgsl). The coarse levels, mg_coarsen and the coarsest solve keep the buffer.
 @group(0) @binding(17) var cg_conductance_fine: texture_2d<f32>;
 @group(0) @binding(18) var cg_conductance_fine_out: texture_storage_2d<rgba32float, write>;
-
-const PLANE_DAD: u32 = 0u;
-const PLANE_RZ: u32 = 1u;
-const PLANE_RR: u32 = 2u;
-const PLANE_BB: u32 = 3u;
-const PLANE_DP: u32 = 4u;
-
-// src/cpu/pressure_solve.rs ROUNDOFF_FLOOR × f32 ε.
-const ROUNDOFF_FLOOR_EPS: f32 = 8.0 * 1.1920929e-7;
 
 // The cells of invocation k: its workgroup owns one contiguous block of the n cells (CG_WG-aligned
 // blocks), the lanes step through it CG_WG apart. Contiguous blocks keep two workgroups (two

@@ -7,6 +7,7 @@ pub mod accuracy;
 pub mod backend;
 pub mod bench;
 pub mod case;
+pub mod cg;
 pub mod checkpoint;
 pub mod cli;
 pub mod closures;

@@ -4,6 +4,7 @@
 
 use super::multigrid;
 use crate::case::Preconditioner;
+use crate::cg::stopping_residual;
 use crate::grid::Grid;
 use crate::multigrid::MgLevel;
 use crate::state::{CgReport, Fields};
@@ -125,16 +126,6 @@ fn precondition(w: &mut CgWork, preconditioner: Preconditioner, n: usize) {
 
 fn dot(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(&x, &y)| x as f64 * y as f64).sum()
-}
-
-/// Round-off floor factor: the residual of an f32 operator applied to p cannot be resolved below
-/// about ε32 ‖|A||p|‖ ≈ 2 ε32 ‖D p‖ (D the diagonal); iterating past a few times that refines
-/// noise, not the solution. The stopping test is ‖r‖ ≤ max(tol ‖b‖, FLOOR · ε32 ‖D p₀‖).
-pub const ROUNDOFF_FLOOR: f32 = 8.0;
-
-/// The residual norm at which a solve stops (shared by both backends).
-pub fn stopping_residual(tol: f32, b_norm: f64, diag_p_norm: f64) -> f64 {
-    (tol as f64 * b_norm).max(ROUNDOFF_FLOOR as f64 * f32::EPSILON as f64 * diag_p_norm)
 }
 
 /// The CG scalars both backends carry (the GPU's `CgScalars`, in f64 here).

@@ -31,8 +31,8 @@ pub const CG_MAX_PARTS: u64 = 512;
 /// Bytes between the per-level slots of `mg_level` (wgpu's default
 /// min_uniform_buffer_offset_alignment, the largest any adapter asks for).
 pub const MG_LEVEL_STRIDE: u64 = 256;
-/// Planes of CG partial sums (`PLANE_*` in shaders/pressure_solve.wgsl).
-pub const CG_PLANES: u64 = 5;
+/// Planes of CG partial sums: one per `pressure_solve::PLANE_*`, the last being `PLANE_DP`.
+pub const CG_PLANES: u64 = super::pressure_solve::PLANE_DP as u64 + 1;
 
 /// Bytes of the GPU buffer that mirrors `m`. Cell buffers are padded to whole blocks of four
 /// cells, because the CG reads and writes them four cells at a time (vec4 blocks,

@@ -6,13 +6,18 @@
 //! validates every composed shader with naga, no adapter needed).
 
 use super::buffers::CONDUCTANCE_TEXTURE_WIDTH;
-use super::pressure_solve::CgScalars;
+use super::pressure_solve::{
+    CgScalars, PLANE_BB, PLANE_DAD, PLANE_DP, PLANE_RR, PLANE_RZ, PRECONDITIONER_JACOBI,
+    PRECONDITIONER_MULTIGRID,
+};
 use super::scatter::SCATTER_RUN;
 use super::stress::{
     DISPATCH_CELLS, DISPATCH_CORNERS, DISPATCH_FACES, DISPATCH_GATHER,
     MAX_WORKGROUPS_PER_DIMENSION, ROWS_GATHER, ROWS_NEEDED_LAST, ROWS_OCCUPIED, ROWS_STRESS,
 };
 use super::WORKGROUP_SIZE;
+use crate::cg::ROUNDOFF_FLOOR;
+use crate::closures::STIFFNESS_MIN_GAP;
 use crate::grid::{CENTRE_OFFSET, CIC_BITS, CIC_ONE, FACE_OFFSET};
 use crate::multigrid::{MgLevel, COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
 use crate::packing::{FREE_SURFACE_EMPTY, LAYER_FRACTION, SECANT_MIN_DIFFERENCE};
@@ -78,6 +83,15 @@ pub fn prelude() -> String {
         MG_OMEGA = SMOOTHING_WEIGHT,
         MG_COARSEST_SWEEPS = COARSEST_SWEEPS,
         MG_COARSE_SCALE = COARSE_CORRECTION_SCALE,
+        PRECONDITIONER_JACOBI,
+        PRECONDITIONER_MULTIGRID,
+        PLANE_DAD,
+        PLANE_RZ,
+        PLANE_RR,
+        PLANE_BB,
+        PLANE_DP,
+        ROUNDOFF_FLOOR_EPS = ROUNDOFF_FLOOR * f32::EPSILON,
+        STIFFNESS_MIN_GAP,
         SECANT_MIN_DIFFERENCE,
         FREE_SURFACE_EMPTY,
         LAYER_FRACTION,

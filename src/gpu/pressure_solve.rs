@@ -17,13 +17,26 @@ use bytemuck::{Pod, Zeroable};
 pub const PRESSURE_SOLVE_WGSL: &str = include_str!("../../shaders/pressure_solve.wgsl");
 pub const MULTIGRID_WGSL: &str = include_str!("../../shaders/multigrid.wgsl");
 
-/// `CgScalars::preconditioner` values (`PRECONDITIONER_*` in pressure_solve.wgsl).
+/// `CgScalars::preconditioner` of a Jacobi solve (z = r / diag).
+pub const PRECONDITIONER_JACOBI: u32 = 0;
+/// `CgScalars::preconditioner` of a solve preconditioned by one multigrid V-cycle.
+pub const PRECONDITIONER_MULTIGRID: u32 = 1;
+
+/// `CgScalars::preconditioner` values (`PRECONDITIONER_*`, also in the generated prelude).
 pub fn preconditioner_code(p: Preconditioner) -> u32 {
     match p {
-        Preconditioner::Jacobi => 0,
-        Preconditioner::Multigrid => 1,
+        Preconditioner::Jacobi => PRECONDITIONER_JACOBI,
+        Preconditioner::Multigrid => PRECONDITIONER_MULTIGRID,
     }
 }
+
+/// The planes of `cg_partials`, plane-major, `CG_PARTS` partial sums each: d·Ad, r·z, r·r, b·b
+/// and ‖D p‖² (D the diagonal). [`PLANE_DP`] is the last (`buffers::CG_PLANES` counts them).
+pub const PLANE_DAD: u32 = 0;
+pub const PLANE_RZ: u32 = 1;
+pub const PLANE_RR: u32 = 2;
+pub const PLANE_BB: u32 = 3;
+pub const PLANE_DP: u32 = 4;
 
 crate::shared_struct! {
 /// The CG's scalars, one slot per invocation of the device CG (all equal; the WGSL `struct
