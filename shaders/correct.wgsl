@@ -1,6 +1,6 @@
 // correct.wgsl — pass 5 (SPEC §3.3): u = u* − (K/εg) ∂p/∂n at every face that is not a wall or
 // the inlet, and the largest gas speed. Rust side: src/gpu/correct.rs. CPU twin:
-// src/cpu/correct.rs `correct`.
+// src/cpu/correct.rs `correct`. Composed as common.wgsl + pressure_gradient.wgsl + this file.
 
 @group(0) @binding(1) var<storage, read> solids_fraction: array<f32>;
 @group(0) @binding(2) var<storage, read> gas_predicted_x: array<f32>;
@@ -26,8 +26,7 @@ fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
         var u = gas_predicted_x[k];
         if (!xface_on_side_wall(i)) {
             let eg = face_gas_fraction(solids_fraction[cell(i - 1u, j)], solids_fraction[cell(i, j)]);
-            let dpdx = (pressure[cell(i, j)] - pressure[cell(i - 1u, j)]) / params.dx;
-            u -= pressure_coef_x[k] / eg * dpdx;
+            u -= pressure_coef_x[k] / eg * pressure_gradient_x(i, j);
         }
         gas_velocity_x[k] = u;
         speed = abs(u);
@@ -42,15 +41,12 @@ fn correct(@builtin(global_invocation_id) gid: vec3<u32>,
         var v = gas_predicted_y[ky];
         if (j > 0u) {
             var eg: f32;
-            var dpdy: f32;
             if (yface_is_outlet(j)) {
                 eg = gas_fraction(solids_fraction[cell(i, j - 1u)]);
-                dpdy = (0.0 - pressure[cell(i, j - 1u)]) / (0.5 * params.dy);
             } else {
                 eg = face_gas_fraction(solids_fraction[cell(i, j - 1u)], solids_fraction[cell(i, j)]);
-                dpdy = (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
             }
-            v -= pressure_coef_y[ky] / eg * dpdy;
+            v -= pressure_coef_y[ky] / eg * pressure_gradient_y(i, j);
         }
         gas_velocity_y[ky] = v;
         speed = abs(v);

@@ -3,7 +3,8 @@
 // bounce off the side walls and the distributor, remove at the outlet; the moved parcels are
 // added to the next step's scatter sums. Rust side: src/gpu/gather_advect.rs. CPU twin:
 // src/cpu/gather_advect.rs `gather_advect` (the CPU scatters at the next step's start).
-// Composed as common.wgsl + closures.wgsl + scatter_sums_*.wgsl + scatter_run.wgsl + this file.
+// Composed as common.wgsl + closures.wgsl + pressure_gradient.wgsl + scatter_sums_*.wgsl +
+// scatter_run.wgsl + this file.
 
 @group(0) @binding(1) var<storage, read_write> parcel_pos: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
@@ -35,29 +36,6 @@
 @group(0) @binding(15) var gather_face_x_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(16) var gather_face_y_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(17) var gather_solids_pair_out: texture_storage_2d<rgba32float, write>;
-
-// ∂p/∂x at x-face (i, j); zero on the walls.
-fn pressure_gradient_x(i: u32, j: u32) -> f32 {
-    if (xface_on_side_wall(i)) {
-        return 0.0;
-    }
-    return (pressure[cell(i, j)] - pressure[cell(i - 1u, j)]) / params.dx;
-}
-
-// ∂p/∂y at y-face (i, j): outlet sees p = 0 half a cell above; the bottom face repeats the first
-// interior face.
-fn pressure_gradient_y(i: u32, j: u32) -> f32 {
-    if (yface_is_outlet(j)) {
-        return -pressure[cell(i, last_row())] / (0.5 * params.dy);
-    }
-    if (j == 0u) {
-        if (params.ny > 1u) {
-            return (pressure[cell(i, 1u)] - pressure[cell(i, 0u)]) / params.dy;
-        }
-        return -pressure[cell(i, 0u)] / (0.5 * params.dy);
-    }
-    return (pressure[cell(i, j)] - pressure[cell(i, j - 1u)]) / params.dy;
-}
 
 // Row bounds (src/gpu/stress.rs ROWS_*, DISPATCH_*; the stress pass's scratch): the occupied
 // rows of the last scatter, and the rows gather_prepare covers with its indirect workgroups.

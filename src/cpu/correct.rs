@@ -2,6 +2,7 @@
 //! pressure, and the largest gas speed.
 
 use super::gas_fraction::{xface_gas_fraction, yface_gas_fraction};
+use super::gather_advect::{pressure_gradient_x, pressure_gradient_y};
 use crate::params::Params;
 use crate::state::Fields;
 
@@ -16,7 +17,7 @@ pub fn correct(p: &Params, f: &mut Fields) -> f32 {
             let mut u = f.gas_predicted_x[k];
             if i > 0 && i < g.nx {
                 let eg = xface_gas_fraction(&g, f, i, j);
-                let dpdx = (f.pressure[g.cell(i, j)] - f.pressure[g.cell(i - 1, j)]) / g.dx;
+                let dpdx = pressure_gradient_x(&g, &f.pressure, i, j);
                 u -= f.pressure_coef_x[k] / eg * dpdx;
             }
             f.gas_velocity_x[k] = u;
@@ -29,11 +30,7 @@ pub fn correct(p: &Params, f: &mut Fields) -> f32 {
             let mut v = f.gas_predicted_y[k];
             if j > 0 {
                 let eg = yface_gas_fraction(&g, f, i, j);
-                let dpdy = if g.yface_is_outlet(j) {
-                    (0.0 - f.pressure[g.cell(i, j - 1)]) / (0.5 * g.dy)
-                } else {
-                    (f.pressure[g.cell(i, j)] - f.pressure[g.cell(i, j - 1)]) / g.dy
-                };
+                let dpdy = pressure_gradient_y(&g, &f.pressure, i, j);
                 v -= f.pressure_coef_y[k] / eg * dpdy;
             }
             f.gas_velocity_y[k] = v;

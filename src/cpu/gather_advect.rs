@@ -55,7 +55,8 @@ pub fn wall_bounce(p: &Params, pos: [f32; 2], vel: [f32; 2]) -> ([f32; 2], [f32;
     ([x, y], [vx, vy])
 }
 
-/// ∂p/∂x at x-face (i, j); zero on the walls (no flow through them).
+/// ∂p/∂x at x-face (i, j); zero on the walls (no flow through them). `super::correct` uses it
+/// at every other face; the WGSL twin is `shaders/pressure_gradient.wgsl`'s.
 #[inline]
 pub fn pressure_gradient_x(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
     if g.xface_on_side_wall(i) {
@@ -66,18 +67,14 @@ pub fn pressure_gradient_x(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
 }
 
 /// ∂p/∂y at y-face (i, j): the outlet face sees p = 0 half a cell above the top centres; the
-/// bottom face repeats the first interior face, so parcels on the distributor feel the same
-/// support as those just above.
+/// bottom face repeats the first face above it (the outlet's in a one-row column), so parcels
+/// on the distributor feel the same support as those just above. `super::correct` uses it at
+/// every face above the distributor; the WGSL twin is `shaders/pressure_gradient.wgsl`'s.
 #[inline]
 pub fn pressure_gradient_y(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
+    let j = j.max(1);
     if g.yface_is_outlet(j) {
-        -pr[g.cell(i, g.last_row())] / (0.5 * g.dy)
-    } else if j == 0 {
-        if g.ny > 1 {
-            (pr[g.cell(i, 1)] - pr[g.cell(i, 0)]) / g.dy
-        } else {
-            -pr[g.cell(i, 0)] / (0.5 * g.dy)
-        }
+        -pr[g.cell(i, j - 1)] / (0.5 * g.dy)
     } else {
         (pr[g.cell(i, j)] - pr[g.cell(i, j - 1)]) / g.dy
     }

@@ -1,12 +1,12 @@
 //! Pass 5, `correct` — the Rust half of `shaders/correct.wgsl` (CPU twin
 //! `crate::cpu::correct`): face velocities from u* and the new pressure, max gas speed.
 
-use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
+use super::{compose, GpuBuffers, GpuContext, Kernel, Shader, PRESSURE_GRADIENT_WGSL};
 
 pub const CORRECT_WGSL: &str = include_str!("../../shaders/correct.wgsl");
 
 pub fn shader_source() -> String {
-    compose(&[CORRECT_WGSL])
+    compose(&[PRESSURE_GRADIENT_WGSL, CORRECT_WGSL])
 }
 
 pub struct CorrectKernels {

@@ -5,14 +5,23 @@
 
 use super::scatter::{ScatterKernels, SCATTER_RUN};
 use super::stress::DISPATCH_GATHER;
-use super::{compose, GpuBuffers, GpuContext, Kernel, Shader, CLOSURES_WGSL};
+use super::{
+    compose, GpuBuffers, GpuContext, Kernel, Shader, CLOSURES_WGSL, PRESSURE_GRADIENT_WGSL,
+};
 
 pub const GATHER_ADVECT_WGSL: &str = include_str!("../../shaders/gather_advect.wgsl");
 
-/// gather_advect.wgsl after the sums (i64 pairs where `paired`) and scatter_run.wgsl.
+/// gather_advect.wgsl after the closures, the face pressure gradients, the sums (i64 pairs
+/// where `paired`) and scatter_run.wgsl.
 pub fn shader_source(paired: bool) -> String {
     let [sums, run] = super::scatter::sums_sources(paired);
-    compose(&[CLOSURES_WGSL, sums, run, GATHER_ADVECT_WGSL])
+    compose(&[
+        CLOSURES_WGSL,
+        PRESSURE_GRADIENT_WGSL,
+        sums,
+        run,
+        GATHER_ADVECT_WGSL,
+    ])
 }
 
 pub struct GatherAdvectKernels {

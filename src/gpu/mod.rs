@@ -47,6 +47,10 @@ pub type Renames = &'static [(&'static str, &'static str)];
 /// Source of `shaders/closures.wgsl` (WGSL twins of `crate::closures`).
 pub const CLOSURES_WGSL: &str = include_str!("../../shaders/closures.wgsl");
 
+/// Source of `shaders/pressure_gradient.wgsl` (∂p/∂n at the faces, for the passes that bind
+/// `pressure`).
+pub const PRESSURE_GRADIENT_WGSL: &str = include_str!("../../shaders/pressure_gradient.wgsl");
+
 /// The generated prelude, common.wgsl, then the given files.
 pub fn compose(parts: &[&str]) -> String {
     let mut s = interface::prelude();
