@@ -13,7 +13,7 @@
 
 use crate::output::write_atomic;
 use crate::params::Params;
-use crate::run::RunRecord;
+use crate::record::RunRecord;
 use crate::state::{Fields, Parcels, Statistics, StepStats};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};

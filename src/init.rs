@@ -6,8 +6,7 @@
 
 use crate::case::Case;
 use crate::cpu::CpuBackend;
-use crate::params::Params;
-use crate::run::PACKING_TOLERANCE;
+use crate::params::{Params, PACKING_TOLERANCE};
 use crate::solver::{case_grid, Solver};
 use crate::state::{Fields, Parcels};
 use crate::{Error, Result};

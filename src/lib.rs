@@ -23,6 +23,7 @@ pub mod params;
 pub mod plot;
 pub mod postprocess;
 pub mod probes;
+pub mod record;
 pub mod report;
 pub mod run;
 pub mod solver;

@@ -14,6 +14,11 @@ pub const GRAVITY_F64: f64 = 9.81;
 /// Standard gravity (m/s²), acting in −y, as the solver's f32 passes use it.
 pub const GRAVITY: f32 = GRAVITY_F64 as f32;
 
+/// The bound every output is held to: a cell solids fraction above εmax by more than this,
+/// after the start-up, is reported as a warning (SPEC §2.4: never above εmax + a small
+/// tolerance in steady operation), and a seeded bed above it is refused.
+pub const PACKING_TOLERANCE: f64 = 0.02;
+
 /// Stress model codes as stored in [`Params::stress_model`].
 pub const STRESS_MPPIC: u32 = 0;
 pub const STRESS_KTGF_PRESSURE: u32 = 1;

@@ -9,7 +9,7 @@ use crate::Result;
 
 /// How far past εmax the parcels may leave a cell after the packing correction before it is
 /// repeated within the step: a quarter of the bound every output is held to
-/// (`run::PACKING_TOLERANCE`).
+/// (`params::PACKING_TOLERANCE`).
 pub const PACKING_OVERSHOOT: f32 = 0.005;
 
 /// What one step did.

@@ -26,6 +26,7 @@
 use crate::case::Case;
 use crate::output::ProbeRow;
 use crate::params::GRAVITY_F64;
+use crate::record::Health;
 
 /// Δp may fall this far (a fraction of W) below the gas column's head. With upward or no gas
 /// flow the gas cannot pull the bed down, so a Δp below the gas head is a failed pressure field;
@@ -115,25 +116,6 @@ impl Bands {
     pub fn elutriation_bound(&self, t: f64) -> f64 {
         ELUTRIATION_ALLOWANCE * self.bed_mass + self.carrying_rate * t
     }
-}
-
-/// What a run's outputs showed against its [`Bands`] (kept in the checkpoint, so a restart
-/// goes on counting).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Health {
-    /// Outputs after the start-up whose Δp was outside its band.
-    pub pressure_outside: u64,
-    /// The first and the farthest of them: (time s, Δp Pa).
-    pub pressure_first: Option<(f64, f64)>,
-    pub pressure_worst: Option<(f64, f64)>,
-    /// The first output whose mass out exceeded what the inflow can carry: (time s, share of
-    /// the bed mass).
-    pub elutriation_exceeded: Option<(f64, f64)>,
-    /// The first output whose mass out exceeded the allowance within what the inflow can carry
-    /// (a bed being blown out by an inflow above the terminal velocity): (time s, share).
-    pub elutriating_from: Option<(f64, f64)>,
-    /// The share of the bed mass out of the column at the last output.
-    pub elutriated_share: f64,
 }
 
 /// Distance of `v` outside `[lo, hi]` (0 inside).

@@ -11,7 +11,8 @@ pub use recorder::{Recorded, Tally};
 pub use scenarios::{Base, Scenario, MODELS};
 
 use crate::case::Case;
-use crate::run::{create_backend, simulate, BackendChoice, PACKING_TOLERANCE};
+use crate::params::PACKING_TOLERANCE;
+use crate::run::{create_backend, simulate, BackendChoice};
 use crate::state::{Fields, Parcels};
 use crate::{probes, Error, Result};
 use std::path::PathBuf;
