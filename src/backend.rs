@@ -3,7 +3,7 @@
 //! buffers (`state.rs`) in the same order. Recording a pass cannot fail; the methods that move
 //! data between host and device (or wait for it) return [`Result`].
 
-use crate::case::Preconditioner;
+use crate::numerics::Preconditioner;
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;

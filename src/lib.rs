@@ -17,6 +17,7 @@ pub mod gpu;
 pub mod grid;
 pub mod init;
 pub mod multigrid;
+pub mod numerics;
 pub mod output;
 pub mod packing;
 pub mod params;

@@ -16,6 +16,9 @@ pub use derived::{schiller_naumann_terminal_velocity, wen_yu_minimum_fluidizatio
 pub use overrides::{load_case, load_case_shown, load_case_text, nearest_key, valid_keys};
 pub use shipped::CaseSet;
 pub use to_params::max_drag_over_eps;
+// The `[numerics]` choices the backends run with: defined where they do not depend on the case
+// format, read from it under the same names.
+pub use crate::numerics::{Packing, Preconditioner};
 
 use crate::params::GRAVITY_F64;
 use serde::{Deserialize, Serialize};
@@ -177,29 +180,6 @@ pub struct Bed {
 }
 fn d_seed() -> u64 {
     1
-}
-
-/// Preconditioner of the pressure CG (the `[numerics] cg_preconditioner` key).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Preconditioner {
-    /// Diagonal scaling.
-    Jacobi,
-    /// One multigrid V-cycle (`crate::multigrid`).
-    Multigrid,
-}
-
-/// How over-packing is prevented (the `[numerics] packing` key).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Packing {
-    /// The packing stress (the MP-PIC τ for `mppic`, the limiter for the KTGF models) enters
-    /// through an implicit grid solve for the solids fraction and a correction velocity (SPEC
-    /// §3.3, after OpenFOAM's `PackingModels::Implicit`); Δt is free of its stiffness.
-    Implicit,
-    /// The packing stress is differentiated explicitly like the rest of the stress, bounded by
-    /// the stress-wave and packing-approach limits on Δt and by `max_stress_acceleration`.
-    Explicit,
 }
 
 /// Scheme of the gas momentum convection (the `[numerics] convection` key).

@@ -147,7 +147,7 @@ impl Backend for CpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
         Ok(self.timed("pressure_solve", |s| {
             let g = s.params.grid();
@@ -167,7 +167,7 @@ impl Backend for CpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
         Ok(self.timed("packing_correction", |s| {
             let g = s.params.grid();

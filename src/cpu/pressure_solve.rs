@@ -3,10 +3,10 @@
 //! products accumulate in f64 here; the GPU sums f32 partials in a fixed order.
 
 use super::multigrid;
-use crate::case::Preconditioner;
 use crate::cg::stopping_residual;
 use crate::grid::Grid;
 use crate::multigrid::MgLevel;
+use crate::numerics::Preconditioner;
 use crate::state::{CgReport, Fields};
 
 /// A five-point SPD system in the pressure equation's form: (A x)_P = diag_P x_P − Σ_faces

@@ -312,7 +312,7 @@ impl GpuBackend {
         label: &'static str,
         max_iterations: u32,
         k: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgScalars> {
         let last = match system {
             CgSystem::Pressure => self.cg_last_iterations,
@@ -348,7 +348,7 @@ impl GpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
         let k = check_interval.max(1);
         self.kernels.cg(system).write_start(
@@ -515,7 +515,7 @@ impl Backend for GpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
         self.cg_solve(
             CgSystem::Pressure,
@@ -532,7 +532,7 @@ impl Backend for GpuBackend {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
         self.pass("packing_correction", |pass, k, b| {
             k.packing_correction.encode_assemble(pass, b)

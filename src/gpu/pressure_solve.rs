@@ -11,7 +11,7 @@
 //! running ahead costs near-empty dispatches, never a different answer.
 
 use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
-use crate::case::Preconditioner;
+use crate::numerics::Preconditioner;
 use bytemuck::{Pod, Zeroable};
 
 pub const PRESSURE_SOLVE_WGSL: &str = include_str!("../../shaders/pressure_solve.wgsl");

@@ -3,7 +3,7 @@
 //! plain run bit for bit.
 
 use crate::backend::Backend;
-use crate::case::Preconditioner;
+use crate::numerics::Preconditioner;
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
@@ -92,7 +92,7 @@ impl<B: Backend> Backend for Recorded<B> {
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
-        preconditioner: crate::case::Preconditioner,
+        preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
         self.inner
             .packing_correction(tolerance, max_iterations, check_interval, preconditioner)
