@@ -8,12 +8,14 @@ pub mod health;
 pub mod memory;
 mod outputs;
 mod progress;
+mod summary;
 pub use crate::params::PACKING_TOLERANCE;
 pub use crate::record::RunRecord;
 pub use outputs::{
     case_toml_with_run_id, checkpoint_path, kill_now, load_checkpoint_for, new_run_id, run_case,
-    run_id_of, without_run_id, write_bubbles, write_fields_vtk, RUN_ID_KEYWORD,
+    run_id_of, without_run_id, write_fields_vtk, RUN_ID_KEYWORD,
 };
+pub use summary::write_bubbles;
 
 use crate::backend::Backend;
 use crate::case::Case;
