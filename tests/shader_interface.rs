@@ -70,8 +70,54 @@ fn generated_structs_have_the_rust_layout() {
     assert_same_layout::<StepStats>(&module);
     assert_same_layout::<MgLevel>(&module);
     assert_same_layout::<fluidbed::gpu::pressure_solve::CgScalars>(&module);
+    assert_same_layout::<fluidbed::state::Statistics>(&module);
     // Uniform buffers are bound in 16-byte units on some backends.
     assert_eq!(std::mem::size_of::<Params>() % 16, 0);
+}
+
+/// Every state buffer a shader binds (a `Parcels` or `Fields` member, by name) is an array whose
+/// WGSL stride is the member's `element_bytes`, the size the GPU state table allocates and
+/// uploads per entry: a vec2 member declared as a scalar array would read half its data.
+#[test]
+fn every_state_buffer_has_its_element_size_as_its_wgsl_stride() {
+    use fluidbed::state::{Fields, Parcels};
+    let members: Vec<_> = Parcels::MEMBERS.iter().chain(Fields::MEMBERS).collect();
+    let mut checked = std::collections::BTreeSet::new();
+    for (label, source) in shader_sources(&params()) {
+        let (module, _) = validate_wgsl(label, &source).unwrap_or_else(|e| panic!("{e}"));
+        for (_, var) in module.global_variables.iter() {
+            let (Some(name), Some(_)) = (&var.name, &var.binding) else {
+                continue;
+            };
+            let Some(m) = members.iter().find(|m| m.name == name) else {
+                continue;
+            };
+            let naga::TypeInner::Array { stride, .. } = module.types[var.ty].inner else {
+                panic!("{label}: state buffer {name} is not an array");
+            };
+            // The i64 scatter packs two i32 planes of the accumulators into each element
+            // (`gpu::scatter::pack_accumulators`): twice the stride, half the planes, the same
+            // bytes.
+            // The CG reads f32 cell members four cells at a time (vec4 blocks), which the table
+            // allows by padding every cell member to a multiple of four cells.
+            let paired = name == "accumulators" && label.contains("i64") && m.planes % 2 == 0;
+            let blocks = m.location == fluidbed::state::Location::Cell && m.element_bytes == 4;
+            let ok = stride as usize == m.element_bytes
+                || (paired && stride as usize == 2 * m.element_bytes)
+                || (blocks && stride == 16);
+            assert!(
+                ok,
+                "{label}: {name} has a WGSL stride of {stride} bytes, the state table {} a {:?} entry",
+                m.element_bytes, m.location
+            );
+            checked.insert(name.clone());
+        }
+    }
+    // Most members are bound by some shader (the rest live in textures or on the host only).
+    assert!(
+        checked.len() >= members.len() / 2,
+        "only {checked:?} checked"
+    );
 }
 
 #[test]
