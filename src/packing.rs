@@ -48,6 +48,15 @@ pub const FREE_SURFACE_EMPTY: f32 = 0.05;
 /// holds at least this fraction of its εp; a wall beyond counts as a layer.
 pub const LAYER_FRACTION: f32 = 0.5;
 
+/// The velocity projection's dense region (`cpu::packing_projection`) holds every cell within
+/// this of εmax, besides those its flux would pack past εmax: the cells of a settled column sit
+/// at εmax within the scatter's parcel noise, and each must be in the region for the column's
+/// support to pass through it.
+pub const PROJECTION_DENSE_MARGIN: f32 = 0.01;
+/// Relative residual at which the projection's CG stops, and its iteration cap.
+pub const PROJECTION_TOLERANCE: f32 = 1e-5;
+pub const PROJECTION_MAX_ITERATIONS: usize = 2000;
+
 /// Whether the correction carries no flux through a face: `dense` is past εmax, `empty` holds
 /// less than [`FREE_SURFACE_EMPTY`] of it, and `beyond` (the cell across the dense one from
 /// the face; the dense value itself at a wall) at least [`LAYER_FRACTION`] of it, so the face is

@@ -126,9 +126,10 @@ pub struct Params {
     /// inlet_velocity`, switched on at this step ([`inflow_ramps`]). Read as 1 when absent.
     #[serde(default = "one")]
     pub jet_ramp: f32,
-    /// Padding to a multiple of 16 bytes (the uniform block's size).
+    /// 1: `gather_advect` projects the parcels' new velocities at εmax before they move
+    /// (`numerics.packing_projection`, CPU backend only). Checkpoints written before it read 0.
     #[serde(default)]
-    pub padding_0: u32,
+    pub packing_projection: u32,
 }
 }
 

@@ -259,8 +259,14 @@ impl<B: Backend> Solver<B> {
             packing.converged &= r.converged;
             packing_repeats += 1;
         }
-        // The next step's first correction keeps all of its u_c; the upload below carries it.
-        self.params.packing_velocity_weight = 1.0;
+        // The next step's first correction keeps all of its u_c (the upload below carries it),
+        // none with the projection: its velocities are already non-compressive at εmax, so the
+        // correction fixes positions only.
+        self.params.packing_velocity_weight = if self.params.packing_projection != 0 {
+            0.0
+        } else {
+            1.0
+        };
         let (dt, dt_limit) = self.step_dt(&stress);
         self.params.dt_prev = if self.steps == 0 { dt } else { self.params.dt };
         self.params.dt = dt;

@@ -189,6 +189,17 @@ fn set_bad_value_names_key_and_range() {
         &["numerics.packing_repeat_velocity = 1.5", "[0, 1]"],
     );
     assert_fails_with(
+        &[
+            "check",
+            &base,
+            "--set",
+            "numerics.packing=explicit",
+            "--set",
+            "numerics.packing_projection=true",
+        ],
+        &["numerics.packing_projection", "implicit"],
+    );
+    assert_fails_with(
         &["check", &base, "--set", "domain.nx=ten"],
         &["domain.nx", "integer"],
     );
@@ -267,6 +278,26 @@ fn run_rejects_bad_input_before_running() {
         ],
         &[("FLUIDBED_ADAPTER", "no-such-adapter")],
         &["--backend gpu", "FLUIDBED_ADAPTER"],
+    );
+    // The velocity projection has no GPU half yet: --backend gpu refuses it, adapter or not.
+    assert_fails_with(
+        &[
+            "run",
+            &fixture("base.toml"),
+            "--set",
+            "numerics.packing=implicit",
+            "--set",
+            "numerics.packing_projection=true",
+            "--backend",
+            "gpu",
+            "--out",
+            &out,
+        ],
+        &[
+            "--backend gpu",
+            "numerics.packing_projection",
+            "CPU backend only",
+        ],
     );
     assert_fails_with(
         &[

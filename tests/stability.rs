@@ -37,14 +37,20 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn run(name: &str, model: &str, end_time: f64) -> RunResult {
+    run_with(name, model, end_time, &[])
+}
+
+/// [`run`] with further overrides after the scenario's own.
+fn run_with(name: &str, model: &str, end_time: f64, extra: &[&str]) -> RunResult {
     let cases = fluidbed::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
+    let extra: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
     run_scenario(
         &cases,
         &scenario(name),
         model,
         end_time,
         BackendChoice::Cpu,
-        &[],
+        &extra,
     )
 }
 
@@ -112,8 +118,12 @@ fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
 /// The no-inflow bed, run for its scenario's time: it settles from the seeded uniform 0.58
 /// (no model's equilibrium) and must then be still over the last `STILL_WINDOW` seconds.
 fn assert_settles_and_stays_still(model: &str) {
+    assert_settles_and_stays_still_with(model, &[]);
+}
+
+fn assert_settles_and_stays_still_with(model: &str, extra: &[&str]) {
     let s = scenario("no-inflow");
-    let r = run(s.name, model, s.end_time);
+    let r = run_with(s.name, model, s.end_time, extra);
     assert_stable(&r);
     // Settling may compact the bed onto the limiter, no more: compacting the 0.3 m bed from
     // 0.58 to 0.6 lowers it by 0.3 (1 − 0.58/0.6) = 10 mm.
@@ -149,6 +159,20 @@ fn bed_without_inflow_settles_and_stays_still_with_ktgf_stress() {
 #[test]
 fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure() {
     assert_settles_and_stays_still("ktgf-pressure");
+}
+
+/// The guard at εmax only (no limiter below it): with the correction's velocity kept, the bed
+/// never came to rest (parcels moved up to 0.230 m in the last 0.4 s, docs/decisions/0002);
+/// the velocity projection carries its weight like a pressure.
+#[test]
+fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
+    assert_settles_and_stays_still_with(
+        "ktgf-stress",
+        &[
+            "model.limiter_threshold=1",
+            "numerics.packing_projection=true",
+        ],
+    );
 }
 
 #[test]

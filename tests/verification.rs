@@ -165,7 +165,29 @@ fn ergun(c: &Case, u: f64, eps_g: f64) -> f64 {
 }
 
 fn fixed_bed_follows_ergun(kind: BackendKind, name: &str) {
-    let c = case("fixed_bed.toml", &["output.end_time=0.45"]);
+    assert_fixed_bed_follows_ergun(kind, name, &[]);
+}
+
+/// The fixed bed held at εmax by the velocity projection alone (implicit packing, no limiter
+/// below εmax; CPU only so far): the gas must see the same packed bed. The face approach-speed
+/// limit tried before gave 4 860 against Ergun's 6 263 Pa/m here (docs/decisions/0002).
+#[test]
+fn fixed_bed_follows_ergun_with_the_packing_projection() {
+    assert_fixed_bed_follows_ergun(
+        BackendKind::Cpu,
+        "fixed_bed_follows_ergun_with_the_packing_projection",
+        &[
+            "numerics.packing=implicit",
+            "model.limiter_threshold=1",
+            "numerics.packing_projection=true",
+        ],
+    );
+}
+
+fn assert_fixed_bed_follows_ergun(kind: BackendKind, name: &str, extra: &[&str]) {
+    let mut sets = vec!["output.end_time=0.45"];
+    sets.extend_from_slice(extra);
+    let c = case("fixed_bed.toml", &sets);
     let Some(Outcome { rec, fields: f, .. }) = run(kind, &c, name) else {
         return;
     };
@@ -218,7 +240,27 @@ fn fixed_bed_follows_ergun(kind: BackendKind, name: &str) {
 }
 
 fn settling_column_packs(kind: BackendKind, name: &str) {
-    let c = case("settling_column.toml", &[]);
+    assert_settling_column_packs(kind, name, &[]);
+}
+
+/// The settling column packed by the velocity projection alone (implicit packing, no limiter
+/// below εmax; CPU only so far). With the guard at εmax and the explicit limiter it overpacked
+/// to 0.630 (docs/decisions/0002, variant 1).
+#[test]
+fn settling_column_packs_with_the_packing_projection() {
+    assert_settling_column_packs(
+        BackendKind::Cpu,
+        "settling_column_packs_with_the_packing_projection",
+        &[
+            "numerics.packing=implicit",
+            "model.limiter_threshold=1",
+            "numerics.packing_projection=true",
+        ],
+    );
+}
+
+fn assert_settling_column_packs(kind: BackendKind, name: &str, extra: &[&str]) {
+    let c = case("settling_column.toml", extra);
     let emax = c.particles.packing_limit;
     let Some(Outcome { rec, fields: f, .. }) = run(kind, &c, name) else {
         return;
@@ -264,8 +306,29 @@ fn settling_column_packs(kind: BackendKind, name: &str) {
 }
 
 fn bubbling_bed_carries_its_weight(kind: BackendKind, name: &str) {
+    assert_bubbling_bed_carries_its_weight(kind, name, &[]);
+}
+
+/// The guard at εmax as SPEC §2.4 asks for the KTGF models: no limiter below εmax
+/// (`model.limiter_threshold = 1`) and the velocity projection (CPU only so far), so the KTGF
+/// p_p carries the emulsion; the bed must still carry its weight and stay below εmax + 0.02.
+#[test]
+fn bubbling_bed_carries_its_weight_with_the_packing_projection() {
+    assert_bubbling_bed_carries_its_weight(
+        BackendKind::Cpu,
+        "bubbling_bed_carries_its_weight_with_the_packing_projection",
+        &[
+            "model.limiter_threshold=1",
+            "numerics.packing_projection=true",
+        ],
+    );
+}
+
+fn assert_bubbling_bed_carries_its_weight(kind: BackendKind, name: &str, extra: &[&str]) {
     // The freely bubbling bed at a reduced resolution (30 × 42 cells, 20 000 parcels).
-    let c = common::reduced_bubbling_bed(&["output.end_time=1.6", "output.interval=0.02"]);
+    let mut sets = vec!["output.end_time=1.6", "output.interval=0.02"];
+    sets.extend_from_slice(extra);
+    let c = common::reduced_bubbling_bed(&sets);
     let Some(Outcome { rec, .. }) = run(kind, &c, name) else {
         return;
     };

@@ -318,6 +318,12 @@ pub struct Numerics {
     /// added in full kicks parcels up to the Courant speed (docs/decisions/0010); 1 treats a
     /// repeat as the first correction.
     pub packing_repeat_velocity: f64,
+    /// Implicit packing: before the parcels move, project their new velocities so that the
+    /// solids flux packs no cell past εmax (`cpu::packing_projection`), and keep none of the
+    /// correction's u_c as velocity (it then corrects positions only). The guard at εmax of
+    /// SPEC §2.4 for the KTGF models with `model.limiter_threshold = 1`; ignored by `mppic`, whose
+    /// own stress is its guard. CPU backend only for now.
+    pub packing_projection: bool,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,
 }
@@ -341,6 +347,7 @@ impl Default for Numerics {
             packing_tolerance: 1e-5,
             packing_repeats: 32,
             packing_repeat_velocity: 0.0,
+            packing_projection: false,
             convection: Convection::Upwind,
         }
     }

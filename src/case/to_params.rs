@@ -106,10 +106,18 @@ impl Params {
                 Convection::Upwind => CONVECTION_UPWIND,
                 Convection::VanLeer => CONVECTION_VAN_LEER,
             },
-            packing_velocity_weight: 1.0,
+            packing_velocity_weight: if case.numerics.packing_projection
+                && case.model.stress != StressModel::Mppic
+            {
+                0.0
+            } else {
+                1.0
+            },
             background_ramp: 1.0,
             jet_ramp: 1.0,
-            padding_0: 0,
+            // `mppic`'s own stress is its guard (SPEC §2.4), carried by the correction's u_c.
+            packing_projection: (case.numerics.packing_projection
+                && case.model.stress != StressModel::Mppic) as u32,
         }
     }
 }
@@ -118,6 +126,26 @@ impl Params {
 mod tests {
     use super::*;
     use crate::params::{MAX_PARCELS, MIN_COUNTS_PER_PARCEL};
+
+    #[test]
+    fn the_packing_projection_binds_the_ktgf_models_only() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
+        let at = |model: &str, on: bool| {
+            let sets = [
+                format!("model.stress={model}"),
+                format!("numerics.packing_projection={on}"),
+            ];
+            let case = crate::case::load_case(std::path::Path::new(path), &sets).unwrap();
+            let p = Params::from_case(&case, &crate::solver::case_grid(&case));
+            (p.packing_projection, p.packing_velocity_weight)
+        };
+        // With it the correction keeps none of its u_c; mppic's correction is its stress, so
+        // mppic keeps all of it and is not projected.
+        assert_eq!(at("ktgf-stress", true), (1, 0.0));
+        assert_eq!(at("ktgf-pressure", true), (1, 0.0));
+        assert_eq!(at("mppic", true), (0, 1.0));
+        assert_eq!(at("ktgf-stress", false), (0, 1.0));
+    }
 
     #[test]
     fn parcel_resolution_follows_the_parcel_count() {

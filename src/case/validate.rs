@@ -340,6 +340,11 @@ impl Case {
                 n.packing_repeats
             )));
         }
+        if n.packing_projection && n.packing != crate::case::Packing::Implicit {
+            return Err(CaseError(
+                "numerics.packing_projection = true needs numerics.packing = \"implicit\" (the implicit correction fixes what the scatter's noise leaves past εmax)".into(),
+            ));
+        }
         if n.cg_max_iterations == 0 {
             return Err(CaseError(
                 "numerics.cg_max_iterations must be at least 1".into(),

@@ -143,15 +143,42 @@ pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut 
             nvy *= s;
             stats.parcels_speed_capped += 1;
         }
-        let ([nx_, ny_], [nvx, nvy]) = wall_bounce(p, [x + dt * nvx, y + dt * nvy], [nvx, nvy]);
-        parcels.pos[k] = [nx_, ny_];
-        parcels.vel[k] = [nvx, nvy];
         parcels.drag[k] = drag;
-        if ny_ >= h {
-            parcels.alive[k] = 0;
-            stats.parcels_removed += 1;
+        if p.packing_projection != 0 {
+            parcels.vel[k] = [nvx, nvy];
             continue;
         }
-        stats.max_parcel_speed = stats.max_parcel_speed.max((nvx * nvx + nvy * nvy).sqrt());
+        advect(p, h, parcels, k, [nvx, nvy], stats);
     }
+    if p.packing_projection != 0 {
+        super::packing_projection::packing_projection(p, f, parcels);
+        for k in 0..parcels.len() {
+            if parcels.alive[k] != 0 {
+                advect(p, h, parcels, k, parcels.vel[k], stats);
+            }
+        }
+    }
+}
+
+/// Move live parcel `k` by `vel` Δt: bounce off the walls and the distributor, removed (and
+/// counted) past the outlet at height `h` (m).
+fn advect(
+    p: &Params,
+    h: f32,
+    parcels: &mut Parcels,
+    k: usize,
+    vel: [f32; 2],
+    stats: &mut StepStats,
+) {
+    let [x, y] = parcels.pos[k];
+    let [nvx, nvy] = vel;
+    let ([nx_, ny_], [nvx, nvy]) = wall_bounce(p, [x + p.dt * nvx, y + p.dt * nvy], [nvx, nvy]);
+    parcels.pos[k] = [nx_, ny_];
+    parcels.vel[k] = [nvx, nvy];
+    if ny_ >= h {
+        parcels.alive[k] = 0;
+        stats.parcels_removed += 1;
+        return;
+    }
+    stats.max_parcel_speed = stats.max_parcel_speed.max((nvx * nvx + nvy * nvy).sqrt());
 }

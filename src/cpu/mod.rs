@@ -7,6 +7,7 @@ pub mod gas_predictor;
 pub mod gather_advect;
 pub mod multigrid;
 pub mod packing_correction;
+pub mod packing_projection;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;

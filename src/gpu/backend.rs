@@ -118,9 +118,17 @@ pub struct GpuBackend {
     sums_current: bool,
 }
 
+/// Why a case with `numerics.packing_projection` cannot run here: the projection has no GPU
+/// half yet (issue 27).
+pub const PROJECTION_CPU_ONLY: &str =
+    "numerics.packing_projection = true runs on the CPU backend only for now (--backend cpu)";
+
 impl GpuBackend {
     /// Buffers sized from `params` (checked against the adapter's limits) and every pipeline.
     pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend> {
+        if params.packing_projection != 0 {
+            return Err(Error::Gpu(PROJECTION_CPU_ONLY.into()));
+        }
         let buffers = GpuBuffers::new(&ctx, params).map_err(Error::Gpu)?;
         let kernels = Kernels::new(&ctx, &buffers).map_err(Error::Gpu)?;
         let staging = |label, size| {
