@@ -1,6 +1,6 @@
 // closures.wgsl — WGSL twins of src/closures.rs (pure f32 physics). Composed after common.wgsl
 // into the passes that need them (stress, gather_advect). Same formulas, same operation order;
-// tests/gpu_passes.rs checks the kernels that use them against the CPU passes.
+// tests/parity/ checks the kernels that use them against the CPU passes.
 //
 // WGSL's pow(x, y) is exp2(y · log2(x)): undefined for x < 0 and not guaranteed at x = 0, where
 // Rust's powf gives 0 for y > 0. `pow_nonneg` keeps the Rust value at x ≤ 0.

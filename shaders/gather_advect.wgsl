@@ -28,7 +28,7 @@
 // address one lane and one component at a time (a loop with a bounds test per lane), while a
 // texel fetch gathers the whole texel of every lane in straight-line vector code (the counts are
 // in docs/benchmarks.md). The values are the stored f32s either way (textureLoad does not filter;
-// bit for bit on lavapipe, tests/gpu_passes.rs compares with the CPU within a few ulp).
+// bit for bit on lavapipe, tests/parity/ compares with the CPU within a few ulp).
 // gather_prepare writes them through the `_out` storage views of the same textures.
 @group(0) @binding(12) var gather_face_x: texture_2d<f32>;
 @group(0) @binding(13) var gather_face_y: texture_2d<f32>;

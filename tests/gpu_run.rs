@@ -2,7 +2,7 @@
 //! parcels, ktgf-stress) from the same seeded state on the CPU and the GPU backends.
 //!
 //! The backends are the same algorithm with different float rounding: the scatter is bit-exact,
-//! gas/correct/gather were bit-exact in tests/gpu_passes.rs on lavapipe, the stress closures
+//! gas/correct/gather were bit-exact in tests/parity/ on lavapipe, the stress closures
 //! differ by a few ulp (WGSL pow/sqrt), and the CG's f32 dot products differ from the CPU's f64
 //! ones, so each step's pressure agrees only to about the CG tolerance (1e-6 of ‖b‖). Over 200
 //! steps (0.04 s, inside the 0.2 s inflow ramp) these differences do not have time to grow
@@ -140,7 +140,7 @@ fn two_hundred_steps_agree_on_both_backends() {
 /// its solve and parcel move run every step on both backends. The packing tolerance is
 /// tightened to 1e-7 so the stopping test is the solve's round-off floor (8 ε32 ‖D εp*‖, ~1e-5
 /// in norm), not the shipped 1e-5 of ‖εp‖ ≈ 10 (up to 1e-4 in a cell by itself). One pass
-/// agrees to 1e-6 in positions (tests/gpu_passes.rs); over 200 steps the floor's per-step
+/// agrees to 1e-6 in positions (tests/parity/); over 200 steps the floor's per-step
 /// difference in εp* (≲1e-6 a cell) feeds the next step's correction, whose flux divides a
 /// difference of εp* by h and multiplies it by D, so the fields drift further apart than
 /// without it (measured: max |Δεp| up to 1.4e-4 on earlier code, 1.6e-5 at the shipped
@@ -184,10 +184,10 @@ fn two_hundred_steps_agree_with_implicit_packing() {
 
 /// The same 200 steps with the van Leer gas convection (`numerics.convection = "van-leer"`)
 /// and explicit packing, so the bounds of the explicit test hold: one predictor pass agrees to
-/// 1e-5 of max |u*| (bit for bit on lavapipe, tests/gpu_passes.rs), and the limiter's switches
+/// 1e-5 of max |u*| (bit for bit on lavapipe, tests/parity/), and the limiter's switches
 /// (opposite-sign or flat neighbour pairs) leave the half-node value continuous, so a rounding
 /// difference near one stays a rounding difference. The inflow ramps over 0.01 s (as in
-/// tests/gpu_passes.rs): inside the shipped 0.2 s ramp the gas is still too slow at 0.04 s for
+/// tests/parity/): inside the shipped 0.2 s ramp the gas is still too slow at 0.04 s for
 /// the scheme to matter (measured: van Leer − upwind max |Δv| 8.2e-4 m/s, the backends 8.6e-4),
 /// and the run must differ from the upwind run by ten times what the backends differ by, or it
 /// would not show the scheme ran (measured: 24× in v, 45× in u).

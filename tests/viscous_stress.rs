@@ -15,7 +15,7 @@
 //!
 //! Tolerance 1e-5 of the largest expected |a_int|: the velocities are rounded to f32 (6e-8 A)
 //! and a second difference of four of them carries ≤ 2.4e-7 A against a signal ≥ 0.59 A (kh ≥
-//! π/4), and the GPU adds a few ulp per division and sqrt (tests/gpu_passes.rs): ~1e-6, with a
+//! π/4), and the GPU adds a few ulp per division and sqrt (tests/parity/): ~1e-6, with a
 //! margin of ten. The two backends are also compared with each other to that bound.
 
 use fluidbed::backend::Backend;

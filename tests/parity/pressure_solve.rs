@@ -1,0 +1,250 @@
+//! Pass 5, the pressure CG: a manufactured solution with both preconditioners, the step system, the multigrid hierarchy.
+
+use super::*;
+
+/// y = A x on the CPU in f64 (the exact operator of the f32 coefficients).
+fn apply_f64(params: &Params, f: &Fields, x: &[f64]) -> Vec<f64> {
+    let g = params.grid();
+    let (ix2, iy2) = (
+        1.0 / (g.dx as f64 * g.dx as f64),
+        1.0 / (g.dy as f64 * g.dy as f64),
+    );
+    let mut y = vec![0.0; g.n_cells()];
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            let mut s = f.pressure_diag[c] as f64 * x[c];
+            if i > 0 {
+                s -= f.pressure_coef_x[g.xface(i, j)] as f64 * ix2 * x[g.cell(i - 1, j)];
+            }
+            if i + 1 < g.nx {
+                s -= f.pressure_coef_x[g.xface(i + 1, j)] as f64 * ix2 * x[g.cell(i + 1, j)];
+            }
+            if j > 0 {
+                s -= f.pressure_coef_y[g.yface(i, j)] as f64 * iy2 * x[g.cell(i, j - 1)];
+            }
+            if j + 1 < g.ny {
+                s -= f.pressure_coef_y[g.yface(i, j + 1)] as f64 * iy2 * x[g.cell(i, j + 1)];
+            }
+            y[c] = s;
+        }
+    }
+    y
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Manufactured solution: the pressure matrix of the mid-run state (variable coefficients, a
+/// Dirichlet outlet row, walls), p* = a field with a few cells per half-wave plus a linear
+/// part, b = A p* in f64. (A very smooth p* has ‖A p*‖ ≪ ‖D p*‖ and its f32 residual floor, printed
+/// below, would sit above the tolerance.)
+/// From p = 0 the device CG must reach ‖b − A p‖ ≤ tol ‖b‖ (checked here in f64, independently
+/// of what the device reports) and p must approach p*, with either preconditioner; multigrid
+/// must need far fewer iterations than Jacobi (the reason it exists).
+#[test]
+fn device_cg_solves_a_manufactured_system() {
+    let (_, params, parcels, mut fields) = mid_run_state(150);
+    let g = params.grid();
+    let mut exact = vec![0.0f64; g.n_cells()];
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let (x, y) = g.cell_centre(i, j);
+            let (x, y) = (x as f64 / g.width() as f64, y as f64 / g.height() as f64);
+            let pi = std::f64::consts::PI;
+            exact[g.cell(i, j)] =
+                1000.0 * (7.0 * pi * x).sin() * (5.0 * pi * y).cos() + 200.0 * (1.0 - y);
+        }
+    }
+    let b = apply_f64(&params, &fields, &exact);
+    fields.pressure_rhs = b.iter().map(|&v| v as f32).collect();
+    fields.pressure.iter_mut().for_each(|p| *p = 0.0);
+    let Some((mut cpu, mut gpu)) = both("device_cg", &params, &parcels, &fields) else {
+        return;
+    };
+    // An f32 pressure cannot carry a residual below the rounding of p itself: |δp| ≤ ε/2 |p*|
+    // per cell gives ‖A δp‖ up to ~ε ‖D p*‖ (D the diagonal), relative to ‖b‖:
+    let dp: Vec<f64> = exact
+        .iter()
+        .zip(&fields.pressure_diag)
+        .map(|(p, d)| p * *d as f64)
+        .collect();
+    let floor = f32::EPSILON as f64 * norm(&dp) / norm(&b);
+    println!("f32 residual floor of this system: {floor:.3e}");
+    let tol = 1e-6f32;
+    let mut iterations = Vec::new();
+    for (pc, k) in [
+        (Preconditioner::Jacobi, 1u32),
+        (Preconditioner::Jacobi, 8),
+        (Preconditioner::Jacobi, 64),
+        (Preconditioner::Multigrid, 1),
+        (Preconditioner::Multigrid, 4),
+        (Preconditioner::Multigrid, 64),
+    ] {
+        gpu.upload(&parcels, &fields).unwrap();
+        let rep = gpu.pressure_solve(tol, 2000, k, pc).unwrap();
+        iterations.push((pc, rep.iterations));
+        let (_, fg) = download(&mut gpu);
+        let p: Vec<f64> = fg.pressure.iter().map(|&v| v as f64).collect();
+        let ap = apply_f64(&params, &fields, &p);
+        let b32: Vec<f64> = fields.pressure_rhs.iter().map(|&v| v as f64).collect();
+        let r: Vec<f64> = b32.iter().zip(&ap).map(|(b, a)| b - a).collect();
+        let rel = norm(&r) / norm(&b32);
+        let err: Vec<f64> = p.iter().zip(&exact).map(|(a, b)| a - b).collect();
+        let rel_err = norm(&err) / norm(&exact);
+        println!(
+            "{pc:?}, check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
+            rep.iterations, rep.relative_residual
+        );
+        assert!(rep.converged, "device CG did not converge: {rep:?}");
+        // The recursively updated residual the device tests drifts from the true one by about
+        // the f32 floor above; the true residual must be within tol plus twice that floor.
+        let bound = tol as f64 + 2.0 * floor;
+        assert!(
+            rel <= bound,
+            "true residual {rel:e} above tol + 2 × floor = {bound:e}"
+        );
+        // The error is at most κ times the residual; with a smooth p* it is far smaller.
+        assert!(rel_err < 1e-3, "solution error {rel_err:e}");
+        if k == 1 {
+            let cpu_rep = {
+                cpu.upload(&parcels, &fields).unwrap();
+                cpu.pressure_solve(tol, 2000, k, pc).unwrap()
+            };
+            println!("cpu: {} iterations", cpu_rep.iterations);
+            // Same algorithm, f32 vs f64 dot products: iteration counts agree to a few percent.
+            let (a, c) = (rep.iterations as f64, cpu_rep.iterations as f64);
+            assert!(
+                (a - c).abs() <= 0.1 * c + 2.0,
+                "gpu {a} vs cpu {c} iterations"
+            );
+        }
+    }
+    let count = |p: Preconditioner| iterations.iter().find(|(q, _)| *q == p).unwrap().1;
+    let (jacobi, multigrid) = (
+        count(Preconditioner::Jacobi),
+        count(Preconditioner::Multigrid),
+    );
+    // Measured 127 vs 10 on lavapipe; a V-cycle costs about three Jacobi iterations, so below a
+    // fifth of the count it pays for itself with room.
+    assert!(
+        5 * multigrid <= jacobi,
+        "multigrid {multigrid} iterations vs Jacobi {jacobi}"
+    );
+}
+
+#[test]
+fn pressure_solve_matches_cpu_on_the_step_system() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    let Some((mut cpu, mut gpu)) = both("pressure_solve", &params, &parcels, &fields) else {
+        return;
+    };
+    // Re-solve the last step's system from a perturbed start.
+    let mut start = fields.clone();
+    start
+        .pressure
+        .iter_mut()
+        .enumerate()
+        .for_each(|(k, p)| *p *= 1.0 + 0.01 * ((k % 7) as f32 - 3.0));
+    for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
+        cpu.upload(&parcels, &start).unwrap();
+        gpu.upload(&parcels, &start).unwrap();
+        let rc = cpu.pressure_solve(1e-6, 1000, 8, pc).unwrap();
+        let rg = gpu.pressure_solve(1e-6, 1000, 8, pc).unwrap();
+        println!("{pc:?}\ncpu {rc:?}\ngpu {rg:?}");
+        assert!(rc.converged && rg.converged);
+        // Same algorithm, f32 vs f64 dot products (and f32 rounding inside the V-cycle).
+        let (a, c) = (rg.iterations as f64, rc.iterations as f64);
+        assert!(
+            (a - c).abs() <= 0.1 * c + 2.0,
+            "{pc:?}: gpu {a} vs cpu {c} iterations"
+        );
+        let (_, fc) = download(&mut cpu);
+        let (_, fg) = download(&mut gpu);
+        // Both satisfy ‖r‖ ≤ 1e-6 ‖b‖; the pressure (≈ 4 kPa hydrostatic) then agrees to ~κ·1e-6
+        // of its scale in the smooth part; 1e-4 of max |p| bounds it with room.
+        assert_close("pressure", &fc.pressure, &fg.pressure, 1e-4);
+    }
+}
+
+/// The multigrid preconditioner on hierarchies of one level (the grid is its own coarsest
+/// level, solved by Gauss–Seidel alone), two levels and five (odd edges on every level), and on
+/// a 9 × 13 grid whose 117 cells leave a partly filled last block of four (the CG works on
+/// blocks of four cells and must ignore the padding): a random system with a manufactured
+/// solution solves on both backends in the same number of iterations to the same pressure, with
+/// either preconditioner.
+#[test]
+fn multigrid_solves_on_one_two_and_five_level_grids() {
+    for (nx, ny) in [(4usize, 8usize), (10, 12), (9, 13), (64, 70)] {
+        let (sx, sy) = (format!("domain.nx={nx}"), format!("domain.ny={ny}"));
+        let case = common::reduced_bubbling_bed(&[&sx, &sy, "bed.parcels=500"]);
+        let params = Params::from_case(&case, &case_grid(&case));
+        let g = params.grid();
+        let levels = fluidbed::multigrid::levels(nx as u32, ny as u32);
+        let mut f = Fields::new(&g);
+        let mut rng = common::rng::Rng::new(nx as u64);
+        let mut coef = || 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
+        for j in 0..g.ny {
+            for i in 1..g.nx {
+                f.pressure_coef_x[g.xface(i, j)] = coef();
+            }
+        }
+        for j in 1..=g.ny {
+            for i in 0..g.nx {
+                f.pressure_coef_y[g.yface(i, j)] = coef();
+            }
+        }
+        let mut exact = vec![0.0f64; g.n_cells()];
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let c = g.cell(i, j);
+                let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
+                let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
+                let ky =
+                    f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
+                f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
+                exact[c] = 1000.0 * (i as f64 * 0.7).sin() * (j as f64 * 0.3).cos() + 50.0;
+            }
+        }
+        f.pressure_rhs = apply_f64(&params, &f, &exact)
+            .iter()
+            .map(|&v| v as f32)
+            .collect();
+        let parcels = seed_parcels(&case);
+        let Some((mut cpu, mut gpu)) = both("multigrid_levels", &params, &parcels, &f) else {
+            return;
+        };
+        for pc in [Preconditioner::Multigrid, Preconditioner::Jacobi] {
+            cpu.upload(&parcels, &f).unwrap();
+            gpu.upload(&parcels, &f).unwrap();
+            let rc = cpu.pressure_solve(1e-6, 500, 4, pc).unwrap();
+            let rg = gpu.pressure_solve(1e-6, 500, 4, pc).unwrap();
+            println!(
+                "{nx} x {ny} ({} levels), {pc:?}: cpu {rc:?}, gpu {rg:?}",
+                levels.len()
+            );
+            assert!(rc.converged && rg.converged, "{nx} x {ny}");
+            // Same algorithm; f32 vs f64 dot products may move the stop by an iteration or two.
+            assert!(
+                (rg.iterations as f64 - rc.iterations as f64).abs()
+                    <= 0.1 * rc.iterations as f64 + 2.0,
+                "{nx} x {ny}: gpu {} vs cpu {} iterations",
+                rg.iterations,
+                rc.iterations
+            );
+            let (_, fc) = download(&mut cpu);
+            let (_, fg) = download(&mut gpu);
+            // Both reach ‖r‖ ≤ 1e-6 ‖b‖; the error is at most κ times that, far below 1e-3 of the
+            // ~1 kPa solution on these small grids.
+            assert_close("pressure", &fc.pressure, &fg.pressure, 1e-3);
+            let err = fg
+                .pressure
+                .iter()
+                .zip(&exact)
+                .map(|(a, b)| (*a as f64 - b).abs())
+                .fold(0.0f64, f64::max);
+            assert!(err < 1.0, "{nx} x {ny}: max |p − p*| = {err} Pa");
+        }
+    }
+}
