@@ -48,7 +48,9 @@ pub fn timing_path(dir: &Path) -> PathBuf {
     dir.with_file_name(name)
 }
 
-/// Whether `dir` holds a finished, successful run of exactly `case`.
+/// Whether `dir` holds a finished, successful run of exactly `case`. The written case is read
+/// back through the current schema, so a run written before a key existed matches when the
+/// key's default is the case's value (a new key whose default changes nothing reruns nothing).
 pub fn reusable(dir: &Path, case: &Case) -> bool {
     let Ok(written) = std::fs::read_to_string(dir.join("case.toml")) else {
         return false;
@@ -63,7 +65,10 @@ pub fn reusable(dir: &Path, case: &Case) -> bool {
                 .contains(&s["status"].as_str().unwrap_or(""))
         })
         .unwrap_or(false);
-    ok && case_toml(case).is_ok_and(|t| t == without_run_id(&written))
+    let Ok(written) = toml::from_str::<Case>(without_run_id(&written)) else {
+        return false;
+    };
+    ok && matches!((case_toml(case), case_toml(&written)), (Ok(a), Ok(b)) if a == b)
 }
 
 /// Run (or reuse) every run, `jobs` at a time, with one progress line per run (prefixed by
@@ -161,4 +166,39 @@ pub fn run_batch_each(
         }
     });
     failures.into_inner().expect("failures")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_written_before_a_key_existed_is_reused_at_its_default() {
+        let dir = std::env::temp_dir().join(format!("fluidbed_reusable_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
+        let case = crate::case::load_case(Path::new(path), &[]).unwrap();
+        std::fs::write(dir.join("summary.json"), r#"{"status": "ok"}"#).unwrap();
+        // The case as an older binary wrote it: without `numerics.packing_projection`.
+        let full = case_toml(&case).unwrap();
+        let older: String = full
+            .lines()
+            .filter(|l| !l.starts_with("packing_projection"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(older, full, "the key is in the written case");
+        std::fs::write(dir.join("case.toml"), &older).unwrap();
+        assert!(reusable(&dir, &case));
+        // A case that asks for another value of it is not that run.
+        let mut other = case.clone();
+        other.numerics.packing_projection = true;
+        assert!(!reusable(&dir, &other));
+        // Nor is a different run, nor a failed one.
+        let mut longer = case.clone();
+        longer.output.end_time += 1.0;
+        assert!(!reusable(&dir, &longer));
+        std::fs::write(dir.join("summary.json"), r#"{"status": "failed"}"#).unwrap();
+        assert!(!reusable(&dir, &case));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
