@@ -6,7 +6,9 @@
 //! run it must be refused before its first step.
 //!
 //! The no-inflow bed runs 5 s (`scenarios::NO_INFLOW_END_TIME`), the longest of these tests:
-//! the MP-PIC bed needs 3–4 s to settle.
+//! the MP-PIC bed needs 3–4 s to settle. The physics tests run on both backends (`cpu::…` and
+//! `gpu::…`, [`on_both_backends`]); the GPU's skip with a printed line where no adapter exists,
+//! unless FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::run::BackendChoice;
 use fluidbed::stability::{self, run_scenario, Outcome, RunResult, Scenario};
@@ -37,22 +39,69 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn run(name: &str, model: &str, end_time: f64) -> RunResult {
-    run_with(name, model, end_time, &[])
+    run_on(BackendChoice::Cpu, "", name, model, end_time, &[]).expect("the CPU runs")
 }
 
-/// [`run`] with further overrides after the scenario's own.
-fn run_with(name: &str, model: &str, end_time: f64, extra: &[&str]) -> RunResult {
+/// Scenario `name` with `model` on `backend`, with further overrides after the scenario's own;
+/// `None` when the GPU test `test` is skipped (no adapter, and FLUIDBED_REQUIRE_GPU unset).
+fn run_on(
+    backend: BackendChoice,
+    test: &str,
+    name: &str,
+    model: &str,
+    end_time: f64,
+    extra: &[&str],
+) -> Option<RunResult> {
+    if backend == BackendChoice::Gpu {
+        fluidbed::gpu::require_gpu_or_skip(test)?;
+    }
     let cases = fluidbed::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
     let extra: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-    run_scenario(
+    Some(run_scenario(
         &cases,
         &scenario(name),
         model,
         end_time,
-        BackendChoice::Cpu,
+        backend,
         &extra,
-    )
+    ))
 }
+
+/// The physics of the suite, instantiated for one backend as `<backend>::<test>`: each calls
+/// the generic function of the same name with the backend and its full test name (for the skip
+/// line), so a new test runs on every backend.
+macro_rules! stability_suite {
+    ($backend:ident, $choice:ident, [$($test:ident),* $(,)?]) => {
+        mod $backend {
+            $(
+                #[test]
+                fn $test() {
+                    super::$test(
+                        super::BackendChoice::$choice,
+                        concat!(stringify!($backend), "::", stringify!($test)),
+                    );
+                }
+            )*
+        }
+    };
+}
+
+macro_rules! on_both_backends {
+    ($($test:ident),* $(,)?) => {
+        stability_suite!(cpu, Cpu, [$($test),*]);
+        stability_suite!(gpu, Gpu, [$($test),*]);
+    };
+}
+
+on_both_backends!(
+    reduced_bubbling_bed_with_mppic_holds_its_packing_limit,
+    reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit,
+    bed_without_inflow_settles_and_stays_still_with_ktgf_stress,
+    bed_without_inflow_settles_and_stays_still_with_ktgf_pressure,
+    bed_without_inflow_settles_and_stays_still_with_mppic,
+    bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted,
+    strongest_jet_completes,
+);
 
 /// What the issue requires of every case of the suite.
 fn assert_stable(r: &RunResult) {
@@ -105,25 +154,25 @@ fn kinetic_theory_at_restitution_one_is_refused_before_start() {
     assert_stable(&run("restitution-1.0", "mppic", 0.05));
 }
 
-#[test]
-fn reduced_bubbling_bed_with_mppic_holds_its_packing_limit() {
-    assert_stable(&run("restitution-0.9", "mppic", 0.3));
+fn reduced_bubbling_bed_with_mppic_holds_its_packing_limit(b: BackendChoice, test: &str) {
+    if let Some(r) = run_on(b, test, "restitution-0.9", "mppic", 0.3, &[]) {
+        assert_stable(&r);
+    }
 }
 
-#[test]
-fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit() {
-    assert_stable(&run("restitution-0.9", "ktgf-stress", 0.3));
+fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit(b: BackendChoice, test: &str) {
+    if let Some(r) = run_on(b, test, "restitution-0.9", "ktgf-stress", 0.3, &[]) {
+        assert_stable(&r);
+    }
 }
 
 /// The no-inflow bed, run for its scenario's time: it settles from the seeded uniform 0.58
 /// (no model's equilibrium) and must then be still over the last `STILL_WINDOW` seconds.
-fn assert_settles_and_stays_still(model: &str) {
-    assert_settles_and_stays_still_with(model, &[]);
-}
-
-fn assert_settles_and_stays_still_with(model: &str, extra: &[&str]) {
+fn assert_settles_and_stays_still(b: BackendChoice, test: &str, model: &str, extra: &[&str]) {
     let s = scenario("no-inflow");
-    let r = run_with(s.name, model, s.end_time, extra);
+    let Some(r) = run_on(b, test, s.name, model, s.end_time, extra) else {
+        return;
+    };
     assert_stable(&r);
     // Settling may compact the bed onto the limiter, no more: compacting the 0.3 m bed from
     // 0.58 to 0.6 lowers it by 0.3 (1 − 0.58/0.6) = 10 mm.
@@ -151,14 +200,12 @@ fn assert_settles_and_stays_still_with(model: &str, extra: &[&str]) {
     );
 }
 
-#[test]
-fn bed_without_inflow_settles_and_stays_still_with_ktgf_stress() {
-    assert_settles_and_stays_still("ktgf-stress");
+fn bed_without_inflow_settles_and_stays_still_with_ktgf_stress(b: BackendChoice, test: &str) {
+    assert_settles_and_stays_still(b, test, "ktgf-stress", &[]);
 }
 
-#[test]
-fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure() {
-    assert_settles_and_stays_still("ktgf-pressure");
+fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure(b: BackendChoice, test: &str) {
+    assert_settles_and_stays_still(b, test, "ktgf-pressure", &[]);
 }
 
 /// The guard at εmax only (no limiter below it): with the correction's velocity kept, the bed
@@ -166,7 +213,10 @@ fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure() {
 /// the velocity projection carries its weight like a pressure.
 #[test]
 fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
-    assert_settles_and_stays_still_with(
+    // CPU only: the projection has no GPU half yet (docs/decisions/0020).
+    assert_settles_and_stays_still(
+        BackendChoice::Cpu,
+        "bed_without_inflow_settles_and_stays_still_with_the_packing_projection",
         "ktgf-stress",
         &[
             "model.limiter_threshold=1",
@@ -175,16 +225,16 @@ fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
     );
 }
 
-#[test]
-fn bed_without_inflow_settles_and_stays_still_with_mppic() {
-    assert_settles_and_stays_still("mppic");
+fn bed_without_inflow_settles_and_stays_still_with_mppic(b: BackendChoice, test: &str) {
+    assert_settles_and_stays_still(b, test, "mppic", &[]);
 }
 
-#[test]
-fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted() {
+fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted(b: BackendChoice, test: &str) {
     // 8 m/s on 700 µm (terminal velocity 5.0 m/s): every model diverged before 0.2 s until the
     // implicit correction was stiff past εmax (`closures::overpacked_stiffness`).
-    let r = run("inflow-8", "mppic", 0.4);
+    let Some(r) = run_on(b, test, "inflow-8", "mppic", 0.4, &[]) else {
+        return;
+    };
     assert_stable(&r);
     if let Some(t) = r.emptied_at {
         assert!(
@@ -235,11 +285,12 @@ fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
     );
 }
 
-#[test]
-fn strongest_jet_completes() {
+fn strongest_jet_completes(b: BackendChoice, test: &str) {
     // 50 m/s: every model diverged at t = 0.15 s with explicit packing (cells past εmax + 0.1);
     // `mppic` peaked at 0.624 before the correction was stiff past εmax.
-    assert_stable(&run("jet-50", "mppic", 0.2));
+    if let Some(r) = run_on(b, test, "jet-50", "mppic", 0.2, &[]) {
+        assert_stable(&r);
+    }
 }
 
 /// The run loop ends a run whose every parcel has left through the outlet, with a last output
