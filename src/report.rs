@@ -140,6 +140,8 @@ pub struct ReportOptions {
     /// A measured lateral bubble-probability profile at 0.25 m (CSV: x, probability) for
     /// Table 2; default: the ktgf-stress, e = 0.99 run.
     pub reference: Option<PathBuf>,
+    /// `--set` overrides applied to every run after the report's own (model, e, end time, grid).
+    pub sets: Vec<String>,
     /// Runs at a time (each run uses one thread on the CPU backend).
     pub jobs: usize,
     /// Replace an existing report folder.
@@ -181,6 +183,7 @@ pub fn combo_case(combo: &Combo, o: &ReportOptions) -> Result<Case> {
         // The single bubble is sampled from the jet's opening: that is its t = 0.
         Bed::Jet => set.push(format!("statistics.start={}", base.gas.jet_start_time)),
     }
+    set.extend(o.sets.iter().cloned());
     Ok(o.cases.load(file, &set)?)
 }
 
@@ -227,6 +230,14 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
             "{} exists; pass --force to replace the report",
             o.out_dir.join("report.md").display()
         )));
+    }
+    for s in &o.sets {
+        let key = s.split('=').next().unwrap_or("").trim();
+        if ["model.stress", "particles.restitution", "output.end_time"].contains(&key) {
+            return Err(Error::Input(format!(
+                "--set {s}: the report sets {key} itself for each run of its matrix"
+            )));
+        }
     }
     let cases: Vec<(Combo, Case)> = matrix()
         .into_iter()

@@ -11,6 +11,15 @@ use std::process::Command;
 mod common;
 
 fn report(out: &std::path::Path, reference: &std::path::Path) -> std::process::Output {
+    report_with(out, reference, &[])
+}
+
+/// [`report`] with further arguments.
+fn report_with(
+    out: &std::path::Path,
+    reference: &std::path::Path,
+    extra: &[&str],
+) -> std::process::Output {
     // An empty folder of its own, with no cases/ in it or above it.
     let elsewhere = out.with_extension("cwd");
     std::fs::create_dir_all(&elsewhere).unwrap();
@@ -22,6 +31,7 @@ fn report(out: &std::path::Path, reference: &std::path::Path) -> std::process::O
         .args(["--bubbling-end-time", "0.45", "--jet-end-time", "0.04"])
         .args(["--reference", reference.to_str().unwrap()])
         .args(["--backend", "cpu", "--jobs", "2", "--force"])
+        .args(extra)
         .output()
         .expect("fluidbed runs")
 }
@@ -159,6 +169,21 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     let err = String::from_utf8_lossy(&second.stderr);
     assert!(second.status.success(), "{err}");
     assert_eq!(err.matches(" reused in ").count(), 10, "{err}");
+    // `--set` reaches every run: a changed value reruns the matrix with it in each case.
+    let set = ["--set", "numerics.packing_projection=true"];
+    let third = report_with(&out, &reference, &set);
+    let err = String::from_utf8_lossy(&third.stderr);
+    assert!(third.status.success(), "{err}");
+    assert_eq!(err.matches(" ran in ").count(), 10, "{err}");
+    let written =
+        std::fs::read_to_string(out.join("runs/hernandez_bubbling_ktgf-stress_e0.90/case.toml"))
+            .unwrap();
+    assert!(written.contains("packing_projection = true"), "{written}");
+    // The matrix's own keys are the report's.
+    let refused = report_with(&out, &reference, &["--set", "model.stress=mppic"]);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("--set model.stress=mppic"), "{err}");
     std::fs::remove_dir_all(&out).ok();
     std::fs::remove_dir_all(out.with_extension("cwd")).ok();
     std::fs::remove_file(&reference).ok();

@@ -47,6 +47,10 @@ pub(super) struct ReportArgs {
     /// Table 2 [default: the ktgf-stress, e = 0.99 run].
     #[arg(long, value_name = "CSV")]
     reference: Option<PathBuf>,
+    /// Override a case value in every run, after the report's own (repeatable), e.g. `--set
+    /// model.limiter_threshold=1 --set numerics.packing_projection=true` for the guard at εmax.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
     /// Runs at a time.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -103,6 +107,7 @@ pub(super) fn report(args: ReportArgs) -> Result<ExitCode> {
         resolution: args.resolution,
         parcels: args.parcels,
         reference: args.reference,
+        sets: args.sets,
         jobs: args.jobs.max(1),
         force: args.force,
         progress: !args.quiet,
