@@ -285,7 +285,7 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
         .expect("bubbling runs")
         .case;
     md.push_str(&format!(
-        "Three solid-stress models × e = 0.90, 0.99 on both beds ({} combinations in {} runs, `{}`: `mppic` has no restitution coefficient, so its e = 0.99 rows read its e = 0.90 run), made by `{}` in {:.0} s of wall time for the matrix.\n\n\
+        "Three solid-stress models × e = 0.90, 0.99 on both beds ({} combinations in {} runs, `{}`: `mppic` has no restitution coefficient, so its e = 0.99 rows read its e = 0.90 run), made by `{}` in {:.0} s of wall time; the runs themselves took {:.0} s (each run's own wall time, summed over the {} runs, whether run now or reused).\n\n\
          - jet bed: {} × {} cells, {} parcels, {} s simulated, the jet opened at {} s (the background alone fluidizing the bed before), statistics every {} s from {:.2} s;\n\
          - bubbling bed: {} × {} cells, {} parcels, {} s simulated, statistics every {} s from {:.2} s.\n\n\
          Each run's own files (probes.csv, statistics/, probes/, snapshots/, summary.json, case.toml) are in `{}`.\n\n",
@@ -294,6 +294,11 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
         o.backend_label(),
         std::env::args().collect::<Vec<_>>().join(" "),
         start.elapsed().as_secs_f64(),
+        runs.iter()
+            .filter(|r| r.combo.computed_by() == r.combo)
+            .map(|r| r.summary["wall_time"].as_f64().unwrap_or(0.0))
+            .sum::<f64>(),
+        batch.len(),
         jet.domain.nx,
         jet.domain.ny,
         jet.bed.parcels,
