@@ -81,7 +81,13 @@ pub fn pressure_gradient_y(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
 }
 
 /// Move every live parcel one step. Accumulates removals, speed caps and the largest speed.
-pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
+pub fn gather_advect(
+    p: &Params,
+    f: &Fields,
+    parcels: &mut Parcels,
+    stats: &mut StepStats,
+    projection: &mut super::packing_projection::ProjectionWork,
+) {
     let g = p.grid();
     let (nx, ny) = (g.nx, g.ny);
     let h = g.height();
@@ -151,7 +157,7 @@ pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut 
         advect(p, h, parcels, k, [nvx, nvy], stats);
     }
     if p.packing_projection != 0 {
-        super::packing_projection::packing_projection(p, f, parcels);
+        super::packing_projection::packing_projection(p, f, parcels, projection);
         for k in 0..parcels.len() {
             if parcels.alive[k] != 0 {
                 advect(p, h, parcels, k, parcels.vel[k], stats);

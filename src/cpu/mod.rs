@@ -26,6 +26,8 @@ pub struct CpuBackend {
     pub parcels: Parcels,
     pub fields: Fields,
     cg: pressure_solve::CgWork,
+    /// The velocity projection's scratch (`numerics.packing_projection`).
+    projection: packing_projection::ProjectionWork,
     stats: StepStats,
     statistics: Statistics,
     /// Seconds per pass since the last `take_pass_times`, when profiling.
@@ -71,6 +73,7 @@ impl CpuBackend {
             parcels: Parcels::default(),
             fields: Fields::new(&grid),
             cg: Default::default(),
+            projection: Default::default(),
             stats: Default::default(),
             statistics: Default::default(),
             timers: None,
@@ -208,7 +211,13 @@ impl Backend for CpuBackend {
     }
     fn gather_advect(&mut self) {
         self.timed("gather_advect", |s| {
-            gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+            gather_advect::gather_advect(
+                &s.params,
+                &s.fields,
+                &mut s.parcels,
+                &mut s.stats,
+                &mut s.projection,
+            )
         })
     }
     fn set_skips(&mut self, skips: Skips) {

@@ -18,18 +18,47 @@
 //! of its u_c as velocity (`Solver::step`).
 
 use super::gather_advect::interpolate;
+use super::pressure_solve::{system_solve, CgWork, System};
 use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, FACE_OFFSET};
+use crate::numerics::Preconditioner;
 use crate::packing::{
     packing_wall_velocity, PROJECTION_DENSE_MARGIN, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE,
 };
 use crate::params::Params;
 use crate::state::{Fields, Parcels};
 
-/// The cloud-in-cell mean velocity of the live parcels in every cell (m/s), zero in a cell
-/// none reaches. Weighted as the scatter weights εp (every parcel carries the same volume).
-pub fn cell_velocity(p: &Params, g: &Grid, parcels: &Parcels) -> Vec<[f32; 2]> {
+/// The projection's scratch, kept by the CPU backend between steps so the time loop allocates
+/// nothing: the cells' new mean velocity and its CIC weights, εp*, the dense region, the system
+/// and φ.
+#[derive(Default)]
+pub struct ProjectionWork {
+    weight: Vec<f32>,
+    velocity: Vec<[f32; 2]>,
+    predicted: Vec<f32>,
+    dense: Vec<bool>,
+    coef_x: Vec<f32>,
+    coef_y: Vec<f32>,
+    diag: Vec<f32>,
+    rhs: Vec<f32>,
+    phi: Vec<f32>,
+    cg: CgWork,
+}
+
+/// The cloud-in-cell mean velocity of the live parcels in every cell (m/s) into `v`, zero in a
+/// cell none reaches (`weight`: scratch for the CIC weight sums). Weighted as the scatter
+/// weights εp (every parcel carries the same volume).
+pub fn cell_velocity(
+    p: &Params,
+    g: &Grid,
+    parcels: &Parcels,
+    weight: &mut Vec<f32>,
+    v: &mut Vec<[f32; 2]>,
+) {
     let n = g.n_cells();
-    let (mut m, mut mv) = (vec![0f32; n], vec![[0f32; 2]; n]);
+    weight.clear();
+    weight.resize(n, 0.0);
+    v.clear();
+    v.resize(n, [0.0; 2]);
     for k in 0..parcels.len() {
         if parcels.alive[k] == 0 {
             continue;
@@ -45,27 +74,29 @@ pub fn cell_velocity(p: &Params, g: &Grid, parcels: &Parcels) -> Vec<[f32; 2]> {
             (g.cell(i1, j1), wx1 * wy1),
         ] {
             let w = weight_fraction(w);
-            m[c] += w;
-            mv[c][0] += w * vx;
-            mv[c][1] += w * vy;
+            weight[c] += w;
+            v[c][0] += w * vx;
+            v[c][1] += w * vy;
         }
     }
-    (0..n)
-        .map(|c| {
-            if m[c] > 0.0 {
-                [mv[c][0] / m[c], mv[c][1] / m[c]]
-            } else {
-                [0.0, 0.0]
-            }
-        })
-        .collect()
+    for (vc, &m) in v.iter_mut().zip(weight.iter()) {
+        if m > 0.0 {
+            *vc = [vc[0] / m, vc[1] / m];
+        }
+    }
 }
 
 /// εp* of every cell after the flux the velocities carry for `dt`: on each face the
 /// solids-weighted mean velocity v_f = (εa va + εb vb)/(εa + εb) times the upwind cell's εp
 /// (a plain face mean would see a flux out of an empty cell, so a plug rising into the freeboard
 /// would seem to compress its top row); walls, distributor and outlet carry none.
-pub fn predicted_solids_fraction(g: &Grid, dt: f32, eps: &[f32], v: &[[f32; 2]]) -> Vec<f32> {
+pub fn predicted_solids_fraction(
+    g: &Grid,
+    dt: f32,
+    eps: &[f32],
+    v: &[[f32; 2]],
+    out: &mut Vec<f32>,
+) {
     let flux = |a: usize, b: usize, axis: usize| {
         let mass = eps[a] + eps[b];
         if mass <= 0.0 {
@@ -88,136 +119,123 @@ pub fn predicted_solids_fraction(g: &Grid, dt: f32, eps: &[f32], v: &[[f32; 2]])
             flux(g.cell(i, j - 1), g.cell(i, j), 1)
         }
     };
-    (0..g.n_cells())
-        .map(|c| {
-            let (i, j) = g.cell_ij(c);
-            let div = (fx(i + 1, j) - fx(i, j)) / g.dx + (fy(i, j + 1) - fy(i, j)) / g.dy;
-            eps[c] - dt * div
-        })
-        .collect()
-}
-
-/// The face coefficients εp_f/h² of −∇·(εp ∇φ) at x-face (i, j) and y-face (i, j), εp_f the
-/// denser side's: on the edge of D (a free surface) the mean with the empty side would double
-/// the jump of φ there and push the top row up; zero on walls, distributor and outlet.
-fn coef_x(g: &Grid, eps: &[f32], i: usize, j: usize) -> f32 {
-    if i == 0 || i == g.nx {
-        0.0
-    } else {
-        eps[g.cell(i - 1, j)].max(eps[g.cell(i, j)]) / (g.dx * g.dx)
-    }
-}
-fn coef_y(g: &Grid, eps: &[f32], i: usize, j: usize) -> f32 {
-    if j == 0 || j == g.ny {
-        0.0
-    } else {
-        eps[g.cell(i, j - 1)].max(eps[g.cell(i, j)]) / (g.dy * g.dy)
-    }
-}
-
-/// φ on D (zero elsewhere) by Jacobi-preconditioned CG, and its iteration count. A tiny
-/// diagonal term keeps a dense region that touches no non-dense cell (a column packed wall
-/// to wall to the top) regular.
-fn solve(g: &Grid, eps: &[f32], dense: &[bool], rhs: &[f32]) -> (Vec<f32>, usize) {
-    let n = g.n_cells();
-    let regular = 1e-6 / (g.dx * g.dy);
-    let faces = |c: usize| {
+    out.clear();
+    out.extend((0..g.n_cells()).map(|c| {
         let (i, j) = g.cell_ij(c);
-        [
-            (coef_x(g, eps, i, j), i.checked_sub(1).map(|i| g.cell(i, j))),
-            (
-                coef_x(g, eps, i + 1, j),
-                (i + 1 < g.nx).then(|| g.cell(i + 1, j)),
-            ),
-            (coef_y(g, eps, i, j), j.checked_sub(1).map(|j| g.cell(i, j))),
-            (
-                coef_y(g, eps, i, j + 1),
-                (j + 1 < g.ny).then(|| g.cell(i, j + 1)),
-            ),
-        ]
-    };
-    let diag: Vec<f32> = (0..n)
-        .map(|c| regular + faces(c).iter().map(|f| f.0).sum::<f32>())
-        .collect();
-    let apply = |x: &[f32], out: &mut [f32]| {
-        for c in 0..n {
-            out[c] = if dense[c] {
-                let off: f32 = faces(c)
-                    .iter()
-                    .filter_map(|&(k, nb)| nb.map(|nb| k * x[nb]))
-                    .sum();
-                diag[c] * x[c] - off
-            } else {
-                0.0
-            };
-        }
-    };
-    let dot = |a: &[f32], b: &[f32]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| *x as f64 * *y as f64)
-            .sum::<f64>()
-    };
-    let mut phi = vec![0f32; n];
-    let mut r = rhs.to_vec();
-    let precondition = |r: &[f32]| -> Vec<f32> {
-        (0..n)
-            .map(|c| if dense[c] { r[c] / diag[c] } else { 0.0 })
-            .collect()
-    };
-    let mut z = precondition(&r);
-    let mut d = z.clone();
-    let mut rz = dot(&r, &z);
-    let stop = PROJECTION_TOLERANCE as f64 * dot(&r, &r).sqrt();
-    let mut q = vec![0f32; n];
-    for it in 1..=PROJECTION_MAX_ITERATIONS {
-        apply(&d, &mut q);
-        let dq = dot(&d, &q);
-        if dq <= 0.0 {
-            return (phi, it);
-        }
-        let alpha = (rz / dq) as f32;
-        for c in 0..n {
-            phi[c] += alpha * d[c];
-            r[c] -= alpha * q[c];
-        }
-        if dot(&r, &r).sqrt() <= stop {
-            return (phi, it);
-        }
-        z = precondition(&r);
-        let rz1 = dot(&r, &z);
-        let beta = (rz1 / rz) as f32;
-        rz = rz1;
-        for c in 0..n {
-            d[c] = z[c] + beta * d[c];
+        let div = (fx(i + 1, j) - fx(i, j)) / g.dx + (fy(i, j + 1) - fy(i, j)) / g.dy;
+        eps[c] - dt * div
+    }));
+}
+
+/// The face coefficient εp_f of −∇·(εp ∇φ) between cells a and b (divided by h² where it is
+/// applied), εp_f the denser side's: on the edge of D (a free surface) the mean with the empty
+/// side would double the jump of φ there and push the top row up.
+fn coef(eps: &[f32], a: usize, b: usize) -> f32 {
+    eps[a].max(eps[b])
+}
+
+/// The system of φ in the form of the pressure's CG (`pressure_solve::System`): on D the face
+/// coefficients of −∇·(εp ∇φ) between two cells of D, and a diagonal holding every non-wall
+/// face of the cell (a face to a cell off D is its φ = 0), plus a tiny term that keeps a dense
+/// region touching no cell off D (packed wall to wall to the top) regular; off D the identity
+/// row with a zero right-hand side, so φ = 0 there. `w.rhs` holds max(0, εp* − εmax)/Δt.
+fn assemble(g: &Grid, eps: &[f32], dense: &[bool], w: &mut ProjectionWork) {
+    let regular = 1e-6 / (g.dx * g.dy);
+    w.coef_x.clear();
+    w.coef_x.resize(g.n_xfaces(), 0.0);
+    w.coef_y.clear();
+    w.coef_y.resize(g.n_yfaces(), 0.0);
+    w.diag.clear();
+    w.diag.resize(g.n_cells(), 1.0);
+    for j in 0..g.ny {
+        for i in 1..g.nx {
+            let (a, b) = (g.cell(i - 1, j), g.cell(i, j));
+            if dense[a] && dense[b] {
+                w.coef_x[g.xface(i, j)] = coef(eps, a, b);
+            }
         }
     }
-    (phi, PROJECTION_MAX_ITERATIONS)
+    for j in 1..g.ny {
+        for i in 0..g.nx {
+            let (a, b) = (g.cell(i, j - 1), g.cell(i, j));
+            if dense[a] && dense[b] {
+                w.coef_y[g.yface(i, j)] = coef(eps, a, b);
+            }
+        }
+    }
+    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
+    for (c, &in_d) in dense.iter().enumerate() {
+        if !in_d {
+            w.rhs[c] = 0.0;
+            continue;
+        }
+        let (i, j) = g.cell_ij(c);
+        let mut d = regular;
+        if i > 0 {
+            d += coef(eps, g.cell(i - 1, j), c) * ix2;
+        }
+        if i + 1 < g.nx {
+            d += coef(eps, g.cell(i + 1, j), c) * ix2;
+        }
+        if j > 0 {
+            d += coef(eps, g.cell(i, j - 1), c) * iy2;
+        }
+        if j + 1 < g.ny {
+            d += coef(eps, g.cell(i, j + 1), c) * iy2;
+        }
+        w.diag[c] = d;
+    }
 }
 
 /// Project the live parcels' velocities (see the module); returns the CG iterations (0: no
 /// cell would pack past εmax, nothing changed).
-pub fn packing_projection(p: &Params, f: &Fields, parcels: &mut Parcels) -> usize {
+pub fn packing_projection(
+    p: &Params,
+    f: &Fields,
+    parcels: &mut Parcels,
+    w: &mut ProjectionWork,
+) -> usize {
     // The start-up's gather at Δt = 0 (`Solver::new`) moves nothing and packs nothing.
     if p.dt <= 0.0 {
         return 0;
     }
     let g = p.grid();
     let eps = &f.solids_fraction;
-    let v = cell_velocity(p, &g, parcels);
-    let predicted = predicted_solids_fraction(&g, p.dt, eps, &v);
+    cell_velocity(p, &g, parcels, &mut w.weight, &mut w.velocity);
+    predicted_solids_fraction(&g, p.dt, eps, &w.velocity, &mut w.predicted);
     let emax = p.packing_limit;
-    let rhs: Vec<f32> = predicted
-        .iter()
-        .map(|&e| (e - emax).max(0.0) / p.dt)
-        .collect();
-    if rhs.iter().all(|&r| r == 0.0) {
+    w.rhs.clear();
+    w.rhs
+        .extend(w.predicted.iter().map(|&e| (e - emax).max(0.0) / p.dt));
+    if w.rhs.iter().all(|&r| r == 0.0) {
         return 0;
     }
-    let dense: Vec<bool> = (0..g.n_cells())
-        .map(|c| eps[c] >= emax - PROJECTION_DENSE_MARGIN || rhs[c] > 0.0)
-        .collect();
-    let (phi, iterations) = solve(&g, eps, &dense, &rhs);
+    let mut dense = std::mem::take(&mut w.dense);
+    dense.clear();
+    dense.extend(
+        (0..g.n_cells()).map(|c| eps[c] >= emax - PROJECTION_DENSE_MARGIN || w.rhs[c] > 0.0),
+    );
+    assemble(&g, eps, &dense, w);
+    w.dense = dense;
+    w.phi.clear();
+    w.phi.resize(g.n_cells(), 0.0);
+    let system = System {
+        coef_x: &w.coef_x,
+        coef_y: &w.coef_y,
+        diag: &w.diag,
+        rhs: &w.rhs,
+    };
+    let report = system_solve(
+        &g,
+        &system,
+        &mut w.phi,
+        &mut w.cg,
+        PROJECTION_TOLERANCE,
+        PROJECTION_MAX_ITERATIONS as u32,
+        1,
+        Preconditioner::Jacobi,
+    );
+    let phi = &w.phi;
     let wx = |i: usize, j: usize| {
         if i == 0 || i == g.nx {
             0.0
@@ -245,7 +263,7 @@ pub fn packing_projection(p: &Params, f: &Fields, parcels: &mut Parcels) -> usiz
         parcels.vel[k][0] += interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, g.nx + 1, g.ny, wx);
         parcels.vel[k][1] += interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, g.nx, g.ny + 1, wy);
     }
-    iterations
+    report.iterations as usize
 }
 
 #[cfg(test)]
@@ -287,10 +305,14 @@ mod tests {
 
     fn max_predicted(p: &Params, f: &Fields, parcels: &Parcels) -> f32 {
         let g = p.grid();
-        let v = cell_velocity(p, &g, parcels);
-        predicted_solids_fraction(&g, p.dt, &f.solids_fraction, &v)
-            .into_iter()
-            .fold(0.0, f32::max)
+        let (mut weight, mut v, mut predicted) = (Vec::new(), Vec::new(), Vec::new());
+        cell_velocity(p, &g, parcels, &mut weight, &mut v);
+        predicted_solids_fraction(&g, p.dt, &f.solids_fraction, &v, &mut predicted);
+        predicted.into_iter().fold(0.0, f32::max)
+    }
+
+    fn project(p: &Params, f: &Fields, parcels: &mut Parcels) -> usize {
+        packing_projection(p, f, parcels, &mut ProjectionWork::default())
     }
 
     #[test]
@@ -298,7 +320,7 @@ mod tests {
         // Falling at 0.1 m/s the bottom row would reach 0.6 + 1e-3·0.06/0.01 = 0.606.
         let (p, f, mut parcels) = column(6, 0.6, [0.0, -0.1]);
         assert!((max_predicted(&p, &f, &parcels) - 0.606).abs() < 1e-5);
-        let iterations = packing_projection(&p, &f, &mut parcels);
+        let iterations = project(&p, &f, &mut parcels);
         assert!(iterations > 0);
         // No cell past εmax after it, within the CG's tolerance (1e-5 of the 6/s excess rate,
         // times Δt) and f32 rounding of εp (1e-6).
@@ -319,7 +341,7 @@ mod tests {
         // Moving up as one body it compresses nothing: the anchor's per-parcel limiting held
         // such a plug down (docs/decisions/0002, variant 2).
         let (p, f, mut parcels) = column(6, 0.6, [0.0, 0.2]);
-        assert_eq!(packing_projection(&p, &f, &mut parcels), 0);
+        assert_eq!(project(&p, &f, &mut parcels), 0);
         assert!(parcels.vel.iter().all(|v| *v == [0.0, 0.2]));
     }
 
@@ -327,7 +349,7 @@ mod tests {
     fn nothing_moves_at_a_zero_step() {
         let (mut p, f, mut parcels) = column(6, 0.6, [0.0, -0.1]);
         p.dt = 0.0;
-        assert_eq!(packing_projection(&p, &f, &mut parcels), 0);
+        assert_eq!(project(&p, &f, &mut parcels), 0);
         assert!(parcels.vel.iter().all(|v| *v == [0.0, -0.1]));
     }
 
@@ -335,7 +357,7 @@ mod tests {
     fn a_loose_bed_converging_is_left_alone() {
         // 0.3 packing at 1 m/s into the distributor reaches 0.3 + 1e-3·0.3/0.01 = 0.33.
         let (p, f, mut parcels) = column(6, 0.3, [0.0, -1.0]);
-        assert_eq!(packing_projection(&p, &f, &mut parcels), 0);
+        assert_eq!(project(&p, &f, &mut parcels), 0);
         assert!(parcels.vel.iter().all(|v| *v == [0.0, -1.0]));
     }
 }
