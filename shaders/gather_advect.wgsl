@@ -1,7 +1,8 @@
 // gather_advect.wgsl — pass 6 (SPEC §3.3): interpolate gas velocity, pressure gradient, a_int and
 // εp to each parcel with the scatter's CIC kernel, update the velocity with implicit drag, move,
 // bounce off the side walls and the distributor, remove at the outlet; the moved parcels are
-// added to the next step's scatter sums. Rust side: src/gpu/gather_advect.rs. CPU twin:
+// added to the next step's scatter sums (with `numerics.packing_projection`, the velocity only,
+// see advect_parcel). Rust side: src/gpu/gather_advect.rs. CPU twin:
 // src/cpu/gather_advect.rs `gather_advect` (the CPU scatters at the next step's start).
 // Composed as common.wgsl + closures.wgsl + pressure_gradient.wgsl + scatter_sums_*.wgsl +
 // scatter_run.wgsl + this file.
@@ -212,6 +213,13 @@ fn advect_parcel(k: u32, stats: ptr<function, RunStats>) -> Advected {
         nvx *= s;
         nvy *= s;
         (*stats).speed_capped += 1u;
+    }
+    // With the projection (packing_projection.wgsl) only the velocity: the parcel moves there,
+    // and is added to the sums at its old position, for the projection's cell velocity.
+    if (params.packing_projection != 0u) {
+        parcel_vel[k] = vec2<f32>(nvx, nvy);
+        parcel_drag[k] = drag;
+        return Advected(pos, vec2<f32>(nvx, nvy), drag, true);
     }
     let b = wall_bounce(x + dt * nvx, y + dt * nvy, nvx, nvy);
     nvx = b.z;

@@ -118,7 +118,18 @@ pub trait Backend {
     /// moved parcels scattered again (pass 1; one pass over the parcels on the GPU).
     fn packing_move(&mut self);
     /// 6. Gather ug, ∇p, a_int to parcels; implicit drag; move; walls; outlet.
+    ///
+    /// With the projection (`Params::packing_projection`) only the velocities: it moves them.
     fn gather_advect(&mut self);
+    /// 6b. With `Params::packing_projection`, after `gather_advect`: project the parcels' new
+    /// velocities so that their solids flux packs no cell past εmax (the pressure's CG, Jacobi,
+    /// from zero, on the `projection_*` fields), then move them as `gather_advect` does.
+    fn packing_projection(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> Result<CgReport>;
     /// Reductions of the step just taken (resets them for the next).
     fn step_stats(&mut self) -> Result<StepStats>;
 
@@ -216,6 +227,14 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn gather_advect(&mut self) {
         (**self).gather_advect()
+    }
+    fn packing_projection(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> Result<CgReport> {
+        (**self).packing_projection(tolerance, max_iterations, check_interval)
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         (**self).step_stats()

@@ -53,6 +53,11 @@ pub const LAYER_FRACTION: f32 = 0.5;
 /// at εmax within the scatter's parcel noise, and each must be in the region for the column's
 /// support to pass through it.
 pub const PROJECTION_DENSE_MARGIN: f32 = 0.01;
+/// The excess over εmax the projection leaves alone (solids fraction): the fixed-point sums
+/// give the cell velocities to ~10⁻⁶ of their size, so a packed plug moving as one body shows
+/// εp* a few ulp past εmax (6·10⁻⁸ at 0.6) without compressing; 10⁻⁶ is 17 ulp, and far below
+/// the 0.02 every output is held to.
+pub const PROJECTION_EXCESS_FLOOR: f32 = 1e-6;
 /// Relative residual at which the projection's CG stops, and its iteration cap.
 pub const PROJECTION_TOLERANCE: f32 = 1e-5;
 pub const PROJECTION_MAX_ITERATIONS: usize = 2000;

@@ -3,6 +3,7 @@
 use crate::backend::Backend;
 use crate::case::{Case, Numerics};
 use crate::checkpoint::SolverState;
+use crate::packing::{PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 use crate::params::Params;
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
@@ -24,6 +25,9 @@ pub struct StepReport {
     pub packing: CgReport,
     /// Packing corrections repeated in this step (`PACKING_OVERSHOOT`).
     pub packing_repeats: u32,
+    /// The velocity projection's solve (zero iterations where it did not run or had nothing
+    /// to push apart).
+    pub projection: CgReport,
     pub stats: StepStats,
 }
 
@@ -62,6 +66,14 @@ impl<B: Backend> Solver<B> {
         backend.set_params(&prime)?;
         backend.scatter();
         backend.gather_advect();
+        if params.packing_projection != 0 {
+            // At Δt = 0 it has nothing to push apart; it only completes pass 6.
+            backend.packing_projection(
+                PROJECTION_TOLERANCE,
+                PROJECTION_MAX_ITERATIONS as u32,
+                1,
+            )?;
+        }
         backend.scatter();
         let mut last = backend.step_stats()?;
         last.max_parcel_speed = 0.0;
@@ -299,6 +311,15 @@ impl<B: Backend> Solver<B> {
         )?;
         self.backend.correct();
         self.backend.gather_advect();
+        let projection = if self.params.packing_projection != 0 {
+            self.backend.packing_projection(
+                PROJECTION_TOLERANCE,
+                PROJECTION_MAX_ITERATIONS as u32,
+                n.cg_check_interval as u32,
+            )?
+        } else {
+            CgReport::default()
+        };
         let stats = self.backend.step_stats()?;
 
         self.last = stats;
@@ -312,6 +333,7 @@ impl<B: Backend> Solver<B> {
             cg,
             packing,
             packing_repeats,
+            projection,
             stats,
         })
     }

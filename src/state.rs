@@ -191,6 +191,13 @@ soa! {
         /// Its right-hand side (εp) and diagonal.
         pub packing_rhs: Vec<f32> @ Cell,
         pub packing_diag: Vec<f32> @ Cell,
+        /// The velocity projection's (`numerics.packing_projection`): the cell mean of the
+        /// parcels' new velocities before it (m/s), its potential φ (m²/s), right-hand side
+        /// max(0, εp* − εmax)/Δt (1/s) and diagonal (1/m²).
+        pub projection_solids_velocity: Vec<[f32; 2]> @ Cell,
+        pub projection_potential: Vec<f32> @ Cell,
+        pub projection_rhs: Vec<f32> @ Cell,
+        pub projection_diag: Vec<f32> @ Cell,
         /// Gas x-velocity (m/s).
         pub gas_velocity_x: Vec<f32> @ XFace,
         /// Predicted gas x-velocity u* (m/s).
@@ -203,6 +210,9 @@ soa! {
         pub packing_velocity_x: Vec<f32> @ XFace,
         /// Packing-equation coefficient Δt D = Δt² ∂τ/∂εp / ρp at x-faces (m²).
         pub packing_coef_x: Vec<f32> @ XFace,
+        /// The projection's velocity w = −∇φ at x-faces (m/s) and its face coefficient εp_f.
+        pub projection_velocity_x: Vec<f32> @ XFace,
+        pub projection_coef_x: Vec<f32> @ XFace,
         /// Gas y-velocity (m/s).
         pub gas_velocity_y: Vec<f32> @ YFace,
         /// Predicted gas y-velocity v* (m/s).
@@ -215,6 +225,9 @@ soa! {
         pub packing_velocity_y: Vec<f32> @ YFace,
         /// Packing-equation coefficient at y-faces (m²).
         pub packing_coef_y: Vec<f32> @ YFace,
+        /// The projection's w at y-faces (m/s) and its face coefficient.
+        pub projection_velocity_y: Vec<f32> @ YFace,
+        pub projection_coef_y: Vec<f32> @ YFace,
         // Running sums of the statistics samples (`[statistics]`; divide by the sample count).
         /// Σ εp over the samples.
         pub solids_fraction_sum: Vec<f32> @ Cell,

@@ -279,26 +279,6 @@ fn run_rejects_bad_input_before_running() {
         &[("FLUIDBED_ADAPTER", "no-such-adapter")],
         &["--backend gpu", "FLUIDBED_ADAPTER"],
     );
-    // The velocity projection has no GPU half yet: --backend gpu refuses it, adapter or not.
-    assert_fails_with(
-        &[
-            "run",
-            &fixture("base.toml"),
-            "--set",
-            "numerics.packing=implicit",
-            "--set",
-            "numerics.packing_projection=true",
-            "--backend",
-            "gpu",
-            "--out",
-            &out,
-        ],
-        &[
-            "--backend gpu",
-            "numerics.packing_projection",
-            "CPU backend only",
-        ],
-    );
     assert_fails_with(
         &[
             "run",

@@ -99,6 +99,7 @@ on_both_backends!(
     bed_without_inflow_settles_and_stays_still_with_ktgf_stress,
     bed_without_inflow_settles_and_stays_still_with_ktgf_pressure,
     bed_without_inflow_settles_and_stays_still_with_mppic,
+    bed_without_inflow_settles_and_stays_still_with_the_packing_projection,
     bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted,
     strongest_jet_completes,
 );
@@ -211,12 +212,13 @@ fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure(b: BackendChoic
 /// The guard at εmax only (no limiter below it): with the correction's velocity kept, the bed
 /// never came to rest (parcels moved up to 0.230 m in the last 0.4 s, docs/decisions/0002);
 /// the velocity projection carries its weight like a pressure.
-#[test]
-fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
-    // CPU only: the projection has no GPU half yet (docs/decisions/0020).
+fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection(
+    b: BackendChoice,
+    test: &str,
+) {
     assert_settles_and_stays_still(
-        BackendChoice::Cpu,
-        "bed_without_inflow_settles_and_stays_still_with_the_packing_projection",
+        b,
+        test,
         "ktgf-stress",
         &[
             "model.limiter_threshold=1",

@@ -1,6 +1,7 @@
 //! Pass 6, `gather_advect` (CPU twin of `shaders/gather_advect.wgsl`): interpolate gas velocity,
 //! pressure gradient and a_int to each parcel with the same CIC kernel as the scatter, update the
-//! velocity with implicit drag, move, bounce off walls and the distributor, remove at the outlet.
+//! velocity with implicit drag, move, bounce off walls and the distributor, remove at the outlet
+//! (with `numerics.packing_projection` the move is `packing_projection`'s).
 
 use crate::closures::drag_over_solids_fraction;
 use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, FACE_OFFSET};
@@ -80,14 +81,9 @@ pub fn pressure_gradient_y(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
     }
 }
 
-/// Move every live parcel one step. Accumulates removals, speed caps and the largest speed.
-pub fn gather_advect(
-    p: &Params,
-    f: &Fields,
-    parcels: &mut Parcels,
-    stats: &mut StepStats,
-    projection: &mut super::packing_projection::ProjectionWork,
-) {
+/// Move every live parcel one step (only its velocity with `numerics.packing_projection`: the
+/// projection moves it). Accumulates removals, speed caps and the largest speed.
+pub fn gather_advect(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
     let g = p.grid();
     let (nx, ny) = (g.nx, g.ny);
     let h = g.height();
@@ -150,25 +146,18 @@ pub fn gather_advect(
             stats.parcels_speed_capped += 1;
         }
         parcels.drag[k] = drag;
+        // With the projection (pass 6b) the parcels move after it.
         if p.packing_projection != 0 {
             parcels.vel[k] = [nvx, nvy];
             continue;
         }
         advect(p, h, parcels, k, [nvx, nvy], stats);
     }
-    if p.packing_projection != 0 {
-        super::packing_projection::packing_projection(p, f, parcels, projection);
-        for k in 0..parcels.len() {
-            if parcels.alive[k] != 0 {
-                advect(p, h, parcels, k, parcels.vel[k], stats);
-            }
-        }
-    }
 }
 
 /// Move live parcel `k` by `vel` Δt: bounce off the walls and the distributor, removed (and
 /// counted) past the outlet at height `h` (m).
-fn advect(
+pub fn advect(
     p: &Params,
     h: f32,
     parcels: &mut Parcels,

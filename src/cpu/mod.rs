@@ -211,14 +211,26 @@ impl Backend for CpuBackend {
     }
     fn gather_advect(&mut self) {
         self.timed("gather_advect", |s| {
-            gather_advect::gather_advect(
+            gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+        })
+    }
+    fn packing_projection(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        _check_interval: u32,
+    ) -> Result<CgReport> {
+        Ok(self.timed("packing_projection", |s| {
+            packing_projection::packing_projection(
                 &s.params,
-                &s.fields,
+                &mut s.fields,
                 &mut s.parcels,
                 &mut s.stats,
                 &mut s.projection,
+                tolerance,
+                max_iterations,
             )
-        })
+        }))
     }
     fn set_skips(&mut self, skips: Skips) {
         self.skips = skips;

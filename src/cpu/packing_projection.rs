@@ -1,10 +1,10 @@
-//! `packing_projection` (in `gather_advect`, between the velocity update and the move;
-//! `numerics.packing_projection`, CPU backend only so far): the guard at εmax of SPEC §2.4 as a
-//! projection of the parcels' new velocities, so that the KTGF p_p, not a limiter below εmax,
-//! carries the dense phase (issue 27, docs/decisions/0020).
+//! `packing_projection` (pass 6b, after `gather_advect`'s velocity update and before the move;
+//! `numerics.packing_projection`; CPU twin of `shaders/packing_projection.wgsl`): the guard at
+//! εmax of SPEC §2.4 as a projection of the parcels' new velocities, so that the KTGF p_p, not a
+//! limiter below εmax, carries the dense phase (issue 27, docs/decisions/0020).
 //!
-//! The solids flux the new velocities would carry on every face (`predicted_solids_fraction`)
-//! predicts each cell's εp* = εp − Δt ∇·(εp v̄). In the dense region D (cells within
+//! The solids flux the new velocities would carry on every face (`projection_excess`) predicts each
+//! cell's εp* = εp − Δt ∇·(εp v̄). In the dense region D (cells within
 //! [`PROJECTION_DENSE_MARGIN`] of εmax, and every cell the flux would pack past εmax) solve
 //!
 //!   −∇·(εp_f ∇φ) = max(0, εp* − εmax)/Δt,  φ = 0 outside D, no flux through the walls,
@@ -13,118 +13,115 @@
 //! zero, so φ ≥ 0: the projection only pushes apart, and only the compression past εmax is
 //! removed (εp* becomes min(εp*, εmax) in D). Through a packed column φ is harmonic, so the
 //! column's support is carried like a pressure, in one solve; a packed plug that lifts off or
-//! shears compresses nothing and keeps its velocity. Positions do not move here: what the
-//! scatter's parcel noise leaves past εmax is the implicit correction's, which then keeps none
-//! of its u_c as velocity (`Solver::step`).
+//! shears compresses nothing and keeps its velocity. What the scatter's parcel noise leaves past
+//! εmax is the implicit correction's, which then keeps none of its u_c as velocity
+//! (`Solver::step`).
+//!
+//! The steps, each named as its WGSL entry point: `projection_cell_velocity` (the new
+//! velocities scattered as pass 1 scatters, at the parcels' old positions), `projection_excess`,
+//! `projection_assemble`, the solve (the pressure's CG on the `projection_*` fields),
+//! `projection_velocity` (w per face) and `projection_move`.
 
-use super::gather_advect::interpolate;
+use super::gather_advect::{advect, interpolate};
 use super::pressure_solve::{system_solve, CgWork, System};
-use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, FACE_OFFSET};
+use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
-use crate::packing::{
-    packing_wall_velocity, PROJECTION_DENSE_MARGIN, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE,
-};
+use crate::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN, PROJECTION_EXCESS_FLOOR};
 use crate::params::Params;
-use crate::state::{Fields, Parcels};
+use crate::state::{
+    CgReport, Fields, Parcels, StepStats, ACC_MOMENTUM_X, ACC_MOMENTUM_Y, ACC_PLANES, ACC_SOLIDS,
+};
 
 /// The projection's scratch, kept by the CPU backend between steps so the time loop allocates
-/// nothing: the cells' new mean velocity and its CIC weights, εp*, the dense region, the system
-/// and φ.
+/// nothing: the scatter sums of the new velocities (the GPU reuses its accumulators) and the CG's.
 #[derive(Default)]
 pub struct ProjectionWork {
-    weight: Vec<f32>,
-    velocity: Vec<[f32; 2]>,
-    predicted: Vec<f32>,
-    dense: Vec<bool>,
-    coef_x: Vec<f32>,
-    coef_y: Vec<f32>,
-    diag: Vec<f32>,
-    rhs: Vec<f32>,
-    phi: Vec<f32>,
+    accumulators: Vec<i32>,
     cg: CgWork,
 }
 
-/// The cloud-in-cell mean velocity of the live parcels in every cell (m/s) into `v`, zero in a
-/// cell none reaches (`weight`: scratch for the CIC weight sums). Weighted as the scatter
-/// weights εp (every parcel carries the same volume).
-pub fn cell_velocity(
-    p: &Params,
-    g: &Grid,
-    parcels: &Parcels,
-    weight: &mut Vec<f32>,
-    v: &mut Vec<[f32; 2]>,
-) {
-    let n = g.n_cells();
-    weight.clear();
-    weight.resize(n, 0.0);
-    v.clear();
-    v.resize(n, [0.0; 2]);
-    for k in 0..parcels.len() {
-        if parcels.alive[k] == 0 {
-            continue;
-        }
-        let [x, y] = parcels.pos[k];
-        let [vx, vy] = parcels.vel[k];
-        let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, CENTRE_OFFSET, g.nx);
-        let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, CENTRE_OFFSET, g.ny);
-        for (c, w) in [
-            (g.cell(i0, j0), wx0 * wy0),
-            (g.cell(i1, j0), wx1 * wy0),
-            (g.cell(i0, j1), wx0 * wy1),
-            (g.cell(i1, j1), wx1 * wy1),
-        ] {
-            let w = weight_fraction(w);
-            weight[c] += w;
-            v[c][0] += w * vx;
-            v[c][1] += w * vy;
-        }
-    }
-    for (vc, &m) in v.iter_mut().zip(weight.iter()) {
-        if m > 0.0 {
-            *vc = [vc[0] / m, vc[1] / m];
-        }
+/// The cell mean of the live parcels' velocities (m/s) into `projection_solids_velocity`, zero
+/// in a cell none reaches: the fixed-point sums of pass 1 (`scatter::scatter`) decoded as
+/// `scatter_decode` decodes v̄p, so the GPU, which adds the parcels as it updates them, gets the
+/// same integers and the same quotient.
+pub fn projection_cell_velocity(p: &Params, parcels: &Parcels, acc: &mut Vec<i32>, f: &mut Fields) {
+    let n = (p.nx * p.ny) as usize;
+    acc.resize(ACC_PLANES * n, 0);
+    super::scatter::scatter(p, parcels, acc);
+    for c in 0..n {
+        let sum = |plane: usize| acc[plane * n + c] as f32;
+        let eps = sum(ACC_SOLIDS) * p.solids_decode;
+        f.projection_solids_velocity[c] = if eps > 1e-9 {
+            let m = p.momentum_decode / eps;
+            [sum(ACC_MOMENTUM_X) * m, sum(ACC_MOMENTUM_Y) * m]
+        } else {
+            [0.0, 0.0]
+        };
     }
 }
 
-/// εp* of every cell after the flux the velocities carry for `dt`: on each face the
-/// solids-weighted mean velocity v_f = (εa va + εb vb)/(εa + εb) times the upwind cell's εp
-/// (a plain face mean would see a flux out of an empty cell, so a plug rising into the freeboard
-/// would seem to compress its top row); walls, distributor and outlet carry none.
+/// The solids flux through a face between cells a and b along `axis` for velocities `v`: the
+/// solids-weighted mean velocity v_f = (εa va + εb vb)/(εa + εb) times the upwind cell's εp (a
+/// plain face mean would see a flux out of an empty cell, so a plug rising into the freeboard
+/// would seem to compress its top row).
+fn solids_flux(eps: &[f32], v: &[[f32; 2]], a: usize, b: usize, axis: usize) -> f32 {
+    let mass = eps[a] + eps[b];
+    if mass <= 0.0 {
+        return 0.0;
+    }
+    let vf = (eps[a] * v[a][axis] + eps[b] * v[b][axis]) / mass;
+    vf * if vf > 0.0 { eps[a] } else { eps[b] }
+}
+
+/// εp* = εp − Δt ∇·(flux) of cell (i, j) after the flux the cell velocities `v` carry for `dt`;
+/// walls, distributor and outlet carry none.
 pub fn predicted_solids_fraction(
     g: &Grid,
     dt: f32,
     eps: &[f32],
     v: &[[f32; 2]],
-    out: &mut Vec<f32>,
-) {
-    let flux = |a: usize, b: usize, axis: usize| {
-        let mass = eps[a] + eps[b];
-        if mass <= 0.0 {
-            return 0.0;
-        }
-        let vf = (eps[a] * v[a][axis] + eps[b] * v[b][axis]) / mass;
-        vf * if vf > 0.0 { eps[a] } else { eps[b] }
-    };
-    let fx = |i: usize, j: usize| {
+    i: usize,
+    j: usize,
+) -> f32 {
+    let fx = |i: usize| {
         if i == 0 || i == g.nx {
             0.0
         } else {
-            flux(g.cell(i - 1, j), g.cell(i, j), 0)
+            solids_flux(eps, v, g.cell(i - 1, j), g.cell(i, j), 0)
         }
     };
-    let fy = |i: usize, j: usize| {
+    let fy = |j: usize| {
         if j == 0 || j == g.ny {
             0.0
         } else {
-            flux(g.cell(i, j - 1), g.cell(i, j), 1)
+            solids_flux(eps, v, g.cell(i, j - 1), g.cell(i, j), 1)
         }
     };
-    out.clear();
-    out.extend((0..g.n_cells()).map(|c| {
+    let div = (fx(i + 1) - fx(i)) / g.dx + (fy(j + 1) - fy(j)) / g.dy;
+    eps[g.cell(i, j)] - dt * div
+}
+
+/// `projection_excess`: into `projection_rhs`, max(0, εp* − εmax − [`PROJECTION_EXCESS_FLOOR`])/Δt
+/// per cell (1/s).
+pub fn projection_excess(p: &Params, f: &mut Fields) {
+    let g = p.grid();
+    for c in 0..g.n_cells() {
         let (i, j) = g.cell_ij(c);
-        let div = (fx(i + 1, j) - fx(i, j)) / g.dx + (fy(i, j + 1) - fy(i, j)) / g.dy;
-        eps[c] - dt * div
-    }));
+        let e = predicted_solids_fraction(
+            &g,
+            p.dt,
+            &f.solids_fraction,
+            &f.projection_solids_velocity,
+            i,
+            j,
+        );
+        f.projection_rhs[c] = (e - p.packing_limit - PROJECTION_EXCESS_FLOOR).max(0.0) / p.dt;
+    }
+}
+
+/// Whether cell c is in the dense region D (see the module).
+fn dense(p: &Params, f: &Fields, c: usize) -> bool {
+    f.solids_fraction[c] >= p.packing_limit - PROJECTION_DENSE_MARGIN || f.projection_rhs[c] > 0.0
 }
 
 /// The face coefficient εp_f of −∇·(εp ∇φ) between cells a and b (divided by h² where it is
@@ -134,141 +131,194 @@ fn coef(eps: &[f32], a: usize, b: usize) -> f32 {
     eps[a].max(eps[b])
 }
 
-/// The system of φ in the form of the pressure's CG (`pressure_solve::System`): on D the face
-/// coefficients of −∇·(εp ∇φ) between two cells of D, and a diagonal holding every non-wall
-/// face of the cell (a face to a cell off D is its φ = 0), plus a tiny term that keeps a dense
-/// region touching no cell off D (packed wall to wall to the top) regular; off D the identity
-/// row with a zero right-hand side, so φ = 0 there. `w.rhs` holds max(0, εp* − εmax)/Δt.
-fn assemble(g: &Grid, eps: &[f32], dense: &[bool], w: &mut ProjectionWork) {
-    let regular = 1e-6 / (g.dx * g.dy);
-    w.coef_x.clear();
-    w.coef_x.resize(g.n_xfaces(), 0.0);
-    w.coef_y.clear();
-    w.coef_y.resize(g.n_yfaces(), 0.0);
-    w.diag.clear();
-    w.diag.resize(g.n_cells(), 1.0);
+/// `projection_assemble`: the system of φ in the form of the pressure's CG
+/// (`pressure_solve::System`). On D the face coefficients of −∇·(εp ∇φ) between two cells of D,
+/// and a diagonal holding every non-wall face of the cell (a face to a cell off D is its φ = 0),
+/// plus a tiny term that keeps a dense region touching no cell off D (packed wall to wall to the
+/// top) regular; off D the identity row (its right-hand side is zero: a positive one puts the
+/// cell in D), so φ = 0 there.
+pub fn projection_assemble(p: &Params, f: &mut Fields) {
+    let g = p.grid();
+    let eps = &f.solids_fraction;
     for j in 0..g.ny {
-        for i in 1..g.nx {
-            let (a, b) = (g.cell(i - 1, j), g.cell(i, j));
-            if dense[a] && dense[b] {
-                w.coef_x[g.xface(i, j)] = coef(eps, a, b);
-            }
+        for i in 0..=g.nx {
+            let on_d = i > 0 && i < g.nx && {
+                let (a, b) = (g.cell(i - 1, j), g.cell(i, j));
+                dense(p, f, a) && dense(p, f, b)
+            };
+            f.projection_coef_x[g.xface(i, j)] = if on_d {
+                coef(eps, g.cell(i - 1, j), g.cell(i, j))
+            } else {
+                0.0
+            };
         }
     }
-    for j in 1..g.ny {
+    for j in 0..=g.ny {
         for i in 0..g.nx {
-            let (a, b) = (g.cell(i, j - 1), g.cell(i, j));
-            if dense[a] && dense[b] {
-                w.coef_y[g.yface(i, j)] = coef(eps, a, b);
-            }
+            let on_d = j > 0 && j < g.ny && {
+                let (a, b) = (g.cell(i, j - 1), g.cell(i, j));
+                dense(p, f, a) && dense(p, f, b)
+            };
+            f.projection_coef_y[g.yface(i, j)] = if on_d {
+                coef(eps, g.cell(i, j - 1), g.cell(i, j))
+            } else {
+                0.0
+            };
         }
     }
-    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
-    for (c, &in_d) in dense.iter().enumerate() {
-        if !in_d {
-            w.rhs[c] = 0.0;
-            continue;
-        }
-        let (i, j) = g.cell_ij(c);
-        let mut d = regular;
-        if i > 0 {
-            d += coef(eps, g.cell(i - 1, j), c) * ix2;
-        }
-        if i + 1 < g.nx {
-            d += coef(eps, g.cell(i + 1, j), c) * ix2;
-        }
-        if j > 0 {
-            d += coef(eps, g.cell(i, j - 1), c) * iy2;
-        }
-        if j + 1 < g.ny {
-            d += coef(eps, g.cell(i, j + 1), c) * iy2;
-        }
-        w.diag[c] = d;
+    for c in 0..g.n_cells() {
+        f.projection_diag[c] = projection_diagonal(p, &g, f, c);
     }
 }
 
-/// Project the live parcels' velocities (see the module); returns the CG iterations (0: no
-/// cell would pack past εmax, nothing changed).
-pub fn packing_projection(
-    p: &Params,
-    f: &Fields,
-    parcels: &mut Parcels,
-    w: &mut ProjectionWork,
-) -> usize {
-    // The start-up's gather at Δt = 0 (`Solver::new`) moves nothing and packs nothing.
-    if p.dt <= 0.0 {
-        return 0;
+/// The diagonal of cell c (1/m²): 1 off D.
+fn projection_diagonal(p: &Params, g: &Grid, f: &Fields, c: usize) -> f32 {
+    if !dense(p, f, c) {
+        return 1.0;
     }
-    let g = p.grid();
     let eps = &f.solids_fraction;
-    cell_velocity(p, &g, parcels, &mut w.weight, &mut w.velocity);
-    predicted_solids_fraction(&g, p.dt, eps, &w.velocity, &mut w.predicted);
-    let emax = p.packing_limit;
-    w.rhs.clear();
-    w.rhs
-        .extend(w.predicted.iter().map(|&e| (e - emax).max(0.0) / p.dt));
-    if w.rhs.iter().all(|&r| r == 0.0) {
-        return 0;
+    let (ix2, iy2) = (1.0 / (g.dx * g.dx), 1.0 / (g.dy * g.dy));
+    let (i, j) = g.cell_ij(c);
+    let mut d = 1e-6 / (g.dx * g.dy);
+    if i > 0 {
+        d += coef(eps, g.cell(i - 1, j), c) * ix2;
     }
-    let mut dense = std::mem::take(&mut w.dense);
-    dense.clear();
-    dense.extend(
-        (0..g.n_cells()).map(|c| eps[c] >= emax - PROJECTION_DENSE_MARGIN || w.rhs[c] > 0.0),
-    );
-    assemble(&g, eps, &dense, w);
-    w.dense = dense;
-    w.phi.clear();
-    w.phi.resize(g.n_cells(), 0.0);
+    if i + 1 < g.nx {
+        d += coef(eps, g.cell(i + 1, j), c) * ix2;
+    }
+    if j > 0 {
+        d += coef(eps, g.cell(i, j - 1), c) * iy2;
+    }
+    if j + 1 < g.ny {
+        d += coef(eps, g.cell(i, j + 1), c) * iy2;
+    }
+    d
+}
+
+/// The solve of φ from zero (the pressure's CG with Jacobi: D changes every step, so there is
+/// no hierarchy worth building).
+pub fn projection_solve(
+    g: &Grid,
+    f: &mut Fields,
+    cg: &mut CgWork,
+    tolerance: f32,
+    max_iterations: u32,
+) -> CgReport {
+    f.projection_potential.fill(0.0);
     let system = System {
-        coef_x: &w.coef_x,
-        coef_y: &w.coef_y,
-        diag: &w.diag,
-        rhs: &w.rhs,
+        coef_x: &f.projection_coef_x,
+        coef_y: &f.projection_coef_y,
+        diag: &f.projection_diag,
+        rhs: &f.projection_rhs,
     };
-    let report = system_solve(
-        &g,
+    system_solve(
+        g,
         &system,
-        &mut w.phi,
-        &mut w.cg,
-        PROJECTION_TOLERANCE,
-        PROJECTION_MAX_ITERATIONS as u32,
+        &mut f.projection_potential,
+        cg,
+        tolerance,
+        max_iterations,
         1,
         Preconditioner::Jacobi,
-    );
-    let phi = &w.phi;
-    let wx = |i: usize, j: usize| {
-        if i == 0 || i == g.nx {
-            0.0
-        } else {
-            -(phi[g.cell(i, j)] - phi[g.cell(i - 1, j)]) / g.dx
+    )
+}
+
+/// `projection_velocity`: w = −∇φ per face, zero through the side walls and the outlet; the
+/// distributor passes on the support of the face above it, as in the correction
+/// (`packing::packing_wall_velocity`): with zero there the bottom half-row would get half.
+pub fn projection_velocity(p: &Params, f: &mut Fields) {
+    let g = p.grid();
+    let phi = &f.projection_potential;
+    for j in 0..g.ny {
+        for i in 0..=g.nx {
+            f.projection_velocity_x[g.xface(i, j)] = if i == 0 || i == g.nx {
+                0.0
+            } else {
+                -(phi[g.cell(i, j)] - phi[g.cell(i - 1, j)]) / g.dx
+            };
         }
-    };
-    let w_interior_y = |i: usize, j: usize| -(phi[g.cell(i, j)] - phi[g.cell(i, j - 1)]) / g.dy;
-    // The distributor passes on the support of the face above it, as in the correction
-    // (`packing::packing_wall_velocity`): with zero there the bottom half-row would get half.
-    let wy = |i: usize, j: usize| {
-        if j == 0 && g.ny > 1 {
-            packing_wall_velocity(w_interior_y(i, 1), 1.0)
-        } else if j == 0 || j == g.ny {
-            0.0
-        } else {
-            w_interior_y(i, j)
+    }
+    let interior_y = |i: usize, j: usize| -(phi[g.cell(i, j)] - phi[g.cell(i, j - 1)]) / g.dy;
+    for j in 0..=g.ny {
+        for i in 0..g.nx {
+            f.projection_velocity_y[g.yface(i, j)] = if j == 0 && g.ny > 1 {
+                packing_wall_velocity(interior_y(i, 1), 1.0)
+            } else if j == 0 || j == g.ny {
+                0.0
+            } else {
+                interior_y(i, j)
+            };
         }
-    };
+    }
+}
+
+/// `projection_move`: every live parcel's velocity plus w interpolated at it, then moved as
+/// `gather_advect` moves it.
+pub fn projection_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
+    let g = p.grid();
+    let h = g.height();
     for k in 0..parcels.len() {
         if parcels.alive[k] == 0 {
             continue;
         }
         let [x, y] = parcels.pos[k];
-        parcels.vel[k][0] += interpolate(p, x, y, FACE_OFFSET, CENTRE_OFFSET, g.nx + 1, g.ny, wx);
-        parcels.vel[k][1] += interpolate(p, x, y, CENTRE_OFFSET, FACE_OFFSET, g.nx, g.ny + 1, wy);
+        let [vx, vy] = parcels.vel[k];
+        let wx = interpolate(
+            p,
+            x,
+            y,
+            FACE_OFFSET,
+            CENTRE_OFFSET,
+            g.nx + 1,
+            g.ny,
+            |i, j| f.projection_velocity_x[g.xface(i, j)],
+        );
+        let wy = interpolate(
+            p,
+            x,
+            y,
+            CENTRE_OFFSET,
+            FACE_OFFSET,
+            g.nx,
+            g.ny + 1,
+            |i, j| f.projection_velocity_y[g.yface(i, j)],
+        );
+        advect(p, h, parcels, k, [vx + wx, vy + wy], stats);
     }
-    report.iterations as usize
+}
+
+/// The whole projection of the live parcels' velocities and their move (see the module).
+/// The start-up's gather at Δt = 0 (`Solver::new`) packs nothing: the parcels only move.
+pub fn packing_projection(
+    p: &Params,
+    f: &mut Fields,
+    parcels: &mut Parcels,
+    stats: &mut StepStats,
+    w: &mut ProjectionWork,
+    tolerance: f32,
+    max_iterations: u32,
+) -> CgReport {
+    let mut report = CgReport {
+        converged: true,
+        ..Default::default()
+    };
+    if p.dt > 0.0 {
+        projection_cell_velocity(p, parcels, &mut w.accumulators, f);
+        projection_excess(p, f);
+        projection_assemble(p, f);
+        report = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
+    } else {
+        f.projection_potential.fill(0.0);
+    }
+    projection_velocity(p, f);
+    projection_move(p, f, parcels, stats);
+    report
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::packing::{PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 
     /// A 4 × 12 column of 1 cm cells, εmax 0.6, one parcel at every cell centre of the bottom
     /// `rows` rows (so each cell's mean velocity is its parcel's), those cells at `eps`.
@@ -287,6 +337,12 @@ mod tests {
         let fixed = crate::grid::CIC_ONE as f32;
         p.inv_dx_fixed = fixed / h;
         p.inv_dy_fixed = fixed / h;
+        // 10⁶ counts per unit of εp and of εp·v (m/s): the velocities to ~2·10⁻⁶ m/s.
+        let w2 = fixed * fixed;
+        p.solids_unit = 0.6e6 / w2;
+        p.momentum_unit = 0.6e6 / w2;
+        p.solids_decode = 1e-6;
+        p.momentum_decode = 1e-6;
         let g = p.grid();
         let mut f = Fields::new(&g);
         let mut parcels = Parcels::default();
@@ -305,14 +361,32 @@ mod tests {
 
     fn max_predicted(p: &Params, f: &Fields, parcels: &Parcels) -> f32 {
         let g = p.grid();
-        let (mut weight, mut v, mut predicted) = (Vec::new(), Vec::new(), Vec::new());
-        cell_velocity(p, &g, parcels, &mut weight, &mut v);
-        predicted_solids_fraction(&g, p.dt, &f.solids_fraction, &v, &mut predicted);
-        predicted.into_iter().fold(0.0, f32::max)
+        let mut f = f.clone();
+        projection_cell_velocity(p, parcels, &mut Vec::new(), &mut f);
+        let v = &f.projection_solids_velocity;
+        (0..g.n_cells())
+            .map(|c| {
+                let (i, j) = g.cell_ij(c);
+                predicted_solids_fraction(&g, p.dt, &f.solids_fraction, v, i, j)
+            })
+            .fold(0.0, f32::max)
     }
 
+    /// The projection and the move (Δt · v, ~10⁻⁴ m here, leaves every parcel in its cell's
+    /// CIC weights to ~1 %); the CG iterations.
     fn project(p: &Params, f: &Fields, parcels: &mut Parcels) -> usize {
-        packing_projection(p, f, parcels, &mut ProjectionWork::default())
+        let mut f = f.clone();
+        let report = packing_projection(
+            p,
+            &mut f,
+            parcels,
+            &mut StepStats::default(),
+            &mut ProjectionWork::default(),
+            PROJECTION_TOLERANCE,
+            PROJECTION_MAX_ITERATIONS as u32,
+        );
+        assert!(report.converged);
+        report.iterations as usize
     }
 
     #[test]
@@ -322,16 +396,17 @@ mod tests {
         assert!((max_predicted(&p, &f, &parcels) - 0.606).abs() < 1e-5);
         let iterations = project(&p, &f, &mut parcels);
         assert!(iterations > 0);
-        // No cell past εmax after it, within the CG's tolerance (1e-5 of the 6/s excess rate,
-        // times Δt) and f32 rounding of εp (1e-6).
+        // No cell past εmax + PROJECTION_EXCESS_FLOOR (1e-6) after it, within the CG's
+        // tolerance (1e-5 of the 6/s excess rate, times Δt) and f32 rounding of εp (1e-6).
         let after = max_predicted(&p, &f, &parcels);
-        assert!(after <= 0.6 + 2e-6, "{after}");
+        assert!(after <= 0.6 + 3e-6, "{after}");
         // The support passes up the whole column: φ is linear in height from the distributor
         // to the free surface (−∇·(0.6 ∇φ) = 6/s in the bottom row only), so −∇φ is the
-        // 0.1 m/s of the fall on every face and every parcel stops; f32 rounding of the φ
-        // differences leaves ~1e-6 m/s.
+        // 0.1 m/s of the fall on every face and every parcel stops, but for the fall the floor
+        // leaves, 1e-6 h/(εmax Δt) = 1.7e-5 m/s; f32 rounding of the φ differences and the
+        // sums' resolution of the cell velocities (~2e-6 m/s) add a few 1e-6.
         for (k, v) in parcels.vel.iter().enumerate() {
-            assert!(v[1].abs() < 1e-5, "parcel {k} moves at {}", v[1]);
+            assert!(v[1] < 0.0 && v[1] > -2.5e-5, "parcel {k} moves at {}", v[1]);
             assert!(v[0].abs() < 1e-6, "parcel {k} pushed sideways: {v:?}");
         }
     }

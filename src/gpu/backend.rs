@@ -15,6 +15,7 @@ use super::gather_advect::GatherAdvectKernels;
 use super::interface::STAT_SLOTS;
 use super::packing_correction::PackingCorrectionKernels;
 use super::packing_move::PackingMoveKernels;
+use super::packing_projection::PackingProjectionKernels;
 use super::pressure_assemble::PressureAssembleKernels;
 use super::pressure_solve::{CgScalars, PressureSolveKernels};
 use super::scatter::ScatterKernels;
@@ -42,6 +43,8 @@ pub struct Kernels {
     pub packing_correction: PackingCorrectionKernels,
     pub packing_move: PackingMoveKernels,
     pub gather_advect: GatherAdvectKernels,
+    /// Built with the first projection (`numerics.packing_projection`).
+    pub packing_projection: Option<PackingProjectionKernels>,
     pub statistics: StatisticsKernels,
 }
 
@@ -50,6 +53,7 @@ pub struct Kernels {
 enum CgSystem {
     Pressure,
     Packing,
+    Projection,
 }
 
 impl Kernels {
@@ -57,6 +61,13 @@ impl Kernels {
         match system {
             CgSystem::Pressure => &self.pressure_solve,
             CgSystem::Packing => &self.packing_correction.solve,
+            CgSystem::Projection => {
+                &self
+                    .packing_projection
+                    .as_ref()
+                    .expect("built before its first solve")
+                    .solve
+            }
         }
     }
 }
@@ -75,6 +86,7 @@ impl Kernels {
             packing_correction: PackingCorrectionKernels::new(ctx, b)?,
             packing_move: PackingMoveKernels::new(ctx, b)?,
             gather_advect: GatherAdvectKernels::new(ctx, b)?,
+            packing_projection: None,
             statistics: StatisticsKernels::new(ctx, b)?,
         })
     }
@@ -108,8 +120,9 @@ pub struct GpuBackend {
     profiler: Option<Profiler>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
-    /// The same for the packing solve.
+    /// The same for the packing solve and the projection's.
     packing_last_iterations: u32,
+    projection_last_iterations: u32,
     /// The work that changes nothing, skipped (`Backend::set_skips`).
     skips: Skips,
     /// Whether the accumulators hold the sums of the parcels as they are: `gather_advect` and
@@ -118,17 +131,9 @@ pub struct GpuBackend {
     sums_current: bool,
 }
 
-/// Why a case with `numerics.packing_projection` cannot run here: the projection has no GPU
-/// half yet (issue 27).
-pub const PROJECTION_CPU_ONLY: &str =
-    "numerics.packing_projection = true runs on the CPU backend only for now (--backend cpu)";
-
 impl GpuBackend {
     /// Buffers sized from `params` (checked against the adapter's limits) and every pipeline.
     pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend> {
-        if params.packing_projection != 0 {
-            return Err(Error::Gpu(PROJECTION_CPU_ONLY.into()));
-        }
         let buffers = GpuBuffers::new(&ctx, params).map_err(Error::Gpu)?;
         let kernels = Kernels::new(&ctx, &buffers).map_err(Error::Gpu)?;
         let staging = |label, size| {
@@ -151,6 +156,7 @@ impl GpuBackend {
             profiler: None,
             cg_last_iterations: 0,
             packing_last_iterations: 0,
+            projection_last_iterations: 0,
             skips: Skips::ALL,
             sums_current: false,
         })
@@ -325,6 +331,7 @@ impl GpuBackend {
         let last = match system {
             CgSystem::Pressure => self.cg_last_iterations,
             CgSystem::Packing => self.packing_last_iterations,
+            CgSystem::Projection => self.projection_last_iterations,
         };
         let first = PressureSolveKernels::first_batch(last, k).min(max_iterations);
         self.pass(label, |pass, ks, _| {
@@ -370,6 +377,7 @@ impl GpuBackend {
         match system {
             CgSystem::Pressure => self.cg_last_iterations = s.iterations,
             CgSystem::Packing => self.packing_last_iterations = s.iterations,
+            CgSystem::Projection => self.projection_last_iterations = s.iterations,
         }
         if s.bb == 0.0 {
             let x = self.buffers.buffer(solution).clone();
@@ -581,6 +589,39 @@ impl Backend for GpuBackend {
             k.gather_advect.encode(pass, b, skip, &k.scatter)
         });
         self.sums_current = true;
+    }
+    fn packing_projection(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> Result<CgReport> {
+        if self.kernels.packing_projection.is_none() {
+            let k = PackingProjectionKernels::new(&self.ctx, &self.buffers).map_err(Error::Gpu)?;
+            self.kernels.packing_projection = Some(k);
+        }
+        // The solve starts from φ = 0, as on the CPU (D changes every step).
+        let phi = self.buffers.buffer("projection_potential").clone();
+        self.encoder().clear_buffer(&phi, 0, None);
+        self.pass("packing_projection", |pass, k, b| {
+            let k = k.packing_projection.as_ref().expect("built above");
+            k.encode_assemble(pass, b)
+        });
+        let report = self.cg_solve(
+            CgSystem::Projection,
+            "packing_projection",
+            "projection_potential",
+            tolerance,
+            max_iterations,
+            check_interval,
+            crate::numerics::Preconditioner::Jacobi,
+        )?;
+        self.pass("packing_projection", |pass, k, b| {
+            let p = k.packing_projection.as_ref().expect("built above");
+            p.encode_move(pass, b, &k.scatter)
+        });
+        self.sums_current = true;
+        Ok(report)
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         let bytes = self.stats_words()?;

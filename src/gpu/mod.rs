@@ -25,6 +25,7 @@ pub mod interface;
 pub mod kernel_bench;
 pub mod packing_correction;
 pub mod packing_move;
+pub mod packing_projection;
 pub mod pressure_assemble;
 pub mod pressure_solve;
 pub mod scatter;
@@ -100,6 +101,14 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
         (
             "gather_advect.wgsl (i64 pairs)",
             gather_advect::shader_source(true),
+        ),
+        (
+            "packing_projection.wgsl (i32 sums)",
+            packing_projection::shader_source(false),
+        ),
+        (
+            "packing_projection.wgsl (i64 pairs)",
+            packing_projection::shader_source(true),
         ),
         ("statistics.wgsl", statistics::shader_source()),
     ]

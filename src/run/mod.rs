@@ -596,20 +596,7 @@ pub fn create_backend(
     };
     match choice {
         BackendChoice::Cpu => Ok(Box::new(CpuBackend::new(*params))),
-        BackendChoice::Gpu if params.packing_projection != 0 => Err(Error::Gpu(format!(
-            "--backend gpu: {}",
-            crate::gpu::backend::PROJECTION_CPU_ONLY
-        ))),
         BackendChoice::Gpu => gpu().map_err(|e| Error::Gpu(format!("--backend gpu: {e}"))),
-        BackendChoice::Auto if params.packing_projection != 0 => {
-            if notice {
-                eprintln!(
-                    "note: {}; running on the CPU backend",
-                    crate::gpu::backend::PROJECTION_CPU_ONLY
-                );
-            }
-            Ok(Box::new(CpuBackend::new(*params)))
-        }
         BackendChoice::Auto => match gpu() {
             Ok(b) => Ok(b),
             Err(e) => {

@@ -103,6 +103,15 @@ impl<B: Backend> Backend for Recorded<B> {
     fn gather_advect(&mut self) {
         self.inner.gather_advect()
     }
+    fn packing_projection(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> Result<CgReport> {
+        self.inner
+            .packing_projection(tolerance, max_iterations, check_interval)
+    }
     fn step_stats(&mut self) -> Result<StepStats> {
         let stats = self.inner.step_stats()?;
         let mut tally = self.tally.borrow_mut();

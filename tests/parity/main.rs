@@ -38,6 +38,7 @@ mod correct;
 mod gas_predictor;
 mod gather_advect;
 mod packing;
+mod packing_projection;
 mod pressure_solve;
 mod smoke;
 mod sort;

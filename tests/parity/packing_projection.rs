@@ -1,0 +1,129 @@
+//! Pass 6b, the velocity projection at εmax and its move.
+
+use super::*;
+use fluidbed::packing::PROJECTION_MAX_ITERATIONS;
+
+/// `gather_advect` (velocities only) and `packing_projection` on both backends, from the mid-run
+/// state with the bed's cells put just under εmax and every parcel falling 0.3 m/s faster, so
+/// the bottom of the bed would pack past εmax and the projection has work to do.
+#[test]
+fn packing_projection_matches_cpu() {
+    let (_, mut params, mut parcels, mut fields) = mid_run_state(150);
+    params.packing_projection = 1;
+    params.packing_velocity_weight = 0.0;
+    let emax = params.packing_limit;
+    for e in fields.solids_fraction.iter_mut() {
+        if *e > 0.3 {
+            // Inside the dense region's margin (0.01) by a clear 0.006, so D is decided by εp
+            // alone here, the same f32 comparison on both sides.
+            *e = emax - 0.004;
+        }
+    }
+    for v in parcels.vel.iter_mut() {
+        v[1] -= 0.3;
+    }
+    // A few parcels just below the outlet moving up leave in the move.
+    let h = params.dy * params.ny as f32;
+    for k in 0..7 {
+        parcels.pos[k][1] = h - 1e-6;
+        parcels.vel[k] = [0.0, 2.0];
+    }
+    let Some((mut cpu, mut gpu)) = both("packing_projection", &params, &parcels, &fields) else {
+        return;
+    };
+    let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
+    cpu.gather_advect();
+    gpu.gather_advect();
+    let rc = cpu.packing_projection(1e-6, max_iterations, 4).unwrap();
+    let rg = gpu.packing_projection(1e-6, max_iterations, 4).unwrap();
+    println!("cpu {rc:?}\ngpu {rg:?}");
+    let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
+    let (pc, fc) = download(&mut cpu);
+    let (pg, fg) = download(&mut gpu);
+    assert!(
+        fc.projection_rhs.iter().filter(|&&r| r > 0.0).count() > 10,
+        "the test should pack cells past εmax"
+    );
+    // The new velocities differ by a few ulp (the gather's parity bound), so their fixed-point
+    // sums by a count or two, and the cell mean by ~1e-6 of the largest.
+    assert_close(
+        "projection_solids_velocity",
+        &flat(&fc.projection_solids_velocity),
+        &flat(&fg.projection_solids_velocity),
+        1e-5,
+    );
+    // εp* − εmax is a difference of near-equal numbers (~0.6 − 0.6): the velocity's error times
+    // Δt εp/h, relative to the largest excess rate ~1e-4.
+    assert_close(
+        "projection_rhs",
+        &fc.projection_rhs,
+        &fg.projection_rhs,
+        1e-4,
+    );
+    // The system: the same D (εp alone decides it here) and the same f32 formulas.
+    assert_close(
+        "projection_coef_x",
+        &fc.projection_coef_x,
+        &fg.projection_coef_x,
+        1e-6,
+    );
+    assert_close(
+        "projection_coef_y",
+        &fc.projection_coef_y,
+        &fg.projection_coef_y,
+        1e-6,
+    );
+    assert_close(
+        "projection_diag",
+        &fc.projection_diag,
+        &fg.projection_diag,
+        1e-6,
+    );
+    // Both solves stop at 1e-6 relative residual from the same start and the same system;
+    // what differs is the order of the f32 reductions (α, β), ~1e-6 of φ after ~100 iterations.
+    assert_close(
+        "projection_potential",
+        &fc.projection_potential,
+        &fg.projection_potential,
+        1e-4,
+    );
+    // w = −∇φ: a difference of neighbouring φ over h turns φ's absolute error into ~1e-5 of w_y.
+    // The sideways w_x is ~1/70 of w_y here, so the same absolute error is ~1e-3 of its own
+    // largest.
+    assert_close(
+        "projection_velocity_y",
+        &fc.projection_velocity_y,
+        &fg.projection_velocity_y,
+        1e-4,
+    );
+    assert_close(
+        "projection_velocity_x",
+        &fc.projection_velocity_x,
+        &fg.projection_velocity_x,
+        5e-3,
+    );
+    assert_eq!(pc.alive, pg.alive, "the same parcels must leave");
+    assert_eq!(sc.parcels_removed, sg.parcels_removed);
+    assert!(sc.parcels_removed >= 7, "removed {}", sc.parcels_removed);
+    // w's error in every parcel's velocity (the gather's own is ~1e-6).
+    assert_close("parcel_vel", &flat(&pc.vel), &flat(&pg.vel), 1e-4);
+    assert_stat(
+        "max_parcel_speed",
+        sc.max_parcel_speed,
+        sg.max_parcel_speed,
+        1e-4,
+    );
+    // The projection's move adds the moved parcels to the next step's sums: they must be a
+    // scatter of the parcels it left, bit for bit.
+    let mut sums = vec![0i32; fg.accumulators.len()];
+    fluidbed::cpu::scatter::scatter(&params, &pg, &mut sums);
+    assert!(
+        sums == fg.accumulators,
+        "the move's sums differ from a scatter of its parcels in {} of {} counts",
+        sums.iter()
+            .zip(&fg.accumulators)
+            .filter(|(a, b)| a != b)
+            .count(),
+        sums.len()
+    );
+}
