@@ -214,14 +214,14 @@ fn advect_parcel(k: u32, stats: ptr<function, RunStats>) -> Advected {
         nvy *= s;
         (*stats).speed_capped += 1u;
     }
-    // With the projection (packing_projection.wgsl) only the velocity: the parcel moves there,
-    // and is added to the sums at its old position, for the projection's cell velocity.
+    let b = wall_bounce(x + dt * nvx, y + dt * nvy, nvx, nvy);
+    // With the projection (packing_projection.wgsl) only the velocity: the parcel moves there.
+    // Where this move would leave it goes to the sums, for the projection's εp*.
     if (params.packing_projection != 0u) {
         parcel_vel[k] = vec2<f32>(nvx, nvy);
         parcel_drag[k] = drag;
-        return Advected(pos, vec2<f32>(nvx, nvy), drag, true);
+        return Advected(b.xy, vec2<f32>(nvx, nvy), drag, b.y < h);
     }
-    let b = wall_bounce(x + dt * nvx, y + dt * nvy, nvx, nvy);
     nvx = b.z;
     nvy = b.w;
     parcel_pos[k] = b.xy;

@@ -4,8 +4,8 @@
 // function there). Rust side: src/gpu/packing_projection.rs.
 //
 // gather_advect (gather_advect.wgsl) has updated the velocities without moving the parcels and
-// added them, at their old positions, to the cleared scatter sums: projection_cell_velocity
-// decodes those as scatter_decode decodes v̄p. After the solve (the pressure's CG on the
+// added them, where the move would leave them, to the cleared scatter sums: projection_excess
+// decodes those as scatter_decode decodes εp. After the solve (the pressure's CG on the
 // projection_* buffers), projection_velocity writes w = −∇φ per face, the host clears the sums
 // and projection_move moves every parcel and adds it to the next step's sums, as gather_advect
 // does without the projection.
@@ -17,12 +17,12 @@
 @group(0) @binding(4) var<storage, read_write> parcel_alive: array<u32>;
 @group(0) @binding(5) var<storage, read> solids_fraction: array<f32>;
 @group(0) @binding(6) var<storage, read_write> step_stats: array<atomic<u32>>;
-@group(0) @binding(7) var<storage, read_write> projection_solids_velocity: array<vec2<f32>>;
+@group(0) @binding(7) var<storage, read_write> projection_predicted_fraction: array<f32>;
 @group(0) @binding(8) var<storage, read_write> projection_rhs: array<f32>;
 @group(0) @binding(9) var<storage, read_write> projection_diag: array<f32>;
 @group(0) @binding(10) var<storage, read_write> projection_coef_x: array<f32>;
 @group(0) @binding(11) var<storage, read_write> projection_coef_y: array<f32>;
-@group(0) @binding(12) var<storage, read> projection_potential: array<f32>;
+@group(0) @binding(12) var<storage, read_write> projection_potential: array<f32>;
 @group(0) @binding(13) var<storage, read_write> projection_velocity_x: array<f32>;
 @group(0) @binding(14) var<storage, read_write> projection_velocity_y: array<f32>;
 // w per face (in .x) for projection_move's fetches, in the packing correction's textures (its
@@ -36,69 +36,25 @@ fn acc(plane: u32, c: u32) -> f32 {
     return i32_to_f32_exact(acc_count(plane, c));
 }
 
-// One invocation per cell: the cell mean of the new velocities (scatter_decode's v̄p).
-@compute @workgroup_size(WG)
-fn projection_cell_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
-                            @builtin(num_workgroups) nwg: vec3<u32>) {
-    let c = linear_index(gid, nwg);
-    if (c >= n_cells()) {
-        return;
-    }
-    let eps = acc(ACC_SOLIDS, c) * params.solids_decode;
-    var v = vec2<f32>(0.0, 0.0);
-    if (eps > 1e-9) {
-        let m = params.momentum_decode / eps;
-        v = vec2<f32>(acc(ACC_MOMENTUM_X, c) * m, acc(ACC_MOMENTUM_Y, c) * m);
-    }
-    projection_solids_velocity[c] = v;
-}
-
-// The solids flux through the face between cells a and b along `axis` (0: x, 1: y).
-fn solids_flux(a: u32, b: u32, axis: u32) -> f32 {
-    let ea = solids_fraction[a];
-    let eb = solids_fraction[b];
-    let mass = ea + eb;
-    if (mass <= 0.0) {
-        return 0.0;
-    }
-    let vf = (ea * projection_solids_velocity[a][axis] + eb * projection_solids_velocity[b][axis]) / mass;
-    return vf * select(eb, ea, vf > 0.0);
-}
-
-fn flux_x(i: u32, j: u32) -> f32 {
-    if (i == 0u || i == params.nx) {
-        return 0.0;
-    }
-    return solids_flux(cell(i - 1u, j), cell(i, j), 0u);
-}
-
-fn flux_y(i: u32, j: u32) -> f32 {
-    if (j == 0u || j == params.ny) {
-        return 0.0;
-    }
-    return solids_flux(cell(i, j - 1u), cell(i, j), 1u);
-}
-
-// One invocation per cell: max(0, εp* − εmax − PROJECTION_EXCESS_FLOOR)/Δt (none at the
-// start-up's Δt = 0).
+// One invocation per cell: εp* from the sums (scatter_decode's εp), and
+// max(0, εp* − max(εmax, εp) − floor)/Δt (none at the start-up's Δt = 0); the floor is
+// src/packing.rs projection_excess_floor.
 @compute @workgroup_size(WG)
 fn projection_excess(@builtin(global_invocation_id) gid: vec3<u32>,
-                        @builtin(num_workgroups) nwg: vec3<u32>) {
+                     @builtin(num_workgroups) nwg: vec3<u32>) {
     let c = linear_index(gid, nwg);
     if (c >= n_cells()) {
         return;
     }
+    let predicted = acc(ACC_SOLIDS, c) * params.solids_decode;
+    projection_predicted_fraction[c] = predicted;
     if (params.dt <= 0.0) {
         projection_rhs[c] = 0.0;
         return;
     }
-    let ij = cell_ij(c);
-    let i = ij.x;
-    let j = ij.y;
-    let div = (flux_x(i + 1u, j) - flux_x(i, j)) / params.dx
-        + (flux_y(i, j + 1u) - flux_y(i, j)) / params.dy;
-    let predicted = solids_fraction[c] - params.dt * div;
-    projection_rhs[c] = max(predicted - params.packing_limit - PROJECTION_EXCESS_FLOOR, 0.0) / params.dt;
+    let floor = max(PROJECTION_EXCESS_FLOOR, PROJECTION_EXCESS_COUNTS * params.solids_decode);
+    let bound = max(params.packing_limit, solids_fraction[c]);
+    projection_rhs[c] = max(predicted - bound - floor, 0.0) / params.dt;
 }
 
 fn dense(c: u32) -> bool {
@@ -144,8 +100,10 @@ fn projection_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
     if (c >= n_cells()) {
         return;
     }
+    // The solve starts from the last step's φ on D, from its solution (0) off D.
     if (!dense(c)) {
         projection_diag[c] = 1.0;
+        projection_potential[c] = 0.0;
         return;
     }
     let ij = cell_ij(c);

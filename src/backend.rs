@@ -123,7 +123,7 @@ pub trait Backend {
     fn gather_advect(&mut self);
     /// 6b. With `Params::packing_projection`, after `gather_advect`: project the parcels' new
     /// velocities so that their solids flux packs no cell past εmax (the pressure's CG, Jacobi,
-    /// from zero, on the `projection_*` fields), then move them as `gather_advect` does.
+    /// from the last step's φ, on the `projection_*` fields), then move them as `gather_advect` does.
     fn packing_projection(
         &mut self,
         tolerance: f32,

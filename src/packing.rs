@@ -53,11 +53,21 @@ pub const LAYER_FRACTION: f32 = 0.5;
 /// at εmax within the scatter's parcel noise, and each must be in the region for the column's
 /// support to pass through it.
 pub const PROJECTION_DENSE_MARGIN: f32 = 0.01;
-/// The excess over εmax the projection leaves alone (solids fraction): the fixed-point sums
-/// give the cell velocities to ~10⁻⁶ of their size, so a packed plug moving as one body shows
-/// εp* a few ulp past εmax (6·10⁻⁸ at 0.6) without compressing; 10⁻⁶ is 17 ulp, and far below
-/// the 0.02 every output is held to.
-pub const PROJECTION_EXCESS_FLOOR: f32 = 1e-6;
+/// The excess over εmax the projection leaves alone (solids fraction): εp* is a scatter of
+/// moved parcels, whose counts round by ±½ per parcel and target, so a packed plug moving as one
+/// body shows εp* a few counts past εmax without compressing. The floor is the larger of
+/// [`PROJECTION_EXCESS_FLOOR`] (1/100 of the dense margin, 1/200 of the 0.02 every output is
+/// held to) and [`PROJECTION_EXCESS_COUNTS`] counts (`projection_excess_floor`); what it leaves
+/// is the implicit correction's.
+pub const PROJECTION_EXCESS_FLOOR: f32 = 1e-4;
+/// Counts of the εp sums (rounding noise of a few parcels) below which an excess is not one.
+pub const PROJECTION_EXCESS_COUNTS: f32 = 4.0;
+
+/// The projection's floor on εp* − εmax for sums decoded by `solids_decode` (εp per count).
+pub fn projection_excess_floor(solids_decode: f32) -> f32 {
+    PROJECTION_EXCESS_FLOOR.max(PROJECTION_EXCESS_COUNTS * solids_decode)
+}
+
 /// Relative residual at which the projection's CG stops, and its iteration cap.
 pub const PROJECTION_TOLERANCE: f32 = 1e-5;
 pub const PROJECTION_MAX_ITERATIONS: usize = 2000;

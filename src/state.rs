@@ -191,10 +191,10 @@ soa! {
         /// Its right-hand side (εp) and diagonal.
         pub packing_rhs: Vec<f32> @ Cell,
         pub packing_diag: Vec<f32> @ Cell,
-        /// The velocity projection's (`numerics.packing_projection`): the cell mean of the
-        /// parcels' new velocities before it (m/s), its potential φ (m²/s), right-hand side
+        /// The velocity projection's (`numerics.packing_projection`): the solids fraction εp*
+        /// the move would leave without it, its potential φ (m²/s), right-hand side
         /// max(0, εp* − εmax)/Δt (1/s) and diagonal (1/m²).
-        pub projection_solids_velocity: Vec<[f32; 2]> @ Cell,
+        pub projection_predicted_fraction: Vec<f32> @ Cell,
         pub projection_potential: Vec<f32> @ Cell,
         pub projection_rhs: Vec<f32> @ Cell,
         pub projection_diag: Vec<f32> @ Cell,

@@ -62,6 +62,8 @@ pub struct TimestepResult {
     pub packing_iterations: u64,
     /// Repeated packing corrections (each one more solve and parcel move).
     pub packing_repeats: u64,
+    /// Velocity-projection CG iterations over the window's steps (`numerics.packing_projection`).
+    pub projection_iterations: u64,
 }
 
 impl TimestepResult {
@@ -89,6 +91,7 @@ struct Runner {
     pressure_iterations: u64,
     packing_iterations: u64,
     packing_repeats: u64,
+    projection_iterations: u64,
 }
 
 impl Runner {
@@ -106,6 +109,7 @@ impl Runner {
                 self.pressure_iterations += r.cg.iterations as u64;
                 self.packing_iterations += r.packing.iterations as u64;
                 self.packing_repeats += r.packing_repeats as u64;
+                self.projection_iterations += r.projection.iterations as u64;
             }
             if self.solver.steps > 10_000_000 {
                 return Err(Error::Input("bench timestep: over 10⁷ steps".into()));
@@ -159,6 +163,7 @@ pub fn timestep_bench(
                 pressure_iterations: 0,
                 packing_iterations: 0,
                 packing_repeats: 0,
+                projection_iterations: 0,
             });
         }
     }
@@ -195,6 +200,7 @@ pub fn timestep_bench(
                 pressure_iterations: r.pressure_iterations,
                 packing_iterations: r.packing_iterations,
                 packing_repeats: r.packing_repeats,
+                projection_iterations: r.projection_iterations,
             }
         })
         .collect())
@@ -204,7 +210,7 @@ pub fn timestep_bench(
 /// variant's on the same backend.
 pub fn timestep_table(results: &[TimestepResult]) -> String {
     let mut s = String::from(
-        "| variant | backend | steps | median Δt (s) | min Δt (s) | steps per simulated s | wall s per simulated s | vs first variant | peak εp | Δt set by (steps) | pressure CG iterations per step | packing CG iterations per step | packing repeats |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| variant | backend | steps | median Δt (s) | min Δt (s) | steps per simulated s | wall s per simulated s | vs first variant | peak εp | Δt set by (steps) | pressure CG iterations per step | packing CG iterations per step | packing repeats | projection CG iterations per step |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
         let first = results
@@ -219,7 +225,7 @@ pub fn timestep_table(results: &[TimestepResult]) -> String {
             .map(|(l, n)| format!("{} {n}", l.as_str()))
             .collect();
         s.push_str(&format!(
-            "| {} | {} | {} | {:.3e} | {:.3e} | {:.0} | {:.1} | {:.2} | {:.4} | {} | {:.2} | {:.2} | {} |\n",
+            "| {} | {} | {} | {:.3e} | {:.3e} | {:.0} | {:.1} | {:.2} | {:.4} | {} | {:.2} | {:.2} | {} | {:.1} |\n",
             r.variant,
             r.backend,
             r.steps,
@@ -233,6 +239,7 @@ pub fn timestep_table(results: &[TimestepResult]) -> String {
             r.per_step(r.pressure_iterations),
             r.per_step(r.packing_iterations),
             r.packing_repeats,
+            r.per_step(r.projection_iterations),
         ));
     }
     s

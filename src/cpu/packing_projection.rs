@@ -3,119 +3,92 @@
 //! εmax of SPEC §2.4 as a projection of the parcels' new velocities, so that the KTGF p_p, not a
 //! limiter below εmax, carries the dense phase (issue 27, docs/decisions/0020).
 //!
-//! The solids flux the new velocities would carry on every face (`projection_excess`) predicts each
-//! cell's εp* = εp − Δt ∇·(εp v̄). In the dense region D (cells within
-//! [`PROJECTION_DENSE_MARGIN`] of εmax, and every cell the flux would pack past εmax) solve
+//! Moving every parcel by Δt times its new velocity and scattering it as pass 1 does gives the
+//! solids fraction εp* the move would leave (`projection_predicted_fraction`). In the dense
+//! region D (cells within [`PROJECTION_DENSE_MARGIN`] of εmax, and every cell εp* puts past
+//! εmax) solve
 //!
-//!   −∇·(εp_f ∇φ) = max(0, εp* − εmax)/Δt,  φ = 0 outside D, no flux through the walls,
+//!   −∇·(εp_f ∇φ) = max(0, εp* − max(εmax, εp))/Δt,  φ = 0 outside D, no flux through walls,
 //!
-//! and add w = −∇φ to every parcel's velocity. The right-hand side is ≥ 0 and the boundary data
+//! and add w = −∇φ to every parcel's velocity: to first order in Δt w the move then changes εp*
+//! by −Δt ∇·(εp w), which removes the compression past εmax (a cell already past it is held). The right-hand side is ≥ 0 and the boundary data
 //! zero, so φ ≥ 0: the projection only pushes apart, and only the compression past εmax is
-//! removed (εp* becomes min(εp*, εmax) in D). Through a packed column φ is harmonic, so the
-//! column's support is carried like a pressure, in one solve; a packed plug that lifts off or
-//! shears compresses nothing and keeps its velocity. What the scatter's parcel noise leaves past
-//! εmax is the implicit correction's, which then keeps none of its u_c as velocity
-//! (`Solver::step`).
+//! removed. Through a packed column φ is harmonic, so the column's support is carried like a
+//! pressure, in one solve; a packed plug that lifts off or shears compresses nothing and keeps
+//! its velocity. What the linearisation leaves past εmax is the implicit correction's, which
+//! then keeps none of its u_c as velocity (`Solver::step`).
 //!
-//! The steps, each named as its WGSL entry point: `projection_cell_velocity` (the new
-//! velocities scattered as pass 1 scatters, at the parcels' old positions), `projection_excess`,
-//! `projection_assemble`, the solve (the pressure's CG on the `projection_*` fields),
-//! `projection_velocity` (w per face) and `projection_move`.
+//! εp* is the scatter's own, not a flux model's: an upwind flux of cell-mean velocities missed
+//! what the parcels' spread about the mean and the CIC weights at a free surface pack, and on
+//! the full bubbling bed (5 mm cells) let the step's εp reach 0.69 before the correction
+//! (docs/decisions/0020).
+//!
+//! The steps, each named as its WGSL entry point: `projection_predicted_fraction` (on the GPU
+//! `gather_advect` adds the moved parcels to the sums as it updates their velocities),
+//! `projection_excess`, `projection_assemble`, the solve (the pressure's CG on the
+//! `projection_*` fields), `projection_velocity` (w per face) and `projection_move`.
 
-use super::gather_advect::{advect, interpolate};
+use super::gather_advect::{advect, interpolate, wall_bounce};
 use super::pressure_solve::{system_solve, CgWork, System};
 use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
-use crate::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN, PROJECTION_EXCESS_FLOOR};
+use crate::packing::{packing_wall_velocity, projection_excess_floor, PROJECTION_DENSE_MARGIN};
 use crate::params::Params;
-use crate::state::{
-    CgReport, Fields, Parcels, StepStats, ACC_MOMENTUM_X, ACC_MOMENTUM_Y, ACC_PLANES, ACC_SOLIDS,
-};
+use crate::state::{CgReport, Fields, Parcels, StepStats, ACC_PLANES, ACC_SOLIDS};
 
 /// The projection's scratch, kept by the CPU backend between steps so the time loop allocates
-/// nothing: the scatter sums of the new velocities (the GPU reuses its accumulators) and the CG's.
+/// nothing: the parcels as the move would leave them and their scatter sums (the GPU reuses its
+/// accumulators), and the CG's.
 #[derive(Default)]
 pub struct ProjectionWork {
+    moved: Parcels,
     accumulators: Vec<i32>,
     cg: CgWork,
 }
 
-/// The cell mean of the live parcels' velocities (m/s) into `projection_solids_velocity`, zero
-/// in a cell none reaches: the fixed-point sums of pass 1 (`scatter::scatter`) decoded as
-/// `scatter_decode` decodes v̄p, so the GPU, which adds the parcels as it updates them, gets the
-/// same integers and the same quotient.
-pub fn projection_cell_velocity(p: &Params, parcels: &Parcels, acc: &mut Vec<i32>, f: &mut Fields) {
+/// The solids fraction εp* the move would leave with the velocities as they are (without the
+/// projection) into `projection_predicted_fraction`: every live parcel moved by Δt v and bounced
+/// off the walls as `advect` moves it (those past the outlet leave), then scattered as pass 1
+/// scatters (`scatter::scatter`) and decoded as `scatter_decode` decodes εp. The GPU adds the
+/// parcels to its sums as it updates their velocities, so both sides get the same integers.
+pub fn projection_predicted_fraction(
+    p: &Params,
+    parcels: &Parcels,
+    w: &mut ProjectionWork,
+    f: &mut Fields,
+) {
     let n = (p.nx * p.ny) as usize;
-    acc.resize(ACC_PLANES * n, 0);
-    super::scatter::scatter(p, parcels, acc);
+    let h = p.dy * p.ny as f32;
+    w.moved.clone_from(parcels);
+    for k in 0..parcels.len() {
+        if parcels.alive[k] == 0 {
+            continue;
+        }
+        let [x, y] = parcels.pos[k];
+        let [vx, vy] = parcels.vel[k];
+        let (pos, _) = wall_bounce(p, [x + p.dt * vx, y + p.dt * vy], [vx, vy]);
+        w.moved.pos[k] = pos;
+        if pos[1] >= h {
+            w.moved.alive[k] = 0;
+        }
+    }
+    w.accumulators.resize(ACC_PLANES * n, 0);
+    super::scatter::scatter(p, &w.moved, &mut w.accumulators);
     for c in 0..n {
-        let sum = |plane: usize| acc[plane * n + c] as f32;
-        let eps = sum(ACC_SOLIDS) * p.solids_decode;
-        f.projection_solids_velocity[c] = if eps > 1e-9 {
-            let m = p.momentum_decode / eps;
-            [sum(ACC_MOMENTUM_X) * m, sum(ACC_MOMENTUM_Y) * m]
-        } else {
-            [0.0, 0.0]
-        };
+        f.projection_predicted_fraction[c] =
+            w.accumulators[ACC_SOLIDS * n + c] as f32 * p.solids_decode;
     }
 }
 
-/// The solids flux through a face between cells a and b along `axis` for velocities `v`: the
-/// solids-weighted mean velocity v_f = (εa va + εb vb)/(εa + εb) times the upwind cell's εp (a
-/// plain face mean would see a flux out of an empty cell, so a plug rising into the freeboard
-/// would seem to compress its top row).
-fn solids_flux(eps: &[f32], v: &[[f32; 2]], a: usize, b: usize, axis: usize) -> f32 {
-    let mass = eps[a] + eps[b];
-    if mass <= 0.0 {
-        return 0.0;
-    }
-    let vf = (eps[a] * v[a][axis] + eps[b] * v[b][axis]) / mass;
-    vf * if vf > 0.0 { eps[a] } else { eps[b] }
-}
-
-/// εp* = εp − Δt ∇·(flux) of cell (i, j) after the flux the cell velocities `v` carry for `dt`;
-/// walls, distributor and outlet carry none.
-pub fn predicted_solids_fraction(
-    g: &Grid,
-    dt: f32,
-    eps: &[f32],
-    v: &[[f32; 2]],
-    i: usize,
-    j: usize,
-) -> f32 {
-    let fx = |i: usize| {
-        if i == 0 || i == g.nx {
-            0.0
-        } else {
-            solids_flux(eps, v, g.cell(i - 1, j), g.cell(i, j), 0)
-        }
-    };
-    let fy = |j: usize| {
-        if j == 0 || j == g.ny {
-            0.0
-        } else {
-            solids_flux(eps, v, g.cell(i, j - 1), g.cell(i, j), 1)
-        }
-    };
-    let div = (fx(i + 1) - fx(i)) / g.dx + (fy(j + 1) - fy(j)) / g.dy;
-    eps[g.cell(i, j)] - dt * div
-}
-
-/// `projection_excess`: into `projection_rhs`, max(0, εp* − εmax − [`PROJECTION_EXCESS_FLOOR`])/Δt
-/// per cell (1/s).
+/// `projection_excess`: into `projection_rhs`, max(0, εp* − max(εmax, εp) − floor)/Δt per cell
+/// (1/s), the floor `packing::projection_excess_floor`'s. A cell already past εmax is held where
+/// it is, not pulled back: its overpacking is the implicit correction's, which moves positions
+/// only, where this would add the whole of it to the velocities as a kick.
 pub fn projection_excess(p: &Params, f: &mut Fields) {
-    let g = p.grid();
-    for c in 0..g.n_cells() {
-        let (i, j) = g.cell_ij(c);
-        let e = predicted_solids_fraction(
-            &g,
-            p.dt,
-            &f.solids_fraction,
-            &f.projection_solids_velocity,
-            i,
-            j,
-        );
-        f.projection_rhs[c] = (e - p.packing_limit - PROJECTION_EXCESS_FLOOR).max(0.0) / p.dt;
+    let floor = projection_excess_floor(p.solids_decode);
+    for c in 0..f.projection_rhs.len() {
+        let bound = p.packing_limit.max(f.solids_fraction[c]);
+        f.projection_rhs[c] = (f.projection_predicted_fraction[c] - bound - floor).max(0.0) / p.dt;
     }
 }
 
@@ -136,7 +109,7 @@ fn coef(eps: &[f32], a: usize, b: usize) -> f32 {
 /// and a diagonal holding every non-wall face of the cell (a face to a cell off D is its φ = 0),
 /// plus a tiny term that keeps a dense region touching no cell off D (packed wall to wall to the
 /// top) regular; off D the identity row (its right-hand side is zero: a positive one puts the
-/// cell in D), so φ = 0 there.
+/// cell in D), so φ = 0 there, where it is also set as the solve's start.
 pub fn projection_assemble(p: &Params, f: &mut Fields) {
     let g = p.grid();
     let eps = &f.solids_fraction;
@@ -168,6 +141,11 @@ pub fn projection_assemble(p: &Params, f: &mut Fields) {
     }
     for c in 0..g.n_cells() {
         f.projection_diag[c] = projection_diagonal(p, &g, f, c);
+        // The solve starts from the last step's φ on D (the support of a packed bed changes
+        // little from step to step) and from its solution, 0, off D.
+        if !dense(p, f, c) {
+            f.projection_potential[c] = 0.0;
+        }
     }
 }
 
@@ -195,8 +173,8 @@ fn projection_diagonal(p: &Params, g: &Grid, f: &Fields, c: usize) -> f32 {
     d
 }
 
-/// The solve of φ from zero (the pressure's CG with Jacobi: D changes every step, so there is
-/// no hierarchy worth building).
+/// The solve of φ, warm-started by `projection_assemble` (the pressure's CG with Jacobi: D
+/// changes every step, so there is no hierarchy worth building).
 pub fn projection_solve(
     g: &Grid,
     f: &mut Fields,
@@ -204,7 +182,6 @@ pub fn projection_solve(
     tolerance: f32,
     max_iterations: u32,
 ) -> CgReport {
-    f.projection_potential.fill(0.0);
     let system = System {
         coef_x: &f.projection_coef_x,
         coef_y: &f.projection_coef_y,
@@ -303,7 +280,7 @@ pub fn packing_projection(
         ..Default::default()
     };
     if p.dt > 0.0 {
-        projection_cell_velocity(p, parcels, &mut w.accumulators, f);
+        projection_predicted_fraction(p, parcels, w, f);
         projection_excess(p, f);
         projection_assemble(p, f);
         report = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
@@ -337,12 +314,9 @@ mod tests {
         let fixed = crate::grid::CIC_ONE as f32;
         p.inv_dx_fixed = fixed / h;
         p.inv_dy_fixed = fixed / h;
-        // 10⁶ counts per unit of εp and of εp·v (m/s): the velocities to ~2·10⁻⁶ m/s.
-        let w2 = fixed * fixed;
-        p.solids_unit = 0.6e6 / w2;
-        p.momentum_unit = 0.6e6 / w2;
+        // 10⁶ counts per unit of εp, each parcel `eps` of its cell's.
+        p.solids_unit = eps * 1e6 / (fixed * fixed);
         p.solids_decode = 1e-6;
-        p.momentum_decode = 1e-6;
         let g = p.grid();
         let mut f = Fields::new(&g);
         let mut parcels = Parcels::default();
@@ -360,15 +334,21 @@ mod tests {
     }
 
     fn max_predicted(p: &Params, f: &Fields, parcels: &Parcels) -> f32 {
-        let g = p.grid();
         let mut f = f.clone();
-        projection_cell_velocity(p, parcels, &mut Vec::new(), &mut f);
-        let v = &f.projection_solids_velocity;
-        (0..g.n_cells())
-            .map(|c| {
-                let (i, j) = g.cell_ij(c);
-                predicted_solids_fraction(&g, p.dt, &f.solids_fraction, v, i, j)
-            })
+        projection_predicted_fraction(p, parcels, &mut ProjectionWork::default(), &mut f);
+        f.projection_predicted_fraction
+            .into_iter()
+            .fold(0.0, f32::max)
+    }
+
+    /// The largest εp of a scatter of the parcels where they are.
+    fn max_scattered(p: &Params, parcels: &Parcels) -> f32 {
+        let mut acc = vec![0; ACC_PLANES * (p.nx * p.ny) as usize];
+        crate::cpu::scatter::scatter(p, parcels, &mut acc);
+        let n = (p.nx * p.ny) as usize;
+        acc[..n]
+            .iter()
+            .map(|&c| c as f32 * p.solids_decode)
             .fold(0.0, f32::max)
     }
 
@@ -393,21 +373,33 @@ mod tests {
     fn a_packed_column_falling_onto_the_distributor_is_held() {
         // Falling at 0.1 m/s the bottom row would reach 0.6 + 1e-3·0.06/0.01 = 0.606.
         let (p, f, mut parcels) = column(6, 0.6, [0.0, -0.1]);
-        assert!((max_predicted(&p, &f, &parcels) - 0.606).abs() < 1e-5);
+        // 1 % of a cell (1e-4 m) of row 1 falls into row 0, as the fixed-point CIC weights
+        // resolve it (328/32768 of the cell, 0.606006), and the rows above shift alike.
+        let before = max_predicted(&p, &f, &parcels);
+        assert!((before - 0.606).abs() < 5e-5, "{before}");
         let iterations = project(&p, &f, &mut parcels);
         assert!(iterations > 0);
-        // No cell past εmax + PROJECTION_EXCESS_FLOOR (1e-6) after it, within the CG's
-        // tolerance (1e-5 of the 6/s excess rate, times Δt) and f32 rounding of εp (1e-6).
-        let after = max_predicted(&p, &f, &parcels);
-        assert!(after <= 0.6 + 3e-6, "{after}");
+        // No cell past εmax + the floor (1e-4 here) after the move, within the CG's tolerance
+        // (1e-5 of the 6/s excess rate, times Δt) and the fixed-point CIC weights: the move
+        // left (1.7e-6 m) is 5.5 quanta of 1/32768 cell, each 1.8e-5 of εp here, so it packs
+        // row 0 to within two quanta of the floor.
+        let after = max_scattered(&p, &parcels);
+        assert!(after <= 0.6 + 1e-4 + 4e-5, "{after}");
         // The support passes up the whole column: φ is linear in height from the distributor
-        // to the free surface (−∇·(0.6 ∇φ) = 6/s in the bottom row only), so −∇φ is the
-        // 0.1 m/s of the fall on every face and every parcel stops, but for the fall the floor
-        // leaves, 1e-6 h/(εmax Δt) = 1.7e-5 m/s; f32 rounding of the φ differences and the
-        // sums' resolution of the cell velocities (~2e-6 m/s) add a few 1e-6.
+        // to the free surface (−∇·(0.6 ∇φ) = rhs in the bottom row only), so −∇φ is the same
+        // on every face and every parcel slows alike, to the fall the floor leaves:
+        // 1e-4 h/(εmax Δt) = 1.7e-3 m/s, give or take the excess's quantum (1.8e-5 of the
+        // 1e-4 floor, so ±0.3e-3 m/s).
         for (k, v) in parcels.vel.iter().enumerate() {
-            assert!(v[1] < 0.0 && v[1] > -2.5e-5, "parcel {k} moves at {}", v[1]);
-            assert!(v[0].abs() < 1e-6, "parcel {k} pushed sideways: {v:?}");
+            assert!(
+                v[1] < 0.0 && (v[1] + 1.67e-3).abs() < 3.5e-4,
+                "parcel {k} moves at {}",
+                v[1]
+            );
+            // The columns' excesses differ by the fixed-point quanta of their weights (1.8e-5
+            // of εp in a 6e-3 excess), so their φ by ~0.3 %: a sideways push of a thousandth
+            // of the 0.1 m/s fall at most.
+            assert!(v[0].abs() < 1e-4, "parcel {k} pushed sideways: {v:?}");
         }
     }
 

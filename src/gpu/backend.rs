@@ -600,9 +600,6 @@ impl Backend for GpuBackend {
             let k = PackingProjectionKernels::new(&self.ctx, &self.buffers).map_err(Error::Gpu)?;
             self.kernels.packing_projection = Some(k);
         }
-        // The solve starts from φ = 0, as on the CPU (D changes every step).
-        let phi = self.buffers.buffer("projection_potential").clone();
-        self.encoder().clear_buffer(&phi, 0, None);
         self.pass("packing_projection", |pass, k, b| {
             let k = k.packing_projection.as_ref().expect("built above");
             k.encode_assemble(pass, b)

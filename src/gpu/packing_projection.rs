@@ -1,5 +1,5 @@
 //! Pass 6b, `packing_projection` — the Rust half of `shaders/packing_projection.wgsl` (CPU twin
-//! `crate::cpu::packing_projection`): the cell velocity, excess and system per cell and face,
+//! `crate::cpu::packing_projection`): εp*, the excess and the system per cell and face,
 //! the solve (the pressure's CG kernels bound to the `projection_*` buffers), then w per face and
 //! the move, which adds the moved parcels to the next step's sums.
 
@@ -25,7 +25,6 @@ pub fn shader_source(paired: bool) -> String {
 }
 
 pub struct PackingProjectionKernels {
-    pub projection_cell_velocity: Kernel,
     pub projection_excess: Kernel,
     pub projection_assemble: Kernel,
     pub projection_velocity: Kernel,
@@ -43,7 +42,6 @@ impl PackingProjectionKernels {
         )?;
         let kernel = |entry| Kernel::new(ctx, &shader, entry, b);
         Ok(PackingProjectionKernels {
-            projection_cell_velocity: kernel("projection_cell_velocity")?,
             projection_excess: kernel("projection_excess")?,
             projection_assemble: kernel("projection_assemble")?,
             projection_velocity: kernel("projection_velocity")?,
@@ -52,12 +50,10 @@ impl PackingProjectionKernels {
         })
     }
 
-    /// Before the solve: the cell velocity from the sums `gather_advect` left, the excess, the
-    /// system.
+    /// Before the solve: εp* and the excess from the sums `gather_advect` left, the system.
     pub fn encode_assemble(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
         let p = &b.host_params;
         let faces = (p.nx + 1) * p.ny + p.nx * (p.ny + 1);
-        self.projection_cell_velocity.dispatch(pass, b.n_cells());
         self.projection_excess.dispatch(pass, b.n_cells());
         self.projection_assemble.dispatch(pass, faces + b.n_cells());
     }

@@ -4,22 +4,15 @@ use super::*;
 use fluidbed::packing::PROJECTION_MAX_ITERATIONS;
 
 /// `gather_advect` (velocities only) and `packing_projection` on both backends, from the mid-run
-/// state with the bed's cells put just under εmax and every parcel falling 0.3 m/s faster, so
-/// the bottom of the bed would pack past εmax and the projection has work to do.
+/// state with the bed squashed to 97 % of its height and every parcel falling 0.3 m/s faster,
+/// so the move would pack the bed past εmax and the projection has work to do.
 #[test]
 fn packing_projection_matches_cpu() {
-    let (_, mut params, mut parcels, mut fields) = mid_run_state(150);
+    let (_, mut params, mut parcels, fields) = mid_run_state(150);
     params.packing_projection = 1;
     params.packing_velocity_weight = 0.0;
-    let emax = params.packing_limit;
-    for e in fields.solids_fraction.iter_mut() {
-        if *e > 0.3 {
-            // Inside the dense region's margin (0.01) by a clear 0.006, so D is decided by εp
-            // alone here, the same f32 comparison on both sides.
-            *e = emax - 0.004;
-        }
-    }
-    for v in parcels.vel.iter_mut() {
+    for (p, v) in parcels.pos.iter_mut().zip(parcels.vel.iter_mut()) {
+        p[1] *= 0.97;
         v[1] -= 0.3;
     }
     // A few parcels just below the outlet moving up leave in the move.
@@ -31,6 +24,9 @@ fn packing_projection_matches_cpu() {
     let Some((mut cpu, mut gpu)) = both("packing_projection", &params, &parcels, &fields) else {
         return;
     };
+    // The squashed bed's εp (the same integers on both sides, so the same dense region).
+    cpu.scatter();
+    gpu.scatter();
     let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
     cpu.gather_advect();
     gpu.gather_advect();
@@ -44,23 +40,24 @@ fn packing_projection_matches_cpu() {
         fc.projection_rhs.iter().filter(|&&r| r > 0.0).count() > 10,
         "the test should pack cells past εmax"
     );
-    // The new velocities differ by a few ulp (the gather's parity bound), so their fixed-point
-    // sums by a count or two, and the cell mean by ~1e-6 of the largest.
+    // εp* is a scatter of the parcels moved by the new velocities, which differ by a few ulp
+    // (the gather's parity bound): a parcel's counts change by one where its moved position
+    // crosses a fixed-point quantum, ~1e-6 of εp.
     assert_close(
-        "projection_solids_velocity",
-        &flat(&fc.projection_solids_velocity),
-        &flat(&fg.projection_solids_velocity),
+        "projection_predicted_fraction",
+        &fc.projection_predicted_fraction,
+        &fg.projection_predicted_fraction,
         1e-5,
     );
-    // εp* − εmax is a difference of near-equal numbers (~0.6 − 0.6): the velocity's error times
-    // Δt εp/h, relative to the largest excess rate ~1e-4.
+    // εp* − εmax − floor over Δt: εp*'s error over Δt, relative to the largest excess rate.
     assert_close(
         "projection_rhs",
         &fc.projection_rhs,
         &fg.projection_rhs,
         1e-4,
     );
-    // The system: the same D (εp alone decides it here) and the same f32 formulas.
+    // The system: the same D (the same εp, and no cell below the dense margin packed past εmax
+    // in one step here) and the same f32 formulas.
     assert_close(
         "projection_coef_x",
         &fc.projection_coef_x,
