@@ -7,10 +7,7 @@
 // (scatter_clear, scatter_decode). packing_velocity (packing_correction.wgsl) wrote u_c.
 // CPU twins: src/cpu/packing_correction.rs packing_move, then src/cpu/scatter.rs.
 
-// u_c per face (in .x): x-faces at texel (i, j) of (nx + 1) × ny, y-faces of nx × (ny + 1).
-// Textures, not the packing_velocity_* buffers: a texel fetch gathers every lane in vector code.
-@group(0) @binding(13) var packing_face_x: texture_2d<f32>;
-@group(0) @binding(14) var packing_face_y: texture_2d<f32>;
+// u_c per face: packing_face.wgsl (composed before this file) binds it and interpolates it.
 
 // What moving one parcel did: its new position and velocity, and the rare statistics.
 struct Moved {
@@ -48,25 +45,12 @@ fn packing_move(@builtin(global_invocation_id) gid: vec3<u32>,
 // packing_velocity_weight · u_c to the velocity, bounce off the walls and the distributor as
 // gather_advect does; false (and removed) if it left through the outlet.
 fn move_parcel(k: u32, moved: ptr<function, Moved>) -> bool {
-    let nx = params.nx;
-    let ny = params.ny;
-    let h = params.dy * f32(ny);
+    let h = params.dy * f32(params.ny);
     let dt = params.dt;
     let pos = parcel_pos[k];
-    let x_face = cic_weights(pos.x, params.inv_dx_fixed, FACE_OFFSET, nx + 1u);
-    let x_centre = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, nx);
-    let y_face = cic_weights(pos.y, params.inv_dy_fixed, FACE_OFFSET, ny + 1u);
-    let y_centre = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, ny);
-    let lx = lattice(x_face, y_centre);
-    let ly = lattice(x_centre, y_face);
-    var ux = bilinear(lx, textureLoad(packing_face_x, vec2<u32>(lx.i0, lx.j0), 0).x,
-                      textureLoad(packing_face_x, vec2<u32>(lx.i1, lx.j0), 0).x,
-                      textureLoad(packing_face_x, vec2<u32>(lx.i0, lx.j1), 0).x,
-                      textureLoad(packing_face_x, vec2<u32>(lx.i1, lx.j1), 0).x);
-    var uy = bilinear(ly, textureLoad(packing_face_y, vec2<u32>(ly.i0, ly.j0), 0).x,
-                      textureLoad(packing_face_y, vec2<u32>(ly.i1, ly.j0), 0).x,
-                      textureLoad(packing_face_y, vec2<u32>(ly.i0, ly.j1), 0).x,
-                      textureLoad(packing_face_y, vec2<u32>(ly.i1, ly.j1), 0).x);
+    let u_c = packing_face_velocity_at(pos);
+    var ux = u_c.x;
+    var uy = u_c.y;
     let cap = params.max_stress_accel * dt;
     let u = sqrt(ux * ux + uy * uy);
     if (u > cap) {

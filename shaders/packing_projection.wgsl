@@ -9,7 +9,8 @@
 // projection_* buffers), projection_velocity writes w = −∇φ per face, the host clears the sums
 // and projection_move moves every parcel and adds it to the next step's sums, as gather_advect
 // does without the projection.
-// Composed as common.wgsl + scatter_sums_*.wgsl + scatter_run.wgsl + this file.
+// Composed as common.wgsl + scatter_sums_*.wgsl + scatter_run.wgsl + packing_face.wgsl + this
+// file.
 
 @group(0) @binding(1) var<storage, read_write> parcel_pos: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read_write> parcel_vel: array<vec2<f32>>;
@@ -23,12 +24,10 @@
 @group(0) @binding(10) var<storage, read_write> projection_coef_x: array<f32>;
 @group(0) @binding(11) var<storage, read_write> projection_coef_y: array<f32>;
 @group(0) @binding(12) var<storage, read_write> projection_potential: array<f32>;
-@group(0) @binding(13) var<storage, read_write> projection_velocity_x: array<f32>;
-@group(0) @binding(14) var<storage, read_write> projection_velocity_y: array<f32>;
-// w per face (in .x) for projection_move's fetches, in the packing correction's textures (its
-// move is done for this step; gather_advect.wgsl says why textures).
-@group(0) @binding(15) var packing_face_x: texture_2d<f32>;
-@group(0) @binding(16) var packing_face_y: texture_2d<f32>;
+@group(0) @binding(15) var<storage, read_write> projection_velocity_x: array<f32>;
+@group(0) @binding(16) var<storage, read_write> projection_velocity_y: array<f32>;
+// w per face (in .x) for projection_apply's and projection_move's fetches, in the packing
+// correction's textures (its move is done for this step; packing_face.wgsl reads them).
 @group(0) @binding(17) var packing_face_x_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(18) var packing_face_y_out: texture_storage_2d<rgba32float, write>;
 
@@ -37,8 +36,8 @@ fn acc(plane: u32, c: u32) -> f32 {
 }
 
 // One invocation per cell: εp* from the sums (scatter_decode's εp), and
-// max(0, εp* − max(εmax, εp) − floor)/Δt (none at the start-up's Δt = 0); the floor is
-// src/packing.rs projection_excess_floor.
+// max(0, εp* − εmax − floor)/Δt (none at the start-up's Δt = 0); the floor is the pass's
+// (Params::projection_floor, src/packing.rs projection_floor).
 @compute @workgroup_size(WG)
 fn projection_excess(@builtin(global_invocation_id) gid: vec3<u32>,
                      @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -52,9 +51,8 @@ fn projection_excess(@builtin(global_invocation_id) gid: vec3<u32>,
         projection_rhs[c] = 0.0;
         return;
     }
-    let floor = max(PROJECTION_EXCESS_FLOOR, PROJECTION_EXCESS_COUNTS * params.solids_decode);
-    let bound = max(params.packing_limit, solids_fraction[c]);
-    projection_rhs[c] = max(predicted - bound - floor, 0.0) / params.dt;
+    projection_rhs[c] = max(predicted - params.packing_limit - params.projection_floor, 0.0)
+        / params.dt;
 }
 
 fn dense(c: u32) -> bool {
@@ -164,6 +162,31 @@ fn projection_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
     textureStore(packing_face_y_out, ij, vec4<f32>(w, 0.0, 0.0, 0.0));
 }
 
+// One invocation per SCATTER_RUN consecutive parcels, between passes: each live parcel's
+// velocity plus w, and, where the move would leave it, added to the cleared sums for the next
+// pass's εp*.
+@compute @workgroup_size(WG)
+fn projection_apply(@builtin(global_invocation_id) gid: vec3<u32>,
+                    @builtin(num_workgroups) nwg: vec3<u32>) {
+    let parcels = run_parcels(linear_index(gid, nwg));
+    var state = run_start();
+    let h = params.dy * f32(params.ny);
+    let dt = params.dt;
+    for (var k = parcels.x; k < parcels.y; k++) {
+        if (parcel_alive[k] == 0u) {
+            continue;
+        }
+        let pos = parcel_pos[k];
+        let vel = parcel_vel[k] + packing_face_velocity_at(pos);
+        parcel_vel[k] = vel;
+        let b = wall_bounce(pos.x + dt * vel.x, pos.y + dt * vel.y, vel.x, vel.y);
+        if (b.y < h) {
+            run_add(&state, b.xy, vel, parcel_drag[k]);
+        }
+    }
+    run_finish(&state);
+}
+
 // One invocation per SCATTER_RUN consecutive parcels: each live parcel's velocity plus w, moved
 // as gather_advect moves it, and added to the next step's sums unless it left the column.
 @compute @workgroup_size(WG)
@@ -173,30 +196,14 @@ fn projection_move(@builtin(global_invocation_id) gid: vec3<u32>,
     var state = run_start();
     var max_speed_bits = 0u;
     var removed = 0u;
-    let nx = params.nx;
-    let ny = params.ny;
-    let h = params.dy * f32(ny);
+    let h = params.dy * f32(params.ny);
     let dt = params.dt;
     for (var k = parcels.x; k < parcels.y; k++) {
         if (parcel_alive[k] == 0u) {
             continue;
         }
         let pos = parcel_pos[k];
-        let x_face = cic_weights(pos.x, params.inv_dx_fixed, FACE_OFFSET, nx + 1u);
-        let x_centre = cic_weights(pos.x, params.inv_dx_fixed, CENTRE_OFFSET, nx);
-        let y_face = cic_weights(pos.y, params.inv_dy_fixed, FACE_OFFSET, ny + 1u);
-        let y_centre = cic_weights(pos.y, params.inv_dy_fixed, CENTRE_OFFSET, ny);
-        let lx = lattice(x_face, y_centre);
-        let ly = lattice(x_centre, y_face);
-        let wx = bilinear(lx, textureLoad(packing_face_x, vec2<u32>(lx.i0, lx.j0), 0).x,
-                          textureLoad(packing_face_x, vec2<u32>(lx.i1, lx.j0), 0).x,
-                          textureLoad(packing_face_x, vec2<u32>(lx.i0, lx.j1), 0).x,
-                          textureLoad(packing_face_x, vec2<u32>(lx.i1, lx.j1), 0).x);
-        let wy = bilinear(ly, textureLoad(packing_face_y, vec2<u32>(ly.i0, ly.j0), 0).x,
-                          textureLoad(packing_face_y, vec2<u32>(ly.i1, ly.j0), 0).x,
-                          textureLoad(packing_face_y, vec2<u32>(ly.i0, ly.j1), 0).x,
-                          textureLoad(packing_face_y, vec2<u32>(ly.i1, ly.j1), 0).x);
-        let vel = parcel_vel[k] + vec2<f32>(wx, wy);
+        let vel = parcel_vel[k] + packing_face_velocity_at(pos);
         let b = wall_bounce(pos.x + dt * vel.x, pos.y + dt * vel.y, vel.x, vel.y);
         parcel_pos[k] = b.xy;
         parcel_vel[k] = b.zw;

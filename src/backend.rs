@@ -121,15 +121,20 @@ pub trait Backend {
     ///
     /// With the projection (`Params::packing_projection`) only the velocities: it moves them.
     fn gather_advect(&mut self);
-    /// 6b. With `Params::packing_projection`, after `gather_advect`: project the parcels' new
-    /// velocities so that their solids flux packs no cell past εmax (the pressure's CG, Jacobi,
-    /// from the last step's φ, on the `projection_*` fields), then move them as `gather_advect` does.
-    fn packing_projection(
+    /// 6b. With `Params::packing_projection`, after `gather_advect`: one pass of the velocity
+    /// projection at εmax (after the first, the last pass's push added to the velocities; then
+    /// εp* of the move, the excess past `Params::projection_floor`, the solve with the pressure's
+    /// CG, Jacobi, from what φ holds, on the `projection_*` fields, and w = −∇φ per face).
+    fn projection_pass(
         &mut self,
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        first: bool,
     ) -> Result<CgReport>;
+    /// 6c. After the last pass: every parcel moved with its velocity plus w, as `gather_advect`
+    /// moves it without the projection.
+    fn projection_move(&mut self);
     /// Reductions of the step just taken (resets them for the next).
     fn step_stats(&mut self) -> Result<StepStats>;
 
@@ -228,13 +233,17 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     fn gather_advect(&mut self) {
         (**self).gather_advect()
     }
-    fn packing_projection(
+    fn projection_pass(
         &mut self,
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        first: bool,
     ) -> Result<CgReport> {
-        (**self).packing_projection(tolerance, max_iterations, check_interval)
+        (**self).projection_pass(tolerance, max_iterations, check_interval, first)
+    }
+    fn projection_move(&mut self) {
+        (**self).projection_move()
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         (**self).step_stats()

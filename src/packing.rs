@@ -68,6 +68,24 @@ pub fn projection_excess_floor(solids_decode: f32) -> f32 {
     PROJECTION_EXCESS_FLOOR.max(PROJECTION_EXCESS_COUNTS * solids_decode)
 }
 
+/// The floor of pass `pass` (0 the first): the first removes every excess past
+/// [`projection_excess_floor`]; a later one runs only where a cell is still more than
+/// [`PROJECTION_REPEAT_EXCESS`] past εmax (a pass with nothing to do stops the passes), and
+/// leaves it there, for the next step's first pass.
+pub fn projection_floor(solids_decode: f32, pass: u32) -> f32 {
+    let floor = projection_excess_floor(solids_decode);
+    if pass == 0 {
+        floor
+    } else {
+        floor.max(PROJECTION_REPEAT_EXCESS)
+    }
+}
+
+/// The excess past εmax (solids fraction) that makes the projection pass again in a step: a
+/// quarter of the 0.02 every output is held to, as the correction's repeats
+/// (`solver::PACKING_OVERSHOOT`).
+pub const PROJECTION_REPEAT_EXCESS: f32 = 0.005;
+
 /// Relative residual at which the projection's CG stops, and its iteration cap.
 pub const PROJECTION_TOLERANCE: f32 = 1e-5;
 pub const PROJECTION_MAX_ITERATIONS: usize = 2000;

@@ -126,10 +126,21 @@ pub struct Params {
     /// inlet_velocity`, switched on at this step ([`inflow_ramps`]). Read as 1 when absent.
     #[serde(default = "one")]
     pub jet_ramp: f32,
-    /// 1: `gather_advect` projects the parcels' new velocities at εmax before they move
-    /// (`numerics.packing_projection`, CPU backend only). Checkpoints written before it read 0.
+    /// 1: the parcels' new velocities are projected at εmax before they move
+    /// (`numerics.packing_projection`, pass 6b). Checkpoints written before it read 0.
     #[serde(default)]
     pub packing_projection: u32,
+    /// The excess over εmax a projection pass leaves alone (solids fraction; set by
+    /// `Solver::step` for each pass: `packing::projection_excess_floor` in the first, at least
+    /// `solver::PACKING_OVERSHOOT` in the others).
+    #[serde(default)]
+    pub projection_floor: f32,
+    #[serde(default)]
+    pub padding_1: f32,
+    #[serde(default)]
+    pub padding_2: f32,
+    #[serde(default)]
+    pub padding_3: f32,
 }
 }
 

@@ -3,7 +3,7 @@
 use crate::backend::Backend;
 use crate::case::{Case, Numerics};
 use crate::checkpoint::SolverState;
-use crate::packing::{PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
+use crate::packing::{projection_floor, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 use crate::params::Params;
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
@@ -28,6 +28,9 @@ pub struct StepReport {
     /// The velocity projection's solve (zero iterations where it did not run or had nothing
     /// to push apart).
     pub projection: CgReport,
+    /// Projection passes run in this step (the last found nothing left past its floor, or was
+    /// the last allowed).
+    pub projection_passes: u32,
     pub stats: StepStats,
 }
 
@@ -68,11 +71,13 @@ impl<B: Backend> Solver<B> {
         backend.gather_advect();
         if params.packing_projection != 0 {
             // At Δt = 0 it has nothing to push apart; it only completes pass 6.
-            backend.packing_projection(
+            backend.projection_pass(
                 PROJECTION_TOLERANCE,
                 PROJECTION_MAX_ITERATIONS as u32,
                 1,
+                true,
             )?;
+            backend.projection_move();
         }
         backend.scatter();
         let mut last = backend.step_stats()?;
@@ -225,7 +230,11 @@ impl<B: Backend> Solver<B> {
             self.backend.sort_parcels();
         }
         self.backend.scatter();
-        let packing = if self.params.packing_implicit != 0 {
+        // With the projection the correction still runs, on positions only (below): without it
+        // the projection's pull-back of the scatter's noise kept a bed at rest moving
+        // (docs/decisions/0020).
+        let correct = self.params.packing_implicit != 0;
+        let packing = if correct {
             let r = self.packing_solve()?;
             // Zero iterations: εp already solves the system to the tolerance (no cell stiff
             // enough to need a correction), so nothing moves.
@@ -243,7 +252,7 @@ impl<B: Backend> Solver<B> {
         // same Δt (a fixed-point iteration on the nonlinear εp of the moved parcels).
         let mut packing = packing;
         let mut packing_repeats = 0;
-        let repeats = if self.params.packing_implicit != 0 {
+        let repeats = if correct {
             self.numerics.packing_repeats
         } else {
             0
@@ -311,14 +320,10 @@ impl<B: Backend> Solver<B> {
         )?;
         self.backend.correct();
         self.backend.gather_advect();
-        let projection = if self.params.packing_projection != 0 {
-            self.backend.packing_projection(
-                PROJECTION_TOLERANCE,
-                PROJECTION_MAX_ITERATIONS as u32,
-                n.cg_check_interval as u32,
-            )?
+        let (projection, projection_passes) = if self.params.packing_projection != 0 {
+            self.packing_projection()?
         } else {
-            CgReport::default()
+            (CgReport::default(), 0)
         };
         let stats = self.backend.step_stats()?;
 
@@ -334,8 +339,45 @@ impl<B: Backend> Solver<B> {
             packing,
             packing_repeats,
             projection,
+            projection_passes,
             stats,
         })
+    }
+
+    /// Pass 6b: the projection's passes (the first removes every excess past its floor; a
+    /// later one runs while a cell is still more than `PROJECTION_REPEAT_EXCESS` past εmax, up
+    /// to `numerics.packing_projection_passes`), then the move. The passes' summed report and
+    /// their count.
+    fn packing_projection(&mut self) -> Result<(CgReport, u32)> {
+        let passes = self.numerics.packing_projection_passes.max(1) as u32;
+        let check_interval = self.numerics.cg_check_interval as u32;
+        let mut report = CgReport {
+            converged: true,
+            ..Default::default()
+        };
+        let mut ran = 0;
+        for pass in 0..passes {
+            let floor = projection_floor(self.params.solids_decode, pass);
+            if self.params.projection_floor != floor {
+                self.params.projection_floor = floor;
+                self.backend.set_params(&self.params)?;
+            }
+            let r = self.backend.projection_pass(
+                PROJECTION_TOLERANCE,
+                PROJECTION_MAX_ITERATIONS as u32,
+                check_interval,
+                pass == 0,
+            )?;
+            ran += 1;
+            report.iterations += r.iterations;
+            report.relative_residual = r.relative_residual;
+            report.converged &= r.converged;
+            if r.iterations == 0 {
+                break;
+            }
+        }
+        self.backend.projection_move();
+        Ok((report, ran))
     }
 
     pub fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {

@@ -193,6 +193,15 @@ fn set_bad_value_names_key_and_range() {
             "check",
             &base,
             "--set",
+            "numerics.packing_projection_passes=0",
+        ],
+        &["numerics.packing_projection_passes = 0", "1 to 16"],
+    );
+    assert_fails_with(
+        &[
+            "check",
+            &base,
+            "--set",
             "numerics.packing=explicit",
             "--set",
             "numerics.packing_projection=true",

@@ -99,7 +99,6 @@ on_both_backends!(
     bed_without_inflow_settles_and_stays_still_with_ktgf_stress,
     bed_without_inflow_settles_and_stays_still_with_ktgf_pressure,
     bed_without_inflow_settles_and_stays_still_with_mppic,
-    bed_without_inflow_settles_and_stays_still_with_the_packing_projection,
     bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted,
     strongest_jet_completes,
 );
@@ -212,13 +211,14 @@ fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure(b: BackendChoic
 /// The guard at εmax only (no limiter below it): with the correction's velocity kept, the bed
 /// never came to rest (parcels moved up to 0.230 m in the last 0.4 s, docs/decisions/0002);
 /// the velocity projection carries its weight like a pressure.
-fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection(
-    b: BackendChoice,
-    test: &str,
-) {
+#[test]
+fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
+    // CPU only: with the projection's solves and the correction's repeats in every step the 5 s
+    // took over 5 minutes on lavapipe on a 2-core machine; the GPU half is held to the CPU's by
+    // tests/parity/packing_projection.rs.
     assert_settles_and_stays_still(
-        b,
-        test,
+        BackendChoice::Cpu,
+        "bed_without_inflow_settles_and_stays_still_with_the_packing_projection",
         "ktgf-stress",
         &[
             "model.limiter_threshold=1",

@@ -49,6 +49,11 @@ fn run(out: &Path, model: &str, extra: &[&str]) -> (Vec<BudgetRow>, serde_json::
 
 /// Runs `model` and checks that exactly the terms in `has` are positive, the rest zero.
 fn check(model: &str, extra: &[&str], has: &[&str]) {
+    check_with(model, extra, has, &[]);
+}
+
+/// As [`check`], with terms `may` that may act or not (finite and non-negative either way).
+fn check_with(model: &str, extra: &[&str], has: &[&str], may: &[&str]) {
     let out = common::temp_out_dir(&format!("budget-{model}-{}", extra.len()));
     let (rows, summary) = run(&out, model, extra);
     let names: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
@@ -64,6 +69,11 @@ fn check(model: &str, extra: &[&str], has: &[&str]) {
         );
         if name == "gravity" {
             assert_eq!((*mean, *p90, *net), (9.81, 9.81, 9.81));
+        } else if may.contains(&name.as_str()) {
+            assert!(
+                *mean >= 0.0 && *net <= *mean * (1.0 + 1e-6),
+                "{model}: {name}"
+            );
         } else if has.contains(&name.as_str()) {
             assert!(
                 *mean > 0.0 && *p90 > 0.0,
@@ -123,6 +133,28 @@ fn ktgf_stress_has_every_term_but_the_explicit_limiter() {
     );
 }
 
+/// With the guard at εmax as a projection the correction beside it fixes positions only; the
+/// projection's own w/Δt is zero in a sampled step with nothing past εmax (this small bed's),
+/// so its value is pinned by the unit test `known_gradients_give_known_means`, and here it is
+/// only allowed.
+#[test]
+fn the_projection_keeps_the_correction_on_positions() {
+    check_with(
+        "ktgf-stress",
+        &[
+            "model.limiter_threshold=1",
+            "numerics.packing_projection=true",
+        ],
+        &[
+            "solid_pressure",
+            "viscous",
+            "packing_correction",
+            "gas_pressure",
+        ],
+        &["packing_projection"],
+    );
+}
+
 #[test]
 fn mppic_with_implicit_packing_is_all_packing_correction() {
     // Its τ is the implicit correction's stress: no explicit stress field at all.
@@ -157,7 +189,7 @@ fn parts_sum_to_a_int<B: Backend>(case: &fluidbed::case::Case, backend: B, what:
         s.step().unwrap();
     }
     let (_, f) = common::download(&mut s.backend);
-    let faces = budget_faces(&s.params, &f, None);
+    let faces = budget_faces(&s.params, &f, None, None);
     let solid = |t: &[f32; N_TERMS]| t[SOLID_PRESSURE] + t[LIMITER] + t[VISCOUS];
     let (mut worst, mut scale, mut limiter) = (0.0f32, 0.0f32, 0.0f32);
     for (t, a) in faces

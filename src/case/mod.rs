@@ -319,11 +319,16 @@ pub struct Numerics {
     /// repeat as the first correction.
     pub packing_repeat_velocity: f64,
     /// Implicit packing: before the parcels move, project their new velocities so that the
-    /// solids flux packs no cell past εmax (`cpu::packing_projection`), and keep none of the
-    /// correction's u_c as velocity (it then corrects positions only). The guard at εmax of
-    /// SPEC §2.4 for the KTGF models with `model.limiter_threshold = 1`; ignored by `mppic`, whose
-    /// own stress is its guard. CPU backend only for now.
+    /// move packs no cell past εmax (`cpu::packing_projection`); the implicit correction then
+    /// keeps none of its u_c as velocity (it fixes positions only). The guard at εmax of SPEC
+    /// §2.4 for the KTGF models with `model.limiter_threshold = 1`; ignored by `mppic`, whose own
+    /// stress is its guard.
     pub packing_projection: bool,
+    /// Most passes of the projection in a step. The first removes every excess; a later one
+    /// runs only while a cell is still more than 0.005 past εmax (one linearised solve removes
+    /// about half of a compression a cell or two wide, less at large Courant numbers), adding
+    /// the last one's push and predicting εp* again.
+    pub packing_projection_passes: usize,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,
 }
@@ -348,6 +353,7 @@ impl Default for Numerics {
             packing_repeats: 32,
             packing_repeat_velocity: 0.0,
             packing_projection: false,
+            packing_projection_passes: 4,
             convection: Convection::Upwind,
         }
     }

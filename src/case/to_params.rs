@@ -118,6 +118,10 @@ impl Params {
             // `mppic`'s own stress is its guard (SPEC §2.4), carried by the correction's u_c.
             packing_projection: (case.numerics.packing_projection
                 && case.model.stress != StressModel::Mppic) as u32,
+            projection_floor: crate::packing::projection_floor((1.0 / s.solids) as f32, 0),
+            padding_1: 0.0,
+            padding_2: 0.0,
+            padding_3: 0.0,
         }
     }
 }

@@ -4,6 +4,8 @@
 
 use super::{Case, CaseError, Probe};
 
+/// The most `numerics.packing_projection_passes` accepted.
+pub const MAX_PROJECTION_PASSES: usize = 16;
 /// The most `numerics.packing_repeats` accepted.
 pub const MAX_PACKING_REPEATS: usize = 100;
 
@@ -338,6 +340,12 @@ impl Case {
             return Err(CaseError(format!(
                 "numerics.packing_repeats = {} is above {MAX_PACKING_REPEATS} (each repeat is a packing solve and a scatter in the step that needs it)",
                 n.packing_repeats
+            )));
+        }
+        if !(1..=MAX_PROJECTION_PASSES).contains(&n.packing_projection_passes) {
+            return Err(CaseError(format!(
+                "numerics.packing_projection_passes = {} is outside 1 to {MAX_PROJECTION_PASSES} (each pass is a scatter of the parcels and a solve)",
+                n.packing_projection_passes
             )));
         }
         if n.packing_projection && n.packing != crate::case::Packing::Implicit {

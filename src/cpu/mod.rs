@@ -214,23 +214,29 @@ impl Backend for CpuBackend {
             gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
         })
     }
-    fn packing_projection(
+    fn projection_pass(
         &mut self,
         tolerance: f32,
         max_iterations: u32,
         _check_interval: u32,
+        first: bool,
     ) -> Result<CgReport> {
         Ok(self.timed("packing_projection", |s| {
-            packing_projection::packing_projection(
+            packing_projection::projection_pass(
                 &s.params,
                 &mut s.fields,
                 &mut s.parcels,
-                &mut s.stats,
                 &mut s.projection,
                 tolerance,
                 max_iterations,
+                first,
             )
         }))
+    }
+    fn projection_move(&mut self) {
+        self.timed("packing_projection", |s| {
+            packing_projection::projection_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+        })
     }
     fn set_skips(&mut self, skips: Skips) {
         self.skips = skips;

@@ -8,31 +8,38 @@
 //! region D (cells within [`PROJECTION_DENSE_MARGIN`] of εmax, and every cell εp* puts past
 //! εmax) solve
 //!
-//!   −∇·(εp_f ∇φ) = max(0, εp* − max(εmax, εp))/Δt,  φ = 0 outside D, no flux through walls,
+//!   −∇·(εp_f ∇φ) = max(0, εp* − εmax)/Δt,  φ = 0 outside D, no flux through the walls,
 //!
 //! and add w = −∇φ to every parcel's velocity: to first order in Δt w the move then changes εp*
-//! by −Δt ∇·(εp w), which removes the compression past εmax (a cell already past it is held). The right-hand side is ≥ 0 and the boundary data
+//! by −Δt ∇·(εp w), which removes the excess. The right-hand side is ≥ 0 and the boundary data
 //! zero, so φ ≥ 0: the projection only pushes apart, and only the compression past εmax is
 //! removed. Through a packed column φ is harmonic, so the column's support is carried like a
 //! pressure, in one solve; a packed plug that lifts off or shears compresses nothing and keeps
-//! its velocity. What the linearisation leaves past εmax is the implicit correction's, which
-//! then keeps none of its u_c as velocity (`Solver::step`).
-//!
-//! εp* is the scatter's own, not a flux model's: an upwind flux of cell-mean velocities missed
-//! what the parcels' spread about the mean and the CIC weights at a free surface pack, and on
-//! the full bubbling bed (5 mm cells) let the step's εp reach 0.69 before the correction
+//! its velocity. What the passes leave past εmax (and the scatter's noise) is the implicit
+//! correction's, which then keeps none of its u_c as velocity (`Solver::step`): without it the
+//! projection pulled that noise back with velocity kicks, and a bed at rest kept moving
 //! (docs/decisions/0020).
 //!
-//! The steps, each named as its WGSL entry point: `projection_predicted_fraction` (on the GPU
-//! `gather_advect` adds the moved parcels to the sums as it updates their velocities),
-//! `projection_excess`, `projection_assemble`, the solve (the pressure's CG on the
-//! `projection_*` fields), `projection_velocity` (w per face) and `projection_move`.
+//! εp* is the scatter's own, not a flux model's (the first version's upwind flux of cell-mean
+//! velocities), which does not see what the parcels' spread about the mean and the CIC weights
+//! at a free surface pack.
+//!
+//! One linearised solve removes about half of a compression a cell or two wide (the move
+//! interpolates w and the scatter deposits with CIC weights, which spread it), and less at large
+//! Courant numbers, so `Solver::step` runs further passes while one leaves a cell more than
+//! `PACKING_OVERSHOOT` past εmax, up to `numerics.packing_projection_passes`.
+//!
+//! The steps, each named as its WGSL entry point: `projection_apply` (a later pass adds the
+//! last w), `projection_predicted_fraction` (on the GPU `gather_advect` and `projection_apply`
+//! add the moved parcels to the sums as they update the velocities), `projection_excess`,
+//! `projection_assemble`, the solve (the pressure's CG on the `projection_*` fields),
+//! `projection_velocity` (w per face), and after the last pass `projection_move`.
 
 use super::gather_advect::{advect, interpolate, wall_bounce};
 use super::pressure_solve::{system_solve, CgWork, System};
 use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
-use crate::packing::{packing_wall_velocity, projection_excess_floor, PROJECTION_DENSE_MARGIN};
+use crate::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, StepStats, ACC_PLANES, ACC_SOLIDS};
 
@@ -80,15 +87,17 @@ pub fn projection_predicted_fraction(
     }
 }
 
-/// `projection_excess`: into `projection_rhs`, max(0, εp* − max(εmax, εp) − floor)/Δt per cell
-/// (1/s), the floor `packing::projection_excess_floor`'s. A cell already past εmax is held where
-/// it is, not pulled back: its overpacking is the implicit correction's, which moves positions
-/// only, where this would add the whole of it to the velocities as a kick.
+/// `projection_excess`: into `projection_rhs`, max(0, εp* − εmax − `Params::projection_floor`)/Δt
+/// per cell (1/s). A cell already past εmax is pulled back to it: holding it at its εp instead
+/// let the scatter's noise ratchet the full bubbling bed's peak to 0.65 in 0.3 s without the
+/// correction, and cost 749 repeats in 144 steps with it (docs/decisions/0020).
 pub fn projection_excess(p: &Params, f: &mut Fields) {
-    let floor = projection_excess_floor(p.solids_decode);
-    for c in 0..f.projection_rhs.len() {
-        let bound = p.packing_limit.max(f.solids_fraction[c]);
-        f.projection_rhs[c] = (f.projection_predicted_fraction[c] - bound - floor).max(0.0) / p.dt;
+    for (r, &e) in f
+        .projection_rhs
+        .iter_mut()
+        .zip(&f.projection_predicted_fraction)
+    {
+        *r = (e - p.packing_limit - p.projection_floor).max(0.0) / p.dt;
     }
 }
 
@@ -229,6 +238,47 @@ pub fn projection_velocity(p: &Params, f: &mut Fields) {
     }
 }
 
+/// w interpolated at (x, y) (m/s), as the gather interpolates the face velocities.
+fn projection_velocity_at(p: &Params, g: &Grid, f: &Fields, x: f32, y: f32) -> [f32; 2] {
+    [
+        interpolate(
+            p,
+            x,
+            y,
+            FACE_OFFSET,
+            CENTRE_OFFSET,
+            g.nx + 1,
+            g.ny,
+            |i, j| f.projection_velocity_x[g.xface(i, j)],
+        ),
+        interpolate(
+            p,
+            x,
+            y,
+            CENTRE_OFFSET,
+            FACE_OFFSET,
+            g.nx,
+            g.ny + 1,
+            |i, j| f.projection_velocity_y[g.yface(i, j)],
+        ),
+    ]
+}
+
+/// `projection_apply`: every live parcel's velocity plus w interpolated at it, before the next
+/// pass predicts εp* again (the GPU adds the parcels to the sums in the same pass).
+pub fn projection_apply(p: &Params, f: &Fields, parcels: &mut Parcels) {
+    let g = p.grid();
+    for k in 0..parcels.len() {
+        if parcels.alive[k] == 0 {
+            continue;
+        }
+        let [x, y] = parcels.pos[k];
+        let [wx, wy] = projection_velocity_at(p, &g, f, x, y);
+        parcels.vel[k][0] += wx;
+        parcels.vel[k][1] += wy;
+    }
+}
+
 /// `projection_move`: every live parcel's velocity plus w interpolated at it, then moved as
 /// `gather_advect` moves it.
 pub fn projection_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
@@ -240,56 +290,41 @@ pub fn projection_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mu
         }
         let [x, y] = parcels.pos[k];
         let [vx, vy] = parcels.vel[k];
-        let wx = interpolate(
-            p,
-            x,
-            y,
-            FACE_OFFSET,
-            CENTRE_OFFSET,
-            g.nx + 1,
-            g.ny,
-            |i, j| f.projection_velocity_x[g.xface(i, j)],
-        );
-        let wy = interpolate(
-            p,
-            x,
-            y,
-            CENTRE_OFFSET,
-            FACE_OFFSET,
-            g.nx,
-            g.ny + 1,
-            |i, j| f.projection_velocity_y[g.yface(i, j)],
-        );
+        let [wx, wy] = projection_velocity_at(p, &g, f, x, y);
         advect(p, h, parcels, k, [vx + wx, vy + wy], stats);
     }
 }
 
-/// The whole projection of the live parcels' velocities and their move (see the module).
-/// The start-up's gather at Δt = 0 (`Solver::new`) packs nothing: the parcels only move.
-pub fn packing_projection(
+/// One pass of the projection (see the module): after the first, the last pass's w is added to
+/// the velocities; then εp*, the excess past `Params::projection_floor`, the system, φ and w.
+/// At Δt = 0 (the start-up's gather, `Solver::new`) nothing is pushed. The solve's report
+/// (zero iterations: no excess, w = 0).
+pub fn projection_pass(
     p: &Params,
     f: &mut Fields,
     parcels: &mut Parcels,
-    stats: &mut StepStats,
     w: &mut ProjectionWork,
     tolerance: f32,
     max_iterations: u32,
+    first: bool,
 ) -> CgReport {
-    let mut report = CgReport {
-        converged: true,
-        ..Default::default()
-    };
-    if p.dt > 0.0 {
-        projection_predicted_fraction(p, parcels, w, f);
-        projection_excess(p, f);
-        projection_assemble(p, f);
-        report = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
-    } else {
-        f.projection_potential.fill(0.0);
+    if !first {
+        projection_apply(p, f, parcels);
     }
+    if p.dt <= 0.0 {
+        f.projection_potential.fill(0.0);
+        projection_velocity(p, f);
+        return CgReport {
+            converged: true,
+            ..Default::default()
+        };
+    }
+    projection_predicted_fraction(p, parcels, w, f);
+    projection_excess(p, f);
+    projection_assemble(p, f);
+    let r = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
     projection_velocity(p, f);
-    projection_move(p, f, parcels, stats);
-    report
+    r
 }
 
 #[cfg(test)]
@@ -352,21 +387,31 @@ mod tests {
             .fold(0.0, f32::max)
     }
 
-    /// The projection and the move (Δt · v, ~10⁻⁴ m here, leaves every parcel in its cell's
-    /// CIC weights to ~1 %); the CG iterations.
+    /// The projection (up to three passes, as `Solver::step` runs them) and the move; the CG
+    /// iterations.
     fn project(p: &Params, f: &Fields, parcels: &mut Parcels) -> usize {
-        let mut f = f.clone();
-        let report = packing_projection(
-            p,
-            &mut f,
-            parcels,
-            &mut StepStats::default(),
-            &mut ProjectionWork::default(),
-            PROJECTION_TOLERANCE,
-            PROJECTION_MAX_ITERATIONS as u32,
-        );
-        assert!(report.converged);
-        report.iterations as usize
+        let (mut f, mut p) = (f.clone(), *p);
+        let mut w = ProjectionWork::default();
+        let mut iterations = 0;
+        for pass in 0..3 {
+            p.projection_floor = crate::packing::projection_floor(p.solids_decode, pass);
+            let r = projection_pass(
+                &p,
+                &mut f,
+                parcels,
+                &mut w,
+                PROJECTION_TOLERANCE,
+                PROJECTION_MAX_ITERATIONS as u32,
+                pass == 0,
+            );
+            assert!(r.converged);
+            iterations += r.iterations as usize;
+            if r.iterations == 0 {
+                break;
+            }
+        }
+        projection_move(&p, &f, parcels, &mut StepStats::default());
+        iterations
     }
 
     #[test]

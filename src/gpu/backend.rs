@@ -590,19 +590,23 @@ impl Backend for GpuBackend {
         });
         self.sums_current = true;
     }
-    fn packing_projection(
+    fn projection_pass(
         &mut self,
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        first: bool,
     ) -> Result<CgReport> {
         if self.kernels.packing_projection.is_none() {
             let k = PackingProjectionKernels::new(&self.ctx, &self.buffers).map_err(Error::Gpu)?;
             self.kernels.packing_projection = Some(k);
         }
         self.pass("packing_projection", |pass, k, b| {
-            let k = k.packing_projection.as_ref().expect("built above");
-            k.encode_assemble(pass, b)
+            let p = k.packing_projection.as_ref().expect("built above");
+            if !first {
+                p.encode_apply(pass, b, &k.scatter);
+            }
+            p.encode_assemble(pass, b)
         });
         let report = self.cg_solve(
             CgSystem::Projection,
@@ -615,10 +619,19 @@ impl Backend for GpuBackend {
         )?;
         self.pass("packing_projection", |pass, k, b| {
             let p = k.packing_projection.as_ref().expect("built above");
+            p.encode_velocity(pass, b)
+        });
+        Ok(report)
+    }
+    fn projection_move(&mut self) {
+        self.pass("packing_projection", |pass, k, b| {
+            let p = k
+                .packing_projection
+                .as_ref()
+                .expect("a projection pass ran first");
             p.encode_move(pass, b, &k.scatter)
         });
         self.sums_current = true;
-        Ok(report)
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         let bytes = self.stats_words()?;

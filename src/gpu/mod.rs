@@ -48,6 +48,9 @@ pub type Renames = &'static [(&'static str, &'static str)];
 /// Source of `shaders/closures.wgsl` (WGSL twins of `crate::closures`).
 pub const CLOSURES_WGSL: &str = include_str!("../../shaders/closures.wgsl");
 
+/// Source of `shaders/packing_face.wgsl` (the packing passes' face velocity at a parcel).
+pub const PACKING_FACE_WGSL: &str = include_str!("../../shaders/packing_face.wgsl");
+
 /// Source of `shaders/pressure_gradient.wgsl` (∂p/∂n at the faces, for the passes that bind
 /// `pressure`).
 pub const PRESSURE_GRADIENT_WGSL: &str = include_str!("../../shaders/pressure_gradient.wgsl");

@@ -8,10 +8,16 @@ use super::{compose, GpuBuffers, GpuContext, Kernel, Shader};
 
 pub const PACKING_MOVE_WGSL: &str = include_str!("../../shaders/packing_move.wgsl");
 
-/// scatter.wgsl (with the i64-pair or the i32 sums) and packing_move.wgsl.
+/// scatter.wgsl (with the i64-pair or the i32 sums), packing_face.wgsl and packing_move.wgsl.
 pub fn shader_source(paired: bool) -> String {
     let [sums, run] = super::scatter::sums_sources(paired);
-    compose(&[sums, run, super::scatter::SCATTER_WGSL, PACKING_MOVE_WGSL])
+    compose(&[
+        sums,
+        run,
+        super::scatter::SCATTER_WGSL,
+        super::PACKING_FACE_WGSL,
+        PACKING_MOVE_WGSL,
+    ])
 }
 
 pub struct PackingMoveKernels {

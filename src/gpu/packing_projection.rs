@@ -18,16 +18,18 @@ pub const PROJECTION_SYSTEM: Renames = &[
     ("pressure_coef_y", "projection_coef_y"),
 ];
 
-/// packing_projection.wgsl after the sums (i64 pairs where `paired`) and scatter_run.wgsl.
+/// packing_projection.wgsl after the sums (i64 pairs where `paired`), scatter_run.wgsl and
+/// packing_face.wgsl.
 pub fn shader_source(paired: bool) -> String {
     let [sums, run] = super::scatter::sums_sources(paired);
-    compose(&[sums, run, PACKING_PROJECTION_WGSL])
+    compose(&[sums, run, super::PACKING_FACE_WGSL, PACKING_PROJECTION_WGSL])
 }
 
 pub struct PackingProjectionKernels {
     pub projection_excess: Kernel,
     pub projection_assemble: Kernel,
     pub projection_velocity: Kernel,
+    pub projection_apply: Kernel,
     pub projection_move: Kernel,
     /// The CG on the projection's system.
     pub solve: PressureSolveKernels,
@@ -45,6 +47,7 @@ impl PackingProjectionKernels {
             projection_excess: kernel("projection_excess")?,
             projection_assemble: kernel("projection_assemble")?,
             projection_velocity: kernel("projection_velocity")?,
+            projection_apply: kernel("projection_apply")?,
             projection_move: kernel("projection_move")?,
             solve: PressureSolveKernels::renamed(ctx, b, PROJECTION_SYSTEM)?,
         })
@@ -58,16 +61,33 @@ impl PackingProjectionKernels {
         self.projection_assemble.dispatch(pass, faces + b.n_cells());
     }
 
-    /// After the solve: w per face, the sums cleared, every parcel moved and added again.
+    /// After a solve: w per face.
+    pub fn encode_velocity(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+        let p = &b.host_params;
+        self.projection_velocity
+            .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1));
+    }
+
+    /// Between passes: the sums cleared, w added to every velocity and the parcels added where
+    /// the move would leave them.
+    pub fn encode_apply(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        b: &GpuBuffers,
+        scatter: &ScatterKernels,
+    ) {
+        scatter.encode_clear(pass, b);
+        self.projection_apply
+            .dispatch(pass, b.n_parcels().div_ceil(SCATTER_RUN));
+    }
+
+    /// After the last pass: the sums cleared, every parcel moved and added again.
     pub fn encode_move(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
         b: &GpuBuffers,
         scatter: &ScatterKernels,
     ) {
-        let p = &b.host_params;
-        self.projection_velocity
-            .dispatch(pass, (p.nx + 1) * p.ny + p.nx * (p.ny + 1));
         scatter.encode_clear(pass, b);
         self.projection_move
             .dispatch(pass, b.n_parcels().div_ceil(SCATTER_RUN));

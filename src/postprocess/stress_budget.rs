@@ -12,6 +12,10 @@
 //! - `packing_correction`: u_c/Δt of the implicit correction (`cpu::packing_correction`), with
 //!   the Δt its solve used: u_c = −Δt τ′∇εp*/(ρp εp), so u_c/Δt is the implicit packing stress's
 //!   −∇τ/(εp ρp) (for `mppic` that is its MP-PIC τ; for the KTGF models the limiter);
+//! - `packing_projection`: w/Δt of the velocity projection at εmax (`cpu::packing_projection`,
+//!   where `numerics.packing_projection` is on), w = −∇φ the push it added to the velocities in
+//!   the step's last pass (the correction beside it then moves positions only, so its u_c/Δt
+//!   is no force there);
 //! - `gas_pressure`: −∇p/ρp, the gradient the parcels gather (`cpu::gather_advect`).
 //!
 //! A cell's magnitude is √(½(a²_w + a²_e) + ½(a²_s + a²_n)) over its four faces: exact for a
@@ -31,18 +35,20 @@ use crate::{Error, Result};
 use std::path::Path;
 
 /// The terms of the budget, in the order of every array here.
-pub const TERMS: [&str; 5] = [
+pub const TERMS: [&str; 6] = [
     "solid_pressure",
     "viscous",
     "limiter",
     "packing_correction",
+    "packing_projection",
     "gas_pressure",
 ];
 pub const SOLID_PRESSURE: usize = 0;
 pub const VISCOUS: usize = 1;
 pub const LIMITER: usize = 2;
 pub const PACKING_CORRECTION: usize = 3;
-pub const GAS_PRESSURE: usize = 4;
+pub const PACKING_PROJECTION: usize = 4;
+pub const GAS_PRESSURE: usize = 5;
 pub const N_TERMS: usize = TERMS.len();
 
 /// A bed cell holds more than this share of εmax: half, about the bubble threshold the
@@ -59,8 +65,13 @@ pub struct BudgetFaces {
 
 /// The terms at the faces of state `f`. `packing_dt`: the Δt of the step's packing solve where
 /// its correction moved the parcels (`None`: no correction this step, the u_c fields are stale
-/// or zero and are not read).
-pub fn budget_faces(p: &Params, f: &Fields, packing_dt: Option<f32>) -> BudgetFaces {
+/// or zero and are not read); `projection_dt`: the step's Δt where the projection ran.
+pub fn budget_faces(
+    p: &Params,
+    f: &Fields,
+    packing_dt: Option<f32>,
+    projection_dt: Option<f32>,
+) -> BudgetFaces {
     let g = p.grid();
     let rho = p.particle_density;
     let eps = &f.solids_fraction;
@@ -104,6 +115,9 @@ pub fn budget_faces(p: &Params, f: &Fields, packing_dt: Option<f32>) -> BudgetFa
             if let Some(dt) = packing_dt {
                 t[PACKING_CORRECTION] = f.packing_velocity_x[g.xface(i, j)] / dt;
             }
+            if let Some(dt) = projection_dt {
+                t[PACKING_PROJECTION] = f.projection_velocity_x[g.xface(i, j)] / dt;
+            }
             if g.xface_on_side_wall(i) {
                 continue;
             }
@@ -122,6 +136,9 @@ pub fn budget_faces(p: &Params, f: &Fields, packing_dt: Option<f32>) -> BudgetFa
             t[GAS_PRESSURE] = -pressure_gradient_y(&g, &f.pressure, i, j) / rho;
             if let Some(dt) = packing_dt {
                 t[PACKING_CORRECTION] = f.packing_velocity_y[g.yface(i, j)] / dt;
+            }
+            if let Some(dt) = projection_dt {
+                t[PACKING_PROJECTION] = f.projection_velocity_y[g.yface(i, j)] / dt;
             }
             if j == 0 || g.yface_is_outlet(j) {
                 continue;
@@ -175,14 +192,16 @@ pub fn bed_threshold(p: &Params) -> f32 {
 }
 
 /// The budget of state `f` over its cells with εp above `threshold` (see [`budget_faces`]).
+/// (The state, its two step lengths and the threshold are the natural arguments.)
 pub fn budget_sample(
     p: &Params,
     f: &Fields,
     packing_dt: Option<f32>,
+    projection_dt: Option<f32>,
     threshold: f32,
 ) -> BudgetSample {
     let g = p.grid();
-    let faces = budget_faces(p, f, packing_dt);
+    let faces = budget_faces(p, f, packing_dt, projection_dt);
     let bed: Vec<usize> = (0..g.n_cells())
         .filter(|&c| f.solids_fraction[c] > threshold)
         .collect();
@@ -400,9 +419,12 @@ mod tests {
             f.isotropic_solid_stress[c] = 1000.0 * x + 500.0 * y;
             f.pressure[c] = 9000.0 * (0.05 - y);
         }
-        // u_c = (0.01, −0.02) m/s on every face, Δt = 1e-3 s: 22.3607 m/s².
+        // u_c = (0.01, −0.02) m/s on every face, Δt = 1e-3 s: 22.3607 m/s²; the projection's
+        // w = (0.003, 0.004) m/s with its Δt of 2e-3 s: 2.5 m/s².
         f.packing_velocity_x.fill(0.01);
         f.packing_velocity_y.fill(-0.02);
+        f.projection_velocity_x.fill(0.003);
+        f.projection_velocity_y.fill(0.004);
         // Only the interior cells are bed cells: the border cells have wall/outlet faces.
         for c in 0..g.n_cells() {
             let (i, j) = g.cell_ij(c);
@@ -415,12 +437,17 @@ mod tests {
             let (i, j) = g.cell_ij(c);
             i > 1 && i < g.last_column() - 1 && j > 1 && j < g.last_row() - 1
         };
-        let s = budget_sample(&p, &f, Some(1e-3), 0.3);
+        let s = budget_sample(&p, &f, Some(1e-3), None, 0.3);
         assert_eq!(s.bed_cells, 12);
         // The 2 × 1 inner-most cells see only 0.5-faces; check them cell by cell first.
-        let faces = budget_faces(&p, &f, Some(1e-3));
+        let faces = budget_faces(&p, &f, Some(1e-3), None);
+        let projected = budget_faces(&p, &f, Some(1e-3), Some(2e-3));
         for c in (0..g.n_cells()).filter(|&c| inner(c)) {
             let m = cell_magnitudes(&g, &faces, c);
+            // The projection's term only where it ran, and then w/Δt.
+            assert_eq!(m[PACKING_PROJECTION], 0.0);
+            let mp = cell_magnitudes(&g, &projected, c)[PACKING_PROJECTION];
+            assert!((mp - 2.5).abs() < 1e-5, "{mp}");
             // f32 sums of ~1e3 Pa over 1 cm: the gradient is good to ~1e-5 relative.
             assert!((m[SOLID_PRESSURE] - 1.118_034).abs() < 1e-4, "{m:?}");
             assert!((m[GAS_PRESSURE] - 4.5).abs() < 1e-4, "{m:?}");
@@ -457,14 +484,14 @@ mod tests {
             }
         }
         f.packing_velocity_y.fill(0.0);
-        let kick = budget_sample(&p, &f, Some(1e-3), 0.3);
+        let kick = budget_sample(&p, &f, Some(1e-3), None, 0.3);
         assert!(
             (kick.mean[PACKING_CORRECTION] - 10.0).abs() < 1e-4,
             "{kick:?}"
         );
         assert_eq!(kick.net[PACKING_CORRECTION], 0.0, "{kick:?}");
         // Without a correction this step the u_c fields are not read.
-        let none = budget_sample(&p, &f, None, 0.3);
+        let none = budget_sample(&p, &f, None, None, 0.3);
         assert_eq!(none.mean[PACKING_CORRECTION], 0.0);
     }
 
@@ -479,7 +506,7 @@ mod tests {
             let lim = packing_limiter_stress(f.solids_fraction[c], 0.57, 100.0, 3.0, 0.6, 0.01);
             f.isotropic_solid_stress[c] = 10.0 + lim;
         }
-        let faces = budget_faces(&p, &f, None);
+        let faces = budget_faces(&p, &f, None, None);
         let (w, e) = (g.cell(2, 2), g.cell(3, 2));
         let t = faces.x[g.xface(3, 2)];
         // p_p is uniform: no solid-pressure force, all of the isotropic gradient is the limiter.
@@ -504,7 +531,7 @@ mod tests {
             f.solids_bulk_viscosity[c] = 0.1;
             f.granular_temperature[c] = 1e-3;
         }
-        let faces = budget_faces(&p, &f, None);
+        let faces = budget_faces(&p, &f, None, None);
         // The stress pass with p_p = 0 leaves only the viscous part in a_int.
         let mut s = f.clone();
         crate::cpu::stress::stress_faces(&p, &mut s, g.ny, false);

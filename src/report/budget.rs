@@ -6,11 +6,12 @@ use crate::plot::{bar_chart_log, BarChart, BarGroup};
 use crate::postprocess::stress_budget::{read_stress_budget, TERMS};
 
 /// Legend names of the terms, in [`TERMS`] order.
-const TERM_LABELS: [&str; 5] = [
+const TERM_LABELS: [&str; 6] = [
     "solid pressure -grad p_p",
     "viscous div(sigma)",
     "explicit limiter",
     "packing correction u_c/dt",
+    "packing projection w/dt",
     "gas pressure -grad p / rho_p",
 ];
 

@@ -179,11 +179,11 @@ mod tests {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
         let case = crate::case::load_case(Path::new(path), &[]).unwrap();
         std::fs::write(dir.join("summary.json"), r#"{"status": "ok"}"#).unwrap();
-        // The case as an older binary wrote it: without `numerics.packing_projection`.
+        // The case as an older binary wrote it: without `numerics.packing_projection_passes`.
         let full = case_toml(&case).unwrap();
         let older: String = full
             .lines()
-            .filter(|l| !l.starts_with("packing_projection"))
+            .filter(|l| !l.starts_with("packing_projection_passes"))
             .map(|l| format!("{l}\n"))
             .collect();
         assert_ne!(older, full, "the key is in the written case");
@@ -191,7 +191,7 @@ mod tests {
         assert!(reusable(&dir, &case));
         // A case that asks for another value of it is not that run.
         let mut other = case.clone();
-        other.numerics.packing_projection = true;
+        other.numerics.packing_projection_passes = 2;
         assert!(!reusable(&dir, &other));
         // Nor is a different run, nor a failed one.
         let mut longer = case.clone();

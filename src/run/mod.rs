@@ -483,10 +483,17 @@ pub fn simulate_from<B: Backend>(
             let t = Instant::now();
             solver.backend.download_fields(&mut fields)?;
             let p = &solver.params;
+            let projected = p.packing_projection != 0;
             let moved = p.packing_implicit != 0
                 && (r.packing.iterations > 0 || !solver.backend.skips().second_scatter);
             let threshold = budget::bed_threshold(p);
-            let sample = budget::budget_sample(p, &fields, moved.then_some(p.dt_prev), threshold);
+            let sample = budget::budget_sample(
+                p,
+                &fields,
+                moved.then_some(p.dt_prev),
+                projected.then_some(p.dt),
+                threshold,
+            );
             rec.stress_budget
                 .add(&sample, threshold, r.packing_repeats > 0);
             rec.statistics_wall_time += t.elapsed().as_secs_f64();

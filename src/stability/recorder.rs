@@ -103,14 +103,18 @@ impl<B: Backend> Backend for Recorded<B> {
     fn gather_advect(&mut self) {
         self.inner.gather_advect()
     }
-    fn packing_projection(
+    fn projection_pass(
         &mut self,
         tolerance: f32,
         max_iterations: u32,
         check_interval: u32,
+        first: bool,
     ) -> Result<CgReport> {
         self.inner
-            .packing_projection(tolerance, max_iterations, check_interval)
+            .projection_pass(tolerance, max_iterations, check_interval, first)
+    }
+    fn projection_move(&mut self) {
+        self.inner.projection_move()
     }
     fn step_stats(&mut self) -> Result<StepStats> {
         let stats = self.inner.step_stats()?;

@@ -30,16 +30,40 @@ fn packing_projection_matches_cpu() {
     let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
     cpu.gather_advect();
     gpu.gather_advect();
-    let rc = cpu.packing_projection(1e-6, max_iterations, 4).unwrap();
-    let rg = gpu.packing_projection(1e-6, max_iterations, 4).unwrap();
-    println!("cpu {rc:?}\ngpu {rg:?}");
+    // Up to three passes, each on both backends with the pass's floor, as `Solver::step` runs
+    // them: a later pass only where a cell is still 0.005 past εmax.
+    for pass in 0..3 {
+        let mut p = params;
+        p.projection_floor = fluidbed::packing::projection_floor(p.solids_decode, pass);
+        for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
+            b.set_params(&p).unwrap();
+        }
+        let rc = cpu
+            .projection_pass(1e-6, max_iterations, 4, pass == 0)
+            .unwrap();
+        let rg = gpu
+            .projection_pass(1e-6, max_iterations, 4, pass == 0)
+            .unwrap();
+        println!("pass {pass}: cpu {rc:?}\ngpu {rg:?}");
+        assert!(rc.converged && rg.converged);
+        assert_eq!(rc.iterations == 0, rg.iterations == 0, "pass {pass}");
+        if pass == 0 {
+            assert!(rc.iterations > 0);
+            let packed = download(&mut cpu).1.projection_rhs;
+            assert!(
+                packed.iter().filter(|&&r| r > 0.0).count() > 10,
+                "the test should pack cells past εmax"
+            );
+        }
+        if rc.iterations == 0 {
+            break;
+        }
+    }
+    cpu.projection_move();
+    gpu.projection_move();
     let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
     let (pc, fc) = download(&mut cpu);
     let (pg, fg) = download(&mut gpu);
-    assert!(
-        fc.projection_rhs.iter().filter(|&&r| r > 0.0).count() > 10,
-        "the test should pack cells past εmax"
-    );
     // εp* is a scatter of the parcels moved by the new velocities, which differ by a few ulp
     // (the gather's parity bound): a parcel's counts change by one where its moved position
     // crosses a fixed-point quantum, ~1e-6 of εp.
