@@ -28,9 +28,6 @@ pub struct StepReport {
     /// The velocity projection's solve (zero iterations where it did not run or had nothing
     /// to push apart).
     pub projection: CgReport,
-    /// Projection passes run in this step (the last found nothing left past its floor, or was
-    /// the last allowed).
-    pub projection_passes: u32,
     pub stats: StepStats,
 }
 
@@ -233,8 +230,7 @@ impl<B: Backend> Solver<B> {
         // With the projection the correction still runs, on positions only (below): without it
         // the projection's pull-back of the scatter's noise kept a bed at rest moving
         // (docs/decisions/0020).
-        let correct = self.params.packing_implicit != 0;
-        let packing = if correct {
+        let packing = if self.params.packing_implicit != 0 {
             let r = self.packing_solve()?;
             // Zero iterations: εp already solves the system to the tolerance (no cell stiff
             // enough to need a correction), so nothing moves.
@@ -252,7 +248,7 @@ impl<B: Backend> Solver<B> {
         // same Δt (a fixed-point iteration on the nonlinear εp of the moved parcels).
         let mut packing = packing;
         let mut packing_repeats = 0;
-        let repeats = if correct {
+        let repeats = if self.params.packing_implicit != 0 {
             self.numerics.packing_repeats
         } else {
             0
@@ -320,10 +316,10 @@ impl<B: Backend> Solver<B> {
         )?;
         self.backend.correct();
         self.backend.gather_advect();
-        let (projection, projection_passes) = if self.params.packing_projection != 0 {
+        let projection = if self.params.packing_projection != 0 {
             self.packing_projection()?
         } else {
-            (CgReport::default(), 0)
+            CgReport::default()
         };
         let stats = self.backend.step_stats()?;
 
@@ -339,23 +335,20 @@ impl<B: Backend> Solver<B> {
             packing,
             packing_repeats,
             projection,
-            projection_passes,
             stats,
         })
     }
 
     /// Pass 6b: the projection's passes (the first removes every excess past its floor; a
     /// later one runs while a cell is still more than `PROJECTION_REPEAT_EXCESS` past εmax, up
-    /// to `numerics.packing_projection_passes`), then the move. The passes' summed report and
-    /// their count.
-    fn packing_projection(&mut self) -> Result<(CgReport, u32)> {
+    /// to `numerics.packing_projection_passes`), then the move. The passes' summed report.
+    fn packing_projection(&mut self) -> Result<CgReport> {
         let passes = self.numerics.packing_projection_passes.max(1) as u32;
         let check_interval = self.numerics.cg_check_interval as u32;
         let mut report = CgReport {
             converged: true,
             ..Default::default()
         };
-        let mut ran = 0;
         for pass in 0..passes {
             let floor = projection_floor(self.params.solids_decode, pass);
             if self.params.projection_floor != floor {
@@ -368,7 +361,6 @@ impl<B: Backend> Solver<B> {
                 check_interval,
                 pass == 0,
             )?;
-            ran += 1;
             report.iterations += r.iterations;
             report.relative_residual = r.relative_residual;
             report.converged &= r.converged;
@@ -377,7 +369,7 @@ impl<B: Backend> Solver<B> {
             }
         }
         self.backend.projection_move();
-        Ok((report, ran))
+        Ok(report)
     }
 
     pub fn download(&mut self, parcels: &mut Parcels, fields: &mut Fields) -> Result<()> {
