@@ -3,6 +3,7 @@
 //! - [`backends`]: the backend factory the verification suite is written over (`cpu`, `gpu`);
 //! - [`compare`]: GPU-against-CPU comparisons of arrays (relative bound, ulps, `flat`);
 //! - [`rng`]: the seeded test RNG;
+//! - [`wgsl_harness`]: the shipped WGSL closures evaluated on the device, one entry point each;
 //! - here: cases from `cases/`, the reduced bubbling bed, `download`, temporary output folders.
 //!
 //! Not every test file uses every helper, hence the `dead_code` allowances.
@@ -12,6 +13,7 @@
 pub mod backends;
 pub mod compare;
 pub mod rng;
+pub mod wgsl_harness;
 
 use fluidbed::backend::Backend;
 use fluidbed::case::{load_case, Case};
