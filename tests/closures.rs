@@ -1,6 +1,11 @@
 // Expected values are written with the digits the hand calculation (f64 Python) gave.
 #![allow(clippy::excessive_precision)]
-//! Integration tests of the pure physics closures in `src/closures.rs` (SPEC §2.3–2.4).
+//! Integration tests of the pure physics closures in `src/closures.rs` (SPEC §2.3–2.4) and of
+//! their WGSL twins in `shaders/closures.wgsl`: every table is one generic function over
+//! [`ClosureEval`], instantiated once per backend (`cpu::<table>` on `fluidbed::closures`,
+//! `gpu::<table>` on the shipped WGSL through the harness in `tests/common/wgsl_harness.rs`).
+//! The GPU tables skip with a printed line where no adapter exists, unless
+//! FLUIDBED_REQUIRE_GPU=1.
 //!
 //! Every expected value below was computed independently of the Rust code (by hand / python3 in
 //! f64, from the formulas in SPEC §2.3–2.4); the arithmetic is written out above each assertion.
@@ -12,9 +17,358 @@
 //! near εmax, or a finite difference) the tolerance is wider and the reason is given next to it.
 //! Where the distance to εmax matters, the expected value is computed from the f32-rounded inputs
 //! (e.g. 0.59f32 = 0.5899999737739563, 0.6f32 = 0.6000000238418579), and that is said in a comment.
+//! The same tolerances hold on the device: Vulkan allows division and sqrt 2.5–3 ulp and pow
+//! (exp2 ∘ log2) a few ulp more, a few 1e-7 relative per operation, which the amplification
+//! stated next to each wider tolerance keeps inside it.
 
-use fluidbed::closures::*;
-use fluidbed::params::GRAVITY;
+use fluidbed::closures::{self as cpu_closures, VelocityGradient};
+use fluidbed::params::{Params, GRAVITY};
+use std::sync::Mutex;
+
+mod common;
+
+use common::wgsl_harness::{closure_harness, ClosureHarness};
+
+/// The closures the tables call, with the signatures of `fluidbed::closures` (units there).
+/// Implemented by the CPU functions ([`Cpu`]) and by their WGSL twins on the device ([`Gpu`]).
+#[allow(clippy::too_many_arguments)]
+trait ClosureEval {
+    fn drag_over_solids_fraction(
+        &self,
+        eps_p: f32,
+        slip: f32,
+        gas_density: f32,
+        gas_viscosity: f32,
+        diameter: f32,
+    ) -> f32;
+    fn radial_distribution(&self, eps_p: f32, packing_limit: f32, g0_max: f32) -> f32;
+    fn solid_pressure(&self, eps_p: f32, rho_p: f32, theta: f32, e: f32, g0: f32) -> f32;
+    fn bulk_viscosity(&self, eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32) -> f32;
+    fn shear_viscosity(&self, eps_p: f32, rho_p: f32, d_p: f32, theta: f32, e: f32, g0: f32)
+        -> f32;
+    fn collisional_dissipation(
+        &self,
+        eps_p: f32,
+        rho_p: f32,
+        d_p: f32,
+        theta: f32,
+        e: f32,
+        g0: f32,
+    ) -> f32;
+    fn divergence(&self, g: VelocityGradient) -> f32;
+    fn strain_rate_squared(&self, g: VelocityGradient) -> f32;
+    fn compression_heating_bound(&self, g: VelocityGradient, dx: f32, dy: f32) -> f32;
+    fn algebraic_granular_temperature(
+        &self,
+        eps_p: f32,
+        grad: VelocityGradient,
+        beta: f32,
+        rho_p: f32,
+        d_p: f32,
+        e: f32,
+        g0: f32,
+        theta_min: f32,
+        theta_max: f32,
+    ) -> f32;
+    fn bounded_granular_temperature(
+        &self,
+        eps_p: f32,
+        grad: VelocityGradient,
+        beta: f32,
+        rho_p: f32,
+        d_p: f32,
+        e: f32,
+        g0: f32,
+        theta_min: f32,
+        theta_max: f32,
+        compression_bound: f32,
+    ) -> f32;
+    fn mppic_stress(
+        &self,
+        eps_p: f32,
+        ps: f32,
+        exponent: f32,
+        packing_limit: f32,
+        eps_small: f32,
+    ) -> f32;
+    fn packing_limiter_stress(
+        &self,
+        eps_p: f32,
+        onset: f32,
+        ps: f32,
+        exponent: f32,
+        packing_limit: f32,
+        eps_small: f32,
+    ) -> f32;
+    fn mppic_stiffness(
+        &self,
+        eps_p: f32,
+        ps: f32,
+        exponent: f32,
+        packing_limit: f32,
+        eps_small: f32,
+    ) -> f32;
+    fn overpacked_stiffness(&self, p: &Params) -> f32;
+    fn packing_stress_stiffness(&self, p: &Params, eps_p: f32) -> f32;
+    fn implicit_packing_stress(&self, p: &Params, eps_p: f32) -> f32;
+}
+
+/// The CPU closures, `fluidbed::closures`.
+struct Cpu;
+
+impl ClosureEval for Cpu {
+    fn drag_over_solids_fraction(&self, ep: f32, slip: f32, rho: f32, mu: f32, d: f32) -> f32 {
+        cpu_closures::drag_over_solids_fraction(ep, slip, rho, mu, d)
+    }
+    fn radial_distribution(&self, ep: f32, lim: f32, g0_max: f32) -> f32 {
+        cpu_closures::radial_distribution(ep, lim, g0_max)
+    }
+    fn solid_pressure(&self, ep: f32, rho: f32, th: f32, e: f32, g0: f32) -> f32 {
+        cpu_closures::solid_pressure(ep, rho, th, e, g0)
+    }
+    fn bulk_viscosity(&self, ep: f32, rho: f32, d: f32, th: f32, e: f32, g0: f32) -> f32 {
+        cpu_closures::bulk_viscosity(ep, rho, d, th, e, g0)
+    }
+    fn shear_viscosity(&self, ep: f32, rho: f32, d: f32, th: f32, e: f32, g0: f32) -> f32 {
+        cpu_closures::shear_viscosity(ep, rho, d, th, e, g0)
+    }
+    fn collisional_dissipation(&self, ep: f32, rho: f32, d: f32, th: f32, e: f32, g0: f32) -> f32 {
+        cpu_closures::collisional_dissipation(ep, rho, d, th, e, g0)
+    }
+    fn divergence(&self, g: VelocityGradient) -> f32 {
+        g.divergence()
+    }
+    fn strain_rate_squared(&self, g: VelocityGradient) -> f32 {
+        g.strain_rate_squared()
+    }
+    fn compression_heating_bound(&self, g: VelocityGradient, dx: f32, dy: f32) -> f32 {
+        cpu_closures::compression_heating_bound(g, dx, dy)
+    }
+    fn algebraic_granular_temperature(
+        &self,
+        ep: f32,
+        g: VelocityGradient,
+        beta: f32,
+        rho: f32,
+        d: f32,
+        e: f32,
+        g0: f32,
+        t_min: f32,
+        t_max: f32,
+    ) -> f32 {
+        cpu_closures::algebraic_granular_temperature(ep, g, beta, rho, d, e, g0, t_min, t_max)
+    }
+    fn bounded_granular_temperature(
+        &self,
+        ep: f32,
+        g: VelocityGradient,
+        beta: f32,
+        rho: f32,
+        d: f32,
+        e: f32,
+        g0: f32,
+        t_min: f32,
+        t_max: f32,
+        bound: f32,
+    ) -> f32 {
+        cpu_closures::bounded_granular_temperature(ep, g, beta, rho, d, e, g0, t_min, t_max, bound)
+    }
+    fn mppic_stress(&self, ep: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
+        cpu_closures::mppic_stress(ep, ps, b, lim, es)
+    }
+    fn packing_limiter_stress(&self, ep: f32, on: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
+        cpu_closures::packing_limiter_stress(ep, on, ps, b, lim, es)
+    }
+    fn mppic_stiffness(&self, ep: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
+        cpu_closures::mppic_stiffness(ep, ps, b, lim, es)
+    }
+    fn overpacked_stiffness(&self, p: &Params) -> f32 {
+        cpu_closures::overpacked_stiffness(p)
+    }
+    fn packing_stress_stiffness(&self, p: &Params, ep: f32) -> f32 {
+        cpu_closures::packing_stress_stiffness(p, ep)
+    }
+    fn implicit_packing_stress(&self, p: &Params, ep: f32) -> f32 {
+        cpu_closures::implicit_packing_stress(p, ep)
+    }
+}
+
+/// The WGSL twins in `shaders/closures.wgsl`, one device dispatch per call.
+struct Gpu(&'static Mutex<ClosureHarness>);
+
+impl Gpu {
+    /// The shared harness, or `None` (after a printed skip line) without an adapter.
+    fn new(test_name: &str) -> Option<Gpu> {
+        closure_harness(test_name).map(Gpu)
+    }
+
+    /// `closure` at one call, `params` as the uniform (only the implicit packing stress reads it).
+    fn call(&self, closure: &str, args: &[f32], params: &Params) -> f32 {
+        // A panicking table (a failed assertion) never holds the lock, so poisoning only
+        // follows a harness panic, which has already failed its own test.
+        let harness = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        harness.eval(closure, &[args], params)[0]
+    }
+
+    /// A call of a closure that does not read `params`.
+    fn plain(&self, closure: &str, args: &[f32]) -> f32 {
+        self.call(closure, args, &bytemuck::Zeroable::zeroed())
+    }
+}
+
+/// A gradient as the harness passes it (four slots, the WGSL struct's field order).
+fn slots(g: VelocityGradient) -> [f32; 4] {
+    [g.dudx, g.dudy, g.dvdx, g.dvdy]
+}
+
+impl ClosureEval for Gpu {
+    fn drag_over_solids_fraction(&self, ep: f32, slip: f32, rho: f32, mu: f32, d: f32) -> f32 {
+        self.plain("drag_over_solids_fraction", &[ep, slip, rho, mu, d])
+    }
+    fn radial_distribution(&self, ep: f32, lim: f32, g0_max: f32) -> f32 {
+        self.plain("radial_distribution", &[ep, lim, g0_max])
+    }
+    fn solid_pressure(&self, ep: f32, rho: f32, th: f32, e: f32, g0: f32) -> f32 {
+        self.plain("solid_pressure", &[ep, rho, th, e, g0])
+    }
+    fn bulk_viscosity(&self, ep: f32, rho: f32, d: f32, th: f32, e: f32, g0: f32) -> f32 {
+        self.plain("bulk_viscosity", &[ep, rho, d, th, e, g0])
+    }
+    fn shear_viscosity(&self, ep: f32, rho: f32, d: f32, th: f32, e: f32, g0: f32) -> f32 {
+        self.plain("shear_viscosity", &[ep, rho, d, th, e, g0])
+    }
+    fn collisional_dissipation(&self, ep: f32, rho: f32, d: f32, th: f32, e: f32, g0: f32) -> f32 {
+        self.plain("collisional_dissipation", &[ep, rho, d, th, e, g0])
+    }
+    fn divergence(&self, g: VelocityGradient) -> f32 {
+        self.plain("divergence", &slots(g))
+    }
+    fn strain_rate_squared(&self, g: VelocityGradient) -> f32 {
+        self.plain("strain_rate_squared", &slots(g))
+    }
+    fn compression_heating_bound(&self, g: VelocityGradient, dx: f32, dy: f32) -> f32 {
+        let [a, b, c, d] = slots(g);
+        self.plain("compression_heating_bound", &[a, b, c, d, dx, dy])
+    }
+    /// WGSL has no unbounded twin: the stress pass always bounds the compression work, and an
+    /// unbounded Θ is the bounded one with the bound disabled.
+    fn algebraic_granular_temperature(
+        &self,
+        ep: f32,
+        g: VelocityGradient,
+        beta: f32,
+        rho: f32,
+        d: f32,
+        e: f32,
+        g0: f32,
+        t_min: f32,
+        t_max: f32,
+    ) -> f32 {
+        self.bounded_granular_temperature(ep, g, beta, rho, d, e, g0, t_min, t_max, f32::INFINITY)
+    }
+    fn bounded_granular_temperature(
+        &self,
+        ep: f32,
+        g: VelocityGradient,
+        beta: f32,
+        rho: f32,
+        d: f32,
+        e: f32,
+        g0: f32,
+        t_min: f32,
+        t_max: f32,
+        bound: f32,
+    ) -> f32 {
+        // The CPU disables the bound with +∞; a shader may assume no infinities (WGSL allows
+        // it), so the harness disables it with f32::MAX, past any Θ, which min() then ignores.
+        let bound = if bound == f32::INFINITY {
+            f32::MAX
+        } else {
+            bound
+        };
+        let [a, b, c, dd] = slots(g);
+        self.plain(
+            "bounded_granular_temperature",
+            &[ep, a, b, c, dd, beta, rho, d, e, g0, t_min, t_max, bound],
+        )
+    }
+    fn mppic_stress(&self, ep: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
+        self.plain("mppic_stress", &[ep, ps, b, lim, es])
+    }
+    fn packing_limiter_stress(&self, ep: f32, on: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
+        self.plain("packing_limiter_stress", &[ep, on, ps, b, lim, es])
+    }
+    fn mppic_stiffness(&self, ep: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
+        self.plain("mppic_stiffness", &[ep, ps, b, lim, es])
+    }
+    fn overpacked_stiffness(&self, p: &Params) -> f32 {
+        self.call("overpacked_stiffness", &[], p)
+    }
+    fn packing_stress_stiffness(&self, p: &Params, ep: f32) -> f32 {
+        self.call("packing_stress_stiffness", &[ep], p)
+    }
+    fn implicit_packing_stress(&self, p: &Params, ep: f32) -> f32 {
+        self.call("implicit_packing_stress", &[ep], p)
+    }
+}
+
+/// Each table as a `#[test]` on both backends: `cpu::<table>` and `gpu::<table>`.
+macro_rules! on_both_backends {
+    ($($table:ident),* $(,)?) => {
+        mod cpu {
+            $( #[test] fn $table() { super::$table(&super::Cpu); } )*
+        }
+        mod gpu {
+            $(
+                #[test]
+                fn $table() {
+                    if let Some(gpu) = super::Gpu::new(concat!("gpu::", stringify!($table))) {
+                        super::$table(&gpu);
+                    }
+                }
+            )*
+        }
+    };
+}
+
+on_both_backends![
+    drag_ergun_branch_dense,
+    drag_wen_yu_branch_dilute,
+    drag_zero_slip_is_finite,
+    drag_branch_switch_at_eps_g_0_8,
+    drag_cd_switch_at_eg_re_1000,
+    drag_single_particle_terminal_velocity,
+    radial_distribution_values,
+    radial_distribution_cap,
+    solid_pressure_values,
+    bulk_viscosity_values,
+    shear_viscosity_values,
+    collisional_dissipation_values,
+    velocity_gradient_invariants,
+    granular_temperature_pure_shear_hand_root,
+    granular_temperature_zero_gradient_gives_theta_min,
+    granular_temperature_compression_heating_is_bounded,
+    granular_temperature_satisfies_energy_balance,
+    granular_temperature_clamps,
+    mppic_stress_values,
+    mppic_stress_floor_branch,
+    packing_limiter_zero_below_onset_and_continuous,
+    mppic_stiffness_hand_values,
+    mppic_stiffness_matches_finite_difference,
+    overpacked_stiffness_is_a_cell_per_step,
+];
+
+/// The harness shader (the shipped closures.wgsl, composed as the passes compose it, plus the
+/// harness's entry points) validates with naga, no adapter needed: a closure whose WGSL
+/// signature drifts from the harness's argument list fails here on every machine.
+#[test]
+fn closure_harness_shader_validates() {
+    if let Err(e) =
+        fluidbed::gpu::validate_wgsl("closure harness", &common::wgsl_harness::shader_source())
+    {
+        panic!("{e}");
+    }
+}
 
 const RHO_P: f32 = 2500.0;
 const D_P: f32 = 7e-4;
@@ -47,8 +401,8 @@ fn assert_rel(actual: f32, expected: f64, tol: f64, what: &str) {
     );
 }
 
-fn drag(eps_p: f32, slip: f32) -> f32 {
-    drag_over_solids_fraction(eps_p, slip, RHO_G, MU_G, D_P)
+fn drag<C: ClosureEval>(c: &C, eps_p: f32, slip: f32) -> f32 {
+    c.drag_over_solids_fraction(eps_p, slip, RHO_G, MU_G, D_P)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -56,8 +410,7 @@ fn drag(eps_p: f32, slip: f32) -> f32 {
 // ---------------------------------------------------------------------------------------------
 
 /// Ergun branch (εg < 0.8): β/εp = 150 εp μg/(εg dp²) + 1.75 ρg |slip|/dp.
-#[test]
-fn drag_ergun_branch_dense() {
+fn drag_ergun_branch_dense<C: ClosureEval>(c: &C) {
     // 1.75*1.225/7e-4 = 3062.5 (per m/s of slip)
     // εp = 0.3:  150*0.3*1.7894e-5/(0.7*(7e-4)^2)  = 2347.609329446064
     // εp = 0.45: 150*0.45*1.7894e-5/(0.55*(7e-4)^2) = 4481.799628942486
@@ -84,7 +437,7 @@ fn drag_ergun_branch_dense() {
     ];
     for (ep, slip, expected) in cases {
         assert_rel(
-            drag(ep, slip),
+            drag(c, ep, slip),
             expected,
             TOL,
             &format!("Ergun β/εp at εp={ep}, slip={slip}"),
@@ -94,8 +447,7 @@ fn drag_ergun_branch_dense() {
 
 /// Wen–Yu branch (εg ≥ 0.8, εg Re < 1000). With Cd = 24/(εg Re)[1 + 0.15 (εg Re)^0.687] the
 /// β/εp = (3/4) Cd εg ρg |slip| εg^(−2.65)/dp simplifies to 18 μg/dp² [1 + 0.15 (εg Re)^0.687] εg^(−2.65).
-#[test]
-fn drag_wen_yu_branch_dilute() {
+fn drag_wen_yu_branch_dilute<C: ClosureEval>(c: &C) {
     // 18*1.7894e-5/(7e-4)^2 = 657.3306122448979
     // Re = 1.225*7e-4*slip/1.7894e-5: slip 0.5 -> 23.960545434, slip 3 -> 143.763272605
     // 0.999^-2.65 = 1.00265484375679, 0.9^-2.65 = 1.3220788266842707
@@ -115,7 +467,7 @@ fn drag_wen_yu_branch_dilute() {
     ];
     for (ep, slip, expected) in cases {
         assert_rel(
-            drag(ep, slip),
+            drag(c, ep, slip),
             expected,
             TOL,
             &format!("Wen–Yu β/εp at εp={ep}, slip={slip}"),
@@ -125,32 +477,31 @@ fn drag_wen_yu_branch_dilute() {
 
 /// Zero slip must be finite in both branches (no division by Re = 0); at εp → 0 the Wen–Yu
 /// branch tends to Stokes drag per unit particle volume, 18 μg/dp².
-#[test]
-fn drag_zero_slip_is_finite() {
+fn drag_zero_slip_is_finite<C: ClosureEval>(c: &C) {
     // εp = 0: 18*1.7894e-5/(7e-4)^2 * 1^-2.65 = 657.3306122448979 (Stokes)
     assert_rel(
-        drag(0.0, 0.0),
+        drag(c, 0.0, 0.0),
         657.3306122448979,
         TOL,
         "Stokes limit β/εp at εp=0",
     );
     // εp = 0.001: 657.3306122448979 * 0.999^-2.65 = 657.3306122*1.002654844 = 659.0757223169632
     assert_rel(
-        drag(0.001, 0.0),
+        drag(c, 0.001, 0.0),
         659.0757223169632,
         TOL,
         "β/εp at εp=0.001, slip=0",
     );
     // εp = 0.1: 657.3306122448979 * 0.9^-2.65 = 657.3306122*1.322078827 = 869.0428845803879
     assert_rel(
-        drag(0.1, 0.0),
+        drag(c, 0.1, 0.0),
         869.0428845803879,
         TOL,
         "β/εp at εp=0.1, slip=0",
     );
     // Ergun at zero slip: 150*0.45*1.7894e-5/(0.55*(7e-4)^2) = 4481.799628942486
     assert_rel(
-        drag(0.45, 0.0),
+        drag(c, 0.45, 0.0),
         4481.799628942486,
         TOL,
         "β/εp at εp=0.45, slip=0",
@@ -159,13 +510,12 @@ fn drag_zero_slip_is_finite() {
 
 /// Branch switch at εg = 0.8: Wen–Yu just above, Ergun just below. The two formulas differ by
 /// ~20 % here, so the wrong branch on either side fails.
-#[test]
-fn drag_branch_switch_at_eps_g_0_8() {
+fn drag_branch_switch_at_eps_g_0_8<C: ClosureEval>(c: &C) {
     // εp = 0.19 (εg = 0.81, Wen–Yu): 0.81^-2.65 = 1.7478924239668578,
     // εg Re = 0.81*23.960545 = 19.408042, ^0.687 = 7.670849126,
     // 657.3306122*(1 + 0.15*7.670849126)*1.747892424 = 2470.9486851308693
     assert_rel(
-        drag(0.19, 0.5),
+        drag(c, 0.19, 0.5),
         2470.9486851308693,
         TOL,
         "Wen–Yu at εp=0.19",
@@ -173,17 +523,22 @@ fn drag_branch_switch_at_eps_g_0_8() {
     // same with slip 3: εg Re = 116.448251, ^0.687 = 26.268383612,
     // 657.3306122*(1 + 0.15*26.268383612)*1.747892424 = 5676.075295034991
     assert_rel(
-        drag(0.19, 3.0),
+        drag(c, 0.19, 3.0),
         5676.075295034991,
         TOL,
         "Wen–Yu at εp=0.19, slip 3",
     );
     // εp = 0.21 (εg = 0.79, Ergun): 150*0.21*1.7894e-5/(0.79*(7e-4)^2) + 1531.25
     //   = 1456.1121157323687 + 1531.25 = 2987.3621157323687
-    assert_rel(drag(0.21, 0.5), 2987.3621157323687, TOL, "Ergun at εp=0.21");
+    assert_rel(
+        drag(c, 0.21, 0.5),
+        2987.3621157323687,
+        TOL,
+        "Ergun at εp=0.21",
+    );
     // 1456.1121157323687 + 9187.5 = 10643.612115732369
     assert_rel(
-        drag(0.21, 3.0),
+        drag(c, 0.21, 3.0),
         10643.612115732369,
         TOL,
         "Ergun at εp=0.21, slip 3",
@@ -191,15 +546,14 @@ fn drag_branch_switch_at_eps_g_0_8() {
 }
 
 /// Cd switch at εg Re = 1000 (εp = 0.1, εg = 0.9). Needs a slip of ~23 m/s for 700 µm in air.
-#[test]
-fn drag_cd_switch_at_eg_re_1000() {
+fn drag_cd_switch_at_eg_re_1000<C: ClosureEval>(c: &C) {
     // slip 22.96: Re = 1.225*7e-4*22.96/1.7894e-5 = 1100.268246, εg Re = 990.241422 < 1000,
     // (εg Re)^0.687 = 114.307342495,
     // β/εp = 657.3306122*(1 + 0.15*114.307342495)*1.322078827 = 15769.740282145698
     // (the 0.44 branch would give 0.75*0.44*22.96*1.225*0.9^-1.65/7e-4 = 15776.97479508368,
     //  4.6e-4 away, so the wrong branch fails at 1e-5)
     assert_rel(
-        drag(0.1, 22.96),
+        drag(c, 0.1, 22.96),
         15769.740282145698,
         TOL,
         "Cd formula branch, εg Re = 990",
@@ -209,7 +563,7 @@ fn drag_cd_switch_at_eg_re_1000() {
     //      = 16099.935516063179
     // (the Re-dependent formula would give 15978.625698270213, 0.75 % away)
     assert_rel(
-        drag(0.1, 23.43),
+        drag(c, 0.1, 23.43),
         16099.935516063179,
         TOL,
         "Cd = 0.44 branch, εg Re = 1010",
@@ -218,14 +572,13 @@ fn drag_cd_switch_at_eg_re_1000() {
 
 /// SPEC §2.3: a single parcel in still gas reaches the Schiller–Naumann terminal velocity, i.e.
 /// (β/εp)|_{εp→0} · vt = (ρp − ρg) g. Bisection on the drag function itself.
-#[test]
-fn drag_single_particle_terminal_velocity() {
-    fn terminal(rho_p: f32, d_p: f32) -> f32 {
+fn drag_single_particle_terminal_velocity<C: ClosureEval>(c: &C) {
+    fn terminal<C: ClosureEval>(c: &C, rho_p: f32, d_p: f32) -> f32 {
         let weight = (rho_p - RHO_G) * GRAVITY;
         let (mut lo, mut hi) = (0.01f32, 20.0f32);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if drag_over_solids_fraction(0.0, mid, RHO_G, MU_G, d_p) * mid < weight {
+            if c.drag_over_solids_fraction(0.0, mid, RHO_G, MU_G, d_p) * mid < weight {
                 lo = mid;
             } else {
                 hi = mid;
@@ -237,10 +590,10 @@ fn drag_single_particle_terminal_velocity() {
     // 700 µm, 2500 kg/m³: vt = 4.9957233 m/s (Re = 239.4), SPEC: 5.00 m/s
     // 500 µm, 2660 kg/m³: vt = 3.8352965 m/s (Re = 131.3), SPEC: 3.84 m/s
     // Bisection on f32 drag: 1e-5 relative is well within what f32 resolves here.
-    let vt = terminal(2500.0, 7e-4);
+    let vt = terminal(c, 2500.0, 7e-4);
     assert_rel(vt, 4.9957233131519, TOL, "terminal velocity 700 µm");
     assert!((vt - 5.00).abs() < 0.005, "SPEC: 5.00 m/s, got {vt}");
-    let vt = terminal(2660.0, 5e-4);
+    let vt = terminal(c, 2660.0, 5e-4);
     assert_rel(vt, 3.8352964855012814, TOL, "terminal velocity 500 µm");
     assert!((vt - 3.84).abs() < 0.005, "SPEC: 3.84 m/s, got {vt}");
 }
@@ -249,33 +602,32 @@ fn drag_single_particle_terminal_velocity() {
 // §2.4 KTGF closures
 // ---------------------------------------------------------------------------------------------
 
-#[test]
-fn radial_distribution_values() {
+fn radial_distribution_values<C: ClosureEval>(c: &C) {
     let g0_max = 1000.0;
     // εp = 0.001: 1/(1 − (0.001/0.6)^(1/3)) = 1/(1 − 0.118563) = 1.1345111731933535
     assert_rel(
-        radial_distribution(0.001, EPS_MAX, g0_max),
+        c.radial_distribution(0.001, EPS_MAX, g0_max),
         1.1345111731933535,
         TOL,
         "g0(0.001)",
     );
     // εp = 0.1: 1/(1 − (1/6)^(1/3)) = 1/(1 − 0.550321) = 2.223809568345353
     assert_rel(
-        radial_distribution(0.1, EPS_MAX, g0_max),
+        c.radial_distribution(0.1, EPS_MAX, g0_max),
         2.223809568345353,
         TOL,
         "g0(0.1)",
     );
     // εp = 0.3: 1/(1 − 0.5^(1/3)) = 1/(1 − 0.793701) = 4.847322101863074
     assert_rel(
-        radial_distribution(0.3, EPS_MAX, g0_max),
+        c.radial_distribution(0.3, EPS_MAX, g0_max),
         4.847322101863074,
         TOL,
         "g0(0.3)",
     );
     // εp = 0.45: 1/(1 − 0.75^(1/3)) = 1/(1 − 0.908560) = 10.936168434558907
     assert_rel(
-        radial_distribution(0.45, EPS_MAX, g0_max),
+        c.radial_distribution(0.45, EPS_MAX, g0_max),
         10.936168434558907,
         TOL,
         "g0(0.45)",
@@ -283,7 +635,7 @@ fn radial_distribution_values() {
     // εp = 0.55: 1/(1 − (11/12)^(1/3)) = 1/(1 − 0.971413) = 34.98066684890492.
     // 1 − r^(1/3) = 0.0286 amplifies f32 rounding ~35×: tolerance 3e-5.
     assert_rel(
-        radial_distribution(0.55, EPS_MAX, g0_max),
+        c.radial_distribution(0.55, EPS_MAX, g0_max),
         34.98066684890492,
         3e-5,
         "g0(0.55)",
@@ -292,7 +644,7 @@ fn radial_distribution_values() {
     // 1/(1 − 0.98333324^(1/3)) = 178.99537102045198 (decimal inputs: 178.996265).
     // 1 − r^(1/3) = 0.0056 amplifies f32 rounding ~180×: tolerance 1e-4.
     assert_rel(
-        radial_distribution(0.59, EPS_MAX, g0_max),
+        c.radial_distribution(0.59, EPS_MAX, g0_max),
         178.99537102045198,
         1e-4,
         "g0(0.59)",
@@ -300,29 +652,27 @@ fn radial_distribution_values() {
 }
 
 /// g0 is capped: εp ≥ εmax (and anything whose formula value exceeds g0_max) gives g0_max.
-#[test]
-fn radial_distribution_cap() {
+fn radial_distribution_cap<C: ClosureEval>(c: &C) {
     let g0_max = 1000.0f32;
     // εp = 0.6 = εmax: formula diverges (1/0) -> g0_max
-    assert_eq!(radial_distribution(0.6, EPS_MAX, g0_max), g0_max);
+    assert_eq!(c.radial_distribution(0.6, EPS_MAX, g0_max), g0_max);
     // εp = 0.7 > εmax: g0_max
-    assert_eq!(radial_distribution(0.7, EPS_MAX, g0_max), g0_max);
+    assert_eq!(c.radial_distribution(0.7, EPS_MAX, g0_max), g0_max);
     // εp = 0.599: formula gives 1/(1 − (0.599/0.6)^(1/3)) = 1798.9996 > 1000 -> g0_max
-    assert_eq!(radial_distribution(0.599, EPS_MAX, g0_max), g0_max);
+    assert_eq!(c.radial_distribution(0.599, EPS_MAX, g0_max), g0_max);
     // with a higher cap the same εp = 0.599 is below it: f32 inputs give 1798.915590681282;
     // 1 − r^(1/3) = 5.6e-4 amplifies f32 rounding ~1800×: tolerance 1e-3.
     assert_rel(
-        radial_distribution(0.599, EPS_MAX, 1e4),
+        c.radial_distribution(0.599, EPS_MAX, 1e4),
         1798.915590681282,
         1e-3,
         "g0(0.599), cap 1e4",
     );
     // εp = 0: g0 = 1/(1 − 0) = 1
-    assert_eq!(radial_distribution(0.0, EPS_MAX, g0_max), 1.0);
+    assert_eq!(c.radial_distribution(0.0, EPS_MAX, g0_max), 1.0);
 }
 
-#[test]
-fn solid_pressure_values() {
+fn solid_pressure_values<C: ClosureEval>(c: &C) {
     // p_p = εp ρp Θ + 2 ρp (1+e) εp² g0 Θ
     let cases: [(f32, f32, f32, f32, f64); 5] = [
         // 0.001*2500*0.05 + 2*2500*1.9*0.001²*1.13451117*0.05 = 0.125 + 5.388928e-4 = 0.12553889280575
@@ -338,7 +688,7 @@ fn solid_pressure_values() {
     ];
     for (ep, th, e, g0, expected) in cases {
         assert_rel(
-            solid_pressure(ep, RHO_P, th, e, g0),
+            c.solid_pressure(ep, RHO_P, th, e, g0),
             expected,
             TOL,
             &format!("p_p at εp={ep}, Θ={th}, e={e}"),
@@ -346,8 +696,7 @@ fn solid_pressure_values() {
     }
 }
 
-#[test]
-fn bulk_viscosity_values() {
+fn bulk_viscosity_values<C: ClosureEval>(c: &C) {
     // λp = (4/3) εp ρp dp g0 (1+e) (Θ/π)^(1/2); (Θ/π)^(1/2): Θ=0.05 -> 0.126156626101,
     // Θ=1e-3 -> 0.0178412411615, Θ=0.01 -> 0.0564189583548, Θ=0.1 -> 0.178412411615
     let cases: [(f32, f32, f32, f32, f64); 5] = [
@@ -364,7 +713,7 @@ fn bulk_viscosity_values() {
     ];
     for (ep, th, e, g0, expected) in cases {
         assert_rel(
-            bulk_viscosity(ep, RHO_P, D_P, th, e, g0),
+            c.bulk_viscosity(ep, RHO_P, D_P, th, e, g0),
             expected,
             TOL,
             &format!("λp at εp={ep}, Θ={th}, e={e}"),
@@ -372,8 +721,7 @@ fn bulk_viscosity_values() {
     }
 }
 
-#[test]
-fn shear_viscosity_values() {
+fn shear_viscosity_values<C: ClosureEval>(c: &C) {
     // μp = 10 ρp dp √(Θπ)/(96 εp g0 (1+e)) [1 + 0.8 εp g0 (1+e)]² + 0.8 εp ρp dp g0 (1+e) √(Θ/π)
     let cases: [(f32, f32, f32, f32, f64); 5] = [
         // a = 1 + 0.8*0.001*1.13451117*1.9 = 1.001724457;
@@ -399,7 +747,7 @@ fn shear_viscosity_values() {
     ];
     for (ep, th, e, g0, expected) in cases {
         assert_rel(
-            shear_viscosity(ep, RHO_P, D_P, th, e, g0),
+            c.shear_viscosity(ep, RHO_P, D_P, th, e, g0),
             expected,
             TOL,
             &format!("μp at εp={ep}, Θ={th}, e={e}"),
@@ -407,8 +755,7 @@ fn shear_viscosity_values() {
     }
 }
 
-#[test]
-fn collisional_dissipation_values() {
+fn collisional_dissipation_values<C: ClosureEval>(c: &C) {
     // γΘ = 12 (1 − e²) g0 ρp εp² Θ^(3/2) / (dp √π); Θ^(3/2): 0.05 -> 0.0111803399,
     // 1e-3 -> 3.16227766e-5, 0.01 -> 1e-3, 0.1 -> 0.0316227766; √π = 1.7724538509
     let cases: [(f32, f32, f32, f32, f64); 5] = [
@@ -427,7 +774,7 @@ fn collisional_dissipation_values() {
         // 1 − e² at e = 0.99 is 0.0199, computed in f32 from 0.99f32² (≈ 1.2e-6 relative
         // cancellation error, 60× amplified): still within 1e-5.
         assert_rel(
-            collisional_dissipation(ep, RHO_P, D_P, th, e, g0),
+            c.collisional_dissipation(ep, RHO_P, D_P, th, e, g0),
             expected,
             TOL,
             &format!("γΘ at εp={ep}, Θ={th}, e={e}"),
@@ -435,13 +782,12 @@ fn collisional_dissipation_values() {
     }
     // Elastic collisions (e = 1) dissipate nothing.
     assert_eq!(
-        collisional_dissipation(0.45, RHO_P, D_P, 0.1, 1.0, G0_045),
+        c.collisional_dissipation(0.45, RHO_P, D_P, 0.1, 1.0, G0_045),
         0.0
     );
 }
 
-#[test]
-fn velocity_gradient_invariants() {
+fn velocity_gradient_invariants<C: ClosureEval>(c: &C) {
     let g = VelocityGradient {
         dudx: 0.3,
         dudy: 2.0,
@@ -449,9 +795,9 @@ fn velocity_gradient_invariants() {
         dvdy: -0.1,
     };
     // ∇·v = 0.3 + (−0.1) = 0.2
-    assert_rel(g.divergence(), 0.2, TOL, "divergence");
+    assert_rel(c.divergence(g), 0.2, TOL, "divergence");
     // D = [[0.3, 0.75], [0.75, −0.1]], D:D = 0.09 + 0.01 + 2*0.75² = 1.225
-    assert_rel(g.strain_rate_squared(), 1.225, TOL, "D:D");
+    assert_rel(c.strain_rate_squared(g), 1.225, TOL, "D:D");
     // Pure rotation (dudy = −dvdx): D = 0 off-diagonal -> D:D = 0
     let rot = VelocityGradient {
         dudx: 0.0,
@@ -459,7 +805,7 @@ fn velocity_gradient_invariants() {
         dvdx: -3.0,
         dvdy: 0.0,
     };
-    assert_eq!(rot.strain_rate_squared(), 0.0);
+    assert_eq!(c.strain_rate_squared(rot), 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -490,8 +836,7 @@ fn ref_gamma(ep: f64, th: f64, e: f64, g0: f64) -> f64 {
 /// (a) Pure shear (only ∂u/∂y or ∂v/∂x nonzero): ∇·v = 0, 2 D:D = γ̇², so the balance
 /// εp μp γ̇² = γΘ + 3βΘ with μp = Kμ √Θ, γΘ = K4 Θ^(3/2) gives, for x = √Θ,
 /// K4 x² + 3β x − εp Kμ γ̇² = 0.
-#[test]
-fn granular_temperature_pure_shear_hand_root() {
+fn granular_temperature_pure_shear_hand_root<C: ClosureEval>(c: &C) {
     // Case 1: εp 0.45, e 0.9, g0 10.9361684, β = 0, ∂u/∂y = 100 1/s.
     // Kμ = μp(Θ=1) = 10*2500*7e-4*√π/(96*0.45*10.9361684*1.9)*8.480339186² (= 2.48504)
     //      + 0.8*0.45*2500*7e-4*10.9361684*1.9/√π (= 7.38559) = 9.87063662416404
@@ -504,7 +849,7 @@ fn granular_temperature_pure_shear_hand_root() {
         dvdx: 0.0,
         dvdy: 0.0,
     };
-    let th = algebraic_granular_temperature(0.45, g, 0.0, RHO_P, D_P, 0.9, G0_045, 0.0, 100.0);
+    let th = c.algebraic_granular_temperature(0.45, g, 0.0, RHO_P, D_P, 0.9, G0_045, 0.0, 100.0);
     assert_rel(th, 0.004365817546650799, TOL, "pure shear, β = 0");
 
     // Case 2: εp 0.45, e 0.99, g0 10.9361684, β = 2706 (≈ 0.45 * Ergun β/εp at slip 0.5),
@@ -515,7 +860,8 @@ fn granular_temperature_pure_shear_hand_root() {
     // A = 0.45*10.3105056*1e4 = 46397.275403191205, B = 3*2706 = 8118
     // x = (−8118 + √(8118² + 4*1065593.5214*46397.2754))/(2*1065593.5214) = 0.2048910252809378
     // Θ = x² = 0.04198033224067389
-    let th = algebraic_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.99, G0_045, 0.0, 100.0);
+    let th =
+        c.algebraic_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.99, G0_045, 0.0, 100.0);
     assert_rel(
         th,
         0.04198033224067389,
@@ -537,7 +883,7 @@ fn granular_temperature_pure_shear_hand_root() {
         dvdx: 50.0,
         dvdy: 0.0,
     };
-    let th = algebraic_granular_temperature(0.3, g, 1163.66, RHO_P, D_P, 0.9, G0_03, 0.0, 100.0);
+    let th = c.algebraic_granular_temperature(0.3, g, 1163.66, RHO_P, D_P, 0.9, G0_03, 0.0, 100.0);
     assert_rel(
         th,
         0.0012071653469218984,
@@ -547,8 +893,7 @@ fn granular_temperature_pure_shear_hand_root() {
 }
 
 /// (b) No velocity gradient: nothing produces fluctuation energy, Θ = theta_min.
-#[test]
-fn granular_temperature_zero_gradient_gives_theta_min() {
+fn granular_temperature_zero_gradient_gives_theta_min<C: ClosureEval>(c: &C) {
     let zero = VelocityGradient::default();
     let theta_min = 1e-6f32;
     for (ep, e, g0, beta) in [
@@ -558,7 +903,8 @@ fn granular_temperature_zero_gradient_gives_theta_min() {
         (0.45, 0.99, G0_045, 0.0),
         (0.55, 0.9, G0_055, 4524.5),
     ] {
-        let th = algebraic_granular_temperature(ep, zero, beta, RHO_P, D_P, e, g0, theta_min, 1.0);
+        let th =
+            c.algebraic_granular_temperature(ep, zero, beta, RHO_P, D_P, e, g0, theta_min, 1.0);
         assert_eq!(th, theta_min, "zero gradient at εp={ep}, e={e}, β={beta}");
     }
     // No solids at all: theta_min as well.
@@ -569,7 +915,7 @@ fn granular_temperature_zero_gradient_gives_theta_min() {
         dvdy: 0.0,
     };
     assert_eq!(
-        algebraic_granular_temperature(0.0, g, 0.0, RHO_P, D_P, 0.9, 1.0, theta_min, 1.0),
+        c.algebraic_granular_temperature(0.0, g, 0.0, RHO_P, D_P, 0.9, 1.0, theta_min, 1.0),
         theta_min
     );
 }
@@ -584,18 +930,17 @@ fn granular_temperature_zero_gradient_gives_theta_min() {
 /// - e 0.999: K4 107041.279, K1 23259.6681, A 301.012578: Θ_full 1.02701244 (past the 1 m²/s²
 ///   cap), Θ_nc 7.43782496e-4, bounded 9.52115829e-4.
 /// - e 1.0: K4 0, no finite root; Θ_nc = (A/3β)² = 1.37623623e-3, bounded 1.58456956e-3.
-#[test]
-fn granular_temperature_compression_heating_is_bounded() {
+fn granular_temperature_compression_heating_is_bounded<C: ClosureEval>(c: &C) {
     let g = VelocityGradient {
         dudx: -5.0,
         dudy: 0.0,
         dvdx: 0.0,
         dvdy: 0.0,
     };
-    let bound = compression_heating_bound(g, 0.005, 0.005);
+    let bound = c.compression_heating_bound(g, 0.005, 0.005);
     assert_rel(bound, 2.0833333333333337e-4, TOL, "bound");
     let t = |e: f32, b: f32| {
-        bounded_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, e, G0_045, 0.0, 100.0, b)
+        c.bounded_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, e, G0_045, 0.0, 100.0, b)
     };
     // Rounding: f32 roots of a quadratic whose B nearly cancels (K1∇·v against 3β): 1e-4.
     assert_rel(
@@ -624,12 +969,12 @@ fn granular_temperature_compression_heating_is_bounded() {
     assert_rel(t(1.0, bound), 1.5845695649295106e-3, 1e-4, "e 1.0 bounded");
     // Expansion is a sink: the bound leaves it alone.
     let expanding = VelocityGradient { dudx: 5.0, ..g };
-    let b = compression_heating_bound(expanding, 0.005, 0.005);
+    let b = c.compression_heating_bound(expanding, 0.005, 0.005);
     assert_eq!(
-        bounded_granular_temperature(
+        c.bounded_granular_temperature(
             0.45, expanding, 2706.0, RHO_P, D_P, 0.999, G0_045, 0.0, 100.0, b
         ),
-        algebraic_granular_temperature(
+        c.algebraic_granular_temperature(
             0.45, expanding, 2706.0, RHO_P, D_P, 0.999, G0_045, 0.0, 100.0
         )
     );
@@ -639,8 +984,7 @@ fn granular_temperature_compression_heating_is_bounded() {
 /// 0 = −p_p ∇·v + εp μp 2 D:D + εp (λp − ⅔ μp)(∇·v)² − γΘ − 3βΘ
 /// to 1e-3 of the largest term, for shear with expansion, compression, dilute and dense cells.
 /// The residual is evaluated in f64 with the independent reference closures above.
-#[test]
-fn granular_temperature_satisfies_energy_balance() {
+fn granular_temperature_satisfies_energy_balance<C: ClosureEval>(c: &C) {
     // (εp, e, g0, β, gradient, Θ from python3's f64 quadratic root)
     let cases: [(f64, f64, f32, f32, VelocityGradient, f64); 5] = [
         // shear + slight expansion (∇·v = 0.2): B = 4469.87 > 0
@@ -715,7 +1059,7 @@ fn granular_temperature_satisfies_energy_balance() {
         ),
     ];
     for (ep, e, g0, beta, g, theta_ref) in cases {
-        let th32 = algebraic_granular_temperature(
+        let th32 = c.algebraic_granular_temperature(
             ep as f32, g, beta, RHO_P, D_P, e as f32, g0, 0.0, 100.0,
         );
         let th = th32 as f64;
@@ -748,8 +1092,7 @@ fn granular_temperature_satisfies_energy_balance() {
 }
 
 /// (d) Clamping to [theta_min, theta_max].
-#[test]
-fn granular_temperature_clamps() {
+fn granular_temperature_clamps<C: ClosureEval>(c: &C) {
     // εp 0.1, e 0.99, g0 2.22380957, β = 0, ∂u/∂y = 200 1/s:
     // Kμ = 1.6881367405726213, K4 = 12*0.0199*2.22380957*2500*0.01/(7e-4*√π) = 10700.37380753038
     // A = 0.1*1.68813674*200² = 6752.546962290486, Θ = A/K4 = 0.6310571091954175 > 0.1
@@ -760,11 +1103,11 @@ fn granular_temperature_clamps() {
         dvdy: 0.0,
     };
     assert_eq!(
-        algebraic_granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 0.1),
+        c.algebraic_granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 0.1),
         0.1
     );
     // with a cap above it the unclamped root comes back
-    let th = algebraic_granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 1.0);
+    let th = c.algebraic_granular_temperature(0.1, g, 0.0, RHO_P, D_P, 0.99, G0_01, 1e-6, 1.0);
     assert_rel(
         th,
         0.6310571091954175,
@@ -781,7 +1124,7 @@ fn granular_temperature_clamps() {
         dvdy: 0.0,
     };
     assert_eq!(
-        algebraic_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.9, G0_045, 1e-6, 0.1),
+        c.algebraic_granular_temperature(0.45, g, 2706.0, RHO_P, D_P, 0.9, G0_045, 1e-6, 0.1),
         1e-6
     );
 
@@ -794,7 +1137,7 @@ fn granular_temperature_clamps() {
         dvdy: 0.0,
     };
     assert_eq!(
-        algebraic_granular_temperature(0.3, g, 0.0, RHO_P, D_P, 1.0, G0_03, 1e-6, 0.1),
+        c.algebraic_granular_temperature(0.3, g, 0.0, RHO_P, D_P, 1.0, G0_03, 1e-6, 0.1),
         0.1
     );
 }
@@ -807,33 +1150,32 @@ const PS: f32 = 10.0;
 const B_EXP: f32 = 3.0;
 const EPS_S: f32 = 1e-7;
 
-#[test]
-fn mppic_stress_values() {
+fn mppic_stress_values<C: ClosureEval>(c: &C) {
     // τ = Ps εp^b / max(εmax − εp, ε_s (1 − εp)), Ps 10, b 3, εmax 0.6, ε_s 1e-7
     // εp = 0.1: 10*0.001/0.5 = 0.02
     assert_rel(
-        mppic_stress(0.1, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.1, PS, B_EXP, EPS_MAX, EPS_S),
         0.02,
         TOL,
         "τ(0.1)",
     );
     // εp = 0.3: 10*0.027/0.3 = 0.9
     assert_rel(
-        mppic_stress(0.3, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.3, PS, B_EXP, EPS_MAX, EPS_S),
         0.9,
         TOL,
         "τ(0.3)",
     );
     // εp = 0.45: 10*0.091125/0.15 = 6.075
     assert_rel(
-        mppic_stress(0.45, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.45, PS, B_EXP, EPS_MAX, EPS_S),
         6.075,
         TOL,
         "τ(0.45)",
     );
     // εp = 0.55: 10*0.166375/0.05 = 33.275
     assert_rel(
-        mppic_stress(0.55, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.55, PS, B_EXP, EPS_MAX, EPS_S),
         33.275,
         TOL,
         "τ(0.55)",
@@ -841,28 +1183,27 @@ fn mppic_stress_values() {
     // εp = 0.59 from the f32 inputs (gap 0.6f32 − 0.59f32 = 0.01000005):
     // 10*0.5899999738³/0.0100000501 = 205.3779443278728 (decimal inputs: 205.379)
     assert_rel(
-        mppic_stress(0.59, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.59, PS, B_EXP, EPS_MAX, EPS_S),
         205.3779443278728,
         TOL,
         "τ(0.59)",
     );
     // zero solids, zero stress
-    assert_eq!(mppic_stress(0.0, PS, B_EXP, EPS_MAX, EPS_S), 0.0);
+    assert_eq!(c.mppic_stress(0.0, PS, B_EXP, EPS_MAX, EPS_S), 0.0);
 }
 
 /// The ε_s (1 − εp) floor of the denominator takes over at and beyond εmax.
-#[test]
-fn mppic_stress_floor_branch() {
+fn mppic_stress_floor_branch<C: ClosureEval>(c: &C) {
     // εp = 0.6 = εmax: max(0, 1e-7*0.4) = 4e-8, τ = 10*0.216/4e-8 = 5.4e7
     assert_rel(
-        mppic_stress(0.6, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.6, PS, B_EXP, EPS_MAX, EPS_S),
         5.4e7,
         TOL,
         "τ(0.6) on the floor",
     );
     // εp = 0.65 > εmax: max(−0.05, 1e-7*0.35) = 3.5e-8, τ = 10*0.274625/3.5e-8 = 78464285.71428572
     assert_rel(
-        mppic_stress(0.65, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stress(0.65, PS, B_EXP, EPS_MAX, EPS_S),
         78464285.71428572,
         TOL,
         "τ(0.65) on the floor",
@@ -871,31 +1212,30 @@ fn mppic_stress_floor_branch() {
     // εp = 0.59: max(0.01, 0.05*0.41 = 0.0205) = 0.0205, τ = 10*0.205379/0.0205 = 100.18487804878046
     // (f32 inputs: 100.18485678755926; the gap branch would give 205.379)
     assert_rel(
-        mppic_stress(0.59, PS, B_EXP, EPS_MAX, 0.05),
+        c.mppic_stress(0.59, PS, B_EXP, EPS_MAX, 0.05),
         100.18485678755926,
         TOL,
         "τ(0.59), ε_s = 0.05",
     );
     // εp = 0.55 is still on the gap branch: max(0.05, 0.0225) = 0.05, τ = 33.275
     assert_rel(
-        mppic_stress(0.55, PS, B_EXP, EPS_MAX, 0.05),
+        c.mppic_stress(0.55, PS, B_EXP, EPS_MAX, 0.05),
         33.275,
         TOL,
         "τ(0.55), ε_s = 0.05",
     );
     // εp = 0.7: 10*0.343/(0.05*0.3) = 228.66666666666657
     assert_rel(
-        mppic_stress(0.7, PS, B_EXP, EPS_MAX, 0.05),
+        c.mppic_stress(0.7, PS, B_EXP, EPS_MAX, 0.05),
         228.66666666666657,
         TOL,
         "τ(0.7), ε_s = 0.05",
     );
 }
 
-#[test]
-fn packing_limiter_zero_below_onset_and_continuous() {
+fn packing_limiter_zero_below_onset_and_continuous<C: ClosureEval>(c: &C) {
     let onset = 0.95 * 0.6f32; // default onset 0.95 εmax = 0.57
-    let lim = |ep: f32| packing_limiter_stress(ep, onset, PS, B_EXP, EPS_MAX, EPS_S);
+    let lim = |ep: f32| c.packing_limiter_stress(ep, onset, PS, B_EXP, EPS_MAX, EPS_S);
     // Zero at and below the onset.
     for ep in [0.0f32, 0.001, 0.1, 0.3, 0.45, 0.55, 0.5699, onset] {
         assert_eq!(lim(ep), 0.0, "limiter must vanish at εp={ep} ≤ onset");
@@ -913,7 +1253,7 @@ fn packing_limiter_zero_below_onset_and_continuous() {
     let expected =
         61.7309338989941 * (3.0 / onset as f64 + 1.0 / (0.6f32 as f64 - onset as f64)) * delta;
     assert_rel(lim(above), expected, 2e-3, "limiter just above onset");
-    let tau_onset = mppic_stress(onset, PS, B_EXP, EPS_MAX, EPS_S);
+    let tau_onset = c.mppic_stress(onset, PS, B_EXP, EPS_MAX, EPS_S);
     assert!(
         lim(above) < 1e-3 * tau_onset,
         "jump at onset: {} vs τ(onset) {}",
@@ -923,7 +1263,7 @@ fn packing_limiter_zero_below_onset_and_continuous() {
 
     // Another parameter set: Ps 100, b 2, onset 0.3:
     // 100*0.45²/0.15 − 100*0.3²/0.3 = 135 − 30 = 105 (f32 inputs: 104.99995946885102)
-    let lim2 = packing_limiter_stress(0.45, 0.3, 100.0, 2.0, EPS_MAX, EPS_S);
+    let lim2 = c.packing_limiter_stress(0.45, 0.3, 100.0, 2.0, EPS_MAX, EPS_S);
     assert_rel(
         lim2,
         104.99995946885102,
@@ -931,31 +1271,30 @@ fn packing_limiter_zero_below_onset_and_continuous() {
         "limiter Ps 100, b 2, onset 0.3",
     );
     assert_eq!(
-        packing_limiter_stress(0.29, 0.3, 100.0, 2.0, EPS_MAX, EPS_S),
+        c.packing_limiter_stress(0.29, 0.3, 100.0, 2.0, EPS_MAX, EPS_S),
         0.0
     );
 }
 
-#[test]
-fn mppic_stiffness_hand_values() {
+fn mppic_stiffness_hand_values<C: ClosureEval>(c: &C) {
     // Gap branch: dτ/dεp = τ (b/εp + 1/(εmax − εp))
     // εp = 0.1: 0.02*(30 + 2) = 0.64
     assert_rel(
-        mppic_stiffness(0.1, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stiffness(0.1, PS, B_EXP, EPS_MAX, EPS_S),
         0.64,
         TOL,
         "dτ/dε(0.1)",
     );
     // εp = 0.45: 6.075*(3/0.45 + 1/0.15) = 6.075*13.3333 = 81.0
     assert_rel(
-        mppic_stiffness(0.45, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stiffness(0.45, PS, B_EXP, EPS_MAX, EPS_S),
         81.0,
         TOL,
         "dτ/dε(0.45)",
     );
     // εp = 0.55: 33.275*(3/0.55 + 20) = 847.0 (f32 inputs: 846.9996905)
     assert_rel(
-        mppic_stiffness(0.55, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stiffness(0.55, PS, B_EXP, EPS_MAX, EPS_S),
         846.9996905327866,
         TOL,
         "dτ/dε(0.55)",
@@ -963,14 +1302,14 @@ fn mppic_stiffness_hand_values() {
     // Floor branch (ε_s = 0.05): dτ/dεp = τ (b/εp + 1/(1 − εp))
     // εp = 0.7: 228.6667*(3/0.7 + 1/0.3) = 228.6667*7.6190476 = 1742.2222222222215
     assert_rel(
-        mppic_stiffness(0.7, PS, B_EXP, EPS_MAX, 0.05),
+        c.mppic_stiffness(0.7, PS, B_EXP, EPS_MAX, 0.05),
         1742.2222222222215,
         TOL,
         "dτ/dε(0.7), ε_s 0.05",
     );
     // εp = 0.59: 100.184857*(3/0.59 + 1/0.41) = 753.7678422900393 (f32 inputs)
     assert_rel(
-        mppic_stiffness(0.59, PS, B_EXP, EPS_MAX, 0.05),
+        c.mppic_stiffness(0.59, PS, B_EXP, EPS_MAX, 0.05),
         753.7678422900393,
         TOL,
         "dτ/dε(0.59), ε_s 0.05",
@@ -979,7 +1318,7 @@ fn mppic_stiffness_hand_values() {
     // εp = 0.65, ε_s 1e-7: floor 3.5e-8 < 6e-5 -> 10*0.274625/6e-5*(3/0.65 + 1/0.35)
     //   = 45770.8333*7.4725275 = 342023.80952380947
     assert_rel(
-        mppic_stiffness(0.65, PS, B_EXP, EPS_MAX, EPS_S),
+        c.mppic_stiffness(0.65, PS, B_EXP, EPS_MAX, EPS_S),
         342023.80952380947,
         TOL,
         "dτ/dε(0.65) min gap",
@@ -987,8 +1326,7 @@ fn mppic_stiffness_hand_values() {
 }
 
 /// The stiffness equals a central finite difference of `mppic_stress`, on both branches.
-#[test]
-fn mppic_stiffness_matches_finite_difference() {
+fn mppic_stiffness_matches_finite_difference<C: ClosureEval>(c: &C) {
     // (εp, ε_s, natural length scale of τ on its branch, distance to the branch switch)
     // Gap branch: τ ∝ εp^b/(εmax − εp), scale min(εp, εmax − εp). Floor branch: τ ∝ εp^b/(1 − εp),
     // scale min(εp, 1 − εp). The switch is at εp = (εmax − ε_s)/(1 − ε_s): ≈ εmax for ε_s = 1e-7,
@@ -1017,11 +1355,11 @@ fn mppic_stiffness_matches_finite_difference() {
         let h = (1e-3 * scale).min(0.5 * to_switch) as f32;
         let (lo, hi) = (ep - h, ep + h);
         let dh = (hi - lo) as f64; // exact f32 spacing actually used
-        let fd = (mppic_stress(hi, PS, B_EXP, EPS_MAX, es) as f64
-            - mppic_stress(lo, PS, B_EXP, EPS_MAX, es) as f64)
+        let fd = (c.mppic_stress(hi, PS, B_EXP, EPS_MAX, es) as f64
+            - c.mppic_stress(lo, PS, B_EXP, EPS_MAX, es) as f64)
             / dh;
         assert_rel(
-            mppic_stiffness(ep, PS, B_EXP, EPS_MAX, es),
+            c.mppic_stiffness(ep, PS, B_EXP, EPS_MAX, es),
             fd,
             1e-3,
             &format!("dτ/dε vs FD at εp={ep}, ε_s={es}"),
@@ -1036,8 +1374,7 @@ fn mppic_stiffness_matches_finite_difference() {
 /// 1.73611111e7 Pa at Δt = 2e-4 s and 6.94444444e5 Pa at Δt = 1e-3 s (below the slope, which
 /// then holds). The slope comes from the 0.004 gap εmax − ε_b of two f32 values (relative
 /// rounding ~6e-8 × 0.6/0.004 ≈ 1e-5), hence 1e-4.
-#[test]
-fn overpacked_stiffness_is_a_cell_per_step() {
+fn overpacked_stiffness_is_a_cell_per_step<C: ClosureEval>(c: &C) {
     let case = fluidbed::case::load_case(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
         &[
@@ -1049,30 +1386,30 @@ fn overpacked_stiffness_is_a_cell_per_step() {
     .unwrap();
     let mut p = fluidbed::params::Params::from_case(&case, &fluidbed::solver::case_grid(&case));
     p.dt = 2e-4;
-    assert_rel(overpacked_stiffness(&p), 1.73611111e7, 1e-4, "ρp (h/Δt)²");
+    assert_rel(c.overpacked_stiffness(&p), 1.73611111e7, 1e-4, "ρp (h/Δt)²");
     assert_rel(
-        packing_stress_stiffness(&p, 0.61),
+        c.packing_stress_stiffness(&p, 0.61),
         1.73611111e7,
         1e-4,
         "τ′(0.61)",
     );
     // Below εmax nothing changes: the branch slope.
     assert_rel(
-        packing_stress_stiffness(&p, 0.598),
+        c.packing_stress_stiffness(&p, 0.598),
         1.32295581e6,
         1e-4,
         "τ′(0.598)",
     );
     // τ(0.61) = τ(ε_b) + slope (εmax − ε_b) + 1.736e7 × 0.01 = 184195.113 Pa.
     assert_rel(
-        implicit_packing_stress(&p, 0.61),
+        c.implicit_packing_stress(&p, 0.61),
         184195.113,
         1e-4,
         "τ(0.61)",
     );
     p.dt = 1e-3;
     assert_rel(
-        overpacked_stiffness(&p),
+        c.overpacked_stiffness(&p),
         1.32295581e6,
         1e-4,
         "the slope at Δt = 1e-3 s",
