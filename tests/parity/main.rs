@@ -1,7 +1,8 @@
 //! Every GPU pass against its CPU twin on the same input (issue 3), one file per pass, plus the
-//! device CG on a manufactured solution. The input is a realistic mid-run state: the reduced bubbling bed
-//! (30 × 42 cells, 20 000 parcels) after 150 CPU steps with a short inflow ramp, so the bed is
-//! moving, the limiter is active, Θ and the viscosities are non-zero and gas flows everywhere.
+//! CG on manufactured solutions, each solved on both backends. The input is a realistic mid-run
+//! state: the reduced bubbling bed (30 × 42 cells, 20 000 parcels) after 150 CPU steps with a
+//! short inflow ramp, so the bed is moving, the limiter is active, Θ and the viscosities are
+//! non-zero and gas flows everywhere.
 //!
 //! Tolerances: both backends evaluate the same f32 formulas in the same order, but WGSL allows
 //! pow/exp2/log2 a few ulp, sqrt and division 2.5 ulp (Vulkan precision rules), and the shader

@@ -1,6 +1,8 @@
-//! Pass 5, the pressure CG: a manufactured solution with both preconditioners, the step system, the multigrid hierarchy.
+//! Pass 5, the pressure CG: manufactured solutions with both preconditioners, solved on each
+//! backend, the step system, the multigrid hierarchy.
 
 use super::*;
+use common::backends::{make_backend, BackendKind};
 
 /// y = A x on the CPU in f64 (the exact operator of the f32 coefficients).
 fn apply_f64(params: &Params, f: &Fields, x: &[f64]) -> Vec<f64> {
@@ -39,12 +41,9 @@ fn norm(v: &[f64]) -> f64 {
 /// Manufactured solution: the pressure matrix of the mid-run state (variable coefficients, a
 /// Dirichlet outlet row, walls), p* = a field with a few cells per half-wave plus a linear
 /// part, b = A p* in f64. (A very smooth p* has ‖A p*‖ ≪ ‖D p*‖ and its f32 residual floor, printed
-/// below, would sit above the tolerance.)
-/// From p = 0 the device CG must reach ‖b − A p‖ ≤ tol ‖b‖ (checked here in f64, independently
-/// of what the device reports) and p must approach p*, with either preconditioner; multigrid
-/// must need far fewer iterations than Jacobi (the reason it exists).
-#[test]
-fn device_cg_solves_a_manufactured_system() {
+/// below, would sit above the tolerance.) Returns the state with b as the right-hand side and
+/// p = 0, and p*.
+fn manufactured_system() -> (Params, Parcels, Fields, Vec<f64>) {
     let (_, params, parcels, mut fields) = mid_run_state(150);
     let g = params.grid();
     let mut exact = vec![0.0f64; g.n_cells()];
@@ -60,9 +59,28 @@ fn device_cg_solves_a_manufactured_system() {
     let b = apply_f64(&params, &fields, &exact);
     fields.pressure_rhs = b.iter().map(|&v| v as f32).collect();
     fields.pressure.iter_mut().for_each(|p| *p = 0.0);
-    let Some((mut cpu, mut gpu)) = both("device_cg", &params, &parcels, &fields) else {
-        return;
-    };
+    (params, parcels, fields, exact)
+}
+
+/// The (preconditioner, check interval) pairs the manufactured system is solved with.
+const MANUFACTURED_SOLVES: [(Preconditioner, u32); 6] = [
+    (Preconditioner::Jacobi, 1),
+    (Preconditioner::Jacobi, 8),
+    (Preconditioner::Jacobi, 64),
+    (Preconditioner::Multigrid, 1),
+    (Preconditioner::Multigrid, 4),
+    (Preconditioner::Multigrid, 64),
+];
+
+/// The manufactured system solved on `kind` from p = 0 with each of [`MANUFACTURED_SOLVES`]:
+/// ‖b − A p‖ ≤ tol ‖b‖ (checked here in f64, independently of what the backend reports), p
+/// close to p*, and multigrid in far fewer iterations than Jacobi (the reason it exists).
+/// Returns the iteration count of each solve, `None` where the GPU is skipped.
+fn cg_solves_the_manufactured_system(kind: BackendKind, name: &str) -> Option<Vec<u32>> {
+    let (params, parcels, fields, exact) = manufactured_system();
+    let mut be = make_backend(kind, &params, name)?;
+    be.set_params(&params).unwrap();
+    let b: Vec<f64> = fields.pressure_rhs.iter().map(|&v| v as f64).collect();
     // An f32 pressure cannot carry a residual below the rounding of p itself: |δp| ≤ ε/2 |p*|
     // per cell gives ‖A δp‖ up to ~ε ‖D p*‖ (D the diagonal), relative to ‖b‖:
     let dp: Vec<f64> = exact
@@ -74,54 +92,36 @@ fn device_cg_solves_a_manufactured_system() {
     println!("f32 residual floor of this system: {floor:.3e}");
     let tol = 1e-6f32;
     let mut iterations = Vec::new();
-    for (pc, k) in [
-        (Preconditioner::Jacobi, 1u32),
-        (Preconditioner::Jacobi, 8),
-        (Preconditioner::Jacobi, 64),
-        (Preconditioner::Multigrid, 1),
-        (Preconditioner::Multigrid, 4),
-        (Preconditioner::Multigrid, 64),
-    ] {
-        gpu.upload(&parcels, &fields).unwrap();
-        let rep = gpu.pressure_solve(tol, 2000, k, pc).unwrap();
-        iterations.push((pc, rep.iterations));
-        let (_, fg) = download(&mut gpu);
-        let p: Vec<f64> = fg.pressure.iter().map(|&v| v as f64).collect();
+    for (pc, k) in MANUFACTURED_SOLVES {
+        be.upload(&parcels, &fields).unwrap();
+        let rep = be.pressure_solve(tol, 2000, k, pc).unwrap();
+        iterations.push(rep.iterations);
+        let (_, f) = download(be.as_mut());
+        let p: Vec<f64> = f.pressure.iter().map(|&v| v as f64).collect();
         let ap = apply_f64(&params, &fields, &p);
-        let b32: Vec<f64> = fields.pressure_rhs.iter().map(|&v| v as f64).collect();
-        let r: Vec<f64> = b32.iter().zip(&ap).map(|(b, a)| b - a).collect();
-        let rel = norm(&r) / norm(&b32);
+        let r: Vec<f64> = b.iter().zip(&ap).map(|(b, a)| b - a).collect();
+        let rel = norm(&r) / norm(&b);
         let err: Vec<f64> = p.iter().zip(&exact).map(|(a, b)| a - b).collect();
         let rel_err = norm(&err) / norm(&exact);
         println!(
-            "{pc:?}, check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
+            "{kind:?} {pc:?}, check interval {k}: {} iterations, reported {:.3e}, true residual {rel:.3e}, error {rel_err:.3e}",
             rep.iterations, rep.relative_residual
         );
-        assert!(rep.converged, "device CG did not converge: {rep:?}");
-        // The recursively updated residual the device tests drifts from the true one by about
+        assert!(rep.converged, "{kind:?} CG did not converge: {rep:?}");
+        // The recursively updated residual the solver tests drifts from the true one by about
         // the f32 floor above; the true residual must be within tol plus twice that floor.
         let bound = tol as f64 + 2.0 * floor;
         assert!(
             rel <= bound,
-            "true residual {rel:e} above tol + 2 × floor = {bound:e}"
+            "{kind:?}: true residual {rel:e} above tol + 2 × floor = {bound:e}"
         );
         // The error is at most κ times the residual; with a smooth p* it is far smaller.
-        assert!(rel_err < 1e-3, "solution error {rel_err:e}");
-        if k == 1 {
-            let cpu_rep = {
-                cpu.upload(&parcels, &fields).unwrap();
-                cpu.pressure_solve(tol, 2000, k, pc).unwrap()
-            };
-            println!("cpu: {} iterations", cpu_rep.iterations);
-            // Same algorithm, f32 vs f64 dot products: iteration counts agree to a few percent.
-            let (a, c) = (rep.iterations as f64, cpu_rep.iterations as f64);
-            assert!(
-                (a - c).abs() <= 0.1 * c + 2.0,
-                "gpu {a} vs cpu {c} iterations"
-            );
-        }
+        assert!(rel_err < 1e-3, "{kind:?}: solution error {rel_err:e}");
     }
-    let count = |p: Preconditioner| iterations.iter().find(|(q, _)| *q == p).unwrap().1;
+    let count = |p: Preconditioner| {
+        let k = MANUFACTURED_SOLVES.iter().position(|s| s.0 == p).unwrap();
+        iterations[k]
+    };
     let (jacobi, multigrid) = (
         count(Preconditioner::Jacobi),
         count(Preconditioner::Multigrid),
@@ -130,8 +130,35 @@ fn device_cg_solves_a_manufactured_system() {
     // fifth of the count it pays for itself with room.
     assert!(
         5 * multigrid <= jacobi,
-        "multigrid {multigrid} iterations vs Jacobi {jacobi}"
+        "{kind:?}: multigrid {multigrid} iterations vs Jacobi {jacobi}"
     );
+    Some(iterations)
+}
+
+#[test]
+fn cpu_cg_solves_a_manufactured_system() {
+    cg_solves_the_manufactured_system(BackendKind::Cpu, "cpu_cg");
+}
+
+/// The device CG on the manufactured system, and at a check interval of 1 (where both stop at
+/// the same iteration) in the CPU's number of iterations.
+#[test]
+fn device_cg_solves_a_manufactured_system() {
+    let Some(gpu) = cg_solves_the_manufactured_system(BackendKind::Gpu, "device_cg") else {
+        return;
+    };
+    let cpu = cg_solves_the_manufactured_system(BackendKind::Cpu, "device_cg").unwrap();
+    for (k, (pc, interval)) in MANUFACTURED_SOLVES.iter().enumerate() {
+        if *interval == 1 {
+            println!("{pc:?}: gpu {} vs cpu {} iterations", gpu[k], cpu[k]);
+            // Same algorithm, f32 vs f64 dot products: iteration counts agree to a few percent.
+            let (a, c) = (gpu[k] as f64, cpu[k] as f64);
+            assert!(
+                (a - c).abs() <= 0.1 * c + 2.0,
+                "{pc:?}: gpu {a} vs cpu {c} iterations"
+            );
+        }
+    }
 }
 
 #[test]
