@@ -161,6 +161,109 @@ fn device_cg_solves_a_manufactured_system() {
     }
 }
 
+/// A pressure system like the bed's on the CPU unit test's 45 × 70 grid, over the bubbling
+/// bed's domain (11 × 10 mm cells; the unit test's 5 mm ones would leave the case's probes
+/// outside): face coefficients spread over two decades, walls and inlet closed, outlet on top;
+/// b = A p* for a random kPa-sized p* (a rough p* keeps ‖D p*‖ near ‖b‖, so an f32 p can
+/// resolve the tolerance). Returns the parameters, parcels, the state with p = 0, and p*.
+fn random_bed_system() -> (Params, Parcels, Fields, Vec<f64>) {
+    let case = common::reduced_bubbling_bed(&["domain.nx=45", "domain.ny=70", "bed.parcels=500"]);
+    let params = Params::from_case(&case, &case_grid(&case));
+    let g = params.grid();
+    let mut f = Fields::new(&g);
+    let mut rng = common::rng::Rng::new(3);
+    let mut coef = || 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
+    for j in 0..g.ny {
+        for i in 1..g.nx {
+            f.pressure_coef_x[g.xface(i, j)] = coef();
+        }
+    }
+    for j in 1..=g.ny {
+        for i in 0..g.nx {
+            f.pressure_coef_y[g.yface(i, j)] = coef();
+        }
+    }
+    let mut exact = vec![0.0f64; g.n_cells()];
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
+            let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
+            let ky = f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
+            f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
+            exact[c] = 1e3 * (rng.next_f64() - 0.5);
+        }
+    }
+    f.pressure_rhs = apply_f64(&params, &f, &exact)
+        .iter()
+        .map(|&v| v as f32)
+        .collect();
+    (params, seed_parcels(&case), f, exact)
+}
+
+/// Both preconditioners reach the tolerance on [`random_bed_system`] (true residual,
+/// recomputed in f64), multigrid in a fraction of Jacobi's iterations: the device twin of the
+/// CPU unit test `multigrid_and_jacobi_pcg_converge_multigrid_much_faster`
+/// (src/cpu/pressure_solve.rs), written once for both backends.
+fn pcg_converges_multigrid_much_faster(kind: BackendKind, name: &str) {
+    let (params, parcels, fields, exact) = random_bed_system();
+    let Some(mut be) = make_backend(kind, &params, name) else {
+        return;
+    };
+    be.set_params(&params).unwrap();
+    let b: Vec<f64> = fields.pressure_rhs.iter().map(|&v| v as f64).collect();
+    let mut iterations = Vec::new();
+    for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
+        be.upload(&parcels, &fields).unwrap();
+        let rep = be.pressure_solve(1e-6, 5000, 1, pc).unwrap();
+        let (_, f) = download(be.as_mut());
+        let p: Vec<f64> = f.pressure.iter().map(|&v| v as f64).collect();
+        let ap = apply_f64(&params, &fields, &p);
+        let r: Vec<f64> = b.iter().zip(&ap).map(|(b, a)| b - a).collect();
+        assert!(rep.converged, "{kind:?} {pc:?}: {rep:?}");
+        // An f32 p cannot carry a residual below its own rounding, ~ε ‖D p‖, and the recursive
+        // residual CG tests drifts from the true one by about that: tol + 2 × that floor.
+        let dp: Vec<f64> = p
+            .iter()
+            .zip(&fields.pressure_diag)
+            .map(|(p, d)| p * *d as f64)
+            .collect();
+        let bound = 1e-6 + 2.0 * f32::EPSILON as f64 * norm(&dp) / norm(&b);
+        let rel = norm(&r) / norm(&b);
+        println!("{kind:?} {pc:?}: {rep:?}, true residual {rel:.3e}, bound {bound:.3e}");
+        assert!(
+            rel <= bound,
+            "{kind:?} {pc:?}: true relative residual {rel:e} > {bound:e}"
+        );
+        let err = p
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max);
+        // κ times the residual: well below a pascal on a ±500 Pa field.
+        assert!(err < 1.0, "{kind:?} {pc:?}: max |p − p*| = {err} Pa");
+        iterations.push(rep.iterations);
+    }
+    println!(
+        "{kind:?}: jacobi {} vs multigrid {} iterations",
+        iterations[0], iterations[1]
+    );
+    assert!(
+        5 * iterations[1] <= iterations[0],
+        "{kind:?}: {iterations:?}"
+    );
+}
+
+#[test]
+fn cpu_pcg_converges_multigrid_much_faster() {
+    pcg_converges_multigrid_much_faster(BackendKind::Cpu, "cpu_pcg");
+}
+
+#[test]
+fn device_pcg_converges_multigrid_much_faster() {
+    pcg_converges_multigrid_much_faster(BackendKind::Gpu, "device_pcg");
+}
+
 #[test]
 fn pressure_solve_matches_cpu_on_the_step_system() {
     let (_, params, parcels, fields) = mid_run_state(150);
