@@ -303,7 +303,7 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
 /// a 9 × 13 grid whose 117 cells leave a partly filled last block of four (the CG works on
 /// blocks of four cells and must ignore the padding): a random system with a manufactured
 /// solution solves on both backends in the same number of iterations to the same pressure, with
-/// either preconditioner.
+/// either preconditioner (on the CPU alone, to p*, where no adapter exists).
 #[test]
 fn multigrid_solves_on_one_two_and_five_level_grids() {
     for (nx, ny) in [(4usize, 8usize), (10, 12), (9, 13), (64, 70)] {
@@ -342,19 +342,37 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
             .map(|&v| v as f32)
             .collect();
         let parcels = seed_parcels(&case);
-        let Some((mut cpu, mut gpu)) = both("multigrid_levels", &params, &parcels, &f) else {
-            return;
-        };
+        // Without an adapter the CPU half still runs (and must meet p*); the GPU half is skipped.
+        let cpu = make_backend(BackendKind::Cpu, &params, "multigrid_levels");
+        let gpu = make_backend(BackendKind::Gpu, &params, "multigrid_levels");
+        let mut backends: Vec<Box<dyn Backend>> = cpu.into_iter().chain(gpu).collect();
         for pc in [Preconditioner::Multigrid, Preconditioner::Jacobi] {
-            cpu.upload(&parcels, &f).unwrap();
-            gpu.upload(&parcels, &f).unwrap();
-            let rc = cpu.pressure_solve(1e-6, 500, 4, pc).unwrap();
-            let rg = gpu.pressure_solve(1e-6, 500, 4, pc).unwrap();
-            println!(
-                "{nx} x {ny} ({} levels), {pc:?}: cpu {rc:?}, gpu {rg:?}",
-                levels.len()
-            );
-            assert!(rc.converged && rg.converged, "{nx} x {ny}");
+            let mut solved = Vec::new();
+            for be in backends.iter_mut() {
+                be.upload(&parcels, &f).unwrap();
+                be.set_params(&params).unwrap();
+                let rep = be.pressure_solve(1e-6, 500, 4, pc).unwrap();
+                let name = be.name();
+                println!(
+                    "{nx} x {ny} ({} levels), {pc:?}, {name}: {rep:?}",
+                    levels.len()
+                );
+                assert!(rep.converged, "{name} {nx} x {ny}");
+                let (_, fs) = download(be.as_mut());
+                // ‖r‖ ≤ 1e-6 ‖b‖; the error is at most κ times that, far below a pascal of the
+                // ~1 kPa solution on these small grids.
+                let err = fs
+                    .pressure
+                    .iter()
+                    .zip(&exact)
+                    .map(|(a, b)| (*a as f64 - b).abs())
+                    .fold(0.0f64, f64::max);
+                assert!(err < 1.0, "{name} {nx} x {ny}: max |p − p*| = {err} Pa");
+                solved.push((rep, fs));
+            }
+            let [(rc, fc), (rg, fg)] = &solved[..] else {
+                continue;
+            };
             // Same algorithm; f32 vs f64 dot products may move the stop by an iteration or two.
             assert!(
                 (rg.iterations as f64 - rc.iterations as f64).abs()
@@ -363,18 +381,8 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
                 rg.iterations,
                 rc.iterations
             );
-            let (_, fc) = download(&mut cpu);
-            let (_, fg) = download(&mut gpu);
-            // Both reach ‖r‖ ≤ 1e-6 ‖b‖; the error is at most κ times that, far below 1e-3 of the
-            // ~1 kPa solution on these small grids.
+            // Both reach ‖r‖ ≤ 1e-6 ‖b‖: the same pressure to 1e-3 of the ~1 kPa solution.
             assert_close("pressure", &fc.pressure, &fg.pressure, 1e-3);
-            let err = fg
-                .pressure
-                .iter()
-                .zip(&exact)
-                .map(|(a, b)| (*a as f64 - b).abs())
-                .fold(0.0f64, f64::max);
-            assert!(err < 1.0, "{nx} x {ny}: max |p − p*| = {err} Pa");
         }
     }
 }
