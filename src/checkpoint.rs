@@ -12,9 +12,9 @@
 //! or altered file fails the checksum and is refused.
 
 use crate::output::write_atomic;
-use crate::params::Params;
 use crate::record::RunRecord;
-use crate::state::{Fields, Parcels, Statistics, StepStats};
+use crate::solver::SolverState;
+use crate::state::{Fields, Parcels, Statistics};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -22,19 +22,6 @@ use std::path::Path;
 const MAGIC: &[u8] = b"FLUIDBED CHECKPOINT 2\n";
 /// The first line of the format before `Fields::pressure_previous`: refused by name.
 const MAGIC_1: &[u8] = b"FLUIDBED CHECKPOINT 1\n";
-
-/// The solver's own state (`solver::Solver` fields that are not the backend's buffers).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SolverState {
-    pub time: f64,
-    pub steps: u64,
-    pub parcels_removed: u64,
-    pub cg_iterations_total: u64,
-    /// Reductions of the last step (they bound the next Δt).
-    pub last: StepStats,
-    /// The uniform block as the last step left it (Δt, the previous Δt, the ramped inflow).
-    pub params: Params,
-}
 
 /// Where the run loop (`run::simulate`) stands.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -167,6 +154,8 @@ impl Checkpoint {
 mod tests {
     use super::*;
     use crate::grid::Grid;
+    use crate::params::Params;
+    use crate::state::StepStats;
 
     fn sample() -> Checkpoint {
         let g = Grid::new(3, 2, 0.3, 0.2, 0.01);

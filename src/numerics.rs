@@ -26,3 +26,32 @@ pub enum Packing {
     /// the stress-wave and packing-approach limits on Δt and by `max_stress_acceleration`.
     Explicit,
 }
+
+/// The `[numerics]` values the step reads each step (`solver::Solver`); the case maps its
+/// `[numerics]` table onto them, so the step needs no case to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepNumerics {
+    /// Largest time step (s).
+    pub dt_max: f64,
+    /// Courant number bounds of the gas, the parcels and the solid-stress wave.
+    pub cfl_gas: f64,
+    pub cfl_parcel: f64,
+    pub cfl_stress: f64,
+    /// The pressure solve: relative residual tolerance, iteration cap, residual read back
+    /// every this many iterations, preconditioner (the packing solves share the last three).
+    pub cg_tolerance: f64,
+    pub cg_max_iterations: usize,
+    pub cg_check_interval: usize,
+    pub cg_preconditioner: Preconditioner,
+    /// Parcels are reordered by cell every this many steps (0: never).
+    pub sort_interval: usize,
+    /// Bound on |a_int| (m/s²) with explicit packing.
+    pub max_stress_acceleration: f64,
+    /// Implicit packing: the correction's tolerance, its repeats at most in a step and the
+    /// share of a repeat's u_c kept as velocity.
+    pub packing_tolerance: f64,
+    pub packing_repeats: usize,
+    pub packing_repeat_velocity: f64,
+    /// Most passes of the packing projection in a step.
+    pub packing_projection_passes: usize,
+}

@@ -1,12 +1,13 @@
 //! The time step of SPEC §3.3, written once against [`Backend`], and the adaptive Δt.
 
 use crate::backend::Backend;
-use crate::case::{Case, Numerics};
-use crate::checkpoint::SolverState;
+use crate::grid::Grid;
+use crate::numerics::StepNumerics;
 use crate::packing::{projection_floor, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 use crate::params::Params;
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
+use serde::{Deserialize, Serialize};
 
 /// How far past εmax the parcels may leave a cell after the packing correction before it is
 /// repeated within the step: a quarter of the bound every output is held to
@@ -31,11 +32,39 @@ pub struct StepReport {
     pub stats: StepStats,
 }
 
+/// What the solver runs with besides the backend and the state: the uniform block it starts
+/// from, the numerics it reads each step and the inflow's ramps. `crate::case` maps a case
+/// onto it (`From<&Case>`), so the step knows no case format.
+#[derive(Clone, Debug)]
+pub struct SolverSettings {
+    /// The uniform block at the start (Δt = dt_max, the inflow unramped).
+    pub params: Params,
+    pub numerics: StepNumerics,
+    /// The background's ramp time, the jet's opening time and its ramp time (s).
+    pub inflow_ramp_time: f64,
+    pub jet_start_time: f64,
+    pub jet_ramp_time: f64,
+}
+
+/// The solver's own state (`Solver` fields that are not the backend's buffers): what a
+/// checkpoint (`crate::checkpoint`) keeps of it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverState {
+    pub time: f64,
+    pub steps: u64,
+    pub parcels_removed: u64,
+    pub cg_iterations_total: u64,
+    /// Reductions of the last step (they bound the next Δt).
+    pub last: StepStats,
+    /// The uniform block as the last step left it (Δt, the previous Δt, the ramped inflow).
+    pub params: Params,
+}
+
 /// Drives a backend through time.
 pub struct Solver<B: Backend> {
     pub backend: B,
     pub params: Params,
-    pub numerics: Numerics,
+    pub numerics: StepNumerics,
     /// Simulated time (s).
     pub time: f64,
     pub steps: u64,
@@ -44,7 +73,7 @@ pub struct Solver<B: Backend> {
     /// Stats of the last step (they set the next Δt).
     pub last: StepStats,
     pub cg_iterations_total: u64,
-    /// Inflow velocities of the case before the ramp (m/s).
+    /// Inflow velocities before the ramp (m/s).
     inlet_velocity: f32,
     jet_velocity: f32,
     /// The background's ramp time, the jet's opening time and its ramp time (s).
@@ -57,8 +86,14 @@ impl<B: Backend> Solver<B> {
     /// Upload the initial state and prime the parcel drag and the lagged εp so the first step
     /// sees a consistent state: scatter, gather with Δt = 0 (evaluates β/εp without moving
     /// anything), scatter again (εp_prev = εp).
-    pub fn new(case: &Case, mut backend: B, parcels: &Parcels) -> Result<Self> {
-        let params = Params::from_case(case, &case_grid(case));
+    /// `settings` is a [`SolverSettings`] or anything that maps onto one (a `&Case`).
+    pub fn new(
+        settings: impl Into<SolverSettings>,
+        mut backend: B,
+        parcels: &Parcels,
+    ) -> Result<Self> {
+        let settings = settings.into();
+        let params = settings.params;
         let fields = Fields::new(&params.grid());
         backend.upload(parcels, &fields)?;
         let mut prime = params;
@@ -82,7 +117,7 @@ impl<B: Backend> Solver<B> {
         Ok(Solver {
             backend,
             params,
-            numerics: case.numerics.clone(),
+            numerics: settings.numerics,
             time: 0.0,
             steps: 0,
             parcels_removed: 0,
@@ -90,9 +125,9 @@ impl<B: Backend> Solver<B> {
             cg_iterations_total: 0,
             inlet_velocity: params.inlet_velocity,
             jet_velocity: params.jet_velocity,
-            inflow_ramp_time: case.gas.inflow_ramp_time,
-            jet_start_time: case.gas.jet_start_time,
-            jet_ramp_time: case.gas.jet_ramp_time(),
+            inflow_ramp_time: settings.inflow_ramp_time,
+            jet_start_time: settings.jet_start_time,
+            jet_ramp_time: settings.jet_ramp_time,
         })
     }
 
@@ -100,26 +135,20 @@ impl<B: Backend> Solver<B> {
     /// was, without the start-up priming, so the next step is the one the interrupted run would
     /// have taken.
     pub fn resume(
-        case: &Case,
+        settings: impl Into<SolverSettings>,
         mut backend: B,
         parcels: &Parcels,
         fields: &Fields,
         state: &SolverState,
         statistics: &Statistics,
     ) -> Result<Self> {
-        let from_case = Params::from_case(case, &case_grid(case));
+        let settings = settings.into();
+        let start = settings.params;
         let params = state.params;
-        if (params.nx, params.ny, params.n_parcels)
-            != (from_case.nx, from_case.ny, from_case.n_parcels)
-        {
+        if (params.nx, params.ny, params.n_parcels) != (start.nx, start.ny, start.n_parcels) {
             return Err(crate::Error::Input(format!(
                 "the checkpoint holds {} x {} cells and {} parcels, the case {} x {} and {}",
-                params.nx,
-                params.ny,
-                params.n_parcels,
-                from_case.nx,
-                from_case.ny,
-                from_case.n_parcels
+                params.nx, params.ny, params.n_parcels, start.nx, start.ny, start.n_parcels
             )));
         }
         backend.upload(parcels, fields)?;
@@ -128,17 +157,17 @@ impl<B: Backend> Solver<B> {
         Ok(Solver {
             backend,
             params,
-            numerics: case.numerics.clone(),
+            numerics: settings.numerics,
             time: state.time,
             steps: state.steps,
             parcels_removed: state.parcels_removed,
             last: state.last,
             cg_iterations_total: state.cg_iterations_total,
-            inlet_velocity: from_case.inlet_velocity,
-            jet_velocity: from_case.jet_velocity,
-            inflow_ramp_time: case.gas.inflow_ramp_time,
-            jet_start_time: case.gas.jet_start_time,
-            jet_ramp_time: case.gas.jet_ramp_time(),
+            inlet_velocity: start.inlet_velocity,
+            jet_velocity: start.jet_velocity,
+            inflow_ramp_time: settings.inflow_ramp_time,
+            jet_start_time: settings.jet_start_time,
+            jet_ramp_time: settings.jet_ramp_time,
         })
     }
 
@@ -377,8 +406,11 @@ impl<B: Backend> Solver<B> {
     }
 }
 
-/// The grid a case asks for.
-pub fn case_grid(case: &Case) -> crate::grid::Grid {
-    let d = &case.domain;
-    crate::grid::Grid::new(d.nx, d.ny, d.width as f32, d.height as f32, d.depth as f32)
+/// The grid a case asks for. `crate::case` maps a case onto it (`From<&Case> for Grid`); the
+/// name stays here for the callers that knew it before the step stopped reading cases.
+pub fn case_grid<'a, C>(case: &'a C) -> Grid
+where
+    &'a C: Into<Grid>,
+{
+    case.into()
 }

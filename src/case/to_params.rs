@@ -1,13 +1,57 @@
-//! From a case to the solver's uniform block: [`Params::from_case`] and the fixed-point scales
-//! of the scatter sums. It lives with the case, not in `params`, so the parameter block does not
-//! depend on the case schema: the dependency runs one way, case -> params.
+//! From a case to what the step runs with: [`Params::from_case`] and the fixed-point scales of
+//! the scatter sums, the grid and the solver's settings. It lives with the case, not in
+//! `params` or `solver`, so neither depends on the case schema: the dependency runs one way,
+//! case -> step.
 
 use super::{Case, Convection, StressModel};
 use crate::grid::{Grid, CIC_ONE};
+use crate::numerics::StepNumerics;
 use crate::params::{
     FixedPointScales, Params, ACCUMULATOR_LIMIT, CONVECTION_UPWIND, CONVECTION_VAN_LEER, GRAVITY,
     STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS, STRESS_MPPIC,
 };
+use crate::solver::SolverSettings;
+
+impl From<&Case> for Grid {
+    fn from(case: &Case) -> Grid {
+        let d = &case.domain;
+        Grid::new(d.nx, d.ny, d.width as f32, d.height as f32, d.depth as f32)
+    }
+}
+
+impl From<&Case> for StepNumerics {
+    fn from(case: &Case) -> StepNumerics {
+        let n = &case.numerics;
+        StepNumerics {
+            dt_max: n.dt_max,
+            cfl_gas: n.cfl_gas,
+            cfl_parcel: n.cfl_parcel,
+            cfl_stress: n.cfl_stress,
+            cg_tolerance: n.cg_tolerance,
+            cg_max_iterations: n.cg_max_iterations,
+            cg_check_interval: n.cg_check_interval,
+            cg_preconditioner: n.cg_preconditioner,
+            sort_interval: n.sort_interval,
+            max_stress_acceleration: n.max_stress_acceleration,
+            packing_tolerance: n.packing_tolerance,
+            packing_repeats: n.packing_repeats,
+            packing_repeat_velocity: n.packing_repeat_velocity,
+            packing_projection_passes: n.packing_projection_passes,
+        }
+    }
+}
+
+impl From<&Case> for SolverSettings {
+    fn from(case: &Case) -> SolverSettings {
+        SolverSettings {
+            params: Params::from_case(case, &Grid::from(case)),
+            numerics: StepNumerics::from(case),
+            inflow_ramp_time: case.gas.inflow_ramp_time,
+            jet_start_time: case.gas.jet_start_time,
+            jet_ramp_time: case.gas.jet_ramp_time(),
+        }
+    }
+}
 
 impl FixedPointScales {
     pub fn for_case(case: &Case, grid: &Grid, max_drag_over_eps: f64) -> Self {
