@@ -1,14 +1,13 @@
 //! Initial parcel placement: the bed region filled uniformly at the case's solids fraction.
+//! It takes the region as plain numbers ([`BedRegion`], which `crate::case` maps a case onto),
+//! so seeding knows no case format; `run::check_seeded_bed` starts a seeded case on the CPU.
 //!
 //! Parcels sit on a stratified lattice (one jittered sample per lattice cell), so the CIC solids
 //! fraction is uniform up to small sampling noise, and the real-particle count per parcel comes
 //! from the bed mass: the total mass is right for any parcel count (paper Fig. 1).
 
-use crate::case::Case;
-use crate::cpu::CpuBackend;
-use crate::params::{Params, PACKING_TOLERANCE};
-use crate::solver::{case_grid, Solver};
-use crate::state::{Fields, Parcels};
+use crate::params::PACKING_TOLERANCE;
+use crate::state::Parcels;
 use crate::{Error, Result};
 
 /// SplitMix64: tiny, seedable, deterministic across platforms.
@@ -31,14 +30,29 @@ impl SplitMix64 {
 /// bunch up: keeps the seeded εp within a few per cent of the target in every cell.
 const JITTER: f64 = 0.1;
 
-/// Place `case.bed.parcels` parcels at rest in the bed region.
-pub fn seed_parcels(case: &Case) -> Parcels {
-    let n = case.bed.parcels;
-    let (w, h0, y0) = (case.domain.width, case.bed.height, case.bed.bottom);
+/// The bed to seed: the case's `bed.parcels`, `domain.width`, `bed.height`, `bed.bottom` and
+/// `bed.seed`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BedRegion {
+    pub parcels: usize,
+    /// The bed spans the domain's width (m) and this height (m) above `bottom` (m).
+    pub width: f64,
+    pub height: f64,
+    pub bottom: f64,
+    /// Seed of the jitter.
+    pub seed: u64,
+}
+
+/// Place the bed's parcels at rest in its region; `bed` is a [`BedRegion`] or anything that
+/// maps onto one (a `&Case`).
+pub fn seed_parcels(bed: impl Into<BedRegion>) -> Parcels {
+    let bed = bed.into();
+    let n = bed.parcels;
+    let (w, h0, y0) = (bed.width, bed.height, bed.bottom);
     let cols = ((n as f64 * w / h0).sqrt().round() as usize).clamp(1, n);
     let rows = n.div_ceil(cols);
     let (sx, sy) = (w / cols as f64, h0 / rows as f64);
-    let mut rng = SplitMix64(case.bed.seed);
+    let mut rng = SplitMix64(bed.seed);
     let mut pos = Vec::with_capacity(n);
     for k in 0..n {
         let (c, r) = (k % cols, k / cols);
@@ -71,19 +85,4 @@ pub fn refuse_overpacked_seed(max_solids_fraction: f64, packing_limit: f64) -> R
         )));
     }
     Ok(())
-}
-
-/// What `run` refuses at its first output, found before any run: the bed seeded and started
-/// up (`Solver::new`: scatter, gather at Δt = 0, scatter) on the CPU backend, whose scatter
-/// sums the GPU's equal bit for bit, so the verdict holds for either backend.
-pub fn check_seeded_bed(case: &Case) -> Result<()> {
-    let grid = case_grid(case);
-    let backend = CpuBackend::new(Params::from_case(case, &grid));
-    let mut solver = Solver::new(case, backend, &seed_parcels(case))?;
-    let (mut parcels, mut fields) = (Parcels::default(), Fields::new(&grid));
-    solver.download(&mut parcels, &mut fields)?;
-    refuse_overpacked_seed(
-        crate::probes::max_solids_fraction(&fields),
-        case.particles.packing_limit,
-    )
 }

@@ -1,10 +1,11 @@
 //! From a case to what the step runs with: [`Params::from_case`] and the fixed-point scales of
-//! the scatter sums, the grid and the solver's settings. It lives with the case, not in
-//! `params` or `solver`, so neither depends on the case schema: the dependency runs one way,
-//! case -> step.
+//! the scatter sums, the grid, the solver's settings and the bed to seed. It lives with the
+//! case, not in `params`, `solver` or `init`, so none of them depends on the case schema: the
+//! dependency runs one way, case -> step.
 
 use super::{Case, Convection, StressModel};
 use crate::grid::{Grid, CIC_ONE};
+use crate::init::BedRegion;
 use crate::numerics::StepNumerics;
 use crate::params::{
     FixedPointScales, Params, ACCUMULATOR_LIMIT, CONVECTION_UPWIND, CONVECTION_VAN_LEER, GRAVITY,
@@ -49,6 +50,18 @@ impl From<&Case> for SolverSettings {
             inflow_ramp_time: case.gas.inflow_ramp_time,
             jet_start_time: case.gas.jet_start_time,
             jet_ramp_time: case.gas.jet_ramp_time(),
+        }
+    }
+}
+
+impl From<&Case> for BedRegion {
+    fn from(case: &Case) -> BedRegion {
+        BedRegion {
+            parcels: case.bed.parcels,
+            width: case.domain.width,
+            height: case.bed.height,
+            bottom: case.bed.bottom,
+            seed: case.bed.seed,
         }
     }
 }

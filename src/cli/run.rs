@@ -105,7 +105,7 @@ pub(super) fn check(args: CheckArgs) -> Result<ExitCode> {
         memory.host_bytes_gpu,
         "with the GPU backend, the least either backend needs",
     )?;
-    crate::init::check_seeded_bed(&case)?;
+    crate::run::check_seeded_bed(&case)?;
     default_out_dir(&case)?;
     outln!("{}: valid", case.name);
     out!("{}", case.derived_report());

@@ -589,6 +589,22 @@ fn write_checkpoint<B: Backend>(
     Ok((checkpoint.parcels, checkpoint.fields))
 }
 
+/// What `run` refuses at its first output, found before any run (`fluidbed check`): the bed
+/// seeded and started up (`Solver::new`: scatter, gather at Δt = 0, scatter) on the CPU
+/// backend, whose scatter sums the GPU's equal bit for bit, so the verdict holds for either
+/// backend. It lives with the run, not with the seeding, because it picks the backend.
+pub fn check_seeded_bed(case: &Case) -> Result<()> {
+    let grid = case_grid(case);
+    let backend = CpuBackend::new(Params::from_case(case, &grid));
+    let mut solver = Solver::new(case, backend, &seed_parcels(case))?;
+    let (mut parcels, mut fields) = (Parcels::default(), Fields::new(&grid));
+    solver.download(&mut parcels, &mut fields)?;
+    crate::init::refuse_overpacked_seed(
+        probes::max_solids_fraction(&fields),
+        case.particles.packing_limit,
+    )
+}
+
 /// The backend a run asks for, built for `params`. `Auto` takes the preferred GPU adapter
 /// (discrete, then any GPU, then lavapipe) and falls back to the CPU backend, printing a one-line
 /// notice on stderr when `notice` is set, where no adapter exists or the case does not fit it.
