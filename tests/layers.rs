@@ -60,9 +60,12 @@ fn names(line: &str, path: &str) -> bool {
     })
 }
 
-/// The passes and the physics they call: both backends, the pass interface, closures, the
-/// packing rules, the CG, the grid, the state and the parameters.
+/// The step and the passes and physics it drives: the solver, the bed seeding, both backends,
+/// the pass interface, closures, the packing rules, the CG, the grid, the state and the
+/// parameters.
 const STEP: &[&str] = &[
+    "solver",
+    "init",
     "cpu",
     "gpu",
     "backend",
