@@ -8,6 +8,7 @@
 
 mod derived;
 mod overrides;
+pub mod schema;
 pub mod shipped;
 mod to_params;
 mod validate;
@@ -460,19 +461,19 @@ pub struct Probe {
     pub at: Option<[f64; 2]>,
     pub from: Option<[f64; 2]>,
     pub to: Option<[f64; 2]>,
-    /// Points along a line (default 50).
+    /// Points along a line (default [`schema::DEFAULT_LINE_POINTS`]).
     pub points: Option<usize>,
 }
 
 impl Probe {
-    /// What samples the fields at this probe (`postprocess::lines`; default 50 points a line).
+    /// What samples the fields at this probe (`postprocess::lines`).
     pub fn sampler(&self) -> crate::postprocess::Probe {
         match (self.at, self.from, self.to) {
             (Some([x, y]), _, _) => crate::postprocess::Probe::Point { x, y },
             (None, Some(start), Some(end)) => crate::postprocess::Probe::Line {
                 start,
                 end,
-                points: self.points.unwrap_or(50),
+                points: self.points.unwrap_or(schema::DEFAULT_LINE_POINTS),
             },
             // validate() refuses a probe that is neither; an empty line samples nothing.
             _ => crate::postprocess::Probe::Line {

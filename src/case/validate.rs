@@ -2,7 +2,7 @@
 //! message that names the key, the value and the valid range, so a bad case fails before any
 //! buffer is allocated.
 
-use super::{Case, CaseError, Probe};
+use super::{schema, Case, CaseError, Probe};
 
 /// The most `numerics.packing_projection_passes` accepted.
 pub const MAX_PROJECTION_PASSES: usize = 16;
@@ -45,16 +45,32 @@ fn range(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), CaseE
     }
 }
 
-/// [`range`] for a physical quantity, with what its bounds stand for (`why`, shown after the
-/// range: the bounds are physical, not numerical, and docs/cases.md gives their sources).
-fn physical(
-    key: &str,
-    v: f64,
-    (lo, hi): (f64, f64),
-    unit: &str,
-    why: &str,
-) -> Result<(), CaseError> {
-    range(key, v, lo, hi, false).map_err(|e| CaseError(format!("{} {unit} ({why})", e.0)))
+/// [`range`] with the bounds the key table gives `key` (`schema::KEYS`): the range the page
+/// documents is the one enforced.
+fn in_range(key: &str, v: f64) -> Result<(), CaseError> {
+    let b = schema::bounds(key);
+    range(key, v, b.lo, b.hi, b.lo_open)
+}
+
+/// [`in_range`] for a physical quantity, with its unit and what its bounds stand for (`why`,
+/// shown after the range: the bounds are physical, not numerical, and docs/cases.md gives their
+/// sources).
+fn physical(key: &str, v: f64, why: &str) -> Result<(), CaseError> {
+    let unit = schema::spec(key).unit;
+    in_range(key, v).map_err(|e| CaseError(format!("{} {unit} ({why})", e.0)))
+}
+
+/// An integer key against the key table's bounds, printed as integers.
+fn count_in_range(key: &str, n: usize) -> Result<(), CaseError> {
+    let b = schema::bounds(key);
+    if b.contains(n as f64) {
+        Ok(())
+    } else {
+        Err(CaseError(format!(
+            "{key} = {n} is out of range: must be in {}",
+            b.count_text()
+        )))
+    }
 }
 
 /// Physical ranges of the case's material and time-step keys (docs/cases.md gives the
@@ -123,55 +139,34 @@ impl Case {
         if self.name.trim().is_empty() {
             return Err(CaseError("name must not be empty".into()));
         }
-        use physical_ranges as pr;
-        physical("domain.width", d.width, pr::EXTENT, "m", "a column")?;
-        physical("domain.height", d.height, pr::EXTENT, "m", "a column")?;
-        physical(
-            "domain.depth",
-            d.depth,
-            pr::DEPTH,
-            "m",
-            "a pseudo-2D column's depth",
-        )?;
-        if !(2..=8192).contains(&d.nx) {
-            return Err(CaseError(format!(
-                "domain.nx = {} is out of range: must be in [2, 8192]",
-                d.nx
-            )));
-        }
-        if !(2..=8192).contains(&d.ny) {
-            return Err(CaseError(format!(
-                "domain.ny = {} is out of range: must be in [2, 8192]",
-                d.ny
-            )));
-        }
+        physical("domain.width", d.width, "a column")?;
+        physical("domain.height", d.height, "a column")?;
+        physical("domain.depth", d.depth, "a pseudo-2D column's depth")?;
+        count_in_range("domain.nx", d.nx)?;
+        count_in_range("domain.ny", d.ny)?;
         let g = &self.gas;
         physical(
             "gas.density",
             g.density,
-            pr::GAS_DENSITY,
-            "kg/m³",
             "a gas, from 1 kPa to near its critical point",
         )?;
         physical(
             "gas.viscosity",
             g.viscosity,
-            pr::GAS_VISCOSITY,
-            "Pa s",
             "air is 1.8e-5, hydrogen 8.8e-6",
         )?;
-        range("gas.inlet_velocity", g.inlet_velocity, 0.0, 100.0, false)?;
-        range("gas.jet_velocity", g.jet_velocity, 0.0, 500.0, false)?;
+        in_range("gas.inlet_velocity", g.inlet_velocity)?;
+        in_range("gas.jet_velocity", g.jet_velocity)?;
         range("gas.jet_width", g.jet_width, 0.0, d.width, false).map_err(|_| {
             CaseError(format!(
                 "gas.jet_width = {} is wider than the domain (domain.width = {})",
                 g.jet_width, d.width
             ))
         })?;
-        range("gas.inflow_ramp_time", g.inflow_ramp_time, 0.0, 1e3, false)?;
-        range("gas.jet_start_time", g.jet_start_time, 0.0, 1e3, false)?;
+        in_range("gas.inflow_ramp_time", g.inflow_ramp_time)?;
+        in_range("gas.jet_start_time", g.jet_start_time)?;
         if let Some(t) = g.jet_ramp_time {
-            range("gas.jet_ramp_time", t, 0.0, 1e3, false)?;
+            in_range("gas.jet_ramp_time", t)?;
         }
         let c = self.jet_center();
         if g.jet_velocity > 0.0 {
@@ -191,17 +186,9 @@ impl Case {
         physical(
             "particles.diameter",
             p.diameter,
-            pr::DIAMETER,
-            "m",
             "1 µm to 10 cm: fluidizable solids",
         )?;
-        physical(
-            "particles.density",
-            p.density,
-            pr::PARTICLE_DENSITY,
-            "kg/m³",
-            "polymer foams to osmium",
-        )?;
+        physical("particles.density", p.density, "polymer foams to osmium")?;
         if p.density <= g.density {
             return Err(CaseError(format!(
                 "particles.density = {} kg/m³ is not above gas.density = {} kg/m³: the particles would float",
@@ -216,7 +203,7 @@ impl Case {
                 value_text(p.diameter)
             )));
         }
-        range("particles.restitution", p.restitution, 0.0, 1.0, false)?;
+        in_range("particles.restitution", p.restitution)?;
         if p.restitution >= 1.0 && self.model.stress.uses_kinetic_theory() {
             return Err(CaseError(format!(
                 "particles.restitution = {} with model.stress = \"{}\": at e = 1 the granular-temperature balance loses its collisional dissipation (γ ∝ 1 − e²), so Θ is held only by model.theta_max and the run diverges; use e < 1 (the paper: 0.9–0.99) or model.stress = \"mppic\"",
@@ -224,22 +211,10 @@ impl Case {
                 self.model.stress.as_str()
             )));
         }
-        range(
-            "particles.wall_restitution",
-            p.wall_restitution,
-            0.0,
-            1.0,
-            false,
-        )?;
-        range(
-            "particles.wall_tangential",
-            p.wall_tangential,
-            0.0,
-            1.0,
-            false,
-        )?;
-        range("particles.specularity", p.specularity, 0.0, 1.0, false)?;
-        range("particles.packing_limit", p.packing_limit, 0.0, 1.0, true)?;
+        in_range("particles.wall_restitution", p.wall_restitution)?;
+        in_range("particles.wall_tangential", p.wall_tangential)?;
+        in_range("particles.specularity", p.specularity)?;
+        in_range("particles.packing_limit", p.packing_limit)?;
         let b = &self.bed;
         if !(b.bottom.is_finite() && b.bottom >= 0.0 && b.bottom < d.height) {
             return Err(CaseError(format!(
@@ -261,7 +236,7 @@ impl Case {
                 bound_text(d.height - b.bottom)
             )));
         }
-        range("bed.solids_fraction", b.solids_fraction, 0.0, 1.0, true)?;
+        in_range("bed.solids_fraction", b.solids_fraction)?;
         if b.solids_fraction > p.packing_limit {
             return Err(CaseError(format!(
                 "bed.solids_fraction = {} overpacks the initial bed: it must not exceed particles.packing_limit = {}",
@@ -297,44 +272,27 @@ impl Case {
             )));
         }
         let m = &self.model;
-        range("model.mppic_pressure", m.mppic_pressure, 0.0, 1e6, false)?;
-        range("model.mppic_exponent", m.mppic_exponent, 1.0, 10.0, false)?;
-        range("model.mppic_epsilon", m.mppic_epsilon, 0.0, 0.1, true)?;
-        range(
-            "model.limiter_threshold",
-            m.limiter_threshold,
-            0.5,
-            1.0,
-            false,
-        )?;
-        range("model.theta_min", m.theta_min, 0.0, 1.0, false)?;
+        in_range("model.mppic_pressure", m.mppic_pressure)?;
+        in_range("model.mppic_exponent", m.mppic_exponent)?;
+        in_range("model.mppic_epsilon", m.mppic_epsilon)?;
+        in_range("model.limiter_threshold", m.limiter_threshold)?;
+        in_range("model.theta_min", m.theta_min)?;
         range("model.theta_max", m.theta_max, m.theta_min, 1e4, true)?;
-        range("model.g0_max", m.g0_max, 1.0, 1e7, true)?;
+        in_range("model.g0_max", m.g0_max)?;
         let n = &self.numerics;
         physical(
             "numerics.dt_max",
             n.dt_max,
-            pr::DT_MAX,
-            "s",
             "a smaller largest step only stalls the run",
         )?;
-        range("numerics.cfl_gas", n.cfl_gas, 0.0, 1.0, true)?;
-        range("numerics.cfl_parcel", n.cfl_parcel, 0.0, 1.0, true)?;
-        range("numerics.cfl_stress", n.cfl_stress, 0.0, 2.0, true)?;
-        range("numerics.cg_tolerance", n.cg_tolerance, 0.0, 0.1, true)?;
-        range(
-            "numerics.packing_tolerance",
-            n.packing_tolerance,
-            0.0,
-            0.1,
-            true,
-        )?;
-        range(
+        in_range("numerics.cfl_gas", n.cfl_gas)?;
+        in_range("numerics.cfl_parcel", n.cfl_parcel)?;
+        in_range("numerics.cfl_stress", n.cfl_stress)?;
+        in_range("numerics.cg_tolerance", n.cg_tolerance)?;
+        in_range("numerics.packing_tolerance", n.packing_tolerance)?;
+        in_range(
             "numerics.packing_repeat_velocity",
             n.packing_repeat_velocity,
-            0.0,
-            1.0,
-            false,
         )?;
         if n.packing_repeats > MAX_PACKING_REPEATS {
             return Err(CaseError(format!(
@@ -363,13 +321,7 @@ impl Case {
                 "numerics.cg_check_interval must be at least 1".into(),
             ));
         }
-        range(
-            "numerics.max_parcel_speed",
-            n.max_parcel_speed,
-            0.0,
-            1e3,
-            true,
-        )?;
+        in_range("numerics.max_parcel_speed", n.max_parcel_speed)?;
         if n.max_parcel_speed < g.jet_velocity.max(g.inlet_velocity) {
             return Err(CaseError(format!(
                 "numerics.max_parcel_speed = {} is below the fastest inflow ({} m/s)",
@@ -377,43 +329,22 @@ impl Case {
                 g.jet_velocity.max(g.inlet_velocity)
             )));
         }
-        range(
+        in_range(
             "numerics.stress_min_solids_fraction",
             n.stress_min_solids_fraction,
-            0.0,
-            0.1,
-            true,
         )?;
         let o = &self.output;
-        range("output.end_time", o.end_time, 0.0, 1e6, false)?;
-        range("output.interval", o.interval, 0.0, 1e6, true)?;
-        range(
-            "output.checkpoint_interval",
-            o.checkpoint_interval,
-            0.0,
-            1e6,
-            false,
-        )?;
-        range("output.vtk_interval", o.vtk_interval, 0.0, 1e6, false)?;
+        in_range("output.end_time", o.end_time)?;
+        in_range("output.interval", o.interval)?;
+        in_range("output.checkpoint_interval", o.checkpoint_interval)?;
+        in_range("output.vtk_interval", o.vtk_interval)?;
         let st = &self.statistics;
-        range("statistics.start", st.start, 0.0, 1e6, false)?;
-        range("statistics.interval", st.interval, 0.0, 1e6, true)?;
-        range(
-            "statistics.min_bubble_cells",
-            st.min_bubble_cells as f64,
-            1.0,
-            1e6,
-            false,
-        )?;
-        range(
-            "statistics.min_bubble_diameter",
-            st.min_bubble_diameter,
-            0.0,
-            1.0,
-            false,
-        )?;
+        in_range("statistics.start", st.start)?;
+        in_range("statistics.interval", st.interval)?;
+        in_range("statistics.min_bubble_cells", st.min_bubble_cells as f64)?;
+        in_range("statistics.min_bubble_diameter", st.min_bubble_diameter)?;
         if let Some(t) = st.bubble_threshold {
-            range("statistics.bubble_threshold", t, 0.0, 1.0, true)?;
+            in_range("statistics.bubble_threshold", t)?;
         }
         let mut names: Vec<&str> = Vec::new();
         for (k, probe) in self.probes.iter().enumerate() {
@@ -449,12 +380,12 @@ impl Case {
                 vec![("at", p)]
             }
             (None, Some(a), Some(b)) => {
-                if let Some(n) = probe.points {
-                    if !(2..=100_000).contains(&n) {
-                        return Err(CaseError(format!(
-                            "{what}: points = {n} is out of range: must be in [2, 100000]"
-                        )));
-                    }
+                let points = schema::bounds("probe.points");
+                if let Some(n) = probe.points.filter(|&n| !points.contains(n as f64)) {
+                    return Err(CaseError(format!(
+                        "{what}: points = {n} is out of range: must be in {}",
+                        points.count_text()
+                    )));
                 }
                 if a == b {
                     return Err(CaseError(format!(
