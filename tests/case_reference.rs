@@ -1,38 +1,71 @@
-//! `docs/cases.md` against the schema: every key the case files accept is documented, the page
-//! names no key that does not exist, each documented default is the schema's, and each simple
-//! numeric range written `[a, b]` or `(a, b]` is the one validation enforces (a value just
-//! outside it is refused naming the key, the bound itself accepted).
+//! The case key reference is one table, `src/case/schema.rs`: the committed `docs/cases.md` (its
+//! key tables) and `src/new_case.toml` (the `fluidbed new` template) are its rendering byte for
+//! byte, the table names every key serde accepts and no other, each simple range in it is the
+//! one validation enforces, each choice the one serde takes, and the template is a valid case.
+//!
+//! After a change to the table, regenerate both files with [`REGENERATE`].
 
-use fluidbed::case::{load_case, valid_keys, Case, Probe};
-use std::collections::BTreeMap;
-use std::path::Path;
+use fluidbed::case::schema::{self, Kind, KEYS};
+use fluidbed::case::{load_case, valid_keys, Probe};
+use std::path::{Path, PathBuf};
 
-/// The required keys only, at valid values: what every other key's default is read from. A new
-/// required key makes this fail to parse, and so this test asks for it to be documented.
-const MINIMAL: &str = "name = \"x\"\n[domain]\nwidth = 0.5\nheight = 0.7\ndepth = 0.01\n\
-    nx = 10\nny = 14\n[particles]\ndiameter = 5e-4\ndensity = 2500.0\n\
-    [bed]\nheight = 0.2\nsolids_fraction = 0.5\nparcels = 1000\n";
+/// The command that rewrites the generated files from the table.
+const REGENERATE: &str = "FLUIDBED_BLESS=1 cargo test --release --test case_reference";
 
-/// One documented row: key → (default cell, range cell), backticks stripped.
-fn documented() -> BTreeMap<String, (String, String)> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/cases.md");
-    let text = std::fs::read_to_string(&path).expect("docs/cases.md");
-    let mut rows = BTreeMap::new();
-    for line in text.lines().filter(|l| l.starts_with("| `")) {
-        let cells: Vec<String> = line
-            .trim_matches('|')
-            .split(" | ")
-            .map(|c| c.trim().replace('`', ""))
-            .collect();
-        assert!(cells.len() == 5, "a row of 5 cells: {line}");
-        let previous = rows.insert(cells[0].clone(), (cells[2].clone(), cells[3].clone()));
-        assert!(previous.is_none(), "{} documented twice", cells[0]);
+fn repo_file(relative: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
+
+/// `relative` must hold `expected`; with `FLUIDBED_BLESS=1` it is rewritten to hold it.
+fn check_generated(relative: &str, expected: &str) {
+    let path = repo_file(relative);
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    if std::env::var("FLUIDBED_BLESS").as_deref() == Ok("1") {
+        if committed != expected {
+            std::fs::write(&path, expected).unwrap();
+        }
+        return;
     }
-    rows
+    if committed == expected {
+        return;
+    }
+    let line = committed
+        .lines()
+        .zip(expected.lines())
+        .position(|(a, b)| a != b)
+        .unwrap_or_else(|| committed.lines().count().min(expected.lines().count()));
+    panic!(
+        "{relative} is not the rendering of src/case/schema.rs (first difference at line {}: \
+         committed {:?}, rendered {:?}); edit the table, not the file, and regenerate it with \
+         `{REGENERATE}`",
+        line + 1,
+        committed.lines().nth(line).unwrap_or(""),
+        expected.lines().nth(line).unwrap_or("")
+    );
+}
+
+/// Breaks when the page's key tables or the key table are edited without the other.
+#[test]
+fn reference_page_is_the_tables_rendering() {
+    let page = std::fs::read_to_string(repo_file("docs/cases.md")).expect("docs/cases.md");
+    let expected = schema::splice_reference(&page).unwrap_or_else(|| {
+        panic!(
+            "docs/cases.md lacks the lines `{}` and `{}` around its key tables",
+            schema::REFERENCE_BEGIN,
+            schema::REFERENCE_END
+        )
+    });
+    check_generated("docs/cases.md", &expected);
+}
+
+/// Breaks when `src/new_case.toml` or the key table is edited without the other.
+#[test]
+fn template_is_the_tables_rendering() {
+    check_generated("src/new_case.toml", &schema::render_template());
 }
 
 /// Every key a case accepts: the schema's (`--set`'s list) and a `[[probe]]` table's.
-fn schema_keys() -> Vec<String> {
+fn serde_keys() -> Vec<String> {
     let probe = Probe {
         name: "p".into(),
         at: Some([0.0; 2]),
@@ -46,115 +79,134 @@ fn schema_keys() -> Vec<String> {
         .unwrap()
         .keys()
         .map(|k| format!("probe.{k}"));
-    // `probe` itself is the array of tables, documented by its members.
+    // `probe` itself is the array of tables, named by its members.
     let keys = valid_keys().into_iter().filter(|k| k != "probe");
     keys.chain(probe_keys).collect()
 }
 
-/// The value at a dotted key of a TOML document.
-fn lookup<'a>(v: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
-    key.split('.').try_fold(v, |v, part| v.get(part))
-}
-
+/// Breaks when a field is added to (or removed from) the serde structs without its row.
 #[test]
-fn every_key_is_documented_and_every_documented_key_exists() {
-    let doc = documented();
-    let keys = schema_keys();
-    let missing: Vec<_> = keys.iter().filter(|k| !doc.contains_key(*k)).collect();
-    assert!(missing.is_empty(), "not in docs/cases.md: {missing:?}");
-    let unknown: Vec<_> = doc.keys().filter(|k| !keys.contains(k)).collect();
+fn the_table_names_every_key_serde_accepts_and_no_other() {
+    let accepted = serde_keys();
+    let missing: Vec<_> = accepted
+        .iter()
+        .filter(|k| !KEYS.iter().any(|row| row.key == k.as_str()))
+        .collect();
+    assert!(missing.is_empty(), "not in src/case/schema.rs: {missing:?}");
+    let unknown: Vec<_> = KEYS
+        .iter()
+        .map(|row| row.key)
+        .filter(|k| !accepted.iter().any(|a| a == k))
+        .collect();
     assert!(
         unknown.is_empty(),
-        "docs/cases.md names unknown keys: {unknown:?}"
+        "src/case/schema.rs names keys serde does not accept: {unknown:?}"
     );
 }
 
+/// Breaks when the template's example values no longer make a valid case (or its probes go).
 #[test]
-fn documented_defaults_are_the_schema_defaults() {
-    let required = toml::from_str::<toml::Value>(MINIMAL).unwrap();
-    let case = Case::from_toml_str(MINIMAL).expect("MINIMAL is a whole case");
-    let defaults = toml::Value::try_from(&case).unwrap();
-    for (key, (default, _)) in documented() {
-        if key.starts_with("probe.") {
-            continue; // no probe exists by default; its `points` default is in Probe::sampler
-        }
-        let is_required = lookup(&required, &key).is_some();
-        assert_eq!(
-            default == "required",
-            is_required,
-            "{key}: default `{default}`"
-        );
-        match lookup(&defaults, &key) {
-            _ if is_required => {}
-            None => assert!(default.starts_with("unset"), "{key} has no default value"),
-            Some(actual) => {
-                let doc = toml::from_str::<toml::Value>(&format!("v = {default}"))
-                    .unwrap_or_else(|e| panic!("{key}: default `{default}` is not TOML: {e}"));
-                let doc = &doc["v"];
-                // An integer written for a float key is the same number (as --set takes it).
-                let same = match (doc, actual) {
-                    (toml::Value::Integer(i), toml::Value::Float(f)) => *i as f64 == *f,
-                    _ => doc == actual,
-                };
-                assert!(same, "{key}: docs say {default}, the schema {actual}");
-            }
-        }
-    }
+fn template_is_a_valid_case() {
+    let dir = std::env::temp_dir().join(format!("fluidbed-template-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("template.toml");
+    std::fs::write(&path, schema::render_template()).unwrap();
+    let case = load_case(&path, &[]);
+    std::fs::remove_dir_all(&dir).ok();
+    let case = case.unwrap_or_else(|e| panic!("the template is refused: {e}"));
+    assert_eq!(
+        case.probes.len(),
+        2,
+        "the template shows a line and a point"
+    );
 }
 
-/// `[a, b]` or `(a, b]` with numeric ends: (lower, lower is open, upper).
-fn simple_range(cell: &str) -> Option<(f64, bool, f64)> {
-    let open = cell.starts_with('(');
-    let inner = cell.strip_prefix(['[', '('])?.strip_suffix(']')?;
-    let (a, b) = inner.split_once(", ")?;
-    Some((a.parse().ok()?, open, b.parse().ok()?))
+fn shipped_case() -> PathBuf {
+    repo_file("cases/hernandez_bubbling.toml")
 }
 
+/// Breaks when a key's bounds in the table are not the ones validation enforces (its check
+/// dropped from `validate`, or a check there with bounds of its own): a value just outside is
+/// refused naming the key, the closed bounds themselves are not refused as out of range. The
+/// `[[probe]]` members cannot be `--set` and are left out.
 #[test]
-fn documented_simple_ranges_are_enforced() {
-    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml");
-    let is_int = |key: &str| {
-        let c = load_case(&case, &[]).unwrap();
-        let v = toml::Value::try_from(&c).unwrap();
-        matches!(lookup(&v, key), Some(toml::Value::Integer(_)))
-    };
+fn table_ranges_are_enforced() {
     let load = |key: &str, value: f64, int: bool| {
         let v = if int {
             format!("{}", value as i64)
         } else {
             format!("{value:?}")
         };
-        load_case(&case, &[format!("{key}={v}")]).map_err(|e| e.to_string())
+        load_case(&shipped_case(), &[format!("{key}={v}")]).map_err(|e| e.to_string())
     };
     let mut checked = 0;
-    for (key, (_, range)) in documented() {
-        let Some((lo, lo_open, hi)) = simple_range(&range) else {
+    for row in KEYS.iter().filter(|k| !k.key.starts_with("probe.")) {
+        let Some(b) = row.bounds else {
             continue;
         };
-        let int = is_int(&key);
-        let step = if int { 1.0 } else { 1e-6 * hi.abs().max(1.0) };
-        let below = if lo_open { lo } else { lo - step };
-        for outside in [below, hi + step] {
-            let e = load(&key, outside, int).expect_err(&format!("{key} = {outside} accepted"));
-            assert!(
-                e.contains(&key),
-                "{key} = {outside}: `{e}` does not name the key"
-            );
+        let key = row.key;
+        let int = row.kind == Kind::Integer;
+        let step = if int { 1.0 } else { 1e-6 * b.hi.abs().max(1.0) };
+        let below = if b.lo_open { b.lo } else { b.lo - step };
+        let mut outside = vec![b.hi + step];
+        // A count's -1 is refused by serde as not a count, before any range.
+        if !(int && below < 0.0) {
+            outside.push(below);
+        }
+        for v in outside {
+            let e = load(key, v, int).expect_err(&format!("{key} = {v} accepted"));
+            assert!(e.contains(key), "{key} = {v}: `{e}` does not name the key");
         }
         // The closed bounds are inside the key's range (another check may still refuse them
         // with the rest of the shipped case: theta_min = 1 leaves theta_max = 1 out of range).
-        let bounds = if lo_open { vec![hi] } else { vec![lo, hi] };
-        for bound in bounds {
-            let r = load(&key, bound, int);
-            let refused_by_name =
-                |e: &String| e.contains(&format!("{key} = ")) && e.contains("out of range");
+        let closed = if b.lo_open {
+            vec![b.hi]
+        } else {
+            vec![b.lo, b.hi]
+        };
+        for bound in closed {
+            let r = load(key, bound, int);
+            let refused_by_name = |e: &String| {
+                e.contains(&format!("{key} = "))
+                    && (e.contains("out of range") || e.contains("above") || e.contains("outside"))
+            };
             let in_range = r.as_ref().map_or_else(|e| !refused_by_name(e), |_| true);
             assert!(in_range, "{key} = {bound}: {r:?}");
         }
         checked += 1;
     }
-    assert!(
-        checked >= 30,
-        "only {checked} ranges parsed from docs/cases.md"
-    );
+    assert!(checked >= 30, "only {checked} ranges in src/case/schema.rs");
+}
+
+/// Breaks when a word is added to or dropped from a choice key's enum without its row: each
+/// listed word loads, and serde's refusal of an unknown one lists exactly the table's words.
+#[test]
+fn table_choices_are_the_ones_serde_takes() {
+    for row in KEYS {
+        let Kind::Choice(choices) = row.kind else {
+            continue;
+        };
+        for choice in choices {
+            let set = format!("{}={choice}", row.key);
+            // Another check may refuse the choice with the rest of the shipped case; serde may not.
+            if let Err(e) = load_case(&shipped_case(), &[set]) {
+                assert!(!e.to_string().contains("variant"), "{}: {e}", row.key);
+            }
+        }
+        let e = load_case(&shipped_case(), &[format!("{}=no-such-choice", row.key)])
+            .expect_err("an unknown word is refused")
+            .to_string();
+        // serde: "unknown variant `x`, expected `a` or `b`" (or "expected one of `a`, `b`, `c`"),
+        // in the enum's order, then the key (" in `model.stress`").
+        let expected = e
+            .split_once("`, expected ")
+            .unwrap_or_else(|| panic!("{}: `{e}` lists no choices", row.key))
+            .1;
+        let expected = expected.split(" in `").next().unwrap_or(expected);
+        let mut listed: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+        let mut choices = choices.to_vec();
+        listed.sort_unstable();
+        choices.sort_unstable();
+        assert_eq!(listed, choices, "{}: serde says `{e}`", row.key);
+    }
 }

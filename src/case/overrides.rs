@@ -35,6 +35,16 @@ solids_fraction = 0.0
 parcels = 0
 ";
 
+/// The required keys (as written in [`TEMPLATE_CASE`]) and every key's serde default (the
+/// defaulted case serialized), for the key reference (`schema::default_text`): read from serde, a
+/// documented default cannot drift from the one a case gets.
+pub(super) fn required_and_defaults() -> (toml::Value, toml::Value) {
+    let required = toml::from_str(TEMPLATE_CASE).expect("TEMPLATE_CASE is TOML");
+    let template = Case::from_toml_str(TEMPLATE_CASE).expect("TEMPLATE_CASE must deserialize");
+    let defaults = toml::Value::try_from(&template).expect("a Case serializes to TOML");
+    (required, defaults)
+}
+
 /// Every valid dotted key with a sample value of its type (the type an override must have).
 fn schema() -> Vec<(String, toml::Value)> {
     let template = Case::from_toml_str(TEMPLATE_CASE).expect("TEMPLATE_CASE must deserialize");

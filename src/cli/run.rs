@@ -33,8 +33,8 @@ Examples:
   fluidbed new my_bed.toml && fluidbed check my_bed.toml && fluidbed run my_bed.toml
   fluidbed new --from kuipers_single_bubble jet.toml     (a copy of a shipped case: `fluidbed cases`)";
 
-/// The template `fluidbed new` writes (`tests/new_case.rs` checks it names every key and that
-/// `check` accepts it).
+/// The template `fluidbed new` writes: the rendering of `case::schema` (`tests/case_reference.rs`
+/// holds it to that; `tests/new_case.rs` checks it names every key and that `check` accepts it).
 const NEW_CASE: &str = include_str!("../new_case.toml");
 
 #[derive(Args)]
