@@ -1,7 +1,8 @@
-//! The case key reference is one table, `src/case/schema.rs`: the committed `docs/cases.md` (its
-//! key tables) and `src/new_case.toml` (the `fluidbed new` template) are its rendering byte for
-//! byte, the table names every key serde accepts and no other, each simple range in it is the
-//! one validation enforces, each choice the one serde takes, and the template is a valid case.
+//! The case key reference is one table, `src/case/schema/keys.rs`: the committed
+//! `docs/cases.md` (its key tables) and `src/new_case.toml` (the `fluidbed new` template) are its
+//! rendering byte for byte, the table names every key serde accepts and no other, each simple
+//! range in it is the one validation enforces, each choice the one serde takes, and the template
+//! is a valid case.
 //!
 //! After a change to the table, regenerate both files with [`REGENERATE`].
 
@@ -35,7 +36,7 @@ fn check_generated(relative: &str, expected: &str) {
         .position(|(a, b)| a != b)
         .unwrap_or_else(|| committed.lines().count().min(expected.lines().count()));
     panic!(
-        "{relative} is not the rendering of src/case/schema.rs (first difference at line {}: \
+        "{relative} is not the rendering of src/case/schema/ (first difference at line {}: \
          committed {:?}, rendered {:?}); edit the table, not the file, and regenerate it with \
          `{REGENERATE}`",
         line + 1,
@@ -92,7 +93,10 @@ fn the_table_names_every_key_serde_accepts_and_no_other() {
         .iter()
         .filter(|k| !KEYS.iter().any(|row| row.key == k.as_str()))
         .collect();
-    assert!(missing.is_empty(), "not in src/case/schema.rs: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "not in src/case/schema/keys.rs: {missing:?}"
+    );
     let unknown: Vec<_> = KEYS
         .iter()
         .map(|row| row.key)
@@ -100,7 +104,7 @@ fn the_table_names_every_key_serde_accepts_and_no_other() {
         .collect();
     assert!(
         unknown.is_empty(),
-        "src/case/schema.rs names keys serde does not accept: {unknown:?}"
+        "src/case/schema/keys.rs names keys serde does not accept: {unknown:?}"
     );
 }
 
@@ -175,7 +179,10 @@ fn table_ranges_are_enforced() {
         }
         checked += 1;
     }
-    assert!(checked >= 30, "only {checked} ranges in src/case/schema.rs");
+    assert!(
+        checked >= 30,
+        "only {checked} ranges in src/case/schema/keys.rs"
+    );
 }
 
 /// Breaks when a word is added to or dropped from a choice key's enum without its row: each
