@@ -1,5 +1,5 @@
 //! A test-only harness that evaluates the shipped WGSL closures (`shaders/closures.wgsl`) on the
-//! device, one closure per entry point, so the closure tables of `tests/closures.rs` can run on
+//! device, one closure per entry point, so the closure tables of `tests/closures/` can run on
 //! the GPU twins as well as on `fluidbed::closures`.
 //!
 //! The shader is composed exactly as the passes compose theirs (`fluidbed::gpu::compose`: the
