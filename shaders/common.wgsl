@@ -5,6 +5,11 @@
 // Holds the helpers every kernel uses: the `params` binding, exact conversions, the fixed-point
 // CIC kernel and the grid operators. Kernels index through the grid operators, never through a
 // raw `i + j * nx` (SPEC §1: 3D must be addable here).
+//
+// The kernels are shaped for lavapipe, the CPU Vulkan driver they are measured on: there a storage
+// load at a per-lane address is a loop over the SIMD lanes, a texel fetch is vector code, an
+// atomic under a branch loops over the lanes, and a dispatch waits for all of its threads. So the
+// passes load less and dispatch less (docs/decisions/0018, numbers in docs/benchmarks.md).
 
 // Every pass binds the parameters at group 0, binding 0.
 @group(0) @binding(0) var<uniform> params: Params;

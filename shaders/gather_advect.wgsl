@@ -25,11 +25,9 @@
 // per cell (εp of the cell, εp of its east neighbour, or of itself on the east wall) at (i, j)
 // of nx × ny, so a parcel's four εp nodes are two texels (one per row).
 //
-// Textures, not storage buffers, because lavapipe loads a storage-buffer value at a per-lane
-// address one lane and one component at a time (a loop with a bounds test per lane), while a
-// texel fetch gathers the whole texel of every lane in straight-line vector code (the counts are
-// in docs/benchmarks.md). The values are the stored f32s either way (textureLoad does not filter;
-// bit for bit on lavapipe, tests/parity/ compares with the CPU within a few ulp).
+// Textures, not storage buffers: a texel fetch is vector code where a storage load loops over
+// the lanes (common.wgsl, docs/decisions/0018). The values are the stored f32s either way
+// (textureLoad does not filter; tests/parity/ compares with the CPU within a few ulp).
 // gather_prepare writes them through the `_out` storage views of the same textures.
 @group(0) @binding(12) var gather_face_x: texture_2d<f32>;
 @group(0) @binding(13) var gather_face_y: texture_2d<f32>;
@@ -96,10 +94,9 @@ fn gather_prepare(@builtin(global_invocation_id) gid: vec3<u32>,
 // One invocation per SCATTER_RUN consecutive parcels. Each live parcel is advected and, unless it
 // left through the outlet, added to the scatter's sums with scatter_run.wgsl's run_add: the next
 // step's scatter then only decodes them (GpuBackend::scatter), so the parcels are read once per
-// step here instead of once more there (on lavapipe every parcel value loaded costs a loop over
-// the lanes). The statistics are folded per invocation: one atomic on the shared maximum per
-// parcel serialised the cores on one cache line, and on lavapipe an atomic under a branch costs a
-// loop over the lanes wherever any lane of the SIMD vector takes the branch.
+// step here instead of once more there (loads are the cost: common.wgsl). The statistics are
+// folded per invocation, not one atomic per parcel: that would serialise the cores on one cache
+// line and loop over the lanes under its branch.
 
 // What one invocation's parcels add to step_stats.
 struct RunStats {

@@ -5,8 +5,8 @@
 // (src/multigrid.rs says why). Level-concatenated buffers: cg_conductance, mg_diagonal, mg_cell
 // (per cell (b, ω b / D, D, 0): the rhs of the level, its one-sweep pre-smoothed value and the
 // diagonal in one load; level 0 holds b = r, written by cg_start / cg_update) and
-// cg_preconditioned (the solution of every level; level 0 is z). Packing matters on lavapipe,
-// where every load instruction costs a per-lane loop (docs/benchmarks.md). The level a
+// cg_preconditioned (the solution of every level; level 0 is z). Packed so that a cell is one
+// load (loads are the cost: common.wgsl). The level a
 // dispatch works on is `mg_level.level` (one bind group per level); `mg_levels` holds every
 // level's nx, ny, offset and cell count.
 // Rust side: src/gpu/pressure_solve.rs. CPU twins: src/cpu/multigrid.rs, same names.
@@ -144,8 +144,8 @@ fn at(l: MgLevel, i: u32, j: u32) -> u32 {
 
 // The residual b − A x of the block's children, x = ω D⁻¹ b, in the order (0,0), (1,0), (0,1),
 // (1,1) (src/cpu/multigrid.rs mg_restrict, same operations). A child's neighbour inside the
-// block is read from the block's own loads; only the eight outside neighbours are loaded (on
-// lavapipe every load costs a per-lane loop). A neighbour clamped into the level (no neighbour)
+// block is read from the block's own loads; only the eight outside neighbours are loaded
+// (loads are the cost: common.wgsl). A neighbour clamped into the level (no neighbour)
 // has zero conductance, so the value it reads is multiplied by zero.
 fn block_residual(f: MgLevel, bl: Block) -> f32 {
     let m00 = mg_cell[at(f, bl.i0, bl.j0)];
@@ -329,8 +329,8 @@ var<workgroup> coarse_cycle_skipped: u32;
 // The V-cycle from level mg_level.level down to the coarsest and back, in one workgroup: the
 // restrictions, the coarsest solve, the prolongations and smoothings, with a storage barrier
 // between levels instead of a dispatch. For the small levels (at most COARSE_CYCLE_MAX_CELLS
-// cells, src/multigrid.rs): on lavapipe every dispatch waits for all of its threads, which cost
-// more than these levels' work, and far more on a contended machine. Each of the CG_WG
+// cells, src/multigrid.rs): a dispatch waits for all of its threads, which costs more than these
+// levels' work (common.wgsl). Each of the CG_WG
 // invocations does the work of CG_PARTS / CG_WG invocations of the per-level kernels (the same
 // cells in the same order), so the result is the same as theirs.
 @compute @workgroup_size(CG_WG)

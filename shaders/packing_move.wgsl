@@ -1,7 +1,7 @@
 // packing_move.wgsl — pass 1c (SPEC §3.3): every parcel moved by the packing correction's u_c,
 // then scattered again (pass 1 on the moved parcels) in the same invocation, so the parcels are
-// read once: on lavapipe each parcel value loaded costs a loop over the lanes (gather_advect.wgsl),
-// and a separate scatter would load position, velocity and the alive flag again.
+// read once (loads are the cost: common.wgsl): a separate scatter would load position, velocity
+// and the alive flag again.
 // Composed after scatter_sums_*.wgsl, scatter_run.wgsl (run_add) and scatter.wgsl (the
 // scatter's bindings) by src/gpu/packing_move.rs; the host clears the sums before and decodes after
 // (scatter_clear, scatter_decode). packing_velocity (packing_correction.wgsl) wrote u_c.

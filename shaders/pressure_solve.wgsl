@@ -15,8 +15,8 @@
 // r·r, and of r·z for Jacobi) and cg_direction (β, the stop test, d = z + β d); with multigrid
 // the V-cycle runs between the last two and writes the r·z partials.
 //
-// Why this shape: on lavapipe a dispatch and a workgroup with barriers each cost more than this
-// arithmetic (docs/benchmarks.md), so the usual per-workgroup tree reductions plus scalar
+// Why this shape: a dispatch and a workgroup with barriers each cost more than this arithmetic
+// (common.wgsl, docs/decisions/0016), so the usual per-workgroup tree reductions plus scalar
 // kernels lose; a few wide invocations per CPU thread keep every core busy with the fewest
 // dispatches.
 //
@@ -32,8 +32,8 @@
 // The cell vectors of the CG in blocks of four consecutive cells (cells 4q … 4q + 3 in element
 // q; the buffers are padded to whole blocks and the padding stays zero): the loops that run every
 // iteration load and store a block as one vec4, which saves the per-cell index arithmetic and
-// loop overhead (on lavapipe the load itself still costs one per-lane loop per component;
-// src/gpu/buffers.rs pads them). Other passes bind the same buffers as arrays of f32.
+// loop overhead (src/gpu/buffers.rs pads them). Other passes bind the same buffers as arrays
+// of f32.
 @group(0) @binding(3) var<storage, read> pressure_rhs: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> pressure_diag: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> pressure: array<vec4<f32>>;
@@ -50,15 +50,14 @@
 // Level 0 of the same conductances once more, as a texture (cell c at texel fine_texel(c);
 // src/gpu/buffers.rs texture_sizes), written by cg_start through the `_out` storage view and
 // read by the level-0 loops of every iteration (cg_apply, and mg_restrict / mg_prolong_smooth /
-// mg_coarse_cycle on level 0): lavapipe loads a storage-buffer vec4 at per-lane addresses one lane and one
-// component at a time, a texel fetch gathers the whole texel for all lanes in vector code
-// (gather_advect.wgsl). The coarse levels, mg_coarsen and the coarsest solve keep the buffer.
+// mg_coarse_cycle on level 0): a texel fetch is vector code where a storage load loops over the
+// lanes (common.wgsl). The coarse levels, mg_coarsen and the coarsest solve keep the buffer.
 @group(0) @binding(17) var cg_conductance_fine: texture_2d<f32>;
 @group(0) @binding(18) var cg_conductance_fine_out: texture_storage_2d<rgba32float, write>;
 
 // The cells of invocation k: its workgroup owns one contiguous block of the n cells (CG_WG-aligned
 // blocks), the lanes step through it CG_WG apart. Contiguous blocks keep two workgroups (two
-// threads on lavapipe) from writing the same cache line; a cyclic split made every store of one
+// CPU threads) from writing the same cache line, where a cyclic split has every store of one
 // core evict the other's line.
 struct Cells {
     first: u32,
