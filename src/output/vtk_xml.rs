@@ -4,10 +4,10 @@
 //! A small writer of our own rather than `vtkio`: vtkio 0.6.3 (the last stable release, 2022)
 //! writes only inline base64 (a third larger than raw), builds the whole model as a copy first
 //! and depends on nom 3 and quick-xml 0.22, which rustc flags as to be rejected by a future
-//! version, and its reader fails on raw appended data. On one full-size bubbling-bed output
-//! vtkio's files are 1.3× (fields) and 1.6× (parcels) larger and 2.4× / 3.3× slower to write
-//! (`docs/paraview.md`). The format is the one of VTK's "VTK XML file formats" document;
-//! `tests/vtk_series.rs` reads it back with its own parser and, where installed, VTK's.
+//! version, and its reader fails on raw appended data; its files are larger and slower to write
+//! (`docs/paraview.md` has the comparison). The format is the one of VTK's "VTK XML file
+//! formats" document; `tests/vtk_series.rs` reads it back with its own parser and, where
+//! installed, VTK's.
 //!
 //! A run names itself in a comment after the XML declaration (`<!-- run_id = … -->`), which
 //! every XML reader, VTK's included, skips.
