@@ -27,6 +27,18 @@ pub enum Packing {
     Explicit,
 }
 
+/// The operator of the packing projection (the `[numerics] packing_projection_operator` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProjectionOperator {
+    /// −∇·(εp_f ∇φ) on the faces, the push interpolated linearly (`cpu::packing_projection`);
+    /// the implicit correction runs beside it.
+    Faces,
+    /// K assembled from the parcels, consistent with the CIC scatter (`cpu::projection_parcels`;
+    /// CPU only for now); it holds εmax alone, so the implicit correction does not run.
+    Parcels,
+}
+
 /// The `[numerics]` values the step reads each step (`solver::Solver`); the case maps its
 /// `[numerics]` table onto them, so the step needs no case to run.
 #[derive(Clone, Debug, PartialEq)]

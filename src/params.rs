@@ -19,6 +19,9 @@ pub const GRAVITY: f32 = GRAVITY_F64 as f32;
 /// tolerance in steady operation), and a seeded bed above it is refused.
 pub const PACKING_TOLERANCE: f64 = 0.02;
 
+/// [`Params::projection_operator`]: K assembled from the parcels (`numerics.packing_projection_operator = "parcels"`).
+pub const PROJECTION_OPERATOR_PARCELS: u32 = 1;
+
 /// Stress model codes as stored in [`Params::stress_model`].
 pub const STRESS_MPPIC: u32 = 0;
 pub const STRESS_KTGF_PRESSURE: u32 = 1;
@@ -135,8 +138,10 @@ pub struct Params {
     /// `solver::PACKING_OVERSHOOT` in the others).
     #[serde(default)]
     pub projection_floor: f32,
+    /// The projection's operator: 0 the faces' (`cpu::packing_projection`),
+    /// [`PROJECTION_OPERATOR_PARCELS`] the parcels' (`cpu::projection_parcels`, CPU only).
     #[serde(default)]
-    pub padding_1: f32,
+    pub projection_operator: u32,
     #[serde(default)]
     pub padding_2: f32,
     #[serde(default)]

@@ -4,7 +4,7 @@ use crate::backend::Backend;
 use crate::grid::Grid;
 use crate::numerics::StepNumerics;
 use crate::packing::{projection_floor, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
-use crate::params::Params;
+use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 use serde::{Deserialize, Serialize};
@@ -256,10 +256,13 @@ impl<B: Backend> Solver<B> {
             self.backend.sort_parcels();
         }
         self.backend.scatter();
-        // With the projection the correction still runs, on positions only (below): without it
-        // the projection's pull-back of the scatter's noise kept a bed at rest moving
-        // (docs/decisions/0020).
-        let packing = if self.params.packing_implicit != 0 {
+        // With the face projection the correction still runs, on positions only (below):
+        // without it the projection's pull-back of the scatter's noise kept a bed at rest
+        // moving (docs/decisions/0020). The parcel operator holds εmax alone (0022).
+        let correction = self.params.packing_implicit != 0
+            && !(self.params.packing_projection != 0
+                && self.params.projection_operator == PROJECTION_OPERATOR_PARCELS);
+        let packing = if correction {
             let r = self.packing_solve()?;
             // Zero iterations: εp already solves the system to the tolerance (no cell stiff
             // enough to need a correction), so nothing moves.
@@ -277,7 +280,7 @@ impl<B: Backend> Solver<B> {
         // same Δt (a fixed-point iteration on the nonlinear εp of the moved parcels).
         let mut packing = packing;
         let mut packing_repeats = 0;
-        let repeats = if self.params.packing_implicit != 0 {
+        let repeats = if correction {
             self.numerics.packing_repeats
         } else {
             0

@@ -209,6 +209,27 @@ fn set_bad_value_names_key_and_range() {
         &["numerics.packing_projection", "implicit"],
     );
     assert_fails_with(
+        &[
+            "check",
+            &base,
+            "--set",
+            "numerics.packing_projection_operator=parcels",
+        ],
+        &[
+            "numerics.packing_projection_operator",
+            "numerics.packing_projection = true",
+        ],
+    );
+    assert_fails_with(
+        &[
+            "check",
+            &base,
+            "--set",
+            "numerics.packing_projection_operator=cells",
+        ],
+        &["numerics.packing_projection_operator", "cells", "parcels"],
+    );
+    assert_fails_with(
         &["check", &base, "--set", "domain.nx=ten"],
         &["domain.nx", "integer"],
     );

@@ -227,6 +227,25 @@ fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
     );
 }
 
+/// The parcel operator holds εmax alone (no correction): a bed at rest must stay as still as
+/// with the correction, although the push's noise from the parcels' positions in K kept it
+/// jittering (26 mm in the last 0.4 s) until the velocities kept only what stops the approach,
+/// and the distributor supported its half cell (docs/decisions/0022).
+#[test]
+fn bed_without_inflow_settles_and_stays_still_with_the_parcel_operator() {
+    // CPU only: the parcel operator has no GPU half yet.
+    assert_settles_and_stays_still(
+        BackendChoice::Cpu,
+        "bed_without_inflow_settles_and_stays_still_with_the_parcel_operator",
+        "ktgf-stress",
+        &[
+            "model.limiter_threshold=1",
+            "numerics.packing_projection=true",
+            "numerics.packing_projection_operator=parcels",
+        ],
+    );
+}
+
 fn bed_without_inflow_settles_and_stays_still_with_mppic(b: BackendChoice, test: &str) {
     assert_settles_and_stays_still(b, test, "mppic", &[]);
 }

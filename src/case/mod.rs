@@ -19,7 +19,7 @@ pub use shipped::CaseSet;
 pub use to_params::max_drag_over_eps;
 // The `[numerics]` choices the backends run with: defined where they do not depend on the case
 // format, read from it under the same names.
-pub use crate::numerics::{Packing, Preconditioner};
+pub use crate::numerics::{Packing, Preconditioner, ProjectionOperator};
 
 use crate::params::GRAVITY_F64;
 use serde::{Deserialize, Serialize};
@@ -330,6 +330,8 @@ pub struct Numerics {
     /// about half of a compression a cell or two wide, less at large Courant numbers), adding
     /// the last one's push and predicting εp* again.
     pub packing_projection_passes: usize,
+    /// The projection's operator: "faces" (default) or "parcels" (see [`ProjectionOperator`]).
+    pub packing_projection_operator: ProjectionOperator,
     /// Gas momentum convection scheme: "upwind" (default) or "van-leer" (second-order TVD).
     pub convection: Convection,
 }
@@ -355,6 +357,7 @@ impl Default for Numerics {
             packing_repeat_velocity: 0.0,
             packing_projection: false,
             packing_projection_passes: 4,
+            packing_projection_operator: ProjectionOperator::Faces,
             convection: Convection::Upwind,
         }
     }

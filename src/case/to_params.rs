@@ -176,7 +176,12 @@ impl Params {
             packing_projection: (case.numerics.packing_projection
                 && case.model.stress != StressModel::Mppic) as u32,
             projection_floor: crate::packing::projection_floor((1.0 / s.solids) as f32, 0),
-            padding_1: 0.0,
+            projection_operator: match case.numerics.packing_projection_operator {
+                crate::case::ProjectionOperator::Faces => 0,
+                crate::case::ProjectionOperator::Parcels => {
+                    crate::params::PROJECTION_OPERATOR_PARCELS
+                }
+            },
             padding_2: 0.0,
             padding_3: 0.0,
         }

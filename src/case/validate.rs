@@ -311,6 +311,13 @@ impl Case {
                 "numerics.packing_projection = true needs numerics.packing = \"implicit\" (the implicit correction fixes what the scatter's noise leaves past εmax)".into(),
             ));
         }
+        if n.packing_projection_operator == crate::case::ProjectionOperator::Parcels
+            && !n.packing_projection
+        {
+            return Err(CaseError(
+                "numerics.packing_projection_operator = \"parcels\" needs numerics.packing_projection = true (it is the projection's operator)".into(),
+            ));
+        }
         if n.cg_max_iterations == 0 {
             return Err(CaseError(
                 "numerics.cg_max_iterations must be at least 1".into(),

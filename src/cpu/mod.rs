@@ -10,6 +10,7 @@ pub mod packing_correction;
 pub mod packing_projection;
 pub mod pressure_assemble;
 pub mod pressure_solve;
+pub mod projection_parcels;
 pub mod scatter;
 pub mod sort;
 pub mod statistics;
@@ -235,7 +236,13 @@ impl Backend for CpuBackend {
     }
     fn projection_move(&mut self) {
         self.timed("packing_projection", |s| {
-            packing_projection::projection_move(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
+            packing_projection::projection_move(
+                &s.params,
+                &s.fields,
+                &mut s.parcels,
+                &s.projection,
+                &mut s.stats,
+            )
         })
     }
     fn set_skips(&mut self, skips: Skips) {

@@ -37,10 +37,11 @@
 
 use super::gather_advect::{advect, interpolate, wall_bounce};
 use super::pressure_solve::{system_solve, CgWork, System};
+use super::projection_parcels::{parcel_apply, parcel_move, parcel_pass, parcel_start, ParcelWork};
 use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
 use crate::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN};
-use crate::params::Params;
+use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
 use crate::state::{CgReport, Fields, Parcels, StepStats, ACC_PLANES, ACC_SOLIDS};
 
 /// The projection's scratch, kept by the CPU backend between steps so the time loop allocates
@@ -51,6 +52,8 @@ pub struct ProjectionWork {
     moved: Parcels,
     accumulators: Vec<i32>,
     cg: CgWork,
+    /// The parcel operator's (`numerics.packing_projection_operator = "parcels"`).
+    parcels: ParcelWork,
 }
 
 /// The solids fraction εp* the move would leave with the velocities as they are (without the
@@ -281,7 +284,17 @@ pub fn projection_apply(p: &Params, f: &Fields, parcels: &mut Parcels) {
 
 /// `projection_move`: every live parcel's velocity plus w interpolated at it, then moved as
 /// `gather_advect` moves it.
-pub fn projection_move(p: &Params, f: &Fields, parcels: &mut Parcels, stats: &mut StepStats) {
+pub fn projection_move(
+    p: &Params,
+    f: &Fields,
+    parcels: &mut Parcels,
+    w: &ProjectionWork,
+    stats: &mut StepStats,
+) {
+    if p.projection_operator == PROJECTION_OPERATOR_PARCELS {
+        parcel_move(p, parcels, &w.parcels, stats);
+        return;
+    }
     let g = p.grid();
     let h = g.height();
     for k in 0..parcels.len() {
@@ -308,12 +321,30 @@ pub fn projection_pass(
     max_iterations: u32,
     first: bool,
 ) -> CgReport {
-    if !first {
-        projection_apply(p, f, parcels);
+    let on_parcels = p.projection_operator == PROJECTION_OPERATOR_PARCELS;
+    match (first, on_parcels) {
+        (true, true) => parcel_start(parcels, &mut w.parcels),
+        (false, true) => parcel_apply(parcels, &w.parcels),
+        (false, false) => projection_apply(p, f, parcels),
+        (true, false) => {}
     }
     if p.dt <= 0.0 {
         f.projection_potential.fill(0.0);
         projection_velocity(p, f);
+        if on_parcels {
+            let alive = vec![0; parcels.len()];
+            parcel_pass(
+                p,
+                f,
+                &parcels.pos,
+                &alive,
+                |_, _| false,
+                &mut w.parcels,
+                0.0,
+                0,
+                first,
+            );
+        }
         return CgReport {
             converged: true,
             ..Default::default()
@@ -321,6 +352,21 @@ pub fn projection_pass(
     }
     projection_predicted_fraction(p, parcels, w, f);
     projection_excess(p, f);
+    if on_parcels {
+        let r = parcel_pass(
+            p,
+            f,
+            &w.moved.pos,
+            &w.moved.alive,
+            |f, c| dense(p, f, c),
+            &mut w.parcels,
+            tolerance,
+            max_iterations,
+            first,
+        );
+        projection_velocity(p, f);
+        return r;
+    }
     projection_assemble(p, f);
     let r = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
     projection_velocity(p, f);
@@ -410,7 +456,7 @@ mod tests {
                 break;
             }
         }
-        projection_move(&p, &f, parcels, &mut StepStats::default());
+        projection_move(&p, &f, parcels, &w, &mut StepStats::default());
         iterations
     }
 
@@ -446,6 +492,54 @@ mod tests {
             // of the 0.1 m/s fall at most.
             assert!(v[0].abs() < 1e-4, "parcel {k} pushed sideways: {v:?}");
         }
+    }
+
+    /// The column on the parcel operator, each parcel split into four at the quarter points of
+    /// its cell. With one parcel at each centre no hat of the top row's reaches the empty row
+    /// above, so at first order the column cannot rise and K has no solution (the parcel
+    /// operator's limit, docs/decisions/0022); a bed's parcels spread over their cells.
+    fn on_parcels((mut p, f, parcels): (Params, Fields, Parcels)) -> (Params, Fields, Parcels) {
+        p.projection_operator = PROJECTION_OPERATOR_PARCELS;
+        p.solids_unit /= 4.0;
+        let q = p.dx / 4.0;
+        let mut spread = Parcels::default();
+        for k in 0..parcels.len() {
+            for [ox, oy] in [[-q, -q], [q, -q], [-q, q], [q, q]] {
+                spread
+                    .pos
+                    .push([parcels.pos[k][0] + ox, parcels.pos[k][1] + oy]);
+                spread.vel.push(parcels.vel[k]);
+                spread.drag.push(0.0);
+                spread.alive.push(1);
+            }
+        }
+        (p, f, spread)
+    }
+
+    #[test]
+    fn a_packed_column_falling_onto_the_distributor_is_stopped_by_the_parcel_operator() {
+        let (p, f, mut parcels) = on_parcels(column(6, 0.6, [0.0, -0.1]));
+        assert!(project(&p, &f, &mut parcels) > 0);
+        // As with the faces (same floor, CG tolerance and CIC quanta), in one pass.
+        let after = max_scattered(&p, &parcels);
+        assert!(after <= 0.6 + 1e-4 + 4e-5, "{after}");
+        // Every parcel stops to within the fall the floor leaves (1.7e-3 m/s, see above) and
+        // none is sent up: the velocity keeps only what stops the approach. The bottom row
+        // moves into the distributor's half cell, where only the wall's support reaches it.
+        for (k, v) in parcels.vel.iter().enumerate() {
+            assert!(v[1] <= 0.0 && v[1] > -3e-3, "parcel {k} moves at {}", v[1]);
+            assert!(v[0].abs() < 1e-4, "parcel {k} pushed sideways: {v:?}");
+        }
+    }
+
+    #[test]
+    fn the_parcel_operator_leaves_a_lifting_plug_and_a_loose_bed_alone() {
+        let (p, f, mut parcels) = on_parcels(column(6, 0.6, [0.0, 0.2]));
+        assert_eq!(project(&p, &f, &mut parcels), 0);
+        assert!(parcels.vel.iter().all(|v| *v == [0.0, 0.2]));
+        let (p, f, mut parcels) = on_parcels(column(6, 0.3, [0.0, -1.0]));
+        assert_eq!(project(&p, &f, &mut parcels), 0);
+        assert!(parcels.vel.iter().all(|v| *v == [0.0, -1.0]));
     }
 
     #[test]

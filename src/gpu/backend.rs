@@ -134,6 +134,13 @@ pub struct GpuBackend {
 impl GpuBackend {
     /// Buffers sized from `params` (checked against the adapter's limits) and every pipeline.
     pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend> {
+        if params.packing_projection != 0
+            && params.projection_operator == crate::params::PROJECTION_OPERATOR_PARCELS
+        {
+            return Err(Error::Gpu(
+                "numerics.packing_projection_operator = \"parcels\" has no GPU half yet: run it with --backend cpu, or use \"faces\"".into(),
+            ));
+        }
         let buffers = GpuBuffers::new(&ctx, params).map_err(Error::Gpu)?;
         let kernels = Kernels::new(&ctx, &buffers).map_err(Error::Gpu)?;
         let staging = |label, size| {

@@ -9,6 +9,7 @@ const STRESS_MODELS: &[&str] = &["mppic", "ktgf-pressure", "ktgf-stress"];
 const PRECONDITIONERS: &[&str] = &["multigrid", "jacobi"];
 const PACKINGS: &[&str] = &["explicit", "implicit"];
 const CONVECTIONS: &[&str] = &["upwind", "van-leer"];
+const PROJECTION_OPERATORS: &[&str] = &["faces", "parcels"];
 // Bounds shared by several keys.
 /// Cells of the grid in each direction.
 const GRID_CELLS: (f64, f64) = (2.0, 8192.0);
@@ -444,6 +445,20 @@ pub const KEYS: &[Key] = &[
         predicting εp* again (one linearised solve removes about half of a compression a \
         cell or two wide, because the move interpolates the push and the scatter deposits \
         with CIC weights; less at large Courant numbers)",
+    ),
+    key(
+        "numerics.packing_projection_operator",
+        Choice(PROJECTION_OPERATORS),
+        "–",
+        "operator of that projection",
+    )
+    .rule("`\"parcels\"` needs `numerics.packing_projection = true`; CPU backend only")
+    .more(
+        ": `faces` solves −∇·(εp ∇φ) on the faces and interpolates the push, with the implicit \
+        correction beside it; `parcels` assembles the operator from the parcels so that one \
+        solve removes the excess as the CIC scatter sees it, supports the parcels along the \
+        walls, lets the velocities keep only what stops the parcels' approach, and needs no \
+        correction (docs/decisions/0022)",
     ),
     key(
         "numerics.convection",
