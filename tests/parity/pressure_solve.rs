@@ -161,17 +161,9 @@ fn device_cg_solves_a_manufactured_system() {
     }
 }
 
-/// A pressure system like the bed's on the CPU unit test's 45 × 70 grid, over the bubbling
-/// bed's domain (11 × 10 mm cells; the unit test's 5 mm ones would leave the case's probes
-/// outside): face coefficients spread over two decades, walls and inlet closed, outlet on top;
-/// b = A p* for a random kPa-sized p* (a rough p* keeps ‖D p*‖ near ‖b‖, so an f32 p can
-/// resolve the tolerance). Returns the parameters, parcels, the state with p = 0, and p*.
-fn random_bed_system() -> (Params, Parcels, Fields, Vec<f64>) {
-    let case = common::reduced_bubbling_bed(&["domain.nx=45", "domain.ny=70", "bed.parcels=500"]);
-    let params = Params::from_case(&case, &case_grid(&case));
-    let g = params.grid();
-    let mut f = Fields::new(&g);
-    let mut rng = common::rng::Rng::new(3);
+/// Face coefficients spread over two decades (walls and inlet closed, outlet on top, whose
+/// half cell doubles the top face) and the diagonal they give.
+fn random_operator(g: &fluidbed::grid::Grid, f: &mut Fields, rng: &mut common::rng::Rng) {
     let mut coef = || 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
     for j in 0..g.ny {
         for i in 1..g.nx {
@@ -183,17 +175,31 @@ fn random_bed_system() -> (Params, Parcels, Fields, Vec<f64>) {
             f.pressure_coef_y[g.yface(i, j)] = coef();
         }
     }
-    let mut exact = vec![0.0f64; g.n_cells()];
     for j in 0..g.ny {
         for i in 0..g.nx {
-            let c = g.cell(i, j);
             let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
             let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
             let ky = f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
-            f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
-            exact[c] = 1e3 * (rng.next_f64() - 0.5);
+            f.pressure_diag[g.cell(i, j)] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
         }
     }
+}
+
+/// A pressure system like the bed's on the CPU unit test's 45 × 70 grid, over the bubbling
+/// bed's domain (11 × 10 mm cells; the unit test's 5 mm ones would leave the case's probes
+/// outside): face coefficients spread over two decades, walls and inlet closed, outlet on top;
+/// b = A p* for a random kPa-sized p* (a rough p* keeps ‖D p*‖ near ‖b‖, so an f32 p can
+/// resolve the tolerance). Returns the parameters, parcels, the state with p = 0, and p*.
+fn random_bed_system() -> (Params, Parcels, Fields, Vec<f64>) {
+    let case = common::reduced_bubbling_bed(&["domain.nx=45", "domain.ny=70", "bed.parcels=500"]);
+    let params = Params::from_case(&case, &case_grid(&case));
+    let g = params.grid();
+    let mut f = Fields::new(&g);
+    let mut rng = common::rng::Rng::new(3);
+    random_operator(&g, &mut f, &mut rng);
+    let exact: Vec<f64> = (0..g.n_cells())
+        .map(|_| 1e3 * (rng.next_f64() - 0.5))
+        .collect();
     f.pressure_rhs = apply_f64(&params, &f, &exact)
         .iter()
         .map(|&v| v as f32)
@@ -314,29 +320,13 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
         let levels = fluidbed::multigrid::levels(nx as u32, ny as u32);
         let mut f = Fields::new(&g);
         let mut rng = common::rng::Rng::new(nx as u64);
-        let mut coef = || 1e-5 * 10f32.powf(2.0 * rng.next_f64() as f32 - 1.0);
-        for j in 0..g.ny {
-            for i in 1..g.nx {
-                f.pressure_coef_x[g.xface(i, j)] = coef();
-            }
-        }
-        for j in 1..=g.ny {
-            for i in 0..g.nx {
-                f.pressure_coef_y[g.yface(i, j)] = coef();
-            }
-        }
-        let mut exact = vec![0.0f64; g.n_cells()];
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let c = g.cell(i, j);
-                let kx = f.pressure_coef_x[g.xface(i, j)] + f.pressure_coef_x[g.xface(i + 1, j)];
-                let top = if j + 1 == g.ny { 2.0 } else { 1.0 };
-                let ky =
-                    f.pressure_coef_y[g.yface(i, j)] + top * f.pressure_coef_y[g.yface(i, j + 1)];
-                f.pressure_diag[c] = kx / (g.dx * g.dx) + ky / (g.dy * g.dy);
-                exact[c] = 1000.0 * (i as f64 * 0.7).sin() * (j as f64 * 0.3).cos() + 50.0;
-            }
-        }
+        random_operator(&g, &mut f, &mut rng);
+        let exact: Vec<f64> = (0..g.n_cells())
+            .map(|c| {
+                let (i, j) = g.cell_ij(c);
+                1000.0 * (i as f64 * 0.7).sin() * (j as f64 * 0.3).cos() + 50.0
+            })
+            .collect();
         f.pressure_rhs = apply_f64(&params, &f, &exact)
             .iter()
             .map(|&v| v as f32)
