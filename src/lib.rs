@@ -3,7 +3,6 @@
 //!
 //! See `docs/architecture.md` for the passes, the modules and the data layout.
 
-pub mod accuracy;
 pub mod backend;
 pub mod bench;
 pub mod case;
@@ -28,9 +27,7 @@ pub mod record;
 pub mod report;
 pub mod run;
 pub mod solver;
-pub mod stability;
 pub mod state;
-pub mod timestep_bench;
 pub mod wgsl;
 
 pub use error::{Error, Result};

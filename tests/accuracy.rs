@@ -2,7 +2,7 @@
 //! resolution for 0.06 s, CPU only): every file is written with its columns, the reference
 //! has no error against itself, runs are reused, and an existing summary is not replaced
 //! without --force. The error measures themselves are tested on synthetic fields in
-//! `src/accuracy/metrics.rs`.
+//! `src/bench/accuracy/metrics.rs`.
 
 use std::path::Path;
 use std::process::Command;

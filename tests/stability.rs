@@ -10,8 +10,8 @@
 //! `gpu::…`, [`on_both_backends`]); the GPU's skip with a printed line where no adapter exists,
 //! unless FLUIDBED_REQUIRE_GPU=1.
 
+use fluidbed::bench::stability::{self, run_scenario, Outcome, RunResult, Scenario};
 use fluidbed::run::BackendChoice;
-use fluidbed::stability::{self, run_scenario, Outcome, RunResult, Scenario};
 use std::path::Path;
 
 /// Parcels + elutriated against the start (the bound). Every parcel carries the same

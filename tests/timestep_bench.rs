@@ -4,8 +4,8 @@
 //! and attributes every timed step to the bound that set it.
 
 use fluidbed::backend::Backend;
+use fluidbed::bench::timestep::{timestep_bench, timestep_table, TimestepBench, Variant};
 use fluidbed::state::DtLimit;
-use fluidbed::timestep_bench::{timestep_bench, timestep_table, TimestepBench, Variant};
 use std::path::Path;
 
 #[test]

@@ -304,7 +304,7 @@ pub(super) struct KernelArgs {
 }
 
 pub(super) fn accuracy(args: AccuracyArgs) -> Result<ExitCode> {
-    use crate::accuracy::{bench_accuracy, AccuracyOptions};
+    use crate::bench::accuracy::{bench_accuracy, AccuracyOptions};
     if !(args.scale.is_finite() && args.scale > 0.0 && args.scale <= 4.0) {
         return Err(Error::Input(format!(
             "--scale {}: must be in (0, 4]",
@@ -329,7 +329,7 @@ pub(super) fn accuracy(args: AccuracyArgs) -> Result<ExitCode> {
                 ))
             }
         };
-        let e = crate::accuracy::compare_runs(run, reference, bed)?;
+        let e = crate::bench::accuracy::compare_runs(run, reference, bed)?;
         let pct = |v: f64| format!("{:.2} %", 100.0 * v);
         outln!("{} against {}:", run.display(), reference.display());
         for (name, v) in [
@@ -374,7 +374,7 @@ pub(super) fn accuracy(args: AccuracyArgs) -> Result<ExitCode> {
 }
 
 /// "0.3 s", or "0.3 s (1.5 s: inflow-6, inflow-8)" where scenarios ran for different times.
-fn simulated_each(results: &[crate::stability::RunResult]) -> String {
+fn simulated_each(results: &[crate::bench::stability::RunResult]) -> String {
     let mut times: Vec<(f64, Vec<&str>)> = Vec::new();
     for r in results {
         match times.iter_mut().find(|(t, _)| *t == r.end_time) {
@@ -399,7 +399,7 @@ fn simulated_each(results: &[crate::stability::RunResult]) -> String {
 }
 
 pub(super) fn stability(args: StabilityArgs) -> Result<ExitCode> {
-    use crate::stability::{run_suite, table, Outcome, SuiteOptions};
+    use crate::bench::stability::{run_suite, table, Outcome, SuiteOptions};
     let opts = SuiteOptions {
         cases: crate::case::CaseSet::from_option(args.cases),
         backend: args.backend,
@@ -495,7 +495,7 @@ pub(super) fn kernel(args: KernelArgs) -> Result<ExitCode> {
 
 pub(super) fn throughput(args: BenchArgs) -> Result<ExitCode> {
     use crate::backend::Backend;
-    use crate::bench::{report_tables, throughput_interleaved, Timer};
+    use crate::bench::throughput::{report_tables, throughput_interleaved, Timer};
     let case = load_case(&args.case, &args.set)?;
     if args.steps == 0 {
         return Err(Error::Input("--steps must be at least 1".into()));
@@ -575,7 +575,7 @@ pub(super) fn throughput(args: BenchArgs) -> Result<ExitCode> {
             bytes as f64 / (1 << 20) as f64
         ));
     }
-    if let Some(bytes) = crate::bench::peak_resident_bytes() {
+    if let Some(bytes) = crate::bench::throughput::peak_resident_bytes() {
         tables.push_str(&format!(
             "\npeak resident memory of the benchmark process: {:.0} MiB\n",
             bytes as f64 / (1 << 20) as f64
@@ -613,7 +613,7 @@ pub(super) fn throughput(args: BenchArgs) -> Result<ExitCode> {
 }
 
 pub(super) fn timestep(args: TimestepArgs) -> Result<ExitCode> {
-    use crate::timestep_bench::{timestep_bench, timestep_table, TimestepBench, Variant};
+    use crate::bench::timestep::{timestep_bench, timestep_table, TimestepBench, Variant};
     for (flag, v) in [("--warmup-time", args.warmup_time), ("--time", args.time)] {
         if !(v.is_finite() && v >= 0.0) || (flag == "--time" && v == 0.0) {
             return Err(Error::Input(format!(

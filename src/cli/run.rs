@@ -128,7 +128,10 @@ pub(super) fn check(args: CheckArgs) -> Result<ExitCode> {
     if let Some(e) = crate::run::estimate::estimate_wall_time(&case, backend, warmup, steps)? {
         outln!("{:<38}{}", "wall time (estimate):", e.line());
     }
-    for line in crate::accuracy::guide::placement(&case, crate::accuracy::guide::COMMITTED_SWEEP) {
+    for line in crate::bench::accuracy::guide::placement(
+        &case,
+        crate::bench::accuracy::guide::COMMITTED_SWEEP,
+    ) {
         outln!("{line}");
     }
     Ok(ExitCode::SUCCESS)

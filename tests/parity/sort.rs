@@ -9,7 +9,7 @@ use super::*;
 fn sort_parcels_orders_by_cell_and_changes_no_result() {
     use fluidbed::cpu::sort::parcel_sort_key;
     let (_, params, mut parcels, fields) = mid_run_state(150);
-    fluidbed::bench::shuffle(&mut parcels, 7);
+    fluidbed::bench::throughput::shuffle(&mut parcels, 7);
     // A few dead parcels, which must end up last.
     for k in (0..parcels.len()).step_by(997) {
         parcels.alive[k] = 0;

@@ -7,7 +7,7 @@ use crate::case::Case;
 use serde_json::Value;
 
 /// The committed sweep, compiled in so an installed binary carries it.
-pub const COMMITTED_SWEEP: &str = include_str!("../../docs/bench/accuracy.json");
+pub const COMMITTED_SWEEP: &str = include_str!("../../../docs/bench/accuracy.json");
 
 /// A swept setting, how to read it from a sweep row and from a case, and which way is finer.
 struct Setting {

@@ -193,7 +193,7 @@ pub fn timestep_bench(
                 steps: r.dts.len(),
                 simulated: r.solver.time - r.start,
                 wall: r.wall,
-                median_dt: crate::bench::median(&mut r.dts),
+                median_dt: crate::bench::throughput::median(&mut r.dts),
                 min_dt,
                 limits: r.limits,
                 peak_solids_fraction: r.peak,
