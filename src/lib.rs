@@ -3,6 +3,7 @@
 //!
 //! See `docs/architecture.md` for the passes, the modules and the data layout.
 
+pub mod analysis;
 pub mod backend;
 pub mod bench;
 pub mod case;
@@ -20,11 +21,7 @@ pub mod numerics;
 pub mod output;
 pub mod packing;
 pub mod params;
-pub mod plot;
-pub mod postprocess;
-pub mod probes;
 pub mod record;
-pub mod report;
 pub mod run;
 pub mod solver;
 pub mod state;

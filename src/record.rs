@@ -2,11 +2,11 @@
 //! and health, kept in every checkpoint (`crate::checkpoint`) and written out by `crate::run`.
 //! Plain data, so the checkpoint depends on this module and not on the run loop that fills it.
 
+use crate::analysis::stress_budget::StressBudget;
+use crate::analysis::BubbleSummary;
 use crate::grid::Grid;
 use crate::output::ProbeRow;
 use crate::params::PACKING_TOLERANCE;
-use crate::postprocess::stress_budget::StressBudget;
-use crate::postprocess::BubbleSummary;
 use crate::state::{Fields, Statistics};
 
 /// What a finished (or failed) run measured.
@@ -66,7 +66,7 @@ pub struct RunRecord {
     #[serde(default)]
     pub health: Health,
     /// Which stress carries the solids, summed over the statistics samples
-    /// (`postprocess::stress_budget`).
+    /// (`analysis::stress_budget`).
     #[serde(default)]
     pub stress_budget: StressBudget,
 }
@@ -124,7 +124,7 @@ impl Overpacking {
     }
 }
 
-/// The bubbles of one statistics sample (`postprocess::bubbles`, voids connected to the top
+/// The bubbles of one statistics sample (`analysis::bubbles`, voids connected to the top
 /// left out: that is the freeboard).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BubbleSample {

@@ -19,13 +19,13 @@
 //!
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
+use fluidbed::analysis::probes;
 use fluidbed::backend::Backend;
 use fluidbed::case::Case;
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::Params;
-use fluidbed::probes;
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels};
 use std::path::Path;

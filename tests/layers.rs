@@ -88,10 +88,8 @@ fn the_passes_know_no_run_loop_files_or_analysis() {
             "crate::cli",
             "crate::output",
             "crate::checkpoint",
-            "crate::report",
             "crate::bench",
-            "crate::postprocess",
-            "crate::plot",
+            "crate::analysis",
         ],
         &[],
     );

@@ -4,12 +4,12 @@
 //! split of the solid stress adds up, face by face, to the a_int the solver applied, on the CPU
 //! and (where an adapter exists) the GPU backend.
 
+use fluidbed::analysis::stress_budget::*;
 use fluidbed::backend::Backend;
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
 use fluidbed::params::Params;
-use fluidbed::postprocess::stress_budget::*;
 use fluidbed::solver::{case_grid, Solver};
 use std::path::Path;
 use std::process::Command;

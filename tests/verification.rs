@@ -17,11 +17,11 @@
 //! smaller size still proves.
 
 use common::backends::{make_backend, BackendKind};
+use fluidbed::analysis::probes;
 use fluidbed::case::{schiller_naumann_terminal_velocity, Case};
 use fluidbed::init::seed_parcels;
 use fluidbed::output::ProbeRow;
 use fluidbed::params::Params;
-use fluidbed::probes;
 use fluidbed::run::{probe_row, simulate, RunRecord};
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels};

@@ -444,8 +444,8 @@ impl Default for Statistics {
 impl Statistics {
     /// How a sample's bubbles are detected, at the sample's threshold: the freeboard and the
     /// voids below the minimum size left out.
-    pub fn bubble_options(&self, threshold: f64) -> crate::postprocess::BubbleOptions {
-        crate::postprocess::BubbleOptions {
+    pub fn bubble_options(&self, threshold: f64) -> crate::analysis::BubbleOptions {
+        crate::analysis::BubbleOptions {
             threshold: Some(threshold),
             include_top: false,
             min_cells: self.min_bubble_cells,
@@ -469,17 +469,17 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// What samples the fields at this probe (`postprocess::lines`).
-    pub fn sampler(&self) -> crate::postprocess::Probe {
+    /// What samples the fields at this probe (`analysis::lines`).
+    pub fn sampler(&self) -> crate::analysis::Probe {
         match (self.at, self.from, self.to) {
-            (Some([x, y]), _, _) => crate::postprocess::Probe::Point { x, y },
-            (None, Some(start), Some(end)) => crate::postprocess::Probe::Line {
+            (Some([x, y]), _, _) => crate::analysis::Probe::Point { x, y },
+            (None, Some(start), Some(end)) => crate::analysis::Probe::Line {
                 start,
                 end,
                 points: self.points.unwrap_or(schema::DEFAULT_LINE_POINTS),
             },
             // validate() refuses a probe that is neither; an empty line samples nothing.
-            _ => crate::postprocess::Probe::Line {
+            _ => crate::analysis::Probe::Line {
                 start: [0.0; 2],
                 end: [0.0; 2],
                 points: 0,

@@ -97,7 +97,7 @@ pub(super) fn report(args: ReportArgs) -> Result<ExitCode> {
             )));
         }
     }
-    let opts = crate::report::ReportOptions {
+    let opts = crate::analysis::report::ReportOptions {
         runs_dir: args.runs.unwrap_or_else(|| args.out.join("runs")),
         out_dir: args.out,
         cases: crate::case::CaseSet::from_option(args.cases),
@@ -112,13 +112,13 @@ pub(super) fn report(args: ReportArgs) -> Result<ExitCode> {
         force: args.force,
         progress: !args.quiet,
     };
-    let path = crate::report::report(&opts)?;
+    let path = crate::analysis::report::report(&opts)?;
     outln!("report written to {}", path.display());
     Ok(ExitCode::SUCCESS)
 }
 
 pub(super) fn compare(args: CompareArgs) -> Result<ExitCode> {
-    use crate::postprocess::{compare_profiles, Profile, ValueColumn};
+    use crate::analysis::{compare_profiles, Profile, ValueColumn};
     let coordinate = args.coordinate.as_deref();
     let column = args.column.as_deref();
     let predicted = Profile::read_csv(

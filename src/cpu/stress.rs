@@ -356,7 +356,7 @@ pub fn corner_shear_stress(p: &Params, g: &Grid, f: &Fields, i: usize, j: usize)
 
 /// The viscous stresses the face stage differences (`ktgf-stress`): (σ'xx, σ'yy) at the centres
 /// of the first cell rows ([`normal_viscous_stress`]) and σxy at the first corner rows
-/// ([`corner_shear_stress`]); also read by the stress budget (`postprocess::stress_budget`), so
+/// ([`corner_shear_stress`]); also read by the stress budget (`analysis::stress_budget`), so
 /// that it splits a_int with the solver's own stencil.
 #[derive(Clone, Debug, Default)]
 pub struct ViscousStresses {

@@ -17,6 +17,9 @@ pub use outputs::{
 };
 pub use summary::write_bubbles;
 
+use crate::analysis::detect_bubbles_with_cells;
+use crate::analysis::probes;
+use crate::analysis::stress_budget as budget;
 use crate::backend::Backend;
 use crate::case::Case;
 use crate::checkpoint::{self, Checkpoint, LoopState};
@@ -24,9 +27,6 @@ use crate::cpu::CpuBackend;
 use crate::init::seed_parcels;
 use crate::output::{self, ProbeRow, ProbeWriter};
 use crate::params::Params;
-use crate::postprocess::detect_bubbles_with_cells;
-use crate::postprocess::stress_budget as budget;
-use crate::probes;
 use crate::record::BubbleSample;
 use crate::solver::{case_grid, Solver};
 use crate::state::{DtLimit, Fields, Parcels, Statistics, StepStats};

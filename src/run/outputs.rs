@@ -5,8 +5,8 @@
 
 use super::summary::summary_json;
 use super::*;
-use crate::postprocess::averages::TimeAverages;
-use crate::postprocess::probe_files::ProbeFiles;
+use crate::analysis::averages::TimeAverages;
+use crate::analysis::probe_files::ProbeFiles;
 
 /// The checkpoint of `out_dir`.
 pub fn checkpoint_path(out_dir: &Path) -> PathBuf {
@@ -113,7 +113,7 @@ struct RunStart<'a> {
     run_id: &'a str,
     backend: &'a str,
     restarted_from: Option<&'a Path>,
-    probes: &'a [(String, crate::postprocess::Probe)],
+    probes: &'a [(String, crate::analysis::Probe)],
 }
 
 impl RunStart<'_> {

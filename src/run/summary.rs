@@ -2,7 +2,7 @@
 //! time-step limits) and the bubble files of `statistics/` (bubbles.csv, bubble_counts.csv).
 
 use super::*;
-use crate::postprocess::{interior_solids_fraction, BubbleSummary};
+use crate::analysis::{interior_solids_fraction, BubbleSummary};
 
 pub(super) fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_json::Value {
     let last = r.probes.last().copied().unwrap_or_default();

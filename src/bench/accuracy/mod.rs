@@ -23,10 +23,10 @@ use runs::*;
 pub use runs::{RunFacts, RunMeasurement};
 use writers::*;
 
+use crate::analysis::plot::{line_plot, LinePlot, Series, SeriesStyle};
+use crate::analysis::report::Bed;
 use crate::case::{load_case, Case};
 use crate::output::write_atomic;
-use crate::plot::{line_plot, LinePlot, Series, SeriesStyle};
-use crate::report::Bed;
 use crate::run::batch::{run_batch_each, BatchRun};
 use crate::run::BackendChoice;
 use crate::{Error, Result};
@@ -173,7 +173,7 @@ pub fn sweep(case: &Case, gpu: bool) -> Vec<SweepRun> {
         "cg tolerance",
         with(&|s| s.cg_tolerance = 1e-4),
     ));
-    for model in crate::report::MODELS {
+    for model in crate::analysis::report::MODELS {
         if model.as_str() != base.stress {
             let m = model.as_str().to_string();
             runs.push((

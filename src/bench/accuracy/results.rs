@@ -50,7 +50,7 @@ pub(super) fn backend_of(s: &Settings) -> BackendChoice {
 
 /// Run (or reuse) one bed's sweep and measure it.
 pub(super) fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
-    let base = o.cases.load(crate::report::case_file(bed), &[])?;
+    let base = o.cases.load(crate::analysis::report::case_file(bed), &[])?;
     // The jet bed's time counts from its jet's opening, as the report's.
     let end = match bed {
         Bed::Jet => base.gas.jet_start_time + o.jet_end_time,
@@ -64,7 +64,7 @@ pub(super) fn bed_result(o: &AccuracyOptions, bed: Bed) -> Result<BedResult> {
             name: format!("{}_{}", bed.name(), r.name),
             dir: o.runs_dir.join(format!("{}_{}", bed.name(), r.name)),
             case: run_case_of(
-                (&o.cases, crate::report::case_file(bed)),
+                (&o.cases, crate::analysis::report::case_file(bed)),
                 &base,
                 &r.settings,
                 o.scale,

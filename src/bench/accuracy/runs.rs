@@ -166,7 +166,7 @@ impl RunMeasurement {
 
 /// Columns of a CSV a run wrote, by header name (`#` lines are comments).
 pub(super) fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let t = crate::postprocess::Table::read(path)?;
+    let t = crate::analysis::Table::read(path)?;
     names.iter().map(|n| t.column(n)).collect()
 }
 

@@ -10,11 +10,12 @@ pub mod table;
 pub use recorder::{Recorded, Tally};
 pub use scenarios::{Base, Scenario, MODELS};
 
+use crate::analysis::probes;
 use crate::case::Case;
 use crate::params::PACKING_TOLERANCE;
 use crate::run::{create_backend, simulate, BackendChoice};
 use crate::state::{Fields, Parcels};
-use crate::{probes, Error, Result};
+use crate::{Error, Result};
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -1,7 +1,9 @@
-//! Host-side post-processing for reproducing the paper (SPEC §6): pure functions on fields and
-//! profiles the run has already downloaded or averaged, so each can be tested on small
-//! synthetic inputs with known answers.
+//! Analysis: what is read off a run (issue 28 groups it here). Host-side post-processing for
+//! reproducing the paper (SPEC §6): pure functions on fields and profiles the run has already
+//! downloaded or averaged, so each can be tested on small synthetic inputs with known answers;
+//! the probes, the plots and the paper's report built on them.
 //!
+//! - [`probes`]: pressure drop, bed height and the largest solids fraction of the fields.
 //! - [`averages`]: the time averages (eq. 13–15) from the sums the backends accumulate, and
 //!   their CSV and PNG files.
 //! - [`compare`]: RMSD and CV between a predicted and a measured profile (paper eq. 16–17), the
@@ -15,12 +17,17 @@
 //! - [`stress_budget`]: which stress carries the solids: each term's acceleration magnitude
 //!   over the bed's cells at the statistics samples, and its `stress_budget.csv`.
 //! - [`table`]: a numeric CSV a run wrote, read as columns by header name.
+//! - [`plot`]: line plots, stacked panels, field maps and the stress budget's bar chart.
+//! - [`report`]: the paper's matrix and report.md (figures, findings, the stress budget).
 
 pub mod averages;
 pub mod bubbles;
 pub mod compare;
 pub mod lines;
+pub mod plot;
 pub mod probe_files;
+pub mod probes;
+pub mod report;
 pub mod stress_budget;
 pub mod table;
 

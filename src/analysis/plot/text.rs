@@ -6,7 +6,7 @@ use super::*;
 /// Family under which the embedded font is registered with `plotters`: the one its mesh uses
 /// by default for tick labels.
 pub(super) const FONT_FAMILY: &str = "sans-serif";
-pub(super) static FONT_TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+pub(super) static FONT_TTF: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 
 pub(super) const TITLE_FONT: f64 = 22.0;
 pub(super) const LABEL_FONT: f64 = 17.0;

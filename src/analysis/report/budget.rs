@@ -2,8 +2,8 @@
 //! `statistics/stress_budget.csv` as a grouped bar chart per bed and a table.
 
 use super::*;
-use crate::plot::{bar_chart_log, BarChart, BarGroup};
-use crate::postprocess::stress_budget::{read_stress_budget, TERMS};
+use crate::analysis::plot::{bar_chart_log, BarChart, BarGroup};
+use crate::analysis::stress_budget::{read_stress_budget, TERMS};
 
 /// Legend names of the terms, in [`TERMS`] order.
 const TERM_LABELS: [&str; 6] = [
@@ -45,7 +45,7 @@ pub(super) fn stress_budget_section(
         "The time-averaged magnitude of each term's acceleration on the solids (m/s², per unit solids mass) over the bed's cells (εp above {:.2} εmax, {}), at every statistics sample (`statistics/stress_budget.csv` of each run). \
          With implicit packing the limiter (the MP-PIC τ for `mppic`) acts through the packing correction, counted as u_c/Δt. Bars: the mean; black marks: the 90th percentile; grey line: g = 9.81 m/s²; \"0\": zero, a term the model lacks or one that never acted at a sample. \
          In the tables each mean is followed by its net part in parentheses, the magnitude of the cell's face-averaged vector: what does not cancel across a cell (a term far above its net part mostly kicks back and forth).\n\n",
-        crate::postprocess::stress_budget::BED_SHARE_OF_PACKING_LIMIT,
+        crate::analysis::stress_budget::BED_SHARE_OF_PACKING_LIMIT,
         "a cell's magnitude the RMS over its four faces"
     ));
     for bed in [Bed::Jet, Bed::Bubbling] {

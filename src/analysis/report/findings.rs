@@ -4,7 +4,7 @@
 //! it points. No constant is tuned to a finding: the measures are fixed here, before any run.
 
 use super::*;
-use crate::plot::line_plots;
+use crate::analysis::plot::line_plots;
 
 /// Batches of the batch-means estimate. Five batches of the bubbling bed's ≥ 100 samples are
 /// ≥ 2 s each, several bubble passages (≈ 0.3 s), so the batch means are nearly independent.
@@ -341,7 +341,7 @@ pub(super) fn findings_section(
 ) -> Result<()> {
     md.push_str(&format!(
         "## The paper's four findings, with their sampling uncertainty\n\n\
-         Each measure is fixed in `src/report/findings.rs`, not fitted to the paper. The bubbling bed's are batch means ({BATCHES} contiguous batches of its samples; ± one standard error of their mean). \
+         Each measure is fixed in `src/analysis/report/findings.rs`, not fitted to the paper. The bubbling bed's are batch means ({BATCHES} contiguous batches of its samples; ± one standard error of their mean). \
          The single bubble is a transient, so its size at a time is a least-squares line through the samples within ±{JET_FIT_HALF_WIDTH} s (± the standard error of the line's value there). \
          A verdict says whether a difference exceeds {SIGNIFICANCE} standard errors and which way it points; one seed per run, so the jet bed's run-to-run scatter is not in its error.\n\n"
     ));

@@ -8,11 +8,11 @@
 //! and a `summary.json` whose status is "ok"; otherwise it is run again. Options shorten the
 //! matrix (end times, a resolution and a parcel factor) so a reduced report fits a laptop.
 
+use crate::analysis::plot::{field_maps, line_plot, FieldMap, LinePlot, Series, SeriesStyle};
+use crate::analysis::{compare_profiles, Profile, Table, ValueColumn};
 use crate::case::{Case, StressModel};
 use crate::grid::Grid;
 use crate::output::write_atomic;
-use crate::plot::{field_maps, line_plot, FieldMap, LinePlot, Series, SeriesStyle};
-use crate::postprocess::{compare_profiles, Profile, Table, ValueColumn};
 use crate::run::batch::{run_batch, BatchRun};
 use crate::run::BackendChoice;
 use crate::{Error, Result};

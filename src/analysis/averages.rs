@@ -56,7 +56,7 @@ impl TimeAverages {
     }
 
     /// The bubble probability from the bubbles the detection counted
-    /// (`postprocess::bubbles::detect_bubbles_with_cells`): `cells[c]` of `samples` samples
+    /// (`analysis::bubbles::detect_bubbles_with_cells`): `cells[c]` of `samples` samples
     /// had cell c in a bubble, so the freeboard and the voids below the minimum size are left
     /// out as in bubbles.csv. Without such counts (a checkpoint from before them, `samples` 0
     /// or a length that is not the grid's) the averages are returned as they were.
