@@ -2,7 +2,7 @@
 //! line (the CLI writes `error: <it>` and exits with status 1); nothing the GPU or the file
 //! system can refuse panics.
 
-use crate::case::CaseError;
+use crate::io::case::CaseError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -1,5 +1,5 @@
 //! Initial parcel placement: the bed region filled uniformly at the case's solids fraction.
-//! It takes the region as plain numbers ([`BedRegion`], which `crate::case` maps a case onto),
+//! It takes the region as plain numbers ([`BedRegion`], which `crate::io::case` maps a case onto),
 //! so seeding knows no case format; `run::check_seeded_bed` starts a seeded case on the CPU.
 //!
 //! Parcels sit on a stratified lattice (one jittered sample per lattice cell), so the CIC solids

@@ -2,8 +2,8 @@
 //! the process: its environment, its signal handler and its exit status.
 
 use clap::Parser;
-use fluidbed::case::one_line;
 use fluidbed::cli::Cli;
+use fluidbed::io::case::one_line;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

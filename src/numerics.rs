@@ -1,5 +1,5 @@
 //! The numerical-method choices the solver and both backends run with, each the value of a
-//! `[numerics]` key of the case format (`crate::case` reads them under these names and
+//! `[numerics]` key of the case format (`crate::io::case` reads them under these names and
 //! re-exports them), so a backend depends on the method, not on the case file.
 
 use serde::{Deserialize, Serialize};

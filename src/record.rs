@@ -1,11 +1,11 @@
 //! What a run records ([`RunRecord`]): its probe rows, counters, warnings, statistics, bubbles
-//! and health, kept in every checkpoint (`crate::checkpoint`) and written out by `crate::run`.
+//! and health, kept in every checkpoint (`crate::io::checkpoint`) and written out by `crate::run`.
 //! Plain data, so the checkpoint depends on this module and not on the run loop that fills it.
 
 use crate::analysis::stress_budget::StressBudget;
 use crate::analysis::BubbleSummary;
 use crate::grid::Grid;
-use crate::output::ProbeRow;
+use crate::io::output::ProbeRow;
 use crate::params::PACKING_TOLERANCE;
 use crate::state::{Fields, Statistics};
 

@@ -33,7 +33,7 @@ pub struct StepReport {
 }
 
 /// What the solver runs with besides the backend and the state: the uniform block it starts
-/// from, the numerics it reads each step and the inflow's ramps. `crate::case` maps a case
+/// from, the numerics it reads each step and the inflow's ramps. `crate::io::case` maps a case
 /// onto it (`From<&Case>`), so the step knows no case format.
 #[derive(Clone, Debug)]
 pub struct SolverSettings {
@@ -47,7 +47,7 @@ pub struct SolverSettings {
 }
 
 /// The solver's own state (`Solver` fields that are not the backend's buffers): what a
-/// checkpoint (`crate::checkpoint`) keeps of it.
+/// checkpoint (`crate::io::checkpoint`) keeps of it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolverState {
     pub time: f64,
@@ -131,7 +131,7 @@ impl<B: Backend> Solver<B> {
         })
     }
 
-    /// Continue from a checkpointed state (`crate::checkpoint`): the state is uploaded as it
+    /// Continue from a checkpointed state (`crate::io::checkpoint`): the state is uploaded as it
     /// was, without the start-up priming, so the next step is the one the interrupted run would
     /// have taken.
     pub fn resume(
@@ -409,7 +409,7 @@ impl<B: Backend> Solver<B> {
     }
 }
 
-/// The grid a case asks for. `crate::case` maps a case onto it (`From<&Case> for Grid`); the
+/// The grid a case asks for. `crate::io::case` maps a case onto it (`From<&Case> for Grid`); the
 /// name stays here for the callers that knew it before the step stopped reading cases.
 pub fn case_grid<'a, C>(case: &'a C) -> Grid
 where

@@ -1,4 +1,4 @@
-//! The case key reference is one table, `src/case/schema/keys.rs`: the committed
+//! The case key reference is one table, `src/io/case/schema/keys.rs`: the committed
 //! `docs/cases.md` (its key tables) and `src/new_case.toml` (the `fluidbed new` template) are its
 //! rendering byte for byte, the table names every key serde accepts and no other, each simple
 //! range in it is the one validation enforces, each choice the one serde takes, and the template
@@ -6,8 +6,8 @@
 //!
 //! After a change to the table, regenerate both files with [`REGENERATE`].
 
-use fluidbed::case::schema::{self, Kind, KEYS};
-use fluidbed::case::{load_case, valid_keys, Probe};
+use fluidbed::io::case::schema::{self, Kind, KEYS};
+use fluidbed::io::case::{load_case, valid_keys, Probe};
 use std::path::{Path, PathBuf};
 
 /// The command that rewrites the generated files from the table.
@@ -36,7 +36,7 @@ fn check_generated(relative: &str, expected: &str) {
         .position(|(a, b)| a != b)
         .unwrap_or_else(|| committed.lines().count().min(expected.lines().count()));
     panic!(
-        "{relative} is not the rendering of src/case/schema/ (first difference at line {}: \
+        "{relative} is not the rendering of src/io/case/schema/ (first difference at line {}: \
          committed {:?}, rendered {:?}); edit the table, not the file, and regenerate it with \
          `{REGENERATE}`",
         line + 1,
@@ -95,7 +95,7 @@ fn the_table_names_every_key_serde_accepts_and_no_other() {
         .collect();
     assert!(
         missing.is_empty(),
-        "not in src/case/schema/keys.rs: {missing:?}"
+        "not in src/io/case/schema/keys.rs: {missing:?}"
     );
     let unknown: Vec<_> = KEYS
         .iter()
@@ -104,7 +104,7 @@ fn the_table_names_every_key_serde_accepts_and_no_other() {
         .collect();
     assert!(
         unknown.is_empty(),
-        "src/case/schema/keys.rs names keys serde does not accept: {unknown:?}"
+        "src/io/case/schema/keys.rs names keys serde does not accept: {unknown:?}"
     );
 }
 
@@ -181,7 +181,7 @@ fn table_ranges_are_enforced() {
     }
     assert!(
         checked >= 30,
-        "only {checked} ranges in src/case/schema/keys.rs"
+        "only {checked} ranges in src/io/case/schema/keys.rs"
     );
 }
 

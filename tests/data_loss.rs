@@ -273,7 +273,7 @@ fn run_id_in(path: &Path) -> Option<String> {
             .as_str()
             .map(str::to_string),
         _ if name == "checkpoint.bin" => {
-            let c = fluidbed::checkpoint::Checkpoint::read(path).ok()?;
+            let c = fluidbed::io::checkpoint::Checkpoint::read(path).ok()?;
             fluidbed::run::run_id_of(&c.header.case_toml)
         }
         "toml" => fluidbed::run::run_id_of(&read(path)),
@@ -440,7 +440,7 @@ fn a_second_run_into_a_folder_in_use_is_refused_and_the_first_keeps_it() {
     let id = the_run_id(&out);
     assert_eq!(summary(&out)["status"], "ok");
     // Outputs at 0, 0.005, ..., 0.6 s: 121 rows after the run-id and header lines, each once.
-    let rows = fluidbed::output::parse_probes_csv(&read(&probes)).unwrap();
+    let rows = fluidbed::io::output::parse_probes_csv(&read(&probes)).unwrap();
     assert_eq!(rows.len(), 121, "{:?}", rows.last());
     assert!((rows.last().unwrap().time - 0.6).abs() < 1e-3);
     assert_eq!(snapshots(&out).len(), 121);

@@ -21,10 +21,10 @@
 
 use fluidbed::analysis::probes;
 use fluidbed::backend::Backend;
-use fluidbed::case::Case;
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
+use fluidbed::io::case::Case;
 use fluidbed::params::Params;
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels};

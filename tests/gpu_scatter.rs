@@ -14,12 +14,12 @@
 //!
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
-use fluidbed::case::Case;
 use fluidbed::cpu::scatter::{scatter, scatter_decode};
 use fluidbed::gpu::buffers::GpuBuffers;
 use fluidbed::gpu::scatter::ScatterKernels;
 use fluidbed::gpu::{require_gpu_or_skip, GpuContext};
 use fluidbed::grid::Grid;
+use fluidbed::io::case::Case;
 use fluidbed::params::Params;
 use fluidbed::state::{Fields, Parcels, StepStats, ACC_PLANES};
 

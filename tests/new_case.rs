@@ -24,7 +24,7 @@ fn new_writes_every_key_and_check_and_run_accept_it() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(dir.join("my_bed.toml")).unwrap();
     let value: toml::Value = toml::from_str(&text).unwrap();
-    let mut keys = fluidbed::case::valid_keys();
+    let mut keys = fluidbed::io::case::valid_keys();
     keys.retain(|k| k != "probe");
     keys.extend(["at", "from", "to", "points", "name"].map(|k| format!("probe.{k}")));
     for key in &keys {

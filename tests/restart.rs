@@ -140,7 +140,7 @@ fn gpu_restart_matches_within_the_parity_tolerance() {
     }
     let (a, b) = interrupted_and_whole("gpu");
     let read = |dir: &Path| {
-        fluidbed::output::parse_probes_csv(
+        fluidbed::io::output::parse_probes_csv(
             &std::fs::read_to_string(dir.join("probes.csv")).unwrap(),
         )
         .unwrap()
@@ -287,7 +287,7 @@ fn ctrl_c_checkpoints_and_the_run_continues() {
         "{summary}"
     );
     let rows =
-        fluidbed::output::parse_probes_csv(&std::fs::read_to_string(&probes).unwrap()).unwrap();
+        fluidbed::io::output::parse_probes_csv(&std::fs::read_to_string(&probes).unwrap()).unwrap();
     for w in rows.windows(2) {
         assert!(
             w[1].time > w[0].time,

@@ -38,9 +38,11 @@ fn reduced_run(out: &Path, end: &str, extra: &[&str]) -> (Output, serde_json::Va
 }
 
 /// The run's probe rows (after the run-id line).
-fn rows(out: &Path) -> Vec<fluidbed::output::ProbeRow> {
-    fluidbed::output::parse_probes_csv(&std::fs::read_to_string(out.join("probes.csv")).unwrap())
-        .unwrap()
+fn rows(out: &Path) -> Vec<fluidbed::io::output::ProbeRow> {
+    fluidbed::io::output::parse_probes_csv(
+        &std::fs::read_to_string(out.join("probes.csv")).unwrap(),
+    )
+    .unwrap()
 }
 
 /// e = 0.999 with ktgf-stress: the algebraic Θ runs to its cap and the bed is blown out of

@@ -184,9 +184,9 @@ fn statistics_and_probe_files() {
     let text = std::fs::read_to_string(o.join("case.toml")).unwrap();
     assert!(fluidbed::run::run_id_of(&text).is_some(), "{text}");
     let written = fluidbed::run::without_run_id(&text).to_string();
-    let original = fluidbed::case::load_case(&dir.join("case.toml"), &[]).unwrap();
+    let original = fluidbed::io::case::load_case(&dir.join("case.toml"), &[]).unwrap();
     assert_eq!(written, fluidbed::run::case_toml(&original).unwrap());
-    let reloaded = fluidbed::case::load_case(&o.join("case.toml"), &[]).unwrap();
+    let reloaded = fluidbed::io::case::load_case(&o.join("case.toml"), &[]).unwrap();
     assert_eq!(fluidbed::run::case_toml(&reloaded).unwrap(), written);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -32,13 +32,13 @@
 //! FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::backend::{Backend, Skips};
-use fluidbed::case::Case;
 use fluidbed::cpu::stress::{occupied_rows, stress_rows_needed};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::buffers::read_vec;
 use fluidbed::gpu::stress::{ROWS_GATHER, ROWS_STRESS, ROWS_WORDS};
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
+use fluidbed::io::case::Case;
 use fluidbed::params::Params;
 use fluidbed::solver::{case_grid, Solver};
 use fluidbed::state::{Fields, Parcels};
@@ -284,7 +284,7 @@ fn check_every_skip<B: Backend>(
         let all = run(&case, b, Skips::ALL, covered);
         check_bound_moved(&format!("{backend_label}, {label}"), case.domain.ny, &all);
         for &name in skip_names {
-            let implicit = case.numerics.packing == fluidbed::case::Packing::Implicit;
+            let implicit = case.numerics.packing == fluidbed::io::case::Packing::Implicit;
             if name == "second-scatter" && !implicit {
                 continue;
             }

@@ -55,7 +55,8 @@ fn run_on(
     if backend == BackendChoice::Gpu {
         fluidbed::gpu::require_gpu_or_skip(test)?;
     }
-    let cases = fluidbed::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
+    let cases =
+        fluidbed::io::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
     let extra: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
     Some(run_scenario(
         &cases,
@@ -271,7 +272,8 @@ fn bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted(b: BackendChoi
 /// correction in those steps (`numerics.packing_repeats`) holds the bound.
 #[test]
 fn repeated_packing_correction_holds_the_bound_at_twice_the_step() {
-    let cases = fluidbed::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
+    let cases =
+        fluidbed::io::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
     let at = |repeats: &str| {
         run_scenario(
             &cases,
@@ -318,7 +320,7 @@ fn strongest_jet_completes(b: BackendChoice, test: &str) {
 /// and a warning that says when, instead of stepping an empty column to its end time.
 #[test]
 fn run_ends_when_the_last_parcel_has_left() {
-    use fluidbed::case::load_case;
+    use fluidbed::io::case::load_case;
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/single_parcel.toml");
     // One 500 µm particle near the top of a 12 m column, blown up at 8 m/s: twice its 3.8 m/s
     // terminal velocity, so it leaves within a second of the 2.5 s end time.
@@ -356,7 +358,8 @@ fn run_ends_when_the_last_parcel_has_left() {
 
 #[test]
 fn the_suite_writes_its_csv_and_table() {
-    let cases = fluidbed::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
+    let cases =
+        fluidbed::io::case::CaseSet::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"));
     let opts = stability::SuiteOptions {
         cases,
         backend: BackendChoice::Cpu,

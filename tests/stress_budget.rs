@@ -171,7 +171,7 @@ fn explicit_packing_shows_the_limiter_and_no_correction() {
 }
 
 /// The small bed as `ktgf-stress`, with explicit packing if asked.
-fn parity_case(explicit: bool) -> fluidbed::case::Case {
+fn parity_case(explicit: bool) -> fluidbed::io::case::Case {
     let mut set: Vec<&str> = SMALL.to_vec();
     set.push("model.stress=ktgf-stress");
     if explicit {
@@ -182,8 +182,8 @@ fn parity_case(explicit: bool) -> fluidbed::case::Case {
 
 /// Steps `case` on `backend` to 0.15 s, then checks that solid pressure, limiter and viscous
 /// term sum to the downloaded a_int at every face.
-fn parts_sum_to_a_int<B: Backend>(case: &fluidbed::case::Case, backend: B, what: &str) {
-    let explicit = case.numerics.packing == fluidbed::case::Packing::Explicit;
+fn parts_sum_to_a_int<B: Backend>(case: &fluidbed::io::case::Case, backend: B, what: &str) {
+    let explicit = case.numerics.packing == fluidbed::io::case::Packing::Explicit;
     let mut s = Solver::new(case, backend, &seed_parcels(case)).unwrap();
     while s.time < 0.15 {
         s.step().unwrap();

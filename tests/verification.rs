@@ -18,9 +18,9 @@
 
 use common::backends::{make_backend, BackendKind};
 use fluidbed::analysis::probes;
-use fluidbed::case::{schiller_naumann_terminal_velocity, Case};
 use fluidbed::init::seed_parcels;
-use fluidbed::output::ProbeRow;
+use fluidbed::io::case::{schiller_naumann_terminal_velocity, Case};
+use fluidbed::io::output::ProbeRow;
 use fluidbed::params::Params;
 use fluidbed::run::{probe_row, simulate, RunRecord};
 use fluidbed::solver::{case_grid, Solver};

@@ -130,7 +130,7 @@ fn read_pvd(path: &Path) -> Vec<(f64, String)> {
 
 fn probe_times(out: &Path) -> Vec<f64> {
     let text = std::fs::read_to_string(out.join("probes.csv")).unwrap();
-    let rows = fluidbed::output::parse_probes_csv(&text).unwrap();
+    let rows = fluidbed::io::output::parse_probes_csv(&text).unwrap();
     rows.iter().map(|r| r.time).collect()
 }
 
@@ -152,7 +152,7 @@ fn series_parse_back_with_dimensions_times_and_values() {
         assert_eq!(read_vtk(&out.join(file)).time(), *t, "{file}");
     }
     // The last files hold the state of the final checkpoint (written at the same output).
-    let c = fluidbed::checkpoint::Checkpoint::read(&out.join("checkpoint.bin")).unwrap();
+    let c = fluidbed::io::checkpoint::Checkpoint::read(&out.join("checkpoint.bin")).unwrap();
     let (f, p) = (&c.fields, &c.parcels);
     let vti = read_vtk(&out.join(&fields.last().unwrap().1));
     assert!(vti.header.contains("WholeExtent=\"0 10 0 20 0 0\""));
@@ -322,7 +322,7 @@ fn restart_continues_the_collections_without_duplicates() {
 #[test]
 #[ignore]
 fn full_size_output_size_and_write_time() {
-    use fluidbed::output::{vtk_series, write_atomic};
+    use fluidbed::io::output::{vtk_series, write_atomic};
     use fluidbed::solver::{case_grid, Solver};
     use std::time::Instant;
     let case = common::shipped_case("hernandez_bubbling.toml", &[]);

@@ -3,7 +3,7 @@
 //! cell (centre x, y and the averages) and a PNG map with a colour bar per quantity.
 
 use crate::grid::Grid;
-use crate::output::{field_png, png_with_text, write_atomic, write_csv_with_comment};
+use crate::io::output::{field_png, png_with_text, write_atomic, write_csv_with_comment};
 use crate::state::{Fields, Statistics};
 use crate::{Error, Result};
 use std::path::Path;
@@ -104,7 +104,7 @@ impl TimeAverages {
             row.extend(self.columns().iter().map(|col| col.2[c]));
             row
         });
-        let comment = crate::output::run_id_comment(run_id);
+        let comment = crate::io::output::run_id_comment(run_id);
         write_csv_with_comment(
             &dir.join("time_averages.csv"),
             Some(&comment),
@@ -139,7 +139,7 @@ impl TimeAverages {
                 format!("{} ({unit})", name.replace('_', " "))
             };
             let png = field_png(g.nx, g.ny, values, lo, hi, &caption, &title);
-            let png = png_with_text(&png, crate::output::RUN_ID_KEYWORD, run_id);
+            let png = png_with_text(&png, crate::io::output::RUN_ID_KEYWORD, run_id);
             write_atomic(&dir.join(format!("{name}.png")), &png)?;
         }
         Ok(())

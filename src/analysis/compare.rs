@@ -186,7 +186,7 @@ impl Profile {
         let mut located = Vec::new();
         for record in reader.records() {
             let record =
-                record.map_err(|e| Error::Input(crate::output::csv_error_line(source, &e)))?;
+                record.map_err(|e| Error::Input(crate::io::output::csv_error_line(source, &e)))?;
             let line = record.position().map_or(0, |p| p.line()) as usize;
             let at = format!("{source} line {line}");
             let x = parse_cell(&at, c_name, record.get(c))?;
@@ -256,7 +256,7 @@ impl Profile {
 
     /// Write [`Profile::to_csv`] to `path` (atomically: a reader never sees half a file).
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        crate::output::write_atomic(path, self.to_csv().as_bytes())
+        crate::io::output::write_atomic(path, self.to_csv().as_bytes())
     }
 }
 

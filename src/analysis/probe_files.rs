@@ -8,7 +8,7 @@
 use super::averages::TimeAverages;
 use super::lines::Probe;
 use crate::grid::Grid;
-use crate::output::write_csv_with_comment;
+use crate::io::output::write_csv_with_comment;
 use crate::state::Fields;
 use crate::{Error, Result};
 use std::fs::File;
@@ -92,7 +92,7 @@ impl ProbeFiles {
         let mut series = Vec::new();
         for (name, probe) in probes {
             let path = dir.join(format!("{name}.csv"));
-            crate::output::truncate_csv_after(&path, until)?;
+            crate::io::output::truncate_csv_after(&path, until)?;
             let file = std::fs::OpenOptions::new()
                 .append(true)
                 .open(&path)

@@ -10,9 +10,9 @@
 
 use crate::analysis::plot::{field_maps, line_plot, FieldMap, LinePlot, Series, SeriesStyle};
 use crate::analysis::{compare_profiles, Profile, Table, ValueColumn};
-use crate::case::{Case, StressModel};
 use crate::grid::Grid;
-use crate::output::write_atomic;
+use crate::io::case::{Case, StressModel};
+use crate::io::output::write_atomic;
 use crate::run::batch::{run_batch, BatchRun};
 use crate::run::BackendChoice;
 use crate::{Error, Result};
@@ -127,7 +127,7 @@ pub struct ReportOptions {
     /// Where the runs live (default `<out_dir>/runs`).
     pub runs_dir: PathBuf,
     /// Where the shipped cases come from (the binary's copies, or `--cases DIR`).
-    pub cases: crate::case::CaseSet,
+    pub cases: crate::io::case::CaseSet,
     pub backend: BackendChoice,
     /// Simulated end time of the bubbling bed (s); the paper averages it over 20–30 s.
     pub bubbling_end_time: f64,
@@ -203,7 +203,7 @@ impl RunData {
     fn snapshot(&self, time: f64) -> Result<(f64, Vec<f32>)> {
         let dt = self.case.output.interval;
         let k = (time / dt).round().max(0.0) as usize;
-        let path = crate::output::snapshot_png_path(&self.dir, k).with_extension("csv");
+        let path = crate::io::output::snapshot_png_path(&self.dir, k).with_extension("csv");
         let t = Table::read(&path)?;
         let v = t.column("solids_fraction")?;
         Ok((k as f64 * dt, v.into_iter().map(|x| x as f32).collect()))
@@ -224,7 +224,7 @@ fn fig(o: &ReportOptions, name: &str) -> PathBuf {
 pub fn report(o: &ReportOptions) -> Result<PathBuf> {
     // The report folder is this report's until it is written (each run's folder is locked by
     // its run).
-    let _lock = crate::output::lock_out_dir(&o.out_dir, "report")?;
+    let _lock = crate::io::output::lock_out_dir(&o.out_dir, "report")?;
     if o.out_dir.join("report.md").exists() && !o.force {
         return Err(Error::Output(format!(
             "{} exists; pass --force to replace the report",

@@ -28,7 +28,7 @@ use crate::closures::packing_limiter_stress;
 use crate::cpu::gather_advect::{pressure_gradient_x, pressure_gradient_y};
 use crate::cpu::stress::viscous_stresses;
 use crate::grid::Grid;
-use crate::output::{run_id_comment, write_atomic};
+use crate::io::output::{run_id_comment, write_atomic};
 use crate::params::{Params, GRAVITY_F64, STRESS_KTGF_STRESS, STRESS_MPPIC};
 use crate::state::Fields;
 use crate::{Error, Result};

@@ -6,8 +6,8 @@
 //! profiling on, so the timestamps cannot slow the headline number.
 
 use crate::backend::Backend;
-use crate::case::Case;
 use crate::init::seed_parcels;
+use crate::io::case::Case;
 use crate::solver::Solver;
 use crate::Result;
 use std::time::Instant;

@@ -5,8 +5,8 @@
 //! to the same simulated time, so a change in a shared machine's load falls on all alike.
 
 use crate::backend::Backend;
-use crate::case::load_case;
 use crate::init::seed_parcels;
+use crate::io::case::load_case;
 use crate::solver::Solver;
 use crate::state::DtLimit;
 use crate::{Error, Result};

@@ -3,7 +3,7 @@
 use super::machine;
 use crate::analysis::report::Bed;
 use crate::backend::Skips;
-use crate::case::load_case;
+use crate::io::case::load_case;
 use crate::run::BackendChoice;
 use crate::{Error, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser};
@@ -358,7 +358,7 @@ pub(super) fn accuracy(args: AccuracyArgs) -> Result<ExitCode> {
     let opts = AccuracyOptions {
         runs_dir: args.runs.unwrap_or_else(|| args.out.join("runs")),
         out_dir: args.out,
-        cases: crate::case::CaseSet::from_option(args.cases),
+        cases: crate::io::case::CaseSet::from_option(args.cases),
         beds,
         scale: args.scale,
         bubbling_end_time: args.bubbling_end_time,
@@ -401,7 +401,7 @@ fn simulated_each(results: &[crate::bench::stability::RunResult]) -> String {
 pub(super) fn stability(args: StabilityArgs) -> Result<ExitCode> {
     use crate::bench::stability::{run_suite, table, Outcome, SuiteOptions};
     let opts = SuiteOptions {
-        cases: crate::case::CaseSet::from_option(args.cases),
+        cases: crate::io::case::CaseSet::from_option(args.cases),
         backend: args.backend,
         end_time: args.end_time,
         jobs: args.jobs.max(1),
@@ -411,7 +411,7 @@ pub(super) fn stability(args: StabilityArgs) -> Result<ExitCode> {
         extra: args.set,
     };
     // The folder is this suite's until its table is written.
-    let _lock = crate::output::lock_out_dir(&args.out, "bench stability")?;
+    let _lock = crate::io::output::lock_out_dir(&args.out, "bench stability")?;
     // The machine's load moves every wall time: say what it was.
     let load_before = machine::load_average();
     let start = std::time::Instant::now();
@@ -606,7 +606,7 @@ pub(super) fn throughput(args: BenchArgs) -> Result<ExitCode> {
                 _ => String::new(),
             },
         );
-        crate::output::write_atomic(path, doc.as_bytes())?;
+        crate::io::output::write_atomic(path, doc.as_bytes())?;
         outln!("written to {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
@@ -667,7 +667,7 @@ pub(super) fn timestep(args: TimestepArgs) -> Result<ExitCode> {
             args.time,
             args.rounds.max(1),
         );
-        crate::output::write_atomic(path, doc.as_bytes())?;
+        crate::io::output::write_atomic(path, doc.as_bytes())?;
         outln!("written to {}", path.display());
     }
     Ok(ExitCode::SUCCESS)

@@ -5,7 +5,7 @@
 //! Every failure prints one line, `error: <reason>`, on stderr and exits with status 1; clap's own
 //! usage errors keep clap's multi-line help and status 2.
 
-use crate::case::{load_case_shown, Case};
+use crate::io::case::{load_case_shown, Case};
 use crate::{Error, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;

@@ -100,7 +100,7 @@ pub(super) fn report(args: ReportArgs) -> Result<ExitCode> {
     let opts = crate::analysis::report::ReportOptions {
         runs_dir: args.runs.unwrap_or_else(|| args.out.join("runs")),
         out_dir: args.out,
-        cases: crate::case::CaseSet::from_option(args.cases),
+        cases: crate::io::case::CaseSet::from_option(args.cases),
         backend: args.backend,
         bubbling_end_time: args.bubbling_end_time,
         jet_end_time: args.jet_end_time,

@@ -1,7 +1,7 @@
 //! `fluidbed run`, `check`, `new`, `cases` and `info`.
 
 use super::{end_time_override, load, CaseArgs};
-use crate::case::Case;
+use crate::io::case::Case;
 use crate::run::memory::MemoryEstimate;
 use crate::run::{run_case, BackendChoice, RunOptions};
 use crate::{Error, Result};
@@ -147,18 +147,18 @@ pub(super) fn new_case(args: NewArgs) -> Result<ExitCode> {
     }
     let text = match &args.from {
         Some(name) => {
-            crate::case::shipped::find(name)
+            crate::io::case::shipped::find(name)
                 .ok_or_else(|| {
                     Error::Input(format!(
                         "--from {name}: no such shipped case (shipped: {})",
-                        crate::case::shipped::names()
+                        crate::io::case::shipped::names()
                     ))
                 })?
                 .1
         }
         None => NEW_CASE,
     };
-    crate::output::write_atomic(path, text.as_bytes())?;
+    crate::io::output::write_atomic(path, text.as_bytes())?;
     println!(
         "wrote {}: edit it, then `fluidbed check {}` and `fluidbed run {}`",
         path.display(),
@@ -170,7 +170,7 @@ pub(super) fn new_case(args: NewArgs) -> Result<ExitCode> {
 
 /// `fluidbed cases`: each shipped case's name and description.
 pub(super) fn list_cases() {
-    use crate::case::shipped;
+    use crate::io::case::shipped;
     let width = shipped::SHIPPED
         .iter()
         .map(|(f, _)| f.len() - ".toml".len())

@@ -15,8 +15,8 @@
 use super::backend::map_and_read;
 use super::pressure_solve::CgScalars;
 use super::{GpuBackend, GpuContext};
-use crate::case::Case;
 use crate::init::seed_parcels;
+use crate::io::case::Case;
 use crate::numerics::Preconditioner;
 use crate::solver::Solver;
 use crate::{Error, Result};

@@ -2,7 +2,7 @@
 //! finished run of exactly the same case (`fluidbed report`, `fluidbed bench accuracy`).
 
 use super::{case_toml, run_case, without_run_id, BackendChoice, RunOptions};
-use crate::case::Case;
+use crate::io::case::Case;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -130,7 +130,7 @@ pub fn run_batch_each(
                         "thread_cpu_seconds": thread_cpu_seconds() - cpu,
                     });
                     // Timing is a convenience for benchmarks: a run without it is still a run.
-                    let _ = crate::output::write_atomic(
+                    let _ = crate::io::output::write_atomic(
                         &timing_path(&run.dir),
                         timing.to_string().as_bytes(),
                     );
@@ -177,7 +177,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("fluidbed_reusable_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
-        let case = crate::case::load_case(Path::new(path), &[]).unwrap();
+        let case = crate::io::case::load_case(Path::new(path), &[]).unwrap();
         std::fs::write(dir.join("summary.json"), r#"{"status": "ok"}"#).unwrap();
         // The case as an older binary wrote it: without `numerics.packing_projection_passes`.
         let full = case_toml(&case).unwrap();

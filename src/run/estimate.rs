@@ -5,8 +5,8 @@
 //! follows the bubbles' gas), so this is an estimate, and it says so.
 
 use super::{create_backend, BackendChoice};
-use crate::case::Case;
 use crate::init::seed_parcels;
+use crate::io::case::Case;
 use crate::params::Params;
 use crate::solver::{case_grid, Solver};
 use crate::Result;

@@ -23,8 +23,8 @@
 //! more than the allowance within what its inflow can carry (U > u_t: blown out on purpose, as
 //! the stress suite's 8 m/s bed) is "elutriating".
 
-use crate::case::Case;
-use crate::output::ProbeRow;
+use crate::io::case::Case;
+use crate::io::output::ProbeRow;
 use crate::params::GRAVITY_F64;
 use crate::record::Health;
 

@@ -2,7 +2,7 @@
 //! allocated (`fluidbed check` prints it; `check` and `run` refuse a case that cannot fit), so a
 //! too-large case fails with one line instead of an allocation abort mid-start.
 
-use crate::case::Case;
+use crate::io::case::Case;
 use crate::params::Params;
 use crate::solver::case_grid;
 use crate::state::{Fields, Parcels};

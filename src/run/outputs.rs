@@ -21,7 +21,7 @@ pub fn load_checkpoint_for(path: &Path, case: &Case) -> Result<Checkpoint> {
         Error::Input(format!(
             "{}: the case in the checkpoint does not parse: {}",
             path.display(),
-            crate::case::one_line(&e.to_string())
+            crate::io::case::one_line(&e.to_string())
         ))
     })?;
     written.output.end_time = case.output.end_time;
@@ -50,7 +50,7 @@ pub fn load_checkpoint_for(path: &Path, case: &Case) -> Result<Checkpoint> {
     Ok(c)
 }
 
-pub use crate::output::RUN_ID_KEYWORD;
+pub use crate::io::output::RUN_ID_KEYWORD;
 
 /// A fresh run id: the UTC start time and 32 random bits, `20250102T030405Z-1a2b3c4d`, so
 /// ids sort by start and two runs started in the same second still differ.
@@ -227,7 +227,7 @@ pub fn kill_now(code: i32) -> ! {
             eprintln!(
                 "error: killed; {} still says \"running\": {}",
                 path.display(),
-                crate::case::one_line(&e.to_string())
+                crate::io::case::one_line(&e.to_string())
             );
         }
     }
@@ -247,7 +247,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
     // "running" (a full disk, a failed write, a backend error) says "failed" with the reason;
     // where even that cannot be written, the error line (the last on stderr) says so.
     let path = opts.out_dir.join("summary.json");
-    let reason = crate::case::one_line(&e.to_string());
+    let reason = crate::io::case::one_line(&e.to_string());
     let written = end_summary(&path, |running| {
         running.map(|mut s| {
             s["status"] = "failed".into();
@@ -260,7 +260,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<()> {
         Err(w) => Err(Error::Output(format!(
             "{reason}; and {} still says \"running\": {}",
             path.display(),
-            crate::case::one_line(&w.to_string())
+            crate::io::case::one_line(&w.to_string())
         ))),
     }
 }

@@ -63,7 +63,7 @@ fn every_real_key_refuses_non_finite_values_by_name() {
         "gas.jet_ramp_time=0.02".to_string(),
         "statistics.bubble_threshold=0.3".to_string(),
     ];
-    let case = fluidbed::case::load_case(base.as_ref(), &optional).expect("base case loads");
+    let case = fluidbed::io::case::load_case(base.as_ref(), &optional).expect("base case loads");
     let value: toml::Value = toml::from_str(&fluidbed::run::case_toml(&case).unwrap()).unwrap();
     fn reals(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
         match v {
@@ -91,7 +91,7 @@ fn every_real_key_refuses_non_finite_values_by_name() {
         for bad in ["nan", "inf", "-inf"] {
             let mut set = optional.to_vec();
             set.push(format!("{key}={bad}"));
-            let e = fluidbed::case::load_case(base.as_ref(), &set)
+            let e = fluidbed::io::case::load_case(base.as_ref(), &set)
                 .expect_err(&format!("{key}={bad} was accepted"))
                 .to_string();
             assert!(

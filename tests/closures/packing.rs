@@ -231,7 +231,7 @@ pub(super) fn mppic_stiffness_matches_finite_difference<C: ClosureEval>(c: &C) {
 /// then holds). The slope comes from the 0.004 gap εmax − ε_b of two f32 values (relative
 /// rounding ~6e-8 × 0.6/0.004 ≈ 1e-5), hence 1e-4.
 pub(super) fn overpacked_stiffness_is_a_cell_per_step<C: ClosureEval>(c: &C) {
-    let case = fluidbed::case::load_case(
+    let case = fluidbed::io::case::load_case(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/hernandez_bubbling.toml"),
         &[
             "domain.nx=30".into(),

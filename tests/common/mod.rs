@@ -16,7 +16,7 @@ pub mod rng;
 pub mod wgsl_harness;
 
 use fluidbed::backend::Backend;
-use fluidbed::case::{load_case, Case};
+use fluidbed::io::case::{load_case, Case};
 use fluidbed::state::{Fields, Parcels};
 use std::path::{Path, PathBuf};
 

@@ -17,10 +17,10 @@
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
 use fluidbed::backend::Backend;
-use fluidbed::case::{Case, Preconditioner};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;
+use fluidbed::io::case::{Case, Preconditioner};
 use fluidbed::params::{
     inflow_ramps, Params, CONVECTION_UPWIND, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE,
     STRESS_KTGF_STRESS, STRESS_MPPIC,

@@ -4,7 +4,7 @@
 //! by side in one image.
 //!
 //! The figures are drawn with the `plotters` crate, not on a hand-made canvas like the snapshot
-//! maps of [`crate::output`] (whose 8×8 glyphs suit a frame of a movie, not a figure in a paper):
+//! maps of [`crate::io::output`] (whose 8×8 glyphs suit a frame of a movie, not a figure in a paper):
 //! chart layout, the mapping from data to pixels, axes, tick marks, grid lines, line and point
 //! series, the heat-map cells and the colour-bar gradient are `plotters` elements. Only the part
 //! of `plotters` used here is compiled in: the bitmap backend drawing into memory, line and point
@@ -32,7 +32,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use crate::{Error, Result};
 
 mod axis;

@@ -3,7 +3,7 @@
 //! setting, whether the case's value is at least as fine as the least-resolved swept level
 //! that stayed within 10 % and 3 % of the reference.
 
-use crate::case::Case;
+use crate::io::case::Case;
 use serde_json::Value;
 
 /// The committed sweep, compiled in so an installed binary carries it.
@@ -178,7 +178,7 @@ pub fn placement(case: &Case, sweep_json: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::case::load_case;
+    use crate::io::case::load_case;
     use std::path::PathBuf;
 
     fn case(set: &[&str]) -> Case {

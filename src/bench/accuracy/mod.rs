@@ -25,8 +25,8 @@ use writers::*;
 
 use crate::analysis::plot::{line_plot, LinePlot, Series, SeriesStyle};
 use crate::analysis::report::Bed;
-use crate::case::{load_case, Case};
-use crate::output::write_atomic;
+use crate::io::case::{load_case, Case};
+use crate::io::output::write_atomic;
 use crate::run::batch::{run_batch_each, BatchRun};
 use crate::run::BackendChoice;
 use crate::{Error, Result};
@@ -43,7 +43,7 @@ pub struct AccuracyOptions {
     /// Where the runs live (reused when a folder holds a finished run of the same case).
     pub runs_dir: PathBuf,
     /// Where the shipped cases come from (the binary's copies, or `--cases DIR`).
-    pub cases: crate::case::CaseSet,
+    pub cases: crate::io::case::CaseSet,
     pub beds: Vec<Bed>,
     /// Factor on the cases' nx and ny; parcels scale with its square, so the parcels per cell
     /// stay the case's.
@@ -90,12 +90,12 @@ pub struct SweepRun {
 }
 
 /// The gas convection schemes, lowest order first.
-const SCHEMES: [crate::case::Convection; 2] = [
-    crate::case::Convection::Upwind,
-    crate::case::Convection::VanLeer,
+const SCHEMES: [crate::io::case::Convection; 2] = [
+    crate::io::case::Convection::Upwind,
+    crate::io::case::Convection::VanLeer,
 ];
 
-fn scheme_name(c: crate::case::Convection) -> String {
+fn scheme_name(c: crate::io::case::Convection) -> String {
     serde_json::to_value(c)
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
@@ -212,7 +212,7 @@ pub fn sweep(case: &Case, gpu: bool) -> Vec<SweepRun> {
 
 /// Run the sweep and write its files. Returns the path of accuracy.md.
 pub fn bench_accuracy(o: &AccuracyOptions) -> Result<PathBuf> {
-    let _lock = crate::output::lock_out_dir(&o.out_dir, "bench accuracy")?;
+    let _lock = crate::io::output::lock_out_dir(&o.out_dir, "bench accuracy")?;
     let md_path = o.out_dir.join("accuracy.md");
     if md_path.exists() && !o.force {
         return Err(Error::Output(format!(
@@ -300,7 +300,10 @@ mod tests {
         let plan = sweep(&case, false);
         let m = measures(Bed::Bubbling, &case, 1.5);
         let r = plan.iter().find(|r| r.name == "grid_1.5").unwrap();
-        let shipped = (&crate::case::CaseSet::Shipped, "hernandez_bubbling.toml");
+        let shipped = (
+            &crate::io::case::CaseSet::Shipped,
+            "hernandez_bubbling.toml",
+        );
         let c = run_case_of(shipped, &case, &r.settings, 0.25, &m, 1.5).unwrap();
         // 90 × 140 × 0.25 × 1.5 and 250 000 × 0.25² × 1.5² parcels.
         assert_eq!((c.domain.nx, c.domain.ny), (34, 53));

@@ -51,7 +51,7 @@ pub(super) fn measures(bed: Bed, case: &Case, end: f64) -> BedMeasures {
 
 /// The case of one run.
 pub(super) fn run_case_of(
-    (cases, file): (&crate::case::CaseSet, &str),
+    (cases, file): (&crate::io::case::CaseSet, &str),
     base: &Case,
     s: &Settings,
     scale: f64,

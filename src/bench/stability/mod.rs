@@ -11,7 +11,7 @@ pub use recorder::{Recorded, Tally};
 pub use scenarios::{Base, Scenario, MODELS};
 
 use crate::analysis::probes;
-use crate::case::Case;
+use crate::io::case::Case;
 use crate::params::PACKING_TOLERANCE;
 use crate::run::{create_backend, simulate, BackendChoice};
 use crate::state::{Fields, Parcels};
@@ -136,7 +136,7 @@ impl RunResult {
 #[derive(Clone, Debug)]
 pub struct SuiteOptions {
     /// Where the shipped cases come from (the binary's copies, or `--cases DIR`).
-    pub cases: crate::case::CaseSet,
+    pub cases: crate::io::case::CaseSet,
     pub backend: BackendChoice,
     /// Simulated time of every run (s); `None`: each scenario's own ([`Scenario::end_time`]).
     pub end_time: Option<f64>,
@@ -250,7 +250,7 @@ pub fn run_suite(o: &SuiteOptions) -> Result<Vec<RunResult>> {
 /// One run of `scenario` with `model` for `end_time` seconds. Never fails: a case that does not
 /// load or start is a refusal, an error midway a divergence.
 pub fn run_scenario(
-    cases: &crate::case::CaseSet,
+    cases: &crate::io::case::CaseSet,
     scenario: &Scenario,
     model: &str,
     end_time: f64,

@@ -2,7 +2,7 @@
 //! and the overrides of each scenario), both written atomically.
 
 use super::{scenarios, RunResult};
-use crate::output::{write_atomic, write_csv};
+use crate::io::output::{write_atomic, write_csv};
 use crate::Result;
 use std::path::Path;
 

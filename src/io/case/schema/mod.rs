@@ -251,16 +251,16 @@ pub const DEFAULT_LINE_POINTS: usize = 50;
 /// The row of `key`. Panics on a key the table does not have: a call with a misspelt key fails
 /// the first test that validates a case.
 pub fn spec(key: &str) -> &'static Key {
-    KEYS.iter()
-        .find(|k| k.key == key)
-        .unwrap_or_else(|| panic!("{key} is not in the case key table (src/case/schema/keys.rs)"))
+    KEYS.iter().find(|k| k.key == key).unwrap_or_else(|| {
+        panic!("{key} is not in the case key table (src/io/case/schema/keys.rs)")
+    })
 }
 
 /// The simple range validation enforces for `key`. Panics where the table gives none.
 pub fn bounds(key: &str) -> Bounds {
     spec(key)
         .bounds
-        .unwrap_or_else(|| panic!("{key} has no simple range in src/case/schema/keys.rs"))
+        .unwrap_or_else(|| panic!("{key} has no simple range in src/io/case/schema/keys.rs"))
 }
 
 /// The value at a dotted key of a TOML document.

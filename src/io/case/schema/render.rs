@@ -16,7 +16,7 @@ pub fn toml_text(v: &toml::Value) -> String {
 /// A key's default as the page writes it: `required`, the serde default as TOML, or what unset
 /// means. Read from serde (the defaulted case), so it cannot drift from the schema.
 pub fn default_text(key: &Key) -> String {
-    let (required, defaults) = crate::case::overrides::required_and_defaults();
+    let (required, defaults) = crate::io::case::overrides::required_and_defaults();
     let unset = |k: &Key| match k.unset {
         "" => "unset".to_string(),
         means => format!("unset: {means}"),
@@ -61,7 +61,7 @@ pub fn range_text(key: &Key) -> String {
 
 /// The line that marks the start of the generated key tables in `docs/cases.md`.
 pub const REFERENCE_BEGIN: &str =
-    "<!-- generated from src/case/schema.rs: FLUIDBED_BLESS=1 cargo test --release --test case_reference -->";
+    "<!-- generated from src/io/case/schema/keys.rs: FLUIDBED_BLESS=1 cargo test --release --test case_reference -->";
 /// The line after them.
 pub const REFERENCE_END: &str = "<!-- end generated -->";
 
@@ -158,7 +158,7 @@ fn commented_line(text: &str, comment: &str) -> String {
 /// The case `fluidbed new` writes (`src/new_case.toml`): every key outside `[[probe]]` with its
 /// example or default and its unit and one line on what it does, then two probes.
 pub fn render_template() -> String {
-    let (_, defaults) = crate::case::overrides::required_and_defaults();
+    let (_, defaults) = crate::io::case::overrides::required_and_defaults();
     let mut out = TEMPLATE_HEAD.to_string();
     for section in SECTIONS.iter().filter(|s| s.name != "probe") {
         out.push('\n');

@@ -2,7 +2,9 @@
 //! template.
 
 use super::{above, closed, key, Key, Kind};
-use crate::case::validate::{physical_ranges as pr, MAX_PACKING_REPEATS, MAX_PROJECTION_PASSES};
+use crate::io::case::validate::{
+    physical_ranges as pr, MAX_PACKING_REPEATS, MAX_PROJECTION_PASSES,
+};
 use crate::params::MAX_PARCELS;
 
 const STRESS_MODELS: &[&str] = &["mppic", "ktgf-pressure", "ktgf-stress"];

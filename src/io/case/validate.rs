@@ -306,12 +306,12 @@ impl Case {
                 n.packing_projection_passes
             )));
         }
-        if n.packing_projection && n.packing != crate::case::Packing::Implicit {
+        if n.packing_projection && n.packing != crate::io::case::Packing::Implicit {
             return Err(CaseError(
                 "numerics.packing_projection = true needs numerics.packing = \"implicit\" (the implicit correction fixes what the scatter's noise leaves past εmax)".into(),
             ));
         }
-        if n.packing_projection_operator == crate::case::ProjectionOperator::Parcels
+        if n.packing_projection_operator == crate::io::case::ProjectionOperator::Parcels
             && !n.packing_projection
         {
             return Err(CaseError(

@@ -151,7 +151,7 @@ impl Params {
             drag_decode: (1.0 / s.drag) as f32,
             drag_momentum_decode: (1.0 / s.drag_momentum) as f32,
             max_stress_accel: f32::MAX,
-            packing_implicit: (case.numerics.packing == crate::case::Packing::Implicit) as u32,
+            packing_implicit: (case.numerics.packing == crate::io::case::Packing::Implicit) as u32,
             free_path_solids_fraction: if case.model.free_path_limit {
                 (case.particles.diameter
                     / (6.0 * std::f64::consts::SQRT_2 * grid.dx.min(grid.dy) as f64))
@@ -177,8 +177,8 @@ impl Params {
                 && case.model.stress != StressModel::Mppic) as u32,
             projection_floor: crate::packing::projection_floor((1.0 / s.solids) as f32, 0),
             projection_operator: match case.numerics.packing_projection_operator {
-                crate::case::ProjectionOperator::Faces => 0,
-                crate::case::ProjectionOperator::Parcels => {
+                crate::io::case::ProjectionOperator::Faces => 0,
+                crate::io::case::ProjectionOperator::Parcels => {
                     crate::params::PROJECTION_OPERATOR_PARCELS
                 }
             },
@@ -201,7 +201,7 @@ mod tests {
                 format!("model.stress={model}"),
                 format!("numerics.packing_projection={on}"),
             ];
-            let case = crate::case::load_case(std::path::Path::new(path), &sets).unwrap();
+            let case = crate::io::case::load_case(std::path::Path::new(path), &sets).unwrap();
             let p = Params::from_case(&case, &crate::solver::case_grid(&case));
             (p.packing_projection, p.packing_velocity_weight)
         };
@@ -220,7 +220,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/cases/hernandez_bubbling_4m.toml"
         );
-        let case = crate::case::load_case(std::path::Path::new(path), &[]).unwrap();
+        let case = crate::io::case::load_case(std::path::Path::new(path), &[]).unwrap();
         let p = Params::from_case(&case, &crate::solver::case_grid(&case));
         let counts = p.solids_unit as f64 * (1u64 << 30) as f64;
         let expected = ACCUMULATOR_LIMIT / case.bed.parcels as f64;

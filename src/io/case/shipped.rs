@@ -13,24 +13,27 @@ use std::path::{Path, PathBuf};
 pub const SHIPPED: &[(&str, &str)] = &[
     (
         "hernandez_bubbling.toml",
-        include_str!("../../cases/hernandez_bubbling.toml"),
+        include_str!("../../../cases/hernandez_bubbling.toml"),
     ),
     (
         "hernandez_bubbling_4m.toml",
-        include_str!("../../cases/hernandez_bubbling_4m.toml"),
+        include_str!("../../../cases/hernandez_bubbling_4m.toml"),
     ),
     (
         "kuipers_single_bubble.toml",
-        include_str!("../../cases/kuipers_single_bubble.toml"),
+        include_str!("../../../cases/kuipers_single_bubble.toml"),
     ),
     (
         "single_parcel.toml",
-        include_str!("../../cases/single_parcel.toml"),
+        include_str!("../../../cases/single_parcel.toml"),
     ),
-    ("fixed_bed.toml", include_str!("../../cases/fixed_bed.toml")),
+    (
+        "fixed_bed.toml",
+        include_str!("../../../cases/fixed_bed.toml"),
+    ),
     (
         "settling_column.toml",
-        include_str!("../../cases/settling_column.toml"),
+        include_str!("../../../cases/settling_column.toml"),
     ),
 ];
 

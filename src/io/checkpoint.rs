@@ -11,7 +11,7 @@
 //! `output::write_atomic`, so a killed write leaves the previous checkpoint whole; a truncated
 //! or altered file fails the checksum and is refused.
 
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use crate::record::RunRecord;
 use crate::solver::SolverState;
 use crate::state::{Fields, Parcels, Statistics};

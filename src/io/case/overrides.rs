@@ -328,7 +328,7 @@ pub fn load_case_text(
 mod tests {
     use super::super::test_support::{base_text, load};
     use super::*;
-    use crate::case::StressModel;
+    use crate::io::case::StressModel;
 
     #[test]
     fn template_covers_every_section() {
