@@ -3,8 +3,8 @@
 use crate::backend::Backend;
 use crate::grid::Grid;
 use crate::numerics::StepNumerics;
-use crate::packing::{projection_floor, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
+use crate::physics::packing::{projection_floor, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
 use serde::{Deserialize, Serialize};

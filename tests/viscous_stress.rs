@@ -19,10 +19,12 @@
 //! margin of ten. The two backends are also compared with each other to that bound.
 
 use fluidbed::backend::Backend;
-use fluidbed::closures::{algebraic_granular_temperature, radial_distribution, VelocityGradient};
 use fluidbed::init::seed_parcels;
 use fluidbed::io::case::Case;
 use fluidbed::params::{Params, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS};
+use fluidbed::physics::closures::{
+    algebraic_granular_temperature, radial_distribution, VelocityGradient,
+};
 use fluidbed::solver::case_grid;
 use fluidbed::state::Fields;
 use std::f64::consts::PI;

@@ -3,9 +3,9 @@
 //! velocity with implicit drag, move, bounce off walls and the distributor, remove at the outlet
 //! (with `numerics.packing_projection` the move is `packing_projection`'s).
 
-use crate::closures::drag_over_solids_fraction;
 use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::params::Params;
+use crate::physics::closures::drag_over_solids_fraction;
 use crate::state::{Fields, Parcels, StepStats};
 
 /// Bilinear interpolation of a field on a lattice with `nxl × nyl` nodes and the given offsets.

@@ -14,15 +14,15 @@
 //! motion packed the cells.
 //!
 //! The per-cell and per-face rules (τ′/ρp, D_f, the packed layer's free surface, u_c) and their
-//! constants are `crate::packing`'s, shared with the GPU backend.
+//! constants are `crate::physics::packing`'s, shared with the GPU backend.
 
 use super::gather_advect::{interpolate, wall_bounce};
 use crate::grid::{CENTRE_OFFSET, FACE_OFFSET};
-use crate::packing::{
+use crate::params::Params;
+use crate::physics::packing::{
     packing_face_coefficient_between, packing_face_velocity, packing_stiffness_over_density,
     packing_wall_velocity,
 };
-use crate::params::Params;
 use crate::state::{Fields, Parcels, StepStats};
 
 /// `packing_assemble`: τ′/ρp per cell, and the system εp* + Σ_f (Δt D_f/h²)(εp*_P − εp*_nb) =

@@ -40,8 +40,8 @@ use super::pressure_solve::{system_solve, CgWork, System};
 use super::projection_parcels::{parcel_apply, parcel_move, parcel_pass, parcel_start, ParcelWork};
 use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
-use crate::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN};
 use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
+use crate::physics::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN};
 use crate::state::{CgReport, Fields, Parcels, StepStats, ACC_PLANES, ACC_SOLIDS};
 
 /// The projection's scratch, kept by the CPU backend between steps so the time loop allocates
@@ -376,7 +376,7 @@ pub fn projection_pass(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::packing::{PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
+    use crate::physics::packing::{PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 
     /// A 4 × 12 column of 1 cm cells, εmax 0.6, one parcel at every cell centre of the bottom
     /// `rows` rows (so each cell's mean velocity is its parcel's), those cells at `eps`.
@@ -440,7 +440,7 @@ mod tests {
         let mut w = ProjectionWork::default();
         let mut iterations = 0;
         for pass in 0..3 {
-            p.projection_floor = crate::packing::projection_floor(p.solids_decode, pass);
+            p.projection_floor = crate::physics::packing::projection_floor(p.solids_decode, pass);
             let r = projection_pass(
                 &p,
                 &mut f,

@@ -29,8 +29,8 @@
 
 use super::gather_advect::advect;
 use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, CIC_ONE};
-use crate::packing::projection_excess_floor;
 use crate::params::Params;
+use crate::physics::packing::projection_excess_floor;
 use crate::state::{CgReport, Fields, Parcels, StepStats};
 
 /// Rounds of the active set in one solve (a cell the push fills past εmax joins D).

@@ -6,9 +6,9 @@
 //! the viscous part (`ktgf-stress`) compact on the MAC grid: normal stresses at cell centres,
 //! shear stress at cell corners (`corner_shear_stress`), each differenced once across the face.
 
-use crate::closures::*;
 use crate::grid::Grid;
 use crate::params::*;
+use crate::physics::closures::*;
 use crate::state::Fields;
 
 /// Fraction v_w/v_c of a side-wall cell's tangential velocity v_c that the solids keep at the wall:

@@ -17,15 +17,15 @@ use super::stress::{
 };
 use super::WORKGROUP_SIZE;
 use crate::cg::ROUNDOFF_FLOOR;
-use crate::closures::STIFFNESS_MIN_GAP;
 use crate::grid::{CENTRE_OFFSET, CIC_BITS, CIC_ONE, FACE_OFFSET};
 use crate::multigrid::{MgLevel, COARSEST_SWEEPS, COARSE_CORRECTION_SCALE, SMOOTHING_WEIGHT};
-use crate::packing::{
-    FREE_SURFACE_EMPTY, LAYER_FRACTION, PROJECTION_DENSE_MARGIN, SECANT_MIN_DIFFERENCE,
-};
 use crate::params::{
     Params, CONVECTION_UPWIND, CONVECTION_VAN_LEER, STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS,
     STRESS_MPPIC,
+};
+use crate::physics::closures::STIFFNESS_MIN_GAP;
+use crate::physics::packing::{
+    FREE_SURFACE_EMPTY, LAYER_FRACTION, PROJECTION_DENSE_MARGIN, SECANT_MIN_DIFFERENCE,
 };
 use crate::state::*;
 use crate::wgsl::{declaration, SharedStruct};

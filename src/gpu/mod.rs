@@ -45,7 +45,7 @@ pub const COMMON_WGSL: &str = include_str!("../../shaders/common.wgsl");
 /// Buffer substitutions of a kernel: (name in the shader, name of the buffer bound to it).
 pub type Renames = &'static [(&'static str, &'static str)];
 
-/// Source of `shaders/closures.wgsl` (WGSL twins of `crate::closures`).
+/// Source of `shaders/closures.wgsl` (WGSL twins of `crate::physics::closures`).
 pub const CLOSURES_WGSL: &str = include_str!("../../shaders/closures.wgsl");
 
 /// Source of `shaders/packing_face.wgsl` (the packing passes' face velocity at a parcel).

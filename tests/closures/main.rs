@@ -1,8 +1,8 @@
 // Expected values are written with the digits the hand calculation (f64 Python) gave.
 #![allow(clippy::excessive_precision)]
-//! Integration tests of the pure physics closures in `src/closures.rs` (SPEC §2.3–2.4) and of
+//! Integration tests of the pure physics closures in `src/physics/closures.rs` (SPEC §2.3–2.4) and of
 //! their WGSL twins in `shaders/closures.wgsl`: every table is one generic function over
-//! [`ClosureEval`], instantiated once per backend (`cpu::<table>` on `fluidbed::closures`,
+//! [`ClosureEval`], instantiated once per backend (`cpu::<table>` on `fluidbed::physics::closures`,
 //! `gpu::<table>` on the shipped WGSL through the harness in `tests/common/wgsl_harness.rs`).
 //! The GPU tables skip with a printed line where no adapter exists, unless
 //! FLUIDBED_REQUIRE_GPU=1.
@@ -24,8 +24,8 @@
 //! (exp2 ∘ log2) a few ulp more, a few 1e-7 relative per operation, which the amplification
 //! stated next to each wider tolerance keeps inside it.
 
-use fluidbed::closures::{self as cpu_closures, VelocityGradient};
 use fluidbed::params::{Params, GRAVITY};
+use fluidbed::physics::closures::{self as cpu_closures, VelocityGradient};
 use std::sync::Mutex;
 
 #[path = "../common/mod.rs"]
@@ -43,7 +43,7 @@ use granular_temperature::*;
 use ktgf::*;
 use packing::*;
 
-/// The closures the tables call, with the signatures of `fluidbed::closures` (units there).
+/// The closures the tables call, with the signatures of `fluidbed::physics::closures` (units there).
 /// Implemented by the CPU functions ([`Cpu`]) and by their WGSL twins on the device ([`Gpu`]).
 #[allow(clippy::too_many_arguments)]
 trait ClosureEval {
@@ -127,7 +127,7 @@ trait ClosureEval {
     fn implicit_packing_stress(&self, p: &Params, eps_p: f32) -> f32;
 }
 
-/// The CPU closures, `fluidbed::closures`.
+/// The CPU closures, `fluidbed::physics::closures`.
 struct Cpu;
 
 impl ClosureEval for Cpu {

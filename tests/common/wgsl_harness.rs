@@ -1,6 +1,6 @@
 //! A test-only harness that evaluates the shipped WGSL closures (`shaders/closures.wgsl`) on the
 //! device, one closure per entry point, so the closure tables of `tests/closures/` can run on
-//! the GPU twins as well as on `fluidbed::closures`.
+//! the GPU twins as well as on `fluidbed::physics::closures`.
 //!
 //! The shader is composed exactly as the passes compose theirs (`fluidbed::gpu::compose`: the
 //! generated prelude, `common.wgsl`, `closures.wgsl`), followed by generated entry points

@@ -25,8 +25,9 @@ fn bounded_granular_temperature_matches_cpu_where_it_binds() {
             let (i, j) = g.cell_ij(c);
             let eps = fields.solids_fraction[c];
             let grad = fluidbed::cpu::stress::solids_velocity_gradient(&p, &g, &fields, i, j);
-            let g0 = fluidbed::closures::radial_distribution(eps, p.packing_limit, p.g0_max);
-            let free = fluidbed::closures::algebraic_granular_temperature(
+            let g0 =
+                fluidbed::physics::closures::radial_distribution(eps, p.packing_limit, p.g0_max);
+            let free = fluidbed::physics::closures::algebraic_granular_temperature(
                 eps,
                 grad,
                 fields.drag_coefficient[c],

@@ -1,7 +1,7 @@
 //! Pass 6b, the velocity projection at εmax and its move.
 
 use super::*;
-use fluidbed::packing::PROJECTION_MAX_ITERATIONS;
+use fluidbed::physics::packing::PROJECTION_MAX_ITERATIONS;
 
 /// `gather_advect` (velocities only) and `packing_projection` on both backends, from the mid-run
 /// state with the bed squashed to 97 % of its height and every parcel falling 0.3 m/s faster,
@@ -34,7 +34,7 @@ fn packing_projection_matches_cpu() {
     // them: a later pass only where a cell is still 0.005 past εmax.
     for pass in 0..3 {
         let mut p = params;
-        p.projection_floor = fluidbed::packing::projection_floor(p.solids_decode, pass);
+        p.projection_floor = fluidbed::physics::packing::projection_floor(p.solids_decode, pass);
         for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
             b.set_params(&p).unwrap();
         }

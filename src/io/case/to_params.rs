@@ -175,7 +175,7 @@ impl Params {
             // `mppic`'s own stress is its guard (SPEC §2.4), carried by the correction's u_c.
             packing_projection: (case.numerics.packing_projection
                 && case.model.stress != StressModel::Mppic) as u32,
-            projection_floor: crate::packing::projection_floor((1.0 / s.solids) as f32, 0),
+            projection_floor: crate::physics::packing::projection_floor((1.0 / s.solids) as f32, 0),
             projection_operator: match case.numerics.packing_projection_operator {
                 crate::io::case::ProjectionOperator::Faces => 0,
                 crate::io::case::ProjectionOperator::Parcels => {

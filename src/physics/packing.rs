@@ -4,8 +4,8 @@
 //! calls these, and `shaders/packing_correction.wgsl`, whose twins read the constants from the
 //! generated prelude (`crate::gpu::interface`).
 
-use crate::closures::{implicit_packing_stress, packing_stress_stiffness};
 use crate::params::Params;
+use crate::physics::closures::{implicit_packing_stress, packing_stress_stiffness};
 
 /// τ′/ρp of a cell (m²/s²): zero where the cell exerts no stress.
 #[inline]
