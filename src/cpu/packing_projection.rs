@@ -37,7 +37,9 @@
 
 use super::gather_advect::{advect, interpolate, wall_bounce};
 use super::pressure_solve::{system_solve, CgWork, System};
-use super::projection_parcels::{parcel_apply, parcel_move, parcel_pass, parcel_start, ParcelWork};
+use super::projection_parcels::{
+    parcel_apply, parcel_move, parcel_pass, parcel_rest, parcel_start, ParcelWork,
+};
 use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
 use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
@@ -332,18 +334,7 @@ pub fn projection_pass(
         f.projection_potential.fill(0.0);
         projection_velocity(p, f);
         if on_parcels {
-            let alive = vec![0; parcels.len()];
-            parcel_pass(
-                p,
-                f,
-                &parcels.pos,
-                &alive,
-                |_, _| false,
-                &mut w.parcels,
-                0.0,
-                0,
-                first,
-            );
+            parcel_rest(parcels.len(), &mut w.parcels);
         }
         return CgReport {
             converged: true,

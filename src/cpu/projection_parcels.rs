@@ -46,6 +46,30 @@ pub struct ParcelWork {
     kick: Vec<[f32; 2]>,
     start_velocity: Vec<[f32; 2]>,
     first_potential: Vec<f32>,
+    /// Per-cell scratch of a pass, kept so that the time loop allocates nothing.
+    system: System,
+    cg: CgVectors,
+}
+
+/// K λ = rhs restricted to D: which cells are in D, the right-hand side (1/s), K's diagonal
+/// with its regularization, a later pass's λ, and the all-cells mask and Kλ of the active set.
+#[derive(Default)]
+struct System {
+    on_d: Vec<bool>,
+    rhs: Vec<f32>,
+    diag: Vec<f32>,
+    pass_potential: Vec<f32>,
+    all: Vec<bool>,
+    change: Vec<f32>,
+}
+
+/// The CG's vectors: K d, the residual, the preconditioned residual and the direction.
+#[derive(Default)]
+struct CgVectors {
+    ap: Vec<f32>,
+    r: Vec<f32>,
+    z: Vec<f32>,
+    d: Vec<f32>,
 }
 
 /// One parcel's εp in the cell that holds all of it.
@@ -132,42 +156,45 @@ fn apply(
 }
 
 /// Jacobi-preconditioned CG of K λ = rhs on D (λ = 0 off D), from the λ given. Iterations.
-#[allow(clippy::too_many_arguments)] // the system's parts, each a slice of the pass's own
 fn solve_on(
     g: &Grid,
     stencil: &[[f32; 9]],
-    diag: &[f32],
-    on_d: &[bool],
-    rhs: &[f32],
+    sys: &System,
     lam: &mut [f32],
-    tolerance: f32,
-    max_iterations: u32,
+    v: &mut CgVectors,
+    (tolerance, max_iterations): (f32, u32),
     report: &mut CgReport,
 ) -> u32 {
     let n = g.n_cells();
+    let (on_d, rhs, diag) = (&sys.on_d, &sys.rhs, &sys.diag);
     let dot = |a: &[f32], b: &[f32]| (0..n).map(|c| a[c] as f64 * b[c] as f64).sum::<f64>();
-    let bnorm = dot(rhs, rhs).sqrt();
-    let mut ap = vec![0.0f32; n];
-    apply(g, stencil, on_d, on_d, lam, &mut ap);
-    let mut r: Vec<f32> = (0..n).map(|c| rhs[c] - ap[c]).collect();
-    let precondition = |r: &[f32], z: &mut Vec<f32>| {
-        z.clear();
-        z.extend((0..n).map(|c| if on_d[c] { r[c] / diag[c] } else { 0.0 }));
+    let precondition = |r: &[f32], z: &mut [f32]| {
+        for c in 0..n {
+            z[c] = if on_d[c] { r[c] / diag[c] } else { 0.0 };
+        }
     };
-    let mut z = Vec::with_capacity(n);
-    precondition(&r, &mut z);
-    let mut d = z.clone();
-    let mut rz = dot(&r, &z);
+    let bnorm = dot(rhs, rhs).sqrt();
+    let CgVectors { ap, r, z, d } = v;
+    for x in [&mut *ap, &mut *r, &mut *z, &mut *d] {
+        x.resize(n, 0.0);
+    }
+    apply(g, stencil, on_d, on_d, lam, ap);
+    for c in 0..n {
+        r[c] = rhs[c] - ap[c];
+    }
+    precondition(r, z);
+    d.copy_from_slice(z);
+    let mut rz = dot(r, z);
     let mut it = 0;
     loop {
-        let rn = dot(&r, &r).sqrt();
+        let rn = dot(r, r).sqrt();
         report.relative_residual = (rn / bnorm) as f32;
         report.converged = rn <= tolerance as f64 * bnorm;
         if report.converged || it >= max_iterations {
             return it;
         }
-        apply(g, stencil, on_d, on_d, &d, &mut ap);
-        let dap = dot(&d, &ap);
+        apply(g, stencil, on_d, on_d, d, ap);
+        let dap = dot(d, ap);
         if dap <= 0.0 {
             return it;
         }
@@ -176,8 +203,8 @@ fn solve_on(
             lam[c] += (alpha * d[c] as f64) as f32;
             r[c] -= (alpha * ap[c] as f64) as f32;
         }
-        precondition(&r, &mut z);
-        let rz_new = dot(&r, &z);
+        precondition(r, z);
+        let rz_new = dot(r, z);
         let beta = rz_new / rz;
         rz = rz_new;
         for c in 0..n {
@@ -235,56 +262,63 @@ pub fn parcel_pass(
     let n = g.n_cells();
     assemble(p, &g, pos, alive, w);
     let reg = 1e-6 * parcel_solids_fraction(p) / (g.dx * g.dy);
-    let mut lam = if first {
-        let mut l = std::mem::take(&mut w.first_potential);
-        l.resize(n, 0.0);
-        l
+    let mut lam = std::mem::take(if first {
+        &mut w.first_potential
     } else {
-        vec![0.0; n]
-    };
-    let mut on_d: Vec<bool> = (0..n)
-        .map(|c| dense(f, c) && w.stencil[c][4] > reg)
-        .collect();
-    let mut rhs: Vec<f32> = (0..n)
-        .map(|c| if on_d[c] { f.projection_rhs[c] } else { 0.0 })
-        .collect();
-    let diag: Vec<f32> = (0..n).map(|c| w.stencil[c][4] + reg).collect();
+        &mut w.system.pass_potential
+    });
+    if !first {
+        lam.clear();
+    }
+    lam.resize(n, 0.0);
+    let ParcelWork {
+        stencil,
+        kick,
+        system: sys,
+        cg,
+        ..
+    } = w;
+    sys.on_d.clear();
+    sys.on_d
+        .extend((0..n).map(|c| dense(f, c) && stencil[c][4] > reg));
+    sys.rhs.clear();
+    sys.rhs.extend((0..n).map(|c| {
+        if sys.on_d[c] {
+            f.projection_rhs[c]
+        } else {
+            0.0
+        }
+    }));
+    sys.diag.clear();
+    sys.diag.extend(stencil.iter().map(|k| k[4] + reg));
+    sys.all.clear();
+    sys.all.resize(n, true);
+    sys.change.resize(n, 0.0);
     let floor = projection_excess_floor(p.solids_decode);
     let mut report = CgReport {
         converged: true,
         ..Default::default()
     };
-    let all = vec![true; n];
-    let mut change = vec![0.0f32; n];
     for _ in 0..ACTIVE_SET_ROUNDS {
-        for c in 0..n {
-            if !on_d[c] {
-                lam[c] = 0.0;
+        for (l, &inside) in lam.iter_mut().zip(&sys.on_d) {
+            if !inside {
+                *l = 0.0;
             }
         }
-        if rhs.iter().all(|&r| r == 0.0) {
+        if sys.rhs.iter().all(|&r| r == 0.0) {
             lam.fill(0.0);
             break;
         }
-        let it = solve_on(
-            &g,
-            &w.stencil,
-            &diag,
-            &on_d,
-            &rhs,
-            &mut lam,
-            tolerance,
-            max_iterations,
-            &mut report,
-        );
+        let limits = (tolerance, max_iterations);
+        let it = solve_on(&g, stencil, sys, &mut lam, cg, limits, &mut report);
         report.iterations += it.max(1);
-        apply(&g, &w.stencil, &all, &all, &lam, &mut change);
+        apply(&g, stencil, &sys.all, &sys.all, &lam, &mut sys.change);
         let mut joined = false;
-        for c in 0..n {
-            let after = f.projection_predicted_fraction[c] - p.dt * change[c];
-            if !on_d[c] && w.stencil[c][4] > reg && after > p.packing_limit + floor {
-                on_d[c] = true;
-                rhs[c] = (f.projection_predicted_fraction[c] - p.packing_limit - floor) / p.dt;
+        for (c, k) in stencil.iter().enumerate() {
+            let after = f.projection_predicted_fraction[c] - p.dt * sys.change[c];
+            if !sys.on_d[c] && k[4] > reg && after > p.packing_limit + floor {
+                sys.on_d[c] = true;
+                sys.rhs[c] = (f.projection_predicted_fraction[c] - p.packing_limit - floor) / p.dt;
                 joined = true;
             }
         }
@@ -292,11 +326,11 @@ pub fn parcel_pass(
             break;
         }
     }
-    w.kick.clear();
-    w.kick.resize(pos.len(), [0.0; 2]);
+    kick.clear();
+    kick.resize(pos.len(), [0.0; 2]);
     for (k, &[x, y]) in pos.iter().enumerate() {
         if alive[k] != 0 {
-            w.kick[k] = push_at(p, &g, &lam, x, y);
+            kick[k] = push_at(p, &g, &lam, x, y);
         }
     }
     if first {
@@ -306,8 +340,17 @@ pub fn parcel_pass(
         for (a, b) in f.projection_potential.iter_mut().zip(&lam) {
             *a += b;
         }
+        w.system.pass_potential = lam;
     }
     report
+}
+
+/// At Δt = 0 (the start-up's gather) nothing is pushed: no kick, and the next first pass starts
+/// from λ = 0.
+pub fn parcel_rest(parcels: usize, w: &mut ParcelWork) {
+    w.kick.clear();
+    w.kick.resize(parcels, [0.0; 2]);
+    w.first_potential.fill(0.0);
 }
 
 /// Before the first pass: the velocities the limit in `parcel_move` compares with.
@@ -434,8 +477,7 @@ mod tests {
         let moved: Vec<[f32; 2]> = pos
             .iter()
             .map(|&[x, y]| {
-                let (_, grads) = hat_gradients(&p, &g, x, y);
-                let (cells, _) = hat_gradients(&p, &g, x, y);
+                let (cells, grads) = hat_gradients(&p, &g, x, y);
                 let mut d = [0.0f32; 2];
                 for m in 0..4 {
                     d[0] -= lam[cells[m]] * grads[m][0];
