@@ -34,8 +34,9 @@ pub enum ProjectionOperator {
     /// −∇·(εp_f ∇φ) on the faces, the push interpolated linearly (`cpu::packing_projection`);
     /// the implicit correction runs beside it.
     Faces,
-    /// K assembled from the parcels, consistent with the CIC scatter (`cpu::projection_parcels`;
-    /// CPU only for now); it holds εmax alone, so the implicit correction does not run.
+    /// K assembled from the parcels, consistent with the CIC scatter (`cpu::projection_parcels`,
+    /// `shaders/projection_parcels.wgsl`); it holds εmax alone, so the implicit correction does
+    /// not run.
     Parcels,
 }
 

@@ -139,7 +139,7 @@ pub struct Params {
     #[serde(default)]
     pub projection_floor: f32,
     /// The projection's operator: 0 the faces' (`cpu::packing_projection`),
-    /// [`PROJECTION_OPERATOR_PARCELS`] the parcels' (`cpu::projection_parcels`, CPU only).
+    /// [`PROJECTION_OPERATOR_PARCELS`] the parcels' (`cpu::projection_parcels`).
     #[serde(default)]
     pub projection_operator: u32,
     #[serde(default)]

@@ -198,6 +198,11 @@ soa! {
         pub projection_potential: Vec<f32> @ Cell,
         pub projection_rhs: Vec<f32> @ Cell,
         pub projection_diag: Vec<f32> @ Cell,
+        /// The parcel operator's (`numerics.packing_projection_operator = "parcels"`): K's nine
+        /// entries per cell (1/m² · εp; offset (di, dj) at (di + 1) + 3 (dj + 1)), and the first
+        /// pass's λ (m²/s), where the next step's first solve starts.
+        pub projection_stencil: Vec<[f32; 9]> @ Cell,
+        pub projection_first_potential: Vec<f32> @ Cell,
         /// Gas x-velocity (m/s).
         pub gas_velocity_x: Vec<f32> @ XFace,
         /// Predicted gas x-velocity u* (m/s).

@@ -100,6 +100,7 @@ on_both_backends!(
     bed_without_inflow_settles_and_stays_still_with_ktgf_stress,
     bed_without_inflow_settles_and_stays_still_with_ktgf_pressure,
     bed_without_inflow_settles_and_stays_still_with_mppic,
+    bed_without_inflow_settles_and_stays_still_with_the_parcel_operator,
     bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted,
     strongest_jet_completes,
 );
@@ -232,12 +233,13 @@ fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
 /// with the correction, although the push's noise from the parcels' positions in K kept it
 /// jittering (26 mm in the last 0.4 s) until the velocities kept only what stops the approach,
 /// and the distributor supported its half cell (docs/decisions/0022).
-#[test]
-fn bed_without_inflow_settles_and_stays_still_with_the_parcel_operator() {
-    // CPU only: the parcel operator has no GPU half yet.
+fn bed_without_inflow_settles_and_stays_still_with_the_parcel_operator(
+    b: BackendChoice,
+    test: &str,
+) {
     assert_settles_and_stays_still(
-        BackendChoice::Cpu,
-        "bed_without_inflow_settles_and_stays_still_with_the_parcel_operator",
+        b,
+        test,
         "ktgf-stress",
         &[
             "model.limiter_threshold=1",

@@ -334,7 +334,7 @@ pub fn projection_pass(
         f.projection_potential.fill(0.0);
         projection_velocity(p, f);
         if on_parcels {
-            parcel_rest(parcels.len(), &mut w.parcels);
+            parcel_rest(parcels.len(), f, &mut w.parcels);
         }
         return CgReport {
             converged: true,

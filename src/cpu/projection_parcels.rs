@@ -28,39 +28,26 @@
 //!   left a bed at rest jittering (docs/decisions/0022).
 
 use super::gather_advect::advect;
-use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, CIC_ONE};
+use crate::cg::stopping_residual;
+use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, CIC_BITS, CIC_ONE};
 use crate::params::Params;
-use crate::physics::packing::projection_excess_floor;
+use crate::physics::packing::{
+    projection_excess_floor, PROJECTION_ACTIVE_SET_ROUNDS as ACTIVE_SET_ROUNDS,
+    PROJECTION_MOMENT_PLANES as MOMENT_PLANES,
+};
 use crate::state::{CgReport, Fields, Parcels, StepStats};
 
-/// Rounds of the active set in one solve (a cell the push fills past εmax joins D).
-const ACTIVE_SET_ROUNDS: usize = 6;
-
-/// The parcel operator's scratch: K, each parcel's push, the velocities before the first pass,
-/// and the first pass's λ (the next step's first solve starts from it).
+/// The parcel operator's scratch: the block moments, each parcel's push, the velocities before
+/// the first pass, and a pass's λ and D.
 #[derive(Default)]
 pub struct ParcelWork {
-    /// K's nine stencil entries per cell, offset (di, dj) at (di + 1) + 3 (dj + 1).
-    stencil: Vec<[f32; 9]>,
+    moments: Vec<i32>,
     /// Each parcel's push −∇Λ at its predicted position (m/s).
     kick: Vec<[f32; 2]>,
     start_velocity: Vec<[f32; 2]>,
-    first_potential: Vec<f32>,
-    /// Per-cell scratch of a pass, kept so that the time loop allocates nothing.
-    system: System,
-    cg: CgVectors,
-}
-
-/// K λ = rhs restricted to D: which cells are in D, the right-hand side (1/s), K's diagonal
-/// with its regularization, a later pass's λ, and the all-cells mask and Kλ of the active set.
-#[derive(Default)]
-struct System {
+    lambda: Vec<f32>,
     on_d: Vec<bool>,
-    rhs: Vec<f32>,
-    diag: Vec<f32>,
-    pass_potential: Vec<f32>,
-    all: Vec<bool>,
-    change: Vec<f32>,
+    cg: CgVectors,
 }
 
 /// The CG's vectors: K d, the residual, the preconditioned residual and the direction.
@@ -75,6 +62,12 @@ struct CgVectors {
 /// One parcel's εp in the cell that holds all of it.
 fn parcel_solids_fraction(p: &Params) -> f32 {
     p.solids_unit * (CIC_ONE as f32) * (CIC_ONE as f32) * p.solids_decode
+}
+
+/// K's regularization on D's diagonal (1/m² · εp): keeps a packed region that touches no cell
+/// off D regular, far below any parcel's entry.
+fn regularization(p: &Params) -> f32 {
+    1e-6 * parcel_solids_fraction(p) / (p.dx * p.dy)
 }
 
 /// The four cells whose hats cover (x, y) and each hat's gradient there (1/m); a hat folded at
@@ -97,121 +90,217 @@ pub fn hat_gradients(p: &Params, g: &Grid, x: f32, y: f32) -> ([usize; 4], [[f32
     )
 }
 
-/// The stencil offset of cell `b` seen from cell `a` (both in one 2 × 2 block).
-fn offset(g: &Grid, a: usize, b: usize) -> usize {
-    let (ia, ja) = g.cell_ij(a);
-    let (ib, jb) = g.cell_ij(b);
-    (ib + 1 - ia) + 3 * (jb + 1 - ja)
+/// The block of a position on one axis of `n` cells and its weight toward the block's upper
+/// cell (1/2^15), as `cic_weights` computes them: block k lies between the centres of cells
+/// k − 1 and k; blocks 0 and n are the half cells along the walls, where both are one cell.
+pub fn cic_block(pos: f32, inv_h_fixed: f32, n: usize) -> (usize, i32) {
+    let q = ((pos * inv_h_fixed).floor() as i32).saturating_sub(CENTRE_OFFSET);
+    let k0 = q >> CIC_BITS;
+    (
+        k0.saturating_add(1).clamp(0, n as i32) as usize,
+        q & (CIC_ONE - 1),
+    )
 }
 
-/// K over the parcels at `pos` (the live ones, `alive`).
-fn assemble(p: &Params, g: &Grid, pos: &[[f32; 2]], alive: &[u32], w: &mut ParcelWork) {
-    w.stencil.clear();
-    w.stencil.resize(g.n_cells(), [0.0; 9]);
-    let q = parcel_solids_fraction(p);
+/// `parcel_moments`: the five moments of every block over the live parcels at `pos`.
+fn gather_moments(p: &Params, g: &Grid, pos: &[[f32; 2]], alive: &[u32], m: &mut Vec<i32>) {
+    let blocks = (g.nx + 1) * (g.ny + 1);
+    m.clear();
+    m.resize(MOMENT_PLANES * blocks, 0);
     for (k, &[x, y]) in pos.iter().enumerate() {
         if alive[k] == 0 {
             continue;
         }
-        let (cells, grads) = hat_gradients(p, g, x, y);
-        for m in 0..4 {
-            for l in 0..4 {
-                let v = grads[m][0] * grads[l][0] + grads[m][1] * grads[l][1];
-                if v != 0.0 {
-                    w.stencil[cells[m]][offset(g, cells[m], cells[l])] += q * v;
+        let (bx, wx) = cic_block(x, p.inv_dx_fixed, g.nx);
+        let (by, wy) = cic_block(y, p.inv_dy_fixed, g.ny);
+        let b = bx + (g.nx + 1) * by;
+        m[b] += 1;
+        m[blocks + b] += wx;
+        m[2 * blocks + b] += (wx * wx) >> CIC_BITS;
+        m[3 * blocks + b] += wy;
+        m[4 * blocks + b] += (wy * wy) >> CIC_BITS;
+    }
+}
+
+/// The cells of block (bx, by) in the roles (a, c), (b, c), (a, d), (b, d) of `hat_gradients`
+/// (a, b along x, c, d along y; one cell twice where the block is folded at a wall).
+fn block_cells(g: &Grid, bx: usize, by: usize) -> [(usize, usize); 4] {
+    let (a, b) = (bx.saturating_sub(1).min(g.nx - 1), bx.min(g.nx - 1));
+    let (c, d) = (by.saturating_sub(1).min(g.ny - 1), by.min(g.ny - 1));
+    [(a, c), (b, c), (a, d), (b, d)]
+}
+
+/// Σ_p q ∇W_m·∇W_l over block `b`'s parcels for the roles m, l of `block_cells`, from its
+/// moments: the x-components of the gradients hold only y-weights t, the y-components only
+/// x-weights s, so the sums are Σ(1 − t)², Σ t(1 − t), Σ t² and the same in s.
+fn block_entry(
+    p: &Params,
+    m: &[i32],
+    b: usize,
+    folded: (bool, bool),
+    roles: (usize, usize),
+) -> f32 {
+    let blocks = m.len() / MOMENT_PLANES;
+    let unit = 1.0 / CIC_ONE as f32;
+    let n = m[b] as f32;
+    let (s1, s2) = (m[blocks + b] as f32 * unit, m[2 * blocks + b] as f32 * unit);
+    let (t1, t2) = (
+        m[3 * blocks + b] as f32 * unit,
+        m[4 * blocks + b] as f32 * unit,
+    );
+    let pair = |n: f32, a1: f32, a2: f32, u: usize, v: usize| match (u, v) {
+        (0, 0) => n - 2.0 * a1 + a2,
+        (1, 1) => a2,
+        _ => a1 - a2,
+    };
+    let (ml, ll) = roles;
+    let gx = if folded.0 { 0.0 } else { 1.0 / p.dx };
+    let gy = if folded.1 { 0.0 } else { 1.0 / p.dy };
+    // The sign of the x-gradient flips with the x-role (a −, b +), of the y-gradient with the y-role.
+    let sx = if ml % 2 == ll % 2 { 1.0 } else { -1.0 };
+    let sy = if ml / 2 == ll / 2 { 1.0 } else { -1.0 };
+    let x_part = pair(n, t1, t2, ml / 2, ll / 2) * sx;
+    let y_part = pair(n, s1, s2, ml % 2, ll % 2) * sy;
+    parcel_solids_fraction(p) * (gx * gx * x_part + gy * gy * y_part)
+}
+
+/// `parcel_assemble` (the stencil): K's nine entries per cell, offset (di, dj) at
+/// (di + 1) + 3 (dj + 1), summed over the cell's four blocks in a fixed order (the GPU's).
+fn assemble(p: &Params, g: &Grid, m: &[i32], stencil: &mut [[f32; 9]]) {
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let mut k = [0.0f32; 9];
+            for by in [j, j + 1] {
+                for bx in [i, i + 1] {
+                    let b = bx + (g.nx + 1) * by;
+                    if m[b] == 0 {
+                        continue;
+                    }
+                    let cells = block_cells(g, bx, by);
+                    let folded = (cells[0].0 == cells[1].0, cells[0].1 == cells[2].1);
+                    for (ml, &own) in cells.iter().enumerate() {
+                        if own != (i, j) {
+                            continue;
+                        }
+                        for (ll, &(ci, cj)) in cells.iter().enumerate() {
+                            k[(ci + 1 - i) + 3 * (cj + 1 - j)] +=
+                                block_entry(p, m, b, folded, (ml, ll));
+                        }
+                    }
                 }
             }
+            stencil[g.cell(i, j)] = k;
         }
     }
 }
 
-/// (Kλ)_c for the cells `rows` marks (0 elsewhere), λ read only where `cols` marks.
-fn apply(
-    g: &Grid,
-    stencil: &[[f32; 9]],
-    rows: &[bool],
-    cols: &[bool],
-    lam: &[f32],
-    out: &mut [f32],
-) {
-    for c in 0..g.n_cells() {
-        out[c] = 0.0;
-        if !rows[c] {
-            continue;
-        }
-        let (i, j) = g.cell_ij(c);
-        let mut sum = 0.0f64;
-        for (o, &k) in stencil[c].iter().enumerate() {
-            let (ii, jj) = (i + o % 3, j + o / 3);
-            if k == 0.0 || ii < 1 || jj < 1 || ii > g.nx || jj > g.ny {
-                continue;
-            }
-            let nb = g.cell(ii - 1, jj - 1);
-            if cols[nb] {
-                sum += k as f64 * lam[nb] as f64;
-            }
-        }
-        out[c] = sum as f32;
+/// (K x)_c: the nine entries times x at the neighbours, in stencil order, a neighbour outside
+/// the grid clamped into it (its entry is zero), as the GPU sums it.
+fn stencil_row(g: &Grid, stencil: &[[f32; 9]], c: usize, x: &[f32]) -> f32 {
+    let (i, j) = g.cell_ij(c);
+    let (im, ip) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
+    let (jm, jp) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+    let k = &stencil[c];
+    let mut s = 0.0f32;
+    for (o, &(ii, jj)) in [
+        (im, jm),
+        (i, jm),
+        (ip, jm),
+        (im, j),
+        (i, j),
+        (ip, j),
+        (im, jp),
+        (i, jp),
+        (ip, jp),
+    ]
+    .iter()
+    .enumerate()
+    {
+        s += k[o] * x[g.cell(ii, jj)];
     }
+    s
 }
 
-/// Jacobi-preconditioned CG of K λ = rhs on D (λ = 0 off D), from the λ given. Iterations.
-fn solve_on(
+/// The CG of one round (the GPU's `parcel_cg_start`, then the pressure CG's update and
+/// direction kernels): Jacobi, K on D's rows, the identity off D (where rhs and λ are zero), the
+/// stopping rule of `crate::cg`. None when the right-hand side is zero (λ set to zero).
+#[allow(clippy::too_many_arguments)]
+fn solve(
     g: &Grid,
-    stencil: &[[f32; 9]],
-    sys: &System,
+    f: &Fields,
+    on_d: &[bool],
     lam: &mut [f32],
     v: &mut CgVectors,
-    (tolerance, max_iterations): (f32, u32),
-    report: &mut CgReport,
-) -> u32 {
+    tolerance: f32,
+    max_iterations: u32,
+) -> Option<CgReport> {
     let n = g.n_cells();
-    let (on_d, rhs, diag) = (&sys.on_d, &sys.rhs, &sys.diag);
+    let (stencil, rhs, diag) = (&f.projection_stencil, &f.projection_rhs, &f.projection_diag);
     let dot = |a: &[f32], b: &[f32]| (0..n).map(|c| a[c] as f64 * b[c] as f64).sum::<f64>();
-    let precondition = |r: &[f32], z: &mut [f32]| {
-        for c in 0..n {
-            z[c] = if on_d[c] { r[c] / diag[c] } else { 0.0 };
-        }
-    };
-    let bnorm = dot(rhs, rhs).sqrt();
+    let b_norm = dot(rhs, rhs).sqrt();
+    if b_norm == 0.0 {
+        lam.fill(0.0);
+        return None;
+    }
+    let diag_p = (0..n)
+        .map(|c| (diag[c] as f64 * lam[c] as f64).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let CgVectors { ap, r, z, d } = v;
     for x in [&mut *ap, &mut *r, &mut *z, &mut *d] {
+        x.clear();
         x.resize(n, 0.0);
     }
-    apply(g, stencil, on_d, on_d, lam, ap);
     for c in 0..n {
-        r[c] = rhs[c] - ap[c];
+        r[c] = if on_d[c] {
+            rhs[c] - stencil_row(g, stencil, c, lam)
+        } else {
+            0.0
+        };
+        z[c] = r[c] / diag[c];
     }
-    precondition(r, z);
     d.copy_from_slice(z);
     let mut rz = dot(r, z);
-    let mut it = 0;
-    loop {
-        let rn = dot(r, r).sqrt();
-        report.relative_residual = (rn / bnorm) as f32;
-        report.converged = rn <= tolerance as f64 * bnorm;
-        if report.converged || it >= max_iterations {
-            return it;
-        }
-        apply(g, stencil, on_d, on_d, d, ap);
-        let dap = dot(d, ap);
-        if dap <= 0.0 {
-            return it;
-        }
-        let alpha = rz / dap;
+    let mut rr = dot(r, r);
+    let stop = stopping_residual(tolerance, b_norm, diag_p);
+    let mut it = 0u32;
+    while it < max_iterations && rr.sqrt() > stop {
         for c in 0..n {
-            lam[c] += (alpha * d[c] as f64) as f32;
-            r[c] -= (alpha * ap[c] as f64) as f32;
+            ap[c] = if on_d[c] {
+                stencil_row(g, stencil, c, d)
+            } else {
+                0.0
+            };
         }
-        precondition(r, z);
+        let dad = dot(d, ap);
+        if dad.is_nan() || dad <= 0.0 {
+            break;
+        }
+        let alpha = (rz / dad) as f32;
+        for c in 0..n {
+            lam[c] += alpha * d[c];
+            r[c] -= alpha * ap[c];
+        }
+        rr = dot(r, r);
+        it += 1;
+        if rr.sqrt() <= stop {
+            break;
+        }
+        for c in 0..n {
+            z[c] = r[c] / diag[c];
+        }
         let rz_new = dot(r, z);
-        let beta = rz_new / rz;
+        let beta = (rz_new / rz) as f32;
         rz = rz_new;
         for c in 0..n {
-            d[c] = z[c] + (beta * d[c] as f64) as f32;
+            d[c] = z[c] + beta * d[c];
         }
-        it += 1;
     }
+    Some(CgReport {
+        iterations: it,
+        relative_residual: (rr.sqrt() / b_norm) as f32,
+        converged: rr.sqrt() <= stop,
+    })
 }
 
 /// −∇Λ at (x, y) (m/s); in a wall's half cell, across the wall, the push of the interval beside
@@ -242,10 +331,12 @@ fn push_at(p: &Params, g: &Grid, lam: &[f32], x: f32, y: f32) -> [f32; 2] {
     [px, py]
 }
 
-/// One solve: K from the parcels at their predicted positions `pos`, K λ = the excess in
-/// `projection_rhs` on D (`dense`), the active set, then each parcel's push. φ
-/// (`projection_potential`) holds the sum over the step's passes; the first pass starts from the
-/// last step's first λ, a later one from zero (its excess is what the earlier ones left).
+/// One pass: the moments of the parcels at their predicted positions `pos`, K
+/// (`projection_stencil`), D (`dense` and a parcel's entry on the diagonal), K λ = the excess in
+/// `projection_rhs` on D, the active set, then each parcel's push. φ (`projection_potential`)
+/// holds the sum over the step's passes; the first pass starts from the last step's first λ
+/// (`projection_first_potential`), a later one from zero (its excess is what the earlier ones
+/// left).
 #[allow(clippy::too_many_arguments)]
 pub fn parcel_pass(
     p: &Params,
@@ -260,65 +351,54 @@ pub fn parcel_pass(
 ) -> CgReport {
     let g = p.grid();
     let n = g.n_cells();
-    assemble(p, &g, pos, alive, w);
-    let reg = 1e-6 * parcel_solids_fraction(p) / (g.dx * g.dy);
-    let mut lam = std::mem::take(if first {
-        &mut w.first_potential
-    } else {
-        &mut w.system.pass_potential
-    });
-    if !first {
-        lam.clear();
-    }
-    lam.resize(n, 0.0);
-    let ParcelWork {
-        stencil,
-        kick,
-        system: sys,
-        cg,
-        ..
-    } = w;
-    sys.on_d.clear();
-    sys.on_d
-        .extend((0..n).map(|c| dense(f, c) && stencil[c][4] > reg));
-    sys.rhs.clear();
-    sys.rhs.extend((0..n).map(|c| {
-        if sys.on_d[c] {
-            f.projection_rhs[c]
+    gather_moments(p, &g, pos, alive, &mut w.moments);
+    assemble(p, &g, &w.moments, &mut f.projection_stencil);
+    let reg = regularization(p);
+    // `parcel_assemble`: D, its right-hand side and diagonal (the identity off D), λ's start.
+    w.on_d.clear();
+    w.lambda.clear();
+    w.lambda.resize(n, 0.0);
+    for c in 0..n {
+        let k4 = f.projection_stencil[c][4];
+        let on = dense(f, c) && k4 > reg;
+        w.on_d.push(on);
+        if on {
+            f.projection_diag[c] = k4 + reg;
+            if first {
+                w.lambda[c] = f.projection_first_potential[c];
+            }
         } else {
-            0.0
+            f.projection_rhs[c] = 0.0;
+            f.projection_diag[c] = 1.0;
         }
-    }));
-    sys.diag.clear();
-    sys.diag.extend(stencil.iter().map(|k| k[4] + reg));
-    sys.all.clear();
-    sys.all.resize(n, true);
-    sys.change.resize(n, 0.0);
+    }
     let floor = projection_excess_floor(p.solids_decode);
+    let limit = p.packing_limit + floor;
     let mut report = CgReport {
         converged: true,
         ..Default::default()
     };
     for _ in 0..ACTIVE_SET_ROUNDS {
-        for (l, &inside) in lam.iter_mut().zip(&sys.on_d) {
-            if !inside {
-                *l = 0.0;
-            }
-        }
-        if sys.rhs.iter().all(|&r| r == 0.0) {
-            lam.fill(0.0);
-            break;
-        }
         let limits = (tolerance, max_iterations);
-        let it = solve_on(&g, stencil, sys, &mut lam, cg, limits, &mut report);
-        report.iterations += it.max(1);
-        apply(&g, stencil, &sys.all, &sys.all, &lam, &mut sys.change);
+        let Some(r) = solve(&g, f, &w.on_d, &mut w.lambda, &mut w.cg, limits.0, limits.1) else {
+            break;
+        };
+        report.iterations += r.iterations.max(1);
+        report.relative_residual = r.relative_residual;
+        report.converged = r.converged;
+        // `parcel_join`: a cell off D that the push fills past εmax joins D, held there.
         let mut joined = false;
-        for (c, k) in stencil.iter().enumerate() {
-            let after = f.projection_predicted_fraction[c] - p.dt * sys.change[c];
-            if !sys.on_d[c] && k[4] > reg && after > p.packing_limit + floor {
-                sys.on_d[c] = true;
-                sys.rhs[c] = (f.projection_predicted_fraction[c] - p.packing_limit - floor) / p.dt;
+        for c in 0..n {
+            let k4 = f.projection_stencil[c][4];
+            if w.on_d[c] || k4 <= reg {
+                continue;
+            }
+            let change = stencil_row(&g, &f.projection_stencil, c, &w.lambda);
+            let predicted = f.projection_predicted_fraction[c];
+            if predicted - p.dt * change > limit {
+                w.on_d[c] = true;
+                f.projection_rhs[c] = (predicted - p.packing_limit - floor) / p.dt;
+                f.projection_diag[c] = k4 + reg;
                 joined = true;
             }
         }
@@ -326,31 +406,32 @@ pub fn parcel_pass(
             break;
         }
     }
-    kick.clear();
-    kick.resize(pos.len(), [0.0; 2]);
+    w.kick.clear();
+    w.kick.resize(pos.len(), [0.0; 2]);
     for (k, &[x, y]) in pos.iter().enumerate() {
         if alive[k] != 0 {
-            kick[k] = push_at(p, &g, &lam, x, y);
+            w.kick[k] = push_at(p, &g, &w.lambda, x, y);
         }
     }
+    // `parcel_keep_first` / `parcel_keep_later`.
     if first {
-        f.projection_potential.copy_from_slice(&lam);
-        w.first_potential = lam;
+        f.projection_potential.copy_from_slice(&w.lambda);
+        f.projection_first_potential.copy_from_slice(&w.lambda);
     } else {
-        for (a, b) in f.projection_potential.iter_mut().zip(&lam) {
+        for (a, b) in f.projection_potential.iter_mut().zip(&w.lambda) {
             *a += b;
         }
-        w.system.pass_potential = lam;
     }
     report
 }
 
 /// At Δt = 0 (the start-up's gather) nothing is pushed: no kick, and the next first pass starts
 /// from λ = 0.
-pub fn parcel_rest(parcels: usize, w: &mut ParcelWork) {
+pub fn parcel_rest(parcels: usize, f: &mut Fields, w: &mut ParcelWork) {
     w.kick.clear();
     w.kick.resize(parcels, [0.0; 2]);
-    w.first_potential.fill(0.0);
+    w.lambda.fill(0.0);
+    f.projection_first_potential.fill(0.0);
 }
 
 /// Before the first pass: the velocities the limit in `parcel_move` compares with.
@@ -464,11 +545,13 @@ mod tests {
                 1e-6 * (1.0 + (i as f32 * 0.7).sin() + (j as f32 * 0.5).cos())
             })
             .collect();
-        let mut w = ParcelWork::default();
-        assemble(&p, &g, &pos, &alive, &mut w);
-        let all = vec![true; g.n_cells()];
-        let mut k_lam = vec![0.0; g.n_cells()];
-        apply(&g, &w.stencil, &all, &all, &lam, &mut k_lam);
+        let mut moments = Vec::new();
+        gather_moments(&p, &g, &pos, &alive, &mut moments);
+        let mut stencil = vec![[0.0f32; 9]; g.n_cells()];
+        assemble(&p, &g, &moments, &mut stencil);
+        let k_lam: Vec<f32> = (0..g.n_cells())
+            .map(|c| stencil_row(&g, &stencil, c, &lam))
+            .collect();
         // The move −∇Λ·1 s is about 1e-4 m, 1 % of a cell: a parcel crosses a centre line,
         // where the hat's gradient jumps, with probability ~2 %, and the cross term is
         // second order (1e-4 of the change), so the scatter follows −Kλ to a few per cent of
@@ -497,6 +580,70 @@ mod tests {
                 "cell {:?}: scatter changed by {change:.3e}, K λ predicts {predicted:.3e}",
                 g.cell_ij(c)
             );
+        }
+    }
+
+    #[test]
+    fn the_moments_give_the_parcels_gram_matrix() {
+        // K from the five block moments against Σ_p q ∇W_c·∇W_d summed parcel by parcel in
+        // f64, on a 5 × 4 grid of 1 cm cells with parcels everywhere, the wall half cells
+        // included. The moments round w² down to 1/2^15 (≤ 3e-5 of a parcel's s²) and decode
+        // in f32 (n − 2 s1 + s2 loses ~1e-7 · n), so the entries agree to 1e-4 of the largest.
+        let (nx, ny, h) = (5usize, 4usize, 0.01f32);
+        let fixed = CIC_ONE as f32;
+        let p = Params {
+            nx: nx as u32,
+            ny: ny as u32,
+            dx: h,
+            dy: h,
+            lz: 0.01,
+            inv_dx_fixed: fixed / h,
+            inv_dy_fixed: fixed / h,
+            solids_unit: 1e4 / (fixed * fixed),
+            solids_decode: 1e-6,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let g = p.grid();
+        let mut seed = 99u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let pos: Vec<[f32; 2]> = (0..300)
+            .map(|_| [next() * nx as f32 * h, next() * ny as f32 * h])
+            .collect();
+        let alive = vec![1; pos.len()];
+        let mut moments = Vec::new();
+        gather_moments(&p, &g, &pos, &alive, &mut moments);
+        let mut stencil = vec![[0.0f32; 9]; g.n_cells()];
+        assemble(&p, &g, &moments, &mut stencil);
+        let mut direct = vec![[0.0f64; 9]; g.n_cells()];
+        let q = parcel_solids_fraction(&p) as f64;
+        for &[x, y] in &pos {
+            let (cells, grads) = hat_gradients(&p, &g, x, y);
+            for m in 0..4 {
+                for l in 0..4 {
+                    let v = grads[m][0] as f64 * grads[l][0] as f64
+                        + grads[m][1] as f64 * grads[l][1] as f64;
+                    let (i, j) = g.cell_ij(cells[m]);
+                    let (ci, cj) = g.cell_ij(cells[l]);
+                    direct[cells[m]][(ci + 1 - i) + 3 * (cj + 1 - j)] += q * v;
+                }
+            }
+        }
+        let largest = direct.iter().flatten().fold(0.0f64, |a, &b| a.max(b.abs()));
+        assert!(largest > 0.0);
+        for c in 0..g.n_cells() {
+            for o in 0..9 {
+                let (a, b) = (stencil[c][o] as f64, direct[c][o]);
+                assert!(
+                    (a - b).abs() <= 1e-4 * largest,
+                    "cell {:?} offset {o}: moments {a:.6e}, parcels {b:.6e}",
+                    g.cell_ij(c)
+                );
+            }
         }
     }
 

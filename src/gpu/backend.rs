@@ -54,6 +54,8 @@ enum CgSystem {
     Pressure,
     Packing,
     Projection,
+    /// The projection on the parcel operator.
+    ProjectionParcels,
 }
 
 impl Kernels {
@@ -65,6 +67,14 @@ impl Kernels {
                 &self
                     .packing_projection
                     .as_ref()
+                    .expect("built before its first solve")
+                    .solve
+            }
+            CgSystem::ProjectionParcels => {
+                &self
+                    .packing_projection
+                    .as_ref()
+                    .and_then(|p| p.parcels.as_ref())
                     .expect("built before its first solve")
                     .solve
             }
@@ -117,12 +127,14 @@ pub struct GpuBackend {
     /// Small MAP_READ buffers for the per-step readbacks.
     stats_staging: wgpu::Buffer,
     cg_staging: wgpu::Buffer,
+    joined_staging: wgpu::Buffer,
     profiler: Option<Profiler>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
     /// The same for the packing solve and the projection's.
     packing_last_iterations: u32,
     projection_last_iterations: u32,
+    parcel_last_iterations: u32,
     /// The work that changes nothing, skipped (`Backend::set_skips`).
     skips: Skips,
     /// Whether the accumulators hold the sums of the parcels as they are: `gather_advect` and
@@ -134,13 +146,6 @@ pub struct GpuBackend {
 impl GpuBackend {
     /// Buffers sized from `params` (checked against the adapter's limits) and every pipeline.
     pub fn new(ctx: GpuContext, params: &Params) -> Result<GpuBackend> {
-        if params.packing_projection != 0
-            && params.projection_operator == crate::params::PROJECTION_OPERATOR_PARCELS
-        {
-            return Err(Error::Gpu(
-                "numerics.packing_projection_operator = \"parcels\" has no GPU half yet: run it with --backend cpu, or use \"faces\"".into(),
-            ));
-        }
         let buffers = GpuBuffers::new(&ctx, params).map_err(Error::Gpu)?;
         let kernels = Kernels::new(&ctx, &buffers).map_err(Error::Gpu)?;
         let staging = |label, size| {
@@ -153,6 +158,7 @@ impl GpuBackend {
         };
         let stats_staging = staging("step_stats staging", STAT_SLOTS as u64 * 4);
         let cg_staging = staging("cg staging", std::mem::size_of::<CgScalars>() as u64);
+        let joined_staging = staging("projection_joined staging", 4);
         Ok(GpuBackend {
             ctx,
             buffers,
@@ -160,10 +166,12 @@ impl GpuBackend {
             encoder: None,
             stats_staging,
             cg_staging,
+            joined_staging,
             profiler: None,
             cg_last_iterations: 0,
             packing_last_iterations: 0,
             projection_last_iterations: 0,
+            parcel_last_iterations: 0,
             skips: Skips::ALL,
             sums_current: false,
         })
@@ -339,6 +347,7 @@ impl GpuBackend {
             CgSystem::Pressure => self.cg_last_iterations,
             CgSystem::Packing => self.packing_last_iterations,
             CgSystem::Projection => self.projection_last_iterations,
+            CgSystem::ProjectionParcels => self.parcel_last_iterations,
         };
         let first = PressureSolveKernels::first_batch(last, k).min(max_iterations);
         self.pass(label, |pass, ks, _| {
@@ -372,6 +381,25 @@ impl GpuBackend {
         check_interval: u32,
         preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
+        let s = self.cg_solve_scalars(
+            system,
+            label,
+            solution,
+            (tolerance, max_iterations, check_interval),
+            preconditioner,
+        )?;
+        Ok(cg_report(&s))
+    }
+
+    /// `cg_solve`'s final scalars (`bb` = 0: the right-hand side was zero, the solution is).
+    fn cg_solve_scalars(
+        &mut self,
+        system: CgSystem,
+        label: &'static str,
+        solution: &'static str,
+        (tolerance, max_iterations, check_interval): (f32, u32, u32),
+        preconditioner: crate::numerics::Preconditioner,
+    ) -> Result<CgScalars> {
         let k = check_interval.max(1);
         self.kernels.cg(system).write_start(
             &self.ctx,
@@ -385,22 +413,76 @@ impl GpuBackend {
             CgSystem::Pressure => self.cg_last_iterations = s.iterations,
             CgSystem::Packing => self.packing_last_iterations = s.iterations,
             CgSystem::Projection => self.projection_last_iterations = s.iterations,
+            CgSystem::ProjectionParcels => self.parcel_last_iterations = s.iterations,
         }
         if s.bb == 0.0 {
             let x = self.buffers.buffer(solution).clone();
             self.encoder().clear_buffer(&x, 0, None);
-            return Ok(CgReport {
-                iterations: 0,
-                relative_residual: 0.0,
-                converged: true,
-            });
         }
-        Ok(CgReport {
-            iterations: s.iterations,
-            // A NaN residual must reach the run's divergence check, so no clamping here.
-            relative_residual: (s.rr / s.bb).sqrt(),
-            converged: s.rr <= s.stop2,
-        })
+        Ok(s)
+    }
+
+    /// One projection pass on the parcel operator (`crate::cpu::projection_parcels::parcel_pass`):
+    /// up to the system on the device, then rounds of the active set, each a solve and the
+    /// joins, read back (4 bytes) to decide whether another round runs.
+    fn parcel_projection_pass(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        first: bool,
+    ) -> Result<CgReport> {
+        use crate::physics::packing::PROJECTION_ACTIVE_SET_ROUNDS as ACTIVE_SET_ROUNDS;
+        fn parcels(k: &Kernels) -> &super::packing_projection::ParcelKernels {
+            k.packing_projection
+                .as_ref()
+                .and_then(|p| p.parcels.as_ref())
+                .expect("built by projection_pass")
+        }
+        self.pass("packing_projection", |pass, k, b| {
+            let excess = &k
+                .packing_projection
+                .as_ref()
+                .expect("built")
+                .projection_excess;
+            parcels(k).encode_assemble(pass, b, &k.scatter, excess, first)
+        });
+        let mut report = CgReport {
+            converged: true,
+            ..Default::default()
+        };
+        let joined = self.buffers.buffer("projection_joined").clone();
+        for _ in 0..ACTIVE_SET_ROUNDS {
+            let s = self.cg_solve_scalars(
+                CgSystem::ProjectionParcels,
+                "packing_projection",
+                "projection_lambda",
+                (tolerance, max_iterations, check_interval),
+                crate::numerics::Preconditioner::Jacobi,
+            )?;
+            if s.bb == 0.0 {
+                break;
+            }
+            let r = cg_report(&s);
+            report.iterations += r.iterations.max(1);
+            report.relative_residual = r.relative_residual;
+            report.converged = r.converged;
+            self.encoder().clear_buffer(&joined, 0, None);
+            self.pass("packing_projection", |pass, k, b| {
+                parcels(k).encode_join(pass, b)
+            });
+            let staging = self.joined_staging.clone();
+            let words = self.read_small(joined.clone(), staging, 4)?;
+            if u32::from_le_bytes([words[0], words[1], words[2], words[3]]) == 0 {
+                break;
+            }
+        }
+        self.pass("packing_projection", |pass, k, b| {
+            parcels(k).encode_keep(pass, b, first);
+            let p = k.packing_projection.as_ref().expect("built");
+            p.encode_velocity(pass, b)
+        });
+        Ok(report)
     }
 
     fn cg_scalars(&mut self) -> Result<CgScalars> {
@@ -410,6 +492,23 @@ impl GpuBackend {
             std::mem::size_of::<CgScalars>() as u64,
         )?;
         Ok(bytemuck::pod_read_unaligned(&bytes))
+    }
+}
+
+/// A solve's report from its final scalars; a zero right-hand side is solved by zero.
+fn cg_report(s: &CgScalars) -> CgReport {
+    if s.bb == 0.0 {
+        return CgReport {
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: true,
+        };
+    }
+    CgReport {
+        iterations: s.iterations,
+        // A NaN residual must reach the run's divergence check, so no clamping here.
+        relative_residual: (s.rr / s.bb).sqrt(),
+        converged: s.rr <= s.stop2,
     }
 }
 
@@ -604,9 +703,15 @@ impl Backend for GpuBackend {
         check_interval: u32,
         first: bool,
     ) -> Result<CgReport> {
-        if self.kernels.packing_projection.is_none() {
+        let on_parcels = self.buffers.host_params.projection_operator
+            == crate::params::PROJECTION_OPERATOR_PARCELS;
+        let built = self.kernels.packing_projection.as_ref();
+        if built.is_none() || on_parcels && built.is_some_and(|k| k.parcels.is_none()) {
             let k = PackingProjectionKernels::new(&self.ctx, &self.buffers).map_err(Error::Gpu)?;
             self.kernels.packing_projection = Some(k);
+        }
+        if on_parcels {
+            return self.parcel_projection_pass(tolerance, max_iterations, check_interval, first);
         }
         self.pass("packing_projection", |pass, k, b| {
             let p = k.packing_projection.as_ref().expect("built above");
@@ -631,12 +736,17 @@ impl Backend for GpuBackend {
         Ok(report)
     }
     fn projection_move(&mut self) {
+        let on_parcels = self.buffers.host_params.projection_operator
+            == crate::params::PROJECTION_OPERATOR_PARCELS;
         self.pass("packing_projection", |pass, k, b| {
             let p = k
                 .packing_projection
                 .as_ref()
                 .expect("a projection pass ran first");
-            p.encode_move(pass, b, &k.scatter)
+            match (&p.parcels, on_parcels) {
+                (Some(parcels), true) => parcels.encode_move(pass, b, &k.scatter),
+                _ => p.encode_move(pass, b, &k.scatter),
+            }
         });
         self.sums_current = true;
     }

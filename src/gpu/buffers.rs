@@ -87,6 +87,17 @@ fn scratch_sizes(p: &Params) -> Vec<(&'static str, u64)> {
             "cg",
             CG_MAX_PARTS * std::mem::size_of::<super::pressure_solve::CgScalars>() as u64,
         ),
+        // the projection's parcel operator (projection_parcels.wgsl): the pass's λ (blocks of
+        // four, the CG's unknown), D, the block moments, the velocities before the first pass,
+        // the join count
+        ("projection_lambda", blocks * f),
+        ("projection_on_d", cells * u),
+        (
+            "projection_moments",
+            crate::physics::packing::PROJECTION_MOMENT_PLANES as u64 * (nx + 1) * (ny + 1) * u,
+        ),
+        ("projection_start_velocity", np * v2),
+        ("projection_joined", 4 * u),
         // counting sort: key per parcel, n_cells + 1 bins, sorted copies of the parcel arrays
         ("parcel_key", np * u),
         ("sort_counts", (cells + 1) * u),

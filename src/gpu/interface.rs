@@ -25,7 +25,8 @@ use crate::params::{
 };
 use crate::physics::closures::STIFFNESS_MIN_GAP;
 use crate::physics::packing::{
-    FREE_SURFACE_EMPTY, LAYER_FRACTION, PROJECTION_DENSE_MARGIN, SECANT_MIN_DIFFERENCE,
+    FREE_SURFACE_EMPTY, LAYER_FRACTION, PROJECTION_DENSE_MARGIN, PROJECTION_EXCESS_COUNTS,
+    PROJECTION_EXCESS_FLOOR, SECANT_MIN_DIFFERENCE,
 };
 use crate::state::*;
 use crate::wgsl::{declaration, SharedStruct};
@@ -98,6 +99,9 @@ pub fn prelude() -> String {
         FREE_SURFACE_EMPTY,
         LAYER_FRACTION,
         PROJECTION_DENSE_MARGIN,
+        PROJECTION_EXCESS_FLOOR,
+        PROJECTION_EXCESS_COUNTS,
+        MOMENT_PLANES = crate::physics::packing::PROJECTION_MOMENT_PLANES as u32,
         ROWS_OCCUPIED,
         ROWS_NEEDED_LAST,
         ROWS_STRESS,

@@ -113,6 +113,12 @@ pub fn shader_sources(p: &crate::params::Params) -> Vec<(&'static str, String)> 
             "packing_projection.wgsl (i64 pairs)",
             packing_projection::shader_source(true),
         ),
+        (
+            "pressure_solve.wgsl + multigrid.wgsl + projection_parcels_cg.wgsl",
+            pressure_solve::shader_source(wg, wg * groups)
+                + "\n"
+                + packing_projection::PROJECTION_PARCELS_CG_WGSL,
+        ),
         ("statistics.wgsl", statistics::shader_source()),
     ]
 }

@@ -135,6 +135,28 @@ impl PressureSolveKernels {
         b: &GpuBuffers,
         renames: super::Renames,
     ) -> Result<PressureSolveKernels, String> {
+        Self::build(ctx, b, renames, None)
+    }
+
+    /// The same CG (Jacobi only) with another operator: `source`, composed after the pressure's
+    /// files, defines the entry points `entries` = (start, apply) that replace `cg_start` and
+    /// `cg_apply` (the projection's parcel operator, projection_parcels_cg.wgsl).
+    pub fn with_operator(
+        ctx: &GpuContext,
+        b: &GpuBuffers,
+        renames: super::Renames,
+        source: &str,
+        entries: (&'static str, &'static str),
+    ) -> Result<PressureSolveKernels, String> {
+        Self::build(ctx, b, renames, Some((source, entries)))
+    }
+
+    fn build(
+        ctx: &GpuContext,
+        b: &GpuBuffers,
+        renames: super::Renames,
+        operator: Option<(&str, (&'static str, &'static str))>,
+    ) -> Result<PressureSolveKernels, String> {
         let (wg, groups) = cg_layout(
             ctx.adapter_info.device_type,
             b.host_params.nx,
@@ -147,17 +169,22 @@ impl PressureSolveKernels {
                 b.cg_slots
             ));
         }
-        let shader = Shader::new(
-            ctx,
-            "pressure_solve.wgsl + multigrid.wgsl",
-            &shader_source(wg, parts),
-        )?;
+        let mut source = shader_source(wg, parts);
+        let (start, apply) = match operator {
+            Some((extra, entries)) => {
+                source.push('\n');
+                source.push_str(extra);
+                entries
+            }
+            None => ("cg_start", "cg_apply"),
+        };
+        let shader = Shader::new(ctx, "pressure_solve.wgsl + multigrid.wgsl", &source)?;
         let k = |entry| Kernel::renamed(ctx, &shader, entry, b, renames);
         let mg = |entry| Kernel::per_level_renamed(ctx, &shader, entry, b, renames);
         Ok(PressureSolveKernels {
-            cg_start: k("cg_start")?,
+            cg_start: k(start)?,
             cg_start_scalars: k("cg_start_scalars")?,
-            cg_apply: k("cg_apply")?,
+            cg_apply: k(apply)?,
             cg_update: k("cg_update")?,
             cg_direction_update: k("cg_direction_update")?,
             mg_coarsen: mg("mg_coarsen")?,

@@ -4,7 +4,8 @@
 //! continue (`fluidbed run CASE --restart CHECKPOINT`). A restarted CPU run is bit for bit the
 //! uninterrupted one.
 //!
-//! Layout: the line `FLUIDBED CHECKPOINT 2` (format 2 added `Fields::pressure_previous`), a
+//! Layout: the line `FLUIDBED CHECKPOINT 3` (format 2 added `Fields::pressure_previous`, 3 the
+//! parcel operator's `projection_stencil` and `projection_first_potential`), a
 //! little-endian u64 byte count and that many bytes of JSON (everything but the arrays), then
 //! per `Parcels` and `Fields` member (their `MEMBERS` order) a u64 byte count and the raw
 //! little-endian bytes, then an FNV-1a 64 checksum of all that precedes it. Written with
@@ -19,9 +20,11 @@ use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &[u8] = b"FLUIDBED CHECKPOINT 2\n";
-/// The first line of the format before `Fields::pressure_previous`: refused by name.
+const MAGIC: &[u8] = b"FLUIDBED CHECKPOINT 3\n";
+/// The first lines of the formats before `Fields::pressure_previous` and before the parcel
+/// operator's fields: refused by name.
 const MAGIC_1: &[u8] = b"FLUIDBED CHECKPOINT 1\n";
+const MAGIC_2: &[u8] = b"FLUIDBED CHECKPOINT 2\n";
 
 /// Where the run loop (`run::simulate`) stands.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -96,8 +99,14 @@ impl Checkpoint {
                  the solver now starts each pressure solve from; rerun the case from the start",
             ));
         }
+        if bytes.starts_with(MAGIC_2) {
+            return Err(bad(
+                "it is in format 2, from an older fluidbed, which lacks the fields of the \
+                 projection's parcel operator; rerun the case from the start",
+            ));
+        }
         if !bytes.starts_with(MAGIC) {
-            return Err(bad("it does not start with `FLUIDBED CHECKPOINT 2`"));
+            return Err(bad("it does not start with `FLUIDBED CHECKPOINT 3`"));
         }
         if bytes.len() < MAGIC.len() + 16 {
             return Err(bad("it is truncated"));
@@ -233,5 +242,8 @@ mod tests {
         let mut format_1 = MAGIC_1.to_vec();
         format_1.extend_from_slice(&bytes[MAGIC.len()..]);
         assert!(one_line(Checkpoint::from_bytes(&format_1, "t")).contains("format 1"));
+        let mut format_2 = MAGIC_2.to_vec();
+        format_2.extend_from_slice(&bytes[MAGIC.len()..]);
+        assert!(one_line(Checkpoint::from_bytes(&format_2, "t")).contains("format 2"));
     }
 }

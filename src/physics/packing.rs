@@ -81,6 +81,17 @@ pub fn projection_floor(solids_decode: f32, pass: u32) -> f32 {
     }
 }
 
+/// Rounds of the parcel operator's active set in one pass (a cell the push fills past εmax
+/// joins D, and the solve runs again; `cpu::projection_parcels`).
+pub const PROJECTION_ACTIVE_SET_ROUNDS: usize = 6;
+
+/// Planes of the parcel operator's block moments: per block the parcel count N, Σ wx,
+/// Σ wx²/2^15, Σ wy and Σ wy²/2^15, w a parcel's CIC weight toward the block's upper cell on that
+/// axis (in 1/2^15). K is a quadratic in the weights, so these five integers per block are all
+/// of it, and integer sums are the same in any order on either backend. An i32 plane holds
+/// 65 536 parcels per block.
+pub const PROJECTION_MOMENT_PLANES: usize = 5;
+
 /// The excess past εmax (solids fraction) that makes the projection pass again in a step: a
 /// quarter of the 0.02 every output is held to, as the correction's repeats
 /// (`solver::PACKING_OVERSHOOT`).

@@ -148,3 +148,130 @@ fn packing_projection_matches_cpu() {
         sums.len()
     );
 }
+
+/// The same on the parcel operator (`numerics.packing_projection_operator = "parcels"`): K from
+/// the block moments, the active set, the push and the limited move, on both backends.
+#[test]
+fn packing_projection_on_parcels_matches_cpu() {
+    let (_, mut params, mut parcels, fields) = mid_run_state(150);
+    params.packing_projection = 1;
+    params.projection_operator = fluidbed::params::PROJECTION_OPERATOR_PARCELS;
+    params.packing_velocity_weight = 0.0;
+    for (p, v) in parcels.pos.iter_mut().zip(parcels.vel.iter_mut()) {
+        p[1] *= 0.97;
+        v[1] -= 0.3;
+    }
+    let h = params.dy * params.ny as f32;
+    for k in 0..7 {
+        parcels.pos[k][1] = h - 1e-6;
+        parcels.vel[k] = [0.0, 2.0];
+    }
+    let Some((mut cpu, mut gpu)) = both("packing_projection (parcels)", &params, &parcels, &fields)
+    else {
+        return;
+    };
+    cpu.scatter();
+    gpu.scatter();
+    let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
+    cpu.gather_advect();
+    gpu.gather_advect();
+    let mut passes = 0;
+    for pass in 0..3 {
+        let mut p = params;
+        p.projection_floor = fluidbed::physics::packing::projection_floor(p.solids_decode, pass);
+        for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
+            b.set_params(&p).unwrap();
+        }
+        let rc = cpu
+            .projection_pass(1e-6, max_iterations, 4, pass == 0)
+            .unwrap();
+        let rg = gpu
+            .projection_pass(1e-6, max_iterations, 4, pass == 0)
+            .unwrap();
+        println!("pass {pass}: cpu {rc:?}\ngpu {rg:?}");
+        assert!(rc.converged && rg.converged);
+        assert_eq!(rc.iterations == 0, rg.iterations == 0, "pass {pass}");
+        if pass == 0 {
+            assert!(rc.iterations > 0);
+            // K of the first pass: the same integer moments and the same f32 formulas (the
+            // division 1/h is WGSL's 2.5 ulp).
+            let (fc, fg) = (download(&mut cpu).1, download(&mut gpu).1);
+            assert_close(
+                "projection_stencil",
+                &flat9(&fc.projection_stencil),
+                &flat9(&fg.projection_stencil),
+                1e-5,
+            );
+            assert!(
+                fc.projection_rhs.iter().filter(|&&r| r > 0.0).count() > 10,
+                "the test should pack cells past εmax"
+            );
+            // D's right-hand side (the excess, and a joined cell's room to εmax) and diagonal:
+            // the same D on both sides, so εp*'s error over Δt.
+            assert_close(
+                "projection_rhs",
+                &fc.projection_rhs,
+                &fg.projection_rhs,
+                1e-4,
+            );
+            assert_close(
+                "projection_diag",
+                &fc.projection_diag,
+                &fg.projection_diag,
+                1e-5,
+            );
+        }
+        passes += 1;
+        if rc.iterations == 0 {
+            break;
+        }
+    }
+    println!("{passes} passes");
+    cpu.projection_move();
+    gpu.projection_move();
+    let (sc, sg) = (cpu.step_stats().unwrap(), gpu.step_stats().unwrap());
+    let (pc, fc) = download(&mut cpu);
+    let (pg, fg) = download(&mut gpu);
+    // As for the faces: εp* from positions a few ulp apart.
+    assert_close(
+        "projection_predicted_fraction",
+        &fc.projection_predicted_fraction,
+        &fg.projection_predicted_fraction,
+        1e-5,
+    );
+    // Both solves stop at 1e-6 of the right-hand side; the f32 reductions' order differs
+    // (the CPU sums in f64), ~1e-6 of λ per solve over a few hundred iterations.
+    assert_close(
+        "projection_potential",
+        &fc.projection_potential,
+        &fg.projection_potential,
+        1e-4,
+    );
+    assert_close(
+        "projection_first_potential",
+        &fc.projection_first_potential,
+        &fg.projection_first_potential,
+        1e-4,
+    );
+    assert_eq!(pc.alive, pg.alive, "the same parcels must leave");
+    assert_eq!(sc.parcels_removed, sg.parcels_removed);
+    // The push is a difference of neighbouring λ over h: λ's error, ~1e-4 of the largest push;
+    // the velocities keep at most the push, so their error is bounded by it.
+    assert_close("parcel_vel", &flat(&pc.vel), &flat(&pg.vel), 1e-4);
+    assert_close("parcel_pos", &flat(&pc.pos), &flat(&pg.pos), 1e-6);
+    let mut sums = vec![0i32; fg.accumulators.len()];
+    fluidbed::cpu::scatter::scatter(&params, &pg, &mut sums);
+    assert!(
+        sums == fg.accumulators,
+        "the move's sums differ from a scatter of its parcels in {} of {} counts",
+        sums.iter()
+            .zip(&fg.accumulators)
+            .filter(|(a, b)| a != b)
+            .count(),
+        sums.len()
+    );
+}
+
+fn flat9(v: &[[f32; 9]]) -> Vec<f32> {
+    v.iter().flatten().copied().collect()
+}

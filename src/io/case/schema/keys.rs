@@ -454,7 +454,7 @@ pub const KEYS: &[Key] = &[
         "–",
         "operator of that projection",
     )
-    .rule("`\"parcels\"` needs `numerics.packing_projection = true`; CPU backend only")
+    .rule("`\"parcels\"` needs `numerics.packing_projection = true`")
     .more(
         ": `faces` solves −∇·(εp ∇φ) on the faces and interpolates the push, with the implicit \
         correction beside it; `parcels` assembles the operator from the parcels so that one \
