@@ -178,16 +178,13 @@ fn assemble_cell(c: u32, first: bool) {
         }
     }
     projection_stencil[c].k = k;
-    let reg = regularization();
-    let on = dense(c) && k[4] > reg;
+    let on = dense(c) && k[4] > regularization();
     projection_on_d[c] = select(0u, 1u, on);
     if (!on) {
         projection_rhs[c] = 0.0;
-        projection_diag[c] = 1.0;
         projection_lambda[c] = 0.0;
         return;
     }
-    projection_diag[c] = k[4] + reg;
     projection_lambda[c] = select(0.0, projection_first_potential[c], first);
 }
 
@@ -231,6 +228,90 @@ fn lambda_row(c: u32) -> f32 {
     return s;
 }
 
+fn entry(c: u32, di: i32, dj: i32) -> f32 {
+    return projection_stencil[c].k[u32((di + 1) + 3 * (dj + 1))];
+}
+
+// src/cpu/projection_parcels.rs face_conductance: the preconditioner's conductance of the face
+// between cells a (west or south) and b.
+fn face_conductance(a: u32, b: u32, x_face: bool) -> f32 {
+    var own: f32;
+    var corners: f32;
+    if (x_face) {
+        own = entry(a, 1, 0);
+        corners = entry(a, 1, 1) + entry(b, -1, 1) + entry(a, 1, -1) + entry(b, -1, -1);
+    } else {
+        own = entry(a, 0, 1);
+        corners = entry(a, 1, 1) + entry(b, 1, -1) + entry(a, -1, 1) + entry(b, -1, -1);
+    }
+    return max(-own - 0.25 * corners, 0.0);
+}
+
+fn on_d(c: u32) -> bool {
+    return projection_on_d[c] != 0u;
+}
+
+// One invocation per x-face, then per y-face, then per cell (src/cpu/projection_parcels.rs
+// parcel_faces): the preconditioner's five-point system on D and the diagonal, after the
+// assembly and after every round that joined cells.
+@compute @workgroup_size(WG)
+fn parcel_faces(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(num_workgroups) nwg: vec3<u32>) {
+    let k = linear_index(gid, nwg);
+    let nxf = n_xfaces();
+    if (k < nxf) {
+        let ij = xface_ij(k);
+        var coef = 0.0;
+        if (ij.x > 0u && ij.x < params.nx) {
+            let a = cell(ij.x - 1u, ij.y);
+            let b = cell(ij.x, ij.y);
+            if (on_d(a) && on_d(b)) {
+                coef = face_conductance(a, b, true) * (params.dx * params.dx);
+            }
+        }
+        projection_coef_x[k] = coef;
+        return;
+    }
+    let ky = k - nxf;
+    let nyf = n_yfaces();
+    if (ky < nyf) {
+        let ij = yface_ij(ky);
+        var coef = 0.0;
+        if (ij.y > 0u && ij.y < params.ny) {
+            let a = cell(ij.x, ij.y - 1u);
+            let b = cell(ij.x, ij.y);
+            if (on_d(a) && on_d(b)) {
+                coef = face_conductance(a, b, false) * (params.dy * params.dy);
+            }
+        }
+        projection_coef_y[ky] = coef;
+        return;
+    }
+    let c = ky - nyf;
+    if (c >= n_cells()) {
+        return;
+    }
+    if (!on_d(c)) {
+        projection_diag[c] = 1.0;
+        return;
+    }
+    let ij = cell_ij(c);
+    var d = regularization();
+    if (ij.x > 0u) {
+        d += face_conductance(cell(ij.x - 1u, ij.y), c, true);
+    }
+    if (ij.x + 1u < params.nx) {
+        d += face_conductance(c, cell(ij.x + 1u, ij.y), true);
+    }
+    if (ij.y > 0u) {
+        d += face_conductance(cell(ij.x, ij.y - 1u), c, false);
+    }
+    if (ij.y + 1u < params.ny) {
+        d += face_conductance(c, cell(ij.x, ij.y + 1u), false);
+    }
+    projection_diag[c] = d;
+}
+
 // One invocation per cell after a round's solve: a cell off D that the push fills past εmax
 // joins D, held there; counts the joins.
 @compute @workgroup_size(WG)
@@ -240,9 +321,7 @@ fn parcel_join(@builtin(global_invocation_id) gid: vec3<u32>,
     if (c >= n_cells() || projection_on_d[c] != 0u) {
         return;
     }
-    let k4 = projection_stencil[c].k[4];
-    let reg = regularization();
-    if (!(k4 > reg)) {
+    if (!(projection_stencil[c].k[4] > regularization())) {
         return;
     }
     let floor = excess_floor();
@@ -250,7 +329,6 @@ fn parcel_join(@builtin(global_invocation_id) gid: vec3<u32>,
     if (p - params.dt * lambda_row(c) > params.packing_limit + floor) {
         projection_on_d[c] = 1u;
         projection_rhs[c] = (p - params.packing_limit - floor) / params.dt;
-        projection_diag[c] = k4 + reg;
         atomicAdd(&projection_joined[0], 1u);
     }
 }

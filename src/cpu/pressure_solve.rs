@@ -141,12 +141,13 @@ struct Scalars {
 fn cg_start(
     g: &Grid,
     a: &System,
+    apply: &dyn Fn(&[f32], &mut [f32]),
     x: &[f32],
     w: &mut CgWork,
     preconditioner: Preconditioner,
 ) -> (f64, f64) {
     let n = g.n_cells();
-    system_apply(g, a, x, &mut w.ad);
+    apply(x, &mut w.ad);
     for c in 0..n {
         w.r[c] = a.rhs[c] - w.ad[c];
     }
@@ -156,8 +157,8 @@ fn cg_start(
 }
 
 /// `cg_apply`: Ad; returns d·Ad.
-fn cg_apply(g: &Grid, a: &System, w: &mut CgWork) -> f64 {
-    system_apply(g, a, &w.d, &mut w.ad);
+fn cg_apply(apply: &dyn Fn(&[f32], &mut [f32]), w: &mut CgWork) -> f64 {
+    apply(&w.d, &mut w.ad);
     dot(&w.d, &w.ad)
 }
 
@@ -222,6 +223,22 @@ pub fn system_solve(
     _check_interval: u32,
     preconditioner: Preconditioner,
 ) -> CgReport {
+    let apply = |x: &[f32], y: &mut [f32]| system_apply(g, a, x, y);
+    operator_solve(g, a, &apply, x, w, (tol, max_iter), preconditioner)
+}
+
+/// The same CG on another operator `apply` (y = A x), `a` giving the right-hand side and the
+/// preconditioner's system (its diagonal for Jacobi, its five-point operator for the multigrid
+/// V-cycle): the projection's parcel operator, preconditioned by a five-point approximation.
+pub fn operator_solve(
+    g: &Grid,
+    a: &System,
+    apply: &dyn Fn(&[f32], &mut [f32]),
+    x: &mut [f32],
+    w: &mut CgWork,
+    (tol, max_iter): (f32, u32),
+    preconditioner: Preconditioner,
+) -> CgReport {
     let n = g.n_cells();
     if w.levels.first().map(|l| (l.nx as usize, l.ny as usize)) != Some((g.nx, g.ny)) {
         w.levels = crate::multigrid::levels(g.nx as u32, g.ny as u32);
@@ -249,7 +266,7 @@ pub fn system_solve(
         .sum::<f64>()
         .sqrt();
     mg_setup(g, a, w, preconditioner);
-    let (rz, rr) = cg_start(g, a, x, w, preconditioner);
+    let (rz, rr) = cg_start(g, a, apply, x, w, preconditioner);
     let mut s = Scalars {
         rz,
         rr,
@@ -257,7 +274,7 @@ pub fn system_solve(
     };
     let mut it = 0u32;
     while it < max_iter && s.rr.sqrt() > s.stop {
-        let dad = cg_apply(g, a, w);
+        let dad = cg_apply(apply, w);
         // Breakdown (A not positive on d) or NaN: stop, as the device does.
         if dad.is_nan() || dad <= 0.0 {
             break;

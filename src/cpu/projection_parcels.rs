@@ -28,8 +28,9 @@
 //!   left a bed at rest jittering (docs/decisions/0022).
 
 use super::gather_advect::advect;
-use crate::cg::stopping_residual;
+use super::pressure_solve::{operator_solve, CgWork, System};
 use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, CIC_BITS, CIC_ONE};
+use crate::numerics::Preconditioner;
 use crate::params::Params;
 use crate::physics::packing::{
     projection_excess_floor, PROJECTION_ACTIVE_SET_ROUNDS as ACTIVE_SET_ROUNDS,
@@ -47,16 +48,7 @@ pub struct ParcelWork {
     start_velocity: Vec<[f32; 2]>,
     lambda: Vec<f32>,
     on_d: Vec<bool>,
-    cg: CgVectors,
-}
-
-/// The CG's vectors: K d, the residual, the preconditioned residual and the direction.
-#[derive(Default)]
-struct CgVectors {
-    ap: Vec<f32>,
-    r: Vec<f32>,
-    z: Vec<f32>,
-    d: Vec<f32>,
+    cg: CgWork,
 }
 
 /// One parcel's εp in the cell that holds all of it.
@@ -202,7 +194,137 @@ fn stencil_row(g: &Grid, stencil: &[[f32; 9]], c: usize, x: &[f32]) -> f32 {
     let (jm, jp) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
     let k = &stencil[c];
     let mut s = 0.0f32;
-    for (o, &(ii, jj)) in [
+    for (o, &(ii, jj)) in neighbours(im, i, ip, jm, j, jp).iter().enumerate() {
+        s += k[o] * x[g.cell(ii, jj)];
+    }
+    s
+}
+
+/// K's nine entries of cell c read at `offset` (di, dj).
+fn entry(stencil: &[[f32; 9]], c: usize, (di, dj): (i32, i32)) -> f32 {
+    stencil[c][((di + 1) + 3 * (dj + 1)) as usize]
+}
+
+/// The five-point approximation of K that preconditions its CG (one multigrid V-cycle): the
+/// conductance of a face is its own coupling plus a quarter of the diagonal couplings of the two
+/// squares beside it (which lumps them onto the edges: for parcels spread evenly it is exactly
+/// the bilinear Laplacian's 2/3 of the five-point one, within a factor 1.5 of K's spectrum),
+/// never negative; the conductances of K per x-face (`x`, true) or y-face, between cells a
+/// (west or south) and b.
+fn face_conductance(stencil: &[[f32; 9]], a: usize, b: usize, x: bool) -> f32 {
+    let (own, corners) = if x {
+        (
+            entry(stencil, a, (1, 0)),
+            entry(stencil, a, (1, 1))
+                + entry(stencil, b, (-1, 1))
+                + entry(stencil, a, (1, -1))
+                + entry(stencil, b, (-1, -1)),
+        )
+    } else {
+        (
+            entry(stencil, a, (0, 1)),
+            entry(stencil, a, (1, 1))
+                + entry(stencil, b, (1, -1))
+                + entry(stencil, a, (-1, 1))
+                + entry(stencil, b, (-1, -1)),
+        )
+    };
+    (-own - 0.25 * corners).max(0.0)
+}
+
+/// `parcel_faces`: the preconditioner's system on D (`projection_coef_*` times h², as the
+/// pressure's coefficients are stored; zero unless both cells are on D) and the diagonal, the
+/// sum of every interior face's conductance plus the regularization (off D the identity).
+fn parcel_faces(p: &Params, g: &Grid, f: &mut Fields, on_d: &[bool]) {
+    let (hx2, hy2) = (g.dx * g.dx, g.dy * g.dy);
+    for j in 0..g.ny {
+        for i in 0..=g.nx {
+            let mut coef = 0.0;
+            if i > 0 && i < g.nx {
+                let (a, b) = (g.cell(i - 1, j), g.cell(i, j));
+                if on_d[a] && on_d[b] {
+                    coef = face_conductance(&f.projection_stencil, a, b, true) * hx2;
+                }
+            }
+            f.projection_coef_x[g.xface(i, j)] = coef;
+        }
+    }
+    for j in 0..=g.ny {
+        for i in 0..g.nx {
+            let mut coef = 0.0;
+            if j > 0 && j < g.ny {
+                let (a, b) = (g.cell(i, j - 1), g.cell(i, j));
+                if on_d[a] && on_d[b] {
+                    coef = face_conductance(&f.projection_stencil, a, b, false) * hy2;
+                }
+            }
+            f.projection_coef_y[g.yface(i, j)] = coef;
+        }
+    }
+    let reg = regularization(p);
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let c = g.cell(i, j);
+            if !on_d[c] {
+                f.projection_diag[c] = 1.0;
+                continue;
+            }
+            let s = &f.projection_stencil;
+            let mut d = reg;
+            if i > 0 {
+                d += face_conductance(s, g.cell(i - 1, j), c, true);
+            }
+            if i + 1 < g.nx {
+                d += face_conductance(s, c, g.cell(i + 1, j), true);
+            }
+            if j > 0 {
+                d += face_conductance(s, g.cell(i, j - 1), c, false);
+            }
+            if j + 1 < g.ny {
+                d += face_conductance(s, c, g.cell(i, j + 1), false);
+            }
+            f.projection_diag[c] = d;
+        }
+    }
+}
+
+/// The CG's operator: K on D's rows and columns, the identity off D (`parcel_cg_start`,
+/// `parcel_cg_apply`), so the system is symmetric although the preconditioner's coarse levels
+/// mix cells on and off D.
+fn d_apply(g: &Grid, stencil: &[[f32; 9]], on_d: &[bool], x: &[f32], y: &mut [f32]) {
+    for c in 0..g.n_cells() {
+        y[c] = if on_d[c] {
+            masked_row(g, stencil, on_d, c, x)
+        } else {
+            x[c]
+        };
+    }
+}
+
+/// (K x)_c over the columns on D, in `stencil_row`'s order.
+fn masked_row(g: &Grid, stencil: &[[f32; 9]], on_d: &[bool], c: usize, x: &[f32]) -> f32 {
+    let (i, j) = g.cell_ij(c);
+    let (im, ip) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
+    let (jm, jp) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
+    let k = &stencil[c];
+    let mut s = 0.0f32;
+    for (o, &(ii, jj)) in neighbours(im, i, ip, jm, j, jp).iter().enumerate() {
+        let nb = g.cell(ii, jj);
+        s += k[o] * if on_d[nb] { x[nb] } else { 0.0 };
+    }
+    s
+}
+
+/// The nine neighbours in stencil order, clamped into the grid.
+fn neighbours(
+    im: usize,
+    i: usize,
+    ip: usize,
+    jm: usize,
+    j: usize,
+    jp: usize,
+) -> [(usize, usize); 9] {
+    [
         (im, jm),
         (i, jm),
         (ip, jm),
@@ -213,94 +335,6 @@ fn stencil_row(g: &Grid, stencil: &[[f32; 9]], c: usize, x: &[f32]) -> f32 {
         (i, jp),
         (ip, jp),
     ]
-    .iter()
-    .enumerate()
-    {
-        s += k[o] * x[g.cell(ii, jj)];
-    }
-    s
-}
-
-/// The CG of one round (the GPU's `parcel_cg_start`, then the pressure CG's update and
-/// direction kernels): Jacobi, K on D's rows, the identity off D (where rhs and λ are zero), the
-/// stopping rule of `crate::cg`. None when the right-hand side is zero (λ set to zero).
-#[allow(clippy::too_many_arguments)]
-fn solve(
-    g: &Grid,
-    f: &Fields,
-    on_d: &[bool],
-    lam: &mut [f32],
-    v: &mut CgVectors,
-    tolerance: f32,
-    max_iterations: u32,
-) -> Option<CgReport> {
-    let n = g.n_cells();
-    let (stencil, rhs, diag) = (&f.projection_stencil, &f.projection_rhs, &f.projection_diag);
-    let dot = |a: &[f32], b: &[f32]| (0..n).map(|c| a[c] as f64 * b[c] as f64).sum::<f64>();
-    let b_norm = dot(rhs, rhs).sqrt();
-    if b_norm == 0.0 {
-        lam.fill(0.0);
-        return None;
-    }
-    let diag_p = (0..n)
-        .map(|c| (diag[c] as f64 * lam[c] as f64).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let CgVectors { ap, r, z, d } = v;
-    for x in [&mut *ap, &mut *r, &mut *z, &mut *d] {
-        x.clear();
-        x.resize(n, 0.0);
-    }
-    for c in 0..n {
-        r[c] = if on_d[c] {
-            rhs[c] - stencil_row(g, stencil, c, lam)
-        } else {
-            0.0
-        };
-        z[c] = r[c] / diag[c];
-    }
-    d.copy_from_slice(z);
-    let mut rz = dot(r, z);
-    let mut rr = dot(r, r);
-    let stop = stopping_residual(tolerance, b_norm, diag_p);
-    let mut it = 0u32;
-    while it < max_iterations && rr.sqrt() > stop {
-        for c in 0..n {
-            ap[c] = if on_d[c] {
-                stencil_row(g, stencil, c, d)
-            } else {
-                0.0
-            };
-        }
-        let dad = dot(d, ap);
-        if dad.is_nan() || dad <= 0.0 {
-            break;
-        }
-        let alpha = (rz / dad) as f32;
-        for c in 0..n {
-            lam[c] += alpha * d[c];
-            r[c] -= alpha * ap[c];
-        }
-        rr = dot(r, r);
-        it += 1;
-        if rr.sqrt() <= stop {
-            break;
-        }
-        for c in 0..n {
-            z[c] = r[c] / diag[c];
-        }
-        let rz_new = dot(r, z);
-        let beta = (rz_new / rz) as f32;
-        rz = rz_new;
-        for c in 0..n {
-            d[c] = z[c] + beta * d[c];
-        }
-    }
-    Some(CgReport {
-        iterations: it,
-        relative_residual: (rr.sqrt() / b_norm) as f32,
-        converged: rr.sqrt() <= stop,
-    })
 }
 
 /// −∇Λ at (x, y) (m/s); in a wall's half cell, across the wall, the push of the interval beside
@@ -362,16 +396,13 @@ pub fn parcel_pass(
         let k4 = f.projection_stencil[c][4];
         let on = dense(f, c) && k4 > reg;
         w.on_d.push(on);
-        if on {
-            f.projection_diag[c] = k4 + reg;
-            if first {
-                w.lambda[c] = f.projection_first_potential[c];
-            }
-        } else {
+        if !on {
             f.projection_rhs[c] = 0.0;
-            f.projection_diag[c] = 1.0;
+        } else if first {
+            w.lambda[c] = f.projection_first_potential[c];
         }
     }
+    parcel_faces(p, &g, f, &w.on_d);
     let floor = projection_excess_floor(p.solids_decode);
     let limit = p.packing_limit + floor;
     let mut report = CgReport {
@@ -379,10 +410,27 @@ pub fn parcel_pass(
         ..Default::default()
     };
     for _ in 0..ACTIVE_SET_ROUNDS {
-        let limits = (tolerance, max_iterations);
-        let Some(r) = solve(&g, f, &w.on_d, &mut w.lambda, &mut w.cg, limits.0, limits.1) else {
+        if f.projection_rhs.iter().all(|&r| r == 0.0) {
+            w.lambda.fill(0.0);
             break;
+        }
+        let system = System {
+            coef_x: &f.projection_coef_x,
+            coef_y: &f.projection_coef_y,
+            diag: &f.projection_diag,
+            rhs: &f.projection_rhs,
         };
+        let (stencil, on_d) = (&f.projection_stencil, &w.on_d);
+        let apply = |x: &[f32], y: &mut [f32]| d_apply(&g, stencil, on_d, x, y);
+        let r = operator_solve(
+            &g,
+            &system,
+            &apply,
+            &mut w.lambda,
+            &mut w.cg,
+            (tolerance, max_iterations),
+            Preconditioner::Multigrid,
+        );
         report.iterations += r.iterations.max(1);
         report.relative_residual = r.relative_residual;
         report.converged = r.converged;
@@ -398,13 +446,13 @@ pub fn parcel_pass(
             if predicted - p.dt * change > limit {
                 w.on_d[c] = true;
                 f.projection_rhs[c] = (predicted - p.packing_limit - floor) / p.dt;
-                f.projection_diag[c] = k4 + reg;
                 joined = true;
             }
         }
         if !joined {
             break;
         }
+        parcel_faces(p, &g, f, &w.on_d);
     }
     w.kick.clear();
     w.kick.resize(pos.len(), [0.0; 2]);

@@ -458,7 +458,7 @@ impl GpuBackend {
                 "packing_projection",
                 "projection_lambda",
                 (tolerance, max_iterations, check_interval),
-                crate::numerics::Preconditioner::Jacobi,
+                crate::numerics::Preconditioner::Multigrid,
             )?;
             if s.bb == 0.0 {
                 break;
@@ -476,6 +476,9 @@ impl GpuBackend {
             if u32::from_le_bytes([words[0], words[1], words[2], words[3]]) == 0 {
                 break;
             }
+            self.pass("packing_projection", |pass, k, b| {
+                parcels(k).encode_faces(pass, b)
+            });
         }
         self.pass("packing_projection", |pass, k, b| {
             parcels(k).encode_keep(pass, b, first);

@@ -55,11 +55,13 @@ pub struct ParcelKernels {
     pub parcel_moments: Kernel,
     pub parcel_assemble_first: Kernel,
     pub parcel_assemble_later: Kernel,
+    pub parcel_faces: Kernel,
     pub parcel_join: Kernel,
     pub parcel_keep_first: Kernel,
     pub parcel_keep_later: Kernel,
     pub parcel_move: Kernel,
-    /// The pressure's CG with K's start and operator.
+    /// The pressure's CG with K's start and operator, preconditioned by a V-cycle of
+    /// `parcel_faces`' five-point system.
     pub solve: PressureSolveKernels,
 }
 
@@ -98,6 +100,7 @@ impl PackingProjectionKernels {
                     parcel_moments: kernel("parcel_moments")?,
                     parcel_assemble_first: kernel("parcel_assemble_first")?,
                     parcel_assemble_later: kernel("parcel_assemble_later")?,
+                    parcel_faces: kernel("parcel_faces")?,
                     parcel_join: kernel("parcel_join")?,
                     parcel_keep_first: kernel("parcel_keep_first")?,
                     parcel_keep_later: kernel("parcel_keep_later")?,
@@ -189,6 +192,14 @@ impl ParcelKernels {
             &self.parcel_assemble_later
         };
         assemble.dispatch(pass, b.n_cells());
+        self.encode_faces(pass, b);
+    }
+
+    /// The preconditioner's five-point system on D (after the assembly and after joins).
+    pub fn encode_faces(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+        let p = &b.host_params;
+        let faces = (p.nx + 1) * p.ny + p.nx * (p.ny + 1);
+        self.parcel_faces.dispatch(pass, faces + b.n_cells());
     }
 
     /// After a round's solve: the joins (the host clears and reads `projection_joined`).
