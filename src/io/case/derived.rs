@@ -242,13 +242,23 @@ impl Case {
             "stress model".into(),
             self.model.stress.as_str().to_string(),
         ));
+        let guard = if self.model.stress == crate::io::case::StressModel::Mppic {
+            "the MP-PIC stress".to_string()
+        } else if self.model.limiter_threshold >= 1.0 && self.numerics.packing_projection {
+            let operator = match self.numerics.packing_projection_operator {
+                crate::io::case::ProjectionOperator::Faces => "face",
+                crate::io::case::ProjectionOperator::Parcels => "parcel",
+            };
+            format!("the projection at εmax, {operator} operator")
+        } else {
+            format!(
+                "limiter above {}",
+                sig4(self.model.limiter_threshold * self.particles.packing_limit)
+            )
+        };
         lines.push((
             "packing limit".into(),
-            format!(
-                "{} (limiter above {})",
-                sig4(self.particles.packing_limit),
-                sig4(self.model.limiter_threshold * self.particles.packing_limit)
-            ),
+            format!("{} ({guard})", sig4(self.particles.packing_limit)),
         ));
         lines.push((
             "gas convection".into(),

@@ -194,12 +194,33 @@ mod tests {
     use crate::params::{MAX_PARCELS, MIN_COUNTS_PER_PARCEL};
 
     #[test]
+    fn only_the_face_operator_needs_the_implicit_correction() {
+        // The parcel operator holds εmax alone, so explicit packing (mppic's explicit stress, or
+        // a KTGF model's explicit limiter) may run beside it; the face operator leaves the
+        // scatter's noise to the implicit correction and is refused without it.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
+        let load = |operator: &str| {
+            let sets = [
+                "numerics.packing=explicit".to_string(),
+                "numerics.packing_projection=true".to_string(),
+                format!("numerics.packing_projection_operator={operator}"),
+            ];
+            crate::io::case::load_case(std::path::Path::new(path), &sets)
+        };
+        assert!(load("parcels").is_ok());
+        let e = load("faces").unwrap_err().to_string();
+        assert!(e.contains("implicit") && e.contains("faces"), "{e}");
+    }
+
+    #[test]
     fn the_packing_projection_binds_the_ktgf_models_only() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
         let at = |model: &str, on: bool| {
+            let operator = if on { "parcels" } else { "faces" };
             let sets = [
                 format!("model.stress={model}"),
                 format!("numerics.packing_projection={on}"),
+                format!("numerics.packing_projection_operator={operator}"),
             ];
             let case = crate::io::case::load_case(std::path::Path::new(path), &sets).unwrap();
             let p = Params::from_case(&case, &crate::solver::case_grid(&case));

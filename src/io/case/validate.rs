@@ -306,9 +306,14 @@ impl Case {
                 n.packing_projection_passes
             )));
         }
-        if n.packing_projection && n.packing != crate::io::case::Packing::Implicit {
+        // The face operator leaves the scatter's noise past εmax to the implicit correction; the
+        // parcel operator holds εmax alone (the correction does not run beside it).
+        if n.packing_projection
+            && n.packing_projection_operator == crate::io::case::ProjectionOperator::Faces
+            && n.packing != crate::io::case::Packing::Implicit
+        {
             return Err(CaseError(
-                "numerics.packing_projection = true needs numerics.packing = \"implicit\" (the implicit correction fixes what the scatter's noise leaves past εmax)".into(),
+                "numerics.packing_projection = true with packing_projection_operator = \"faces\" needs numerics.packing = \"implicit\" (the implicit correction fixes what the scatter's noise leaves past εmax)".into(),
             ));
         }
         if n.packing_projection_operator == crate::io::case::ProjectionOperator::Parcels

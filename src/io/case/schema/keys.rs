@@ -424,7 +424,7 @@ pub const KEYS: &[Key] = &[
         "–",
         "guard at εmax by projecting the parcel velocities",
     )
-    .rule("`true` needs `numerics.packing = \"implicit\"`")
+    .rule("with the `\"faces\"` operator `true` needs `numerics.packing = \"implicit\"`")
     .more(
         ": before the parcels move, their new velocities are projected so that the move packs \
         no cell past εmax (the parcels moved and scattered give εp*; a solve for a potential \
