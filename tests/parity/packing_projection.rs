@@ -8,28 +8,10 @@ use fluidbed::physics::packing::PROJECTION_MAX_ITERATIONS;
 /// so the move would pack the bed past εmax and the projection has work to do.
 #[test]
 fn packing_projection_matches_cpu() {
-    let (_, mut params, mut parcels, fields) = mid_run_state(150);
-    params.packing_projection = 1;
-    params.packing_velocity_weight = 0.0;
-    for (p, v) in parcels.pos.iter_mut().zip(parcels.vel.iter_mut()) {
-        p[1] *= 0.97;
-        v[1] -= 0.3;
-    }
-    // A few parcels just below the outlet moving up leave in the move.
-    let h = params.dy * params.ny as f32;
-    for k in 0..7 {
-        parcels.pos[k][1] = h - 1e-6;
-        parcels.vel[k] = [0.0, 2.0];
-    }
-    let Some((mut cpu, mut gpu)) = both("packing_projection", &params, &parcels, &fields) else {
+    let Some((params, mut cpu, mut gpu)) = squashed_bed(0, "packing_projection") else {
         return;
     };
-    // The squashed bed's εp (the same integers on both sides, so the same dense region).
-    cpu.scatter();
-    gpu.scatter();
     let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
-    cpu.gather_advect();
-    gpu.gather_advect();
     // Up to three passes, each on both backends with the pass's floor, as `Solver::step` runs
     // them: a later pass only where a cell is still 0.005 past εmax.
     for pass in 0..3 {
@@ -136,45 +118,20 @@ fn packing_projection_matches_cpu() {
     );
     // The projection's move adds the moved parcels to the next step's sums: they must be a
     // scatter of the parcels it left, bit for bit.
-    let mut sums = vec![0i32; fg.accumulators.len()];
-    fluidbed::cpu::scatter::scatter(&params, &pg, &mut sums);
-    assert!(
-        sums == fg.accumulators,
-        "the move's sums differ from a scatter of its parcels in {} of {} counts",
-        sums.iter()
-            .zip(&fg.accumulators)
-            .filter(|(a, b)| a != b)
-            .count(),
-        sums.len()
-    );
+    assert_sums_are_a_scatter(&params, &pg, &fg);
 }
 
 /// The same on the parcel operator (`numerics.packing_projection_operator = "parcels"`): K from
 /// the block moments, the active set, the push and the limited move, on both backends.
 #[test]
 fn packing_projection_on_parcels_matches_cpu() {
-    let (_, mut params, mut parcels, fields) = mid_run_state(150);
-    params.packing_projection = 1;
-    params.projection_operator = fluidbed::params::PROJECTION_OPERATOR_PARCELS;
-    params.packing_velocity_weight = 0.0;
-    for (p, v) in parcels.pos.iter_mut().zip(parcels.vel.iter_mut()) {
-        p[1] *= 0.97;
-        v[1] -= 0.3;
-    }
-    let h = params.dy * params.ny as f32;
-    for k in 0..7 {
-        parcels.pos[k][1] = h - 1e-6;
-        parcels.vel[k] = [0.0, 2.0];
-    }
-    let Some((mut cpu, mut gpu)) = both("packing_projection (parcels)", &params, &parcels, &fields)
+    let parcels_operator = fluidbed::params::PROJECTION_OPERATOR_PARCELS;
+    let Some((params, mut cpu, mut gpu)) =
+        squashed_bed(parcels_operator, "packing_projection (parcels)")
     else {
         return;
     };
-    cpu.scatter();
-    gpu.scatter();
     let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
-    cpu.gather_advect();
-    gpu.gather_advect();
     let mut passes = 0;
     for pass in 0..3 {
         let mut p = params;
@@ -259,13 +216,45 @@ fn packing_projection_on_parcels_matches_cpu() {
     // the velocities keep at most the push, so their error is bounded by it.
     assert_close("parcel_vel", &flat(&pc.vel), &flat(&pg.vel), 1e-4);
     assert_close("parcel_pos", &flat(&pc.pos), &flat(&pg.pos), 1e-6);
-    let mut sums = vec![0i32; fg.accumulators.len()];
-    fluidbed::cpu::scatter::scatter(&params, &pg, &mut sums);
+    assert_sums_are_a_scatter(&params, &pg, &fg);
+}
+
+/// Both backends from the mid-run state with the bed squashed to 97 % of its height and every
+/// parcel falling 0.3 m/s faster (a few just below the outlet moving up, to leave in the move),
+/// on the projection's `operator`, after the scatter (the same integers on both sides, so the
+/// same dense region) and `gather_advect` (velocities only).
+fn squashed_bed(operator: u32, test: &str) -> Option<(Params, CpuBackend, GpuBackend)> {
+    let (_, mut params, mut parcels, fields) = mid_run_state(150);
+    params.packing_projection = 1;
+    params.projection_operator = operator;
+    params.packing_velocity_weight = 0.0;
+    for (p, v) in parcels.pos.iter_mut().zip(parcels.vel.iter_mut()) {
+        p[1] *= 0.97;
+        v[1] -= 0.3;
+    }
+    let h = params.dy * params.ny as f32;
+    for k in 0..7 {
+        parcels.pos[k][1] = h - 1e-6;
+        parcels.vel[k] = [0.0, 2.0];
+    }
+    let (mut cpu, mut gpu) = both(test, &params, &parcels, &fields)?;
+    cpu.scatter();
+    gpu.scatter();
+    cpu.gather_advect();
+    gpu.gather_advect();
+    Some((params, cpu, gpu))
+}
+
+/// The move adds the moved parcels to the next step's sums: they must be a scatter of the
+/// parcels it left, bit for bit.
+fn assert_sums_are_a_scatter(params: &Params, parcels: &Parcels, f: &Fields) {
+    let mut sums = vec![0i32; f.accumulators.len()];
+    fluidbed::cpu::scatter::scatter(params, parcels, &mut sums);
     assert!(
-        sums == fg.accumulators,
+        sums == f.accumulators,
         "the move's sums differ from a scatter of its parcels in {} of {} counts",
         sums.iter()
-            .zip(&fg.accumulators)
+            .zip(&f.accumulators)
             .filter(|(a, b)| a != b)
             .count(),
         sums.len()
