@@ -131,7 +131,7 @@ fn i32_to_f32_exact(v: i32) -> f32 {
     return f32(hi) * 65536.0 + f32(lo);
 }
 
-// src/cpu/scatter.rs to_count: round half to even (WGSL round), then a saturating cast.
+// src/step/scatter/cpu.rs to_count: round half to even (WGSL round), then a saturating cast.
 fn to_count(x: f32) -> i32 {
     return f32_to_i32_sat(round(x));
 }
@@ -233,7 +233,7 @@ fn lattice(cx: Cic, cy: Cic) -> Lattice {
     return l;
 }
 
-// src/cpu/gather_advect.rs interpolate, with the four node values already loaded.
+// src/step/gather_advect/cpu.rs interpolate, with the four node values already loaded.
 fn bilinear(l: Lattice, a00: f32, a10: f32, a01: f32, a11: f32) -> f32 {
     return l.fy0 * (l.fx0 * a00 + l.fx1 * a10) + l.fy1 * (l.fx0 * a01 + l.fx1 * a11);
 }

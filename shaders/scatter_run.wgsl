@@ -1,8 +1,8 @@
 // scatter_run.wgsl — how a pass adds parcels to the scatter's fixed-point sums (pass 1, SPEC
-// §3.3): each parcel's counts rounded exactly as on the CPU (src/cpu/scatter.rs), consecutive
+// §3.3): each parcel's counts rounded exactly as on the CPU (src/step/scatter/cpu.rs), consecutive
 // parcels with the same four target cells summed privately and added to the accumulators once.
 // Integer sums: the same totals in any grouping and order. Composed after scatter_sums_*.wgsl by
-// src/gpu/scatter.rs for `scatter` (scatter.wgsl), `packing_move` (packing_move.wgsl) and
+// src/step/scatter/gpu.rs for `scatter` (scatter.wgsl), `packing_move` (packing_move.wgsl) and
 // `gather_advect` (gather_advect.wgsl), which add the parcels they have just moved.
 
 // f32 of the product of two CIC weights. The CPU converts the i32 product (up to 2^30, more
@@ -26,7 +26,7 @@ struct Run {
 }
 
 fn counts(unit: f32, w: vec4<f32>, q: f32) -> vec4<i32> {
-    // Same operation order as src/cpu/scatter.rs: (unit · wf) · q, one count per target.
+    // Same operation order as src/step/scatter/cpu.rs: (unit · wf) · q, one count per target.
     return vec4<i32>(to_count(unit * w.x * q), to_count(unit * w.y * q),
                      to_count(unit * w.z * q), to_count(unit * w.w * q));
 }
@@ -69,7 +69,7 @@ fn run_add(state: ptr<function, RunState>, pos: vec2<f32>, v: vec2<f32>, drag: f
         (*state).cells = here;
         (*state).open = true;
     }
-    // The parcel's counts, in src/cpu/scatter.rs's operation order.
+    // The parcel's counts, in src/step/scatter/cpu.rs's operation order.
     let w = vec4<f32>(weight_product(cx.wa, cy.wa), weight_product(cx.wb, cy.wa),
                       weight_product(cx.wa, cy.wb), weight_product(cx.wb, cy.wb));
     (*state).run.solids += vec4<i32>(to_count(params.solids_unit * w.x),

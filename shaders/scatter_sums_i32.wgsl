@@ -1,9 +1,9 @@
 // scatter_sums_i32.wgsl — how scatter.wgsl stores its fixed-point sums where the adapter has no
 // 64-bit atomics: ACC_PLANES planes of n_cells i32 counts, one atomicAdd per plane and target
-// cell (the CPU's layout, src/cpu/scatter.rs). The other variant: scatter_sums_i64.wgsl.
-// Composed before scatter_run.wgsl (which defines Run) by src/gpu/scatter.rs. Binding 20, above
-// every pass file's own, so the passes that add to the sums (scatter, packing_move, gather_advect)
-// can compose it.
+// cell (the CPU's layout, src/step/scatter/cpu.rs). The other variant: scatter_sums_i64.wgsl.
+// Composed before scatter_run.wgsl (which defines Run) by src/step/scatter/gpu.rs. Binding 20,
+// above every pass file's own, so the passes that add to the sums (scatter, packing_move,
+// gather_advect) can compose it.
 
 @group(0) @binding(20) var<storage, read_write> accumulators: array<atomic<i32>>;
 

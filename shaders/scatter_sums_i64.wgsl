@@ -4,10 +4,10 @@
 // Adding such i64s is exact: the low 32 bits are Σ s₂P mod 2³², the high ones Σ s₂P₊₁ less the
 // borrow of a negative low sum; since every plane's sum fits in an i32 (the fixed-point scales
 // are chosen so), acc_count recovers both exactly. The host converts with
-// src/gpu/scatter.rs pack_accumulators / unpack_accumulators (same algebra, unit-tested).
-// Composed before scatter_run.wgsl (which defines Run) by src/gpu/scatter.rs. Binding 20, above
-// every pass file's own, so the passes that add to the sums (scatter, packing_move, gather_advect)
-// can compose it.
+// src/step/scatter/gpu.rs pack_accumulators / unpack_accumulators (same algebra, unit-tested).
+// Composed before scatter_run.wgsl (which defines Run) by src/step/scatter/gpu.rs. Binding 20,
+// above every pass file's own, so the passes that add to the sums (scatter, packing_move,
+// gather_advect) can compose it.
 
 @group(0) @binding(20) var<storage, read_write> accumulators: array<atomic<i64>>;
 

@@ -1,6 +1,6 @@
 //! The conjugate gradients' stopping rule, shared by both backends: the CPU solve
 //! (`crate::cpu::pressure_solve`) calls [`stopping_residual`]; the GPU's
-//! (`shaders/pressure_solve.wgsl` `start_scalars`) reads `ROUNDOFF_FLOOR_EPS` =
+//! (`src/step/pressure_solve/pressure_solve.wgsl` `start_scalars`) reads `ROUNDOFF_FLOOR_EPS` =
 //! [`ROUNDOFF_FLOOR`] · ε32 from the generated prelude (`crate::gpu::interface`).
 
 /// Round-off floor factor: the residual of an f32 operator applied to p cannot be resolved below

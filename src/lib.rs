@@ -22,6 +22,7 @@ pub mod record;
 pub mod run;
 pub mod solver;
 pub mod state;
+pub mod step;
 pub mod wgsl;
 
 pub use error::{Error, Result};

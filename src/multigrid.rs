@@ -1,6 +1,6 @@
 //! The multigrid hierarchy of the pressure preconditioner, shared by both backends: which
 //! levels exist, where each lives in the level-concatenated buffers, and the smoother's
-//! constants. The passes are `crate::cpu::multigrid` and `shaders/multigrid.wgsl`.
+//! constants. The passes are `crate::cpu::multigrid` and `src/step/pressure_solve/multigrid.wgsl`.
 //!
 //! Why multigrid: Jacobi-PCG needs ~O(N_y) iterations on this operator (Dirichlet only at the
 //! outlet, conductances that drop ~1000× from the freeboard into the bed): ~300 per step on the

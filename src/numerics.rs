@@ -35,8 +35,8 @@ pub enum ProjectionOperator {
     /// the implicit correction runs beside it.
     Faces,
     /// K assembled from the parcels, consistent with the CIC scatter (`cpu::projection_parcels`,
-    /// `shaders/projection_parcels.wgsl`); it holds εmax alone, so the implicit correction does
-    /// not run.
+    /// `src/step/packing_projection/projection_parcels.wgsl`); it holds εmax alone, so the
+    /// implicit correction does not run.
     Parcels,
 }
 

@@ -1,5 +1,5 @@
-//! GPU `scatter` / `scatter_decode` (shaders/scatter.wgsl) against their CPU twins
-//! (src/cpu/scatter.rs) on a random parcel cloud.
+//! GPU `scatter` / `scatter_decode` (src/step/scatter/scatter.wgsl) against their CPU twins
+//! (src/step/scatter/cpu.rs) on a random parcel cloud.
 //!
 //! - The fixed-point accumulators must equal the CPU sums bit for bit: same integer CIC weights,
 //!   same correctly rounded f32 products, same round-half-to-even, and integer sums do not depend

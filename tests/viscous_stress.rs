@@ -234,7 +234,7 @@ fn normal_modes_match_the_cell_centred_symbol() {
     }
 }
 
-/// Hand-computed Johnson–Jackson quantities for εp, Θ (f64, SPEC §2.4 and src/cpu/stress.rs):
+/// Hand-computed Johnson–Jackson quantities for εp, Θ (f64, SPEC §2.4 and src/step/stress/cpu.rs):
 /// the coefficient C (Pa s/m) and the slip fraction v_w/v_c = h/(h + C₁), h = 2 εpμp(Θ=1)/Δx.
 fn johnson_jackson_by_hand(p: &Params, eps: f64, theta: f64) -> (f64, f64) {
     let (rho, d, e, emax) = (

@@ -1,20 +1,24 @@
 //! The CPU reference backend: the passes of SPEC §3.3 over the shared SoA buffers, one module
-//! per pass, each function named after its WGSL entry point.
+//! per pass (each the `cpu.rs` of its folder under `crate::step`), each function named after its
+//! WGSL entry point.
 
-pub mod correct;
 pub mod gas_fraction;
-pub mod gas_predictor;
-pub mod gather_advect;
-pub mod multigrid;
-pub mod packing_correction;
-pub mod packing_projection;
-pub mod pressure_assemble;
-pub mod pressure_solve;
-pub mod projection_parcels;
-pub mod scatter;
-pub mod sort;
-pub mod statistics;
-pub mod stress;
+
+// Each pass's CPU twin lives with its GPU half and its WGSL in `src/step/<pass>/`; these keep
+// the paths `crate::cpu::<pass>` every caller uses.
+pub use crate::step::correct::cpu as correct;
+pub use crate::step::gas_predictor::cpu as gas_predictor;
+pub use crate::step::gather_advect::cpu as gather_advect;
+pub use crate::step::packing_correction::cpu as packing_correction;
+pub use crate::step::packing_projection::cpu as packing_projection;
+pub use crate::step::packing_projection::parcels_cpu as projection_parcels;
+pub use crate::step::pressure_assemble::cpu as pressure_assemble;
+pub use crate::step::pressure_solve::cpu as pressure_solve;
+pub use crate::step::pressure_solve::multigrid_cpu as multigrid;
+pub use crate::step::scatter::cpu as scatter;
+pub use crate::step::sort::cpu as sort;
+pub use crate::step::statistics::cpu as statistics;
+pub use crate::step::stress::cpu as stress;
 
 use crate::backend::{Backend, Skips};
 use crate::params::Params;

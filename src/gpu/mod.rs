@@ -1,37 +1,42 @@
 //! The wgpu backend: the device ([`device`]), the state buffers ([`buffers`]), one module per
-//! pass, each the Rust half of a `shaders/<pass>.wgsl` file, and [`backend::GpuBackend`], which
-//! implements [`crate::backend::Backend`] with them. Every WGSL entry point has a CPU twin of the
-//! same name in `crate::cpu`.
+//! pass, each the Rust half (`src/step/<pass>/gpu.rs`) of the pass's WGSL
+//! (`src/step/<pass>/<pass>.wgsl`), and [`backend::GpuBackend`], which implements
+//! [`crate::backend::Backend`] with them. Every WGSL entry point has a CPU twin of the same name
+//! in `crate::cpu`.
 //!
 //! A shader is composed by plain string concatenation ([`compose`]): the generated
 //! [`interface::prelude`] (structs and constants from their Rust definitions),
-//! `shaders/common.wgsl`, then the pass files. naga validates the result before wgpu sees it
-//! ([`Shader::new`]), and its reflection says which bindings each entry point uses: a
-//! [`Kernel`] binds each of them by its WGSL name (= the name of a buffer or texture of
-//! [`GpuBuffers`]), so a pass module never lists buffers and a binding number cannot go out of
-//! sync. Group 0 binding 0 is the `params` uniform.
+//! `shaders/common.wgsl`, then the include-only files of `shaders/` it needs and the pass files.
+//! naga validates the result before wgpu sees it ([`Shader::new`]), and its reflection says
+//! which bindings each entry point uses: a [`Kernel`] binds each of them by its WGSL name (= the
+//! name of a buffer or texture of [`GpuBuffers`]), so a pass module never lists buffers and a
+//! binding number cannot go out of sync. Group 0 binding 0 is the `params` uniform.
 //!
-//! Adding a pass: a `shaders/<pass>.wgsl`, a `src/gpu/<pass>.rs` with its `shader_source` and a
-//! `<Pass>Kernels` struct (`new(ctx, buffers)`, `encode(pass, buffers)`), a line in
-//! [`shader_sources`], and one field in [`backend::Kernels`].
+//! Adding a pass: a folder `src/step/<pass>/` (listed in `src/step/mod.rs`) with its
+//! `<pass>.wgsl`, its CPU twin `cpu.rs` and a `gpu.rs` with its `shader_source` and a
+//! `<Pass>Kernels` struct (`new(ctx, buffers)`, `encode(pass, buffers)`), re-exported here and in
+//! `crate::cpu`, a line in [`shader_sources`], and one field in [`backend::Kernels`].
 
 pub mod backend;
 pub mod buffers;
-pub mod correct;
 pub mod device;
-pub mod gas_predictor;
-pub mod gather_advect;
 pub mod interface;
 pub mod kernel_bench;
-pub mod packing_correction;
-pub mod packing_move;
-pub mod packing_projection;
-pub mod pressure_assemble;
-pub mod pressure_solve;
-pub mod scatter;
-pub mod sort;
-pub mod statistics;
-pub mod stress;
+
+// Each pass's Rust half lives with its CPU twin and its WGSL in `src/step/<pass>/`; these keep
+// the paths `crate::gpu::<pass>` every caller uses.
+pub use crate::step::correct::gpu as correct;
+pub use crate::step::gas_predictor::gpu as gas_predictor;
+pub use crate::step::gather_advect::gpu as gather_advect;
+pub use crate::step::packing_correction::gpu as packing_correction;
+pub use crate::step::packing_correction::move_gpu as packing_move;
+pub use crate::step::packing_projection::gpu as packing_projection;
+pub use crate::step::pressure_assemble::gpu as pressure_assemble;
+pub use crate::step::pressure_solve::gpu as pressure_solve;
+pub use crate::step::scatter::gpu as scatter;
+pub use crate::step::sort::gpu as sort;
+pub use crate::step::statistics::gpu as statistics;
+pub use crate::step::stress::gpu as stress;
 
 pub use backend::GpuBackend;
 pub use buffers::GpuBuffers;

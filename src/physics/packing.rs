@@ -1,8 +1,8 @@
 //! The implicit packing correction's rules (SPEC §3.3), shared by both backends: the stiffness
 //! of a cell, the coefficient and the correction velocity of a face, and which faces carry no
 //! flux, with the constants they use. The passes are `crate::cpu::packing_correction`, which
-//! calls these, and `shaders/packing_correction.wgsl`, whose twins read the constants from the
-//! generated prelude (`crate::gpu::interface`).
+//! calls these, and `src/step/packing_correction/packing_correction.wgsl`, whose twins read the
+//! constants from the generated prelude (`crate::gpu::interface`).
 
 use crate::params::Params;
 use crate::physics::closures::{implicit_packing_stress, packing_stress_stiffness};

@@ -210,7 +210,7 @@ fn random_bed_system() -> (Params, Parcels, Fields, Vec<f64>) {
 /// Both preconditioners reach the tolerance on [`random_bed_system`] (true residual,
 /// recomputed in f64), multigrid in a fraction of Jacobi's iterations: the device twin of the
 /// CPU unit test `multigrid_and_jacobi_pcg_converge_multigrid_much_faster`
-/// (src/cpu/pressure_solve.rs), written once for both backends.
+/// (src/step/pressure_solve/cpu.rs), written once for both backends.
 fn pcg_converges_multigrid_much_faster(kind: BackendKind, name: &str) {
     let (params, parcels, fields, exact) = random_bed_system();
     let Some(mut be) = make_backend(kind, &params, name) else {
