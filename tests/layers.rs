@@ -30,22 +30,57 @@ fn files(dir: &str) -> Vec<PathBuf> {
 /// Every (file, line number, line) of `modules` whose code (comments stripped) names one of
 /// `forbidden` (e.g. `crate::run`), except the files named in `exempt`.
 fn violations(modules: &[&str], forbidden: &[&str], exempt: &[&str]) -> Vec<String> {
+    let all: Vec<PathBuf> = modules.iter().flat_map(|m| files(m)).collect();
+    violations_in(&all, forbidden, exempt)
+}
+
+/// [`violations`] over the given files.
+fn violations_in(files: &[PathBuf], forbidden: &[&str], exempt: &[&str]) -> Vec<String> {
     let mut out = Vec::new();
-    for m in modules {
-        for f in files(m) {
-            let name = f.file_name().unwrap().to_string_lossy().to_string();
-            if exempt.contains(&name.as_str()) {
-                continue;
-            }
-            let text = std::fs::read_to_string(&f).unwrap();
-            for (k, line) in text.lines().enumerate() {
-                if forbidden.iter().any(|path| names(line, path)) {
-                    out.push(format!("{}:{}: {}", f.display(), k + 1, line.trim()));
-                }
+    for f in files {
+        let name = f.file_name().unwrap().to_string_lossy().to_string();
+        if exempt.contains(&name.as_str()) {
+            continue;
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        for (k, line) in text.lines().enumerate() {
+            if forbidden.iter().any(|path| names(line, path)) {
+                out.push(format!("{}:{}: {}", f.display(), k + 1, line.trim()));
             }
         }
     }
     out
+}
+
+/// The pass folders `src/step/<pass>/`, each with the stems of its `.rs` files (`cpu`, `gpu`,
+/// `mod`, `multigrid_cpu`, ...), sorted.
+fn pass_folders() -> Vec<(String, Vec<String>)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/step");
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(&root).unwrap_or_else(|e| panic!("{}: {e}", root.display())) {
+        let d = e.unwrap().path();
+        if !d.is_dir() {
+            continue;
+        }
+        let mut stems: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "rs"))
+            .map(|p| p.file_stem().unwrap().to_string_lossy().to_string())
+            .collect();
+        stems.sort();
+        out.push((d.file_name().unwrap().to_string_lossy().to_string(), stems));
+    }
+    out.sort();
+    out
+}
+
+/// A pass folder's GPU halves (`gpu.rs`, `*_gpu.rs`) and CPU twins (`cpu.rs`, `*_cpu.rs`).
+fn is_gpu_half(stem: &str) -> bool {
+    stem == "gpu" || stem.ends_with("_gpu")
+}
+fn is_cpu_twin(stem: &str) -> bool {
+    stem == "cpu" || stem.ends_with("_cpu")
 }
 
 /// Whether the code of `line` (before any `//`) names `path` (e.g. `crate::run`): followed by
@@ -60,9 +95,9 @@ fn names(line: &str, path: &str) -> bool {
     })
 }
 
-/// The step and the passes and physics it drives: the solver, the bed seeding, both backends,
-/// the pass interface, closures, the packing rules, the CG, the grid, the state and the
-/// parameters.
+/// The step and the passes and physics it drives: the solver, the bed seeding, the passes
+/// (`step/`), both backends, the pass interface, closures, the packing rules, the CG, the grid,
+/// the state and the parameters.
 const STEP: &[&str] = &[
     "solver",
     "init",
@@ -76,6 +111,7 @@ const STEP: &[&str] = &[
     "params",
     "numerics",
     "multigrid",
+    "step",
 ];
 
 #[test]
@@ -113,7 +149,31 @@ fn the_passes_know_no_case_format() {
 
 #[test]
 fn the_gpu_side_imports_nothing_from_the_cpu_backend() {
-    let v = violations(&["gpu"], &["crate::cpu"], &[]);
+    // The GPU side: `src/gpu/` and the GPU halves of the passes (`src/step/<pass>/gpu.rs`,
+    // `*_gpu.rs`). The CPU side: `crate::cpu` (the backend and its re-exports of the twins) and
+    // the twins themselves, by their `crate::step` path or, beside a GPU half, by `super::`.
+    let folders = pass_folders();
+    let mut gpu_files = files("gpu");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/step");
+    let mut forbidden = vec!["crate::cpu".to_string()];
+    for (pass, stems) in &folders {
+        assert!(
+            stems.iter().any(|s| is_gpu_half(s)) && stems.iter().any(|s| is_cpu_twin(s)),
+            "src/step/{pass}/ has no gpu.rs or no cpu.rs: {stems:?}"
+        );
+        for s in stems {
+            if is_gpu_half(s) {
+                gpu_files.push(root.join(pass).join(format!("{s}.rs")));
+            } else if is_cpu_twin(s) {
+                forbidden.push(format!("crate::step::{pass}::{s}"));
+                forbidden.push(format!("super::{s}"));
+            }
+        }
+    }
+    forbidden.sort();
+    forbidden.dedup();
+    let forbidden: Vec<&str> = forbidden.iter().map(String::as_str).collect();
+    let v = violations_in(&gpu_files, &forbidden, &[]);
     assert!(
         v.is_empty(),
         "the GPU backend imports the CPU one:\n{}",
