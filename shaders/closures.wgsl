@@ -39,9 +39,11 @@ fn drag_over_solids_fraction(eps_p_in: f32, slip: f32, gas_density: f32, gas_vis
 }
 
 // g0 = [1 − (εp/εmax)^(1/3)]^(−1), capped at g0_max.
+// 1 − c as (1 − r)/(1 + c + c²): see src/physics/closures.rs radial_distribution.
 fn radial_distribution(eps_p: f32, packing_limit: f32, g0_max: f32) -> f32 {
-    let r = min(max(eps_p, 0.0) / packing_limit, 1.0);
-    let denom = 1.0 - pow_nonneg(r, 1.0 / 3.0);
+    let gap = max(packing_limit - max(eps_p, 0.0), 0.0) / packing_limit;
+    let c = pow_nonneg(1.0 - gap, 1.0 / 3.0);
+    let denom = gap / (1.0 + c + c * c);
     if (denom * g0_max <= 1.0) {
         return g0_max;
     }

@@ -35,10 +35,16 @@ pub fn drag_over_solids_fraction(
 }
 
 /// Radial distribution function g0 = [1 − (εp/εmax)^(1/3)]^(−1), capped at `g0_max`.
+///
+/// 1 − c with c = r^(1/3), r = εp/εmax, is taken as (1 − r)/(1 + c + c²), with 1 − r from the
+/// exact difference εmax − εp: near εmax the plain 1 − c loses pow's few ulp over its own size,
+/// so within δ of εmax g0 carried a relative error ~ulp/δ (4e-5 at the cells a packed bed holds
+/// within 1e-3 of εmax), and the two backends' pow differ there.
 #[inline]
 pub fn radial_distribution(eps_p: f32, packing_limit: f32, g0_max: f32) -> f32 {
-    let r = (eps_p.max(0.0) / packing_limit).min(1.0);
-    let denom = 1.0 - r.powf(1.0 / 3.0);
+    let gap = (packing_limit - eps_p.max(0.0)).max(0.0) / packing_limit;
+    let c = (1.0 - gap).powf(1.0 / 3.0);
+    let denom = gap / (1.0 + c + c * c);
     if denom * g0_max <= 1.0 {
         g0_max
     } else {

@@ -32,22 +32,30 @@ pub(super) fn radial_distribution_values<C: ClosureEval>(c: &C) {
         TOL,
         "g0(0.45)",
     );
-    // εp = 0.55: 1/(1 − (11/12)^(1/3)) = 1/(1 − 0.971413) = 34.98066684890492.
-    // 1 − r^(1/3) = 0.0286 amplifies f32 rounding ~35×: tolerance 3e-5.
+    // εp = 0.55: 1/(1 − (11/12)^(1/3)) = 1/(1 − 0.971413) = 34.98066684890492. Near εmax the
+    // formula is taken as (1 + c + c²)/(1 − r) (`radial_distribution`), so f32 rounding is not
+    // amplified by 1/(1 − c) and the tolerance is the others'.
     assert_rel(
         c.radial_distribution(0.55, EPS_MAX, g0_max),
         34.98066684890492,
-        3e-5,
+        TOL,
         "g0(0.55)",
     );
     // εp = 0.59, below the cap: from the f32 inputs 0.59f32/0.6f32 = 0.98333324,
     // 1/(1 − 0.98333324^(1/3)) = 178.99537102045198 (decimal inputs: 178.996265).
-    // 1 − r^(1/3) = 0.0056 amplifies f32 rounding ~180×: tolerance 1e-4.
     assert_rel(
         c.radial_distribution(0.59, EPS_MAX, g0_max),
         178.99537102045198,
-        1e-4,
+        TOL,
         "g0(0.59)",
+    );
+    // εp = 0.598, just below the cap (a packed bed's cells sit there): from the f32 inputs
+    // 898.9840590824101. 1 − r^(1/3) = 1.1e-3 took pow's few ulp up ~900× before.
+    assert_rel(
+        c.radial_distribution(0.598, EPS_MAX, g0_max),
+        898.9840590824101,
+        TOL,
+        "g0(0.598)",
     );
 }
 
