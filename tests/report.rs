@@ -170,7 +170,7 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     assert!(second.status.success(), "{err}");
     assert_eq!(err.matches(" reused in ").count(), 10, "{err}");
     // `--set` reaches every run: a changed value reruns the matrix with it in each case.
-    let set = ["--set", "numerics.packing_projection=true"];
+    let set = ["--set", "numerics.packing_projection_passes=3"];
     let third = report_with(&out, &reference, &set);
     let err = String::from_utf8_lossy(&third.stderr);
     assert!(third.status.success(), "{err}");
@@ -178,7 +178,10 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     let written =
         std::fs::read_to_string(out.join("runs/hernandez_bubbling_ktgf-stress_e0.90/case.toml"))
             .unwrap();
-    assert!(written.contains("packing_projection = true"), "{written}");
+    assert!(
+        written.contains("packing_projection_passes = 3"),
+        "{written}"
+    );
     // The matrix's own keys are the report's.
     let refused = report_with(&out, &reference, &["--set", "model.stress=mppic"]);
     assert!(!refused.status.success());

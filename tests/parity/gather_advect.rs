@@ -8,6 +8,9 @@ fn gather_advect_matches_cpu() {
     // Exercise the rare statistics too: a speed cap low enough to bite on some parcels, and a
     // few parcels just below the outlet moving up, which leave in this gather.
     params.max_parcel_speed = 0.05;
+    // The gather that moves the parcels (with the projection it only updates the velocities,
+    // and pass 6b moves them: tests/parity/packing_projection.rs).
+    params.packing_projection = 0;
     let h = params.dy * params.ny as f32;
     for k in 0..7 {
         parcels.pos[k][1] = h - 1e-6;
