@@ -70,32 +70,11 @@ fn parcel_cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
     let part = part_cells(k, n_blocks());
     for (var q = part.first; q < part.end; q += CG_WG) {
         for (var c = 4u * q; c < min(4u * q + 4u, n); c++) {
-            let g = conductances(cell_ij(c).x, cell_ij(c).y);
-            cg_conductance[c] = g;
-            textureStore(cg_conductance_fine_out, fine_texel(c), g);
-            let d = diag_at(c);
-            mg_diagonal[c] = d;
-            let b = pressure_rhs[q][c & 3u];
-            let r = b - operator_row(c, false);
-            var rz = 0.0;
-            if (jacobi) {
-                cg_residual[q][c & 3u] = r;
-                let z = r / d;
-                cg_direction[q][c & 3u] = z;
-                rz = r * z;
-            } else {
-                mg_cell[c] = mg_cell_of(r, d);
-            }
-            let dp = d * pressure_at(c);
-            acc += vec4<f32>(rz, r * r, b * b, dp * dp);
+            _ = start_level0(c);
+            acc += start_residual(c, pressure_rhs[q][c & 3u] - operator_row(c, false), jacobi);
         }
     }
-    if (jacobi) {
-        cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
-    }
-    cg_partials[PLANE_RR * CG_PARTS + k] = acc.y;
-    cg_partials[PLANE_BB * CG_PARTS + k] = acc.z;
-    cg_partials[PLANE_DP * CG_PARTS + k] = acc.w;
+    write_start_partials(k, acc, jacobi);
 }
 
 // A d and the partials of d·Ad.

@@ -171,31 +171,57 @@ fn start_cells(k: u32, jacobi: bool) -> vec4<f32> {
     let part = part_cells(k, n_blocks());
     for (var q = part.first; q < part.end; q += CG_WG) {
         for (var c = 4u * q; c < min(4u * q + 4u, n); c++) {
-            let g = conductances(cell_ij(c).x, cell_ij(c).y);
-            cg_conductance[c] = g;
-            textureStore(cg_conductance_fine_out, fine_texel(c), g);
+            let g = start_level0(c);
             let d = diag_at(c);
-            mg_diagonal[c] = d;
             let xp = pressure_at(c);
             let b = pressure_rhs[q][c & 3u];
             let m = neighbours(c);
             let nb = vec4<f32>(pressure_at(m.x), pressure_at(m.y), pressure_at(m.z),
                                pressure_at(m.w));
-            let r = b - apply_stencil(d, xp, g, nb);
-            var rz = 0.0;
-            if (jacobi) {
-                cg_residual[q][c & 3u] = r;
-                let z = r / d;
-                cg_direction[q][c & 3u] = z;
-                rz = r * z;
-            } else {
-                mg_cell[c] = mg_cell_of(r, d);
-            }
-            let dp = d * xp;
-            acc += vec4<f32>(rz, r * r, b * b, dp * dp);
+            acc += start_residual(c, b - apply_stencil(d, xp, g, nb), jacobi);
         }
     }
     return acc;
+}
+
+// Cell c of the preconditioner's level 0 (its conductances, in the buffer and the texture, and
+// its diagonal); returns the conductances. Also the parcel operator's start
+// (projection_parcels_cg.wgsl).
+fn start_level0(c: u32) -> vec4<f32> {
+    let g = conductances(cell_ij(c).x, cell_ij(c).y);
+    cg_conductance[c] = g;
+    textureStore(cg_conductance_fine_out, fine_texel(c), g);
+    mg_diagonal[c] = diag_at(c);
+    return g;
+}
+
+// Cell c's starting residual r: Jacobi's r and d = z, or multigrid's mg_cell; returns the cell's
+// (r·z (Jacobi only), r·r, b·b, (D p)²).
+fn start_residual(c: u32, r: f32, jacobi: bool) -> vec4<f32> {
+    let q = c >> 2u;
+    let d = diag_at(c);
+    var rz = 0.0;
+    if (jacobi) {
+        cg_residual[q][c & 3u] = r;
+        let z = r / d;
+        cg_direction[q][c & 3u] = z;
+        rz = r * z;
+    } else {
+        mg_cell[c] = mg_cell_of(r, d);
+    }
+    let b = pressure_rhs[q][c & 3u];
+    let dp = d * pressure_at(c);
+    return vec4<f32>(rz, r * r, b * b, dp * dp);
+}
+
+// The start's partial sums of invocation k.
+fn write_start_partials(k: u32, acc: vec4<f32>, jacobi: bool) {
+    if (jacobi) {
+        cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
+    }
+    cg_partials[PLANE_RR * CG_PARTS + k] = acc.y;
+    cg_partials[PLANE_BB * CG_PARTS + k] = acc.z;
+    cg_partials[PLANE_DP * CG_PARTS + k] = acc.w;
 }
 
 // d = z (multigrid start); zero in the padding.
@@ -341,13 +367,7 @@ fn next_scalars(settings: CgScalars, rz: f32, rr: f32) -> CgScalars {
 fn cg_start(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
     let jacobi = cg[k].preconditioner == PRECONDITIONER_JACOBI;
-    let acc = start_cells(k, jacobi);
-    if (jacobi) {
-        cg_partials[PLANE_RZ * CG_PARTS + k] = acc.x;
-    }
-    cg_partials[PLANE_RR * CG_PARTS + k] = acc.y;
-    cg_partials[PLANE_BB * CG_PARTS + k] = acc.z;
-    cg_partials[PLANE_DP * CG_PARTS + k] = acc.w;
+    write_start_partials(k, start_cells(k, jacobi), jacobi);
 }
 
 // Every invocation: the starting scalars (start_scalars); with multigrid also d = z.
