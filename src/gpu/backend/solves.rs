@@ -1,0 +1,191 @@
+//! The device CG's host side: a solve in batches of iterations between readbacks of its
+//! scalars, on any of the step's systems, and the projection's parcel-operator pass, whose
+//! active-set rounds each solve and read back the join count.
+
+use super::{CgSystem, GpuBackend, Kernels};
+use crate::gpu::pressure_solve::{CgScalars, PressureSolveKernels};
+use crate::state::CgReport;
+use crate::Result;
+
+impl GpuBackend {
+    /// The CG: start and the last solve's iteration count in one submission, then batches of
+    /// `k` iterations until the device has stopped.
+    pub(super) fn pressure_solve_batches(
+        &mut self,
+        system: CgSystem,
+        label: &'static str,
+        max_iterations: u32,
+        k: u32,
+        preconditioner: crate::numerics::Preconditioner,
+    ) -> Result<CgScalars> {
+        let last = match system {
+            CgSystem::Pressure => self.cg_last_iterations,
+            CgSystem::Packing => self.packing_last_iterations,
+            CgSystem::Projection => self.projection_last_iterations,
+            CgSystem::ProjectionParcels => self.parcel_last_iterations,
+        };
+        let first = PressureSolveKernels::first_batch(last, k).min(max_iterations);
+        self.pass(label, |pass, ks, _| {
+            ks.cg(system).encode_start(pass, preconditioner);
+            ks.cg(system).encode_iterations(pass, first, preconditioner);
+        });
+        let mut recorded = first;
+        let mut s = self.cg_scalars()?;
+        while s.done == 0 && recorded < max_iterations {
+            let batch = k.min(max_iterations - recorded);
+            self.pass(label, |pass, ks, _| {
+                ks.cg(system).encode_iterations(pass, batch, preconditioner)
+            });
+            recorded += batch;
+            s = self.cg_scalars()?;
+        }
+        Ok(s)
+    }
+
+    /// A whole solve on `system`: the starting scalars, the batches, the report; a zero
+    /// right-hand side gives the zero solution (`solution`), as on the CPU. (The system, its
+    /// names and the solve's four settings are the natural arguments.)
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn cg_solve(
+        &mut self,
+        system: CgSystem,
+        label: &'static str,
+        solution: &'static str,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        preconditioner: crate::numerics::Preconditioner,
+    ) -> Result<CgReport> {
+        let s = self.cg_solve_scalars(
+            system,
+            label,
+            solution,
+            (tolerance, max_iterations, check_interval),
+            preconditioner,
+        )?;
+        Ok(cg_report(&s))
+    }
+
+    /// `cg_solve`'s final scalars (`bb` = 0: the right-hand side was zero, the solution is).
+    pub(super) fn cg_solve_scalars(
+        &mut self,
+        system: CgSystem,
+        label: &'static str,
+        solution: &'static str,
+        (tolerance, max_iterations, check_interval): (f32, u32, u32),
+        preconditioner: crate::numerics::Preconditioner,
+    ) -> Result<CgScalars> {
+        let k = check_interval.max(1);
+        self.kernels.cg(system).write_start(
+            &self.ctx,
+            &self.buffers,
+            tolerance,
+            max_iterations,
+            preconditioner,
+        );
+        let s = self.pressure_solve_batches(system, label, max_iterations, k, preconditioner)?;
+        match system {
+            CgSystem::Pressure => self.cg_last_iterations = s.iterations,
+            CgSystem::Packing => self.packing_last_iterations = s.iterations,
+            CgSystem::Projection => self.projection_last_iterations = s.iterations,
+            CgSystem::ProjectionParcels => self.parcel_last_iterations = s.iterations,
+        }
+        if s.bb == 0.0 {
+            let x = self.buffers.buffer(solution).clone();
+            self.encoder().clear_buffer(&x, 0, None);
+        }
+        Ok(s)
+    }
+
+    /// One projection pass on the parcel operator (`crate::cpu::projection_parcels::parcel_pass`):
+    /// up to the system on the device, then rounds of the active set, each a solve and the
+    /// joins, read back (4 bytes) to decide whether another round runs.
+    pub(super) fn parcel_projection_pass(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+        first: bool,
+    ) -> Result<CgReport> {
+        use crate::physics::packing::PROJECTION_ACTIVE_SET_ROUNDS as ACTIVE_SET_ROUNDS;
+        fn parcels(k: &Kernels) -> &crate::gpu::packing_projection::ParcelKernels {
+            k.packing_projection
+                .as_ref()
+                .and_then(|p| p.parcels.as_ref())
+                .expect("built by projection_pass")
+        }
+        self.pass("packing_projection", |pass, k, b| {
+            let excess = &k
+                .packing_projection
+                .as_ref()
+                .expect("built")
+                .projection_excess;
+            parcels(k).encode_assemble(pass, b, &k.scatter, excess, first)
+        });
+        let mut report = CgReport {
+            converged: true,
+            ..Default::default()
+        };
+        let joined = self.buffers.buffer("projection_joined").clone();
+        for _ in 0..ACTIVE_SET_ROUNDS {
+            let s = self.cg_solve_scalars(
+                CgSystem::ProjectionParcels,
+                "packing_projection",
+                "projection_lambda",
+                (tolerance, max_iterations, check_interval),
+                crate::numerics::Preconditioner::Multigrid,
+            )?;
+            if s.bb == 0.0 {
+                break;
+            }
+            let r = cg_report(&s);
+            report.iterations += r.iterations.max(1);
+            report.relative_residual = r.relative_residual;
+            report.converged = r.converged;
+            self.encoder().clear_buffer(&joined, 0, None);
+            self.pass("packing_projection", |pass, k, b| {
+                parcels(k).encode_join(pass, b)
+            });
+            let staging = self.joined_staging.clone();
+            let words = self.read_small(joined.clone(), staging, 4)?;
+            if u32::from_le_bytes([words[0], words[1], words[2], words[3]]) == 0 {
+                break;
+            }
+            self.pass("packing_projection", |pass, k, b| {
+                parcels(k).encode_faces(pass, b)
+            });
+        }
+        self.pass("packing_projection", |pass, k, b| {
+            parcels(k).encode_keep(pass, b, first);
+            let p = k.packing_projection.as_ref().expect("built");
+            p.encode_velocity(pass, b)
+        });
+        Ok(report)
+    }
+
+    pub(super) fn cg_scalars(&mut self) -> Result<CgScalars> {
+        let bytes = self.read_small(
+            self.buffers.buffer("cg").clone(),
+            self.cg_staging.clone(),
+            std::mem::size_of::<CgScalars>() as u64,
+        )?;
+        Ok(bytemuck::pod_read_unaligned(&bytes))
+    }
+}
+
+/// A solve's report from its final scalars; a zero right-hand side is solved by zero.
+pub(super) fn cg_report(s: &CgScalars) -> CgReport {
+    if s.bb == 0.0 {
+        return CgReport {
+            iterations: 0,
+            relative_residual: 0.0,
+            converged: true,
+        };
+    }
+    CgReport {
+        iterations: s.iterations,
+        // A NaN residual must reach the run's divergence check, so no clamping here.
+        relative_residual: (s.rr / s.bb).sqrt(),
+        converged: s.rr <= s.stop2,
+    }
+}
