@@ -2,6 +2,7 @@
 
 use super::*;
 use fluidbed::physics::packing::PROJECTION_MAX_ITERATIONS;
+use fluidbed::state::CgReport;
 
 /// `gather_advect` (velocities only) and `packing_projection` on both backends, from the mid-run
 /// state with the bed squashed to 97 % of its height and every parcel falling 0.3 m/s faster,
@@ -11,24 +12,10 @@ fn packing_projection_matches_cpu() {
     let Some((params, mut cpu, mut gpu)) = squashed_bed(0, "packing_projection") else {
         return;
     };
-    let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
     // Up to three passes, each on both backends with the pass's floor, as `Solver::step` runs
     // them: a later pass only where a cell is still 0.005 past εmax.
     for pass in 0..3 {
-        let mut p = params;
-        p.projection_floor = fluidbed::physics::packing::projection_floor(p.solids_decode, pass);
-        for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
-            b.set_params(&p).unwrap();
-        }
-        let rc = cpu
-            .projection_pass(1e-6, max_iterations, 4, pass == 0)
-            .unwrap();
-        let rg = gpu
-            .projection_pass(1e-6, max_iterations, 4, pass == 0)
-            .unwrap();
-        println!("pass {pass}: cpu {rc:?}\ngpu {rg:?}");
-        assert!(rc.converged && rg.converged);
-        assert_eq!(rc.iterations == 0, rg.iterations == 0, "pass {pass}");
+        let rc = projection_pass_on_both(&params, &mut cpu, &mut gpu, pass);
         if pass == 0 {
             assert!(rc.iterations > 0);
             let packed = download(&mut cpu).1.projection_rhs;
@@ -131,23 +118,9 @@ fn packing_projection_on_parcels_matches_cpu() {
     else {
         return;
     };
-    let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
     let mut passes = 0;
     for pass in 0..3 {
-        let mut p = params;
-        p.projection_floor = fluidbed::physics::packing::projection_floor(p.solids_decode, pass);
-        for b in [&mut cpu as &mut dyn Backend, &mut gpu as &mut dyn Backend] {
-            b.set_params(&p).unwrap();
-        }
-        let rc = cpu
-            .projection_pass(1e-6, max_iterations, 4, pass == 0)
-            .unwrap();
-        let rg = gpu
-            .projection_pass(1e-6, max_iterations, 4, pass == 0)
-            .unwrap();
-        println!("pass {pass}: cpu {rc:?}\ngpu {rg:?}");
-        assert!(rc.converged && rg.converged);
-        assert_eq!(rc.iterations == 0, rg.iterations == 0, "pass {pass}");
+        let rc = projection_pass_on_both(&params, &mut cpu, &mut gpu, pass);
         if pass == 0 {
             assert!(rc.iterations > 0);
             // K of the first pass: the same integer moments and the same f32 formulas (the
@@ -217,6 +190,32 @@ fn packing_projection_on_parcels_matches_cpu() {
     assert_close("parcel_vel", &flat(&pc.vel), &flat(&pg.vel), 1e-4);
     assert_close("parcel_pos", &flat(&pc.pos), &flat(&pg.pos), 1e-6);
     assert_sums_are_a_scatter(&params, &pg, &fg);
+}
+
+/// Pass `pass` of the projection on both backends with the pass's floor, as `Solver::step` runs
+/// it; both must converge and agree on whether there was anything to do. The CPU's report.
+fn projection_pass_on_both(
+    params: &Params,
+    cpu: &mut CpuBackend,
+    gpu: &mut GpuBackend,
+    pass: u32,
+) -> CgReport {
+    let mut p = *params;
+    p.projection_floor = fluidbed::physics::packing::projection_floor(p.solids_decode, pass);
+    for b in [cpu as &mut dyn Backend, gpu as &mut dyn Backend] {
+        b.set_params(&p).unwrap();
+    }
+    let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
+    let rc = cpu
+        .projection_pass(1e-6, max_iterations, 4, pass == 0)
+        .unwrap();
+    let rg = gpu
+        .projection_pass(1e-6, max_iterations, 4, pass == 0)
+        .unwrap();
+    println!("pass {pass}: cpu {rc:?}\ngpu {rg:?}");
+    assert!(rc.converged && rg.converged);
+    assert_eq!(rc.iterations == 0, rg.iterations == 0, "pass {pass}");
+    rc
 }
 
 /// Both backends from the mid-run state with the bed squashed to 97 % of its height and every

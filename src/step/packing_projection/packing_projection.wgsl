@@ -216,6 +216,12 @@ fn projection_move(@builtin(global_invocation_id) gid: vec3<u32>,
         run_add(&state, b.xy, b.zw, parcel_drag[k]);
     }
     run_finish(&state);
+    add_move_stats(max_speed_bits, removed);
+}
+
+// A move's fastest speed (f32 bits) and parcels that left, into the step's reductions (also
+// parcel_move, projection_parcels.wgsl).
+fn add_move_stats(max_speed_bits: u32, removed: u32) {
     if (max_speed_bits != 0u) {
         atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], max_speed_bits);
     }

@@ -189,13 +189,35 @@ fn assemble(p: &Params, g: &Grid, m: &[i32], stencil: &mut [[f32; 9]]) {
 /// (K x)_c: the nine entries times x at the neighbours, in stencil order, a neighbour outside
 /// the grid clamped into it (its entry is zero), as the GPU sums it.
 fn stencil_row(g: &Grid, stencil: &[[f32; 9]], c: usize, x: &[f32]) -> f32 {
+    stencil_row_over(g, stencil, c, x, |_| true)
+}
+
+/// `stencil_row` over the columns `column` keeps (the others count as zero).
+fn stencil_row_over(
+    g: &Grid,
+    stencil: &[[f32; 9]],
+    c: usize,
+    x: &[f32],
+    column: impl Fn(usize) -> bool,
+) -> f32 {
     let (i, j) = g.cell_ij(c);
     let (im, ip) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
     let (jm, jp) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
-    let k = &stencil[c];
+    let around = [
+        (im, jm),
+        (i, jm),
+        (ip, jm),
+        (im, j),
+        (i, j),
+        (ip, j),
+        (im, jp),
+        (i, jp),
+        (ip, jp),
+    ];
     let mut s = 0.0f32;
-    for (o, &(ii, jj)) in neighbours(im, i, ip, jm, j, jp).iter().enumerate() {
-        s += k[o] * x[g.cell(ii, jj)];
+    for (&k, &(ii, jj)) in stencil[c].iter().zip(&around) {
+        let nb = g.cell(ii, jj);
+        s += k * if column(nb) { x[nb] } else { 0.0 };
     }
     s
 }
@@ -294,47 +316,11 @@ fn parcel_faces(p: &Params, g: &Grid, f: &mut Fields, on_d: &[bool]) {
 fn d_apply(g: &Grid, stencil: &[[f32; 9]], on_d: &[bool], x: &[f32], y: &mut [f32]) {
     for c in 0..g.n_cells() {
         y[c] = if on_d[c] {
-            masked_row(g, stencil, on_d, c, x)
+            stencil_row_over(g, stencil, c, x, |nb| on_d[nb])
         } else {
             x[c]
         };
     }
-}
-
-/// (K x)_c over the columns on D, in `stencil_row`'s order.
-fn masked_row(g: &Grid, stencil: &[[f32; 9]], on_d: &[bool], c: usize, x: &[f32]) -> f32 {
-    let (i, j) = g.cell_ij(c);
-    let (im, ip) = (i.saturating_sub(1), (i + 1).min(g.nx - 1));
-    let (jm, jp) = (j.saturating_sub(1), (j + 1).min(g.ny - 1));
-    let k = &stencil[c];
-    let mut s = 0.0f32;
-    for (o, &(ii, jj)) in neighbours(im, i, ip, jm, j, jp).iter().enumerate() {
-        let nb = g.cell(ii, jj);
-        s += k[o] * if on_d[nb] { x[nb] } else { 0.0 };
-    }
-    s
-}
-
-/// The nine neighbours in stencil order, clamped into the grid.
-fn neighbours(
-    im: usize,
-    i: usize,
-    ip: usize,
-    jm: usize,
-    j: usize,
-    jp: usize,
-) -> [(usize, usize); 9] {
-    [
-        (im, jm),
-        (i, jm),
-        (ip, jm),
-        (im, j),
-        (i, j),
-        (ip, j),
-        (im, jp),
-        (i, jp),
-        (ip, jp),
-    ]
 }
 
 /// −∇Λ at (x, y) (m/s); in a wall's half cell, across the wall, the push of the interval beside

@@ -476,10 +476,5 @@ fn parcel_move(@builtin(global_invocation_id) gid: vec3<u32>,
         run_add(&state, b.xy, v, parcel_drag[k]);
     }
     run_finish(&state);
-    if (max_speed_bits != 0u) {
-        atomicMax(&step_stats[STAT_MAX_PARCEL_SPEED], max_speed_bits);
-    }
-    if (removed != 0u) {
-        atomicAdd(&step_stats[STAT_PARCELS_REMOVED], removed);
-    }
+    add_move_stats(max_speed_bits, removed);
 }
