@@ -9,35 +9,23 @@ mod common;
 
 /// Long enough (0.5 s simulated, thousands of steps) that the bar (every 0.2 s) and a plain
 /// line (every 2 s) are shown even on a machine several times faster than the CI's.
-const CASE: &str = r#"
-name = "progress"
-[domain]
-width = 0.1
-height = 0.2
-depth = 0.005
-nx = 10
-ny = 20
-[gas]
-inlet_velocity = 0.5
-[particles]
-diameter = 500e-6
-density = 2660.0
-[bed]
-height = 0.08
-solids_fraction = 0.55
-parcels = 2000
-[output]
+fn case_text() -> String {
+    common::small_column_case(
+        "progress",
+        r#"[output]
 end_time = 0.5
 interval = 0.1
 snapshots = false
 checkpoint_interval = 0
 vtk_fields = false
-"#;
+"#,
+    )
+}
 
 fn args(dir: &Path) -> Vec<String> {
     std::fs::create_dir_all(dir).unwrap();
     let case = dir.join("case.toml");
-    std::fs::write(&case, CASE).unwrap();
+    std::fs::write(&case, case_text()).unwrap();
     let out = dir.join("out");
     [
         env!("CARGO_BIN_EXE_fluidbed"),

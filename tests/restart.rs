@@ -9,24 +9,10 @@ use std::process::Command;
 
 mod common;
 
-const CASE: &str = r#"
-name = "restart"
-[domain]
-width = 0.1
-height = 0.2
-depth = 0.005
-nx = 10
-ny = 20
-[gas]
-inlet_velocity = 0.5
-[particles]
-diameter = 500e-6
-density = 2660.0
-[bed]
-height = 0.08
-solids_fraction = 0.55
-parcels = 2000
-[output]
+fn case_text() -> String {
+    common::small_column_case(
+        "restart",
+        r#"[output]
 interval = 0.01
 snapshots = false
 checkpoint_interval = 0.02
@@ -38,7 +24,9 @@ name = "lateral"
 from = [0.0, 0.04]
 to = [0.1, 0.04]
 points = 11
-"#;
+"#,
+    )
+}
 
 fn fluidbed(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_fluidbed"))
@@ -92,7 +80,7 @@ fn interrupted_and_whole(backend: &str) -> (std::path::PathBuf, std::path::PathB
     let dir = common::temp_out_dir(&format!("restart-{backend}"));
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
-    std::fs::write(&case, CASE).unwrap();
+    std::fs::write(&case, case_text()).unwrap();
     let (a, b) = (dir.join("a"), dir.join("b"));
     run(&case, backend, "0.05", &a, None);
     run(&case, backend, "0.1", &a, Some(&a.join("checkpoint.bin")));
@@ -164,7 +152,7 @@ fn corrupt_or_foreign_checkpoints_are_refused_in_one_line() {
     let dir = common::temp_out_dir("restart-refusals");
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
-    std::fs::write(&case, CASE).unwrap();
+    std::fs::write(&case, case_text()).unwrap();
     let a = dir.join("a");
     run(&case, "cpu", "0.03", &a, None);
     let good = a.join("checkpoint.bin");
@@ -200,7 +188,8 @@ fn corrupt_or_foreign_checkpoints_are_refused_in_one_line() {
     let other = dir.join("other.toml");
     std::fs::write(
         &other,
-        format!("{CASE}\n").replace("density = 2660.0", "density = 2660.0\nrestitution = 0.99"),
+        format!("{}\n", case_text())
+            .replace("density = 2660.0", "density = 2660.0\nrestitution = 0.99"),
     )
     .unwrap();
     one_line(
@@ -242,7 +231,7 @@ fn ctrl_c_checkpoints_and_the_run_continues() {
     let dir = common::temp_out_dir("restart-ctrl-c");
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
-    std::fs::write(&case, CASE).unwrap();
+    std::fs::write(&case, case_text()).unwrap();
     let out = dir.join("out");
     let child = Command::new(env!("CARGO_BIN_EXE_fluidbed"))
         .args(["run", case.to_str().unwrap(), "--backend", "cpu", "--quiet"])
@@ -338,7 +327,7 @@ fn sigterm_checkpoints_and_the_restart_is_the_uninterrupted_run() {
     let dir = common::temp_out_dir("restart-sigterm");
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
-    std::fs::write(&case, CASE).unwrap();
+    std::fs::write(&case, case_text()).unwrap();
     let (a, b) = (dir.join("a"), dir.join("b"));
     let o = signalled(&case, "0.3", &a, &["TERM"]);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -381,7 +370,7 @@ fn a_second_signal_stops_at_once_and_the_summary_says_so() {
     let dir = common::temp_out_dir("restart-killed");
     std::fs::create_dir_all(&dir).unwrap();
     let case = dir.join("case.toml");
-    std::fs::write(&case, CASE).unwrap();
+    std::fs::write(&case, case_text()).unwrap();
     let out = dir.join("out");
     let o = signalled(&case, "30", &out, &["TERM", "INT"]);
     let err = String::from_utf8_lossy(&o.stderr);

@@ -8,24 +8,10 @@ use std::process::Command;
 
 mod common;
 
-const CASE: &str = r#"
-name = "statistics_outputs"
-[domain]
-width = 0.1
-height = 0.2
-depth = 0.005
-nx = 10
-ny = 20
-[gas]
-inlet_velocity = 0.5
-[particles]
-diameter = 500e-6
-density = 2660.0
-[bed]
-height = 0.08
-solids_fraction = 0.55
-parcels = 2000
-[output]
+fn case_text() -> String {
+    common::small_column_case(
+        "statistics_outputs",
+        r#"[output]
 end_time = 0.1
 interval = 0.02
 snapshots = false
@@ -40,7 +26,9 @@ points = 11
 [[probe]]
 name = "spot"
 at = [0.05, 0.02]
-"#;
+"#,
+    )
+}
 
 fn run(dir: &Path, case_text: &str) -> std::process::Output {
     std::fs::create_dir_all(dir).unwrap();
@@ -79,7 +67,7 @@ fn rows(path: &Path) -> usize {
 #[test]
 fn statistics_and_probe_files() {
     let dir = common::temp_out_dir("run_outputs");
-    let out = run(&dir, CASE);
+    let out = run(&dir, &case_text());
     assert!(
         out.status.success(),
         "{}",
@@ -203,7 +191,7 @@ fn bad_probes_are_refused_in_one_line() {
         ),
         ("at = [0.05, 0.02]\npoints = 3", "`points` is for a line"),
     ] {
-        let text = CASE.replace("at = [0.05, 0.02]", bad);
+        let text = case_text().replace("at = [0.05, 0.02]", bad);
         let out = run(&dir, &text);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{bad}: accepted");
@@ -213,7 +201,10 @@ fn bad_probes_are_refused_in_one_line() {
             "{bad}: {err}"
         );
     }
-    let out = run(&dir, &CASE.replace("name = \"spot\"", "name = \"lateral\""));
+    let out = run(
+        &dir,
+        &case_text().replace("name = \"spot\"", "name = \"lateral\""),
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("unique"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -10,29 +10,17 @@ use std::process::Command;
 
 mod common;
 
-const CASE: &str = r#"
-name = "vtk_series"
-[domain]
-width = 0.1
-height = 0.2
-depth = 0.005
-nx = 10
-ny = 20
-[gas]
-inlet_velocity = 0.5
-[particles]
-diameter = 500e-6
-density = 2660.0
-[bed]
-height = 0.08
-solids_fraction = 0.55
-parcels = 2000
-[output]
+fn case_text() -> String {
+    common::small_column_case(
+        "vtk_series",
+        r#"[output]
 interval = 0.01
 snapshots = false
 checkpoint_interval = 0.05
 vtk_parcels = true
-"#;
+"#,
+    )
+}
 
 fn fluidbed(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_fluidbed"))
@@ -137,7 +125,7 @@ fn probe_times(out: &Path) -> Vec<f64> {
 #[test]
 fn series_parse_back_with_dimensions_times_and_values() {
     let dir = common::temp_out_dir("vtk_series");
-    let case = case_file(&dir, CASE);
+    let case = case_file(&dir, &case_text());
     let out = dir.join("out");
     run(&case, "0.05", &out, &[]);
     let fields = read_pvd(&out.join("fields.pvd"));
@@ -219,7 +207,7 @@ fn vtk_readers_accept_the_series() {
         return;
     }
     let dir = common::temp_out_dir("vtk_readers");
-    let case = case_file(&dir, CASE);
+    let case = case_file(&dir, &case_text());
     let out = dir.join("out");
     run(&case, "0.02", &out, &[]);
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/vtk_read.py");
@@ -242,7 +230,7 @@ fn vtk_readers_accept_the_series() {
 #[test]
 fn vtk_interval_thins_the_series_and_parcels_are_off_by_default() {
     let dir = common::temp_out_dir("vtk_interval");
-    let text = CASE.replace("vtk_parcels = true", "vtk_interval = 0.02");
+    let text = case_text().replace("vtk_parcels = true", "vtk_interval = 0.02");
     let case = case_file(&dir, &text);
     let out = dir.join("out");
     run(&case, "0.05", &out, &[]);
@@ -260,7 +248,7 @@ fn vtk_interval_thins_the_series_and_parcels_are_off_by_default() {
 #[test]
 fn restart_continues_the_collections_without_duplicates() {
     let dir = common::temp_out_dir("vtk_restart");
-    let case = case_file(&dir, CASE);
+    let case = case_file(&dir, &case_text());
     let (a, b) = (dir.join("a"), dir.join("b"));
     run(&case, "0.05", &a, &[]);
     let saved = dir.join("checkpoint_0.05.bin");

@@ -20,6 +20,28 @@ use fluidbed::io::case::{load_case, Case};
 use fluidbed::state::{Fields, Parcels};
 use std::path::{Path, PathBuf};
 
+/// The small column the command-line tests run: 10 × 20 cells of 1 cm, a 0.08 m bed of 2 000
+/// parcels at 0.55, gas at 0.5 m/s; `name` and the sections after `[bed]` (`rest`) are the test's.
+pub fn small_column_case(name: &str, rest: &str) -> String {
+    const HEAD: &str = r#"[domain]
+width = 0.1
+height = 0.2
+depth = 0.005
+nx = 10
+ny = 20
+[gas]
+inlet_velocity = 0.5
+[particles]
+diameter = 500e-6
+density = 2660.0
+[bed]
+height = 0.08
+solids_fraction = 0.55
+parcels = 2000
+"#;
+    format!("name = \"{name}\"\n{HEAD}{rest}")
+}
+
 /// A case from `cases/` with `--set`-style overrides.
 pub fn shipped_case(name: &str, overrides: &[&str]) -> Case {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
