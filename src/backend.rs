@@ -3,7 +3,7 @@
 //! buffers (`state.rs`) in the same order. Recording a pass cannot fail; the methods that move
 //! data between host and device (or wait for it) return [`Result`].
 
-use crate::numerics::Preconditioner;
+use crate::numerics::{CgLimits, Preconditioner};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
@@ -97,9 +97,7 @@ pub trait Backend {
     /// last pressure.
     fn pressure_solve(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
+        limits: CgLimits,
         preconditioner: Preconditioner,
     ) -> Result<CgReport>;
     /// 5. Correct the face velocities with the new pressure gradient.
@@ -109,9 +107,7 @@ pub trait Backend {
     /// pressure's CG, into `packing_fraction`.
     fn packing_correction(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
+        limits: CgLimits,
         preconditioner: Preconditioner,
     ) -> Result<CgReport>;
     /// 1c. The correction velocity at faces from the solve, every parcel moved by it, and the
@@ -125,13 +121,7 @@ pub trait Backend {
     /// projection at εmax (after the first, the last pass's push added to the velocities; then
     /// εp* of the move, the excess past `Params::projection_floor`, the solve with the pressure's
     /// CG, Jacobi, from what φ holds, on the `projection_*` fields, and w = −∇φ per face).
-    fn projection_pass(
-        &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        first: bool,
-    ) -> Result<CgReport>;
+    fn projection_pass(&mut self, limits: CgLimits, first: bool) -> Result<CgReport>;
     /// 6c. After the last pass: every parcel moved with its velocity plus w, as `gather_advect`
     /// moves it without the projection.
     fn projection_move(&mut self);
@@ -208,24 +198,20 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn pressure_solve(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
+        limits: CgLimits,
         preconditioner: Preconditioner,
     ) -> Result<CgReport> {
-        (**self).pressure_solve(tolerance, max_iterations, check_interval, preconditioner)
+        (**self).pressure_solve(limits, preconditioner)
     }
     fn correct(&mut self) {
         (**self).correct()
     }
     fn packing_correction(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
+        limits: CgLimits,
         preconditioner: Preconditioner,
     ) -> Result<CgReport> {
-        (**self).packing_correction(tolerance, max_iterations, check_interval, preconditioner)
+        (**self).packing_correction(limits, preconditioner)
     }
     fn packing_move(&mut self) {
         (**self).packing_move()
@@ -233,14 +219,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     fn gather_advect(&mut self) {
         (**self).gather_advect()
     }
-    fn projection_pass(
-        &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        first: bool,
-    ) -> Result<CgReport> {
-        (**self).projection_pass(tolerance, max_iterations, check_interval, first)
+    fn projection_pass(&mut self, limits: CgLimits, first: bool) -> Result<CgReport> {
+        (**self).projection_pass(limits, first)
     }
     fn projection_move(&mut self) {
         (**self).projection_move()

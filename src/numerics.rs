@@ -4,6 +4,15 @@
 
 use serde::{Deserialize, Serialize};
 
+/// When a CG stops: the relative residual, the iteration cap, and how many iterations run between
+/// convergence checks (each a host round trip on the GPU).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CgLimits {
+    pub tolerance: f32,
+    pub max_iterations: u32,
+    pub check_interval: u32,
+}
+
 /// Preconditioner of the pressure CG (the `[numerics] cg_preconditioner` key).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -2,7 +2,7 @@
 
 use crate::backend::Backend;
 use crate::grid::Grid;
-use crate::numerics::StepNumerics;
+use crate::numerics::{CgLimits, StepNumerics};
 use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
 use crate::physics::packing::{projection_floor, PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
 use crate::state::{CgReport, DtLimit, Fields, Parcels, Statistics, StepStats};
@@ -13,6 +13,24 @@ use serde::{Deserialize, Serialize};
 /// repeated within the step: a quarter of the bound every output is held to
 /// (`params::PACKING_TOLERANCE`).
 pub const PACKING_OVERSHOOT: f32 = 0.005;
+
+/// A CG of the case's iteration cap and check interval, to `tolerance`.
+fn cg_limits(n: &StepNumerics, tolerance: f64) -> CgLimits {
+    CgLimits {
+        tolerance: tolerance as f32,
+        max_iterations: n.cg_max_iterations as u32,
+        check_interval: n.cg_check_interval as u32,
+    }
+}
+
+/// The projection's CG (its tolerance and cap are the physics', not the case's).
+fn projection_limits(check_interval: u32) -> CgLimits {
+    CgLimits {
+        tolerance: PROJECTION_TOLERANCE,
+        max_iterations: PROJECTION_MAX_ITERATIONS as u32,
+        check_interval,
+    }
+}
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default)]
@@ -103,12 +121,7 @@ impl<B: Backend> Solver<B> {
         backend.gather_advect();
         if params.packing_projection != 0 {
             // At Δt = 0 it has nothing to push apart; it only completes pass 6.
-            backend.projection_pass(
-                PROJECTION_TOLERANCE,
-                PROJECTION_MAX_ITERATIONS as u32,
-                1,
-                true,
-            )?;
+            backend.projection_pass(projection_limits(1), true)?;
             backend.projection_move();
         }
         backend.scatter();
@@ -241,12 +254,8 @@ impl<B: Backend> Solver<B> {
     /// The packing correction's solve (pass 1b) with the case's tolerances.
     fn packing_solve(&mut self) -> Result<CgReport> {
         let n = &self.numerics;
-        self.backend.packing_correction(
-            n.packing_tolerance as f32,
-            n.cg_max_iterations as u32,
-            n.cg_check_interval as u32,
-            n.cg_preconditioner,
-        )
+        self.backend
+            .packing_correction(cg_limits(n, n.packing_tolerance), n.cg_preconditioner)
     }
 
     /// One step n → n+1.
@@ -340,12 +349,9 @@ impl<B: Backend> Solver<B> {
         self.backend.gas_predictor();
         self.backend.pressure_assemble();
         let n = &self.numerics;
-        let cg = self.backend.pressure_solve(
-            n.cg_tolerance as f32,
-            n.cg_max_iterations as u32,
-            n.cg_check_interval as u32,
-            n.cg_preconditioner,
-        )?;
+        let cg = self
+            .backend
+            .pressure_solve(cg_limits(n, n.cg_tolerance), n.cg_preconditioner)?;
         self.backend.correct();
         self.backend.gather_advect();
         let projection = if self.params.packing_projection != 0 {
@@ -387,12 +393,9 @@ impl<B: Backend> Solver<B> {
                 self.params.projection_floor = floor;
                 self.backend.set_params(&self.params)?;
             }
-            let r = self.backend.projection_pass(
-                PROJECTION_TOLERANCE,
-                PROJECTION_MAX_ITERATIONS as u32,
-                check_interval,
-                pass == 0,
-            )?;
+            let r = self
+                .backend
+                .projection_pass(projection_limits(check_interval), pass == 0)?;
             report.iterations += r.iterations;
             report.relative_residual = r.relative_residual;
             report.converged &= r.converged;

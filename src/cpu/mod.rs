@@ -21,6 +21,7 @@ pub use crate::step::statistics::cpu as statistics;
 pub use crate::step::stress::cpu as stress;
 
 use crate::backend::{Backend, Skips};
+use crate::numerics::{CgLimits, Preconditioner};
 use crate::params::Params;
 use crate::state::*;
 use crate::Result;
@@ -153,11 +154,14 @@ impl Backend for CpuBackend {
     }
     fn pressure_solve(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        preconditioner: crate::numerics::Preconditioner,
+        limits: CgLimits,
+        preconditioner: Preconditioner,
     ) -> Result<CgReport> {
+        let CgLimits {
+            tolerance,
+            max_iterations,
+            check_interval,
+        } = limits;
         Ok(self.timed("pressure_solve", |s| {
             let g = s.params.grid();
             pressure_solve::pressure_solve(
@@ -173,11 +177,14 @@ impl Backend for CpuBackend {
     }
     fn packing_correction(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        preconditioner: crate::numerics::Preconditioner,
+        limits: CgLimits,
+        preconditioner: Preconditioner,
     ) -> Result<CgReport> {
+        let CgLimits {
+            tolerance,
+            max_iterations,
+            check_interval,
+        } = limits;
         Ok(self.timed("packing_correction", |s| {
             let g = s.params.grid();
             packing_correction::packing_assemble(&s.params, &mut s.fields);
@@ -219,13 +226,8 @@ impl Backend for CpuBackend {
             gather_advect::gather_advect(&s.params, &s.fields, &mut s.parcels, &mut s.stats)
         })
     }
-    fn projection_pass(
-        &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        _check_interval: u32,
-        first: bool,
-    ) -> Result<CgReport> {
+    fn projection_pass(&mut self, limits: CgLimits, first: bool) -> Result<CgReport> {
+        let (tolerance, max_iterations) = (limits.tolerance, limits.max_iterations);
         Ok(self.timed("packing_projection", |s| {
             packing_projection::projection_pass(
                 &s.params,

@@ -24,6 +24,7 @@ use super::statistics::StatisticsKernels;
 use super::stress::StressKernels;
 use super::GpuContext;
 use crate::backend::{Backend, Skips};
+use crate::numerics::{CgLimits, Preconditioner};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::{Error, Result};
@@ -458,11 +459,14 @@ impl Backend for GpuBackend {
     }
     fn pressure_solve(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        preconditioner: crate::numerics::Preconditioner,
+        limits: CgLimits,
+        preconditioner: Preconditioner,
     ) -> Result<CgReport> {
+        let CgLimits {
+            tolerance,
+            max_iterations,
+            check_interval,
+        } = limits;
         self.cg_solve(
             CgSystem::Pressure,
             "pressure_solve",
@@ -475,11 +479,14 @@ impl Backend for GpuBackend {
     }
     fn packing_correction(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        preconditioner: crate::numerics::Preconditioner,
+        limits: CgLimits,
+        preconditioner: Preconditioner,
     ) -> Result<CgReport> {
+        let CgLimits {
+            tolerance,
+            max_iterations,
+            check_interval,
+        } = limits;
         self.pass("packing_correction", |pass, k, b| {
             k.packing_correction.encode_assemble(pass, b)
         });
@@ -520,13 +527,12 @@ impl Backend for GpuBackend {
         });
         self.sums_current = true;
     }
-    fn projection_pass(
-        &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        first: bool,
-    ) -> Result<CgReport> {
+    fn projection_pass(&mut self, limits: CgLimits, first: bool) -> Result<CgReport> {
+        let CgLimits {
+            tolerance,
+            max_iterations,
+            check_interval,
+        } = limits;
         let on_parcels = self.buffers.host_params.projection_operator
             == crate::params::PROJECTION_OPERATOR_PARCELS;
         let built = self.kernels.packing_projection.as_ref();

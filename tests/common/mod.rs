@@ -42,6 +42,19 @@ parcels = 2000
     format!("name = \"{name}\"\n{HEAD}{rest}")
 }
 
+/// A CG's limits: relative tolerance, iteration cap, iterations between convergence checks.
+pub fn cg(
+    tolerance: f32,
+    max_iterations: u32,
+    check_interval: u32,
+) -> fluidbed::numerics::CgLimits {
+    fluidbed::numerics::CgLimits {
+        tolerance,
+        max_iterations,
+        check_interval,
+    }
+}
+
 /// A case from `cases/` with `--set`-style overrides.
 pub fn shipped_case(name: &str, overrides: &[&str]) -> Case {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();

@@ -43,8 +43,12 @@ fn packing_correction_matches_cpu() {
             return;
         };
         let pc = Preconditioner::Multigrid;
-        let rc = cpu.packing_correction(1e-6, 1000, 4, pc).unwrap();
-        let rg = gpu.packing_correction(1e-6, 1000, 4, pc).unwrap();
+        let rc = cpu
+            .packing_correction(crate::common::cg(1e-6, 1000, 4), pc)
+            .unwrap();
+        let rg = gpu
+            .packing_correction(crate::common::cg(1e-6, 1000, 4), pc)
+            .unwrap();
         println!("model {model}\ncpu {rc:?}\ngpu {rg:?}");
         assert!(rc.converged && rg.converged && rc.iterations > 0);
         cpu.packing_move();
@@ -173,7 +177,7 @@ fn packing_move_keeps_the_weighted_share_of_u_c_on_both_backends() {
         b.upload(&parcels, &fields).unwrap();
         b.set_params(&p).unwrap();
         let r = b
-            .packing_correction(1e-6, 1000, 4, Preconditioner::Multigrid)
+            .packing_correction(crate::common::cg(1e-6, 1000, 4), Preconditioner::Multigrid)
             .unwrap();
         assert!(r.converged && r.iterations > 0);
         b.packing_move();

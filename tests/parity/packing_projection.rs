@@ -207,10 +207,10 @@ fn projection_pass_on_both(
     }
     let max_iterations = PROJECTION_MAX_ITERATIONS as u32;
     let rc = cpu
-        .projection_pass(1e-6, max_iterations, 4, pass == 0)
+        .projection_pass(crate::common::cg(1e-6, max_iterations, 4), pass == 0)
         .unwrap();
     let rg = gpu
-        .projection_pass(1e-6, max_iterations, 4, pass == 0)
+        .projection_pass(crate::common::cg(1e-6, max_iterations, 4), pass == 0)
         .unwrap();
     println!("pass {pass}: cpu {rc:?}\ngpu {rg:?}");
     assert!(rc.converged && rg.converged);

@@ -94,7 +94,9 @@ fn cg_solves_the_manufactured_system(kind: BackendKind, name: &str) -> Option<Ve
     let mut iterations = Vec::new();
     for (pc, k) in MANUFACTURED_SOLVES {
         be.upload(&parcels, &fields).unwrap();
-        let rep = be.pressure_solve(tol, 2000, k, pc).unwrap();
+        let rep = be
+            .pressure_solve(crate::common::cg(tol, 2000, k), pc)
+            .unwrap();
         iterations.push(rep.iterations);
         let (_, f) = download(be.as_mut());
         let p: Vec<f64> = f.pressure.iter().map(|&v| v as f64).collect();
@@ -221,7 +223,9 @@ fn pcg_converges_multigrid_much_faster(kind: BackendKind, name: &str) {
     let mut iterations = Vec::new();
     for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
         be.upload(&parcels, &fields).unwrap();
-        let rep = be.pressure_solve(1e-6, 5000, 1, pc).unwrap();
+        let rep = be
+            .pressure_solve(crate::common::cg(1e-6, 5000, 1), pc)
+            .unwrap();
         let (_, f) = download(be.as_mut());
         let p: Vec<f64> = f.pressure.iter().map(|&v| v as f64).collect();
         let ap = apply_f64(&params, &fields, &p);
@@ -286,8 +290,12 @@ fn pressure_solve_matches_cpu_on_the_step_system() {
     for pc in [Preconditioner::Jacobi, Preconditioner::Multigrid] {
         cpu.upload(&parcels, &start).unwrap();
         gpu.upload(&parcels, &start).unwrap();
-        let rc = cpu.pressure_solve(1e-6, 1000, 8, pc).unwrap();
-        let rg = gpu.pressure_solve(1e-6, 1000, 8, pc).unwrap();
+        let rc = cpu
+            .pressure_solve(crate::common::cg(1e-6, 1000, 8), pc)
+            .unwrap();
+        let rg = gpu
+            .pressure_solve(crate::common::cg(1e-6, 1000, 8), pc)
+            .unwrap();
         println!("{pc:?}\ncpu {rc:?}\ngpu {rg:?}");
         assert!(rc.converged && rg.converged);
         // Same algorithm, f32 vs f64 dot products (and f32 rounding inside the V-cycle).
@@ -341,7 +349,9 @@ fn multigrid_solves_on_one_two_and_five_level_grids() {
             for be in backends.iter_mut() {
                 be.upload(&parcels, &f).unwrap();
                 be.set_params(&params).unwrap();
-                let rep = be.pressure_solve(1e-6, 500, 4, pc).unwrap();
+                let rep = be
+                    .pressure_solve(crate::common::cg(1e-6, 500, 4), pc)
+                    .unwrap();
                 let name = be.name();
                 println!(
                     "{nx} x {ny} ({} levels), {pc:?}, {name}: {rep:?}",

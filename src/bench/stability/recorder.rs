@@ -3,7 +3,7 @@
 //! plain run bit for bit.
 
 use crate::backend::Backend;
-use crate::numerics::Preconditioner;
+use crate::numerics::{CgLimits, Preconditioner};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
 use crate::Result;
@@ -76,26 +76,20 @@ impl<B: Backend> Backend for Recorded<B> {
     }
     fn pressure_solve(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
+        limits: CgLimits,
         preconditioner: Preconditioner,
     ) -> Result<CgReport> {
-        self.inner
-            .pressure_solve(tolerance, max_iterations, check_interval, preconditioner)
+        self.inner.pressure_solve(limits, preconditioner)
     }
     fn correct(&mut self) {
         self.inner.correct()
     }
     fn packing_correction(
         &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        preconditioner: crate::numerics::Preconditioner,
+        limits: CgLimits,
+        preconditioner: Preconditioner,
     ) -> Result<CgReport> {
-        self.inner
-            .packing_correction(tolerance, max_iterations, check_interval, preconditioner)
+        self.inner.packing_correction(limits, preconditioner)
     }
     fn packing_move(&mut self) {
         self.inner.packing_move()
@@ -103,15 +97,8 @@ impl<B: Backend> Backend for Recorded<B> {
     fn gather_advect(&mut self) {
         self.inner.gather_advect()
     }
-    fn projection_pass(
-        &mut self,
-        tolerance: f32,
-        max_iterations: u32,
-        check_interval: u32,
-        first: bool,
-    ) -> Result<CgReport> {
-        self.inner
-            .projection_pass(tolerance, max_iterations, check_interval, first)
+    fn projection_pass(&mut self, limits: CgLimits, first: bool) -> Result<CgReport> {
+        self.inner.projection_pass(limits, first)
     }
     fn projection_move(&mut self) {
         self.inner.projection_move()
