@@ -230,9 +230,9 @@ fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
 }
 
 /// The parcel operator holds εmax alone (no correction): a bed at rest must stay as still as
-/// with the correction, although the push's noise from the parcels' positions in K kept it
-/// jittering (26 mm in the last 0.4 s) until the velocities kept only what stops the approach,
-/// and the distributor supported its half cell (docs/decisions/0022).
+/// with the correction. Kept in the velocities, its push's noise from the parcels' positions in
+/// K kept the bed jittering (26 mm in the last 0.4 s); the velocities take the faces' w instead,
+/// and the distributor supports its half cell (docs/decisions/0022).
 fn bed_without_inflow_settles_and_stays_still_with_the_parcel_operator(
     b: BackendChoice,
     test: &str,

@@ -108,8 +108,9 @@ fn packing_projection_matches_cpu() {
     assert_sums_are_a_scatter(&params, &pg, &fg);
 }
 
-/// The same on the parcel operator (`numerics.packing_projection_operator = "parcels"`): K from
-/// the block moments, the active set, the push and the limited move, on both backends.
+/// The same on the parcel operator (`numerics.packing_projection_operator = "parcels"`): the
+/// faces' w in the velocities, then K from the block moments, the active set, the push and the
+/// move, on both backends.
 #[test]
 fn packing_projection_on_parcels_matches_cpu() {
     let parcels_operator = fluidbed::params::PROJECTION_OPERATOR_PARCELS;

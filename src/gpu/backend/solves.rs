@@ -114,6 +114,32 @@ impl GpuBackend {
                 .and_then(|p| p.parcels.as_ref())
                 .expect("built by projection_pass")
         }
+        let mut report = CgReport {
+            converged: true,
+            ..Default::default()
+        };
+        if first {
+            // The velocities take the faces' w (cpu::packing_projection::projection_pass), the
+            // sums refilled where they would leave the parcels.
+            self.pass("packing_projection", |pass, k, b| {
+                let p = k.packing_projection.as_ref().expect("built");
+                p.encode_assemble(pass, b)
+            });
+            report = self.cg_solve(
+                CgSystem::Projection,
+                "packing_projection",
+                "projection_potential",
+                tolerance,
+                max_iterations,
+                check_interval,
+                crate::numerics::Preconditioner::Jacobi,
+            )?;
+            self.pass("packing_projection", |pass, k, b| {
+                let p = k.packing_projection.as_ref().expect("built");
+                p.encode_velocity(pass, b);
+                p.encode_apply(pass, b, &k.scatter);
+            });
+        }
         self.pass("packing_projection", |pass, k, b| {
             let excess = &k
                 .packing_projection
@@ -122,10 +148,6 @@ impl GpuBackend {
                 .projection_excess;
             parcels(k).encode_assemble(pass, b, &k.scatter, excess, first)
         });
-        let mut report = CgReport {
-            converged: true,
-            ..Default::default()
-        };
         let joined = self.buffers.buffer("projection_joined").clone();
         for _ in 0..ACTIVE_SET_ROUNDS {
             let s = self.cg_solve_scalars(
@@ -141,7 +163,7 @@ impl GpuBackend {
             let r = cg_report(&s);
             report.iterations += r.iterations.max(1);
             report.relative_residual = r.relative_residual;
-            report.converged = r.converged;
+            report.converged &= r.converged;
             self.encoder().clear_buffer(&joined, 0, None);
             self.pass("packing_projection", |pass, k, b| {
                 parcels(k).encode_join(pass, b)
@@ -155,11 +177,11 @@ impl GpuBackend {
                 parcels(k).encode_faces(pass, b)
             });
         }
-        self.pass("packing_projection", |pass, k, b| {
-            parcels(k).encode_keep(pass, b, first);
-            let p = k.packing_projection.as_ref().expect("built");
-            p.encode_velocity(pass, b)
-        });
+        if first {
+            self.pass("packing_projection", |pass, k, b| {
+                parcels(k).encode_keep_first(pass, b)
+            });
+        }
         Ok(report)
     }
 

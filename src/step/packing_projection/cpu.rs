@@ -324,6 +324,21 @@ pub fn projection_pass(
     first: bool,
 ) -> CgReport {
     let on_parcels = p.projection_operator == PROJECTION_OPERATOR_PARCELS;
+    let mut faces = CgReport {
+        converged: true,
+        ..Default::default()
+    };
+    if on_parcels && first && p.dt > 0.0 {
+        // The velocities take the face projection's w, a pressure at εmax that is zero across
+        // every free surface; the parcel operator then corrects the positions only. Its own
+        // push, kept in the velocities, held a bed at 1.5 Umf packed (docs/decisions/0022).
+        projection_predicted_fraction(p, parcels, w, f);
+        projection_excess(p, f);
+        projection_assemble(p, f);
+        faces = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
+        projection_velocity(p, f);
+        projection_apply(p, f, parcels);
+    }
     match (first, on_parcels) {
         (true, true) => parcel_start(parcels, &mut w.parcels),
         (false, true) => parcel_apply(parcels, &w.parcels),
@@ -355,8 +370,11 @@ pub fn projection_pass(
             max_iterations,
             first,
         );
-        projection_velocity(p, f);
-        return r;
+        return CgReport {
+            iterations: faces.iterations + r.iterations,
+            converged: faces.converged && r.converged,
+            ..r
+        };
     }
     projection_assemble(p, f);
     let r = projection_solve(&p.grid(), f, &mut w.cg, tolerance, max_iterations);
@@ -514,11 +532,14 @@ mod tests {
         // As with the faces (same floor, CG tolerance and CIC quanta), in one pass.
         let after = max_scattered(&p, &parcels);
         assert!(after <= 0.6 + 1e-4 + 4e-5, "{after}");
-        // Every parcel stops to within the fall the floor leaves (1.7e-3 m/s, see above) and
-        // none is sent up: the velocity keeps only what stops the approach. The bottom row
-        // moves into the distributor's half cell, where only the wall's support reaches it.
+        // The velocities are the faces' (the same first solve as the face test above): every
+        // parcel slows alike to the fall the floor leaves, 1.7e-3 ± 0.35e-3 m/s.
         for (k, v) in parcels.vel.iter().enumerate() {
-            assert!(v[1] <= 0.0 && v[1] > -3e-3, "parcel {k} moves at {}", v[1]);
+            assert!(
+                v[1] < 0.0 && (v[1] + 1.67e-3).abs() < 3.5e-4,
+                "parcel {k} moves at {}",
+                v[1]
+            );
             assert!(v[0].abs() < 1e-4, "parcel {k} pushed sideways: {v:?}");
         }
     }

@@ -4,7 +4,7 @@
 //! the move, which adds the moved parcels to the next step's sums. With the parcel operator
 //! (`projection_parcels.wgsl`, CPU twin `crate::cpu::projection_parcels`) K from the
 //! parcels' block moments, the pressure's CG with K's rows (`projection_parcels_cg.wgsl`), the
-//! active set's joins and the limited move.
+//! active set's joins and the move, after the faces' w in the velocities.
 
 use crate::gpu::pressure_solve::PressureSolveKernels;
 use crate::gpu::scatter::{ScatterKernels, SCATTER_RUN};
@@ -57,7 +57,6 @@ pub struct ParcelKernels {
     pub parcel_faces: Kernel,
     pub parcel_join: Kernel,
     pub parcel_keep_first: Kernel,
-    pub parcel_keep_later: Kernel,
     pub parcel_move: Kernel,
     /// The pressure's CG with K's start and operator, preconditioned by a V-cycle of
     /// `parcel_faces`' five-point system.
@@ -102,7 +101,6 @@ impl PackingProjectionKernels {
                     parcel_faces: kernel("parcel_faces")?,
                     parcel_join: kernel("parcel_join")?,
                     parcel_keep_first: kernel("parcel_keep_first")?,
-                    parcel_keep_later: kernel("parcel_keep_later")?,
                     parcel_move: kernel("parcel_move")?,
                     solve: PressureSolveKernels::with_operator(
                         ctx,
@@ -206,14 +204,9 @@ impl ParcelKernels {
         self.parcel_join.dispatch(pass, b.n_cells());
     }
 
-    /// After the rounds: φ (and the first pass's λ).
-    pub fn encode_keep(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers, first: bool) {
-        let keep = if first {
-            &self.parcel_keep_first
-        } else {
-            &self.parcel_keep_later
-        };
-        keep.dispatch(pass, b.n_cells());
+    /// After the first pass's rounds: its λ, the next step's start.
+    pub fn encode_keep_first(&self, pass: &mut wgpu::ComputePass<'_>, b: &GpuBuffers) {
+        self.parcel_keep_first.dispatch(pass, b.n_cells());
     }
 
     /// After the last pass: the sums cleared, every parcel moved and added again.

@@ -21,11 +21,12 @@
 //!   there changes no εp and K cannot see it; a parcel there gets the push of the interval beside
 //!   it, as the packed cells above carry theirs. Without it, parcels on the distributor fell
 //!   freely and bounced.
-//! - **The velocity keeps only what stops the approach** (`kept_velocity`; Snider 2001,
-//!   OpenFOAM's `applyLimiting`): the parcels move by the whole push, but a velocity component
-//!   keeps only the part that cancels its motion against the push. The push's noise, from the
-//!   parcels' positions in K, then moves parcels without making them move on; kept whole, it
-//!   left a bed at rest jittering (docs/decisions/0022).
+//! - **Positions only.** The parcels move by the whole push, and their velocities are those the
+//!   face projection (`cpu::packing_projection`) left before the first pass: its w = −∇φ is a
+//!   pressure at εmax that vanishes across every free surface. This operator's own push cannot
+//!   be kept in the velocities: kept whole, its noise (from the parcels' positions in K) left a
+//!   bed at rest jittering; kept only where it stops an approach, it held a bed at 1.5 Umf
+//!   packed (docs/decisions/0022).
 
 use crate::cpu::gather_advect::advect;
 use crate::cpu::pressure_solve::{operator_solve, CgWork, System};
@@ -447,14 +448,9 @@ pub fn parcel_pass(
             w.kick[k] = push_at(p, &g, &w.lambda, x, y);
         }
     }
-    // `parcel_keep_first` / `parcel_keep_later`.
+    // `parcel_keep_first`: the next step's start (φ stays the faces').
     if first {
-        f.projection_potential.copy_from_slice(&w.lambda);
         f.projection_first_potential.copy_from_slice(&w.lambda);
-    } else {
-        for (a, b) in f.projection_potential.iter_mut().zip(&w.lambda) {
-            *a += b;
-        }
     }
     report
 }
@@ -485,19 +481,9 @@ pub fn parcel_apply(parcels: &mut Parcels, w: &ParcelWork) {
     }
 }
 
-/// The part of a push component `push` that a velocity component `v` keeps: it may stop the
-/// parcel's motion against the push, never reverse it nor add to a motion along it (m/s).
-pub fn kept_velocity(v: f32, push: f32) -> f32 {
-    if push > 0.0 {
-        push.min((-v).max(0.0))
-    } else {
-        push.max((-v).min(0.0))
-    }
-}
-
-/// The move: every parcel by Δt (v + the last push), bounced as `gather_advect` bounces it; each
-/// velocity component keeps of the step's whole push only `kept_velocity` (its sign flipped
-/// where the wall bounced it).
+/// The move: every parcel by Δt (v + the last push), bounced as `gather_advect` bounces it; its
+/// velocity is the one it had before the first pass (the faces' w included), its sign flipped
+/// where the wall bounced it.
 pub fn parcel_move(p: &Params, parcels: &mut Parcels, w: &ParcelWork, stats: &mut StepStats) {
     let h = p.grid().height();
     for k in 0..parcels.len() {
@@ -515,8 +501,8 @@ pub fn parcel_move(p: &Params, parcels: &mut Parcels, w: &ParcelWork, stats: &mu
         let bounced = parcels.vel[k];
         let sign = |after: f32, before: f32| if after == before { 1.0 } else { -1.0 };
         parcels.vel[k] = [
-            sign(bounced[0], moved[0]) * (ux + kept_velocity(ux, moved[0] - ux)),
-            sign(bounced[1], moved[1]) * (uy + kept_velocity(uy, moved[1] - uy)),
+            sign(bounced[0], moved[0]) * ux,
+            sign(bounced[1], moved[1]) * uy,
         ];
     }
 }
@@ -679,19 +665,5 @@ mod tests {
                 );
             }
         }
-    }
-
-    #[test]
-    fn the_velocity_keeps_only_what_stops_the_approach() {
-        // Falling at 0.3 m/s, pushed up by 0.5: stops (keeps 0.3), the rest only moves it.
-        assert_eq!(kept_velocity(-0.3, 0.5), 0.3);
-        // Falling at 0.3, pushed up by 0.1: slows to 0.2.
-        assert_eq!(kept_velocity(-0.3, 0.1), 0.1);
-        // Already rising: the push adds nothing.
-        assert_eq!(kept_velocity(0.2, 0.5), 0.0);
-        // The same downward.
-        assert_eq!(kept_velocity(0.4, -1.0), -0.4);
-        assert_eq!(kept_velocity(-0.4, -1.0), 0.0);
-        assert_eq!(kept_velocity(0.0, 0.0), 0.0);
     }
 }

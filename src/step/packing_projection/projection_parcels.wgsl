@@ -1,6 +1,6 @@
 // projection_parcels.wgsl — pass 6b on the parcel operator (`numerics.packing_projection_operator
 // = "parcels"`, docs/decisions/0022): K from the parcels' block moments, D and the active set,
-// each parcel's push −∇Λ and the limited move. CPU twin and the equations:
+// each parcel's push −∇Λ and the move (positions only). CPU twin and the equations:
 // parcels_cpu.rs (each entry point here is a function there). The CG is the
 // pressure's with this operator (projection_parcels_cg.wgsl); Rust side:
 // gpu.rs. Composed after packing_projection.wgsl (its bindings, `dense`,
@@ -333,23 +333,13 @@ fn parcel_join(@builtin(global_invocation_id) gid: vec3<u32>,
     }
 }
 
-// After the rounds: φ and the first pass's λ (the next step's start), or φ += λ.
+// After the first pass's rounds: its λ, the next step's start (φ stays the faces').
 @compute @workgroup_size(WG)
 fn parcel_keep_first(@builtin(global_invocation_id) gid: vec3<u32>,
                      @builtin(num_workgroups) nwg: vec3<u32>) {
     let c = linear_index(gid, nwg);
     if (c < n_cells()) {
-        projection_potential[c] = projection_lambda[c];
         projection_first_potential[c] = projection_lambda[c];
-    }
-}
-
-@compute @workgroup_size(WG)
-fn parcel_keep_later(@builtin(global_invocation_id) gid: vec3<u32>,
-                     @builtin(num_workgroups) nwg: vec3<u32>) {
-    let c = linear_index(gid, nwg);
-    if (c < n_cells()) {
-        projection_potential[c] += projection_lambda[c];
     }
 }
 
@@ -431,18 +421,10 @@ fn parcel_apply(@builtin(global_invocation_id) gid: vec3<u32>,
     run_finish(&state);
 }
 
-// parcels_cpu.rs kept_velocity.
-fn kept_velocity(v: f32, push: f32) -> f32 {
-    if (push > 0.0) {
-        return min(push, max(-v, 0.0));
-    }
-    return max(push, min(-v, 0.0));
-}
-
 // One invocation per SCATTER_RUN consecutive parcels: each live parcel moved by Δt (v + the
-// last push) and bounced; each velocity component keeps of the step's push only what stops its
-// approach (its sign flipped where the wall bounced it); added to the next step's sums unless
-// it left the column.
+// last push) and bounced; its velocity the one before the first pass (the faces' w included),
+// its sign flipped where the wall bounced it; added to the next step's sums unless it left the
+// column.
 @compute @workgroup_size(WG)
 fn parcel_move(@builtin(global_invocation_id) gid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -470,8 +452,7 @@ fn parcel_move(@builtin(global_invocation_id) gid: vec3<u32>,
         let u = projection_start_velocity[k];
         let sx = select(-1.0, 1.0, b.z == moved.x);
         let sy = select(-1.0, 1.0, b.w == moved.y);
-        let v = vec2<f32>(sx * (u.x + kept_velocity(u.x, moved.x - u.x)),
-                          sy * (u.y + kept_velocity(u.y, moved.y - u.y)));
+        let v = vec2<f32>(sx * u.x, sy * u.y);
         parcel_vel[k] = v;
         run_add(&state, b.xy, v, parcel_drag[k]);
     }

@@ -459,8 +459,8 @@ pub const KEYS: &[Key] = &[
         ": `faces` solves −∇·(εp ∇φ) on the faces and interpolates the push, with the implicit \
         correction beside it; `parcels` assembles the operator from the parcels so that one \
         solve removes the excess as the CIC scatter sees it, supports the parcels along the \
-        walls, lets the velocities keep only what stops the parcels' approach, and needs no \
-        correction (docs/decisions/0022)",
+        walls and corrects the positions only, the velocities taking the faces' push first, and \
+        needs no correction (docs/decisions/0022)",
     ),
     key(
         "numerics.convection",
