@@ -83,7 +83,7 @@ fn two_hundred_steps_agree_on_both_backends() {
     // Upwind by name: the shipped bed selects van Leer, which has its own test below. The
     // explicit scheme's own dt_max (the schema default): at the shipped 4e-4 s its stress bounds
     // set Δt from reductions that differ between the backends beyond their last bits.
-    let case = common::reduced_bubbling_bed(&[
+    let case = common::reduced_bubbling_bed_with_limiter(&[
         "numerics.packing=explicit",
         "numerics.dt_max=2e-4",
         "numerics.convection=upwind",
@@ -148,7 +148,7 @@ fn two_hundred_steps_agree_on_both_backends() {
 /// still a thousandth of a parcel's share of a cell — and the pressure drop as above.
 #[test]
 fn two_hundred_steps_agree_with_implicit_packing() {
-    let case = common::reduced_bubbling_bed(&[
+    let case = common::reduced_bubbling_bed_with_limiter(&[
         "numerics.packing=implicit",
         "numerics.packing_tolerance=1e-7",
     ]);
@@ -194,7 +194,7 @@ fn two_hundred_steps_agree_with_implicit_packing() {
 #[test]
 fn two_hundred_steps_agree_with_van_leer_convection() {
     let ramp = "gas.inflow_ramp_time=0.01";
-    let case = common::reduced_bubbling_bed(&[
+    let case = common::reduced_bubbling_bed_with_limiter(&[
         "numerics.packing=explicit",
         "numerics.dt_max=2e-4",
         "numerics.convection=van-leer",
@@ -209,7 +209,7 @@ fn two_hundred_steps_agree_with_van_leer_convection() {
     else {
         return;
     };
-    let upwind = common::reduced_bubbling_bed(&[
+    let upwind = common::reduced_bubbling_bed_with_limiter(&[
         "numerics.packing=explicit",
         "numerics.dt_max=2e-4",
         "numerics.convection=upwind",
@@ -301,7 +301,7 @@ fn cli_run_on_the_gpu_backend_writes_its_outputs() {
 /// three steps of up to nine corrections each.
 #[test]
 fn steps_that_repeat_the_packing_correction_agree_on_both_backends() {
-    let case = common::reduced_bubbling_bed(&["numerics.packing_tolerance=1e-7"]);
+    let case = common::reduced_bubbling_bed_with_limiter(&["numerics.packing_tolerance=1e-7"]);
     let params = Params::from_case(&case, &case_grid(&case));
     let mut parcels = seed_parcels(&case);
     for p in parcels.pos.iter_mut() {
@@ -328,4 +328,42 @@ fn steps_that_repeat_the_packing_correction_agree_on_both_backends() {
     let worst = max_difference(&fc.solids_fraction, &fg.solids_fraction);
     println!("max |Δεp| = {worst:.3e}");
     assert!(worst <= 5e-4, "solids fraction differs by {worst:e}");
+}
+
+/// The paper beds' own guard, the projection at εmax on the parcel operator. Its discrete
+/// choices (D, the active set's joins, the number of passes) amplify rounding: stepped side by
+/// side from one seeded bed the backends agreed bit for bit for ten steps, then the difference
+/// grew by e every ~8 steps (docs/decisions/0022, Next), so 200 steps cannot be held to the
+/// bounds above. Over 20 steps it measured 1.4e-6; the bound is the limiter's 200-step 1e-4.
+#[test]
+fn twenty_steps_with_the_paper_beds_guard_agree_on_both_backends() {
+    let case = common::reduced_bubbling_bed(&[]);
+    let params = Params::from_case(&case, &case_grid(&case));
+    assert_eq!(params.packing_projection, 1, "the shipped bed's guard");
+    assert_eq!(
+        params.projection_operator,
+        fluidbed::params::PROJECTION_OPERATOR_PARCELS
+    );
+    let Some(ctx) =
+        require_gpu_or_skip("twenty_steps_with_the_paper_beds_guard_agree_on_both_backends")
+    else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend builds");
+    let (tg, pg, fg) = run(&case, gpu, 20);
+    let (tc, pc, fc) = run(&case, CpuBackend::new(params), 20);
+    assert!((tg - tc).abs() <= 1e-6 * tc, "time: cpu {tc}, gpu {tg}");
+    assert_eq!(pc.alive_count(), pg.alive_count());
+    let worst = max_difference(&fc.solids_fraction, &fg.solids_fraction);
+    let g = case_grid(&case);
+    let (dpc, dpg) = (
+        probes::pressure_drop(&g, &fc),
+        probes::pressure_drop(&g, &fg),
+    );
+    println!("paper guard, 20 steps: max |Δεp| = {worst:.3e}; pressure drop cpu {dpc:.3} Pa, gpu {dpg:.3} Pa");
+    assert!(worst <= 1e-4, "solids fraction differs by {worst:e}");
+    assert!(
+        (dpc - dpg).abs() <= 1e-3 * dpc.abs(),
+        "pressure drop cpu {dpc} vs gpu {dpg}"
+    );
 }

@@ -238,14 +238,19 @@ fn check_bound_moved(label: &str, ny: usize, skipped: &[Step]) {
     );
 }
 
+/// Each model with the limiter and the implicit correction, whose move the second-scatter skip
+/// is about (the paper beds' projection has no correction to skip).
 fn models() -> Vec<(&'static str, Case)> {
     ["ktgf-stress", "ktgf-pressure", "mppic"]
         .into_iter()
         .map(|m| (m, format!("model.stress={m}")))
-        .map(|(m, set)| (m, common::reduced_bubbling_bed(&[&set])))
+        .map(|(m, set)| (m, common::reduced_bubbling_bed_with_limiter(&[&set])))
         .chain([(
             "mppic, explicit packing",
-            common::reduced_bubbling_bed(&["model.stress=mppic", "numerics.packing=explicit"]),
+            common::reduced_bubbling_bed_with_limiter(&[
+                "model.stress=mppic",
+                "numerics.packing=explicit",
+            ]),
         )])
         .collect()
 }

@@ -100,7 +100,6 @@ on_both_backends!(
     bed_without_inflow_settles_and_stays_still_with_ktgf_stress,
     bed_without_inflow_settles_and_stays_still_with_ktgf_pressure,
     bed_without_inflow_settles_and_stays_still_with_mppic,
-    bed_without_inflow_settles_and_stays_still_with_the_parcel_operator,
     bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted,
     strongest_jet_completes,
 );
@@ -225,26 +224,7 @@ fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
         &[
             "model.limiter_threshold=1",
             "numerics.packing_projection=true",
-        ],
-    );
-}
-
-/// The parcel operator holds εmax alone (no correction): a bed at rest must stay as still as
-/// with the correction. Kept in the velocities, its push's noise from the parcels' positions in
-/// K kept the bed jittering (26 mm in the last 0.4 s); the velocities take the faces' w instead,
-/// and the distributor supports its half cell (docs/decisions/0022).
-fn bed_without_inflow_settles_and_stays_still_with_the_parcel_operator(
-    b: BackendChoice,
-    test: &str,
-) {
-    assert_settles_and_stays_still(
-        b,
-        test,
-        "ktgf-stress",
-        &[
-            "model.limiter_threshold=1",
-            "numerics.packing_projection=true",
-            "numerics.packing_projection_operator=parcels",
+            "numerics.packing_projection_operator=faces",
         ],
     );
 }

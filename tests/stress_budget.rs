@@ -110,26 +110,25 @@ fn check_with(model: &str, extra: &[&str], has: &[&str], may: &[&str]) {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// The shipped guard at εmax: no correction and no limiter; the faces' w/Δt acts only in
+/// steps with a cell past εmax, so it is allowed, not required, in this small bed's samples.
 #[test]
 fn ktgf_pressure_has_no_viscous_term() {
-    check(
+    check_with(
         "ktgf-pressure",
         &[],
-        &["solid_pressure", "packing_correction", "gas_pressure"],
+        &["solid_pressure", "gas_pressure"],
+        &["packing_projection"],
     );
 }
 
 #[test]
 fn ktgf_stress_has_every_term_but_the_explicit_limiter() {
-    check(
+    check_with(
         "ktgf-stress",
         &[],
-        &[
-            "solid_pressure",
-            "viscous",
-            "packing_correction",
-            "gas_pressure",
-        ],
+        &["solid_pressure", "viscous", "gas_pressure"],
+        &["packing_projection"],
     );
 }
 
@@ -144,6 +143,7 @@ fn the_projection_keeps_the_correction_on_positions() {
         &[
             "model.limiter_threshold=1",
             "numerics.packing_projection=true",
+            "numerics.packing_projection_operator=faces",
         ],
         &[
             "solid_pressure",
@@ -165,14 +165,19 @@ fn mppic_with_implicit_packing_is_all_packing_correction() {
 fn explicit_packing_shows_the_limiter_and_no_correction() {
     check(
         "ktgf-pressure",
-        &["numerics.packing=explicit", "numerics.dt_max=2e-4"],
+        &[
+            common::LIMITER.as_slice(),
+            &["numerics.packing=explicit", "numerics.dt_max=2e-4"],
+        ]
+        .concat(),
         &["solid_pressure", "limiter", "gas_pressure"],
     );
 }
 
 /// The small bed as `ktgf-stress`, with explicit packing if asked.
 fn parity_case(explicit: bool) -> fluidbed::io::case::Case {
-    let mut set: Vec<&str> = SMALL.to_vec();
+    // With the limiter, so that its term is in the sum.
+    let mut set: Vec<&str> = [SMALL.as_slice(), common::LIMITER.as_slice()].concat();
     set.push("model.stress=ktgf-stress");
     if explicit {
         set.extend(["numerics.packing=explicit", "numerics.dt_max=2e-4"]);

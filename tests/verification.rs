@@ -320,6 +320,7 @@ fn bubbling_bed_carries_its_weight_with_the_packing_projection() {
         &[
             "model.limiter_threshold=1",
             "numerics.packing_projection=true",
+            "numerics.packing_projection_operator=faces",
         ],
     );
 }

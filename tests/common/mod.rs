@@ -67,6 +67,21 @@ pub fn shipped_case(name: &str, overrides: &[&str]) -> Case {
     .unwrap_or_else(|e| panic!("cases/{name} with {overrides:?}: {e}"))
 }
 
+/// The guard the whole-run and correction tests were written against: the shared limiter from
+/// 0.95 εmax with the implicit correction, instead of the paper beds' projection at εmax.
+pub const LIMITER: [&str; 3] = [
+    "model.limiter_threshold=0.95",
+    "numerics.packing_projection=false",
+    "numerics.packing_projection_operator=faces",
+];
+
+/// [`reduced_bubbling_bed`] with the [`LIMITER`] as its guard.
+pub fn reduced_bubbling_bed_with_limiter(extra: &[&str]) -> Case {
+    let mut o = LIMITER.to_vec();
+    o.extend_from_slice(extra);
+    reduced_bubbling_bed(&o)
+}
+
 /// The bubbling bed at reduced size: 30 × 42 cells, 20 000 parcels, plus `extra` overrides.
 pub fn reduced_bubbling_bed(extra: &[&str]) -> Case {
     let mut o = vec!["domain.nx=30", "domain.ny=42", "bed.parcels=20000"];

@@ -47,7 +47,7 @@ mod statistics;
 mod stress;
 
 fn reduced_bed() -> Case {
-    common::reduced_bubbling_bed(&["gas.inflow_ramp_time=0.01"])
+    common::reduced_bubbling_bed_with_limiter(&["gas.inflow_ramp_time=0.01"])
 }
 
 /// The state (and the Params of its last step) after `steps` CPU steps.
