@@ -341,7 +341,7 @@ fn measure(case: &Case, backend: BackendChoice, r: &mut RunResult) {
     r.outcome = match result {
         // An error before the first step (the seeded bed refused, a backend that cannot take
         // the case) is a refusal; after it, a divergence.
-        Err(e) if tally.dts.is_empty() => Outcome::Refused(e.to_string()),
+        Err(e) if !tally.stepping => Outcome::Refused(e.to_string()),
         Err(e) => Outcome::Diverged(e.to_string()),
         Ok(rec) => {
             r.simulated_time = rec.simulated_time;

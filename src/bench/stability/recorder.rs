@@ -13,9 +13,15 @@ use std::rc::Rc;
 /// What a [`Recorded`] backend saw.
 #[derive(Clone, Debug, Default)]
 pub struct Tally {
-    /// The Δt of every step (s), in order (from the per-step `set_params`; the start-up's
-    /// Δt = 0 priming is left out).
+    /// The Δt of every step (s), in order: the last `set_params` Δt at each step's reductions
+    /// (`step_stats`, once a step; a step may set its parameters more than once, e.g. for the
+    /// packing repeats and the projection's passes). The start-up's Δt = 0 priming is left out.
     pub dts: Vec<f32>,
+    /// The Δt of the last `set_params` (s).
+    pub last_dt: f32,
+    /// Whether a step has started (a `set_params` with Δt > 0): an error after it is a
+    /// divergence, not a refusal.
+    pub stepping: bool,
     /// Parcels the gather removed through the outlet, summed over every step's reductions.
     pub parcels_removed: u64,
     /// Of those, the ones the last step removed: they are still in the grid's εp, which comes
@@ -45,9 +51,10 @@ impl<B: Backend> Backend for Recorded<B> {
         self.inner.name()
     }
     fn set_params(&mut self, params: &Params) -> Result<()> {
-        if params.dt > 0.0 {
-            self.tally.borrow_mut().dts.push(params.dt);
-        }
+        let mut tally = self.tally.borrow_mut();
+        tally.last_dt = params.dt;
+        tally.stepping |= params.dt > 0.0;
+        drop(tally);
         self.inner.set_params(params)
     }
     fn upload(&mut self, parcels: &Parcels, fields: &Fields) -> Result<()> {
@@ -106,6 +113,10 @@ impl<B: Backend> Backend for Recorded<B> {
     fn step_stats(&mut self) -> Result<StepStats> {
         let stats = self.inner.step_stats()?;
         let mut tally = self.tally.borrow_mut();
+        if tally.last_dt > 0.0 {
+            let dt = tally.last_dt;
+            tally.dts.push(dt);
+        }
         tally.parcels_removed += stats.parcels_removed as u64;
         tally.removed_by_last_step = stats.parcels_removed as u64;
         drop(tally);
