@@ -98,10 +98,18 @@ on_both_backends!(
     reduced_bubbling_bed_with_mppic_holds_its_packing_limit,
     reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit,
     bed_without_inflow_settles_and_stays_still_with_ktgf_stress,
-    bed_without_inflow_settles_and_stays_still_with_ktgf_pressure,
     bed_without_inflow_settles_and_stays_still_with_mppic,
     bed_blown_out_above_terminal_velocity_keeps_its_mass_accounted,
     strongest_jet_completes,
+);
+
+// The CPU only: its guard is ktgf-stress's, which the GPU runs above, and the GPU's stress pass
+// for ktgf-pressure is held to the CPU's by tests/parity; a second 5 s GPU run of the parcel
+// operator (about 330 s on lavapipe) would put CI past its 20 minutes.
+stability_suite!(
+    cpu_only,
+    Cpu,
+    [bed_without_inflow_settles_and_stays_still_with_ktgf_pressure]
 );
 
 /// What the issue requires of every case of the suite.
