@@ -550,20 +550,7 @@ impl Backend for GpuBackend {
             }
             p.encode_assemble(pass, b)
         });
-        let report = self.cg_solve(
-            CgSystem::Projection,
-            "packing_projection",
-            "projection_potential",
-            tolerance,
-            max_iterations,
-            check_interval,
-            crate::numerics::Preconditioner::Jacobi,
-        )?;
-        self.pass("packing_projection", |pass, k, b| {
-            let p = k.packing_projection.as_ref().expect("built above");
-            p.encode_velocity(pass, b)
-        });
-        Ok(report)
+        self.face_projection_solve(tolerance, max_iterations, check_interval)
     }
     fn projection_move(&mut self) {
         let on_parcels = self.buffers.host_params.projection_operator

@@ -97,9 +97,34 @@ impl GpuBackend {
         Ok(s)
     }
 
+    /// The face projection's solve from the system `encode_assemble` left: φ by the CG with
+    /// Jacobi, then w per face.
+    pub(super) fn face_projection_solve(
+        &mut self,
+        tolerance: f32,
+        max_iterations: u32,
+        check_interval: u32,
+    ) -> Result<CgReport> {
+        let report = self.cg_solve(
+            CgSystem::Projection,
+            "packing_projection",
+            "projection_potential",
+            tolerance,
+            max_iterations,
+            check_interval,
+            crate::numerics::Preconditioner::Jacobi,
+        )?;
+        self.pass("packing_projection", |pass, k, b| {
+            let p = k.packing_projection.as_ref().expect("built");
+            p.encode_velocity(pass, b)
+        });
+        Ok(report)
+    }
+
     /// One projection pass on the parcel operator (`crate::cpu::projection_parcels::parcel_pass`):
-    /// up to the system on the device, then rounds of the active set, each a solve and the
-    /// joins, read back (4 bytes) to decide whether another round runs.
+    /// in the first, the faces' w into the velocities; then the system on the device and rounds
+    /// of the active set, each a solve and the joins, read back (4 bytes) to decide whether
+    /// another round runs.
     pub(super) fn parcel_projection_pass(
         &mut self,
         tolerance: f32,
@@ -125,18 +150,9 @@ impl GpuBackend {
                 let p = k.packing_projection.as_ref().expect("built");
                 p.encode_assemble(pass, b)
             });
-            report = self.cg_solve(
-                CgSystem::Projection,
-                "packing_projection",
-                "projection_potential",
-                tolerance,
-                max_iterations,
-                check_interval,
-                crate::numerics::Preconditioner::Jacobi,
-            )?;
+            report = self.face_projection_solve(tolerance, max_iterations, check_interval)?;
             self.pass("packing_projection", |pass, k, b| {
                 let p = k.packing_projection.as_ref().expect("built");
-                p.encode_velocity(pass, b);
                 p.encode_apply(pass, b, &k.scatter);
             });
         }
