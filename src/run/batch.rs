@@ -1,7 +1,11 @@
 //! Many runs, `jobs` at a time, each in its own folder, reusing a folder that already holds a
-//! finished run of exactly the same case (`fluidbed report`, `fluidbed bench accuracy`).
+//! finished run of exactly the same case and continuing one that a killed batch left at a
+//! checkpoint (`fluidbed report`, `fluidbed bench accuracy`).
 
-use super::{case_toml, run_case, without_run_id, BackendChoice, RunOptions};
+use super::{
+    case_toml, checkpoint_path, load_checkpoint_for, run_case, without_run_id, BackendChoice,
+    RunOptions,
+};
 use crate::io::case::Case;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -115,19 +119,25 @@ pub fn run_batch_each(
                 let how = if reusable(&run.dir, &run.case) {
                     Ok("reused")
                 } else {
+                    let restart = resumable(&run.dir, &run.case);
+                    let continued = restart.is_some();
                     let opts = RunOptions {
                         backend: run.backend,
                         out_dir: run.dir.clone(),
                         force: true,
                         progress: false,
-                        restart: None,
+                        restart,
                         label: Some(format!("{label} run {}", run.name)),
                     };
                     let cpu = thread_cpu_seconds();
-                    let ran = run_case(&run.case, &opts).map(|()| "ran");
+                    let ran = run_case(&run.case, &opts)
+                        .map(|()| if continued { "continued" } else { "ran" });
+                    // A continued run's CPU time before the kill is unknown: null, not a part.
+                    let cpu = (!continued).then(|| thread_cpu_seconds() - cpu);
                     let timing = serde_json::json!({
                         "wall_seconds": t.elapsed().as_secs_f64(),
-                        "thread_cpu_seconds": thread_cpu_seconds() - cpu,
+                        "thread_cpu_seconds": cpu,
+                        "continued": continued,
                     });
                     // Timing is a convenience for benchmarks: a run without it is still a run.
                     let _ = crate::io::output::write_atomic(
@@ -168,6 +178,15 @@ pub fn run_batch_each(
     failures.into_inner().expect("failures")
 }
 
+/// The checkpoint a killed batch left in `dir`, when it was written by `case` before its end
+/// time: the run continues from there (a CPU run bit for bit as if never stopped) instead of
+/// starting again. A checkpoint of any other case is ignored, and the run starts afresh.
+pub fn resumable(dir: &Path, case: &Case) -> Option<PathBuf> {
+    let path = checkpoint_path(dir);
+    let checkpoint = load_checkpoint_for(&path, case).ok()?;
+    (checkpoint.header.solver.time < case.output.end_time).then_some(path)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,5 +219,61 @@ mod tests {
         std::fs::write(dir.join("summary.json"), r#"{"status": "failed"}"#).unwrap();
         assert!(!reusable(&dir, &case));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_batch_continues_a_run_from_its_checkpoint_as_if_never_stopped() {
+        let root = std::env::temp_dir().join(format!("fluidbed_resume_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/hernandez_bubbling.toml");
+        let case = |end: &str| {
+            let o = [
+                "domain.nx=12",
+                "domain.ny=18",
+                "bed.parcels=1500",
+                "output.interval=0.005",
+                "output.checkpoint_interval=0.01",
+                end,
+            ];
+            let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+            crate::io::case::load_case(Path::new(path), &o).unwrap()
+        };
+        let (short, long) = (case("output.end_time=0.01"), case("output.end_time=0.02"));
+        let run = |dir: &str, case: &Case| BatchRun {
+            name: dir.into(),
+            dir: root.join(dir),
+            case: case.clone(),
+            backend: BackendChoice::Cpu,
+        };
+        // What a killed run leaves: a checkpoint before the case's end (here the end of a
+        // shorter run of the same case, which a batch extends the same way).
+        run_batch(
+            &[run("whole", &long), run("stopped", &short)],
+            1,
+            false,
+            "t",
+        )
+        .unwrap();
+        assert_eq!(resumable(&root.join("whole"), &long), None, "finished");
+        assert!(resumable(&root.join("stopped"), &long).is_some());
+        // Another case's checkpoint is not continued: that run starts afresh.
+        let mut other = long.clone();
+        other.gas.inlet_velocity *= 1.1;
+        assert_eq!(resumable(&root.join("stopped"), &other), None);
+        run_batch(&[run("stopped", &long)], 1, false, "t").unwrap();
+        let timing = std::fs::read_to_string(timing_path(&root.join("stopped"))).unwrap();
+        assert!(timing.contains("\"continued\":true"), "{timing}");
+        // On the CPU backend the continued run is the uninterrupted one, row for row.
+        let rows = |dir: &str| {
+            let text = std::fs::read_to_string(root.join(dir).join("probes.csv")).unwrap();
+            text.lines()
+                .filter(|l| !l.starts_with('#'))
+                .map(|l| l.to_string())
+                .collect::<Vec<_>>()
+        };
+        assert!(rows("whole").len() >= 5, "{:?}", rows("whole"));
+        assert_eq!(rows("stopped"), rows("whole"));
+        assert!(reusable(&root.join("stopped"), &long));
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }
