@@ -159,6 +159,11 @@ pub trait Backend {
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         Ok(Vec::new())
     }
+    /// Host synchronizations since the backend was made: readbacks that wait for the device
+    /// to finish what was submitted (none on the CPU). A benchmark counts them per step.
+    fn host_syncs(&self) -> u64 {
+        0
+    }
 }
 
 /// A boxed backend is a backend, so the CLI can choose one at run time (`Box<dyn Backend>`).
@@ -251,5 +256,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         (**self).take_pass_times()
+    }
+    fn host_syncs(&self) -> u64 {
+        (**self).host_syncs()
     }
 }

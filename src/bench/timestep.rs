@@ -64,6 +64,8 @@ pub struct TimestepResult {
     pub packing_repeats: u64,
     /// Velocity-projection CG iterations over the window's steps (`numerics.packing_projection`).
     pub projection_iterations: u64,
+    /// Readbacks that waited for the device over the window's steps (`Backend::host_syncs`).
+    pub host_syncs: u64,
 }
 
 impl TimestepResult {
@@ -92,6 +94,7 @@ struct Runner {
     packing_iterations: u64,
     packing_repeats: u64,
     projection_iterations: u64,
+    host_syncs: u64,
 }
 
 impl Runner {
@@ -99,8 +102,10 @@ impl Runner {
     fn advance_to(&mut self, t: f64, timed: bool) -> Result<()> {
         while self.solver.time < t {
             let clock = Instant::now();
+            let syncs = self.solver.backend.host_syncs();
             let r = self.solver.step()?;
             if timed {
+                self.host_syncs += self.solver.backend.host_syncs() - syncs;
                 self.wall += clock.elapsed().as_secs_f64();
                 self.dts.push(r.dt as f64);
                 let k = DtLimit::ALL.iter().position(|l| *l == r.dt_limit).unwrap();
@@ -164,6 +169,7 @@ pub fn timestep_bench(
                 packing_iterations: 0,
                 packing_repeats: 0,
                 projection_iterations: 0,
+                host_syncs: 0,
             });
         }
     }
@@ -201,6 +207,7 @@ pub fn timestep_bench(
                 packing_iterations: r.packing_iterations,
                 packing_repeats: r.packing_repeats,
                 projection_iterations: r.projection_iterations,
+                host_syncs: r.host_syncs,
             }
         })
         .collect())
@@ -210,7 +217,7 @@ pub fn timestep_bench(
 /// variant's on the same backend.
 pub fn timestep_table(results: &[TimestepResult]) -> String {
     let mut s = String::from(
-        "| variant | backend | steps | median Δt (s) | min Δt (s) | steps per simulated s | wall s per simulated s | vs first variant | peak εp | Δt set by (steps) | pressure CG iterations per step | packing CG iterations per step | packing repeats | projection CG iterations per step |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| variant | backend | steps | median Δt (s) | min Δt (s) | steps per simulated s | wall s per simulated s | vs first variant | peak εp | Δt set by (steps) | pressure CG iterations per step | packing CG iterations per step | packing repeats | projection CG iterations per step | host synchronizations per step |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
         let first = results
@@ -225,7 +232,7 @@ pub fn timestep_table(results: &[TimestepResult]) -> String {
             .map(|(l, n)| format!("{} {n}", l.as_str()))
             .collect();
         s.push_str(&format!(
-            "| {} | {} | {} | {:.3e} | {:.3e} | {:.0} | {:.1} | {:.2} | {:.4} | {} | {:.2} | {:.2} | {} | {:.1} |\n",
+            "| {} | {} | {} | {:.3e} | {:.3e} | {:.0} | {:.1} | {:.2} | {:.4} | {} | {:.2} | {:.2} | {} | {:.1} | {:.2} |\n",
             r.variant,
             r.backend,
             r.steps,
@@ -240,6 +247,7 @@ pub fn timestep_table(results: &[TimestepResult]) -> String {
             r.per_step(r.packing_iterations),
             r.packing_repeats,
             r.per_step(r.projection_iterations),
+            r.per_step(r.host_syncs),
         ));
     }
     s

@@ -140,6 +140,8 @@ pub struct GpuBackend {
     parcel_last_iterations: u32,
     /// The work that changes nothing, skipped (`Backend::set_skips`).
     skips: Skips,
+    /// Readbacks that waited for the device (`Backend::host_syncs`).
+    host_syncs: u64,
     /// Whether the accumulators hold the sums of the parcels as they are: `gather_advect` and
     /// `packing_move` add the parcels they move, so the next `scatter` only decodes. Sorting
     /// keeps them (integer sums do not depend on the order); an upload does not.
@@ -176,6 +178,7 @@ impl GpuBackend {
             projection_last_iterations: 0,
             parcel_last_iterations: 0,
             skips: Skips::ALL,
+            host_syncs: 0,
             sums_current: false,
         })
     }
@@ -295,6 +298,7 @@ impl GpuBackend {
     fn read_small(&mut self, from: wgpu::Buffer, to: wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
         self.encoder()
             .copy_buffer_to_buffer(&from, 0, &to, 0, bytes);
+        self.host_syncs += 1;
         let submission = self.flush();
         map_and_read(&self.ctx, &to, bytes, submission)
             .map_err(|e| Error::Gpu(format!("GPU readback failed: {e}")))
@@ -617,5 +621,8 @@ impl Backend for GpuBackend {
     }
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         self.take_timestamps()
+    }
+    fn host_syncs(&self) -> u64 {
+        self.host_syncs
     }
 }
