@@ -120,7 +120,7 @@ pub trait Backend {
     /// 6b. With `Params::packing_projection`, after `gather_advect`: one pass of the velocity
     /// projection at εmax (after the first, the last pass's push added to the velocities; then
     /// εp* of the move, the excess past `Params::projection_floor`, the solve with the pressure's
-    /// CG, Jacobi, from what φ holds, on the `projection_*` fields, and w = −∇φ per face).
+    /// CG, multigrid, from what φ holds, on the `projection_*` fields, and w = −∇φ per face).
     fn projection_pass(&mut self, limits: CgLimits, first: bool) -> Result<CgReport>;
     /// 6c. After the last pass: every parcel moved with its velocity plus w, as `gather_advect`
     /// moves it without the projection.

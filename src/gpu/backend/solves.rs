@@ -98,7 +98,7 @@ impl GpuBackend {
     }
 
     /// The face projection's solve from the system `encode_assemble` left: φ by the CG with
-    /// Jacobi, then w per face.
+    /// multigrid, then w per face.
     pub(super) fn face_projection_solve(
         &mut self,
         tolerance: f32,
@@ -112,7 +112,7 @@ impl GpuBackend {
             tolerance,
             max_iterations,
             check_interval,
-            crate::numerics::Preconditioner::Jacobi,
+            crate::numerics::Preconditioner::Multigrid,
         )?;
         self.pass("packing_projection", |pass, k, b| {
             let p = k.packing_projection.as_ref().expect("built");

@@ -187,8 +187,9 @@ fn projection_diagonal(p: &Params, g: &Grid, f: &Fields, c: usize) -> f32 {
     d
 }
 
-/// The solve of φ, warm-started by `projection_assemble` (the pressure's CG with Jacobi: D
-/// changes every step, so there is no hierarchy worth building).
+/// The solve of φ, warm-started by `projection_assemble`: the pressure's CG with one multigrid
+/// V-cycle, its hierarchy coarsened from this step's system (D changes every step); half
+/// Jacobi's iterations.
 pub fn projection_solve(
     g: &Grid,
     f: &mut Fields,
@@ -210,7 +211,7 @@ pub fn projection_solve(
         tolerance,
         max_iterations,
         1,
-        Preconditioner::Jacobi,
+        Preconditioner::Multigrid,
     )
 }
 
