@@ -15,6 +15,25 @@ const TERM_LABELS: [&str; 6] = [
     "gas pressure -grad p / rho_p",
 ];
 
+/// The table's column heads, in [`TERMS`] order.
+const TERM_HEADS: [&str; 6] = [
+    "∇p_p",
+    "viscous",
+    "limiter",
+    "packing u_c/Δt",
+    "projection w/Δt",
+    "gas ∇p/ρp",
+];
+
+/// The table's head row: the run, then one column per term of [`TERMS`].
+fn table_head() -> String {
+    format!(
+        "| run | {} |\n|---|{}\n",
+        TERM_HEADS.join(" | "),
+        "---|".repeat(TERM_HEADS.len())
+    )
+}
+
 /// (mean, p90, net mean) of every term of a run, in [`TERMS`] order; `None` without the file
 /// (a run with no statistics sample, or one written before the budget existed).
 fn run_budget(r: &RunData) -> Result<Option<Vec<(f64, f64, f64)>>> {
@@ -73,8 +92,9 @@ pub(super) fn stress_budget_section(
                     });
                 }
                 None => table.push_str(&format!(
-                    "| {} | – (no stress_budget.csv) | | | | |\n",
-                    r.combo.label()
+                    "| {} | – (no stress_budget.csv) |{}\n",
+                    r.combo.label(),
+                    " |".repeat(TERM_HEADS.len() - 1)
                 )),
             }
         }
@@ -97,9 +117,25 @@ pub(super) fn stress_budget_section(
             )?;
             md.push_str(&format!("![stress budget](figures/{file})\n\n"));
         }
-        md.push_str("| run | ∇p_p | viscous | limiter | packing u_c/Δt | gas ∇p/ρp |\n|---|---|---|---|---|---|\n");
+        md.push_str(&table_head());
         md.push_str(&table);
         md.push('\n');
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_has_a_column_for_every_term() {
+        let head = table_head();
+        let lines: Vec<&str> = head.lines().collect();
+        // The run's column and one per term, in the head and in the rule below it.
+        for line in &lines {
+            assert_eq!(line.matches('|').count(), TERMS.len() + 2, "{line}");
+        }
+        assert!(lines[0].contains("projection w/Δt"));
+    }
 }
