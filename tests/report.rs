@@ -115,6 +115,14 @@ fn report_writes_every_figure_and_reuses_finished_runs() {
     ] {
         assert!(md.contains(section), "{section} missing");
     }
+    // The header names where the ten runs were computed: the CPU backend on this machine.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    assert!(
+        md.contains("cores (10 runs); this report was written on "),
+        "{}",
+        md.lines().take(3).collect::<Vec<_>>().join("\n")
+    );
+    assert!(md.contains(&format!(", {cores} cores")), "the cores");
     // Every figure report.md embeds exists.
     for line in md.lines().filter(|l| l.starts_with("![")) {
         let path = line.split("](").nth(1).unwrap().trim_end_matches(')');

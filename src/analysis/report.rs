@@ -149,6 +149,29 @@ pub struct ReportOptions {
     pub progress: bool,
 }
 
+/// Where the runs were computed: each distinct backend (with its adapter) and machine of their
+/// summaries, with how many runs each.
+fn computed_on(runs: &[RunData]) -> String {
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for r in runs.iter().filter(|r| r.combo.computed_by() == r.combo) {
+        let what = format!(
+            "{} on {}",
+            r.summary["backend"]
+                .as_str()
+                .unwrap_or("an unrecorded backend"),
+            crate::run::machine::describe(&r.summary["machine"])
+        );
+        match seen.iter_mut().find(|(w, _)| *w == what) {
+            Some((_, n)) => *n += 1,
+            None => seen.push((what, 1)),
+        }
+    }
+    seen.iter()
+        .map(|(w, n)| format!("{w} ({n} run{})", if *n == 1 { "" } else { "s" }))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// The first statistics sample of the bubbling bed (s): the paper averages the last 10 s of
 /// 30 s, so a run averages its last 10 s, but none of its start-up (the case's
 /// `statistics.start`, `start_up`); a run too short for both averages from a third of its time.
@@ -288,7 +311,7 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
         "Three solid-stress models × e = 0.90, 0.99 on both beds ({} combinations in {} runs, `{}`: `mppic` has no restitution coefficient, so its e = 0.99 rows read its e = 0.90 run), made by `{}` in {:.0} s of wall time; the runs themselves took {:.0} s (each run's own wall time, summed over the {} runs, whether run now or reused).\n\n\
          - jet bed: {} × {} cells, {} parcels, {} s simulated, the jet opened at {} s (the background alone fluidizing the bed before), statistics every {} s from {:.2} s;\n\
          - bubbling bed: {} × {} cells, {} parcels, {} s simulated, statistics every {} s from {:.2} s.\n\n\
-         Each run's own files (probes.csv, statistics/, probes/, snapshots/, summary.json, case.toml) are in `{}`.\n\n",
+         Each run's own files (probes.csv, statistics/, probes/, snapshots/, summary.json, case.toml) are in `{}`. The runs were computed by {}; this report was written on {}.\n\n",
         runs.len(),
         batch.len(),
         o.backend_label(),
@@ -312,7 +335,9 @@ pub fn report(o: &ReportOptions) -> Result<PathBuf> {
         bub.output.end_time,
         bub.statistics.interval,
         bub.statistics.start,
-        o.runs_dir.display()
+        o.runs_dir.display(),
+        computed_on(&runs),
+        crate::run::machine::describe(&crate::run::machine::summary()),
     ));
     figure_1(o, &mut md)?;
     let jet_runs: Vec<&RunData> = runs.iter().filter(|r| r.combo.bed == Bed::Jet).collect();

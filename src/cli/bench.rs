@@ -1,9 +1,9 @@
 //! `fluidbed bench`: throughput, kernel, stability, accuracy and timestep.
 
-use super::machine;
 use crate::analysis::report::Bed;
 use crate::backend::Skips;
 use crate::io::case::load_case;
+use crate::run::machine;
 use crate::run::BackendChoice;
 use crate::{Error, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser};

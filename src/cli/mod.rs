@@ -38,7 +38,6 @@ pub(crate) fn write_stdout(args: std::fmt::Arguments) {
 }
 
 mod bench;
-mod machine;
 mod report;
 mod run;
 

@@ -5,6 +5,7 @@
 pub mod batch;
 pub mod estimate;
 pub mod health;
+pub mod machine;
 pub mod memory;
 mod outputs;
 mod progress;

@@ -22,6 +22,7 @@ pub(super) fn summary_json(case: &Case, backend: &str, r: &RunRecord) -> serde_j
         "case": case.name,
         "backend": backend,
         "adapter": if backend.starts_with("cpu") { "none (CPU)".to_string() } else { backend.to_string() },
+        "machine": super::machine::summary(),
         "stress_model": case.model.stress.as_str(),
         "steps": r.steps,
         "simulated_time": r.simulated_time,
