@@ -137,9 +137,7 @@ fn the_passes_know_no_run_loop_files_or_analysis() {
 
 #[test]
 fn the_passes_know_no_case_format() {
-    // The kernel benchmark loads a case to time the kernels on it: it is a benchmark, not a
-    // pass (issue 28 moves benchmarks apart).
-    let v = violations(STEP, &["crate::io::case"], &["kernel_bench.rs"]);
+    let v = violations(STEP, &["crate::io::case"], &[]);
     assert!(
         v.is_empty(),
         "the step imports the case format:\n{}",

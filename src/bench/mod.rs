@@ -5,12 +5,12 @@
 //! - `timestep`: Δt and wall time per simulated second of variants side by side
 //!   (`bench timestep`);
 //! - `stability/`: the stress suite (`bench stability`);
-//! - `accuracy/`: run time against error (`bench accuracy`).
-//!
-//! The kernel benchmark (`bench kernel`) stays in `gpu/kernel_bench.rs`: it times the GPU
-//! backend's kernels from inside it, so it is part of the GPU side.
+//! - `accuracy/`: run time against error (`bench accuracy`);
+//! - `kernel`: one GPU kernel dispatched over and over (`bench kernel`), through the GPU
+//!   backend's public pipelines and buffers.
 
 pub mod accuracy;
+pub mod kernel;
 pub mod stability;
 pub mod throughput;
 pub mod timestep;

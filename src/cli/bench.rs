@@ -111,7 +111,7 @@ pub(super) enum BenchCommand {
     /// and GPU backends.
     Throughput(BenchArgs),
     /// One GPU kernel dispatched over and over on the state a case reaches: device time per
-    /// dispatch (see src/gpu/kernel_bench.rs for instruction counts under callgrind).
+    /// dispatch (see src/bench/kernel.rs for instruction counts under callgrind).
     Kernel(KernelArgs),
     /// The stress suite (issue 12): every stress model through jets, elutriation, packed
     /// seeds, extreme restitution, grids and particles; writes stability.csv and stability.md.
@@ -453,7 +453,7 @@ pub(super) fn stability(args: StabilityArgs) -> Result<ExitCode> {
 }
 
 pub(super) fn kernel(args: KernelArgs) -> Result<ExitCode> {
-    crate::gpu::kernel_bench::check_kernel(&args.entry)?;
+    crate::bench::kernel::check_kernel(&args.entry)?;
     let case = load_case(&args.case, &args.set)?;
     if args.rounds == 0 {
         return Err(Error::Input("--rounds must be at least 1".into()));
@@ -462,7 +462,7 @@ pub(super) fn kernel(args: KernelArgs) -> Result<ExitCode> {
     let ctx = crate::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
     let adapter = ctx.describe();
     let gpu = crate::gpu::GpuBackend::new(ctx, &params)?;
-    let mut times = crate::gpu::kernel_bench::time_kernel(
+    let mut times = crate::bench::kernel::time_kernel(
         &case,
         gpu,
         &args.entry,

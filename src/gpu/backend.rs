@@ -348,7 +348,7 @@ fn step_encoder(device: &wgpu::Device) -> wgpu::CommandEncoder {
 }
 
 /// Map `staging` after `submission`, copy out `bytes`, unmap.
-pub(super) fn map_and_read(
+pub fn map_and_read(
     ctx: &GpuContext,
     staging: &wgpu::Buffer,
     bytes: u64,

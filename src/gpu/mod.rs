@@ -21,7 +21,6 @@ pub mod backend;
 pub mod buffers;
 pub mod device;
 pub mod interface;
-pub mod kernel_bench;
 
 // Each pass's Rust half lives with its CPU twin and its WGSL in `src/step/<pass>/`; these keep
 // the paths `crate::gpu::<pass>` every caller uses.

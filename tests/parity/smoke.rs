@@ -50,7 +50,7 @@ fn every_state_buffer_is_bindable_by_name() {
 /// zero right-hand side (no warm-up step).
 #[test]
 fn kernel_bench_runs_every_kernel() {
-    use fluidbed::gpu::kernel_bench::{time_kernel, KERNELS};
+    use fluidbed::bench::kernel::{time_kernel, KERNELS};
     let case = reduced_bed();
     let params = Params::from_case(&case, &case_grid(&case));
     for entry in KERNELS {

@@ -12,9 +12,9 @@
 //! `cg_apply`, so its d·Ad is this solve's), and the device-side stop flag is read before and
 //! after the timing: a run whose dispatches returned at once is an error, not a time.
 
-use super::backend::map_and_read;
-use super::pressure_solve::CgScalars;
-use super::{GpuBackend, GpuContext};
+use crate::gpu::backend::map_and_read;
+use crate::gpu::pressure_solve::CgScalars;
+use crate::gpu::{GpuBackend, GpuBuffers, GpuContext};
 use crate::init::seed_parcels;
 use crate::io::case::Case;
 use crate::numerics::Preconditioner;
@@ -196,7 +196,7 @@ pub fn time_kernel(
 }
 
 /// Slot 0 of the CG scalars.
-fn read_cg(ctx: &GpuContext, b: &super::GpuBuffers) -> Result<CgScalars> {
+fn read_cg(ctx: &GpuContext, b: &GpuBuffers) -> Result<CgScalars> {
     let bytes = std::mem::size_of::<CgScalars>() as u64;
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("kernel bench cg"),
