@@ -2,13 +2,12 @@
 //! line (the CLI writes `error: <it>` and exits with status 1); nothing the GPU or the file
 //! system can refuse panics.
 
-use crate::io::case::CaseError;
-
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A case file or `--set` override that does not load or validate.
-    #[error(transparent)]
-    Case(#[from] CaseError),
+    /// A case file or `--set` override that does not load or validate (the case module's
+    /// `CaseError` converts into it, so this type names no layer above it).
+    #[error("{0}")]
+    Case(String),
     /// The GPU backend: no adapter, a case that does not fit the adapter, a shader or pipeline
     /// that does not build, a device that fails or times out, a readback that cannot be mapped.
     #[error("{0}")]

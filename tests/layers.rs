@@ -48,6 +48,19 @@ fn violations_in(files: &[PathBuf], forbidden: &[&str], exempt: &[&str]) -> Vec<
                 out.push(format!("{}:{}: {}", f.display(), k + 1, line.trim()));
             }
         }
+        // A grouped import (`use crate::{io::case, run};`, over one line or several) names its
+        // paths only once expanded.
+        for (k, statement) in grouped_uses(&text) {
+            for path in expand(&statement) {
+                if forbidden.iter().any(|f| names(&path, f)) {
+                    out.push(format!(
+                        "{}:{}: {path} (in {statement})",
+                        f.display(),
+                        k + 1
+                    ));
+                }
+            }
+        }
     }
     out
 }
@@ -81,6 +94,71 @@ fn is_gpu_half(stem: &str) -> bool {
 }
 fn is_cpu_twin(stem: &str) -> bool {
     stem == "cpu" || stem.ends_with("_cpu")
+}
+
+/// Every `use crate::{...};` statement of `text` with the line it starts on, comments stripped
+/// and its lines joined.
+fn grouped_uses(text: &str) -> Vec<(usize, String)> {
+    let lines: Vec<&str> = text
+        .lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .collect();
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < lines.len() {
+        let code = lines[k].trim_start();
+        let code = code.strip_prefix("pub ").unwrap_or(code);
+        if code.starts_with("use crate::{") {
+            let start = k;
+            let mut statement = lines[k].trim().to_string();
+            while !statement.contains(';') && k + 1 < lines.len() {
+                k += 1;
+                statement.push_str(lines[k].trim());
+            }
+            out.push((start, statement));
+        }
+        k += 1;
+    }
+    out
+}
+
+/// The paths a `use` statement imports, braces expanded: `use crate::{a::{b, c}, d};` gives
+/// `crate::a::b`, `crate::a::c` and `crate::d`.
+fn expand(statement: &str) -> Vec<String> {
+    let body = statement
+        .trim()
+        .trim_start_matches("pub ")
+        .trim_start_matches("use ")
+        .trim_end_matches(';');
+    expand_tree(body)
+}
+
+fn expand_tree(tree: &str) -> Vec<String> {
+    let Some(open) = tree.find('{') else {
+        return vec![tree.to_string()];
+    };
+    let prefix = tree[..open].trim();
+    let inner = &tree[open + 1..tree.rfind('}').unwrap_or(tree.len())];
+    let (mut depth, mut from, mut out) = (0, 0, Vec::new());
+    for (i, c) in inner.char_indices().chain([(inner.len(), ',')]) {
+        match c {
+            '{' => depth += 1,
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                let item = inner[from..i].trim();
+                if !item.is_empty() {
+                    out.extend(
+                        expand_tree(item)
+                            .into_iter()
+                            .map(|p| format!("{prefix}{p}")),
+                    );
+                }
+                from = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out
 }
 
 /// Whether the code of `line` (before any `//`) names `path` (e.g. `crate::run`): followed by
@@ -146,6 +224,18 @@ fn the_passes_know_no_case_format() {
 }
 
 #[test]
+fn the_error_type_names_no_layer() {
+    // Every module returns `crate::Error`, so an import here would tie them all to it; the case
+    // module converts its own `CaseError` into it instead.
+    let v = violations(&["error"], &["crate::io", "crate::run", "crate::cli"], &[]);
+    assert!(
+        v.is_empty(),
+        "the error type imports a layer:\n{}",
+        v.join("\n")
+    );
+}
+
+#[test]
 fn the_gpu_side_imports_nothing_from_the_cpu_backend() {
     // The GPU side: `src/gpu/` and the GPU halves of the passes (`src/step/<pass>/gpu.rs`,
     // `*_gpu.rs`). The CPU side: `crate::cpu` (the backend and its re-exports of the twins) and
@@ -191,4 +281,24 @@ fn the_rules_see_a_wrong_import() {
     assert!(!names("// crate::run in a comment", "crate::run"));
     assert!(!names("/// see `crate::run`", "crate::run"));
     assert!(!names("use crate::runner;", "crate::run"));
+    // A grouped import, on one line or over several, is expanded before the check.
+    let text =
+        "use crate::{\n    grid::Grid, // the grid\n    io::{case::Case, output},\n};\nfn f() {}\n";
+    let uses = grouped_uses(text);
+    assert_eq!(uses.len(), 1);
+    assert_eq!(
+        expand(&uses[0].1),
+        [
+            "crate::grid::Grid",
+            "crate::io::case::Case",
+            "crate::io::output"
+        ]
+    );
+    let dir = std::env::temp_dir().join(format!("fluidbed_layers_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("wrong.rs");
+    std::fs::write(&file, text).unwrap();
+    let v = violations_in(&[file], &["crate::io::case"], &[]);
+    assert_eq!(v.len(), 1, "{v:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -499,6 +499,12 @@ impl fmt::Display for CaseError {
 }
 impl std::error::Error for CaseError {}
 
+impl From<CaseError> for crate::Error {
+    fn from(e: CaseError) -> Self {
+        crate::Error::Case(e.0)
+    }
+}
+
 impl Case {
     /// Parse TOML text (no validation).
     pub fn from_toml_str(text: &str) -> Result<Case, CaseError> {
