@@ -13,7 +13,7 @@ use crate::Result;
 use std::time::Instant;
 
 /// The passes of SPEC §3.3 in step order (the names backends report).
-pub const PASSES: [&str; 10] = [
+pub const PASSES: [&str; 11] = [
     "sort_parcels",
     "scatter",
     "packing_correction",
@@ -24,6 +24,8 @@ pub const PASSES: [&str; 10] = [
     "pressure_solve",
     "correct",
     "gather_advect",
+    // 6b–c: the projection's passes and the move, with the guard at εmax.
+    "packing_projection",
 ];
 
 /// Timing of one backend on one case.
