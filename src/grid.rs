@@ -121,13 +121,40 @@ pub const FACE_OFFSET: i32 = 0;
 /// mass exactly and a uniform parcel density gives a uniform field up to the walls.
 #[inline]
 pub fn cic_weights(pos: f32, inv_h_fixed: f32, offset: i32, n: usize) -> (usize, usize, i32, i32) {
-    let q = ((pos * inv_h_fixed).floor() as i32).saturating_sub(offset);
+    let q = (floor(pos * inv_h_fixed) as i32).saturating_sub(offset);
     let k0 = q >> CIC_BITS;
     let w1 = q & (CIC_ONE - 1);
     let last = n as i32 - 1;
     let a = k0.clamp(0, last) as usize;
     let b = k0.saturating_add(1).clamp(0, last) as usize;
     (a, b, CIC_ONE - w1, w1)
+}
+
+/// `f32::round_ties_even`, bit for bit (NaN, ±0, ±∞ and |x| ≥ 2²³ included), inline: on the
+/// x86-64 baseline (no SSE4.1) std's is a libm call, and the scatter's fixed-point counts made
+/// it a third of a CPU step. Adding and removing 2²³ rounds |x| < 2²³ to an integer in the
+/// default round-to-nearest-even mode; the sign is put back so −0.4 gives −0.
+#[inline]
+pub fn round_ties_even(x: f32) -> f32 {
+    const TWO_23: f32 = 8_388_608.0;
+    let t = x.abs();
+    if t < TWO_23 {
+        ((t + TWO_23) - TWO_23).copysign(x)
+    } else {
+        x
+    }
+}
+
+/// `f32::floor`, bit for bit, inline (see [`round_ties_even`]): the nearest integer, less one
+/// where that is above x.
+#[inline]
+pub fn floor(x: f32) -> f32 {
+    let r = round_ties_even(x);
+    if r > x {
+        r - 1.0
+    } else {
+        r
+    }
 }
 
 /// A weight as a fraction in [0, 1].
@@ -138,6 +165,49 @@ pub fn weight_fraction(w: i32) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    use super::{floor, round_ties_even};
+
+    #[test]
+    fn rounding_is_std_bit_for_bit() {
+        let mut bits: Vec<u32> = (0..u32::MAX / 613).map(|k| k * 613).collect();
+        // Ties, the 2²³ edge, signed zeros, infinities and NaN.
+        for x in [
+            0.5f32,
+            1.5,
+            2.5,
+            -0.5,
+            -1.5,
+            -2.5,
+            0.49999997,
+            8_388_607.5,
+            8_388_608.0,
+            -8_388_607.5,
+            16_777_215.0,
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::MAX,
+            f32::MIN,
+            -0.3,
+            0.3,
+        ] {
+            bits.push(x.to_bits());
+        }
+        for b in bits {
+            let x = f32::from_bits(b);
+            assert_eq!(
+                round_ties_even(x).to_bits(),
+                x.round_ties_even().to_bits(),
+                "{x:e}"
+            );
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "{x:e}");
+        }
+    }
+
     use super::*;
 
     #[test]

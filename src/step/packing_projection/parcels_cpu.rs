@@ -87,7 +87,7 @@ pub fn hat_gradients(p: &Params, g: &Grid, x: f32, y: f32) -> ([usize; 4], [[f32
 /// cell (1/2^15), as `cic_weights` computes them: block k lies between the centres of cells
 /// k − 1 and k; blocks 0 and n are the half cells along the walls, where both are one cell.
 pub fn cic_block(pos: f32, inv_h_fixed: f32, n: usize) -> (usize, i32) {
-    let q = ((pos * inv_h_fixed).floor() as i32).saturating_sub(CENTRE_OFFSET);
+    let q = (crate::grid::floor(pos * inv_h_fixed) as i32).saturating_sub(CENTRE_OFFSET);
     let k0 = q >> CIC_BITS;
     (
         k0.saturating_add(1).clamp(0, n as i32) as usize,

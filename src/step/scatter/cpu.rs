@@ -1,14 +1,14 @@
 //! Pass 1, `scatter` (CPU twin of `scatter.wgsl`): parcels → fixed-point cell sums, then
 //! `scatter_decode` turns the sums into εp, v̄p, β and the drag-weighted parcel velocity.
 
-use crate::grid::{cic_weights, CENTRE_OFFSET};
+use crate::grid::{cic_weights, round_ties_even, CENTRE_OFFSET};
 use crate::params::Params;
 use crate::state::*;
 
 /// Round-to-nearest-even, as WGSL's `round`, so both backends produce the same counts.
 #[inline]
 pub fn to_count(x: f32) -> i32 {
-    x.round_ties_even() as i32
+    round_ties_even(x) as i32
 }
 
 /// Accumulate every live parcel into the fixed-point planes (cleared first).
@@ -39,6 +39,25 @@ pub fn scatter(p: &Params, parcels: &Parcels, acc: &mut [i32]) {
             acc[ACC_DRAG * n + c] += to_count(p.drag_unit * wf * drag);
             acc[ACC_DRAG_MOMENTUM_X * n + c] += to_count(p.drag_momentum_unit * wf * drag * vx);
             acc[ACC_DRAG_MOMENTUM_Y * n + c] += to_count(p.drag_momentum_unit * wf * drag * vy);
+        }
+    }
+}
+
+/// The solids plane of [`scatter`] alone (`acc`: one count per cell, cleared first), the same
+/// integers: what the projection needs of a trial move, at a sixth of the rounding.
+pub fn scatter_solids(p: &Params, pos: &[[f32; 2]], alive: &[u32], acc: &mut [i32]) {
+    acc.fill(0);
+    let (nx, ny) = (p.nx as usize, p.ny as usize);
+    for (&[x, y], _) in pos.iter().zip(alive).filter(|(_, &a)| a != 0) {
+        let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, CENTRE_OFFSET, nx);
+        let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, CENTRE_OFFSET, ny);
+        for (c, w) in [
+            (i0 + j0 * nx, wx0 * wy0),
+            (i1 + j0 * nx, wx1 * wy0),
+            (i0 + j1 * nx, wx0 * wy1),
+            (i1 + j1 * nx, wx1 * wy1),
+        ] {
+            acc[c] += to_count(p.solids_unit * w as f32);
         }
     }
 }
