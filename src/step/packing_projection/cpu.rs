@@ -44,7 +44,7 @@ use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
 use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
 use crate::physics::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN};
-use crate::state::{CgReport, Fields, Parcels, StepStats, ACC_PLANES, ACC_SOLIDS};
+use crate::state::{CgReport, Fields, Parcels, StepStats};
 
 /// The projection's scratch, kept by the CPU backend between steps so the time loop allocates
 /// nothing: the parcels as the move would leave them and their scatter sums (the GPU reuses its
@@ -84,11 +84,10 @@ pub fn projection_predicted_fraction(
             w.moved.alive[k] = 0;
         }
     }
-    w.accumulators.resize(ACC_PLANES * n, 0);
-    crate::cpu::scatter::scatter(p, &w.moved, &mut w.accumulators);
+    w.accumulators.resize(n, 0);
+    crate::cpu::scatter::scatter_solids(p, &w.moved.pos, &w.moved.alive, &mut w.accumulators);
     for c in 0..n {
-        f.projection_predicted_fraction[c] =
-            w.accumulators[ACC_SOLIDS * n + c] as f32 * p.solids_decode;
+        f.projection_predicted_fraction[c] = w.accumulators[c] as f32 * p.solids_decode;
     }
 }
 
@@ -387,6 +386,7 @@ pub fn projection_pass(
 mod tests {
     use super::*;
     use crate::physics::packing::{PROJECTION_MAX_ITERATIONS, PROJECTION_TOLERANCE};
+    use crate::state::ACC_PLANES;
 
     /// A 4 × 12 column of 1 cm cells, εmax 0.6, one parcel at every cell centre of the bottom
     /// `rows` rows (so each cell's mean velocity is its parcel's), those cells at `eps`.
@@ -430,6 +430,24 @@ mod tests {
         f.projection_predicted_fraction
             .into_iter()
             .fold(0.0, f32::max)
+    }
+
+    #[test]
+    fn the_solids_scatter_is_the_full_scatters_solids_plane() {
+        let (p, _, mut parcels) = column(6, 0.55, [0.1, -0.2]);
+        // Off the cell centres, some at the walls and one dead: every weight and clamp path.
+        for (k, pos) in parcels.pos.iter_mut().enumerate() {
+            pos[0] = (pos[0] + 0.0037 * k as f32) % 0.04;
+            pos[1] += 0.0021 * (k % 5) as f32;
+        }
+        parcels.alive[3] = 0;
+        let n = (p.nx * p.ny) as usize;
+        let mut full = vec![0; ACC_PLANES * n];
+        crate::cpu::scatter::scatter(&p, &parcels, &mut full);
+        let mut solids = vec![7; n];
+        crate::cpu::scatter::scatter_solids(&p, &parcels.pos, &parcels.alive, &mut solids);
+        assert_eq!(solids, full[..n]);
+        assert!(solids.iter().any(|&c| c > 0));
     }
 
     /// The largest εp of a scatter of the parcels where they are.
