@@ -41,6 +41,7 @@ mod gather_advect;
 mod packing;
 mod packing_projection;
 mod pressure_solve;
+mod scatter;
 mod smoke;
 mod sort;
 mod statistics;

@@ -23,10 +23,8 @@ use fluidbed::io::case::Case;
 use fluidbed::params::Params;
 use fluidbed::state::{Fields, Parcels, StepStats, ACC_PLANES};
 
-mod common;
-
-use common::compare::{flat, max_ulps, ulps};
-use common::rng::Rng;
+use super::common::compare::{flat, max_ulps, ulps};
+use super::common::rng::Rng;
 
 const CASE: &str = r#"
 name = "scatter-test"
