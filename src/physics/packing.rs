@@ -106,13 +106,11 @@ pub const PROJECTION_MAX_ITERATIONS: usize = 2000;
 /// the face; the dense value itself at a wall) at least [`LAYER_FRACTION`] of it, so the face is
 /// the free surface of a packed layer, whose excess then leaves through the layer's other
 /// faces. The parcels cannot realize a flux into the empty cell: `packing_move` interpolates
-/// u_c linearly between a cell's faces, so the large u_c of the free face (the secant τ(εp)/εp
-/// over the face-mean εp: 2–3 m/s at Δt = 10⁻³ s) also moves the parcels near the cell's far
-/// face toward its centre, which the CIC grid reads as compaction: the top row of a lifting bed
-/// went from 0.613 to 0.622 in a move whose solve asked 0.578, and to 0.65 over steps
-/// (docs/decisions/0007). An isolated clump (no layer beyond) keeps every face: closed on all
-/// sides it could not be emptied (a blown-out bed packed one to 0.78). Only cells past εmax
-/// see it, so a bed below εmax is unchanged.
+/// u_c linearly between a cell's faces, so the large u_c of the free face also moves the
+/// parcels near the cell's far face toward its centre, which the CIC grid reads as compaction
+/// (docs/decisions/0007 has the numbers). An isolated clump (no layer beyond) keeps every
+/// face: closed on all sides it could not be emptied. Only cells past εmax see it, so a bed
+/// below εmax is unchanged.
 #[inline]
 pub fn packed_layer_free_surface(p: &Params, dense: f32, empty: f32, beyond: f32) -> bool {
     dense > p.packing_limit

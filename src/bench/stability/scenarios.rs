@@ -52,17 +52,15 @@ pub struct Scenario {
 pub const DEFAULT_END_TIME: f64 = 0.3;
 
 /// Simulated time of the blown-out beds (s): long enough for the column to empty through the
-/// outlet (the run ends when the last parcel has left). At 6 m/s (1.2 × the terminal
-/// velocity) the last parcels leave slowly from wall clusters in slower gas: 840 of the
-/// 20 000 are still in the column at 1 s, 56 at 10 s, none at 13.1 s with `ktgf-pressure`
-/// (`dt_max` 2e-4 s); the suite's longest, 6 m/s with `ktgf-stress`, empties at 16.9 s.
+/// outlet (the run ends when the last parcel has left). At 1.2 × the terminal velocity the
+/// last parcels leave slowly from wall clusters in slower gas; the suite's slowest bed empties
+/// in under 17 s (docs/stability.md).
 pub const ELUTRIATION_END_TIME: f64 = 20.0;
 
 /// Simulated time of the no-inflow bed (s): the seeded bed (a uniform 0.58) is no model's
 /// equilibrium, so it settles first, and is held still over the last [`STILL_WINDOW`] of the run.
-/// The KTGF models are at rest by 2 s; the MP-PIC bed rearranges in bursts first (cell-mean
-/// solids speed to 0.1–0.16 m/s), over 1.6–2.2 s, 1.4–2.2 s and 2.4–3.8 s for seeds 1, 3 and 2,
-/// and every seed measured is still over 4.6–5.0 s (docs/decisions/0014).
+/// The MP-PIC bed rearranges in bursts before it is still, later than the KTGF models; the
+/// seeds measured are all still over the last 0.4 s (docs/decisions/0014).
 pub const NO_INFLOW_END_TIME: f64 = 5.0;
 
 /// The span at the end of a run over which the parcels' displacement is also measured (s):
