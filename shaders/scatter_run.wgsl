@@ -42,16 +42,30 @@ fn run_parcels(t: u32) -> vec2<u32> {
     return vec2<u32>(first, min(first + SCATTER_RUN, params.n_parcels));
 }
 
-// An open run: its four target cells and sums, and whether it holds a parcel yet.
+// An open run: its four target cells and sums, whether it holds a parcel yet, and whether it
+// sums the solids plane alone.
 struct RunState {
     cells: vec4<u32>,
     run: Run,
     open: bool,
+    solids_only: bool,
 }
 
-fn run_start() -> RunState {
+fn run_start_sums(solids_only: bool) -> RunState {
     return RunState(vec4<u32>(0u), Run(vec4<i32>(0), vec4<i32>(0), vec4<i32>(0), vec4<i32>(0),
-                                       vec4<i32>(0), vec4<i32>(0)), false);
+                                       vec4<i32>(0), vec4<i32>(0)), false, solids_only);
+}
+
+// A run that sums every plane: the sums a scatter would give.
+fn run_start() -> RunState {
+    return run_start_sums(false);
+}
+
+// A run that sums only the solids plane (the other planes' counts stay zero, and a flush skips
+// zeros): a trial move whose sums give εp* alone, at a sixth of the atomics (i32 sums) or a
+// third (i64 pairs). Its solids counts are those of `run_start`.
+fn run_start_solids() -> RunState {
+    return run_start_sums(true);
 }
 
 // Add a live parcel at `pos` with velocity v and drag β/εp; a parcel whose targets differ from
@@ -65,7 +79,7 @@ fn run_add(state: ptr<function, RunState>, pos: vec2<f32>, v: vec2<f32>, drag: f
         (*state).open = false;
     }
     if (!(*state).open) {
-        *state = run_start();
+        *state = run_start_sums((*state).solids_only);
         (*state).cells = here;
         (*state).open = true;
     }
@@ -76,6 +90,9 @@ fn run_add(state: ptr<function, RunState>, pos: vec2<f32>, v: vec2<f32>, drag: f
                                      to_count(params.solids_unit * w.y),
                                      to_count(params.solids_unit * w.z),
                                      to_count(params.solids_unit * w.w));
+    if ((*state).solids_only) {
+        return;
+    }
     (*state).run.momentum_x += counts(params.momentum_unit, w, v.x);
     (*state).run.momentum_y += counts(params.momentum_unit, w, v.y);
     (*state).run.drag += counts(params.drag_unit, w, drag);

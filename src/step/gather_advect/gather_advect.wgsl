@@ -111,7 +111,8 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
                  @builtin(num_workgroups) nwg: vec3<u32>) {
     let parcels = run_parcels(linear_index(gid, nwg));
     var stats = RunStats(0u, 0u, 0u, 0u);
-    var state = run_start();
+    // With the projection these sums give εp* only (projection_move adds the next step's).
+    var state = run_start_sums(params.packing_projection != 0u);
     for (var k = parcels.x; k < parcels.y; k++) {
         if (parcel_alive[k] == 0u) {
             continue;

@@ -169,7 +169,7 @@ fn projection_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
 fn projection_apply(@builtin(global_invocation_id) gid: vec3<u32>,
                     @builtin(num_workgroups) nwg: vec3<u32>) {
     let parcels = run_parcels(linear_index(gid, nwg));
-    var state = run_start();
+    var state = run_start_solids();
     let h = params.dy * f32(params.ny);
     let dt = params.dt;
     for (var k = parcels.x; k < parcels.y; k++) {

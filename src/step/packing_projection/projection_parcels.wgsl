@@ -405,7 +405,7 @@ fn parcel_start(@builtin(global_invocation_id) gid: vec3<u32>,
 fn parcel_apply(@builtin(global_invocation_id) gid: vec3<u32>,
                 @builtin(num_workgroups) nwg: vec3<u32>) {
     let parcels = run_parcels(linear_index(gid, nwg));
-    var state = run_start();
+    var state = run_start_solids();
     for (var k = parcels.x; k < parcels.y; k++) {
         if (parcel_alive[k] == 0u) {
             continue;
