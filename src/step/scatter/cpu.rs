@@ -11,6 +11,20 @@ pub fn to_count(x: f32) -> i32 {
     round_ties_even(x) as i32
 }
 
+/// The four cells a parcel at `pos` deposits into and their integer CIC weight products, in the
+/// order scatter.wgsl's run sums them: (a, a), (b, a), (a, b), (b, b) in (x, y).
+#[inline]
+fn cic_targets([x, y]: [f32; 2], p: &Params, nx: usize, ny: usize) -> [(usize, i32); 4] {
+    let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, CENTRE_OFFSET, nx);
+    let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, CENTRE_OFFSET, ny);
+    [
+        (i0 + j0 * nx, wx0 * wy0),
+        (i1 + j0 * nx, wx1 * wy0),
+        (i0 + j1 * nx, wx0 * wy1),
+        (i1 + j1 * nx, wx1 * wy1),
+    ]
+}
+
 /// Accumulate every live parcel into the fixed-point planes (cleared first).
 /// Integer addition is associative, so the sums do not depend on parcel order.
 pub fn scatter(p: &Params, parcels: &Parcels, acc: &mut [i32]) {
@@ -21,17 +35,9 @@ pub fn scatter(p: &Params, parcels: &Parcels, acc: &mut [i32]) {
         if parcels.alive[k] == 0 {
             continue;
         }
-        let [x, y] = parcels.pos[k];
         let [vx, vy] = parcels.vel[k];
         let drag = parcels.drag[k];
-        let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, CENTRE_OFFSET, nx);
-        let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, CENTRE_OFFSET, ny);
-        for (c, w) in [
-            (i0 + j0 * nx, wx0 * wy0),
-            (i1 + j0 * nx, wx1 * wy0),
-            (i0 + j1 * nx, wx0 * wy1),
-            (i1 + j1 * nx, wx1 * wy1),
-        ] {
+        for (c, w) in cic_targets(parcels.pos[k], p, nx, ny) {
             let wf = w as f32;
             acc[ACC_SOLIDS * n + c] += to_count(p.solids_unit * wf);
             acc[ACC_MOMENTUM_X * n + c] += to_count(p.momentum_unit * wf * vx);
@@ -48,15 +54,8 @@ pub fn scatter(p: &Params, parcels: &Parcels, acc: &mut [i32]) {
 pub fn scatter_solids(p: &Params, pos: &[[f32; 2]], alive: &[u32], acc: &mut [i32]) {
     acc.fill(0);
     let (nx, ny) = (p.nx as usize, p.ny as usize);
-    for (&[x, y], _) in pos.iter().zip(alive).filter(|(_, &a)| a != 0) {
-        let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, CENTRE_OFFSET, nx);
-        let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, CENTRE_OFFSET, ny);
-        for (c, w) in [
-            (i0 + j0 * nx, wx0 * wy0),
-            (i1 + j0 * nx, wx1 * wy0),
-            (i0 + j1 * nx, wx0 * wy1),
-            (i1 + j1 * nx, wx1 * wy1),
-        ] {
+    for (&at, _) in pos.iter().zip(alive).filter(|(_, &a)| a != 0) {
+        for (c, w) in cic_targets(at, p, nx, ny) {
             acc[c] += to_count(p.solids_unit * w as f32);
         }
     }
