@@ -175,6 +175,33 @@ fn mppic_stress(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_smal
     return ps * pow_nonneg(e, exponent) / max(packing_limit - e, eps_small * (1.0 - e));
 }
 
+// src/physics/closures.rs frictional_pressure: Johnson–Jackson p_f above the onset, the gap to
+// εmax bounded below; zero for a zero coefficient (friction off).
+fn frictional_pressure(eps_p: f32, coefficient: f32, exponent: f32, gap_exponent: f32,
+                       onset: f32, packing_limit: f32) -> f32 {
+    if (coefficient <= 0.0 || eps_p <= onset) {
+        return 0.0;
+    }
+    let gap = max(packing_limit - eps_p, STIFFNESS_MIN_GAP * packing_limit);
+    return coefficient * pow_nonneg(eps_p - onset, exponent) / pow_nonneg(gap, gap_exponent);
+}
+
+// src/physics/closures.rs frictional_stiffness: dp_f/dεp, without the gap's term at its bound.
+fn frictional_stiffness(eps_p: f32, coefficient: f32, exponent: f32, gap_exponent: f32,
+                        onset: f32, packing_limit: f32) -> f32 {
+    let pf = frictional_pressure(eps_p, coefficient, exponent, gap_exponent, onset,
+                                 packing_limit);
+    if (pf == 0.0) {
+        return 0.0;
+    }
+    let gap = packing_limit - eps_p;
+    var gap_term = 0.0;
+    if (gap > STIFFNESS_MIN_GAP * packing_limit) {
+        gap_term = gap_exponent / gap;
+    }
+    return pf * (exponent / (eps_p - onset) + gap_term);
+}
+
 // The shared packing limiter: MP-PIC τ above the onset, shifted to switch on continuously.
 fn packing_limiter_stress(eps_p: f32, onset: f32, ps: f32, exponent: f32, packing_limit: f32,
                           eps_small: f32) -> f32 {

@@ -142,6 +142,17 @@ pub struct Params {
     /// [`PROJECTION_OPERATOR_PARCELS`] the parcels' (`cpu::projection_parcels`).
     #[serde(default)]
     pub projection_operator: u32,
+    /// Johnson–Jackson frictional pressure (`model.friction`, both KTGF models): its coefficient
+    /// Fr (Pa; 0: off, as checkpoints written before it read), exponents n and p and onset εmin
+    /// (`physics::closures::frictional_pressure`).
+    #[serde(default)]
+    pub friction_coefficient: f32,
+    #[serde(default)]
+    pub friction_exponent: f32,
+    #[serde(default)]
+    pub friction_gap_exponent: f32,
+    #[serde(default)]
+    pub friction_onset: f32,
     #[serde(default)]
     pub padding_2: f32,
     #[serde(default)]

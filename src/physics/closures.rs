@@ -286,6 +286,54 @@ pub fn mppic_stress(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_
     ps * e.powf(exponent) / (packing_limit - e).max(eps_small * (1.0 - e))
 }
 
+/// Johnson–Jackson frictional pressure p_f = Fr (εp − εmin)^n / (εmax − εp)^p (Pa) for εp above
+/// the onset εmin, zero below it and for Fr = 0 (friction off). The gap to εmax is bounded
+/// below by [`STIFFNESS_MIN_GAP`] εmax, so a cell at or past εmax gets a large, finite value. The
+/// same in both KTGF models; the paper has none (`model.friction`).
+#[inline]
+pub fn frictional_pressure(
+    eps_p: f32,
+    coefficient: f32,
+    exponent: f32,
+    gap_exponent: f32,
+    onset: f32,
+    packing_limit: f32,
+) -> f32 {
+    if coefficient <= 0.0 || eps_p <= onset {
+        return 0.0;
+    }
+    let gap = (packing_limit - eps_p).max(STIFFNESS_MIN_GAP * packing_limit);
+    coefficient * (eps_p - onset).powf(exponent) / gap.powf(gap_exponent)
+}
+
+/// dp_f/dεp of [`frictional_pressure`] (Pa), for the stress-wave time-step limit: p_f (n / (εp −
+/// εmin) + p / gap), without the gap's term where the gap is at its bound (it no longer shrinks).
+#[inline]
+pub fn frictional_stiffness(
+    eps_p: f32,
+    coefficient: f32,
+    exponent: f32,
+    gap_exponent: f32,
+    onset: f32,
+    packing_limit: f32,
+) -> f32 {
+    let pf = frictional_pressure(
+        eps_p,
+        coefficient,
+        exponent,
+        gap_exponent,
+        onset,
+        packing_limit,
+    );
+    if pf == 0.0 {
+        return 0.0;
+    }
+    let floor = STIFFNESS_MIN_GAP * packing_limit;
+    let gap = packing_limit - eps_p;
+    let gap_term = if gap > floor { gap_exponent / gap } else { 0.0 };
+    pf * (exponent / (eps_p - onset) + gap_term)
+}
+
 /// The packing limiter shared by all models: the MP-PIC stress above the onset fraction, shifted
 /// by its value at the onset so it switches on continuously (no force jump at the onset).
 #[inline]

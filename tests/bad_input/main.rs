@@ -258,6 +258,43 @@ fn set_good_values() {
     assert!(stdout.contains("van Leer"), "{stdout}");
 }
 
+/// `model.friction` is the KTGF models' (MP-PIC keeps its own stress), and its onset must lie
+/// below εmax.
+#[test]
+fn friction_is_refused_for_mppic_and_past_the_packing_limit() {
+    let base = fixture("base.toml");
+    for model in ["ktgf-stress", "ktgf-pressure"] {
+        let set = format!("model.stress={model}");
+        assert_check_ok(&[
+            "check",
+            &base,
+            "--set",
+            "model.friction=true",
+            "--set",
+            &set,
+        ]);
+    }
+    assert_fails_with(
+        &[
+            "check",
+            &base,
+            "--set",
+            "model.friction=true",
+            "--set",
+            "model.stress=mppic",
+        ],
+        &["model.friction = true", "mppic", "KTGF"],
+    );
+    assert_fails_with(
+        &["check", &base, "--set", "model.friction_onset=0.6"],
+        &["model.friction_onset = 0.6", "particles.packing_limit"],
+    );
+    assert_fails_with(
+        &["check", &base, "--set", "model.friction_exponent=11"],
+        &["model.friction_exponent", "[0, 10]"],
+    );
+}
+
 /// e = 1 removes the KTGF granular-temperature balance's dissipation: refused with the reason,
 /// for both KTGF models; MP-PIC does not use e and accepts it.
 #[test]

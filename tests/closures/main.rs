@@ -105,6 +105,17 @@ trait ClosureEval {
         packing_limit: f32,
         eps_small: f32,
     ) -> f32;
+    fn frictional_pressure(&self, eps_p: f32, fr: f32, n: f32, p: f32, onset: f32, lim: f32)
+        -> f32;
+    fn frictional_stiffness(
+        &self,
+        eps_p: f32,
+        fr: f32,
+        n: f32,
+        p: f32,
+        onset: f32,
+        lim: f32,
+    ) -> f32;
     fn packing_limiter_stress(
         &self,
         eps_p: f32,
@@ -189,6 +200,12 @@ impl ClosureEval for Cpu {
     }
     fn mppic_stress(&self, ep: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
         cpu_closures::mppic_stress(ep, ps, b, lim, es)
+    }
+    fn frictional_pressure(&self, ep: f32, fr: f32, n: f32, p: f32, on: f32, lim: f32) -> f32 {
+        cpu_closures::frictional_pressure(ep, fr, n, p, on, lim)
+    }
+    fn frictional_stiffness(&self, ep: f32, fr: f32, n: f32, p: f32, on: f32, lim: f32) -> f32 {
+        cpu_closures::frictional_stiffness(ep, fr, n, p, on, lim)
     }
     fn packing_limiter_stress(&self, ep: f32, on: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
         cpu_closures::packing_limiter_stress(ep, on, ps, b, lim, es)
@@ -309,6 +326,12 @@ impl ClosureEval for Gpu {
     fn mppic_stress(&self, ep: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
         self.plain("mppic_stress", &[ep, ps, b, lim, es])
     }
+    fn frictional_pressure(&self, ep: f32, fr: f32, n: f32, p: f32, on: f32, lim: f32) -> f32 {
+        self.plain("frictional_pressure", &[ep, fr, n, p, on, lim])
+    }
+    fn frictional_stiffness(&self, ep: f32, fr: f32, n: f32, p: f32, on: f32, lim: f32) -> f32 {
+        self.plain("frictional_stiffness", &[ep, fr, n, p, on, lim])
+    }
     fn packing_limiter_stress(&self, ep: f32, on: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
         self.plain("packing_limiter_stress", &[ep, on, ps, b, lim, es])
     }
@@ -366,6 +389,8 @@ on_both_backends![
     granular_temperature_clamps,
     mppic_stress_values,
     mppic_stress_floor_branch,
+    frictional_pressure_values,
+    frictional_stiffness_values,
     packing_limiter_zero_below_onset_and_continuous,
     mppic_stiffness_hand_values,
     mppic_stiffness_matches_finite_difference,

@@ -6,6 +6,56 @@ const PS: f32 = 10.0;
 const B_EXP: f32 = 3.0;
 const EPS_S: f32 = 1e-7;
 
+/// Johnson–Jackson friction as MFiX ships it: Fr 0.05 Pa, n 2, p 5, onset 0.5.
+const FR: f32 = 0.05;
+const FR_N: f32 = 2.0;
+const FR_P: f32 = 5.0;
+const FR_ONSET: f32 = 0.5;
+
+pub(super) fn frictional_pressure_values<C: ClosureEval>(c: &C) {
+    let pf = |e: f32| c.frictional_pressure(e, FR, FR_N, FR_P, FR_ONSET, EPS_MAX);
+    // p_f = Fr (εp − εmin)^n / (εmax − εp)^p, from the f32 inputs (python3, f64):
+    // εp = 0.55: 0.05·0.05000001²/0.05000002⁵ = 399.9997198583017 (decimal: 400)
+    assert_rel(pf(0.55), 399.9997198583017, TOL, "p_f(0.55)");
+    // εp = 0.58: 0.05·0.08²/0.02⁵ = 99998.94649447539 (decimal: 1e5). The gap is exact in f32
+    // (Sterbenz) and pow adds a few ulp, raised to the 5th: 1e-5 covers it.
+    assert_rel(pf(0.58), 99998.94649447539, TOL, "p_f(0.58)");
+    // εp = 0.59: 0.05·0.09²/0.01⁵ = 4049896.3140857522
+    assert_rel(pf(0.59), 4049896.3140857522, TOL, "p_f(0.59)");
+    // At εmax the gap is bounded by 1e-4 εmax = 6.000000e-5: 0.05·0.1²/(6e-5)⁵ =
+    // 6.430043848809354e17. log2 of the gap is −14, so the device's exp2∘log2 pow turns its
+    // few 1e-7 absolute into ~5 times 14·1e-7 relative: 1e-4.
+    assert_rel(pf(0.6), 6.430043848809354e17, 1e-4, "p_f(εmax)");
+    // Below the onset, at it, and with the coefficient zero (friction off): none.
+    assert_eq!(pf(0.4), 0.0);
+    assert_eq!(pf(0.5), 0.0);
+    assert_eq!(
+        c.frictional_pressure(0.58, 0.0, FR_N, FR_P, FR_ONSET, EPS_MAX),
+        0.0
+    );
+}
+
+pub(super) fn frictional_stiffness_values<C: ClosureEval>(c: &C) {
+    let k = |e: f32| c.frictional_stiffness(e, FR, FR_N, FR_P, FR_ONSET, EPS_MAX);
+    // dp_f/dεp = p_f (n/(εp − εmin) + p/gap): εp = 0.55: 400·(2/0.05 + 5/0.05) =
+    // 55999.94742873435 from the f32 inputs (decimal: 56000)
+    assert_rel(k(0.55), 55999.94742873435, TOL, "dp_f/dε(0.55)");
+    // εp = 0.58: 99998.95·(2/0.08 + 5/0.02) = 27499660.14420435
+    assert_rel(k(0.58), 27499660.14420435, TOL, "dp_f/dε(0.58)");
+    // At εmax the gap is at its bound and no longer shrinks: p_f · n/(εp − εmin) =
+    // 6.430043848809354e17·2/0.1000000238 = 1.2860084631535604e19 (the tolerance of p_f(εmax)).
+    assert_rel(k(0.6), 1.2860084631535604e19, 1e-4, "dp_f/dε(εmax)");
+    // A central difference of p_f at 0.56, h = 1e-4: its truncation h²/6 · p_f'''/p_f' ≈
+    // h²/6 · (p+1)(p+2)/gap² = 4.4e-5 relative (gap 0.04), the f32 cancellation 2·6e-8·p_f/(2h·k)
+    // = 4e-6: 5e-4.
+    let (e, h) = (0.56f32, 1e-4f32);
+    let fd = (c.frictional_pressure(e + h, FR, FR_N, FR_P, FR_ONSET, EPS_MAX) as f64
+        - c.frictional_pressure(e - h, FR, FR_N, FR_P, FR_ONSET, EPS_MAX) as f64)
+        / ((e + h) as f64 - (e - h) as f64);
+    assert_rel(k(e), fd, 5e-4, "dp_f/dε against its finite difference");
+    assert_eq!(k(0.45), 0.0);
+}
+
 pub(super) fn mppic_stress_values<C: ClosureEval>(c: &C) {
     // τ = Ps εp^b / max(εmax − εp, ε_s (1 − εp)), Ps 10, b 3, εmax 0.6, ε_s 1e-7
     // εp = 0.1: 10*0.001/0.5 = 0.02

@@ -52,6 +52,8 @@ const CLOSURES: &[(&str, &[Arg])] = &[
     ),
     ("mppic_stress", &[F, F, F, F, F]),
     ("packing_limiter_stress", &[F, F, F, F, F, F]),
+    ("frictional_pressure", &[F, F, F, F, F, F]),
+    ("frictional_stiffness", &[F, F, F, F, F, F]),
     ("mppic_stiffness", &[F, F, F, F, F]),
     ("implicit_packing_stress", &[F]),
     ("packing_stress_stiffness", &[F]),

@@ -96,3 +96,58 @@ fn stress_matches_cpu_for_all_three_models() {
         }
     }
 }
+
+/// `model.friction`: the stress pass adds the Johnson–Jackson p_f of each cell's εp to the
+/// isotropic stress, the same in both KTGF models, on both backends.
+#[test]
+fn friction_adds_the_same_frictional_pressure_in_both_ktgf_models() {
+    let (_, params, parcels, fields) = mid_run_state(150);
+    let limit = params.packing_limit;
+    let (fr, n, gap_n, onset) = (0.05, 2.0, 5.0, 0.5);
+    for model in [STRESS_KTGF_PRESSURE, STRESS_KTGF_STRESS] {
+        let mut off = params;
+        off.stress_model = model;
+        let mut on = off;
+        (
+            on.friction_coefficient,
+            on.friction_exponent,
+            on.friction_gap_exponent,
+            on.friction_onset,
+        ) = (fr, n, gap_n, onset);
+        let Some((mut cpu_off, mut gpu_off)) = both("friction", &off, &parcels, &fields) else {
+            return;
+        };
+        let (mut cpu_on, mut gpu_on) = both("friction", &on, &parcels, &fields).unwrap();
+        for b in [
+            &mut cpu_off as &mut dyn Backend,
+            &mut gpu_off,
+            &mut cpu_on,
+            &mut gpu_on,
+        ] {
+            b.stress();
+        }
+        let [c_off, g_off, c_on, g_on] = [
+            download(&mut cpu_off).1,
+            download(&mut gpu_off).1,
+            download(&mut cpu_on).1,
+            download(&mut gpu_on).1,
+        ];
+        let mut acted = 0;
+        for (k, &eps) in c_on.solids_fraction.iter().enumerate() {
+            let pf =
+                fluidbed::physics::closures::frictional_pressure(eps, fr, n, gap_n, onset, limit);
+            acted += (pf > 0.0) as usize;
+            for (what, with, without) in [("cpu", &c_on, &c_off), ("gpu", &g_on, &g_off)] {
+                let added = with.isotropic_solid_stress[k] - without.isotropic_solid_stress[k];
+                // The sum rounds once in f32 (and the device's pow a few ulp more): 1e-5 of
+                // the larger of p_f and the stress it is added to, plus a 1e-6 Pa floor.
+                let scale = pf.max(with.isotropic_solid_stress[k].abs());
+                assert!(
+                    (added - pf).abs() <= 1e-5 * scale + 1e-6,
+                    "model {model}, {what}, cell {k} at εp {eps}: added {added} Pa, p_f {pf} Pa"
+                );
+            }
+        }
+        assert!(acted > 10, "only {acted} cells above the onset");
+    }
+}

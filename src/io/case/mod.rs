@@ -244,6 +244,17 @@ pub struct Model {
     /// unbounded 1/εp growth would set Δt from a few nearly empty cells. false: the paper's
     /// closure as written.
     pub free_path_limit: bool,
+    /// A Johnson–Jackson frictional pressure p_f = Fr (εp − εmin)^n / (εmax − εp)^p added to the
+    /// solid pressure, the same in both KTGF models (`mppic` refuses it). Off: the paper has none.
+    pub friction: bool,
+    /// Fr of the frictional pressure (Pa).
+    pub friction_coefficient: f64,
+    /// n, the exponent of εp − εmin.
+    pub friction_exponent: f64,
+    /// p, the exponent of εmax − εp.
+    pub friction_gap_exponent: f64,
+    /// εmin, the solids fraction where friction starts.
+    pub friction_onset: f64,
 }
 
 impl Default for Model {
@@ -258,6 +269,12 @@ impl Default for Model {
             theta_max: 1.0,
             g0_max: 1000.0,
             free_path_limit: true,
+            // Johnson, Jackson & Pita (1990) as MFiX ships it.
+            friction: false,
+            friction_coefficient: 0.05,
+            friction_exponent: 2.0,
+            friction_gap_exponent: 5.0,
+            friction_onset: 0.5,
         }
     }
 }

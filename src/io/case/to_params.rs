@@ -182,6 +182,14 @@ impl Params {
                     crate::params::PROJECTION_OPERATOR_PARCELS
                 }
             },
+            friction_coefficient: if case.model.friction {
+                case.model.friction_coefficient as f32
+            } else {
+                0.0
+            },
+            friction_exponent: case.model.friction_exponent as f32,
+            friction_gap_exponent: case.model.friction_gap_exponent as f32,
+            friction_onset: case.model.friction_onset as f32,
             padding_2: 0.0,
             padding_3: 0.0,
         }

@@ -279,6 +279,23 @@ impl Case {
         in_range("model.theta_min", m.theta_min)?;
         range("model.theta_max", m.theta_max, m.theta_min, 1e4, true)?;
         in_range("model.g0_max", m.g0_max)?;
+        in_range("model.friction_coefficient", m.friction_coefficient)?;
+        in_range("model.friction_exponent", m.friction_exponent)?;
+        in_range("model.friction_gap_exponent", m.friction_gap_exponent)?;
+        in_range("model.friction_onset", m.friction_onset)?;
+        if m.friction_onset >= self.particles.packing_limit {
+            return Err(CaseError(format!(
+                "model.friction_onset = {} must be below particles.packing_limit = {}: friction acts between them",
+                value_text(m.friction_onset),
+                value_text(self.particles.packing_limit)
+            )));
+        }
+        if m.friction && !m.stress.uses_kinetic_theory() {
+            return Err(CaseError(format!(
+                "model.friction = true with model.stress = \"{}\": the frictional pressure is added to the KTGF solid pressure; MP-PIC keeps its own stress (use \"ktgf-pressure\" or \"ktgf-stress\", or model.friction = false)",
+                m.stress.as_str()
+            )));
+        }
         let n = &self.numerics;
         physical(
             "numerics.dt_max",

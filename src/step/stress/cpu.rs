@@ -218,6 +218,17 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize, all_terms: bool) ->
                 // ∂p_p/∂εp at fixed Θ (the g0' term is left out: it only matters where the limiter,
                 // whose stiffness is added below, already dominates).
                 let mut ktgf_stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
+                // The optional frictional pressure (zero coefficient: off), in both KTGF models.
+                let friction = (
+                    p.friction_coefficient,
+                    p.friction_exponent,
+                    p.friction_gap_exponent,
+                    p.friction_onset,
+                );
+                ktgf_isotropic +=
+                    frictional_pressure(eps, friction.0, friction.1, friction.2, friction.3, emax);
+                ktgf_stiffness +=
+                    frictional_stiffness(eps, friction.0, friction.1, friction.2, friction.3, emax);
                 if eps > p.limiter_onset && !implicit {
                     ktgf_stiffness += mppic_stiffness(
                         eps,

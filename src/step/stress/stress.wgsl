@@ -184,6 +184,13 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
         }
         isotropic = solid_pressure(eps, rho, theta, e, g0) + limiter;
         stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
+        // The optional frictional pressure (zero coefficient: off), in both KTGF models.
+        isotropic += frictional_pressure(eps, params.friction_coefficient,
+                                         params.friction_exponent, params.friction_gap_exponent,
+                                         params.friction_onset, emax);
+        stiffness += frictional_stiffness(eps, params.friction_coefficient,
+                                          params.friction_exponent, params.friction_gap_exponent,
+                                          params.friction_onset, emax);
         if (eps > params.limiter_onset && !implicit) {
             stiffness += mppic_stiffness(eps, params.mppic_pressure, params.mppic_exponent, emax,
                                          params.mppic_epsilon);

@@ -278,6 +278,45 @@ pub const KEYS: &[Key] = &[
     )
     .bounds(above((1.0, 1e7))),
     key(
+        "model.friction",
+        Bool,
+        "–",
+        "add a Johnson–Jackson frictional pressure to the solid pressure",
+    )
+    .more(
+        ": p_f = Fr (εp − εmin)^n / (εmax − εp)^p, the same in both KTGF models (`mppic` refuses \
+        it); off, as in the paper",
+    ),
+    key(
+        "model.friction_coefficient",
+        Real,
+        "Pa",
+        "Fr of the frictional pressure",
+    )
+    .bounds(above((0.0, 1e6))),
+    key(
+        "model.friction_exponent",
+        Real,
+        "–",
+        "n of the frictional pressure, the exponent of εp − εmin",
+    )
+    .bounds(closed((0.0, 10.0))),
+    key(
+        "model.friction_gap_exponent",
+        Real,
+        "–",
+        "p of the frictional pressure, the exponent of εmax − εp",
+    )
+    .bounds(closed((0.0, 10.0))),
+    key(
+        "model.friction_onset",
+        Real,
+        "–",
+        "εmin, the solids fraction where friction starts",
+    )
+    .bounds(above((0.0, 1.0)))
+    .rule("below `particles.packing_limit`"),
+    key(
         "model.free_path_limit",
         Bool,
         "–",
