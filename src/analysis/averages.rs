@@ -3,7 +3,7 @@
 //! cell (centre x, y and the averages) and a PNG map with a colour bar per quantity.
 
 use crate::grid::Grid;
-use crate::io::output::{field_png, png_with_text, write_atomic, write_csv_with_comment};
+use crate::io::output::{png_with_text, write_atomic, write_csv_with_comment};
 use crate::state::{Fields, Statistics};
 use crate::{Error, Result};
 use std::path::Path;
@@ -138,9 +138,23 @@ impl TimeAverages {
             } else {
                 format!("{} ({unit})", name.replace('_', " "))
             };
-            let png = field_png(g.nx, g.ny, values, lo, hi, &caption, &title);
+            let path = dir.join(format!("{name}.png"));
+            let png = crate::analysis::plot::field_map_png(
+                &path,
+                &crate::analysis::plot::FieldMap {
+                    title: title.clone(),
+                    nx: g.nx,
+                    ny: g.ny,
+                    dx: g.dx as f64,
+                    dy: g.dy as f64,
+                    values,
+                    vmin: lo as f64,
+                    vmax: hi as f64,
+                    colour_bar_label: caption,
+                },
+            )?;
             let png = png_with_text(&png, crate::io::output::RUN_ID_KEYWORD, run_id);
-            write_atomic(&dir.join(format!("{name}.png")), &png)?;
+            write_atomic(&path, &png)?;
         }
         Ok(())
     }

@@ -359,17 +359,22 @@ fn run_in_locked_folder(case: &Case, opts: &RunOptions) -> Result<()> {
             probe_files.append(&g, fields, row.time)?;
             vtk_series.write(k, row.time, &g, fields, parcels)?;
             if case.output.snapshots {
-                let png = output::solids_fraction_png(
-                    g.nx,
-                    g.ny,
-                    &fields.solids_fraction,
-                    emax,
-                    row.time,
-                );
-                output::write_atomic(
-                    &output::snapshot_png_path(&out, k),
-                    &output::png_with_text(&png, RUN_ID_KEYWORD, &run_id),
+                let path = output::snapshot_png_path(&out, k);
+                let png = crate::analysis::plot::field_map_png(
+                    &path,
+                    &crate::analysis::plot::FieldMap {
+                        title: format!("t = {:.2} s", row.time),
+                        nx: g.nx,
+                        ny: g.ny,
+                        dx: g.dx as f64,
+                        dy: g.dy as f64,
+                        values: &fields.solids_fraction,
+                        vmin: 0.0,
+                        vmax: if emax > 0.0 { emax as f64 } else { 1.0 },
+                        colour_bar_label: "solids fraction".into(),
+                    },
                 )?;
+                output::write_atomic(&path, &output::png_with_text(&png, RUN_ID_KEYWORD, &run_id))?;
             }
             if case.output.snapshot_csv {
                 let path = output::snapshot_png_path(&out, k).with_extension("csv");

@@ -3,8 +3,8 @@
 //! in metres with the bottom of the bed at the bottom, and a colour bar), alone or as panels side
 //! by side in one image.
 //!
-//! The figures are drawn with the `plotters` crate, not on a hand-made canvas like the snapshot
-//! maps of [`crate::io::output`] (whose 8×8 glyphs suit a frame of a movie, not a figure in a paper):
+//! Every picture fluidbed draws comes from here: the report's figures, and a run's solids-fraction
+//! snapshots and statistics maps ([`field_map_png`]). They are drawn with the `plotters` crate:
 //! chart layout, the mapping from data to pixels, axes, tick marks, grid lines, line and point
 //! series, the heat-map cells and the colour-bar gradient are `plotters` elements. Only the part
 //! of `plotters` used here is compiled in: the bitmap backend drawing into memory, line and point
@@ -179,6 +179,15 @@ pub fn line_plots(path: &Path, plots: &[LinePlot]) -> Result<()> {
 /// with x and y in metres and a colour bar with ticks and its label.
 pub fn field_map(path: &Path, map: &FieldMap) -> Result<()> {
     field_maps(path, std::slice::from_ref(map), 1)
+}
+
+/// [`field_map`]'s PNG bytes, for a caller that adds text chunks or writes it itself (`path`
+/// names the file in errors): the run's snapshots and statistics maps.
+pub fn field_map_png(path: &Path, map: &FieldMap) -> Result<Vec<u8>> {
+    validate_map(map).map_err(|e| plot_error(path, e))?;
+    render_png_bytes(path, FIELD_MAP_PANEL_SIZE, |root| {
+        draw_field_panel(root, map)
+    })
 }
 
 /// Write `maps` as panels of one PNG to `path`, filled row by row with `columns` panels a row

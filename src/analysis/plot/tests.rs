@@ -406,6 +406,27 @@ fn field_map_has_viridis_cells_colour_bar_and_text() {
 }
 
 #[test]
+fn field_map_png_is_the_written_map() {
+    // The snapshots' and statistics maps' bytes are the figure field_map writes.
+    let dir = temp_dir("map_bytes");
+    let path = dir.join("map.png");
+    let values = corner_values();
+    let map = sample_map(&values);
+    field_map(&path, &map).unwrap();
+    assert_eq!(
+        field_map_png(&path, &map).unwrap(),
+        std::fs::read(&path).unwrap()
+    );
+    // A map whose values do not fill its cells is refused, naming the file.
+    let short = FieldMap {
+        values: &values[1..],
+        ..sample_map(&values)
+    };
+    let e = field_map_png(&path, &short).unwrap_err().to_string();
+    assert!(e.contains("map.png"), "{e}");
+}
+
+#[test]
 fn field_maps_lay_panels_in_rows() {
     let dir = temp_dir("maps");
     let path = dir.join("maps.png");

@@ -239,9 +239,18 @@ pub(super) fn chart_pixels(
 /// Render into an RGB buffer with `draw`, encode it as PNG and write it atomically to `path`.
 pub(super) fn render_png(
     path: &Path,
-    (w, h): (u32, u32),
+    size: (u32, u32),
     draw: impl FnOnce(&Area) -> Drawn,
 ) -> Result<()> {
+    write_atomic(path, &render_png_bytes(path, size, draw)?)
+}
+
+/// [`render_png`]'s PNG bytes, not written (`path` names the file in errors).
+pub(super) fn render_png_bytes(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&Area) -> Drawn,
+) -> Result<Vec<u8>> {
     register_font().map_err(|e| plot_error(path, e))?;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
@@ -253,8 +262,7 @@ pub(super) fn render_png(
             .and_then(|()| root.present().map_err(Into::into));
         drawn.map_err(|e| plot_error(path, e))?;
     }
-    let png = encode_png(&rgb, (w, h)).map_err(|e| plot_error(path, e))?;
-    write_atomic(path, &png)
+    encode_png(&rgb, (w, h)).map_err(|e| plot_error(path, e))
 }
 
 pub(super) fn encode_png(

@@ -9,7 +9,6 @@
 //! run keeps every row written so far.
 
 pub mod lock;
-mod png;
 mod probes_csv;
 pub mod pvd;
 mod vtk;
@@ -17,7 +16,6 @@ pub mod vtk_series;
 pub mod vtk_xml;
 
 pub use self::lock::{lock_out_dir, OutDirLock, LOCK_FILE};
-pub use self::png::{field_png, solids_fraction_png, write_solids_fraction_png};
 pub use self::probes_csv::{parse_probes_csv, ProbeRow, ProbeWriter, PROBE_COLUMNS};
 pub use self::vtk::{write_vtk_cells, write_vtk_cells_titled};
 pub use self::vtk_series::{VtkSeries, VtkSettings, VTK_DIR};
