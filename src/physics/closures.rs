@@ -291,47 +291,51 @@ pub fn mppic_stress(eps_p: f32, ps: f32, exponent: f32, packing_limit: f32, eps_
 /// below by [`STIFFNESS_MIN_GAP`] εmax, so a cell at or past εmax gets a large, finite value. The
 /// same in both KTGF models; the paper has none (`model.friction`).
 #[inline]
-pub fn frictional_pressure(
-    eps_p: f32,
-    coefficient: f32,
-    exponent: f32,
-    gap_exponent: f32,
-    onset: f32,
-    packing_limit: f32,
-) -> f32 {
-    if coefficient <= 0.0 || eps_p <= onset {
+pub fn frictional_pressure(eps_p: f32, f: Friction, packing_limit: f32) -> f32 {
+    if f.coefficient <= 0.0 || eps_p <= f.onset {
         return 0.0;
     }
     let gap = (packing_limit - eps_p).max(STIFFNESS_MIN_GAP * packing_limit);
-    coefficient * (eps_p - onset).powf(exponent) / gap.powf(gap_exponent)
+    f.coefficient * (eps_p - f.onset).powf(f.exponent) / gap.powf(f.gap_exponent)
+}
+
+/// The frictional pressure's constants ([`frictional_pressure`]): Fr (Pa; 0: off), n, p, εmin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Friction {
+    pub coefficient: f32,
+    pub exponent: f32,
+    pub gap_exponent: f32,
+    pub onset: f32,
+}
+
+impl Friction {
+    /// The step's constants (`Params::friction_*`).
+    pub fn of(p: &crate::params::Params) -> Friction {
+        Friction {
+            coefficient: p.friction_coefficient,
+            exponent: p.friction_exponent,
+            gap_exponent: p.friction_gap_exponent,
+            onset: p.friction_onset,
+        }
+    }
 }
 
 /// dp_f/dεp of [`frictional_pressure`] (Pa), for the stress-wave time-step limit: p_f (n / (εp −
 /// εmin) + p / gap), without the gap's term where the gap is at its bound (it no longer shrinks).
 #[inline]
-pub fn frictional_stiffness(
-    eps_p: f32,
-    coefficient: f32,
-    exponent: f32,
-    gap_exponent: f32,
-    onset: f32,
-    packing_limit: f32,
-) -> f32 {
-    let pf = frictional_pressure(
-        eps_p,
-        coefficient,
-        exponent,
-        gap_exponent,
-        onset,
-        packing_limit,
-    );
+pub fn frictional_stiffness(eps_p: f32, f: Friction, packing_limit: f32) -> f32 {
+    let pf = frictional_pressure(eps_p, f, packing_limit);
     if pf == 0.0 {
         return 0.0;
     }
     let floor = STIFFNESS_MIN_GAP * packing_limit;
     let gap = packing_limit - eps_p;
-    let gap_term = if gap > floor { gap_exponent / gap } else { 0.0 };
-    pf * (exponent / (eps_p - onset) + gap_term)
+    let gap_term = if gap > floor {
+        f.gap_exponent / gap
+    } else {
+        0.0
+    };
+    pf * (f.exponent / (eps_p - f.onset) + gap_term)
 }
 
 /// The packing limiter shared by all models: the MP-PIC stress above the onset fraction, shifted

@@ -43,6 +43,21 @@ use granular_temperature::*;
 use ktgf::*;
 use packing::*;
 
+/// The CPU's friction constants from the WGSL twin's flat arguments.
+fn friction(
+    coefficient: f32,
+    exponent: f32,
+    gap_exponent: f32,
+    onset: f32,
+) -> cpu_closures::Friction {
+    cpu_closures::Friction {
+        coefficient,
+        exponent,
+        gap_exponent,
+        onset,
+    }
+}
+
 /// The closures the tables call, with the signatures of `fluidbed::physics::closures` (units there).
 /// Implemented by the CPU functions ([`Cpu`]) and by their WGSL twins on the device ([`Gpu`]).
 #[allow(clippy::too_many_arguments)]
@@ -202,10 +217,10 @@ impl ClosureEval for Cpu {
         cpu_closures::mppic_stress(ep, ps, b, lim, es)
     }
     fn frictional_pressure(&self, ep: f32, fr: f32, n: f32, p: f32, on: f32, lim: f32) -> f32 {
-        cpu_closures::frictional_pressure(ep, fr, n, p, on, lim)
+        cpu_closures::frictional_pressure(ep, friction(fr, n, p, on), lim)
     }
     fn frictional_stiffness(&self, ep: f32, fr: f32, n: f32, p: f32, on: f32, lim: f32) -> f32 {
-        cpu_closures::frictional_stiffness(ep, fr, n, p, on, lim)
+        cpu_closures::frictional_stiffness(ep, friction(fr, n, p, on), lim)
     }
     fn packing_limiter_stress(&self, ep: f32, on: f32, ps: f32, b: f32, lim: f32, es: f32) -> f32 {
         cpu_closures::packing_limiter_stress(ep, on, ps, b, lim, es)

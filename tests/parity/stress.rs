@@ -97,6 +97,8 @@ fn stress_matches_cpu_for_all_three_models() {
     }
 }
 
+use fluidbed::physics::closures::Friction;
+
 /// `model.friction`: the stress pass adds the Johnson–Jackson p_f of each cell's εp to the
 /// isotropic stress, the same in both KTGF models, on both backends.
 #[test]
@@ -135,7 +137,7 @@ fn friction_adds_the_same_frictional_pressure_in_both_ktgf_models() {
         let mut acted = 0;
         for (k, &eps) in c_on.solids_fraction.iter().enumerate() {
             let pf =
-                fluidbed::physics::closures::frictional_pressure(eps, fr, n, gap_n, onset, limit);
+                fluidbed::physics::closures::frictional_pressure(eps, Friction::of(&on), limit);
             acted += (pf > 0.0) as usize;
             for (what, with, without) in [("cpu", &c_on, &c_off), ("gpu", &g_on, &g_off)] {
                 let added = with.isotropic_solid_stress[k] - without.isotropic_solid_stress[k];

@@ -219,16 +219,8 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize, all_terms: bool) ->
                 // whose stiffness is added below, already dominates).
                 let mut ktgf_stiffness = rho * theta * (1.0 + 4.0 * (1.0 + e) * eps * g0);
                 // The optional frictional pressure (zero coefficient: off), in both KTGF models.
-                let friction = (
-                    p.friction_coefficient,
-                    p.friction_exponent,
-                    p.friction_gap_exponent,
-                    p.friction_onset,
-                );
-                ktgf_isotropic +=
-                    frictional_pressure(eps, friction.0, friction.1, friction.2, friction.3, emax);
-                ktgf_stiffness +=
-                    frictional_stiffness(eps, friction.0, friction.1, friction.2, friction.3, emax);
+                ktgf_isotropic += frictional_pressure(eps, Friction::of(p), emax);
+                ktgf_stiffness += frictional_stiffness(eps, Friction::of(p), emax);
                 if eps > p.limiter_onset && !implicit {
                     ktgf_stiffness += mppic_stiffness(
                         eps,
