@@ -89,8 +89,9 @@ pub struct Void {
     /// all belong to the region: the region without its rim.
     #[serde(default)]
     pub interior_cells: usize,
-    /// Mean εp over the interior cells; NaN for a void too thin to have any.
-    #[serde(default = "nan")]
+    /// Mean εp over the interior cells; NaN for a void too thin to have any. JSON writes NaN
+    /// as null, so null reads back as NaN: a checkpoint holding such a void must restart.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub interior_solids_fraction: f64,
     /// Whether the void reaches the top row of cells (the freeboard and bubbles merged with it).
     pub touches_top: bool,
@@ -102,6 +103,12 @@ pub struct Void {
 
 fn nan() -> f64 {
     f64::NAN
+}
+
+/// A number, or NaN where JSON holds null (serde_json writes a NaN so).
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// No void: the label of an emulsion cell in [`label_voids`].

@@ -321,3 +321,15 @@ fn field_must_fit_the_grid() {
     let e = find_voids(&eps[..8], &grid, 0.3).unwrap_err().to_string();
     assert!(e.contains("8 values for a 3 x 3 grid"), "{e}");
 }
+
+#[test]
+fn a_void_without_interior_survives_a_json_round_trip() {
+    // A checkpoint's header is JSON, which writes the NaN interior εp of a thin void as null:
+    // it must read back (as NaN), or the checkpoint cannot be restarted.
+    let text = r#"{"cells":15,"area":0.000375,"equivalent_diameter":0.02185,"centroid":[0.394,0.0685],"mean_solids_fraction":0.2036,"enclosed_cells":0,"interior_cells":0,"interior_solids_fraction":null,"touches_top":false,"columns":[74,82],"rows":[12,14]}"#;
+    let v: Void = serde_json::from_str(text).unwrap();
+    assert!(v.interior_solids_fraction.is_nan());
+    let again: Void = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
+    assert!(again.interior_solids_fraction.is_nan());
+    assert_eq!(again.cells, 15);
+}
