@@ -123,6 +123,18 @@ fn compression_heating_bound(grad: VelocityGradient, dx: f32, dy: f32) -> f32 {
     return (du * du + dv * dv) / 3.0;
 }
 
+// The largest Θ whose collisional pressure one explicit step dt can apply without
+// overshooting (src/physics/closures.rs, `collisional_impulse_bound`).
+fn collisional_impulse_bound(grad: VelocityGradient, dx: f32, dy: f32, dt: f32, eps_p: f32,
+                             e: f32, g0: f32) -> f32 {
+    if (dt <= 0.0) {
+        return 3.4028235e38;  // f32::MAX: no bound (WGSL may assume floats finite)
+    }
+    let h = min(dx, dy);
+    let strain_rate = sqrt(strain_rate_squared(grad));
+    return 0.5 * (1.0 + e) * h * h * strain_rate / (dt * (1.0 + 2.0 * (1.0 + e) * max(eps_p, 0.0) * g0));
+}
+
 // Non-negative root Θ = x² of K4 x² + b x − a = 0; theta_max where it has none.
 fn granular_balance_root(a: f32, b: f32, k4: f32, theta_max: f32) -> f32 {
     var x: f32;

@@ -44,6 +44,7 @@ macro_rules! verification_suite {
                 settling_column_packs,
                 conservation_with_elutriation,
                 nearly_elastic_bed_stays_in_the_column,
+                full_resolution_column_starts_up,
             ]
         );
     };
@@ -404,6 +405,64 @@ fn nearly_elastic_bed_stays_in_the_column(kind: BackendKind, name: &str) {
                 p.max_solids_fraction
             );
         }
+    }
+}
+
+/// The start-up of the shipped bubbling bed at its own resolution (5.6 × 5 mm cells), in a
+/// 0.1 m wide slice of it (18 × 140 cells, 50 000 parcels: the full bed's parcels per cell), with
+/// `ktgf-pressure` at e = 0.9 and 0.99. The seeded bed (εp 0.58) settles to εmax under the
+/// projection while the inflow ramps in; each compaction front meets g0 at its cap. Without the
+/// impulse bound on Θ (`closures::collisional_impulse_bound`, docs/decisions/0023) Δt collapsed
+/// from 7e-4 to 3e-5 s by 0.03 s, Δp went to −160 kPa and a fifth of the bed left the column
+/// by 0.1 s; the full bed did the same (issue 27).
+fn full_resolution_column_starts_up(kind: BackendKind, name: &str) {
+    for e in ["0.9", "0.99"] {
+        let restitution = format!("particles.restitution={e}");
+        let mut c = common::shipped_case(
+            "hernandez_bubbling.toml",
+            &[
+                "model.stress=ktgf-pressure",
+                &restitution,
+                "output.end_time=0.1",
+                "output.interval=0.01",
+            ],
+        );
+        // The slice; its probe lines would cross the 0.5 m bed's width.
+        (c.domain.width, c.domain.nx, c.bed.parcels) = (0.1, 18, 50_000);
+        c.probes.clear();
+        c.validate().unwrap();
+        let Some(Outcome { rec, .. }) = run(kind, &c, name) else {
+            return;
+        };
+        // The 0.62 m/s inflow (here still ramping) is an eighth of the terminal velocity.
+        let last = rec.probes.last().unwrap();
+        assert_eq!(last.parcels, c.bed.parcels as u64, "e {e}: parcels left");
+        assert_eq!(last.elutriated_mass, 0.0, "e {e}: mass elutriated");
+        // The gas carries a growing share of the weight as the inflow ramps up (Δp 3.5 kPa of
+        // 4.3 kPa at 0.1 s): the drop is never negative and never more than the weight plus
+        // the 35 % overshoot a packed bed shows as it first lifts (5.7 kPa on the full bed).
+        let weight = c.bed_weight_pressure();
+        for p in &rec.probes {
+            assert!(
+                p.pressure_drop >= 0.0 && p.pressure_drop <= 1.5 * weight,
+                "e {e}: t = {}: Δp {} Pa, bed weight {weight} Pa",
+                p.time,
+                p.pressure_drop
+            );
+            assert!(
+                p.max_solids_fraction <= c.particles.packing_limit + 0.02,
+                "e {e}: t = {}: εp {}",
+                p.time,
+                p.max_solids_fraction
+            );
+        }
+        // A settling bed needs no tiny steps: the collapse took 1 200 steps to 0.05 s.
+        let steps_at_dt_max = (c.output.end_time / c.numerics.dt_max).ceil() as u64;
+        assert!(
+            rec.steps <= 2 * steps_at_dt_max,
+            "e {e}: {} steps, {steps_at_dt_max} at dt_max",
+            rec.steps
+        );
     }
 }
 

@@ -210,6 +210,34 @@ pub fn compression_heating_bound(grad: VelocityGradient, dx: f32, dy: f32) -> f3
     (du * du + dv * dv) / 3.0
 }
 
+/// The largest granular temperature (m²/s²) whose collisional pressure one explicit step Δt (s)
+/// can apply without overshooting: Θ comes from the strain rate S = √(D:D) (1/s), and p_p ∝ Θ
+/// pushes the cell's solids apart, so the impulse p_p Δt must stay below ½(1+e) εp ρp h² S,
+/// what reverses a relative approach h S between two halves of a cell (the reduced mass) with
+/// restitution e. With p_p = εp ρp Θ (1 + 2(1+e) εp g0), h the smaller cell side:
+/// Θ ≤ ½(1+e) h² S / (Δt (1 + 2(1+e) εp g0)).
+/// Near εmax, g0 makes p_p answer a compaction front with ~10⁴ Pa; applied explicitly to the
+/// parcels that impulse overshoots, the rebound strains the next cell harder, and the bed blows
+/// apart within a few steps at any Δt the stress-wave limit allows (docs/decisions/0023).
+/// `f32::MAX` (no bound) for Δt ≤ 0, before the first step: finite, as WGSL may assume floats are.
+#[inline]
+pub fn collisional_impulse_bound(
+    grad: VelocityGradient,
+    dx: f32,
+    dy: f32,
+    dt: f32,
+    eps_p: f32,
+    e: f32,
+    g0: f32,
+) -> f32 {
+    if dt <= 0.0 {
+        return f32::MAX;
+    }
+    let h = dx.min(dy);
+    let strain_rate = grad.strain_rate_squared().sqrt();
+    0.5 * (1.0 + e) * h * h * strain_rate / (dt * (1.0 + 2.0 * (1.0 + e) * eps_p.max(0.0) * g0))
+}
+
 /// [`algebraic_granular_temperature`] with the compression work −p_p ∇·v̄p bounded by the
 /// energy the compression can supply (`compression_bound`, m²/s², from
 /// [`compression_heating_bound`]): Θ = min(Θ_full, Θ_nc + bound), Θ_nc the root without the

@@ -170,6 +170,50 @@ pub(super) fn granular_temperature_compression_heating_is_bounded<C: ClosureEval
     );
 }
 
+/// (b3) The impulse bound (`collisional_impulse_bound`, docs/decisions/0023):
+/// Θ ≤ ½(1+e) h² S / (Δt (1 + 2(1+e) εp g0)), S = √(D:D), h the smaller cell side
+/// (python3, f64):
+/// - a compaction front in a packed cell: ∂v/∂y = −36 1/s (0.2 m/s across a 5.6 × 5 mm cell of
+///   the full bubbling bed), εp 0.6, g0 at its cap 1000, e 0.9, Δt 7e-4 s: 5.354794263e-4;
+/// - pure shear ∂u/∂y = 10 1/s (S = 7.0711) on 1/60 m cells, εp 0.3, e 0.99, Δt 7e-4 s:
+///   0.4113262956;
+/// - no strain: 0; before the first step (Δt = 0): no bound, f32::MAX.
+pub(super) fn granular_temperature_collisional_impulse_bound_values<C: ClosureEval>(c: &C) {
+    let zero = VelocityGradient {
+        dudx: 0.0,
+        dudy: 0.0,
+        dvdx: 0.0,
+        dvdy: 0.0,
+    };
+    let front = VelocityGradient {
+        dvdy: -36.0,
+        ..zero
+    };
+    let (dx, dy) = (0.5 / 90.0, 0.005);
+    assert_rel(
+        c.collisional_impulse_bound(front, dx, dy, 7e-4, 0.6, 0.9, 1000.0),
+        5.354794263167784e-4,
+        TOL,
+        "compaction front",
+    );
+    let shear = VelocityGradient { dudy: 10.0, ..zero };
+    let h = 1.0 / 60.0;
+    assert_rel(
+        c.collisional_impulse_bound(shear, h, h, 7e-4, 0.3, 0.99, G0_03),
+        0.41132629559332035,
+        TOL,
+        "shear",
+    );
+    assert_eq!(
+        c.collisional_impulse_bound(zero, dx, dy, 7e-4, 0.6, 0.9, 1000.0),
+        0.0
+    );
+    assert_eq!(
+        c.collisional_impulse_bound(front, dx, dy, 0.0, 0.6, 0.9, 1000.0),
+        f32::MAX
+    );
+}
+
 /// (c) The returned Θ satisfies
 /// 0 = −p_p ∇·v + εp μp 2 D:D + εp (λp − ⅔ μp)(∇·v)² − γΘ − 3βΘ
 /// to 1e-3 of the largest term, for shear with expansion, compression, dilute and dense cells.

@@ -87,6 +87,17 @@ trait ClosureEval {
     fn divergence(&self, g: VelocityGradient) -> f32;
     fn strain_rate_squared(&self, g: VelocityGradient) -> f32;
     fn compression_heating_bound(&self, g: VelocityGradient, dx: f32, dy: f32) -> f32;
+    #[allow(clippy::too_many_arguments)]
+    fn collisional_impulse_bound(
+        &self,
+        g: VelocityGradient,
+        dx: f32,
+        dy: f32,
+        dt: f32,
+        eps_p: f32,
+        e: f32,
+        g0: f32,
+    ) -> f32;
     fn algebraic_granular_temperature(
         &self,
         eps_p: f32,
@@ -183,6 +194,18 @@ impl ClosureEval for Cpu {
     }
     fn compression_heating_bound(&self, g: VelocityGradient, dx: f32, dy: f32) -> f32 {
         cpu_closures::compression_heating_bound(g, dx, dy)
+    }
+    fn collisional_impulse_bound(
+        &self,
+        g: VelocityGradient,
+        dx: f32,
+        dy: f32,
+        dt: f32,
+        ep: f32,
+        e: f32,
+        g0: f32,
+    ) -> f32 {
+        cpu_closures::collisional_impulse_bound(g, dx, dy, dt, ep, e, g0)
     }
     fn algebraic_granular_temperature(
         &self,
@@ -296,6 +319,22 @@ impl ClosureEval for Gpu {
         let [a, b, c, d] = slots(g);
         self.plain("compression_heating_bound", &[a, b, c, d, dx, dy])
     }
+    fn collisional_impulse_bound(
+        &self,
+        g: VelocityGradient,
+        dx: f32,
+        dy: f32,
+        dt: f32,
+        ep: f32,
+        e: f32,
+        g0: f32,
+    ) -> f32 {
+        let [a, b, c, d] = slots(g);
+        self.plain(
+            "collisional_impulse_bound",
+            &[a, b, c, d, dx, dy, dt, ep, e, g0],
+        )
+    }
     /// WGSL has no unbounded twin: the stress pass always bounds the compression work, and an
     /// unbounded Θ is the bounded one with the bound disabled.
     fn algebraic_granular_temperature(
@@ -400,6 +439,7 @@ on_both_backends![
     granular_temperature_pure_shear_hand_root,
     granular_temperature_zero_gradient_gives_theta_min,
     granular_temperature_compression_heating_is_bounded,
+    granular_temperature_collisional_impulse_bound_values,
     granular_temperature_satisfies_energy_balance,
     granular_temperature_clamps,
     mppic_stress_values,

@@ -46,6 +46,7 @@ const CLOSURES: &[(&str, &[Arg])] = &[
     ("divergence", &[G]),
     ("strain_rate_squared", &[G]),
     ("compression_heating_bound", &[G, F, F]),
+    ("collisional_impulse_bound", &[G, F, F, F, F, F, F]),
     (
         "bounded_granular_temperature",
         &[F, G, F, F, F, F, F, F, F, F],

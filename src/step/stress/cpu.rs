@@ -201,6 +201,12 @@ pub fn stress_cells(p: &Params, f: &mut Fields, rows: usize, all_terms: bool) ->
                     p.theta_max,
                     compression_heating_bound(grad, g.dx, g.dy),
                 );
+                // At most what one explicit step can apply without overshooting (0023).
+                let theta = theta
+                    .min(collisional_impulse_bound(
+                        grad, g.dx, g.dy, p.dt, eps, e, g0,
+                    ))
+                    .max(p.theta_min);
                 f.granular_temperature[c] = theta;
                 let limiter = if implicit {
                     0.0

@@ -177,6 +177,10 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
         theta = bounded_granular_temperature(eps, grad, drag_coefficient[c], rho, dp, e, g0,
                                              params.theta_min, params.theta_max,
                                              compression_heating_bound(grad, params.dx, params.dy));
+        // At most what one explicit step can apply without overshooting (0023).
+        theta = max(min(theta, collisional_impulse_bound(grad, params.dx, params.dy, params.dt,
+                                                         eps, e, g0)),
+                    params.theta_min);
         var limiter = 0.0;
         if (!implicit) {
             limiter = packing_limiter_stress(eps, params.limiter_onset, params.mppic_pressure,
