@@ -68,11 +68,13 @@ pub fn shipped_case(name: &str, overrides: &[&str]) -> Case {
 }
 
 /// The guard the whole-run and correction tests were written against: the shared limiter from
-/// 0.95 εmax with the implicit correction, instead of the paper beds' projection at εmax.
-pub const LIMITER: [&str; 3] = [
+/// 0.95 εmax with the implicit correction, instead of the paper beds' projection at εmax, and
+/// the limiter's Ps = 100 Pa of the cases then (they ship 10 Pa since docs/decisions/0024).
+pub const LIMITER: [&str; 4] = [
     "model.limiter_threshold=0.95",
     "numerics.packing_projection=false",
     "numerics.packing_projection_operator=faces",
+    "model.mppic_pressure=100",
 ];
 
 /// [`reduced_bubbling_bed`] with the [`LIMITER`] as its guard.
