@@ -287,6 +287,8 @@ pub(super) fn overpacked_stiffness_is_a_cell_per_step<C: ClosureEval>(c: &C) {
             "domain.nx=30".into(),
             "domain.ny=42".into(),
             "model.stress=mppic".into(),
+            // The hand-computed values below are at Ps = 100 Pa (the beds ship 10: 0024).
+            "model.mppic_pressure=100".into(),
         ],
     )
     .unwrap();
