@@ -240,7 +240,7 @@ fn mppic_stiffness_unfloored(e: f32) -> f32 {
 // whichever is larger (the correction's stress wave crosses a cell per step).
 fn overpacked_stiffness() -> f32 {
     let slope = mppic_stiffness_unfloored(implicit_packing_branch());
-    if (params.dt <= 0.0) {
+    if (storage_params.dt <= 0.0) {
         return slope;
     }
     let h = min(params.dx, params.dy);
@@ -264,7 +264,7 @@ fn implicit_packing_tau(e: f32) -> f32 {
 }
 
 fn implicit_packing_stress(eps_p: f32) -> f32 {
-    if (params.stress_model == STRESS_MPPIC) {
+    if (storage_params.stress_model == STRESS_MPPIC) {
         return implicit_packing_tau(eps_p);
     }
     if (eps_p <= params.limiter_onset) {
@@ -274,7 +274,7 @@ fn implicit_packing_stress(eps_p: f32) -> f32 {
 }
 
 fn packing_stress_stiffness(eps_p: f32) -> f32 {
-    if (params.stress_model != STRESS_MPPIC && eps_p <= params.limiter_onset) {
+    if (storage_params.stress_model != STRESS_MPPIC && eps_p <= params.limiter_onset) {
         return 0.0;
     }
     if (eps_p > params.packing_limit) {

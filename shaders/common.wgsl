@@ -13,6 +13,11 @@
 
 // Every pass binds the parameters at group 0, binding 0.
 @group(0) @binding(0) var<uniform> params: Params;
+// The same parameters as storage, read by every branch and loop bound that depends on
+// parameters alone. lavapipe compiles a kernel again at each dispatch with the uniforms such a
+// branch reads inlined, and keeps every copy (0.3-0.7 MB a dispatch); a storage value is not
+// inlined (docs/decisions/0025, tests/gpu_memory.rs). Arithmetic reads the uniform: faster there.
+@group(0) @binding(28) var<storage, read> storage_params: Params;
 
 // Limits of i32 (WGSL has no such constants).
 const I32_MIN: i32 = -2147483647 - 1;
@@ -200,7 +205,7 @@ fn face_gas_fraction(eps_a: f32, eps_b: f32) -> f32 {
 fn inflow_at(x_left: f32, x_right: f32) -> f32 {
     let overlap = max(min(x_right, params.jet_right) - max(x_left, params.jet_left), 0.0);
     var f = 0.0;
-    if (params.jet_velocity > 0.0) {
+    if (storage_params.jet_velocity > 0.0) {
         f = overlap / (x_right - x_left);
     }
     return params.inlet_velocity * params.background_ramp

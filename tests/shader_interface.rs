@@ -142,8 +142,12 @@ fn every_binding_names_a_state_buffer_and_every_buffer_is_bound() {
             for b in bindings {
                 let name = b.name.as_str();
                 let known = match b.kind {
-                    BindingKind::Uniform => ["params", "mg_level"].contains(&name),
-                    BindingKind::Storage => buffers.contains(&name),
+                    // One uniform: anything else a branch reads is a kernel variant a
+                    // dispatch on lavapipe (docs/decisions/0025).
+                    BindingKind::Uniform => name == "params",
+                    BindingKind::Storage => {
+                        buffers.contains(&name) || ["storage_params", "mg_level"].contains(&name)
+                    }
                     BindingKind::Texture => {
                         textures.contains(&name.strip_suffix("_out").unwrap_or(name))
                     }

@@ -224,12 +224,17 @@ pub struct GpuBuffers {
     pub host_params: Params,
     /// The uniform `Params` block (group 0, binding 0 of every pass).
     pub params: wgpu::Buffer,
+    /// The same `Params` as a storage buffer (`storage_params` in common.wgsl), which the
+    /// branches on parameters alone read: lavapipe recompiles, at every dispatch, a kernel whose
+    /// branch reads only uniforms, and keeps each copy (docs/decisions/0025).
+    pub storage_params: wgpu::Buffer,
     /// Every storage buffer of [`buffer_sizes`], by name.
     storage: Vec<(&'static str, wgpu::Buffer)>,
     /// Every texture of [`texture_sizes`], by name.
     textures: Vec<(&'static str, wgpu::Texture)>,
-    /// One 256-byte uniform slot per level holding its index (`mg_level` in multigrid.wgsl);
-    /// each level's bind group points at its slot.
+    /// One 256-byte storage slot per level holding its index (`mg_level` in multigrid.wgsl);
+    /// each level's bind group points at its slot. Storage, not uniform, for the reason of
+    /// `storage_params`.
     pub mg_level: wgpu::Buffer,
     pub levels: Vec<crate::multigrid::MgLevel>,
     /// Slots of the `cg` buffer (one `pressure_solve::CgScalars` per CG invocation).
@@ -292,20 +297,27 @@ impl GpuBuffers {
                 (name, texture)
             })
             .collect();
-        let uniform = |label, size| {
+        let small = |label, size, usage| {
             ctx.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
-        let params = uniform("params", std::mem::size_of::<Params>() as u64);
+        let params_bytes = std::mem::size_of::<Params>() as u64;
+        let params = small("params", params_bytes, wgpu::BufferUsages::UNIFORM);
+        let storage_params = small("storage_params", params_bytes, wgpu::BufferUsages::STORAGE);
         let levels = crate::multigrid::levels(p.nx, p.ny);
-        let mg_level = uniform("mg_level", MG_LEVEL_STRIDE * levels.len() as u64);
+        let mg_level = small(
+            "mg_level",
+            MG_LEVEL_STRIDE * levels.len() as u64,
+            wgpu::BufferUsages::STORAGE,
+        );
         let buffers = GpuBuffers {
             host_params: *p,
             params,
+            storage_params,
             storage,
             textures,
             mg_level,
@@ -327,8 +339,7 @@ impl GpuBuffers {
                 ctx.adapter_info.name
             ));
         }
-        ctx.queue
-            .write_buffer(&buffers.params, 0, bytemuck::bytes_of(p));
+        buffers.write_params_bytes(ctx, p);
         for l in 0..buffers.levels.len() {
             ctx.queue.write_buffer(
                 &buffers.mg_level,
@@ -346,8 +357,10 @@ impl GpuBuffers {
 
     /// The storage buffer (or, for `params`, the uniform) whose WGSL variable name is `name`.
     pub fn by_name(&self, name: &str) -> Option<&wgpu::Buffer> {
-        if name == "params" {
-            return Some(&self.params);
+        match name {
+            "params" => return Some(&self.params),
+            "storage_params" => return Some(&self.storage_params),
+            _ => {}
         }
         self.storage
             .iter()
@@ -389,9 +402,16 @@ impl GpuBuffers {
             ));
         }
         self.host_params = *p;
+        self.write_params_bytes(ctx, p);
+        Ok(())
+    }
+
+    /// Queue `p` into both copies: `params` (uniform) and `storage_params` (storage).
+    fn write_params_bytes(&self, ctx: &GpuContext, p: &Params) {
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(p));
-        Ok(())
+        ctx.queue
+            .write_buffer(&self.storage_params, 0, bytemuck::bytes_of(p));
     }
 
     /// Write the whole host state into the GPU buffers (queued; visible to the next submit).

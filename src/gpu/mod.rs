@@ -400,7 +400,7 @@ impl Kernel {
                 (BindingKind::Texture, _) => {
                     wgpu::BindingResource::TextureView(views.next().expect("one view per texture"))
                 }
-                (BindingKind::Uniform, "mg_level") => {
+                (_, "mg_level") => {
                     let level = level.ok_or_else(|| {
                         format!("{entry} reads mg_level: build it with Kernel::per_level")
                     })?;

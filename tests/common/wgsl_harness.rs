@@ -118,6 +118,8 @@ pub struct ClosureHarness {
     shader: Shader,
     pipelines: HashMap<&'static str, wgpu::ComputePipeline>,
     params: wgpu::Buffer,
+    /// The same `Params` as storage (`storage_params`, common.wgsl).
+    storage_params: wgpu::Buffer,
 }
 
 impl ClosureHarness {
@@ -129,17 +131,22 @@ impl ClosureHarness {
             let entry = format!("eval_{name}");
             pipelines.insert(*name, compute_pipeline(&ctx, &shader.module, &entry)?);
         }
-        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("harness params"),
-            size: std::mem::size_of::<Params>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let params_buffer = |label, usage| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<Params>() as u64,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let params = params_buffer("harness params", wgpu::BufferUsages::UNIFORM);
+        let storage_params = params_buffer("harness storage params", wgpu::BufferUsages::STORAGE);
         Ok(ClosureHarness {
             ctx,
             shader,
             pipelines,
             params,
+            storage_params,
         })
     }
 
@@ -173,6 +180,9 @@ impl ClosureHarness {
         self.ctx
             .queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(params));
+        self.ctx
+            .queue
+            .write_buffer(&self.storage_params, 0, bytemuck::bytes_of(params));
         // Bind what the entry point uses, by name (an unused binding is not in its layout).
         let entry = format!("eval_{closure}");
         let bindings = self.shader.bindings(&entry).unwrap();
@@ -182,6 +192,7 @@ impl ClosureHarness {
                 binding: b.binding,
                 resource: match b.name.as_str() {
                     "params" => self.params.as_entire_binding(),
+                    "storage_params" => self.storage_params.as_entire_binding(),
                     "closure_args" => args_buffer.as_entire_binding(),
                     "closure_values" => values.as_entire_binding(),
                     other => panic!("{entry} binds {other}, which the harness does not have"),

@@ -19,6 +19,7 @@ fn every_state_buffer_is_bindable_by_name() {
         );
     }
     assert!(b.by_name("params").is_some());
+    assert!(b.by_name("storage_params").is_some());
     assert!(b.by_name("no_such_buffer").is_none());
     // Textures: the sampled name and the storage (`_out`) name reach the same texture, of the
     // size texture_sizes gives.

@@ -131,7 +131,7 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
         }
         let uss = u_at(i, i32(j) - 2);
         let unn = u_at(i, i32(j) + 2);
-        let scheme = params.gas_convection;
+        let scheme = storage_params.gas_convection;
         let conv = convective_derivative(scheme, uc, uww, uw, uc, ue, uee, dx)
             + convective_derivative(scheme, vc, uss, us, uc, un, unn, dy);
         let lap = (ue - 2.0 * uc + uw) / (dx * dx) + (un - 2.0 * uc + us) / (dy * dy);
@@ -189,7 +189,7 @@ fn gas_predictor(@builtin(global_invocation_id) gid: vec3<u32>,
     if (j + 2u <= params.ny) {
         vnn = gas_velocity_y[yface(i, j + 2u)];
     }
-    let scheme = params.gas_convection;
+    let scheme = storage_params.gas_convection;
     let conv = convective_derivative(scheme, uc, v_convected_at(i32(i) - 2, j),
         v_convected_at(i32(i) - 1, j), vc, v_convected_at(i32(i) + 1, j),
         v_convected_at(i32(i) + 2, j), dx)

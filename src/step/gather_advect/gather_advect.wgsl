@@ -112,7 +112,7 @@ fn gather_advect(@builtin(global_invocation_id) gid: vec3<u32>,
     let parcels = run_parcels(linear_index(gid, nwg));
     var stats = RunStats(0u, 0u, 0u, 0u);
     // With the projection these sums give εp* only (projection_move adds the next step's).
-    var state = run_start_sums(params.packing_projection != 0u);
+    var state = run_start_sums(storage_params.packing_projection != 0u);
     for (var k = parcels.x; k < parcels.y; k++) {
         if (parcel_alive[k] == 0u) {
             continue;
@@ -215,7 +215,7 @@ fn advect_parcel(k: u32, stats: ptr<function, RunStats>) -> Advected {
     let b = wall_bounce(x + dt * nvx, y + dt * nvy, nvx, nvy);
     // With the projection (packing_projection.wgsl) only the velocity: the parcel moves there.
     // Where this move would leave it goes to the sums, for the projection's εp*.
-    if (params.packing_projection != 0u) {
+    if (storage_params.packing_projection != 0u) {
         parcel_vel[k] = vec2<f32>(nvx, nvy);
         parcel_drag[k] = drag;
         return Advected(b.xy, vec2<f32>(nvx, nvy), drag, b.y < h);

@@ -201,7 +201,7 @@ fn packing_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
     var u = 0.0;
     if (ij.y != 0u && !yface_is_outlet(ij.y)) {
         u = interior_velocity_y(ij.x, ij.y);
-    } else if (ij.y == 0u && params.ny > 1u) {
+    } else if (ij.y == 0u && storage_params.ny > 1u) {
         u = packing_wall_velocity(interior_velocity_y(ij.x, 1u), 1.0);
     }
     packing_velocity_y[ky] = u;

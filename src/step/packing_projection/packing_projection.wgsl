@@ -47,7 +47,7 @@ fn projection_excess(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let predicted = acc(ACC_SOLIDS, c) * params.solids_decode;
     projection_predicted_fraction[c] = predicted;
-    if (params.dt <= 0.0) {
+    if (storage_params.dt <= 0.0) {
         projection_rhs[c] = 0.0;
         return;
     }
@@ -153,7 +153,7 @@ fn projection_velocity(@builtin(global_invocation_id) gid: vec3<u32>,
     }
     let ij = yface_ij(ky);
     var w = 0.0;
-    if (ij.y == 0u && params.ny > 1u) {
+    if (ij.y == 0u && storage_params.ny > 1u) {
         w = max(interior_w_y(ij.x, 1u), 0.0);
     } else if (ij.y > 0u && ij.y < params.ny) {
         w = interior_w_y(ij.x, ij.y);

@@ -62,7 +62,7 @@ fn pressure_assemble(@builtin(global_invocation_id) gid: vec3<u32>,
     pressure_diag[c] = kx / (params.dx * params.dx) + ky / (params.dy * params.dy);
     // cpu.rs extrapolation_ratio, extrapolated_pressure.
     var ratio = 0.0;
-    if (params.dt_prev > 0.0) {
+    if (storage_params.dt_prev > 0.0) {
         ratio = params.dt / params.dt_prev;
     }
     let now = pressure[c];

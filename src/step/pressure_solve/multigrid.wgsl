@@ -23,7 +23,7 @@ struct MgIndex {
 @group(0) @binding(12) var<storage, read_write> mg_diagonal: array<f32>;
 @group(0) @binding(13) var<storage, read_write> cg_preconditioned: array<f32>;
 @group(0) @binding(14) var<storage, read> mg_levels: array<MgLevel>;
-@group(0) @binding(15) var<uniform> mg_level: MgIndex;
+@group(0) @binding(15) var<storage, read> mg_level: MgIndex;
 @group(0) @binding(16) var<storage, read_write> mg_cell: array<vec4<f32>>;
 
 // Concatenated index of the four neighbours of local cell (i, j) of level l, clamped into the

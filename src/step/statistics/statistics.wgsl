@@ -42,10 +42,10 @@ fn statistics_sample(@builtin(global_invocation_id) gid: vec3<u32>,
 @compute @workgroup_size(1)
 fn statistics_pressure_drop() {
     var sum = 0.0;
-    for (var i = 0u; i < params.nx; i++) {
+    for (var i = 0u; i < storage_params.nx; i++) {
         let p0 = pressure[cell(i, 0u)];
         var p1 = p0;
-        if (params.ny > 1u) {
+        if (storage_params.ny > 1u) {
             p1 = pressure[cell(i, 1u)];
         }
         sum += p0 + 0.5 * (p0 - p1);

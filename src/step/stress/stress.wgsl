@@ -97,7 +97,7 @@ fn solids_velocity_gradient(i: u32, j: u32) -> VelocityGradient {
     g.dvdx = (r.y - l.y) / hx;
     g.dudy = (t.x - b.x) / hy;
     g.dvdy = (t.y - b.y) / hy;
-    if ((i == 0u || i == last_column()) && params.stress_model == STRESS_KTGF_STRESS) {
+    if ((i == 0u || i == last_column()) && storage_params.stress_model == STRESS_KTGF_STRESS) {
         let c = cell(i, j);
         let here = solids_velocity[c];
         let at_wall = vec2<f32>(0.0, wall_slip_fraction(solids_fraction[c]) * here.y);
@@ -119,7 +119,7 @@ fn solids_velocity_gradient(i: u32, j: u32) -> VelocityGradient {
 
 // Rate of approach to packing (1/s), cpu.rs packing_rate.
 fn packing_rate(eps: f32, eps_prev: f32) -> f32 {
-    if (eps <= params.stress_min_solids_fraction || params.dt_prev <= 0.0) {
+    if (eps <= params.stress_min_solids_fraction || storage_params.dt_prev <= 0.0) {
         return 0.0;
     }
     let gap = max(max(params.packing_limit - eps, params.mppic_epsilon * (1.0 - eps)),
@@ -160,9 +160,9 @@ fn stress_cells(@builtin(global_invocation_id) gid: vec3<u32>,
     var theta = 0.0;
     var emu = 0.0;
     var elam = 0.0;
-    let implicit = params.packing_implicit != 0u;
-    let mppic = params.stress_model == STRESS_MPPIC;
-    let viscous = params.stress_model == STRESS_KTGF_STRESS;
+    let implicit = storage_params.packing_implicit != 0u;
+    let mppic = storage_params.stress_model == STRESS_MPPIC;
+    let viscous = storage_params.stress_model == STRESS_KTGF_STRESS;
     if (mppic && implicit && !ALL_MODEL_TERMS) {
         isotropic = 0.0;
         stiffness = 0.0;
@@ -341,7 +341,7 @@ fn stress_faces(@builtin(global_invocation_id) gid: vec3<u32>,
     let k = linear_index(gid, nwg);
     let rows = atomicLoad(&stress_rows[ROWS_STRESS]);
     let nxf = (params.nx + 1u) * rows;
-    let viscous = params.stress_model == STRESS_KTGF_STRESS;
+    let viscous = storage_params.stress_model == STRESS_KTGF_STRESS;
     let rho = params.particle_density;
     if (k < nxf) {
         let ij = xface_ij(k);
