@@ -29,10 +29,10 @@ fn resident_kib() -> Option<u64> {
 /// Dispatches of each pass per measurement.
 const CALLS: usize = 30;
 
-/// Growth a pass may show over [`CALLS`] calls (KiB): the allocator's and wgpu's buffers settle
-/// within a few MB (one 64 KiB staging chunk a readback, heap arenas growing in 128 KiB steps),
-/// where one recompiled kernel a dispatch adds CALLS × 300 KiB or more.
-const ALLOWED_GROWTH_KIB: u64 = 3 * 1024;
+/// Growth a pass may show over [`CALLS`] calls (KiB). A pass that keeps nothing added 0–40 KiB
+/// here (the allocator's own slack); the smallest leak seen, `packing_correction` on the face
+/// projection, added 1 264 KiB, and `gas_predictor` 8 700.
+const ALLOWED_GROWTH_KIB: u64 = 768;
 
 /// Each pass of `case`'s step, called [`CALLS`] times after a few steps: the resident memory
 /// each pass added, by name.
