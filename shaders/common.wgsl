@@ -23,7 +23,7 @@
 const I32_MIN: i32 = -2147483647 - 1;
 const I32_MAX: i32 = 2147483647;
 
-// ---- grid index helpers (src/grid.rs) ----
+// ---- grid index helpers (src/grid/mod.rs) ----
 
 fn n_cells() -> u32 {
     return params.nx * params.ny;
@@ -167,7 +167,7 @@ struct Cic {
     wb: i32,
 }
 
-// WGSL twin of src/grid.rs cic_weights: one multiply (correctly rounded), floor, saturating cast,
+// WGSL twin of src/grid/interpolation.rs cic_weights: one multiply (correctly rounded), floor, saturating cast,
 // then integer arithmetic only, so the weights are bit-identical to the CPU's.
 fn cic_weights(pos: f32, inv_h_fixed: f32, offset: i32, n: u32) -> Cic {
     let q = sat_sub_nonneg(f32_to_i32_sat(floor(pos * inv_h_fixed)), offset);
@@ -182,7 +182,7 @@ fn cic_weights(pos: f32, inv_h_fixed: f32, offset: i32, n: u32) -> Cic {
     return r;
 }
 
-// A weight as a fraction in [0, 1] (src/grid.rs weight_fraction).
+// A weight as a fraction in [0, 1] (src/grid/interpolation.rs weight_fraction).
 fn weight_fraction(w: i32) -> f32 {
     return f32(w) * (1.0 / f32(CIC_ONE));
 }
@@ -238,7 +238,7 @@ fn lattice(cx: Cic, cy: Cic) -> Lattice {
     return l;
 }
 
-// src/step/gather_advect/cpu.rs interpolate, with the four node values already loaded.
+// src/grid/interpolation.rs interpolate, with the four node values already loaded.
 fn bilinear(l: Lattice, a00: f32, a10: f32, a01: f32, a11: f32) -> f32 {
     return l.fy0 * (l.fx0 * a00 + l.fx1 * a10) + l.fy1 * (l.fx0 * a01 + l.fx1 * a11);
 }

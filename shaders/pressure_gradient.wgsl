@@ -1,7 +1,7 @@
 // pressure_gradient.wgsl — ∂p/∂n at the faces, for the passes that bind `pressure` as an
 // array<f32> (correct.wgsl, gather_advect.wgsl): composed after common.wgsl, it declares no
-// binding and no entry point of its own. CPU twins: src/step/gather_advect/cpu.rs
-// pressure_gradient_x, pressure_gradient_y (src/step/correct/cpu.rs calls them too).
+// binding and no entry point of its own. CPU twins: src/grid/operators.rs
+// pressure_gradient_x, pressure_gradient_y.
 
 // ∂p/∂x at x-face (i, j); zero on the walls.
 fn pressure_gradient_x(i: u32, j: u32) -> f32 {

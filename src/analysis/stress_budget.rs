@@ -24,9 +24,8 @@
 //! |(½(a_w + a_e), ½(a_s + a_n))|, is kept too (`net`): the part that does not cancel across the
 //! cell, so net ≪ magnitude says a term mostly kicks back and forth.
 
-use crate::cpu::gather_advect::{pressure_gradient_x, pressure_gradient_y};
 use crate::cpu::stress::viscous_stresses;
-use crate::grid::Grid;
+use crate::grid::{pressure_gradient_x, pressure_gradient_y, Grid};
 use crate::io::output::{run_id_comment, write_atomic};
 use crate::params::{Params, GRAVITY_F64, STRESS_KTGF_STRESS, STRESS_MPPIC};
 use crate::physics::closures::packing_limiter_stress;

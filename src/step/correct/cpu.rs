@@ -2,7 +2,7 @@
 //! pressure, and the largest gas speed.
 
 use crate::cpu::gas_fraction::{xface_gas_fraction, yface_gas_fraction};
-use crate::cpu::gather_advect::{pressure_gradient_x, pressure_gradient_y};
+use crate::grid::{pressure_gradient_x, pressure_gradient_y};
 use crate::params::Params;
 use crate::state::Fields;
 

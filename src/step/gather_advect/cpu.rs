@@ -3,35 +3,12 @@
 //! velocity with implicit drag, move, bounce off walls and the distributor, remove at the outlet
 //! (with `numerics.packing_projection` the move is `packing_projection`'s).
 
-use crate::grid::{cic_weights, weight_fraction, Grid, CENTRE_OFFSET, FACE_OFFSET};
+use crate::grid::{
+    interpolate, pressure_gradient_x, pressure_gradient_y, CENTRE_OFFSET, FACE_OFFSET,
+};
 use crate::params::Params;
 use crate::physics::closures::drag_over_solids_fraction;
 use crate::state::{Fields, Parcels, StepStats};
-
-/// Bilinear interpolation of a field on a lattice with `nxl × nyl` nodes and the given offsets.
-/// (Position, staggering and extent per axis are the natural arguments; a struct would only rename them.)
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn interpolate(
-    p: &Params,
-    x: f32,
-    y: f32,
-    ox: i32,
-    oy: i32,
-    nxl: usize,
-    nyl: usize,
-    at: impl Fn(usize, usize) -> f32,
-) -> f32 {
-    let (i0, i1, wx0, wx1) = cic_weights(x, p.inv_dx_fixed, ox, nxl);
-    let (j0, j1, wy0, wy1) = cic_weights(y, p.inv_dy_fixed, oy, nyl);
-    let (fx0, fx1, fy0, fy1) = (
-        weight_fraction(wx0),
-        weight_fraction(wx1),
-        weight_fraction(wy0),
-        weight_fraction(wy1),
-    );
-    fy0 * (fx0 * at(i0, j0) + fx1 * at(i1, j0)) + fy1 * (fx0 * at(i0, j1) + fx1 * at(i1, j1))
-}
 
 /// Side walls and distributor: a parcel that crossed one is mirrored back and bounces (normal
 /// restitution, tangential retention); the outlet is the caller's. `wall_bounce` in common.wgsl.
@@ -54,31 +31,6 @@ pub fn wall_bounce(p: &Params, pos: [f32; 2], vel: [f32; 2]) -> ([f32; 2], [f32;
         vx *= p.wall_tangential;
     }
     ([x, y], [vx, vy])
-}
-
-/// ∂p/∂x at x-face (i, j); zero on the walls (no flow through them). `crate::cpu::correct` uses it
-/// at every other face; the WGSL twin is `shaders/pressure_gradient.wgsl`'s.
-#[inline]
-pub fn pressure_gradient_x(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
-    if g.xface_on_side_wall(i) {
-        0.0
-    } else {
-        (pr[g.cell(i, j)] - pr[g.cell(i - 1, j)]) / g.dx
-    }
-}
-
-/// ∂p/∂y at y-face (i, j): the outlet face sees p = 0 half a cell above the top centres; the
-/// bottom face repeats the first face above it (the outlet's in a one-row column), so parcels
-/// on the distributor feel the same support as those just above. `crate::cpu::correct` uses it at
-/// every face above the distributor; the WGSL twin is `shaders/pressure_gradient.wgsl`'s.
-#[inline]
-pub fn pressure_gradient_y(g: &Grid, pr: &[f32], i: usize, j: usize) -> f32 {
-    let j = j.max(1);
-    if g.yface_is_outlet(j) {
-        -pr[g.cell(i, j - 1)] / (0.5 * g.dy)
-    } else {
-        (pr[g.cell(i, j)] - pr[g.cell(i, j - 1)]) / g.dy
-    }
 }
 
 /// Move every live parcel one step (only its velocity with `numerics.packing_projection`: the

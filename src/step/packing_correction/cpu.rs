@@ -16,8 +16,8 @@
 //! The per-cell and per-face rules (τ′/ρp, D_f, the packed layer's free surface, u_c) and their
 //! constants are `crate::physics::packing`'s, shared with the GPU backend.
 
-use crate::cpu::gather_advect::{interpolate, wall_bounce};
-use crate::grid::{CENTRE_OFFSET, FACE_OFFSET};
+use crate::cpu::gather_advect::wall_bounce;
+use crate::grid::{interpolate, CENTRE_OFFSET, FACE_OFFSET};
 use crate::params::Params;
 use crate::physics::packing::{
     packing_face_coefficient_between, packing_face_velocity, packing_stiffness_over_density,

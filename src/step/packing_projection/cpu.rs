@@ -35,12 +35,12 @@
 //! `projection_assemble`, the solve (the pressure's CG on the `projection_*` fields),
 //! `projection_velocity` (w per face), and after the last pass `projection_move`.
 
-use crate::cpu::gather_advect::{advect, interpolate, wall_bounce};
+use crate::cpu::gather_advect::{advect, wall_bounce};
 use crate::cpu::pressure_solve::{system_solve, CgWork, System};
 use crate::cpu::projection_parcels::{
     parcel_apply, parcel_move, parcel_pass, parcel_rest, parcel_start, ParcelWork,
 };
-use crate::grid::{Grid, CENTRE_OFFSET, FACE_OFFSET};
+use crate::grid::{interpolate, Grid, CENTRE_OFFSET, FACE_OFFSET};
 use crate::numerics::Preconditioner;
 use crate::params::{Params, PROJECTION_OPERATOR_PARCELS};
 use crate::physics::packing::{packing_wall_velocity, PROJECTION_DENSE_MARGIN};
