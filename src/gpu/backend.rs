@@ -130,7 +130,6 @@ pub struct GpuBackend {
     /// Small MAP_READ buffers for the per-step readbacks.
     stats_staging: wgpu::Buffer,
     cg_staging: wgpu::Buffer,
-    joined_staging: wgpu::Buffer,
     profiler: Option<Profiler>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
@@ -162,8 +161,8 @@ impl GpuBackend {
             })
         };
         let stats_staging = staging("step_stats staging", STAT_SLOTS as u64 * 4);
-        let cg_staging = staging("cg staging", std::mem::size_of::<CgScalars>() as u64);
-        let joined_staging = staging("projection_joined staging", 4);
+        // The scalars, and behind them the parcel projection's join count.
+        let cg_staging = staging("cg staging", std::mem::size_of::<CgScalars>() as u64 + 4);
         Ok(GpuBackend {
             ctx,
             buffers,
@@ -171,7 +170,6 @@ impl GpuBackend {
             encoder: None,
             stats_staging,
             cg_staging,
-            joined_staging,
             profiler: None,
             cg_last_iterations: 0,
             packing_last_iterations: 0,

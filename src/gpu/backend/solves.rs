@@ -1,6 +1,6 @@
 //! The device CG's host side: a solve in batches of iterations between readbacks of its
 //! scalars, on any of the step's systems, and the projection's parcel-operator pass, whose
-//! active-set rounds each solve and read back the join count.
+//! active-set rounds each solve and join, the join count read back with the CG's scalars.
 
 use super::{CgSystem, GpuBackend, Kernels};
 use crate::gpu::pressure_solve::{CgScalars, PressureSolveKernels};
@@ -9,7 +9,10 @@ use crate::Result;
 
 impl GpuBackend {
     /// The CG: start and the last solve's iteration count in one submission, then batches of
-    /// `k` iterations until the device has stopped.
+    /// `k` iterations until the device has stopped. With `join` (the parcel projection's
+    /// rounds) every submission ends with the join, which acts on the device only once the CG
+    /// has stopped, and its count comes back in the scalars' read: one host synchronization a
+    /// round fewer. Returns the scalars and the count (0 without `join`).
     pub(super) fn pressure_solve_batches(
         &mut self,
         system: CgSystem,
@@ -17,7 +20,8 @@ impl GpuBackend {
         max_iterations: u32,
         k: u32,
         preconditioner: crate::numerics::Preconditioner,
-    ) -> Result<CgScalars> {
+        join: bool,
+    ) -> Result<(CgScalars, u32)> {
         let last = match system {
             CgSystem::Pressure => self.cg_last_iterations,
             CgSystem::Packing => self.packing_last_iterations,
@@ -30,14 +34,14 @@ impl GpuBackend {
             ks.cg(system).encode_iterations(pass, first, preconditioner);
         });
         let mut recorded = first;
-        let mut s = self.cg_scalars()?;
-        while s.done == 0 && recorded < max_iterations {
+        let mut s = self.cg_scalars_after(join)?;
+        while s.0.done == 0 && recorded < max_iterations {
             let batch = k.min(max_iterations - recorded);
             self.pass(label, |pass, ks, _| {
                 ks.cg(system).encode_iterations(pass, batch, preconditioner)
             });
             recorded += batch;
-            s = self.cg_scalars()?;
+            s = self.cg_scalars_after(join)?;
         }
         Ok(s)
     }
@@ -56,17 +60,19 @@ impl GpuBackend {
         check_interval: u32,
         preconditioner: crate::numerics::Preconditioner,
     ) -> Result<CgReport> {
-        let s = self.cg_solve_scalars(
+        let (s, _) = self.cg_solve_scalars(
             system,
             label,
             solution,
             (tolerance, max_iterations, check_interval),
             preconditioner,
+            false,
         )?;
         Ok(cg_report(&s))
     }
 
-    /// `cg_solve`'s final scalars (`bb` = 0: the right-hand side was zero, the solution is).
+    /// `cg_solve`'s final scalars (`bb` = 0: the right-hand side was zero, the solution is),
+    /// and with `join` the join count (`pressure_solve_batches`).
     pub(super) fn cg_solve_scalars(
         &mut self,
         system: CgSystem,
@@ -74,7 +80,8 @@ impl GpuBackend {
         solution: &'static str,
         (tolerance, max_iterations, check_interval): (f32, u32, u32),
         preconditioner: crate::numerics::Preconditioner,
-    ) -> Result<CgScalars> {
+        join: bool,
+    ) -> Result<(CgScalars, u32)> {
         let k = check_interval.max(1);
         self.kernels.cg(system).write_start(
             &self.ctx,
@@ -83,7 +90,8 @@ impl GpuBackend {
             max_iterations,
             preconditioner,
         );
-        let s = self.pressure_solve_batches(system, label, max_iterations, k, preconditioner)?;
+        let (s, joined) =
+            self.pressure_solve_batches(system, label, max_iterations, k, preconditioner, join)?;
         match system {
             CgSystem::Pressure => self.cg_last_iterations = s.iterations,
             CgSystem::Packing => self.packing_last_iterations = s.iterations,
@@ -94,7 +102,7 @@ impl GpuBackend {
             let x = self.buffers.buffer(solution).clone();
             self.encoder().clear_buffer(&x, 0, None);
         }
-        Ok(s)
+        Ok((s, joined))
     }
 
     /// The face projection's solve from the system `encode_assemble` left: φ by the CG with
@@ -123,8 +131,8 @@ impl GpuBackend {
 
     /// One projection pass on the parcel operator (`crate::cpu::projection_parcels::parcel_pass`):
     /// in the first, the faces' w into the velocities; then the system on the device and rounds
-    /// of the active set, each a solve and the joins, read back (4 bytes) to decide whether
-    /// another round runs.
+    /// of the active set, each a solve and the joins, whose count (read with the solve's last
+    /// scalars) decides whether another round runs.
     pub(super) fn parcel_projection_pass(
         &mut self,
         tolerance: f32,
@@ -164,14 +172,14 @@ impl GpuBackend {
                 .projection_excess;
             parcels(k).encode_assemble(pass, b, &k.scatter, excess, first)
         });
-        let joined = self.buffers.buffer("projection_joined").clone();
         for _ in 0..ACTIVE_SET_ROUNDS {
-            let s = self.cg_solve_scalars(
+            let (s, joined) = self.cg_solve_scalars(
                 CgSystem::ProjectionParcels,
                 "packing_projection",
                 "projection_lambda",
                 (tolerance, max_iterations, check_interval),
                 crate::numerics::Preconditioner::Multigrid,
+                true,
             )?;
             if s.bb == 0.0 {
                 break;
@@ -180,13 +188,7 @@ impl GpuBackend {
             report.iterations += r.iterations.max(1);
             report.relative_residual = r.relative_residual;
             report.converged &= r.converged;
-            self.encoder().clear_buffer(&joined, 0, None);
-            self.pass("packing_projection", |pass, k, b| {
-                parcels(k).encode_join(pass, b)
-            });
-            let staging = self.joined_staging.clone();
-            let words = self.read_small(joined.clone(), staging, 4)?;
-            if u32::from_le_bytes([words[0], words[1], words[2], words[3]]) == 0 {
+            if joined == 0 {
                 break;
             }
             self.pass("packing_projection", |pass, k, b| {
@@ -201,13 +203,35 @@ impl GpuBackend {
         Ok(report)
     }
 
-    pub(super) fn cg_scalars(&mut self) -> Result<CgScalars> {
-        let bytes = self.read_small(
-            self.buffers.buffer("cg").clone(),
-            self.cg_staging.clone(),
-            std::mem::size_of::<CgScalars>() as u64,
-        )?;
-        Ok(bytemuck::pod_read_unaligned(&bytes))
+    /// The CG's scalars (slot 0) in one read; with `join`, after the join (cleared, then
+    /// recorded: it acts only if the CG has stopped) and with its count behind them.
+    fn cg_scalars_after(&mut self, join: bool) -> Result<(CgScalars, u32)> {
+        const SCALARS: u64 = std::mem::size_of::<CgScalars>() as u64;
+        let cg = self.buffers.buffer("cg").clone();
+        let staging = self.cg_staging.clone();
+        if !join {
+            let bytes = self.read_small(cg, staging, SCALARS)?;
+            return Ok((bytemuck::pod_read_unaligned(&bytes), 0));
+        }
+        let joined = self.buffers.buffer("projection_joined").clone();
+        self.encoder().clear_buffer(&joined, 0, None);
+        self.pass("packing_projection", |pass, k, b| {
+            let p = k
+                .packing_projection
+                .as_ref()
+                .and_then(|p| p.parcels.as_ref());
+            p.expect("built by projection_pass").encode_join(pass, b)
+        });
+        let encoder = self.encoder();
+        encoder.copy_buffer_to_buffer(&cg, 0, &staging, 0, SCALARS);
+        encoder.copy_buffer_to_buffer(&joined, 0, &staging, SCALARS, 4);
+        self.host_syncs += 1;
+        let submission = self.flush();
+        let bytes = super::map_and_read(&self.ctx, &staging, SCALARS + 4, submission)
+            .map_err(|e| crate::Error::Gpu(format!("GPU readback failed: {e}")))?;
+        let s = bytemuck::pod_read_unaligned(&bytes[..SCALARS as usize]);
+        let n = &bytes[SCALARS as usize..];
+        Ok((s, u32::from_le_bytes([n[0], n[1], n[2], n[3]])))
     }
 }
 

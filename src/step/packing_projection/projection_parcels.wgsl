@@ -19,6 +19,8 @@ struct Stencil {
 @group(0) @binding(26) var<storage, read_write> projection_start_velocity: array<vec2<f32>>;
 // [0]: cells that joined D in the last parcel_join.
 @group(0) @binding(27) var<storage, read_write> projection_joined: array<atomic<u32>>;
+// The round's CG scalars: parcel_join acts once the CG has stopped (slot 0).
+@group(0) @binding(19) var<storage, read> cg: array<CgScalars>;
 
 fn moment_blocks() -> u32 {
     return (params.nx + 1u) * (params.ny + 1u);
@@ -313,12 +315,14 @@ fn parcel_faces(@builtin(global_invocation_id) gid: vec3<u32>,
 }
 
 // One invocation per cell after a round's solve: a cell off D that the push fills past εmax
-// joins D, held there; counts the joins.
+// joins D, held there; counts the joins. The host records it after every batch of the round's
+// CG, so it reads the count with the scalars; it acts only once the CG has stopped on a
+// non-zero right-hand side (a zero one ends the rounds, as the CPU's).
 @compute @workgroup_size(WG)
 fn parcel_join(@builtin(global_invocation_id) gid: vec3<u32>,
                @builtin(num_workgroups) nwg: vec3<u32>) {
     let c = linear_index(gid, nwg);
-    if (c >= n_cells() || projection_on_d[c] != 0u) {
+    if (c >= n_cells() || projection_on_d[c] != 0u || cg[0].done == 0u || cg[0].bb == 0.0) {
         return;
     }
     if (!(projection_stencil[c].k[4] > regularization())) {
