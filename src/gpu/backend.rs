@@ -294,8 +294,17 @@ impl GpuBackend {
     /// Submit what is recorded plus a copy of `bytes` of `src` into `staging`, wait, and return
     /// the bytes.
     fn read_small(&mut self, from: wgpu::Buffer, to: wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
-        self.encoder()
-            .copy_buffer_to_buffer(&from, 0, &to, 0, bytes);
+        self.read_parts(&[(from, bytes)], to)
+    }
+
+    /// The leading bytes of several buffers, back to back in `to`, in one read.
+    fn read_parts(&mut self, parts: &[(wgpu::Buffer, u64)], to: wgpu::Buffer) -> Result<Vec<u8>> {
+        let encoder = self.encoder();
+        let mut bytes = 0;
+        for (from, n) in parts {
+            encoder.copy_buffer_to_buffer(from, 0, &to, bytes, *n);
+            bytes += n;
+        }
         self.host_syncs += 1;
         let submission = self.flush();
         map_and_read(&self.ctx, &to, bytes, submission)

@@ -141,12 +141,6 @@ impl GpuBackend {
         first: bool,
     ) -> Result<CgReport> {
         use crate::physics::packing::PROJECTION_ACTIVE_SET_ROUNDS as ACTIVE_SET_ROUNDS;
-        fn parcels(k: &Kernels) -> &crate::gpu::packing_projection::ParcelKernels {
-            k.packing_projection
-                .as_ref()
-                .and_then(|p| p.parcels.as_ref())
-                .expect("built by projection_pass")
-        }
         let mut report = CgReport {
             converged: true,
             ..Default::default()
@@ -216,23 +210,21 @@ impl GpuBackend {
         let joined = self.buffers.buffer("projection_joined").clone();
         self.encoder().clear_buffer(&joined, 0, None);
         self.pass("packing_projection", |pass, k, b| {
-            let p = k
-                .packing_projection
-                .as_ref()
-                .and_then(|p| p.parcels.as_ref());
-            p.expect("built by projection_pass").encode_join(pass, b)
+            parcels(k).encode_join(pass, b)
         });
-        let encoder = self.encoder();
-        encoder.copy_buffer_to_buffer(&cg, 0, &staging, 0, SCALARS);
-        encoder.copy_buffer_to_buffer(&joined, 0, &staging, SCALARS, 4);
-        self.host_syncs += 1;
-        let submission = self.flush();
-        let bytes = super::map_and_read(&self.ctx, &staging, SCALARS + 4, submission)
-            .map_err(|e| crate::Error::Gpu(format!("GPU readback failed: {e}")))?;
+        let bytes = self.read_parts(&[(cg, SCALARS), (joined, 4)], staging)?;
         let s = bytemuck::pod_read_unaligned(&bytes[..SCALARS as usize]);
         let n = &bytes[SCALARS as usize..];
         Ok((s, u32::from_le_bytes([n[0], n[1], n[2], n[3]])))
     }
+}
+
+/// The parcel operator's kernels, which `projection_pass` builds before any parcel pass.
+fn parcels(k: &Kernels) -> &crate::gpu::packing_projection::ParcelKernels {
+    k.packing_projection
+        .as_ref()
+        .and_then(|p| p.parcels.as_ref())
+        .expect("built by projection_pass")
 }
 
 /// A solve's report from its final scalars; a zero right-hand side is solved by zero.
