@@ -159,6 +159,12 @@ pub trait Backend {
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         Ok(Vec::new())
     }
+    /// Bytes of storage the dispatches of each pass bound since the last call, by pass name:
+    /// what the pass moves if each dispatch streams its buffers once (`bench throughput`'s
+    /// traffic table; empty where a backend does not count).
+    fn take_pass_bytes(&mut self) -> Vec<(&'static str, u64)> {
+        Vec::new()
+    }
     /// Host synchronizations since the backend was made: readbacks that wait for the device
     /// to finish what was submitted (none on the CPU). A benchmark counts them per step.
     fn host_syncs(&self) -> u64 {
@@ -256,6 +262,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         (**self).take_pass_times()
+    }
+    fn take_pass_bytes(&mut self) -> Vec<(&'static str, u64)> {
+        (**self).take_pass_bytes()
     }
     fn host_syncs(&self) -> u64 {
         (**self).host_syncs()

@@ -6,10 +6,12 @@
 //!   (`bench timestep`);
 //! - `stability/`: the stress suite (`bench stability`);
 //! - `accuracy/`: run time against error (`bench accuracy`);
+//! - `bandwidth`: the memory bandwidth `throughput`'s traffic table is measured against;
 //! - `kernel`: one GPU kernel dispatched over and over (`bench kernel`), through the GPU
 //!   backend's public pipelines and buffers.
 
 pub mod accuracy;
+pub mod bandwidth;
 pub mod kernel;
 pub mod stability;
 pub mod throughput;

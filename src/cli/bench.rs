@@ -124,6 +124,10 @@ pub(super) enum BenchCommand {
     /// What settings do to the time step: median and smallest Δt, which bound set it, steps and
     /// wall seconds per simulated second, for each variant on each backend, side by side.
     Timestep(TimestepArgs),
+    /// The memory bandwidth `bench throughput`'s traffic table is measured against: a
+    /// streaming copy of 2 × 128 MiB on the GPU adapter and on one host thread (GB/s, STREAM's
+    /// count: bytes read + written).
+    Bandwidth,
 }
 
 #[derive(Args)]
@@ -569,6 +573,24 @@ pub(super) fn throughput(args: BenchArgs) -> Result<ExitCode> {
     }
     let results = throughput_interleaved(timers, args.steps, args.rounds)?;
     let mut tables = report_tables(&results);
+    if results.iter().any(|t| !t.pass_bytes.is_empty()) {
+        // After the timed steps, so the copies load none of them.
+        let ctx = crate::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
+        let device = crate::bench::bandwidth::device_copy(&ctx, 10, 5).map_err(Error::Gpu)?;
+        let host = crate::bench::bandwidth::host_copy(1, 5);
+        let cores = crate::bench::bandwidth::cores();
+        let machine = crate::bench::bandwidth::host_copy(cores, 5);
+        tables.push_str(&crate::bench::throughput::traffic_table(
+            &results,
+            device,
+            &format!("a streaming copy on {}", ctx.adapter_info.name),
+        ));
+        tables.push_str(&format!(
+            "\nhost memory, a streaming copy: {:.1} GB/s on one thread (the CPU backend's), {:.1} GB/s on {cores}\n",
+            host / 1e9,
+            machine / 1e9
+        ));
+    }
     if let Some(bytes) = gpu_buffers {
         tables.push_str(&format!(
             "\nGPU state buffers: {:.1} MiB\n",
@@ -609,6 +631,20 @@ pub(super) fn throughput(args: BenchArgs) -> Result<ExitCode> {
         crate::io::output::write_atomic(path, doc.as_bytes())?;
         outln!("written to {}", path.display());
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub(super) fn bandwidth() -> Result<ExitCode> {
+    use crate::bench::bandwidth::{cores, device_copy, host_copy};
+    outln!("host, one thread: {:.1} GB/s", host_copy(1, 5) / 1e9);
+    outln!(
+        "host, {} threads: {:.1} GB/s",
+        cores(),
+        host_copy(cores(), 5) / 1e9
+    );
+    let ctx = crate::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
+    let device = device_copy(&ctx, 10, 5).map_err(Error::Gpu)?;
+    outln!("{}: {:.1} GB/s", ctx.adapter_info.name, device / 1e9);
     Ok(ExitCode::SUCCESS)
 }
 

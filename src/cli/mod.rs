@@ -135,6 +135,9 @@ fn dispatch(command: Command) -> Result<ExitCode> {
         Command::Bench {
             which: BenchCommand::Timestep(args),
         } => bench::timestep(args),
+        Command::Bench {
+            which: BenchCommand::Bandwidth,
+        } => bench::bandwidth(),
         Command::Compare(args) => report::compare(args),
         Command::Report(args) => report::report(args),
     }

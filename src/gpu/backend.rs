@@ -131,6 +131,9 @@ pub struct GpuBackend {
     stats_staging: wgpu::Buffer,
     cg_staging: wgpu::Buffer,
     profiler: Option<Profiler>,
+    /// Storage bytes the dispatches of each pass bound since the last `take_pass_bytes`
+    /// (`super::Kernel::bound_bytes`).
+    pass_bytes: Vec<(&'static str, u64)>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
     /// The same for the packing solve and the projection's.
@@ -171,6 +174,7 @@ impl GpuBackend {
             stats_staging,
             cg_staging,
             profiler: None,
+            pass_bytes: Vec::new(),
             cg_last_iterations: 0,
             packing_last_iterations: 0,
             projection_last_iterations: 0,
@@ -281,7 +285,13 @@ impl GpuBackend {
             label: Some(label),
             timestamp_writes,
         });
+        let before = super::dispatched_bytes();
         record(&mut pass, &self.kernels, &self.buffers);
+        let bytes = super::dispatched_bytes() - before;
+        match self.pass_bytes.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, b)) => *b += bytes,
+            None => self.pass_bytes.push((label, bytes)),
+        }
     }
 
     /// Submit what is recorded (if anything).
@@ -628,6 +638,9 @@ impl Backend for GpuBackend {
     }
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         self.take_timestamps()
+    }
+    fn take_pass_bytes(&mut self) -> Vec<(&'static str, u64)> {
+        std::mem::take(&mut self.pass_bytes)
     }
     fn host_syncs(&self) -> u64 {
         self.host_syncs

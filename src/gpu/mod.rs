@@ -284,6 +284,30 @@ pub fn workgroups_1d(n: u32, max_per_dim: u32) -> (u32, u32) {
     }
 }
 
+thread_local! {
+    /// Bytes of storage the dispatches recorded on this thread bind ([`Kernel::bound_bytes`]),
+    /// summed: a per-pass traffic count for `bench throughput` (thread-local, so tests that
+    /// record on other threads do not mix in).
+    static DISPATCHED_BYTES: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// [`DISPATCHED_BYTES`] so far on this thread.
+pub fn dispatched_bytes() -> u64 {
+    DISPATCHED_BYTES.with(|c| c.get())
+}
+
+fn count_dispatch(bytes: u64) {
+    DISPATCHED_BYTES.with(|c| c.set(c.get() + bytes));
+}
+
+/// The multigrid buffers that hold every level back to back (`buffers::scratch_sizes`).
+const LEVEL_CONCATENATED: [&str; 4] = [
+    "cg_conductance",
+    "cg_preconditioned",
+    "mg_diagonal",
+    "mg_cell",
+];
+
 /// One compute entry point bound to the state buffers.
 pub struct Kernel {
     pub entry: &'static str,
@@ -292,6 +316,11 @@ pub struct Kernel {
     /// Kernels of the multigrid levels: one bind group per level, differing only in the slot of
     /// the `mg_level` uniform (empty otherwise).
     level_bind_groups: Vec<wgpu::BindGroup>,
+    /// Bytes of the storage buffers and textures the entry point binds: what one dispatch moves
+    /// if it streams each once (an upper bound for a dispatch over part of them, e.g. an
+    /// indirect one), and per multigrid level the share of that level and the next.
+    pub bound_bytes: u64,
+    level_bytes: Vec<u64>,
     max_per_dim: u32,
 }
 
@@ -325,6 +354,8 @@ impl Kernel {
             pipeline,
             bind_group,
             level_bind_groups: Vec::new(),
+            bound_bytes: Self::bytes_bound(&bindings, state, None, renames),
+            level_bytes: Vec::new(),
             max_per_dim: ctx.limits.max_compute_workgroups_per_dimension,
         })
     }
@@ -351,6 +382,9 @@ impl Kernel {
         let pipeline = compute_pipeline(ctx, &shader.module, entry)?;
         let bindings = shader.bindings(entry)?;
         let mut groups = Vec::new();
+        let level_bytes = (0..state.levels.len())
+            .map(|l| Self::bytes_bound(&bindings, state, Some(l), renames))
+            .collect();
         for level in 0..state.levels.len() {
             groups.push(Self::bind_group(
                 ctx,
@@ -367,8 +401,54 @@ impl Kernel {
             pipeline,
             bind_group: groups[0].clone(),
             level_bind_groups: groups,
+            bound_bytes: Self::bytes_bound(&bindings, state, Some(0), renames),
+            level_bytes,
             max_per_dim: ctx.limits.max_compute_workgroups_per_dimension,
         })
+    }
+
+    /// Storage bytes `bindings` bind (uniforms excluded). On multigrid level `level` a
+    /// level-concatenated buffer counts that level's and the next's share of it, and the other
+    /// buffers (level 0's vectors) count on level 0 only.
+    fn bytes_bound(
+        bindings: &[Binding],
+        state: &GpuBuffers,
+        level: Option<usize>,
+        renames: Renames,
+    ) -> u64 {
+        let all: u64 = state.levels.iter().map(|l| l.cells as u64).sum();
+        let share = level.map(|l| {
+            let cells = |k: usize| state.levels.get(k).map_or(0, |v| v.cells as u64);
+            (cells(l) + cells(l + 1)) as f64 / all.max(1) as f64
+        });
+        let mut bytes = 0u64;
+        for b in bindings {
+            let size = match b.kind {
+                BindingKind::Uniform => continue,
+                BindingKind::Texture => state.texture_by_name(&b.name).map_or(0, |t| {
+                    let e = t.size();
+                    e.width as u64
+                        * e.height as u64
+                        * t.format().block_copy_size(None).unwrap_or(4) as u64
+                }),
+                BindingKind::Storage => {
+                    let name = renames
+                        .iter()
+                        .find(|(from, _)| *from == b.name)
+                        .map_or(b.name.as_str(), |(_, to)| to);
+                    state.by_name(name).map_or(0, |buf| buf.size())
+                }
+            };
+            bytes += match share {
+                None => size,
+                Some(f) if LEVEL_CONCATENATED.contains(&b.name.as_str()) => {
+                    (size as f64 * f) as u64
+                }
+                Some(_) if level == Some(0) => size,
+                Some(_) => 0,
+            };
+        }
+        bytes
     }
 
     /// The bind group of `entry`: every binding by name, and, for a level, the `mg_level`
@@ -442,6 +522,7 @@ impl Kernel {
 
     /// Record a dispatch of `groups` workgroups on multigrid level `level`.
     pub fn dispatch_level(&self, pass: &mut wgpu::ComputePass<'_>, level: usize, groups: u32) {
+        count_dispatch(self.level_bytes[level]);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.level_bind_groups[level], &[]);
         pass.dispatch_workgroups(groups, 1, 1);
@@ -464,6 +545,7 @@ impl Kernel {
         args: &wgpu::Buffer,
         offset: u64,
     ) {
+        count_dispatch(self.bound_bytes);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.dispatch_workgroups_indirect(args, offset);
@@ -471,6 +553,7 @@ impl Kernel {
 
     /// Record a dispatch of x × y workgroups.
     pub fn dispatch_groups(&self, pass: &mut wgpu::ComputePass<'_>, x: u32, y: u32) {
+        count_dispatch(self.bound_bytes);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.dispatch_workgroups(x, y, 1);

@@ -92,3 +92,56 @@ fn kernel_bench_runs_every_kernel() {
         .to_string();
     assert!(e.contains("stopped at its start"), "{e}");
 }
+
+/// The traffic count of `bench throughput`: a kernel's bound bytes are the sizes of the
+/// buffers its entry point binds (uniforms left out), and a step's count per pass is what its
+/// dispatches bound: the gather moves at least every parcel's position and velocity, and a
+/// second step's count is its own (taking the count resets it).
+#[test]
+fn pass_bytes_count_the_bound_buffers() {
+    let case = reduced_bed();
+    let params = Params::from_case(&case, &case_grid(&case));
+    let Some(ctx) = require_gpu_or_skip("pass_bytes_count_the_bound_buffers") else {
+        return;
+    };
+    let gpu = GpuBackend::new(ctx, &params).expect("GPU backend");
+    let sizes = fluidbed::gpu::buffers::buffer_sizes(&params);
+    let size = |name: &str| sizes.iter().find(|(n, _)| *n == name).unwrap().1;
+    let (module, info) =
+        fluidbed::gpu::validate_wgsl("scatter", &fluidbed::gpu::scatter::shader_source(false))
+            .unwrap();
+    let want: u64 = fluidbed::gpu::entry_bindings(&module, &info, "scatter_decode")
+        .unwrap()
+        .iter()
+        .filter(|b| b.kind == fluidbed::gpu::BindingKind::Storage)
+        .map(|b| match b.name.as_str() {
+            "storage_params" => gpu.buffers.storage_params.size(),
+            name => size(name),
+        })
+        .sum();
+    assert_eq!(gpu.kernels.scatter.scatter_decode.bound_bytes, want);
+    assert!(want > 0);
+
+    let mut s = Solver::new(&case, gpu, &seed_parcels(&case)).unwrap();
+    s.backend.take_pass_bytes();
+    s.step().unwrap();
+    let first = s.backend.take_pass_bytes();
+    let of = |v: &[(&str, u64)], pass: &str| v.iter().find(|(p, _)| *p == pass).map(|(_, b)| *b);
+    let parcels = size("parcel_pos") + size("parcel_vel");
+    let gather = of(&first, "gather_advect").expect("the gather counted");
+    assert!(
+        gather >= parcels,
+        "gather_advect bound {gather} B, less than the parcels' {parcels} B"
+    );
+    assert!(of(&first, "pressure_solve").unwrap_or(0) > 0);
+    s.step().unwrap();
+    let second = s.backend.take_pass_bytes();
+    // The same pass list, each counted once (not the two steps' sum: at most 3× the first,
+    // since CG iterations and projection rounds vary between steps).
+    let g2 = of(&second, "gather_advect").unwrap();
+    assert!(
+        g2 < 3 * gather,
+        "the count did not reset: {g2} after {gather}"
+    );
+    assert!(s.backend.take_pass_bytes().is_empty());
+}
