@@ -28,6 +28,7 @@ fn each_variant_steps_at_its_own_dt_max_and_every_step_is_attributed() {
     };
     let bench = TimestepBench {
         case: Path::new("cases/hernandez_bubbling.toml"),
+        from: None,
         sets: &base,
         variants: &variants,
         backends: &["cpu"],
@@ -73,4 +74,64 @@ fn each_variant_steps_at_its_own_dt_max_and_every_step_is_attributed() {
     let table = timestep_table(&results);
     assert!(table.contains("| coarse |") && table.contains("| fine |"));
     assert!(table.contains("| pressure CG iterations per step |"));
+}
+
+/// `--from`: every variant starts from the checkpoint's state and time, with its own settings.
+/// A run writes a checkpoint at 0.006 s with `dt_max` 2·10⁻⁴ s; the bench's window, 0.004 s after
+/// it, starts there and steps at the variant's 10⁻⁴ s, so it has twice the run's steps.
+#[test]
+fn from_a_checkpoint_the_window_starts_at_its_time_with_the_variant_settings() {
+    let dir = std::env::temp_dir().join(format!("fluidbed-timestep-from-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sets = [
+        "domain.nx=12",
+        "domain.ny=18",
+        "bed.parcels=2000",
+        "output.snapshots=false",
+        "output.vtk_fields=false",
+        "numerics.dt_max=2e-4",
+    ];
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_fluidbed"));
+    cmd.args([
+        "run",
+        "cases/hernandez_bubbling.toml",
+        "--backend",
+        "cpu",
+        "--quiet",
+    ]);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    cmd.args(["--end-time", "0.006", "--out"]).arg(&dir);
+    let status = cmd.status().expect("fluidbed run");
+    assert!(status.success());
+    let checkpoint =
+        fluidbed::io::checkpoint::Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+    let t0 = checkpoint.header.solver.time;
+    assert!(t0 >= 0.006 - 1e-9, "checkpoint at {t0} s");
+    let base: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let variants = [Variant::parse("fine=numerics.dt_max=1e-4").unwrap()];
+    let make = |_: &str, p: &fluidbed::params::Params| -> fluidbed::Result<Box<dyn Backend>> {
+        Ok(Box::new(fluidbed::cpu::CpuBackend::new(*p)))
+    };
+    let bench = TimestepBench {
+        case: Path::new("cases/hernandez_bubbling.toml"),
+        from: Some(&checkpoint),
+        sets: &base,
+        variants: &variants,
+        backends: &["cpu"],
+        warmup_time: 0.0,
+        time: 0.004,
+        rounds: 1,
+    };
+    let r = &timestep_bench(&bench, &make, &|_| {}).unwrap()[0];
+    assert!(
+        (r.window_start - t0).abs() < 1e-12,
+        "window from {} s, checkpoint at {t0} s",
+        r.window_start
+    );
+    // As in the test above: up to one step more than window / Δt (f32 Δt, f64 time).
+    assert!((40..=41).contains(&r.steps), "{} steps", r.steps);
+    assert!((r.median_dt - 1e-4).abs() < 1e-9);
+    let _ = std::fs::remove_dir_all(&dir);
 }

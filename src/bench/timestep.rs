@@ -1,12 +1,15 @@
 //! `fluidbed bench timestep`: what a setting does to the time step and to the wall time per
 //! simulated second, the cost a user pays. Each variant (a list of `--set` overrides) runs on
-//! each backend from the seeded bed; all are first advanced untimed to `warmup_time`, then the
-//! timed window is taken in rounds that alternate between them, each round advancing every run
-//! to the same simulated time, so a change in a shared machine's load falls on all alike.
+//! each backend from the seeded bed, or from a checkpoint (a bed that has bubbled for seconds:
+//! the start-up's steps are not the developed bed's); all are first advanced untimed by
+//! `warmup_time`, then the timed window is taken in rounds that alternate between them, each
+//! round advancing every run to the same simulated time, so a change in a shared machine's load
+//! falls on all alike.
 
 use crate::backend::Backend;
 use crate::init::seed_parcels;
 use crate::io::case::load_case;
+use crate::io::checkpoint::Checkpoint;
 use crate::solver::Solver;
 use crate::state::DtLimit;
 use crate::{Error, Result};
@@ -46,6 +49,8 @@ pub struct TimestepResult {
     pub backend: String,
     /// Steps in the timed window.
     pub steps: usize,
+    /// Simulated time at the start of the timed window (s).
+    pub window_start: f64,
     /// Simulated time of the window (s).
     pub simulated: f64,
     /// Wall time of the window's steps (s).
@@ -128,15 +133,36 @@ impl Runner {
 pub type MakeBackend<'a> = &'a dyn Fn(&str, &crate::params::Params) -> Result<Box<dyn Backend>>;
 
 /// What to run: the case, overrides for every variant, the variants, the backends by name
-/// ("cpu", "gpu"), the untimed simulated time, the timed window (s) and its rounds.
+/// ("cpu", "gpu"), the untimed simulated time, the timed window (s) and its rounds; and the
+/// state to start from (the seeded bed without one).
 pub struct TimestepBench<'a> {
     pub case: &'a Path,
+    pub from: Option<&'a Checkpoint>,
     pub sets: &'a [String],
     pub variants: &'a [Variant],
     pub backends: &'a [&'a str],
     pub warmup_time: f64,
     pub time: f64,
     pub rounds: usize,
+}
+
+/// A variant's parameters with what the solver changes from step to step taken from a
+/// checkpoint's: the step and the one before it (the growth bound and the drag's lag), the
+/// ramped inflow and the per-step weights, which the next step would otherwise start from
+/// the case's values.
+fn resumed_params(
+    variant: crate::params::Params,
+    saved: &crate::params::Params,
+) -> crate::params::Params {
+    let mut p = variant;
+    p.dt = saved.dt;
+    p.dt_prev = saved.dt_prev;
+    p.inlet_velocity = saved.inlet_velocity;
+    p.jet_velocity = saved.jet_velocity;
+    p.packing_velocity_weight = saved.packing_velocity_weight;
+    p.max_stress_accel = saved.max_stress_accel;
+    p.projection_floor = saved.projection_floor;
+    p
 }
 
 /// Every variant on every backend `make_backend` gives, warmed up to `warmup_time`, then timed
@@ -146,7 +172,8 @@ pub fn timestep_bench(
     make_backend: MakeBackend,
     progress: &dyn Fn(&str),
 ) -> Result<Vec<TimestepResult>> {
-    let (warmup_time, time) = (b.warmup_time, b.time);
+    let start = b.from.map_or(0.0, |c| c.header.solver.time);
+    let (warmup_time, time) = (start + b.warmup_time, b.time);
     let mut runners = Vec::new();
     for v in b.variants {
         let sets: Vec<String> = b.sets.iter().chain(v.sets.iter()).cloned().collect();
@@ -155,7 +182,15 @@ pub fn timestep_bench(
         for &name in b.backends {
             let backend = make_backend(name, &params)?;
             let name = backend.name();
-            let solver = Solver::new(&case, backend, &seed_parcels(&case))?;
+            let solver = match b.from {
+                None => Solver::new(&case, backend, &seed_parcels(&case))?,
+                Some(c) => {
+                    let mut state = c.header.solver;
+                    state.params = resumed_params(params, &state.params);
+                    let h = &c.header;
+                    Solver::resume(&case, backend, &c.parcels, &c.fields, &state, &h.statistics)?
+                }
+            };
             runners.push(Runner {
                 solver,
                 variant: v.name.clone(),
@@ -197,6 +232,7 @@ pub fn timestep_bench(
                 variant: r.variant,
                 backend: r.backend,
                 steps: r.dts.len(),
+                window_start: r.start,
                 simulated: r.solver.time - r.start,
                 wall: r.wall,
                 median_dt: crate::bench::throughput::median(&mut r.dts),

@@ -145,6 +145,11 @@ pub(super) struct TimestepArgs {
     /// A variant: NAME, or NAME=KEY=VALUE[,KEY=VALUE...] (repeatable; default: the case as it is).
     #[arg(long = "variant", value_name = "NAME[=KEY=VALUE,...]")]
     variants: Vec<String>,
+    /// Start every run from this checkpoint (`checkpoint.bin` of a run of the case's grid and
+    /// parcels: the developed bed) instead of the seeded bed; --warmup-time and --time count
+    /// from its time.
+    #[arg(long, value_name = "CHECKPOINT")]
+    from: Option<PathBuf>,
     /// Simulated time every run reaches untimed first (s).
     #[arg(
         long,
@@ -682,8 +687,14 @@ pub(super) fn timestep(args: TimestepArgs) -> Result<ExitCode> {
                 Box::new(crate::cpu::CpuBackend::new(*params))
             })
         };
+    let from = args
+        .from
+        .as_deref()
+        .map(crate::io::checkpoint::Checkpoint::read)
+        .transpose()?;
     let bench = TimestepBench {
         case: &args.case,
+        from: from.as_ref(),
         sets: &args.set,
         variants: &variants,
         backends: &backends,
@@ -696,9 +707,14 @@ pub(super) fn timestep(args: TimestepArgs) -> Result<ExitCode> {
     out!("{table}");
     if let Some(path) = &args.out.report {
         let doc = format!(
-            "# fluidbed bench timestep\n\n- case: `{}`\n- command: `{}`\n- every run from the seeded bed, untimed to t = {} s, then {} s timed in {} rounds alternating between the runs\n\n{table}",
+            "# fluidbed bench timestep\n\n- case: `{}`\n- command: `{}`\n- every run from {}, untimed for {} s, then {} s timed in {} rounds alternating between the runs\n\n{table}",
             args.case.display(),
             machine::command_line(),
+            match (&args.from, &from) {
+                (Some(path), Some(c)) =>
+                    format!("the checkpoint `{}` (t = {} s)", path.display(), c.header.solver.time),
+                _ => "the seeded bed".to_string(),
+            },
             args.warmup_time,
             args.time,
             args.rounds.max(1),
