@@ -43,11 +43,6 @@ pub fn host_copy(threads: usize, rounds: usize) -> f64 {
     rate(COPY_BYTES, 1, times)
 }
 
-/// The cores this process may use.
-pub fn cores() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 const COPY_WGSL: &str = "
 @group(0) @binding(0) var<storage, read> copy_from: array<vec4<u32>>;
 @group(0) @binding(1) var<storage, read_write> copy_to: array<vec4<u32>>;

@@ -135,7 +135,7 @@ pub(in crate::cli) fn throughput(args: BenchArgs) -> Result<ExitCode> {
         let ctx = crate::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
         let device = crate::bench::bandwidth::device_copy(&ctx, 10, 5).map_err(Error::Gpu)?;
         let host = crate::bench::bandwidth::host_copy(1, 5);
-        let cores = crate::bench::bandwidth::cores();
+        let cores = machine::cores();
         let machine = crate::bench::bandwidth::host_copy(cores, 5);
         tables.push_str(&crate::bench::throughput::traffic_table(
             &results,
@@ -192,12 +192,13 @@ pub(in crate::cli) fn throughput(args: BenchArgs) -> Result<ExitCode> {
 }
 
 pub(in crate::cli) fn bandwidth() -> Result<ExitCode> {
-    use crate::bench::bandwidth::{cores, device_copy, host_copy};
+    use crate::bench::bandwidth::{device_copy, host_copy};
+    let cores = machine::cores();
     outln!("host, one thread: {:.1} GB/s", host_copy(1, 5) / 1e9);
     outln!(
         "host, {} threads: {:.1} GB/s",
-        cores(),
-        host_copy(cores(), 5) / 1e9
+        cores,
+        host_copy(cores, 5) / 1e9
     );
     let ctx = crate::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
     let device = device_copy(&ctx, 10, 5).map_err(Error::Gpu)?;
