@@ -5,8 +5,9 @@
 //! [`GRID_MASS_TOLERANCE`] of the mass of the parcels it was scattered from. Where a case cannot
 //! run it must be refused before its first step.
 //!
-//! The no-inflow bed runs 5 s (`scenarios::NO_INFLOW_END_TIME`), the longest of these tests:
-//! the MP-PIC bed needs 3–4 s to settle. The physics tests run on both backends (`cpu::…` and
+//! The no-inflow bed is the longest of these tests: it runs until its model has settled plus
+//! the still window (`scenarios::no_inflow_settled_end_time`: 2.4 s for the KTGF models, 5 s
+//! for MP-PIC, which needs 3–4 s). The physics tests run on both backends (`cpu::…` and
 //! `gpu::…`, [`on_both_backends`]); the GPU's skip with a printed line where no adapter exists,
 //! unless FLUIDBED_REQUIRE_GPU=1.
 
@@ -105,7 +106,7 @@ on_both_backends!(
 
 // The CPU only: its guard is ktgf-stress's, which the GPU runs above, and the GPU's stress pass
 // for ktgf-pressure is held to the CPU's by tests/parity; a second 5 s GPU run of the parcel
-// operator (about 330 s on lavapipe) would put CI past its 20 minutes.
+// operator (about 200 s on lavapipe for its 2.4 s) would put CI past its 20 minutes.
 stability_suite!(
     cpu_only,
     Cpu,
@@ -175,11 +176,13 @@ fn reduced_bubbling_bed_with_kinetic_theory_holds_its_packing_limit(b: BackendCh
     }
 }
 
-/// The no-inflow bed, run for its scenario's time: it settles from the seeded uniform 0.58
-/// (no model's equilibrium) and must then be still over the last `STILL_WINDOW` seconds.
+/// The no-inflow bed: it settles from the seeded uniform 0.58 (no model's equilibrium) and must
+/// then be still over the last `STILL_WINDOW` seconds of a run that ends once the model has
+/// settled (`scenarios::no_inflow_settled_end_time`: 2.4 s for the KTGF models, 5 s for MP-PIC).
 fn assert_settles_and_stays_still(b: BackendChoice, test: &str, model: &str, extra: &[&str]) {
     let s = scenario("no-inflow");
-    let Some(r) = run_on(b, test, s.name, model, s.end_time, extra) else {
+    let end_time = stability::scenarios::no_inflow_settled_end_time(model);
+    let Some(r) = run_on(b, test, s.name, model, end_time, extra) else {
         return;
     };
     assert_stable(&r);
@@ -222,7 +225,7 @@ fn bed_without_inflow_settles_and_stays_still_with_ktgf_pressure(b: BackendChoic
 /// the velocity projection carries its weight like a pressure.
 #[test]
 fn bed_without_inflow_settles_and_stays_still_with_the_packing_projection() {
-    // CPU only: with the projection's solves and the correction's repeats in every step the 5 s
+    // CPU only: with the projection's solves and the correction's repeats in every step 5 s
     // took over 5 minutes on lavapipe on a 2-core machine; the GPU half is held to the CPU's by
     // tests/parity/packing_projection.rs.
     assert_settles_and_stays_still(

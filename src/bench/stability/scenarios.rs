@@ -63,6 +63,22 @@ pub const ELUTRIATION_END_TIME: f64 = 20.0;
 /// seeds measured are all still over the last 0.4 s (docs/decisions/0014).
 pub const NO_INFLOW_END_TIME: f64 = 5.0;
 
+/// When the kinetic-theory models' no-inflow bed has settled (s): they compact onto the limiter
+/// and are as still over 2.0–2.4 s as over 4.6–5.0 s, while the MP-PIC bed may rearrange in
+/// bursts until 3.8 s (docs/decisions/0014). The tests judge a KTGF bed over the
+/// [`STILL_WINDOW`] from here, the suite every model at [`NO_INFLOW_END_TIME`].
+pub const KTGF_SETTLED_BY: f64 = 2.0;
+
+/// Simulated time of a no-inflow run of `model` that is judged once settled (s): the window
+/// after [`KTGF_SETTLED_BY`] for the kinetic-theory models, the suite's 5 s for MP-PIC.
+pub fn no_inflow_settled_end_time(model: &str) -> f64 {
+    if model.starts_with("ktgf") {
+        KTGF_SETTLED_BY + STILL_WINDOW
+    } else {
+        NO_INFLOW_END_TIME
+    }
+}
+
 /// The span at the end of a run over which the parcels' displacement is also measured (s):
 /// the no-inflow bed must be still over it once settled.
 pub const STILL_WINDOW: f64 = 0.4;
