@@ -65,6 +65,15 @@ impl Default for Skips {
     }
 }
 
+/// A pass's dispatches since the last count: the bytes of storage they bind (what the pass
+/// moves if each streams its buffers once) and how many there were (each one a launch, and on
+/// most devices a barrier, whatever its size).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PassTraffic {
+    pub bytes: u64,
+    pub dispatches: u64,
+}
+
 pub trait Backend {
     /// Human-readable backend and adapter name.
     fn name(&self) -> String;
@@ -159,10 +168,9 @@ pub trait Backend {
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         Ok(Vec::new())
     }
-    /// Bytes of storage the dispatches of each pass bound since the last call, by pass name:
-    /// what the pass moves if each dispatch streams its buffers once (`bench throughput`'s
-    /// traffic table; empty where a backend does not count).
-    fn take_pass_bytes(&mut self) -> Vec<(&'static str, u64)> {
+    /// What the dispatches of each pass bound and how many there were since the last call, by
+    /// pass name (`bench throughput`'s traffic table; empty where a backend does not count).
+    fn take_pass_traffic(&mut self) -> Vec<(&'static str, PassTraffic)> {
         Vec::new()
     }
     /// Host synchronizations since the backend was made: readbacks that wait for the device
@@ -263,8 +271,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         (**self).take_pass_times()
     }
-    fn take_pass_bytes(&mut self) -> Vec<(&'static str, u64)> {
-        (**self).take_pass_bytes()
+    fn take_pass_traffic(&mut self) -> Vec<(&'static str, PassTraffic)> {
+        (**self).take_pass_traffic()
     }
     fn host_syncs(&self) -> u64 {
         (**self).host_syncs()

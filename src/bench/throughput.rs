@@ -49,8 +49,10 @@ pub struct Throughput {
     /// How the split was measured, or why there is none.
     pub split_source: String,
     /// Mean bytes of storage each pass's dispatches bound per profiled step (in [`PASSES`]
-    /// order; empty where the backend does not count, `Backend::take_pass_bytes`).
+    /// order; empty where the backend does not count, `Backend::take_pass_traffic`).
     pub pass_bytes: Vec<(&'static str, f64)>,
+    /// Mean dispatches of each pass per profiled step (the same order; empty where not counted).
+    pub pass_dispatches: Vec<(&'static str, f64)>,
 }
 
 impl Throughput {
@@ -141,22 +143,24 @@ impl<B: Backend> Timer<B> {
         let min_step = self.times.iter().cloned().fold(f64::MAX, f64::min);
         let max_step = self.times.iter().cloned().fold(0.0, f64::max);
         let mut bytes = vec![0.0; PASSES.len()];
+        let mut dispatches = vec![0.0; PASSES.len()];
         let mut counted = false;
         let (passes, profiled_step, split_source) = match s.backend.enable_profiling() {
             Err(why) => (Vec::new(), f64::NAN, why.to_string()),
             Ok(()) => {
                 s.backend.take_pass_times()?;
-                s.backend.take_pass_bytes();
+                s.backend.take_pass_traffic();
                 let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); PASSES.len()];
                 let mut walls = Vec::new();
                 for _ in 0..steps {
                     let t = Instant::now();
                     s.step()?;
                     walls.push(t.elapsed().as_secs_f64());
-                    for (label, b) in s.backend.take_pass_bytes() {
+                    for (label, t) in s.backend.take_pass_traffic() {
                         counted = true;
                         if let Some(k) = PASSES.iter().position(|p| *p == label) {
-                            bytes[k] += b as f64 / steps as f64;
+                            bytes[k] += t.bytes as f64 / steps as f64;
+                            dispatches[k] += t.dispatches as f64 / steps as f64;
                         }
                     }
                     let times = s.backend.take_pass_times()?;
@@ -194,6 +198,11 @@ impl<B: Backend> Timer<B> {
             split_source,
             pass_bytes: if counted {
                 PASSES.iter().copied().zip(bytes).collect()
+            } else {
+                Vec::new()
+            },
+            pass_dispatches: if counted {
+                PASSES.iter().copied().zip(dispatches).collect()
             } else {
                 Vec::new()
             },
@@ -303,46 +312,48 @@ pub fn report_tables(results: &[Throughput]) -> String {
     s
 }
 
-/// The traffic table: per pass of each backend that counts its bytes, the bytes bound per step,
-/// the time they take at `bandwidth` (B/s, a streaming copy's), and the measured time against
-/// it; then the whole profiled step.
+/// The traffic table: per pass of each backend that counts its traffic, the dispatches and the
+/// bytes bound per step, the time the bytes take at `bandwidth` (B/s, a streaming copy's), the
+/// measured time against it and per dispatch; then the whole profiled step.
 pub fn traffic_table(results: &[Throughput], bandwidth: f64, source: &str) -> String {
     let mut s = String::new();
     for t in results.iter().filter(|t| !t.pass_bytes.is_empty()) {
         s.push_str(&format!(
-            "
-bytes moved per step, {} (each dispatch's bound storage once), against {:.1} GB/s ({source})
-
-",
+            "\nbytes moved per step, {} (each dispatch's bound storage once), against {:.1} GB/s ({source})\n\n",
             t.backend,
             bandwidth / 1e9
         ));
-        s.push_str("| pass | MB a step | at the bandwidth (ms) | measured (ms) | measured ÷ bandwidth time |
-|---|---|---|---|---|
-");
-        let mut total = 0.0;
+        s.push_str(
+            "| pass | dispatches a step | MB a step | at the bandwidth (ms) | measured (ms) | measured ÷ bandwidth time | measured per dispatch (µs) |\n|---|---|---|---|---|---|---|\n",
+        );
+        let (mut total, mut total_dispatches) = (0.0, 0.0);
         for (k, (pass, b)) in t.pass_bytes.iter().enumerate() {
+            let d = t.pass_dispatches.get(k).map_or(f64::NAN, |(_, d)| *d);
             total += b;
+            total_dispatches += d;
             let at = 1e3 * b / bandwidth;
             let measured = t.passes.get(k).map_or(f64::NAN, |(_, v)| 1e3 * v);
             if *b == 0.0 && measured.abs() < 1e-6 {
                 continue;
             }
             s.push_str(&format!(
-                "| {pass} | {:.2} | {:.3} | {:.3} | {:.1} |\n",
+                "| {pass} | {d:.1} | {:.2} | {:.3} | {:.3} | {:.1} | {:.1} |\n",
                 b / 1e6,
                 at,
                 measured,
-                measured / at
+                measured / at,
+                1e3 * measured / d
             ));
         }
         let at = 1e3 * total / bandwidth;
+        let measured = 1e3 * t.profiled_step;
         s.push_str(&format!(
-            "| whole step (profiled wall) | {:.2} | {:.3} | {:.3} | {:.1} |\n",
+            "| whole step (profiled wall) | {total_dispatches:.1} | {:.2} | {:.3} | {:.3} | {:.1} | {:.1} |\n",
             total / 1e6,
             at,
-            1e3 * t.profiled_step,
-            1e3 * t.profiled_step / at
+            measured,
+            measured / at,
+            1e3 * measured / total_dispatches
         ));
     }
     s

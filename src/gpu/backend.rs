@@ -23,7 +23,7 @@ use super::sort::SortKernels;
 use super::statistics::StatisticsKernels;
 use super::stress::StressKernels;
 use super::GpuContext;
-use crate::backend::{Backend, Skips};
+use crate::backend::{Backend, PassTraffic, Skips};
 use crate::numerics::{CgLimits, Preconditioner};
 use crate::params::Params;
 use crate::state::{CgReport, Fields, Parcels, Statistics, StepStats};
@@ -131,9 +131,9 @@ pub struct GpuBackend {
     stats_staging: wgpu::Buffer,
     cg_staging: wgpu::Buffer,
     profiler: Option<Profiler>,
-    /// Storage bytes the dispatches of each pass bound since the last `take_pass_bytes`
-    /// (`super::Kernel::bound_bytes`).
-    pass_bytes: Vec<(&'static str, u64)>,
+    /// The dispatches of each pass and the storage bytes they bound since the last
+    /// `take_pass_traffic` (`super::Kernel::bound_bytes`).
+    pass_traffic: Vec<(&'static str, PassTraffic)>,
     /// CG iterations of the last solve: how many to record before the first readback.
     cg_last_iterations: u32,
     /// The same for the packing solve and the projection's.
@@ -174,7 +174,7 @@ impl GpuBackend {
             stats_staging,
             cg_staging,
             profiler: None,
-            pass_bytes: Vec::new(),
+            pass_traffic: Vec::new(),
             cg_last_iterations: 0,
             packing_last_iterations: 0,
             projection_last_iterations: 0,
@@ -285,12 +285,19 @@ impl GpuBackend {
             label: Some(label),
             timestamp_writes,
         });
-        let before = super::dispatched_bytes();
+        let before = super::dispatched();
         record(&mut pass, &self.kernels, &self.buffers);
-        let bytes = super::dispatched_bytes() - before;
-        match self.pass_bytes.iter_mut().find(|(l, _)| *l == label) {
-            Some((_, b)) => *b += bytes,
-            None => self.pass_bytes.push((label, bytes)),
+        let after = super::dispatched();
+        let bytes = after.bytes - before.bytes;
+        let dispatches = after.dispatches - before.dispatches;
+        match self.pass_traffic.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, t)) => {
+                t.bytes += bytes;
+                t.dispatches += dispatches;
+            }
+            None => self
+                .pass_traffic
+                .push((label, PassTraffic { bytes, dispatches })),
         }
     }
 
@@ -639,8 +646,8 @@ impl Backend for GpuBackend {
     fn take_pass_times(&mut self) -> Result<Vec<(&'static str, f64)>> {
         self.take_timestamps()
     }
-    fn take_pass_bytes(&mut self) -> Vec<(&'static str, u64)> {
-        std::mem::take(&mut self.pass_bytes)
+    fn take_pass_traffic(&mut self) -> Vec<(&'static str, PassTraffic)> {
+        std::mem::take(&mut self.pass_traffic)
     }
     fn host_syncs(&self) -> u64 {
         self.host_syncs

@@ -22,6 +22,8 @@ pub mod buffers;
 pub mod device;
 pub mod interface;
 
+use crate::backend::PassTraffic;
+
 // Each pass's Rust half lives with its CPU twin and its WGSL in `src/step/<pass>/`; these keep
 // the paths `crate::gpu::<pass>` every caller uses.
 pub use crate::step::correct::gpu as correct;
@@ -285,19 +287,26 @@ pub fn workgroups_1d(n: u32, max_per_dim: u32) -> (u32, u32) {
 }
 
 thread_local! {
-    /// Bytes of storage the dispatches recorded on this thread bind ([`Kernel::bound_bytes`]),
-    /// summed: a per-pass traffic count for `bench throughput` (thread-local, so tests that
-    /// record on other threads do not mix in).
-    static DISPATCHED_BYTES: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    /// The dispatches recorded on this thread and the bytes of storage they bind
+    /// ([`Kernel::bound_bytes`]), summed: a per-pass traffic count for `bench throughput`
+    /// (thread-local, so tests that record on other threads do not mix in).
+    static DISPATCHED: std::cell::Cell<PassTraffic> =
+        const { std::cell::Cell::new(PassTraffic { bytes: 0, dispatches: 0 }) };
 }
 
-/// [`DISPATCHED_BYTES`] so far on this thread.
-pub fn dispatched_bytes() -> u64 {
-    DISPATCHED_BYTES.with(|c| c.get())
+/// [`DISPATCHED`] so far on this thread.
+pub fn dispatched() -> PassTraffic {
+    DISPATCHED.with(|c| c.get())
 }
 
 fn count_dispatch(bytes: u64) {
-    DISPATCHED_BYTES.with(|c| c.set(c.get() + bytes));
+    DISPATCHED.with(|c| {
+        let t = c.get();
+        c.set(PassTraffic {
+            bytes: t.bytes + bytes,
+            dispatches: t.dispatches + 1,
+        })
+    });
 }
 
 /// The multigrid buffers that hold every level back to back (`buffers::scratch_sizes`).

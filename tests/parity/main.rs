@@ -16,7 +16,7 @@
 //!
 //! Skips (with a printed line) when no adapter exists, unless FLUIDBED_REQUIRE_GPU=1.
 
-use fluidbed::backend::Backend;
+use fluidbed::backend::{Backend, PassTraffic};
 use fluidbed::cpu::CpuBackend;
 use fluidbed::gpu::{require_gpu_or_skip, GpuBackend};
 use fluidbed::init::seed_parcels;

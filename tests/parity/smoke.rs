@@ -95,13 +95,14 @@ fn kernel_bench_runs_every_kernel() {
 
 /// The traffic count of `bench throughput`: a kernel's bound bytes are the sizes of the
 /// buffers its entry point binds (uniforms left out), and a step's count per pass is what its
-/// dispatches bound: the gather moves at least every parcel's position and velocity, and a
+/// dispatches bound and how many there were: the gather moves at least every parcel's position and velocity, and a
 /// second step's count is its own (taking the count resets it).
 #[test]
-fn pass_bytes_count_the_bound_buffers() {
+fn pass_traffic_counts_the_bound_buffers_and_dispatches() {
     let case = reduced_bed();
     let params = Params::from_case(&case, &case_grid(&case));
-    let Some(ctx) = require_gpu_or_skip("pass_bytes_count_the_bound_buffers") else {
+    let Some(ctx) = require_gpu_or_skip("pass_traffic_counts_the_bound_buffers_and_dispatches")
+    else {
         return;
     };
     let gpu = GpuBackend::new(ctx, &params).expect("GPU backend");
@@ -123,10 +124,24 @@ fn pass_bytes_count_the_bound_buffers() {
     assert!(want > 0);
 
     let mut s = Solver::new(&case, gpu, &seed_parcels(&case)).unwrap();
-    s.backend.take_pass_bytes();
-    s.step().unwrap();
-    let first = s.backend.take_pass_bytes();
-    let of = |v: &[(&str, u64)], pass: &str| v.iter().find(|(p, _)| *p == pass).map(|(_, b)| *b);
+    s.backend.take_pass_traffic();
+    let report = s.step().unwrap();
+    let first = s.backend.take_pass_traffic();
+    // Every CG iteration dispatches at least its operator, its update and its direction update,
+    // after the start and its scalars (a recorded iteration past the device's stop still counts).
+    let cg_dispatches = first
+        .iter()
+        .find(|(p, _)| *p == "pressure_solve")
+        .map_or(0, |(_, t)| t.dispatches);
+    let least = 2 + 3 * report.cg.iterations as u64;
+    assert!(
+        report.cg.iterations > 0 && cg_dispatches >= least,
+        "pressure_solve: {cg_dispatches} dispatches counted for {} iterations (at least {least})",
+        report.cg.iterations
+    );
+    let of = |v: &[(&str, PassTraffic)], pass: &str| {
+        v.iter().find(|(p, _)| *p == pass).map(|(_, t)| t.bytes)
+    };
     let parcels = size("parcel_pos") + size("parcel_vel");
     let gather = of(&first, "gather_advect").expect("the gather counted");
     assert!(
@@ -135,7 +150,7 @@ fn pass_bytes_count_the_bound_buffers() {
     );
     assert!(of(&first, "pressure_solve").unwrap_or(0) > 0);
     s.step().unwrap();
-    let second = s.backend.take_pass_bytes();
+    let second = s.backend.take_pass_traffic();
     // The same pass list, each counted once (not the two steps' sum: at most 3× the first,
     // since CG iterations and projection rounds vary between steps).
     let g2 = of(&second, "gather_advect").unwrap();
@@ -143,5 +158,5 @@ fn pass_bytes_count_the_bound_buffers() {
         g2 < 3 * gather,
         "the count did not reset: {g2} after {gather}"
     );
-    assert!(s.backend.take_pass_bytes().is_empty());
+    assert!(s.backend.take_pass_traffic().is_empty());
 }
