@@ -57,8 +57,34 @@ enum CgSystem {
     Pressure,
     Packing,
     Projection,
-    /// The projection on the parcel operator.
-    ProjectionParcels,
+    /// The projection on the parcel operator: in its first pass of the step or a later one,
+    /// and in which round of the pass's active set.
+    ProjectionParcels {
+        first: bool,
+        round: usize,
+    },
+}
+
+/// Rounds of the parcel operator's active set in a pass.
+const ROUNDS: usize = crate::physics::packing::PROJECTION_ACTIVE_SET_ROUNDS;
+
+/// One slot per system of [`CgSystem`], the parcel operator's per pass kind and round.
+const CG_HISTORY_SLOTS: usize = 3 + 2 * ROUNDS;
+
+impl CgSystem {
+    /// Its slot in `GpuBackend::last_iterations`. The parcel operator's solves each have their
+    /// own, since within a step they differ far more than one of them does from one step to
+    /// the next: the first pass's first round needs its whole solve, a later pass often none.
+    fn history_slot(self) -> usize {
+        match self {
+            CgSystem::Pressure => 0,
+            CgSystem::Packing => 1,
+            CgSystem::Projection => 2,
+            CgSystem::ProjectionParcels { first, round } => {
+                3 + if first { 0 } else { ROUNDS } + round.min(ROUNDS - 1)
+            }
+        }
+    }
 }
 
 impl Kernels {
@@ -73,7 +99,7 @@ impl Kernels {
                     .expect("built before its first solve")
                     .solve
             }
-            CgSystem::ProjectionParcels => {
+            CgSystem::ProjectionParcels { .. } => {
                 &self
                     .packing_projection
                     .as_ref()
@@ -134,12 +160,9 @@ pub struct GpuBackend {
     /// The dispatches of each pass and the storage bytes they bound since the last
     /// `take_pass_traffic` (`super::Kernel::bound_bytes`).
     pass_traffic: Vec<(&'static str, PassTraffic)>,
-    /// CG iterations of the last solve: how many to record before the first readback.
-    cg_last_iterations: u32,
-    /// The same for the packing solve and the projection's.
-    packing_last_iterations: u32,
-    projection_last_iterations: u32,
-    parcel_last_iterations: u32,
+    /// CG iterations of the last solve of each system and round ([`CgSystem::history_slot`]):
+    /// how many to record before the first readback (`None` before its first solve).
+    last_iterations: [Option<u32>; CG_HISTORY_SLOTS],
     /// The work that changes nothing, skipped (`Backend::set_skips`).
     skips: Skips,
     /// Readbacks that waited for the device (`Backend::host_syncs`).
@@ -175,10 +198,7 @@ impl GpuBackend {
             cg_staging,
             profiler: None,
             pass_traffic: Vec::new(),
-            cg_last_iterations: 0,
-            packing_last_iterations: 0,
-            projection_last_iterations: 0,
-            parcel_last_iterations: 0,
+            last_iterations: [None; CG_HISTORY_SLOTS],
             skips: Skips::ALL,
             host_syncs: 0,
             sums_current: false,

@@ -22,12 +22,7 @@ impl GpuBackend {
         preconditioner: crate::numerics::Preconditioner,
         join: bool,
     ) -> Result<(CgScalars, u32)> {
-        let last = match system {
-            CgSystem::Pressure => self.cg_last_iterations,
-            CgSystem::Packing => self.packing_last_iterations,
-            CgSystem::Projection => self.projection_last_iterations,
-            CgSystem::ProjectionParcels => self.parcel_last_iterations,
-        };
+        let last = self.last_iterations[system.history_slot()];
         let first = PressureSolveKernels::first_batch(last, k).min(max_iterations);
         self.pass(label, |pass, ks, _| {
             ks.cg(system).encode_start(pass, preconditioner);
@@ -92,12 +87,7 @@ impl GpuBackend {
         );
         let (s, joined) =
             self.pressure_solve_batches(system, label, max_iterations, k, preconditioner, join)?;
-        match system {
-            CgSystem::Pressure => self.cg_last_iterations = s.iterations,
-            CgSystem::Packing => self.packing_last_iterations = s.iterations,
-            CgSystem::Projection => self.projection_last_iterations = s.iterations,
-            CgSystem::ProjectionParcels => self.parcel_last_iterations = s.iterations,
-        }
+        self.last_iterations[system.history_slot()] = Some(s.iterations);
         if s.bb == 0.0 {
             let x = self.buffers.buffer(solution).clone();
             self.encoder().clear_buffer(&x, 0, None);
@@ -166,9 +156,9 @@ impl GpuBackend {
                 .projection_excess;
             parcels(k).encode_assemble(pass, b, &k.scatter, excess, first)
         });
-        for _ in 0..ACTIVE_SET_ROUNDS {
+        for round in 0..ACTIVE_SET_ROUNDS {
             let (s, joined) = self.cg_solve_scalars(
-                CgSystem::ProjectionParcels,
+                CgSystem::ProjectionParcels { first, round },
                 "packing_projection",
                 "projection_lambda",
                 (tolerance, max_iterations, check_interval),

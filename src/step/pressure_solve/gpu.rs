@@ -229,14 +229,11 @@ impl PressureSolveKernels {
     }
 
     /// Iterations to record before the first read: the last solve's count (consecutive solves
-    /// need about as many), at least one batch when there was none. Iterations recorded past
-    /// the device's stop cost a dispatch each, which on lavapipe is most of an iteration's time.
-    pub fn first_batch(previous: u32, batch: u32) -> u32 {
-        if previous == 0 {
-            batch.max(1)
-        } else {
-            previous
-        }
+    /// of a system need about as many; none where the last one started converged), one batch
+    /// before the first. Iterations recorded past the device's stop cost a dispatch each, on
+    /// every device, and too few a readback and another batch.
+    pub fn first_batch(previous: Option<u32>, batch: u32) -> u32 {
+        previous.unwrap_or(batch.max(1))
     }
 
     /// r = b − A p, (multigrid: the coarse operators and z = M r), d = z, the norms and the
