@@ -74,6 +74,23 @@ pub struct PassTraffic {
     pub dispatches: u64,
 }
 
+impl std::ops::AddAssign for PassTraffic {
+    fn add_assign(&mut self, other: PassTraffic) {
+        self.bytes += other.bytes;
+        self.dispatches += other.dispatches;
+    }
+}
+
+impl std::ops::Sub for PassTraffic {
+    type Output = PassTraffic;
+    fn sub(self, earlier: PassTraffic) -> PassTraffic {
+        PassTraffic {
+            bytes: self.bytes - earlier.bytes,
+            dispatches: self.dispatches - earlier.dispatches,
+        }
+    }
+}
+
 pub trait Backend {
     /// Human-readable backend and adapter name.
     fn name(&self) -> String;

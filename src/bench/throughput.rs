@@ -5,7 +5,7 @@
 //! The wall-time steps run without profiling; the split comes from as many further steps with
 //! profiling on, so the timestamps cannot slow the headline number.
 
-use crate::backend::Backend;
+use crate::backend::{Backend, PassTraffic};
 use crate::init::seed_parcels;
 use crate::io::case::Case;
 use crate::solver::Solver;
@@ -48,11 +48,17 @@ pub struct Throughput {
     pub profiled_step: f64,
     /// How the split was measured, or why there is none.
     pub split_source: String,
-    /// Mean bytes of storage each pass's dispatches bound per profiled step (in [`PASSES`]
-    /// order; empty where the backend does not count, `Backend::take_pass_traffic`).
-    pub pass_bytes: Vec<(&'static str, f64)>,
-    /// Mean dispatches of each pass per profiled step (the same order; empty where not counted).
-    pub pass_dispatches: Vec<(&'static str, f64)>,
+    /// Each pass's dispatches and the bytes of storage they bound, means per profiled step (in
+    /// [`PASSES`] order; empty where the backend does not count, `Backend::take_pass_traffic`).
+    pub pass_traffic: Vec<PassMeans>,
+}
+
+/// A pass's mean traffic per step.
+#[derive(Clone, Copy, Debug)]
+pub struct PassMeans {
+    pub pass: &'static str,
+    pub bytes: f64,
+    pub dispatches: f64,
 }
 
 impl Throughput {
@@ -142,8 +148,7 @@ impl<B: Backend> Timer<B> {
         let s = &mut self.solver;
         let min_step = self.times.iter().cloned().fold(f64::MAX, f64::min);
         let max_step = self.times.iter().cloned().fold(0.0, f64::max);
-        let mut bytes = vec![0.0; PASSES.len()];
-        let mut dispatches = vec![0.0; PASSES.len()];
+        let mut traffic = vec![PassTraffic::default(); PASSES.len()];
         let mut counted = false;
         let (passes, profiled_step, split_source) = match s.backend.enable_profiling() {
             Err(why) => (Vec::new(), f64::NAN, why.to_string()),
@@ -159,8 +164,7 @@ impl<B: Backend> Timer<B> {
                     for (label, t) in s.backend.take_pass_traffic() {
                         counted = true;
                         if let Some(k) = PASSES.iter().position(|p| *p == label) {
-                            bytes[k] += t.bytes as f64 / steps as f64;
-                            dispatches[k] += t.dispatches as f64 / steps as f64;
+                            traffic[k] += t;
                         }
                     }
                     let times = s.backend.take_pass_times()?;
@@ -196,13 +200,16 @@ impl<B: Backend> Timer<B> {
             passes,
             profiled_step,
             split_source,
-            pass_bytes: if counted {
-                PASSES.iter().copied().zip(bytes).collect()
-            } else {
-                Vec::new()
-            },
-            pass_dispatches: if counted {
-                PASSES.iter().copied().zip(dispatches).collect()
+            pass_traffic: if counted {
+                PASSES
+                    .iter()
+                    .zip(traffic)
+                    .map(|(pass, t)| PassMeans {
+                        pass,
+                        bytes: t.bytes as f64 / steps as f64,
+                        dispatches: t.dispatches as f64 / steps as f64,
+                    })
+                    .collect()
             } else {
                 Vec::new()
             },
@@ -317,7 +324,7 @@ pub fn report_tables(results: &[Throughput]) -> String {
 /// measured time against it and per dispatch; then the whole profiled step.
 pub fn traffic_table(results: &[Throughput], bandwidth: f64, source: &str) -> String {
     let mut s = String::new();
-    for t in results.iter().filter(|t| !t.pass_bytes.is_empty()) {
+    for t in results.iter().filter(|t| !t.pass_traffic.is_empty()) {
         s.push_str(&format!(
             "\nbytes moved per step, {} (each dispatch's bound storage once), against {:.1} GB/s ({source})\n\n",
             t.backend,
@@ -327,22 +334,23 @@ pub fn traffic_table(results: &[Throughput], bandwidth: f64, source: &str) -> St
             "| pass | dispatches a step | MB a step | at the bandwidth (ms) | measured (ms) | measured ÷ bandwidth time | measured per dispatch (µs) |\n|---|---|---|---|---|---|---|\n",
         );
         let (mut total, mut total_dispatches) = (0.0, 0.0);
-        for (k, (pass, b)) in t.pass_bytes.iter().enumerate() {
-            let d = t.pass_dispatches.get(k).map_or(f64::NAN, |(_, d)| *d);
-            total += b;
-            total_dispatches += d;
-            let at = 1e3 * b / bandwidth;
+        for (k, m) in t.pass_traffic.iter().enumerate() {
+            total += m.bytes;
+            total_dispatches += m.dispatches;
+            let at = 1e3 * m.bytes / bandwidth;
             let measured = t.passes.get(k).map_or(f64::NAN, |(_, v)| 1e3 * v);
-            if *b == 0.0 && measured.abs() < 1e-6 {
+            if m.bytes == 0.0 && measured.abs() < 1e-6 {
                 continue;
             }
             s.push_str(&format!(
-                "| {pass} | {d:.1} | {:.2} | {:.3} | {:.3} | {:.1} | {:.1} |\n",
-                b / 1e6,
+                "| {} | {:.1} | {:.2} | {:.3} | {:.3} | {:.1} | {:.1} |\n",
+                m.pass,
+                m.dispatches,
+                m.bytes / 1e6,
                 at,
                 measured,
                 measured / at,
-                1e3 * measured / d
+                1e3 * measured / m.dispatches
             ));
         }
         let at = 1e3 * total / bandwidth;

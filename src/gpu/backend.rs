@@ -307,17 +307,10 @@ impl GpuBackend {
         });
         let before = super::dispatched();
         record(&mut pass, &self.kernels, &self.buffers);
-        let after = super::dispatched();
-        let bytes = after.bytes - before.bytes;
-        let dispatches = after.dispatches - before.dispatches;
+        let traffic = super::dispatched() - before;
         match self.pass_traffic.iter_mut().find(|(l, _)| *l == label) {
-            Some((_, t)) => {
-                t.bytes += bytes;
-                t.dispatches += dispatches;
-            }
-            None => self
-                .pass_traffic
-                .push((label, PassTraffic { bytes, dispatches })),
+            Some((_, t)) => *t += traffic,
+            None => self.pass_traffic.push((label, traffic)),
         }
     }
 

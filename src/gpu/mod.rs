@@ -301,11 +301,12 @@ pub fn dispatched() -> PassTraffic {
 
 fn count_dispatch(bytes: u64) {
     DISPATCHED.with(|c| {
-        let t = c.get();
-        c.set(PassTraffic {
-            bytes: t.bytes + bytes,
-            dispatches: t.dispatches + 1,
-        })
+        let mut t = c.get();
+        t += PassTraffic {
+            bytes,
+            dispatches: 1,
+        };
+        c.set(t)
     });
 }
 

@@ -95,8 +95,8 @@ fn kernel_bench_runs_every_kernel() {
 
 /// The traffic count of `bench throughput`: a kernel's bound bytes are the sizes of the
 /// buffers its entry point binds (uniforms left out), and a step's count per pass is what its
-/// dispatches bound and how many there were: the gather moves at least every parcel's position and velocity, and a
-/// second step's count is its own (taking the count resets it).
+/// dispatches bound and how many there were: the gather moves at least every parcel's
+/// position and velocity, and a second step's count is its own (taking the count resets it).
 #[test]
 fn pass_traffic_counts_the_bound_buffers_and_dispatches() {
     let case = reduced_bed();

@@ -130,7 +130,7 @@ pub(in crate::cli) fn throughput(args: BenchArgs) -> Result<ExitCode> {
     }
     let results = throughput_interleaved(timers, args.steps, args.rounds)?;
     let mut tables = report_tables(&results);
-    if results.iter().any(|t| !t.pass_bytes.is_empty()) {
+    if results.iter().any(|t| !t.pass_traffic.is_empty()) {
         // After the timed steps, so the copies load none of them.
         let ctx = crate::gpu::gpu_context().map_err(|e| Error::Gpu(format!("GPU backend: {e}")))?;
         let device = crate::bench::bandwidth::device_copy(&ctx, 10, 5).map_err(Error::Gpu)?;

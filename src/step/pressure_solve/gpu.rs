@@ -231,9 +231,8 @@ impl PressureSolveKernels {
     /// Iterations to record before the first read: one more than the last solve's count (a
     /// system's count moves by about one from step to step), none where the last one started
     /// converged, one batch before the first. Iterations recorded past the device's stop cost
-    /// a dispatch each, on every device, and too few a readback and another batch: on the full
-    /// bubbling bed the margin of one takes the extra reads from 0.32 to 0.14 a solve for the
-    /// same recorded iterations.
+    /// a dispatch each, on every device, and too few a readback and another batch
+    /// (docs/benchmarks.md has the counts that chose the margin).
     pub fn first_batch(previous: Option<u32>, batch: u32) -> u32 {
         match previous {
             None => batch.max(1),
