@@ -59,6 +59,9 @@ pub struct StepNumerics {
     pub cfl_gas: f64,
     pub cfl_parcel: f64,
     pub cfl_stress: f64,
+    /// Bound on Δt ν_max / h² of the explicit solids viscosity (ν = μp/ρp): 0.25 is forward
+    /// Euler's limit for the five-point Laplacian in 2D.
+    pub viscous_number: f64,
     /// The pressure solve: relative residual tolerance, iteration cap, residual read back
     /// every this many iterations, preconditioner (the packing solves share the last three).
     pub cg_tolerance: f64,
@@ -76,4 +79,28 @@ pub struct StepNumerics {
     pub packing_repeat_velocity: f64,
     /// Most passes of the packing projection in a step.
     pub packing_projection_passes: usize,
+}
+
+/// The explicit solids viscosity's step bound (s): Δt ≤ `number` h² / ν, with ν = μp/ρp the
+/// largest kinematic viscosity (m²/s) and h the smaller cell side (m); none where ν = 0 (no
+/// viscous stress).
+pub fn viscous_step_bound(number: f64, h: f64, nu: f64) -> f64 {
+    if nu > 0.0 {
+        number * h * h / nu
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::viscous_step_bound;
+
+    /// 5 mm cells and ν = 0.025 m²/s: h²/ν = 1e-3 s, so the shipped 0.2 allows 2e-4 s.
+    #[test]
+    fn the_viscous_bound_scales_with_the_cell_area_over_the_viscosity() {
+        assert!((viscous_step_bound(0.2, 5e-3, 0.025) - 2e-4).abs() < 1e-12);
+        assert!((viscous_step_bound(0.4, 5e-3, 0.025) - 4e-4).abs() < 1e-12);
+        assert_eq!(viscous_step_bound(0.2, 5e-3, 0.0), f64::INFINITY);
+    }
 }

@@ -198,7 +198,7 @@ impl<B: Backend> Solver<B> {
 
     /// Δt for this step: the largest allowed by dt_max, the gas and parcel Courant numbers (from
     /// the last step), and, from this step's stress pass, the stress-wave Courant number, the
-    /// explicit solids-viscosity limit and the packing-approach limit; at most 20 % growth.
+    /// explicit solids-viscosity limit (`viscous_number`) and the packing-approach limit; at most 20 % growth.
     pub fn step_dt(&self, stress: &StepStats) -> (f32, DtLimit) {
         let n = &self.numerics;
         let h = self.params.dx.min(self.params.dy) as f64;
@@ -239,12 +239,10 @@ impl<B: Backend> Solver<B> {
             courant(n.cfl_stress, s.max_stress_wave_speed),
             DtLimit::StressWave,
         );
-        if s.max_solids_viscosity > 0.0 {
-            apply(
-                0.2 * h * h / s.max_solids_viscosity as f64,
-                DtLimit::SolidsViscosity,
-            );
-        }
+        apply(
+            crate::numerics::viscous_step_bound(n.viscous_number, h, s.max_solids_viscosity as f64),
+            DtLimit::SolidsViscosity,
+        );
         if self.steps > 0 {
             apply(1.2 * self.params.dt as f64, DtLimit::Growth);
         }

@@ -291,6 +291,8 @@ pub struct Numerics {
     pub cfl_parcel: f64,
     /// Courant number bound on the solid-stress wave speed.
     pub cfl_stress: f64,
+    /// Bound on the explicit solids viscosity's diffusion number, Δt ν_max / h².
+    pub viscous_number: f64,
     /// Relative residual tolerance of the pressure solve.
     pub cg_tolerance: f64,
     /// Iteration cap of the pressure solve.
@@ -360,6 +362,7 @@ impl Default for Numerics {
             cfl_gas: 0.5,
             cfl_parcel: 0.3,
             cfl_stress: 0.5,
+            viscous_number: 0.2,
             cg_tolerance: 1e-6,
             cg_max_iterations: 1000,
             cg_check_interval: 4,

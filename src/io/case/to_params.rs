@@ -28,6 +28,7 @@ impl From<&Case> for StepNumerics {
             cfl_gas: n.cfl_gas,
             cfl_parcel: n.cfl_parcel,
             cfl_stress: n.cfl_stress,
+            viscous_number: n.viscous_number,
             cg_tolerance: n.cg_tolerance,
             cg_max_iterations: n.cg_max_iterations,
             cg_check_interval: n.cg_check_interval,

@@ -305,6 +305,7 @@ impl Case {
         in_range("numerics.cfl_gas", n.cfl_gas)?;
         in_range("numerics.cfl_parcel", n.cfl_parcel)?;
         in_range("numerics.cfl_stress", n.cfl_stress)?;
+        in_range("numerics.viscous_number", n.viscous_number)?;
         in_range("numerics.cg_tolerance", n.cg_tolerance)?;
         in_range("numerics.packing_tolerance", n.packing_tolerance)?;
         in_range(

@@ -344,6 +344,13 @@ pub const KEYS: &[Key] = &[
     )
     .bounds(above((0.0, 2.0))),
     key(
+        "numerics.viscous_number",
+        Real,
+        "–",
+        "bound on Δt ν/h² of the explicit solids viscosity (ν = μp/ρp; 0.25 is the explicit limit)",
+    )
+    .bounds(above((0.0, 1.0))),
+    key(
         "numerics.cg_tolerance",
         Real,
         "–",
