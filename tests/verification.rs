@@ -9,12 +9,11 @@
 //! Without a GPU adapter the `gpu::` tests print a skip line and pass, unless
 //! FLUIDBED_REQUIRE_GPU=1, where they fail.
 //!
-//! Sizes: both copies run the same case at the same size. Measured on lavapipe (software Vulkan
-//! on 2 loaded cores, what CI has), the five GPU copies take about 90 s together (the bubbling
-//! bed 39 s, the settling column 30 s; mostly the per-step cost of dispatches and read-backs:
-//! the one-parcel column takes 1.6 ms a step), inside the few minutes CI allows them, so no GPU copy needs a reduced size and each
-//! proves on the GPU exactly what its CPU twin proves. If one is ever reduced, say here what the
-//! smaller size still proves.
+//! Sizes: both copies run the same case at the same size, so each proves on the GPU exactly what
+//! its CPU twin proves. On lavapipe (software Vulkan on CI's 2 cores) a GPU copy costs mostly the
+//! per-step dispatches and read-backs: alone, the bubbling bed takes about 110 s, the three
+//! packing-projection variants 65–82 s each, and the binary about 300 s with 2 test threads.
+//! If a copy is ever reduced, say here what the smaller size still proves.
 
 use common::backends::{make_backend, BackendKind};
 use fluidbed::analysis::probes;
@@ -45,6 +44,9 @@ macro_rules! verification_suite {
                 conservation_with_elutriation,
                 nearly_elastic_bed_stays_in_the_column,
                 full_resolution_column_starts_up,
+                fixed_bed_follows_ergun_with_the_packing_projection,
+                settling_column_packs_with_the_packing_projection,
+                bubbling_bed_carries_its_weight_with_the_packing_projection,
             ]
         );
     };
@@ -170,13 +172,12 @@ fn fixed_bed_follows_ergun(kind: BackendKind, name: &str) {
 }
 
 /// The fixed bed held at εmax by the velocity projection alone (implicit packing, no limiter
-/// below εmax; CPU only so far): the gas must see the same packed bed. The face approach-speed
+/// below εmax): the gas must see the same packed bed. The face approach-speed
 /// limit tried before gave 4 860 against Ergun's 6 263 Pa/m here (docs/decisions/0002).
-#[test]
-fn fixed_bed_follows_ergun_with_the_packing_projection() {
+fn fixed_bed_follows_ergun_with_the_packing_projection(kind: BackendKind, name: &str) {
     assert_fixed_bed_follows_ergun(
-        BackendKind::Cpu,
-        "fixed_bed_follows_ergun_with_the_packing_projection",
+        kind,
+        name,
         &[
             "numerics.packing=implicit",
             "model.limiter_threshold=1",
@@ -245,13 +246,12 @@ fn settling_column_packs(kind: BackendKind, name: &str) {
 }
 
 /// The settling column packed by the velocity projection alone (implicit packing, no limiter
-/// below εmax; CPU only so far). With the guard at εmax and the explicit limiter it overpacked
+/// below εmax). With the guard at εmax and the explicit limiter it overpacked
 /// to 0.630 (docs/decisions/0002, variant 1).
-#[test]
-fn settling_column_packs_with_the_packing_projection() {
+fn settling_column_packs_with_the_packing_projection(kind: BackendKind, name: &str) {
     assert_settling_column_packs(
-        BackendKind::Cpu,
-        "settling_column_packs_with_the_packing_projection",
+        kind,
+        name,
         &[
             "numerics.packing=implicit",
             "model.limiter_threshold=1",
@@ -311,13 +311,12 @@ fn bubbling_bed_carries_its_weight(kind: BackendKind, name: &str) {
 }
 
 /// The guard at εmax as SPEC §2.4 asks for the KTGF models: no limiter below εmax
-/// (`model.limiter_threshold = 1`) and the velocity projection (CPU only so far), so the KTGF
+/// (`model.limiter_threshold = 1`) and the velocity projection, so the KTGF
 /// p_p carries the emulsion; the bed must still carry its weight and stay below εmax + 0.02.
-#[test]
-fn bubbling_bed_carries_its_weight_with_the_packing_projection() {
+fn bubbling_bed_carries_its_weight_with_the_packing_projection(kind: BackendKind, name: &str) {
     assert_bubbling_bed_carries_its_weight(
-        BackendKind::Cpu,
-        "bubbling_bed_carries_its_weight_with_the_packing_projection",
+        kind,
+        name,
         &[
             "model.limiter_threshold=1",
             "numerics.packing_projection=true",
