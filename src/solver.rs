@@ -198,7 +198,8 @@ impl<B: Backend> Solver<B> {
 
     /// Δt for this step: the largest allowed by dt_max, the gas and parcel Courant numbers (from
     /// the last step), and, from this step's stress pass, the stress-wave Courant number, the
-    /// explicit solids-viscosity limit (`viscous_number`) and the packing-approach limit; at most 20 % growth.
+    /// explicit solids-viscosity limit (`viscous_number`) and the packing-approach limit; at
+    /// most 20 % growth.
     pub fn step_dt(&self, stress: &StepStats) -> (f32, DtLimit) {
         let n = &self.numerics;
         let h = self.params.dx.min(self.params.dy) as f64;
